@@ -1,0 +1,1 @@
+"""MCAP recording, bag replay, metrics, reports and plots for TRMS runs."""

@@ -1,0 +1,1 @@
+"""Hardware bridge for the physical TRMS: serial protocol, device emulator."""

@@ -1,0 +1,25 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>trms_bringup</name>
+  <version>0.1.0</version>
+  <description>Scenario loading, graph launcher, in-process engine and the trms command line.</description>
+  <maintainer email="trms-stack@users.noreply.invalid">TRMS stack maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>trms_plant</exec_depend>
+  <exec_depend>trms_control</exec_depend>
+  <exec_depend>trms_estimation</exec_depend>
+  <exec_depend>trms_analysis</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""Scenario loading, graph launcher, in-process engine and the trms command line."""

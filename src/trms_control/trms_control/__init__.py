@@ -1,0 +1,1 @@
+"""Reference generators and sliding-mode control laws (SMC, ISMC, TSMC) for the TRMS."""

@@ -1,0 +1,1 @@
+"""URED differentiator and nonlinear observer for the TRMS."""

@@ -1,0 +1,244 @@
+"""The corrected TRMS model (DESIGN section 3) and the plant core that integrates it.
+
+State x = (psi, psi', phi, phi', tau1, tau2, M_R):
+
+    M1 = a1 tau1 |tau1| + b1 tau1              M2 = a2 tau2 |tau2| + b2 tau2
+    I1 psi'' = M1 - Mg sin psi - B1psi psi' [- B2psi sgn psi'] - Kgy M1 phi' cos psi
+               + (H/2) sin(2 psi) phi'^2 (+ I1 d2a)
+    I2 phi'' = M2 - B1phi phi' [- B2phi sgn phi'] - M_R (+ I2 d2b)
+    tau1' = (K1 u1 - T10 tau1)/T11 (+ d3a)     tau2' = (K2 u2 - T20 tau2)/T21 (+ d3b)
+    seed fidelity: M_R = 1.75 Kc M1 (static; x[6] reports it)
+    full fidelity: M_R' = (Kc (T0 tau1' + tau1) - M_R)/Tp
+
+Bracketed Coulomb terms are in ``full`` fidelity only, regularised as
+``B2 tanh(rate / coulomb_velocity)`` so that the force always opposes the motion and RK4 stays
+smooth through zero velocity (docs/plant.md explains the choice).
+
+The right-hand side is written with Python floats, not numpy: on a 7-element state a numpy
+expression costs more in call overhead than the arithmetic itself, and the 1 kHz loop pays that
+cost four times per step.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .disturbances import DisturbanceSchedule
+from .params import PlantConfig, PlantParams
+
+STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
+N_STATES = len(STATE_NAMES)
+
+
+def thrust(tau: float, a: float, b: float) -> float:
+    """Sign-preserving rotor thrust moment a tau |tau| + b tau (N m)."""
+    return a * tau * abs(tau) + b * tau
+
+
+def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
+             coulomb_velocity: float = 1e-3) -> Callable:
+    """Return ``rhs(x, u1, u2, d) -> dx`` (tuples of floats) specialised for ``p``.
+
+    Parameters
+    ----------
+    p : PlantParams
+        Physical parameters.
+    fidelity : {'seed', 'full'}
+        Model fidelity.
+    locked : {'none', 'pitch', 'yaw'}
+        Axis held fixed (its acceleration and rate derivative are zero).
+    coulomb_velocity : float
+        Regularisation velocity of Coulomb friction (rad/s), full fidelity only.
+    """
+    I1, I2, a1, b1, a2, b2 = p.I1, p.I2, p.a1, p.b1, p.a2, p.b2
+    Mg, B1psi, B1phi, Kgy, H2 = p.Mg, p.B1psi, p.B1phi, p.Kgy, 0.5 * p.H
+    K1T, T10T, K2T, T20T = p.K1 / p.T11, p.T10 / p.T11, p.K2 / p.T21, p.T20 / p.T21
+    full = fidelity == 'full'
+    B2psi = p.B2psi if full else 0.0
+    B2phi = p.B2phi if full else 0.0
+    Kc, T0, Tp = p.Kc, p.T0, p.Tp
+    kr = 1.75 * p.Kc
+    inv_v = 1.0 / coulomb_velocity
+    pitch_free = locked != 'pitch'
+    yaw_free = locked != 'yaw'
+    sin, cos, tanh = math.sin, math.cos, math.tanh
+
+    def rhs(x: Sequence[float], u1: float, u2: float, d: Sequence[float]) -> tuple:
+        psi, dpsi, _phi, dphi, tau1, tau2, mr = x
+        m1 = a1 * tau1 * abs(tau1) + b1 * tau1
+        m2 = a2 * tau2 * abs(tau2) + b2 * tau2
+        dtau1 = K1T * u1 - T10T * tau1 + d[1]
+        dtau2 = K2T * u2 - T20T * tau2 + d[3]
+        if pitch_free:
+            fr1 = B1psi * dpsi
+            if B2psi:
+                fr1 += B2psi * tanh(dpsi * inv_v)
+            ddpsi = (m1 - Mg * sin(psi) - fr1 - Kgy * m1 * dphi * cos(psi)
+                     + H2 * sin(2.0 * psi) * dphi * dphi) / I1 + d[0]
+        else:
+            ddpsi = 0.0
+        if full:
+            dmr = (Kc * (T0 * dtau1 + tau1) - mr) / Tp
+        else:
+            dmr = 0.0
+            mr = kr * m1
+        if yaw_free:
+            fr2 = B1phi * dphi
+            if B2phi:
+                fr2 += B2phi * tanh(dphi * inv_v)
+            ddphi = (m2 - fr2 - mr) / I2 + d[2]
+        else:
+            ddphi = 0.0
+        return (dpsi, ddpsi, dphi, ddphi, dtau1, dtau2, dmr)
+
+    return rhs
+
+
+def derivatives(t: float, x, u, params: PlantParams, *, fidelity: str = 'seed',
+                locked: str = 'none', coulomb_velocity: float = 1e-3, d=(0.0,) * 4) -> np.ndarray:
+    """Model right-hand side as ``f(t, x, u, params) -> dx`` over numpy arrays.
+
+    The convenient (slow) entry point, for ``scipy.integrate.solve_ivp`` and analysis; the plant
+    core uses :func:`make_rhs` directly.
+    """
+    rhs = make_rhs(params, fidelity, locked, coulomb_velocity)
+    return np.asarray(rhs(tuple(float(v) for v in x), float(u[0]), float(u[1]), d))
+
+
+def rk4_step(rhs: Callable, x: tuple, u1: float, u2: float, d: tuple, h: float) -> tuple:
+    """One classical Runge-Kutta step of size ``h`` with inputs held constant."""
+    k1 = rhs(x, u1, u2, d)
+    h2 = 0.5 * h
+    x2 = tuple(xi + h2 * ki for xi, ki in zip(x, k1))
+    k2 = rhs(x2, u1, u2, d)
+    x3 = tuple(xi + h2 * ki for xi, ki in zip(x, k2))
+    k3 = rhs(x3, u1, u2, d)
+    x4 = tuple(xi + h * ki for xi, ki in zip(x, k3))
+    k4 = rhs(x4, u1, u2, d)
+    h6 = h / 6.0
+    return tuple(xi + h6 * (a + 2.0 * (b + c) + e)
+                 for xi, a, b, c, e in zip(x, k1, k2, k3, k4))
+
+
+class TrmsPlant:
+    """The TRMS plant core: model, stops, encoder model, disturbances, seeded randomness.
+
+    Gymnasium-like: :meth:`reset` then :meth:`step` repeatedly; :meth:`measure` samples the
+    encoders. Time and step size are arguments, not hidden state, so the same object serves the
+    lockstep node, the realtime node and the in-process engine.
+
+    Parameters
+    ----------
+    config : PlantConfig
+        Model, limits, sensor, disturbances.
+    rng : numpy.random.Generator, optional
+        Source of every random draw (noise, gusts, random perturbation). Default: seed 0.
+    """
+
+    def __init__(self, config: PlantConfig, rng: np.random.Generator | None = None):
+        self.config = config
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._schedule = DisturbanceSchedule(config.disturbances)
+        self.reset()
+
+    # -- life cycle ---------------------------------------------------------------------------
+    def reset(self, x0: Sequence[float] | None = None,
+              rng: np.random.Generator | None = None) -> tuple:
+        """Return to the initial state (or ``x0``); optionally replace the generator.
+
+        Returns the measurement of the initial state.
+        """
+        if rng is not None:
+            self.rng = rng
+        cfg = self.config
+        params = cfg.params
+        if cfg.perturbation_random > 0.0:
+            from .params import PARAMETER_NAMES
+            r = cfg.perturbation_random
+            draws = self.rng.uniform(-r, r, size=len(PARAMETER_NAMES))
+            params = params.perturbed({n: float(v) for n, v in zip(PARAMETER_NAMES, draws)
+                                       if getattr(params, n) != 0.0})
+        self.params = params
+        self._rhs = make_rhs(params, cfg.fidelity, cfg.locked, cfg.coulomb_velocity)
+        x = tuple(float(v) for v in (cfg.initial_state if x0 is None else x0))
+        if len(x) == 6:
+            x = x + (0.0,)
+        if cfg.locked == 'pitch':
+            x = (x[0], 0.0) + x[2:]
+        elif cfg.locked == 'yaw':
+            x = x[:3] + (0.0,) + x[4:]
+        self.x = self._report_static(x)
+        self._schedule.reset()
+        self.last_disturbance = (0.0, 0.0, 0.0, 0.0)
+        self.stop_hits = 0
+        return self.measure()
+
+    # -- stepping -----------------------------------------------------------------------------
+    def step(self, t: float, dt: float, u1: float, u2: float) -> tuple:
+        """Integrate from ``t`` to ``t + dt`` with voltages held (zero-order hold).
+
+        The voltages are clamped to +-u_max here too, and a non-finite voltage is replaced by 0:
+        whatever the caller does, nothing else reaches the dynamics.
+
+        Returns the new state tuple.
+        """
+        cfg = self.config
+        um = cfg.u_max
+        u1 = min(max(u1, -um), um) if u1 == u1 and abs(u1) != math.inf else 0.0
+        u2 = min(max(u2, -um), um) if u2 == u2 and abs(u2) != math.inf else 0.0
+        d = self._schedule.evaluate(t, dt, self.rng) if self._schedule else self._schedule._zero
+        self.last_disturbance = d
+        x = self.x
+        n = cfg.substeps
+        h = dt / n
+        rhs = self._rhs
+        for _ in range(n):
+            x = rk4_step(rhs, x, u1, u2, d, h)
+        self.x = self._report_static(self._apply_stops(x))
+        return self.x
+
+    def _apply_stops(self, x: tuple) -> tuple:
+        psi, dpsi, phi, dphi = x[0], x[1], x[2], x[3]
+        ps, ys = self.config.pitch_stops, self.config.yaw_stops
+        hit = False
+        if psi > ps.high:
+            psi, dpsi, hit = ps.high, min(dpsi, 0.0), True
+        elif psi < ps.low:
+            psi, dpsi, hit = ps.low, max(dpsi, 0.0), True
+        if phi > ys.high:
+            phi, dphi, hit = ys.high, min(dphi, 0.0), True
+        elif phi < ys.low:
+            phi, dphi, hit = ys.low, max(dphi, 0.0), True
+        if not hit:
+            return x
+        self.stop_hits += 1
+        return (psi, dpsi, phi, dphi) + x[4:]
+
+    def _report_static(self, x: tuple) -> tuple:
+        """In seed fidelity M_R is algebraic; keep x[6] equal to it for reporting."""
+        if self.config.fidelity == 'seed':
+            p = self.params
+            return x[:6] + (1.75 * p.Kc * thrust(x[4], p.a1, p.b1),)
+        return x
+
+    # -- sensing ------------------------------------------------------------------------------
+    def measure(self) -> tuple:
+        """Encoder reading (psi, phi) of the current state: noise (if any), then quantization."""
+        s = self.config.sensor
+        psi, phi = self.x[0], self.x[2]
+        if s.noise_std > 0.0:
+            n = self.rng.standard_normal(2)
+            psi += s.noise_std * float(n[0])
+            phi += s.noise_std * float(n[1])
+        q = s.quantum
+        if q > 0.0:
+            psi = round(psi / q) * q
+            phi = round(phi / q) * q
+        return (psi, phi)
+
+    @property
+    def state(self) -> np.ndarray:
+        """Copy of the state as a numpy array (order :data:`STATE_NAMES`)."""
+        return np.array(self.x)

@@ -1,0 +1,99 @@
+"""What every TRMS node's ``main()`` shares: the Jazzy entry-point pattern and diagnostics.
+
+- :func:`run_node` initialises rclpy, builds the node, spins it until it says it is done or the
+  process is told to stop (SIGINT/SIGTERM), and shuts down cleanly. A configuration error at
+  start-up (bad parameter value, unreadable params file) is one line on stderr and exit code 2,
+  never a traceback.
+- :func:`diagnostic_status` builds one ``diagnostic_msgs/DiagnosticStatus``.
+
+The executor is rclpy's EventsExecutor driven by ``spin_once`` (its ``spin()`` busy-loops in
+rclpy 7.1), falling back on the SingleThreadedExecutor when ``TRMS_EXECUTOR=single``.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Callable
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from .params import ConfigError
+
+EXIT_CONFIG = 2
+LINGER_S = 0.3
+
+
+def make_executor():
+    """The executor named by ``$TRMS_EXECUTOR`` (``events``, the default, or ``single``)."""
+    kind = os.environ.get('TRMS_EXECUTOR', 'events')
+    if kind == 'single':
+        return SingleThreadedExecutor()
+    from rclpy.experimental.events_executor import EventsExecutor
+    return EventsExecutor()
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def run_node(prog: str, factory: Callable, args=None) -> int:
+    """Run the node built by ``factory()`` (Jazzy main pattern); return the exit code.
+
+    The node may define ``done`` (bool attribute): spinning stops when it becomes true, and
+    ``close()``, called before the node is destroyed.
+    """
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # rclpy raises RCLError (a RuntimeError) for bad --ros-args
+        msg = _one_line(exc)
+        if 'params file' in msg:
+            msg = 'cannot read the params file: ' + msg.split('Error:')[-1].split(', at ')[0]
+        print(f'{prog}: error: {msg}', file=sys.stderr)
+        return EXIT_CONFIG
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = make_executor()
+        executor.add_node(node)
+        while rclpy.ok() and not getattr(node, 'done', False):
+            executor.spin_once(timeout_sec=0.05)
+        code = getattr(node, 'exit_code', 0)
+        # Done by itself: give reliable subscribers a moment to take the last messages.
+        end = time.monotonic() + LINGER_S
+        while rclpy.ok() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.02)
+    except (ConfigError, ParameterException) as exc:
+        print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
+        code = EXIT_CONFIG
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def diagnostic_status(name: str, hardware_id: str, level: int, message: str,
+                      values: dict) -> DiagnosticStatus:
+    """One DiagnosticStatus; ``values`` are formatted with ``str`` (floats with repr)."""
+    st = DiagnosticStatus()
+    st.name = name
+    st.hardware_id = hardware_id
+    st.level = bytes([level])
+    st.message = message
+    st.values = [KeyValue(key=k, value=v if isinstance(v, str) else repr(v))
+                 for k, v in values.items()]
+    return st
+
+
+OK, WARN, ERROR = 0, 1, 2

@@ -1,0 +1,301 @@
+"""Plant parameters and configuration: dataclasses, YAML loading and validation.
+
+No ROS import here: the in-process engine, the tests and the nodes share these objects.
+Every loader raises :class:`ConfigError` with a one-line, human-readable reason.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, of the wrong type or out of range."""
+
+
+PARAMETER_NAMES = (
+    'I1', 'I2', 'a1', 'b1', 'a2', 'b2', 'Mg', 'B1psi', 'B2psi', 'B1phi', 'B2phi', 'Kgy',
+    'K1', 'K2', 'T11', 'T10', 'T21', 'T20', 'Tp', 'T0', 'Kc', 'H')
+
+# Parameters that must be strictly positive for the model to make sense (inertias, time
+# constants, gains, gravity moment); the others must merely be finite (a1 may be 0, Kc < 0).
+_POSITIVE = ('I1', 'I2', 'Mg', 'K1', 'K2', 'T11', 'T10', 'T21', 'T20', 'Tp')
+_NON_NEGATIVE = ('a1', 'b1', 'a2', 'b2', 'B1psi', 'B2psi', 'B1phi', 'B2phi', 'Kgy', 'T0', 'H')
+
+FIDELITIES = ('seed', 'full')
+LOCKS = ('none', 'pitch', 'yaw')
+
+
+def config_dir() -> Path:
+    """Folder holding the project's ``config/`` tree.
+
+    Looked up in this order: ``$TRMS_CONFIG_DIR``; the source checkout this module lives in
+    (``<repo>/config``); the installed share folder of a colcon install
+    (``<install>/share/trms_plant/config``, found relative to this module).
+    """
+    env = os.environ.get('TRMS_CONFIG_DIR')
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        for candidate in (parent / 'config', parent / 'share' / 'trms_plant' / 'config'):
+            if (candidate / 'plant').is_dir():
+                return candidate
+    return Path(sys.prefix) / 'share' / 'trms_plant' / 'config'
+
+
+def load_yaml(path: str | os.PathLike) -> Any:
+    """Read a YAML file, turning every failure into a one-line :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        with p.open('r', encoding='utf-8') as fh:
+            return yaml.safe_load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f'{p}: no such file') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark else ''
+        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+        raise ConfigError(f'{p}: invalid YAML{where}: {problem}') from None
+    except OSError as exc:
+        raise ConfigError(f'{p}: {exc.strerror}') from None
+
+
+def as_float(value: Any, name: str, *, minimum: float | None = None,
+             maximum: float | None = None, strict_min: bool = False) -> float:
+    """Convert ``value`` to a finite float or raise a :class:`ConfigError` naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f'{name}: expected a number, got {value!r}')
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f'{name}: must be finite, got {v}')
+    if minimum is not None and (v < minimum or (strict_min and v == minimum)):
+        rel = '>' if strict_min else '>='
+        raise ConfigError(f'{name}: must be {rel} {minimum}, got {v}')
+    if maximum is not None and v > maximum:
+        raise ConfigError(f'{name}: must be <= {maximum}, got {v}')
+    return v
+
+
+def check_keys(data: Mapping[str, Any], allowed, where: str) -> None:
+    """Refuse unknown keys, so that a typo in a YAML file is an error and not a silent default."""
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        raise ConfigError(f'{where}: unknown key(s) {", ".join(unknown)}; '
+                          f'allowed: {", ".join(sorted(allowed))}')
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Physical parameters of the TRMS (units in ``config/plant/seed.yaml``)."""
+
+    name: str
+    I1: float
+    I2: float
+    a1: float
+    b1: float
+    a2: float
+    b2: float
+    Mg: float
+    B1psi: float
+    B2psi: float
+    B1phi: float
+    B2phi: float
+    Kgy: float
+    K1: float
+    K2: float
+    T11: float
+    T10: float
+    T21: float
+    T20: float
+    Tp: float
+    T0: float
+    Kc: float
+    H: float
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], where: str = 'parameters') -> 'PlantParams':
+        """Validate a mapping of parameter names to numbers."""
+        if not isinstance(data, Mapping):
+            raise ConfigError(f'{where}: expected a mapping of parameter names to numbers')
+        check_keys(data, ('name',) + PARAMETER_NAMES, where)
+        missing = [n for n in PARAMETER_NAMES if n not in data]
+        if missing:
+            raise ConfigError(f'{where}: missing parameter(s) {", ".join(missing)}')
+        values = {}
+        for n in PARAMETER_NAMES:
+            if n in _POSITIVE:
+                values[n] = as_float(data[n], f'{where}.{n}', minimum=0.0, strict_min=True)
+            elif n in _NON_NEGATIVE:
+                values[n] = as_float(data[n], f'{where}.{n}', minimum=0.0)
+            else:
+                values[n] = as_float(data[n], f'{where}.{n}')
+        return cls(name=str(data.get('name', where)), **values)
+
+    def perturbed(self, relative: Mapping[str, float]) -> 'PlantParams':
+        """Copy with each named parameter multiplied by ``1 + relative[name]``."""
+        check_keys(relative, PARAMETER_NAMES, 'perturbation')
+        changes = {}
+        for n, r in relative.items():
+            r = as_float(r, f'perturbation.{n}', minimum=-0.9, maximum=10.0)
+            changes[n] = getattr(self, n) * (1.0 + r)
+        return replace(self, name=f'{self.name}+perturbed', **changes)
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def load_parameter_set(name_or_path: str) -> PlantParams:
+    """Load a parameter set by name (``seed``, ``feedback_33_949``) or by YAML file path."""
+    if not isinstance(name_or_path, str) or not name_or_path:
+        raise ConfigError(f'parameter_set: expected a name or a file path, got {name_or_path!r}')
+    p = Path(name_or_path)
+    if p.suffix not in ('.yaml', '.yml'):
+        p = config_dir() / 'plant' / f'{name_or_path}.yaml'
+        if not p.is_file():
+            known = sorted(f.stem for f in (config_dir() / 'plant').glob('*.yaml'))
+            raise ConfigError(f'parameter_set: unknown set {name_or_path!r}; '
+                              f'known: {", ".join(known) or "none found"}')
+    return PlantParams.from_mapping(load_yaml(p), where=f'parameter_set {p.stem}')
+
+
+@dataclass(frozen=True)
+class Limits:
+    """A closed interval [low, high] (rad)."""
+
+    low: float
+    high: float
+
+    @classmethod
+    def parse(cls, value: Any, name: str) -> 'Limits':
+        if isinstance(value, Limits):
+            return value
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise ConfigError(f'{name}: expected [low, high], got {value!r}')
+        low, high = (as_float(v, name) for v in value)
+        if not low < high:
+            raise ConfigError(f'{name}: low must be below high, got [{low}, {high}]')
+        return cls(low, high)
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Encoder model: quantization step from counts per turn, optional Gaussian noise (rad)."""
+
+    counts_per_turn: int = 4096
+    noise_std: float = 0.0
+
+    @property
+    def quantum(self) -> float:
+        """Angle of one encoder count (rad); 0 means no quantization."""
+        return 2.0 * math.pi / self.counts_per_turn if self.counts_per_turn > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Everything the plant core needs besides its random generator.
+
+    Attributes
+    ----------
+    params : PlantParams
+        Physical parameters (already perturbed if a perturbation was asked for).
+    fidelity : str
+        ``seed`` (the seed's static cross reaction, no Coulomb friction) or ``full``
+        (cross-reaction lag and Coulomb friction).
+    u_max : float
+        Input clamp (V), applied inside the core as a last line of defence.
+    pitch_stops, yaw_stops : Limits
+        Mechanical stops (rad); at a stop the angle is held and the rate into the stop zeroed.
+    sensor : SensorConfig
+        Encoder model.
+    disturbances : tuple
+        :class:`trms_plant.disturbances.Disturbance` schedules.
+    locked : str
+        ``none``, ``pitch`` or ``yaw``: the locked axis is held at its initial angle.
+    coulomb_velocity : float
+        Velocity scale (rad/s) of the tanh regularisation of Coulomb friction.
+    substeps : int
+        RK4 sub-steps per control period.
+    initial_state : tuple
+        x0 = (psi, psi', phi, phi', tau1, tau2, M_R).
+    perturbation_random : float
+        Bound of a uniform relative perturbation drawn per parameter at each reset.
+    """
+
+    params: PlantParams
+    fidelity: str = 'seed'
+    u_max: float = 2.5
+    pitch_stops: Limits = field(default_factory=lambda: Limits(-1.2, 1.2))
+    yaw_stops: Limits = field(default_factory=lambda: Limits(-3.0, 3.0))
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    disturbances: tuple = ()
+    locked: str = 'none'
+    coulomb_velocity: float = 1e-3
+    substeps: int = 1
+    initial_state: tuple = (0.0,) * 7
+    perturbation_random: float = 0.0
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any] | None) -> 'PlantConfig':
+        """Build from a plain mapping (a scenario's ``plant:`` block or node parameters).
+
+        Keys: parameter_set, perturbation (mapping of relative changes), perturbation_random,
+        fidelity, u_max, pitch_stops, yaw_stops, counts_per_turn, noise_std, disturbances
+        (list of mappings), locked, coulomb_velocity, substeps, initial_state.
+        """
+        from .disturbances import parse_disturbances  # local: avoids an import cycle
+
+        data = dict(data or {})
+        allowed = ('parameter_set', 'perturbation', 'perturbation_random', 'fidelity', 'u_max',
+                   'pitch_stops', 'yaw_stops', 'counts_per_turn', 'noise_std', 'disturbances',
+                   'locked', 'coulomb_velocity', 'substeps', 'initial_state')
+        check_keys(data, allowed, 'plant')
+        params = load_parameter_set(data.get('parameter_set', 'seed'))
+        if data.get('perturbation'):
+            if not isinstance(data['perturbation'], Mapping):
+                raise ConfigError('plant.perturbation: expected a mapping name: relative change')
+            params = params.perturbed(data['perturbation'])
+        fidelity = data.get('fidelity', 'seed')
+        if fidelity not in FIDELITIES:
+            raise ConfigError(f'plant.fidelity: expected one of {", ".join(FIDELITIES)}, '
+                              f'got {fidelity!r}')
+        locked = data.get('locked', 'none')
+        if locked not in LOCKS:
+            raise ConfigError(f'plant.locked: expected one of {", ".join(LOCKS)}, got {locked!r}')
+        counts = data.get('counts_per_turn', 4096)
+        if isinstance(counts, bool) or not isinstance(counts, int) or counts < 0:
+            raise ConfigError(f'plant.counts_per_turn: expected an integer >= 0, got {counts!r}')
+        substeps = data.get('substeps', 1)
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 100:
+            raise ConfigError(f'plant.substeps: expected an integer in 1..100, got {substeps!r}')
+        x0 = data.get('initial_state', (0.0,) * 7)
+        if not isinstance(x0, (list, tuple)) or len(x0) not in (6, 7):
+            raise ConfigError('plant.initial_state: expected 6 or 7 numbers '
+                              '(psi, psi_rate, phi, phi_rate, tau1, tau2[, M_R])')
+        x0 = tuple(as_float(v, f'plant.initial_state[{i}]') for i, v in enumerate(x0))
+        if len(x0) == 6:
+            x0 = x0 + (0.0,)
+        return cls(
+            params=params,
+            fidelity=fidelity,
+            u_max=as_float(data.get('u_max', 2.5), 'plant.u_max', minimum=0.0, strict_min=True),
+            pitch_stops=Limits.parse(data.get('pitch_stops', [-1.2, 1.2]), 'plant.pitch_stops'),
+            yaw_stops=Limits.parse(data.get('yaw_stops', [-3.0, 3.0]), 'plant.yaw_stops'),
+            sensor=SensorConfig(counts_per_turn=counts,
+                                noise_std=as_float(data.get('noise_std', 0.0), 'plant.noise_std',
+                                                   minimum=0.0)),
+            disturbances=parse_disturbances(data.get('disturbances') or []),
+            locked=locked,
+            coulomb_velocity=as_float(data.get('coulomb_velocity', 1e-3),
+                                      'plant.coulomb_velocity', minimum=0.0, strict_min=True),
+            substeps=substeps,
+            initial_state=x0,
+            perturbation_random=as_float(data.get('perturbation_random', 0.0),
+                                         'plant.perturbation_random', minimum=0.0, maximum=0.9),
+        )

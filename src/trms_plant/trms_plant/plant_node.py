@@ -1,0 +1,335 @@
+"""Plant simulator node: the TRMS core behind the topics of DESIGN section 2.
+
+Timing modes (parameter ``mode``):
+
+- ``lockstep``: the node owns simulated time. It publishes ``/clock`` and measurement k, waits for
+  the command whose stamp equals measurement k's, applies it over one period, steps, and goes on.
+  A command that does not come within ``lockstep_timeout`` (wall seconds) counts a deadline miss
+  and the step proceeds with what the safety supervisor allows. The run starts when the graph is
+  connected (a measurement subscriber and a command publisher, ``start_peers`` of each).
+- ``realtime``: a dedicated thread steps on absolute wall-clock deadlines (no drift); each period
+  it publishes the measurement and applies the latest valid command (zero-order hold). A command
+  answering sample k-1 that has not arrived by deadline k counts as late.
+
+Safety (DESIGN section 7) is the :class:`~trms_plant.safety.SafetySupervisor`; ``/trms/estop``
+latches a fault, the ``/trms/reset_faults`` service clears it. ``/diagnostics`` every second of
+plant time (every ``rate_hz`` steps, so lockstep runs stay reproducible).
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from . import conversions as cv
+from .model import TrmsPlant
+from .node_runtime import ERROR, OK, WARN, diagnostic_status, run_node
+from .params import ConfigError, PlantConfig, as_float
+from .safety import SafetyConfig, SafetySupervisor
+
+# name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
+PARAMETERS = {
+    'mode': ('lockstep', 'lockstep (plant owns /clock) or realtime (absolute wall deadlines)'),
+    'rate_hz': (1000.0, 'loop rate (Hz)'),
+    'duration': (0.0, 'stop after this much plant time (s); 0 runs until stopped'),
+    'seed': (0, 'seed of the random generator (noise, gusts, random perturbation)'),
+    'parameter_set': ('seed', 'seed, feedback_33_949, or a path to a parameter YAML'),
+    'fidelity': ('seed', 'seed or full (cross-reaction lag, Coulomb friction)'),
+    'perturbation': ('', 'YAML mapping of relative parameter changes, e.g. "{I1: 0.1}"'),
+    'perturbation_random': (0.0, 'uniform relative perturbation bound drawn at reset'),
+    'u_max': (2.5, 'input clamp (V)'),
+    'pitch_stops': ([-1.2, 1.2], 'mechanical pitch stops (rad)'),
+    'yaw_stops': ([-3.0, 3.0], 'mechanical yaw stops (rad)'),
+    'counts_per_turn': (4096, 'encoder counts per turn; 0 disables quantization'),
+    'noise_std': (0.0, 'encoder noise standard deviation (rad)'),
+    'disturbances': ('', 'YAML list of disturbance schedules (see docs/plant.md)'),
+    'locked': ('none', 'none, pitch or yaw: axis held fixed'),
+    'coulomb_velocity': (1e-3, 'Coulomb friction regularisation velocity (rad/s)'),
+    'substeps': (1, 'RK4 sub-steps per period'),
+    'initial_state': ([0.0] * 7, 'psi, psi_rate, phi, phi_rate, tau1, tau2, M_R'),
+    'watchdog_timeout': (0.1, 'no valid command for this long (s) -> 0 V and a fault'),
+    'latch_watchdog': (True, 'watchdog fault stays until /trms/reset_faults'),
+    'pitch_envelope': ([-1.1, 1.1], 'pitch outside -> 0 V and a latched fault (rad)'),
+    'yaw_envelope': ([-2.9, 2.9], 'yaw outside -> 0 V and a latched fault (rad)'),
+    'lockstep_timeout': (1.0, 'lockstep: wall seconds to wait for a command before a miss'),
+    'start_peers': (1, 'lockstep: measurement subscribers and command publishers to wait for'),
+    'start_timeout': (30.0, 'lockstep: wall seconds to wait for the peers before giving up'),
+}
+# Parameters that may change while the node runs (the others need a restart).
+LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope',
+        'lockstep_timeout')
+SENSOR_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                        history=HistoryPolicy.KEEP_LAST)
+
+
+def _yaml_param(text: str, name: str, default):
+    if not text.strip():
+        return default
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f'{name}: not valid YAML: {str(exc).splitlines()[0]}') from None
+
+
+def plant_config_from_params(p: dict) -> PlantConfig:
+    """Node parameters (plain values) -> PlantConfig."""
+    keys = ('parameter_set', 'fidelity', 'perturbation_random', 'u_max', 'pitch_stops',
+            'yaw_stops', 'counts_per_turn', 'noise_std', 'locked', 'coulomb_velocity',
+            'substeps', 'initial_state')
+    data = {k: p[k] for k in keys}
+    data['pitch_stops'] = list(data['pitch_stops'])
+    data['yaw_stops'] = list(data['yaw_stops'])
+    data['initial_state'] = list(data['initial_state'])
+    data['perturbation'] = _yaml_param(p['perturbation'], 'perturbation', {})
+    data['disturbances'] = _yaml_param(p['disturbances'], 'disturbances', [])
+    return PlantConfig.from_mapping(data)
+
+
+def safety_config_from_params(p: dict) -> SafetyConfig:
+    return SafetyConfig.from_values(p['u_max'], p['watchdog_timeout'], p['latch_watchdog'],
+                                    p['pitch_envelope'], p['yaw_envelope'])
+
+
+class PlantNode(Node):
+    """Wiring only: parameters, publishers, subscriptions; the work is in the cores."""
+
+    def __init__(self):
+        super().__init__('plant', namespace='trms')
+        for name, (default, text) in PARAMETERS.items():
+            self.declare_parameter(name, default,
+                                   ParameterDescriptor(description=text, dynamic_typing=True))
+        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+        self.mode = p['mode']
+        if self.mode not in ('lockstep', 'realtime'):
+            raise ConfigError(f"mode: expected lockstep or realtime, got {self.mode!r}")
+        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        self.period_ns = int(round(1e9 / rate))
+        self.dt = self.period_ns * 1e-9
+        self.steps_per_diag = max(1, int(round(rate)))
+        duration = as_float(p['duration'], 'duration', minimum=0.0)
+        self.max_steps = int(round(duration / self.dt)) if duration > 0 else 0
+        self.lockstep_timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout',
+                                         minimum=0.0, strict_min=True)
+        self.start_peers = int(p['start_peers'])
+        self.start_timeout = as_float(p['start_timeout'], 'start_timeout', minimum=0.0)
+        self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
+        self.safety = SafetySupervisor(safety_config_from_params(p))
+        self.lock = threading.Lock()
+
+        self.k = 0                          # index of the current sample
+        self.t0_ns = 0                      # stamp of sample 0
+        self.y = self.plant.measure()       # measurement k
+        self.waiting = False
+        self.wait_since = 0.0
+        self.started = False
+        self.done = False
+        self.exit_code = 0
+        self.deadline_misses = 0
+        self.late_commands = 0
+        self.stale_commands = 0
+        self.pending = None                 # realtime: (stamp_ns, u1, u2) from the callback
+        self.answered_ns = -1               # realtime: stamp of the newest command received
+        self._created = time.monotonic()
+
+        self.pub_meas = self.create_publisher(JointState, 'measurement', SENSOR_QOS)
+        self.pub_applied = self.create_publisher(JointState, 'applied_command', SENSOR_QOS)
+        self.pub_truth = self.create_publisher(JointState, 'state/truth', SENSOR_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.pub_clock = (self.create_publisher(Clock, '/clock', SENSOR_QOS)
+                          if self.mode == 'lockstep' else None)
+        self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command, SENSOR_QOS)
+        self.create_subscription(Bool, 'estop', self.on_estop, 10)
+        self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+
+        self.w_meas = cv.measurement_writer()
+        self.w_applied = cv.command_writer()
+        self.w_truth = cv.StateWriter()
+        self.clock_msg = Clock()
+
+        self.thread = None
+        if self.mode == 'lockstep':
+            self.create_timer(0.005, self.lockstep_tick)
+        else:
+            self.t0_ns = self.get_clock().now().nanoseconds
+            self.running = True
+            self.thread = threading.Thread(target=self.realtime_loop, name='plant_loop',
+                                           daemon=True)
+            self.thread.start()
+        self.get_logger().info(
+            f'{self.mode} at {rate:g} Hz, {self.plant.config.fidelity} fidelity, '
+            f'parameters {self.plant.params.name}')
+
+    # -- callbacks ------------------------------------------------------------------------------
+    def on_command(self, msg: JointState) -> None:
+        stamp = cv.stamp_to_ns(msg.header.stamp)
+        u1, u2 = cv.efforts(msg)
+        if self.mode == 'realtime':
+            self.pending = (stamp, u1, u2)
+            return
+        if not self.waiting or stamp != self.t0_ns + self.k * self.period_ns:
+            self.stale_commands += 1
+            return
+        with self.lock:
+            self.safety.command(self.k * self.dt, u1, u2)
+        self.cycle()
+
+    def on_estop(self, msg: Bool) -> None:
+        if msg.data:
+            with self.lock:
+                self.safety.estop()
+            self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
+
+    def on_reset_faults(self, request, response):
+        with self.lock:
+            ok, text = self.safety.reset_faults(self.y[0], self.y[1], self.k * self.dt)
+        response.success, response.message = ok, text
+        self.get_logger().info(f'reset_faults: {text}')
+        return response
+
+    def on_set_parameters(self, params) -> SetParametersResult:
+        frozen = [q.name for q in params if q.name not in LIVE]
+        if frozen:
+            return SetParametersResult(
+                successful=False,
+                reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change')
+        p = {n: self.get_parameter(n).value for n in LIVE}
+        p.update({q.name: q.value for q in params})
+        try:
+            cfg = safety_config_from_params(p)
+            timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout', minimum=0.0,
+                               strict_min=True)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        with self.lock:
+            self.safety.config = cfg
+            self.lockstep_timeout = timeout
+        return SetParametersResult(successful=True)
+
+    # -- lockstep -------------------------------------------------------------------------------
+    def lockstep_tick(self) -> None:
+        """Start when the graph is connected; count a miss when a command is overdue."""
+        now = time.monotonic()
+        if not self.started:
+            peers = min(self.pub_meas.get_subscription_count(), self.sub_cmd.get_publisher_count())
+            if peers >= self.start_peers:
+                self.started = True
+                self.publish_sample()
+                self.waiting, self.wait_since = True, now
+            elif self.start_timeout > 0 and now - self._created > self.start_timeout:
+                self.get_logger().error('no controller connected within start_timeout; exiting')
+                self.exit_code, self.done = 3, True
+            return
+        if self.waiting and now - self.wait_since > self.lockstep_timeout:
+            self.deadline_misses += 1
+            self.cycle()
+
+    def cycle(self) -> None:
+        """Apply what the supervisor allows over [t_k, t_k+1), step, publish sample k+1."""
+        self.waiting = False
+        self.advance()
+        if self.max_steps and self.k >= self.max_steps:
+            self.finish()
+            return
+        self.publish_sample()
+        self.waiting, self.wait_since = True, time.monotonic()
+
+    # -- realtime -------------------------------------------------------------------------------
+    def realtime_loop(self) -> None:
+        """Absolute deadlines t0 + k*period; late wake-ups are counted and caught up."""
+        start = time.monotonic_ns()
+        period = self.period_ns
+        while self.running:
+            deadline = start + self.k * period
+            now = time.monotonic_ns()
+            if deadline - now > 200_000:
+                time.sleep((deadline - now - 150_000) * 1e-9)
+            while time.monotonic_ns() < deadline:
+                pass
+            if time.monotonic_ns() - deadline > period:
+                self.deadline_misses += 1
+            pending, self.pending = self.pending, None
+            t = self.k * self.dt
+            expected = self.t0_ns + (self.k - 1) * period
+            if pending is not None:
+                with self.lock:
+                    self.safety.command(t, pending[1], pending[2])
+                self.answered_ns = pending[0]
+            if self.k > 0 and self.answered_ns < expected and self.safety.last_valid_time is not None:
+                self.late_commands += 1
+            self.publish_sample()
+            self.advance()
+            if self.max_steps and self.k >= self.max_steps:
+                self.finish()
+                return
+
+    # -- shared ---------------------------------------------------------------------------------
+    def publish_sample(self) -> None:
+        """Publish /clock, truth and the measurement of sample k."""
+        stamp = self.t0_ns + self.k * self.period_ns
+        if self.pub_clock is not None:
+            cv.ns_to_stamp(stamp, self.clock_msg.clock)
+            self.pub_clock.publish(self.clock_msg)
+        self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
+        self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
+
+    def advance(self) -> None:
+        """Supervisor output for sample k, applied over one period; then k -> k+1."""
+        t = self.k * self.dt
+        stamp = self.t0_ns + self.k * self.period_ns
+        with self.lock:
+            u = self.safety.output(t, self.y[0], self.y[1])
+        self.pub_applied.publish(self.w_applied.fill(stamp, u))
+        self.plant.step(t, self.dt, u[0], u[1])
+        self.k += 1
+        self.y = self.plant.measure()
+        if self.k % self.steps_per_diag == 0:
+            self.publish_diagnostics()
+
+    def finish(self) -> None:
+        self.publish_diagnostics()
+        self.get_logger().info(f'done after {self.k} steps ({self.k * self.dt:.3f} s)')
+        self.running = False
+        self.done = True
+
+    def publish_diagnostics(self) -> None:
+        s = self.safety
+        level = ERROR if s.faulted else (WARN if self.deadline_misses or self.late_commands
+                                         else OK)
+        msg = DiagnosticArray()
+        cv.ns_to_stamp(self.t0_ns + self.k * self.period_ns, msg.header.stamp)
+        msg.status.append(diagnostic_status(
+            'trms/plant', 'trms_plant_sim', level,
+            f'faults: {s.fault_text()}',
+            {'mode': self.mode, 'steps': self.k, 'plant_time_s': self.k * self.dt,
+             'rate_hz': 1.0 / self.dt, 'deadline_misses': self.deadline_misses,
+             'late_commands': self.late_commands, 'stale_commands': self.stale_commands,
+             'accepted_commands': s.accepted, 'rejected_commands': s.rejected,
+             'clamped_commands': s.clamped, 'saturated_steps': s.saturated_steps,
+             'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog,
+             'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped,
+             'stop_hits': self.plant.stop_hits}))
+        self.pub_diag.publish(msg)
+
+    def close(self) -> None:
+        self.running = False
+        if self.thread is not None:
+            self.thread.join(timeout=2.0)
+
+
+def main(args=None) -> int:
+    return run_node('plant_node', PlantNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,136 @@
+"""Safety supervisor shared by the plant simulator and the hardware bridge (DESIGN section 7).
+
+Pure logic, no ROS: the node feeds it commands, e-stops and angles with their times, and asks
+it which voltages may be applied. Rules:
+
+- a command with a NaN or Inf is rejected (counted; it does not feed the watchdog);
+- a finite command is clamped to +-u_max (counted when clamping changed it);
+- watchdog: armed by the first valid command; once armed, no valid command for longer than
+  ``watchdog_timeout`` -> 0 V and a fault (latched unless ``latch_watchdog`` is false);
+- angle envelope: an angle outside its limits -> 0 V and a latched fault;
+- e-stop: 0 V and a latched fault;
+- :meth:`reset_faults` clears latched faults, unless the angle is still outside the envelope.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .params import ConfigError, Limits, as_float
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Limits of the supervisor; units V, s and rad."""
+
+    u_max: float = 2.5
+    watchdog_timeout: float = 0.1
+    latch_watchdog: bool = True
+    pitch_envelope: Limits = field(default_factory=lambda: Limits(-1.1, 1.1))
+    yaw_envelope: Limits = field(default_factory=lambda: Limits(-2.9, 2.9))
+
+    @classmethod
+    def from_values(cls, u_max, watchdog_timeout, latch_watchdog, pitch_envelope,
+                    yaw_envelope) -> 'SafetyConfig':
+        if not isinstance(latch_watchdog, bool):
+            raise ConfigError(f'latch_watchdog: expected true or false, got {latch_watchdog!r}')
+        return cls(
+            u_max=as_float(u_max, 'u_max', minimum=0.0, strict_min=True),
+            watchdog_timeout=as_float(watchdog_timeout, 'watchdog_timeout', minimum=0.0,
+                                      strict_min=True),
+            latch_watchdog=latch_watchdog,
+            pitch_envelope=Limits.parse(list(pitch_envelope), 'pitch_envelope'),
+            yaw_envelope=Limits.parse(list(yaw_envelope), 'yaw_envelope'),
+        )
+
+
+class SafetySupervisor:
+    """Decides the applied voltages from the latest command and the fault state."""
+
+    FAULTS = ('watchdog', 'envelope', 'estop')
+
+    def __init__(self, config: SafetyConfig):
+        self.config = config
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget commands, faults and counters."""
+        self.u = (0.0, 0.0)
+        self.last_valid_time: float | None = None
+        self.watchdog = False
+        self.envelope = False
+        self.estopped = False
+        self.rejected = 0
+        self.clamped = 0
+        self.accepted = 0
+        self.watchdog_trips = 0
+        self.envelope_trips = 0
+        self.saturated_steps = 0
+        self.zeroed_steps = 0
+
+    # -- inputs -------------------------------------------------------------------------------
+    def command(self, t: float, u1: float, u2: float) -> bool:
+        """Offer a command received at time ``t`` (s). Returns False if rejected (NaN/Inf)."""
+        if not (math.isfinite(u1) and math.isfinite(u2)):
+            self.rejected += 1
+            return False
+        um = self.config.u_max
+        c1, c2 = min(max(u1, -um), um), min(max(u2, -um), um)
+        if c1 != u1 or c2 != u2:
+            self.clamped += 1
+        self.u = (c1, c2)
+        self.last_valid_time = t
+        self.accepted += 1
+        if self.watchdog and not self.config.latch_watchdog:
+            self.watchdog = False
+        return True
+
+    def estop(self) -> None:
+        """Latch the e-stop fault."""
+        self.estopped = True
+
+    def reset_faults(self, pitch: float, yaw: float, t: float) -> tuple:
+        """Clear latched faults. Returns (success, message)."""
+        if not self._inside(pitch, yaw):
+            return False, (f'angle outside the envelope (pitch {pitch:.3f}, yaw {yaw:.3f} rad); '
+                           'move the beam back inside before resetting')
+        cleared = [n for n in self.FAULTS if self.active(n)]
+        self.watchdog = self.envelope = self.estopped = False
+        # A fresh start: the watchdog re-arms on the next valid command.
+        self.last_valid_time = None
+        self.u = (0.0, 0.0)
+        return True, ('cleared: ' + ', '.join(cleared)) if cleared else 'no fault was active'
+
+    def active(self, name: str) -> bool:
+        return {'watchdog': self.watchdog, 'envelope': self.envelope,
+                'estop': self.estopped}[name]
+
+    @property
+    def faulted(self) -> bool:
+        return self.watchdog or self.envelope or self.estopped
+
+    def _inside(self, pitch: float, yaw: float) -> bool:
+        pe, ye = self.config.pitch_envelope, self.config.yaw_envelope
+        return pe.low <= pitch <= pe.high and ye.low <= yaw <= ye.high
+
+    # -- output -------------------------------------------------------------------------------
+    def output(self, t: float, pitch: float, yaw: float) -> tuple:
+        """Voltages to apply at time ``t`` given the angles; updates faults and counters."""
+        if not self._inside(pitch, yaw) and not self.envelope:
+            self.envelope = True
+            self.envelope_trips += 1
+        lv = self.last_valid_time
+        if lv is not None and not self.watchdog and t - lv > self.config.watchdog_timeout + 1e-12:
+            self.watchdog = True
+            self.watchdog_trips += 1
+        if self.faulted or lv is None:
+            self.zeroed_steps += 1
+            return (0.0, 0.0)
+        um = self.config.u_max
+        if abs(self.u[0]) >= um or abs(self.u[1]) >= um:
+            self.saturated_steps += 1
+        return self.u
+
+    def fault_text(self) -> str:
+        active = [n for n in self.FAULTS if self.active(n)]
+        return ', '.join(active) if active else 'none'
