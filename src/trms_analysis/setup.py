@@ -34,8 +34,6 @@ setup(
     description='MCAP recording, bag replay, metrics, reports and plots for TRMS runs.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [
-            
-        ],
+        'console_scripts': [],
     },
 )

@@ -34,8 +34,6 @@ setup(
     description='Hardware bridge for the physical TRMS: serial protocol, device emulator.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [
-            
-        ],
+        'console_scripts': [],
     },
 )

@@ -31,11 +31,10 @@ setup(
     zip_safe=True,
     maintainer='TRMS stack maintainers',
     maintainer_email='trms-stack@users.noreply.invalid',
-    description='Reference generators and sliding-mode control laws (SMC, ISMC, TSMC) for the TRMS.',
+    description=(
+        'Reference generators and sliding-mode control laws (SMC, ISMC, TSMC) for the TRMS.'),
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [
-            
-        ],
+        'console_scripts': [],
     },
 )

@@ -34,8 +34,6 @@ setup(
     description='URED differentiator and nonlinear observer for the TRMS.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [
-            
-        ],
+        'console_scripts': [],
     },
 )

@@ -31,7 +31,8 @@ setup(
     zip_safe=True,
     maintainer='TRMS stack maintainers',
     maintainer_email='trms-stack@users.noreply.invalid',
-    description='TRMS plant model (corrected seed model), safety supervisor and the plant simulator node.',
+    description=(
+        'TRMS plant model (corrected seed model), safety supervisor and plant simulator node.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

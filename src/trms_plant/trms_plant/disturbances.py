@@ -58,7 +58,8 @@ def parse_disturbances(items: Iterable[Mapping[str, Any]]) -> tuple:
                        'phase'), where)
         ch, kind = d.get('channel'), d.get('kind')
         if ch not in CHANNELS:
-            raise ConfigError(f'{where}.channel: expected one of {", ".join(CHANNELS)}, got {ch!r}')
+            raise ConfigError(f'{where}.channel: expected one of {", ".join(CHANNELS)}, '
+                              f'got {ch!r}')
         if kind not in KINDS:
             raise ConfigError(f'{where}.kind: expected one of {", ".join(KINDS)}, got {kind!r}')
         if 'amplitude' not in d:
@@ -117,7 +118,8 @@ class DisturbanceSchedule:
                 # The filter runs only while active, so the draws do not depend on t0.
                 if active:
                     a = math.exp(-2.0 * math.pi * d.frequency * dt)
-                    g = a * self._gust[i] + math.sqrt(1.0 - a * a) * d.amplitude * rng.standard_normal()
+                    g = (a * self._gust[i]
+                         + math.sqrt(1.0 - a * a) * d.amplitude * rng.standard_normal())
                     self._gust[i] = g
                     out[d.index] += g
                 continue

@@ -111,15 +111,12 @@ def rk4_step(rhs: Callable, x: tuple, u1: float, u2: float, d: tuple, h: float) 
     """One classical Runge-Kutta step of size ``h`` with inputs held constant."""
     k1 = rhs(x, u1, u2, d)
     h2 = 0.5 * h
-    x2 = tuple(xi + h2 * ki for xi, ki in zip(x, k1))
-    k2 = rhs(x2, u1, u2, d)
-    x3 = tuple(xi + h2 * ki for xi, ki in zip(x, k2))
-    k3 = rhs(x3, u1, u2, d)
-    x4 = tuple(xi + h * ki for xi, ki in zip(x, k3))
-    k4 = rhs(x4, u1, u2, d)
+    k2 = rhs([xi + h2 * ki for xi, ki in zip(x, k1)], u1, u2, d)
+    k3 = rhs([xi + h2 * ki for xi, ki in zip(x, k2)], u1, u2, d)
+    k4 = rhs([xi + h * ki for xi, ki in zip(x, k3)], u1, u2, d)
     h6 = h / 6.0
-    return tuple(xi + h6 * (a + 2.0 * (b + c) + e)
-                 for xi, a, b, c, e in zip(x, k1, k2, k3, k4))
+    return tuple([xi + h6 * (a + 2.0 * (b + c) + e)
+                  for xi, a, b, c, e in zip(x, k1, k2, k3, k4)])
 
 
 class TrmsPlant:
@@ -171,6 +168,7 @@ class TrmsPlant:
             x = x[:3] + (0.0,) + x[4:]
         self.x = self._report_static(x)
         self._schedule.reset()
+        self._noise = []
         self.last_disturbance = (0.0, 0.0, 0.0, 0.0)
         self.stop_hits = 0
         return self.measure()
@@ -229,9 +227,11 @@ class TrmsPlant:
         s = self.config.sensor
         psi, phi = self.x[0], self.x[2]
         if s.noise_std > 0.0:
-            n = self.rng.standard_normal(2)
-            psi += s.noise_std * float(n[0])
-            phi += s.noise_std * float(n[1])
+            if not self._noise:
+                # Drawn in blocks: one generator call per 512 samples instead of one per sample.
+                self._noise = (s.noise_std * self.rng.standard_normal(1024)).tolist()[::-1]
+            psi += self._noise.pop()
+            phi += self._noise.pop()
         q = s.quantum
         if q > 0.0:
             psi = round(psi / q) * q

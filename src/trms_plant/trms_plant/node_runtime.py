@@ -27,13 +27,13 @@ EXIT_CONFIG = 2
 LINGER_S = 0.3
 
 
-def make_executor():
+def make_executor(context=None):
     """The executor named by ``$TRMS_EXECUTOR`` (``events``, the default, or ``single``)."""
     kind = os.environ.get('TRMS_EXECUTOR', 'events')
     if kind == 'single':
-        return SingleThreadedExecutor()
+        return SingleThreadedExecutor(context=context)
     from rclpy.experimental.events_executor import EventsExecutor
-    return EventsExecutor()
+    return EventsExecutor(context=context)
 
 
 def _one_line(exc: BaseException) -> str:

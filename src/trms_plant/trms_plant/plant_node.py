@@ -5,11 +5,13 @@ Timing modes (parameter ``mode``):
 - ``lockstep``: the node owns simulated time. It publishes ``/clock`` and measurement k, waits for
   the command whose stamp equals measurement k's, applies it over one period, steps, and goes on.
   A command that does not come within ``lockstep_timeout`` (wall seconds) counts a deadline miss
-  and the step proceeds with what the safety supervisor allows. The run starts when the graph is
-  connected (a measurement subscriber and a command publisher, ``start_peers`` of each).
+  and the step proceeds with what the safety supervisor allows.
 - ``realtime``: a dedicated thread steps on absolute wall-clock deadlines (no drift); each period
   it publishes the measurement and applies the latest valid command (zero-order hold). A command
   answering sample k-1 that has not arrived by deadline k counts as late.
+
+Both modes start when the graph is connected (``start_peers`` measurement subscribers and
+command publishers), or exit with code 3 after ``start_timeout``.
 
 Safety (DESIGN section 7) is the :class:`~trms_plant.safety.SafetySupervisor`; ``/trms/estop``
 latches a fault, the ``/trms/reset_faults`` service clears it. ``/diagnostics`` every second of
@@ -62,8 +64,8 @@ PARAMETERS = {
     'pitch_envelope': ([-1.1, 1.1], 'pitch outside -> 0 V and a latched fault (rad)'),
     'yaw_envelope': ([-2.9, 2.9], 'yaw outside -> 0 V and a latched fault (rad)'),
     'lockstep_timeout': (1.0, 'lockstep: wall seconds to wait for a command before a miss'),
-    'start_peers': (1, 'lockstep: measurement subscribers and command publishers to wait for'),
-    'start_timeout': (30.0, 'lockstep: wall seconds to wait for the peers before giving up'),
+    'start_peers': (1, 'measurement subscribers and command publishers to wait for'),
+    'start_timeout': (30.0, 'wall seconds to wait for the peers (0: forever)'),
 }
 # Parameters that may change while the node runs (the others need a restart).
 LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope',
@@ -158,14 +160,8 @@ class PlantNode(Node):
         self.clock_msg = Clock()
 
         self.thread = None
-        if self.mode == 'lockstep':
-            self.create_timer(0.005, self.lockstep_tick)
-        else:
-            self.t0_ns = self.get_clock().now().nanoseconds
-            self.running = True
-            self.thread = threading.Thread(target=self.realtime_loop, name='plant_loop',
-                                           daemon=True)
-            self.thread.start()
+        self.running = False
+        self.create_timer(0.005, self.tick)
         self.get_logger().info(
             f'{self.mode} at {rate:g} Hz, {self.plant.config.fidelity} fidelity, '
             f'parameters {self.plant.params.name}')
@@ -217,15 +213,14 @@ class PlantNode(Node):
         return SetParametersResult(successful=True)
 
     # -- lockstep -------------------------------------------------------------------------------
-    def lockstep_tick(self) -> None:
-        """Start when the graph is connected; count a miss when a command is overdue."""
+    def tick(self) -> None:
+        """Start when the graph is connected; in lockstep, count a miss when a command is late."""
         now = time.monotonic()
         if not self.started:
             peers = min(self.pub_meas.get_subscription_count(), self.sub_cmd.get_publisher_count())
             if peers >= self.start_peers:
                 self.started = True
-                self.publish_sample()
-                self.waiting, self.wait_since = True, now
+                self.start()
             elif self.start_timeout > 0 and now - self._created > self.start_timeout:
                 self.get_logger().error('no controller connected within start_timeout; exiting')
                 self.exit_code, self.done = 3, True
@@ -233,6 +228,16 @@ class PlantNode(Node):
         if self.waiting and now - self.wait_since > self.lockstep_timeout:
             self.deadline_misses += 1
             self.cycle()
+
+    def start(self) -> None:
+        if self.mode == 'lockstep':
+            self.publish_sample()
+            self.waiting, self.wait_since = True, time.monotonic()
+            return
+        self.t0_ns = self.get_clock().now().nanoseconds
+        self.running = True
+        self.thread = threading.Thread(target=self.realtime_loop, name='plant_loop', daemon=True)
+        self.thread.start()
 
     def cycle(self) -> None:
         """Apply what the supervisor allows over [t_k, t_k+1), step, publish sample k+1."""
@@ -265,7 +270,8 @@ class PlantNode(Node):
                 with self.lock:
                     self.safety.command(t, pending[1], pending[2])
                 self.answered_ns = pending[0]
-            if self.k > 0 and self.answered_ns < expected and self.safety.last_valid_time is not None:
+            if (self.k > 0 and self.answered_ns < expected
+                    and self.safety.last_valid_time is not None):
                 self.late_commands += 1
             self.publish_sample()
             self.advance()
@@ -297,7 +303,8 @@ class PlantNode(Node):
             self.publish_diagnostics()
 
     def finish(self) -> None:
-        self.publish_diagnostics()
+        if self.k % self.steps_per_diag:
+            self.publish_diagnostics()
         self.get_logger().info(f'done after {self.k} steps ({self.k * self.dt:.3f} s)')
         self.running = False
         self.done = True

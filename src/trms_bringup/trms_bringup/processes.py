@@ -1,0 +1,132 @@
+"""Start, watch and stop node processes (no rclpy here).
+
+Each node runs as ``python -m <module> --ros-args --params-file <file>``, the same arguments
+``ros2 run`` passes. Stopping sends SIGINT (the Jazzy ``main()`` pattern shuts down cleanly on it),
+then SIGTERM, then SIGKILL, so that no process is ever left behind.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+
+def write_params(path: Path, node_fqn: str, params: dict) -> Path:
+    """Write a ``--params-file`` YAML: ``{node_fqn: {ros__parameters: params}}``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open('w', encoding='utf-8') as fh:
+        yaml.safe_dump({node_fqn: {'ros__parameters': params}}, fh, sort_keys=False)
+    return path
+
+
+def ros_env(domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
+            base: dict | None = None) -> dict:
+    """Environment for node processes: own domain, own log folder, Fast DDS."""
+    env = dict(os.environ if base is None else base)
+    if domain_id is not None:
+        env['ROS_DOMAIN_ID'] = str(domain_id)
+    if log_dir is not None:
+        env['ROS_LOG_DIR'] = str(log_dir)
+    elif 'ROS_LOG_DIR' not in env and 'HOME' not in env:
+        env['ROS_LOG_DIR'] = str(Path.cwd() / '.ros' / 'log')
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+@dataclass
+class NodeProcess:
+    """One node in its own process, with its output captured to a log file."""
+
+    name: str
+    module: str
+    params_file: Path | None
+    log_path: Path
+    env: dict
+    extra_args: list = field(default_factory=list)
+    proc: subprocess.Popen | None = None
+
+    def start(self) -> 'NodeProcess':
+        cmd = [sys.executable, '-m', self.module] + list(self.extra_args)
+        if self.params_file is not None:
+            cmd += ['--ros-args', '--params-file', str(self.params_file)]
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = self.log_path.open('wb')
+        self.proc = subprocess.Popen(cmd, env=self.env, stdout=self._log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)
+        return self
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def poll(self) -> int | None:
+        return self.proc.poll() if self.proc is not None else None
+
+    def wait(self, timeout: float) -> int | None:
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def stop(self, grace: float = 5.0) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL; returns the exit code."""
+        if self.proc is None:
+            return 0
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            if self.proc.poll() is not None:
+                break
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        code = self.proc.wait()
+        self._log.close()
+        return code
+
+    def tail(self, lines: int = 5) -> str:
+        try:
+            text = self.log_path.read_text(errors='replace').strip().splitlines()
+        except OSError:
+            return ''
+        return '\n'.join(text[-lines:])
+
+    def last_error(self) -> str:
+        """The last line that looks like an error in the node's output, or its last line."""
+        try:
+            text = self.log_path.read_text(errors='replace').strip().splitlines()
+        except OSError:
+            return ''
+        for line in reversed(text):
+            if 'error' in line.lower():
+                return line.strip()
+        return text[-1].strip() if text else ''
+
+
+def stop_all(procs, grace: float = 5.0) -> dict:
+    """Stop every process (in reverse start order); returns name -> exit code."""
+    codes = {}
+    for p in reversed(list(procs)):
+        codes[p.name] = p.stop(grace)
+    return codes
+
+
+def wait_any_exit(procs, until: float, poll: float = 0.05):
+    """Wait until one process exits or the monotonic time ``until``; returns it or None."""
+    while time.monotonic() < until:
+        for p in procs:
+            if p.poll() is not None:
+                return p
+        time.sleep(poll)
+    return None

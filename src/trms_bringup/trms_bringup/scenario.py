@@ -1,0 +1,152 @@
+"""Scenario YAML: the one description that drives graph runs, in-process runs and launch files.
+
+A scenario names the run's length, rate and seed, the plant (any key of
+:meth:`trms_plant.params.PlantConfig.from_mapping`), the safety limits, and what drives the
+plant. Loading validates everything up front, so a bad scenario is a one-line error before any
+process starts. :func:`plant_node_params` turns it into the plant node's parameters: the graph
+launcher and the ROS launch file both call it, so they cannot disagree.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from trms_plant.params import ConfigError, PlantConfig, as_float, check_keys, config_dir, load_yaml
+from trms_plant.safety import SafetyConfig
+
+DEFAULT_SCENARIO = 'plant_open_loop'
+SAFETY_KEYS = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope')
+SAFETY_DEFAULTS = {'watchdog_timeout': 0.1, 'latch_watchdog': True,
+                   'pitch_envelope': [-1.1, 1.1], 'yaw_envelope': [-2.9, 2.9]}
+
+
+@dataclass
+class Scenario:
+    """A validated scenario (see ``config/scenarios/*.yaml``)."""
+
+    name: str
+    path: Path | None
+    duration: float
+    rate_hz: float
+    seed: int
+    plant: dict
+    safety: dict
+    open_loop: list = field(default_factory=list)
+    description: str = ''
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration * self.rate_hz))
+
+    def plant_config(self) -> PlantConfig:
+        return PlantConfig.from_mapping(self.plant)
+
+    def safety_config(self) -> SafetyConfig:
+        s = dict(SAFETY_DEFAULTS, u_max=self.plant.get('u_max', 2.5), **self.safety)
+        return SafetyConfig.from_values(*(s[k] for k in SAFETY_KEYS))
+
+    def voltage(self, t: float) -> tuple:
+        """Open-loop voltages at ``t``: the last breakpoint at or before ``t``."""
+        u = (0.0, 0.0)
+        for t0, u1, u2 in self.open_loop:
+            if t + 1e-12 >= t0:
+                u = (u1, u2)
+            else:
+                break
+        return u
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """A scenario file from a path, or a name under ``config/scenarios``."""
+    p = Path(name_or_path)
+    if p.suffix in ('.yaml', '.yml'):
+        return p
+    p = config_dir() / 'scenarios' / f'{name_or_path}.yaml'
+    if not p.is_file():
+        known = sorted(f.stem for f in (config_dir() / 'scenarios').glob('*.yaml'))
+        raise ConfigError(f'unknown scenario {name_or_path!r}; known: {", ".join(known)}')
+    return p
+
+
+def load_scenario(name_or_path: str | None = None, **overrides) -> Scenario:
+    """Load and validate a scenario; ``overrides`` (duration, seed) replace its values."""
+    path = scenario_path(name_or_path or DEFAULT_SCENARIO)
+    data = load_yaml(path)
+    return scenario_from_mapping(data, path=path, **overrides)
+
+
+def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
+                          **overrides) -> Scenario:
+    where = path.name if path else 'scenario'
+    if not isinstance(data, Mapping):
+        raise ConfigError(f'{where}: expected a mapping at the top level')
+    check_keys(data, ('name', 'description', 'duration', 'rate_hz', 'seed', 'plant', 'safety',
+                      'open_loop'), where)
+    data = dict(data)
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    seed = data.get('seed', 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f'{where}: seed: expected an integer >= 0, got {seed!r}')
+    plant = dict(data.get('plant') or {})
+    safety = dict(data.get('safety') or {})
+    check_keys(safety, SAFETY_KEYS, f'{where}: safety')
+    open_loop = []
+    for i, row in enumerate(data.get('open_loop') or []):
+        if not isinstance(row, (list, tuple)) or len(row) != 3:
+            raise ConfigError(f'{where}: open_loop[{i}]: expected [t, u1, u2]')
+        open_loop.append(tuple(as_float(v, f'{where}: open_loop[{i}]') for v in row))
+    if any(b[0] < a[0] for a, b in zip(open_loop, open_loop[1:])):
+        raise ConfigError(f'{where}: open_loop: times must not decrease')
+    scn = Scenario(
+        name=str(data.get('name', path.stem if path else 'scenario')),
+        path=path,
+        duration=as_float(data.get('duration', 10.0), f'{where}: duration', minimum=0.0,
+                          strict_min=True),
+        rate_hz=as_float(data.get('rate_hz', 1000.0), f'{where}: rate_hz', minimum=1.0,
+                         maximum=20000.0),
+        seed=seed, plant=plant, safety=safety, open_loop=open_loop,
+        description=str(data.get('description', '')).strip(),
+    )
+    try:
+        scn.plant_config()
+        scn.safety_config()
+    except ConfigError as exc:
+        raise ConfigError(f'{where}: {exc}') from None
+    return scn
+
+
+def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
+    """Parameters of the plant node for this scenario (``ros__parameters`` content)."""
+    p = dict(scn.plant)
+    params = {'mode': mode, 'rate_hz': float(scn.rate_hz), 'duration': float(scn.duration),
+              'seed': int(scn.seed)}
+    for key in ('parameter_set', 'fidelity', 'locked'):
+        if key in p:
+            params[key] = str(p[key])
+    for key in ('u_max', 'noise_std', 'coulomb_velocity', 'perturbation_random'):
+        if key in p:
+            params[key] = float(p[key])
+    for key in ('counts_per_turn', 'substeps'):
+        if key in p:
+            params[key] = int(p[key])
+    for key in ('pitch_stops', 'yaw_stops', 'initial_state'):
+        if key in p:
+            params[key] = [float(v) for v in p[key]]
+    if p.get('perturbation'):
+        params['perturbation'] = yaml.safe_dump(dict(p['perturbation']),
+                                                default_flow_style=True).strip()
+    if p.get('disturbances'):
+        params['disturbances'] = yaml.safe_dump(list(p['disturbances']),
+                                                default_flow_style=True).strip()
+    for key, value in scn.safety.items():
+        params[key] = ([float(v) for v in value] if isinstance(value, (list, tuple))
+                       else value)
+    params.update(extra)
+    return params

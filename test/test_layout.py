@@ -1,0 +1,72 @@
+"""Project layout: cores free of ROS, packages that colcon builds into the ROS layout."""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ('trms_plant', 'trms_control', 'trms_estimation', 'trms_bridge', 'trms_analysis',
+            'trms_bringup')
+# Modules that talk to ROS by design: nodes, message conversions, process glue around rclpy.
+ROS_FACING = ('_node', 'conversions', 'node_runtime', 'graph_launch', 'launch')
+
+
+def core_modules():
+    for pkg in PACKAGES:
+        for f in sorted((ROOT / 'src' / pkg / pkg).rglob('*.py')):
+            mod = '.'.join(f.relative_to(ROOT / 'src' / pkg).with_suffix('').parts)
+            if not any(tag in f.stem for tag in ROS_FACING):
+                yield mod
+
+
+@pytest.mark.parametrize('module', list(core_modules()))
+def test_core_imports_without_rclpy_or_messages(module):
+    blocked = ['rclpy', 'sensor_msgs', 'std_msgs', 'trajectory_msgs', 'diagnostic_msgs',
+               'rosgraph_msgs', 'builtin_interfaces', 'std_srvs', 'rcl_interfaces']
+    code = (
+        'import sys, importlib\n'
+        f'for name in {blocked!r}:\n'
+        '    sys.modules[name] = None\n'
+        f'importlib.import_module({module!r})\n'
+        f'leaked = [m for m in sys.modules if m.split(".")[0] in {blocked!r} '
+        'and sys.modules[m] is not None]\n'
+        'assert not leaked, leaked\n')
+    p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr.strip().splitlines()[-1:]
+
+
+def test_there_are_core_modules_to_check():
+    mods = list(core_modules())
+    assert 'trms_plant.model' in mods and 'trms_plant.safety' in mods
+
+
+@pytest.mark.skipif(shutil.which('colcon', path=str(Path(sys.executable).parent)) is None,
+                    reason='colcon not installed in this environment')
+def test_colcon_build_produces_the_ros_layout(tmp_path):
+    colcon = shutil.which('colcon', path=str(Path(sys.executable).parent))
+    p = subprocess.run([colcon, '--log-base', str(tmp_path / 'log'), 'build', '--base-paths',
+                        str(ROOT / 'src'), '--build-base', str(tmp_path / 'build'),
+                        '--install-base', str(tmp_path / 'install')],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    inst = tmp_path / 'install'
+    for pkg in PACKAGES:
+        index = inst / pkg / 'share' / 'ament_index' / 'resource_index' / 'packages'
+        assert (index / pkg).exists()
+        assert (inst / pkg / 'share' / pkg / 'package.xml').exists()
+    exe = inst / 'trms_plant' / 'lib' / 'trms_plant' / 'plant_node'
+    assert exe.exists() and exe.stat().st_mode & 0o111
+    share = inst / 'trms_plant' / 'share' / 'trms_plant'
+    assert (share / 'config' / 'plant' / 'seed.yaml').exists()
+    # The installed package finds its installed parameter sets, away from the source tree.
+    site = next((inst / 'trms_plant' / 'lib').glob('python3*/site-packages'))
+    code = ('import trms_plant.params as p; '
+            'print(p.config_dir()); print(p.load_parameter_set("feedback_33_949").Mg)')
+    q = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                       env={'PYTHONPATH': str(site), 'PATH': '/usr/bin:/bin'}, cwd=tmp_path,
+                       timeout=60)
+    assert q.returncode == 0, q.stderr
+    where, mg = q.stdout.split()
+    assert where.startswith(str(inst)) and float(mg) == 0.32
