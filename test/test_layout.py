@@ -70,3 +70,21 @@ def test_colcon_build_produces_the_ros_layout(tmp_path):
     assert q.returncode == 0, q.stderr
     where, mg = q.stdout.split()
     assert where.startswith(str(inst)) and float(mg) == 0.32
+
+
+def test_documented_plant_parameters_match_the_node_defaults():
+    import yaml
+    from trms_plant.plant_node import PARAMETERS
+    doc = yaml.safe_load((ROOT / 'config' / 'plant.yaml').read_text())
+    values = doc['/trms/plant']['ros__parameters']
+    assert set(values) == set(PARAMETERS)
+    assert {k: v for k, (v, _) in PARAMETERS.items()} == values
+
+
+def test_readme_opens_with_the_two_commands():
+    text = (ROOT / 'README.md').read_text()
+    lang, *commands = text.split('```')[1].strip().splitlines()
+    assert lang == 'bash'
+    assert commands == ['./trms run', './run-tests']
+    ci = (ROOT / '.ci' / 'run').read_text()
+    assert './run-tests' in ci
