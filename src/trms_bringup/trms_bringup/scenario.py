@@ -36,6 +36,12 @@ class Scenario:
     safety: dict
     open_loop: list = field(default_factory=list)
     description: str = ''
+    reference: dict = field(default_factory=dict)
+    controller: dict = field(default_factory=dict)
+
+    @property
+    def closed_loop(self) -> bool:
+        return bool(self.controller)
 
     @property
     def dt(self) -> float:
@@ -51,6 +57,14 @@ class Scenario:
     def safety_config(self) -> SafetyConfig:
         s = dict(SAFETY_DEFAULTS, u_max=self.plant.get('u_max', 2.5), **self.safety)
         return SafetyConfig.from_values(*(s[k] for k in SAFETY_KEYS))
+
+    def reference_core(self):
+        from trms_control.reference import Reference
+        return Reference(self.reference)
+
+    def controller_config(self):
+        from trms_control.params import controller_config
+        return controller_config(self.controller, u_max=self.plant.get('u_max', 2.5))
 
     def voltage(self, t: float) -> tuple:
         """Open-loop voltages at ``t``: the last breakpoint at or before ``t``."""
@@ -75,10 +89,16 @@ def scenario_path(name_or_path: str) -> Path:
     return p
 
 
-def load_scenario(name_or_path: str | None = None, **overrides) -> Scenario:
-    """Load and validate a scenario; ``overrides`` (duration, seed) replace its values."""
+def load_scenario(name_or_path: str | None = None, *, law: str | None = None,
+                  **overrides) -> Scenario:
+    """Load and validate a scenario; ``overrides`` (duration, seed) replace its values and
+    ``law`` the controller's law."""
     path = scenario_path(name_or_path or DEFAULT_SCENARIO)
     data = load_yaml(path)
+    if law is not None:
+        if not isinstance(data, Mapping) or not data.get('controller'):
+            raise ConfigError(f'{path.name}: --law needs a closed-loop scenario')
+        data = dict(data, controller=dict(data['controller'], law=law))
     return scenario_from_mapping(data, path=path, **overrides)
 
 
@@ -88,7 +108,7 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
     if not isinstance(data, Mapping):
         raise ConfigError(f'{where}: expected a mapping at the top level')
     check_keys(data, ('name', 'description', 'duration', 'rate_hz', 'seed', 'plant', 'safety',
-                      'open_loop'), where)
+                      'open_loop', 'reference', 'controller'), where)
     data = dict(data)
     data.update({k: v for k, v in overrides.items() if v is not None})
     seed = data.get('seed', 0)
@@ -113,10 +133,17 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
                          maximum=20000.0),
         seed=seed, plant=plant, safety=safety, open_loop=open_loop,
         description=str(data.get('description', '')).strip(),
+        reference=dict(data.get('reference') or {}),
+        controller=dict(data.get('controller') or {}),
     )
+    if scn.open_loop and scn.controller:
+        raise ConfigError(f'{where}: give either open_loop or controller, not both')
     try:
         scn.plant_config()
         scn.safety_config()
+        scn.reference_core()
+        if scn.controller:
+            scn.controller_config()
     except ConfigError as exc:
         raise ConfigError(f'{where}: {exc}') from None
     return scn

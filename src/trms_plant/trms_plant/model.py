@@ -145,7 +145,8 @@ class TrmsPlant:
               rng: np.random.Generator | None = None) -> tuple:
         """Return to the initial state (or ``x0``); optionally replace the generator.
 
-        Returns the measurement of the initial state.
+        Returns the state. Sampling the encoders is left to the caller (:meth:`measure`), so
+        that every random draw is one the caller asked for.
         """
         if rng is not None:
             self.rng = rng
@@ -171,7 +172,7 @@ class TrmsPlant:
         self._noise = []
         self.last_disturbance = (0.0, 0.0, 0.0, 0.0)
         self.stop_hits = 0
-        return self.measure()
+        return self.x
 
     # -- stepping -----------------------------------------------------------------------------
     def step(self, t: float, dt: float, u1: float, u2: float) -> tuple:

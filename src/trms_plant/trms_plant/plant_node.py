@@ -177,7 +177,7 @@ class PlantNode(Node):
             self.stale_commands += 1
             return
         with self.lock:
-            self.safety.command(self.k * self.dt, u1, u2)
+            self.safety.command(self.k * self.period_ns * 1e-9, u1, u2)
         self.cycle()
 
     def on_estop(self, msg: Bool) -> None:
@@ -188,7 +188,8 @@ class PlantNode(Node):
 
     def on_reset_faults(self, request, response):
         with self.lock:
-            ok, text = self.safety.reset_faults(self.y[0], self.y[1], self.k * self.dt)
+            ok, text = self.safety.reset_faults(self.y[0], self.y[1],
+                                                self.k * self.period_ns * 1e-9)
         response.success, response.message = ok, text
         self.get_logger().info(f'reset_faults: {text}')
         return response
@@ -264,7 +265,7 @@ class PlantNode(Node):
             if time.monotonic_ns() - deadline > period:
                 self.deadline_misses += 1
             pending, self.pending = self.pending, None
-            t = self.k * self.dt
+            t = self.k * self.period_ns * 1e-9
             expected = self.t0_ns + (self.k - 1) * period
             if pending is not None:
                 with self.lock:
@@ -291,7 +292,7 @@ class PlantNode(Node):
 
     def advance(self) -> None:
         """Supervisor output for sample k, applied over one period; then k -> k+1."""
-        t = self.k * self.dt
+        t = self.k * self.period_ns * 1e-9
         stamp = self.t0_ns + self.k * self.period_ns
         with self.lock:
             u = self.safety.output(t, self.y[0], self.y[1])

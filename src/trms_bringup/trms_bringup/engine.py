@@ -1,0 +1,115 @@
+"""The in-process engine: the graph's core objects wired in one loop, no ROS.
+
+Per period k, in the order the graph runs them (so that a lockstep graph run reproduces it):
+
+1. the plant's state x_k and measurement y_k (sampled after the previous step);
+2. the reference at t_k and t_k + dt -> y_d, y_d', y_d'', y_d''';
+3. the controller's command from the state source (the true state for now);
+4. the safety supervisor's applied voltage (clamp, NaN/Inf, watchdog, envelope);
+5. the plant steps over [t_k, t_k+1) with the applied voltage held.
+
+Time is ``t_k = (k * period_ns) * 1e-9``, exactly as the nodes compute it from stamps.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from trms_control.laws import Controller
+from trms_control.reference import controller_reference
+from trms_plant.model import TrmsPlant
+from trms_plant.safety import SafetySupervisor
+
+from .scenario import Scenario
+
+
+@dataclass
+class RunResult:
+    """Arrays of one run, one row per period. Shapes: (n,), (n, 2), (n, 7), (n, 2, 4)."""
+
+    t: np.ndarray
+    measurement: np.ndarray
+    truth: np.ndarray
+    reference: np.ndarray
+    command: np.ndarray
+    applied: np.ndarray
+    controller_state: np.ndarray
+    state_labels: tuple
+    law: list
+
+    def error(self, axis: int) -> np.ndarray:
+        """Tracking error of the true angle (axis 0 pitch, 1 yaw)."""
+        return self.truth[:, 2 * axis] - self.reference[:, axis, 0]
+
+
+class Engine:
+    """Runs a closed-loop scenario in process.
+
+    ``hooks`` maps a sample index to a callable ``hook(engine, k)`` run before that period (used
+    to switch laws mid-run in tests and tuning scripts).
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.plant = TrmsPlant(scenario.plant_config(), np.random.default_rng(scenario.seed))
+        self.reference = scenario.reference_core()
+        self.controller = Controller(scenario.controller_config())
+        self.safety = SafetySupervisor(scenario.safety_config())
+        self.period_ns = int(round(1e9 / scenario.rate_hz))
+        self.dt = self.period_ns * 1e-9
+
+    def reset(self) -> None:
+        self.plant.reset(rng=np.random.default_rng(self.scenario.seed))
+        self.reference.reset()
+        self.controller.reset()
+        self.safety.reset()
+
+    def reference_at(self, k: int) -> tuple:
+        t = k * self.period_ns * 1e-9
+        t_next = (k + 1) * self.period_ns * 1e-9
+        return controller_reference(self.reference.sample(t), self.reference.sample(t_next),
+                                    self.dt)
+
+    def run(self, steps: int | None = None, hooks: dict | None = None) -> RunResult:
+        n = self.scenario.steps if steps is None else steps
+        hooks = hooks or {}
+        self.reset()
+        plant, ctrl, safety = self.plant, self.controller, self.safety
+        dt = self.dt
+        nl = len(ctrl.STATE_LABELS)
+        T = np.empty(n)
+        Y = np.empty((n, 2))
+        X = np.empty((n, 7))
+        R = np.empty((n, 2, 4))
+        U = np.empty((n, 2))
+        A = np.empty((n, 2))
+        S = np.empty((n, nl))
+        laws = []
+        y = plant.measure()
+        for k in range(n):
+            if k in hooks:
+                hooks[k](self, k)
+            t = k * self.period_ns * 1e-9
+            x = plant.x
+            ref = self.reference_at(k)
+            u = ctrl.update(t, dt, x, ref)
+            safety.command(t, u[0], u[1])
+            a = safety.output(t, y[0], y[1])
+            T[k], Y[k], X[k], R[k], U[k], A[k] = t, y, x, ref, u, a
+            S[k] = ctrl.state_values()
+            if not laws or laws[-1][1] != ctrl.law:
+                laws.append((k, ctrl.law))
+            plant.step(t, dt, a[0], a[1])
+            y = plant.measure()
+        return RunResult(T, Y, X, R, U, A, S, ctrl.STATE_LABELS, laws)
+
+
+def run_scenario(scenario: Scenario, **kw) -> RunResult:
+    """Convenience: build an engine and run the scenario once."""
+    return Engine(scenario).run(**kw)
+
+
+def finite(result: RunResult) -> bool:
+    return bool(np.all(np.isfinite(result.truth)) and not math.isnan(result.command.sum()))

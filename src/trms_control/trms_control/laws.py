@@ -1,0 +1,483 @@
+"""Sliding-mode control laws for the feedback-linearized TRMS, as surface x reaching law.
+
+Per axis the error coordinates are E = (z, e, e', e''): ``e = y - y_d``, ``e' = y' - y_d'``,
+``e'' = y''(x) - y_d''`` with y'' from the model at the (estimated) state, and ``z`` the integral
+of e. Each sliding law picks ``v``, the wanted e''', as
+
+    v = -drift(E) + r(s),    s = surface(E)
+
+where ``drift`` is the part of s' that does not contain e''' (so that s' = e''' + drift), and
+``r`` the reaching law. The controller then inverts the model (trms_plant.linearization):
+
+    u1 = (y1_d''' + v1 - F1) / g11
+    u2 = (y2_d''' + v2 - F2 - g21 u1) / g22
+
+so that, where the model is right, s' = r(s). docs/control.md derives it and says where this
+departs from the paper's printed equations.
+
+Surfaces (``e''`` has unit coefficient):
+
+- linear:   s = e'' + c2 e' + c1 e
+- integral: s = e'' + a2 e' + a1 e + a0 z
+- terminal: s = e'' + c2 e' + c1 e + beta sig^gamma(e), 0 < gamma < 1, made nonsingular by a
+  C1 cubic inside |e| < eps (the derivative gamma |e|^(gamma-1) e' of sig^gamma is unbounded at 0)
+
+Reaching laws: ``sign`` r = -k sgn s; ``smooth`` r = -eta sat(s/phi) - zeta s (phi = 0 is the
+pure sign); ``super_twisting`` r = -alpha |s|^(1/2) sgn s + w, w' = -beta sgn s.
+
+Laws: smc = linear + sign; ismc = integral + smooth; tsmc = terminal + smooth (phi may be 0);
+sta = linear + super_twisting; pid = a PID on e straight to the voltage (baseline, no model).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from trms_plant.linearization import output_derivatives
+from trms_plant.params import ConfigError, PlantParams, as_float, check_keys
+
+LAWS = ('smc', 'ismc', 'tsmc', 'sta', 'pid')
+AXES = ('pitch', 'yaw')
+DECOUPLING = ('cancel', 'disturbance')
+
+# Gain names per law, with (minimum, strict) bounds. Values come from config/controllers/.
+GAINS = {
+    'smc': {'c1': (0.0, True), 'c2': (0.0, True), 'k': (0.0, False)},
+    'ismc': {'a0': (0.0, True), 'a1': (0.0, True), 'a2': (0.0, True), 'eta': (0.0, False),
+             'zeta': (0.0, False), 'boundary': (0.0, False)},
+    'tsmc': {'c1': (0.0, True), 'c2': (0.0, True), 'beta': (0.0, False), 'gamma': (0.0, True),
+             'eps': (0.0, True), 'k': (0.0, False), 'zeta': (0.0, False),
+             'boundary': (0.0, False)},
+    'sta': {'c1': (0.0, True), 'c2': (0.0, True), 'alpha': (0.0, True), 'beta': (0.0, True)},
+    'pid': {'kp': (0.0, False), 'ki': (0.0, False), 'kd': (0.0, False)},
+}
+
+
+def sgn(v: float) -> float:
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+
+
+def sat(v: float, width: float) -> float:
+    """sat(v / width) in [-1, 1]; width 0 gives the sign."""
+    if width <= 0.0:
+        return sgn(v)
+    r = v / width
+    return 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
+
+
+# -- surfaces ----------------------------------------------------------------------------------
+class LinearSurface:
+    """s = e'' + c2 e' + c1 e; the polynomial l^2 + c2 l + c1 is Hurwitz for c1, c2 > 0."""
+
+    uses_integral = False
+
+    def __init__(self, c1: float, c2: float):
+        self.c1, self.c2 = c1, c2
+
+    def value(self, z, e, e1, e2) -> float:
+        return e2 + self.c2 * e1 + self.c1 * e
+
+    def drift(self, z, e, e1, e2) -> float:
+        return self.c2 * e2 + self.c1 * e1
+
+
+class IntegralSurface:
+    """s = e'' + a2 e' + a1 e + a0 z; Hurwitz (l^3 + a2 l^2 + a1 l + a0) iff a2 a1 > a0."""
+
+    uses_integral = True
+
+    def __init__(self, a0: float, a1: float, a2: float):
+        if not a2 * a1 > a0:
+            raise ConfigError(f'ismc: a2*a1 must exceed a0 for a stable surface '
+                              f'(got a2*a1 = {a2 * a1:g}, a0 = {a0:g})')
+        self.a0, self.a1, self.a2 = a0, a1, a2
+
+    def value(self, z, e, e1, e2) -> float:
+        return e2 + self.a2 * e1 + self.a1 * e + self.a0 * z
+
+    def drift(self, z, e, e1, e2) -> float:
+        return self.a2 * e2 + self.a1 * e1 + self.a0 * e
+
+
+class TerminalSurface:
+    """s = e'' + c2 e' + c1 e + beta sig^gamma(e), nonsingular inside |e| < eps.
+
+    For |e| < eps, sig^gamma is replaced by the odd cubic ``a e + b e^3`` that meets it with
+    equal value and slope at eps, so its derivative stays bounded by ``beta a``.
+    """
+
+    uses_integral = False
+
+    def __init__(self, c1: float, c2: float, beta: float, gamma: float, eps: float):
+        if not 0.0 < gamma < 1.0:
+            raise ConfigError(f'tsmc: gamma must lie in (0, 1), got {gamma:g}')
+        self.c1, self.c2, self.beta, self.gamma, self.eps = c1, c2, beta, gamma, eps
+        self._a = eps ** (gamma - 1.0) * (3.0 - gamma) / 2.0
+        self._b = (gamma - 1.0) * eps ** (gamma - 3.0) / 2.0
+
+    def terminal(self, e: float) -> tuple:
+        """(sig^gamma(e), its derivative) with the nonsingular core."""
+        ae = abs(e)
+        if ae >= self.eps:
+            return sgn(e) * ae ** self.gamma, self.gamma * ae ** (self.gamma - 1.0)
+        return self._a * e + self._b * e ** 3, self._a + 3.0 * self._b * e * e
+
+    def value(self, z, e, e1, e2) -> float:
+        return e2 + self.c2 * e1 + self.c1 * e + self.beta * self.terminal(e)[0]
+
+    def drift(self, z, e, e1, e2) -> float:
+        return self.c2 * e2 + self.c1 * e1 + self.beta * self.terminal(e)[1] * e1
+
+
+# -- reaching laws -----------------------------------------------------------------------------
+class SignReaching:
+    """r = -k sgn(s): the chattering baseline."""
+
+    continuous = False
+
+    def __init__(self, k: float):
+        self.k = k
+
+    def reset(self) -> None:
+        pass
+
+    def value(self, s: float) -> float:
+        return -self.k * sgn(s)
+
+    def update(self, s: float, dt: float) -> None:
+        pass
+
+
+class SmoothReaching:
+    """r = -eta sat(s/phi) - zeta s (constant plus proportional rate; phi = 0: pure sign)."""
+
+    def __init__(self, eta: float, zeta: float, boundary: float):
+        self.eta, self.zeta, self.boundary = eta, zeta, boundary
+        self.continuous = boundary > 0.0 or eta == 0.0
+
+    def reset(self) -> None:
+        pass
+
+    def value(self, s: float) -> float:
+        return -self.eta * sat(s, self.boundary) - self.zeta * s
+
+    def inverse(self, r: float) -> float | None:
+        """s with value(s) = r (the law is strictly decreasing when zeta > 0)."""
+        eta, zeta, phi = self.eta, self.zeta, self.boundary
+        if phi > 0.0 and abs(r) <= eta + zeta * phi:
+            return -r / (eta / phi + zeta)
+        if phi <= 0.0 and abs(r) <= eta:
+            return 0.0
+        if zeta <= 0.0:
+            return None
+        return -(r - eta * sgn(r)) / zeta
+
+    def update(self, s: float, dt: float) -> None:
+        pass
+
+
+class SuperTwisting:
+    """r = -alpha |s|^(1/2) sgn s + w, w' = -beta sgn s (continuous, second-order sliding)."""
+
+    continuous = True
+
+    def __init__(self, alpha: float, beta: float):
+        self.alpha, self.beta = alpha, beta
+        self.w = 0.0
+
+    def reset(self) -> None:
+        self.w = 0.0
+
+    def value(self, s: float) -> float:
+        return -self.alpha * math.sqrt(abs(s)) * sgn(s) + self.w
+
+    def update(self, s: float, dt: float) -> None:
+        self.w -= self.beta * sgn(s) * dt
+
+
+# -- per-axis laws -----------------------------------------------------------------------------
+class SlidingAxis:
+    """One axis of a sliding-mode law: wanted e''' from the error coordinates."""
+
+    model_based = True
+
+    def __init__(self, surface, reaching):
+        self.surface, self.reaching = surface, reaching
+        self.z = 0.0
+        self.s = self.r = self.drift = 0.0
+
+    def reset(self) -> None:
+        self.z = 0.0
+        self.reaching.reset()
+
+    def v(self, e: float, e1: float, e2: float) -> float:
+        sf = self.surface
+        self.s = sf.value(self.z, e, e1, e2)
+        self.drift = sf.drift(self.z, e, e1, e2)
+        self.r = self.reaching.value(self.s)
+        return -self.drift + self.r
+
+    def advance(self, e: float, dt: float, saturated: bool) -> None:
+        if self.surface.uses_integral and not saturated:
+            self.z += e * dt
+        self.reaching.update(self.s, dt)
+
+    def absorb(self, e: float, e1: float, e2: float, v_target: float) -> bool:
+        """Set internal states so that v(E) equals ``v_target`` (bumpless switch)."""
+        sf = self.surface
+        r_target = v_target + sf.drift(self.z, e, e1, e2)
+        if isinstance(self.reaching, SuperTwisting):
+            self.w_adjust(r_target, sf.value(self.z, e, e1, e2))
+            return True
+        if not sf.uses_integral or not isinstance(self.reaching, SmoothReaching):
+            return False
+        s = self.reaching.inverse(r_target)
+        if s is None:
+            return False
+        base = sf.value(0.0, e, e1, e2)
+        self.z = (s - base) / sf.a0
+        return True
+
+    def w_adjust(self, r_target: float, s: float) -> None:
+        self.reaching.w = r_target + self.reaching.alpha * math.sqrt(abs(s)) * sgn(s)
+
+    def labels(self):
+        return ('s', 'drift', 'reach', 'integral')
+
+    def values(self):
+        return (self.s, self.drift, self.r, self.z)
+
+
+class PidAxis:
+    """u = -(kp e + ki z + kd e'): the model-free baseline."""
+
+    model_based = False
+
+    def __init__(self, kp: float, ki: float, kd: float):
+        self.kp, self.ki, self.kd = kp, ki, kd
+        self.z = 0.0
+        self.s = 0.0
+
+    def reset(self) -> None:
+        self.z = 0.0
+
+    def u(self, e: float, e1: float) -> float:
+        self.s = e
+        return -(self.kp * e + self.ki * self.z + self.kd * e1)
+
+    def advance(self, e: float, dt: float, saturated: bool) -> None:
+        if not saturated:
+            self.z += e * dt
+
+    def absorb_u(self, e: float, e1: float, u_target: float) -> bool:
+        if self.ki <= 0.0:
+            return False
+        self.z = -(u_target + self.kp * e + self.kd * e1) / self.ki
+        return True
+
+    def labels(self):
+        return ('s', 'drift', 'reach', 'integral')
+
+    def values(self):
+        return (self.s, 0.0, 0.0, self.z)
+
+
+def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
+    """Check one axis's gains for ``law``; returns a dict of floats."""
+    if law not in GAINS:
+        raise ConfigError(f'law: expected one of {", ".join(LAWS)}, got {law!r}')
+    if not isinstance(gains, Mapping):
+        raise ConfigError(f'{where}: expected a mapping of gains')
+    check_keys(gains, GAINS[law], where)
+    missing = [g for g in GAINS[law] if g not in gains]
+    if missing:
+        raise ConfigError(f'{where}: missing gain(s) {", ".join(missing)}')
+    return {g: as_float(gains[g], f'{where}.{g}', minimum=lo, strict_min=strict)
+            for g, (lo, strict) in GAINS[law].items()}
+
+
+def make_axis(law: str, gains: Mapping[str, Any], where: str):
+    g = validate_gains(law, gains, where)
+    if law == 'smc':
+        return SlidingAxis(LinearSurface(g['c1'], g['c2']), SignReaching(g['k']))
+    if law == 'ismc':
+        return SlidingAxis(IntegralSurface(g['a0'], g['a1'], g['a2']),
+                           SmoothReaching(g['eta'], g['zeta'], g['boundary']))
+    if law == 'tsmc':
+        return SlidingAxis(TerminalSurface(g['c1'], g['c2'], g['beta'], g['gamma'], g['eps']),
+                           SmoothReaching(g['k'], g['zeta'], g['boundary']))
+    if law == 'sta':
+        return SlidingAxis(LinearSurface(g['c1'], g['c2']), SuperTwisting(g['alpha'], g['beta']))
+    return PidAxis(g['kp'], g['ki'], g['kd'])
+
+
+@dataclass
+class ControllerConfig:
+    """What the controller needs: law, gain sets, model, limits.
+
+    ``gains`` maps law -> axis -> gain -> value (the ``config/controllers/*.yaml`` content).
+    """
+
+    law: str
+    gains: dict
+    params: PlantParams
+    model_fidelity: str = 'seed'
+    decoupling: str = 'cancel'
+    u_max: float = 2.5
+    bumpless_tau: float = 0.5
+
+    def __post_init__(self):
+        if self.law not in LAWS:
+            raise ConfigError(f'law: expected one of {", ".join(LAWS)}, got {self.law!r}')
+        if self.decoupling not in DECOUPLING:
+            raise ConfigError(f'decoupling: expected one of {", ".join(DECOUPLING)}, '
+                              f'got {self.decoupling!r}')
+        if self.model_fidelity not in ('seed', 'full'):
+            raise ConfigError(f'model_fidelity: expected seed or full, got '
+                              f'{self.model_fidelity!r}')
+        self.u_max = as_float(self.u_max, 'u_max', minimum=0.0, strict_min=True)
+        self.bumpless_tau = as_float(self.bumpless_tau, 'bumpless_tau', minimum=0.0,
+                                     strict_min=True)
+        if self.law not in self.gains:
+            raise ConfigError(f'law {self.law}: no gain set loaded (config/controllers/'
+                              f'{self.law}.yaml)')
+        for law, axes in self.gains.items():
+            if law not in LAWS:
+                raise ConfigError(f'gain set {law!r}: not a law ({", ".join(LAWS)})')
+            check_keys(axes, AXES, law)
+            for a in AXES:
+                make_axis(law, axes.get(a, {}), f'{law}.{a}')
+
+
+class Controller:
+    """Both axes: error coordinates, the law in force, model inversion, clamp, bumpless switch.
+
+    ``update(t, dt, x, ref)`` returns (u1, u2) for the state estimate ``x`` (7 values, as the
+    plant's) and ``ref`` = ((psi_d, d1, d2, d3), (phi_d, d1, d2, d3)).
+    """
+
+    STATE_LABELS = tuple(f'{q}_{a}' for a in AXES for q in
+                         ('s', 'drift', 'reach', 'integral', 'u_eq', 'u_sw', 'bumpless'))
+
+    def __init__(self, config: ControllerConfig):
+        self.config = config
+        self.law = config.law
+        self.axes = self._make(config.law)
+        self.reset()
+
+    def _make(self, law: str) -> list:
+        return [make_axis(law, self.config.gains[law][a], f'{law}.{a}') for a in AXES]
+
+    def reset(self) -> None:
+        for ax in self.axes:
+            ax.reset()
+        self.u = (0.0, 0.0)
+        self.offset = [0.0, 0.0]
+        self.u_eq = [0.0, 0.0]
+        self.u_sw = [0.0, 0.0]
+        self.E = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+    # -- the 1 kHz step --------------------------------------------------------------------------
+    def _terms(self, x, ref):
+        cfg = self.config
+        y1dd, y2dd, F1, F2, g11, g21, g22 = output_derivatives(
+            x, cfg.params, cfg.model_fidelity, cfg.decoupling == 'cancel')
+        (r1, r1d, r1dd, r1ddd), (r2, r2d, r2dd, r2ddd) = ref
+        E = ((x[0] - r1, x[1] - r1d, y1dd - r1dd), (x[2] - r2, x[3] - r2d, y2dd - r2dd))
+        return E, (F1, F2, g11, g21, g22), (r1ddd, r2ddd)
+
+    def _raw(self, E, model, yddd):
+        """Unclamped law output per axis (before the bumpless offset)."""
+        F1, F2, g11, g21, g22 = model
+        a1, a2 = self.axes
+        um = self.config.u_max
+        if a1.model_based:
+            v1 = a1.v(*E[0])
+            u1 = (yddd[0] + v1 - F1) / g11
+            self.u_eq[0] = (yddd[0] - a1.drift - F1) / g11
+            self.u_sw[0] = a1.r / g11
+        else:
+            u1 = a1.u(E[0][0], E[0][1])
+            self.u_eq[0], self.u_sw[0] = 0.0, u1
+        # Yaw cancels the cross-reaction of the continuous part of u1 only: a discontinuous
+        # switching term chatters far above the yaw loop's bandwidth and averages out there,
+        # while cancelling it would need more than u_max on u2 (docs/control.md).
+        u1_cross = u1 + self.offset[0]
+        if a1.model_based and not a1.reaching.continuous:
+            u1_cross -= self.u_sw[0]
+        u1_cross = min(max(u1_cross, -um), um)
+        if a2.model_based:
+            v2 = a2.v(*E[1])
+            u2 = (yddd[1] + v2 - F2 - g21 * u1_cross) / g22
+            self.u_eq[1] = (yddd[1] - a2.drift - F2 - g21 * u1_cross) / g22
+            self.u_sw[1] = a2.r / g22
+        else:
+            u2 = a2.u(E[1][0], E[1][1])
+            self.u_eq[1], self.u_sw[1] = 0.0, u2
+        return u1, u2
+
+    def update(self, t: float, dt: float, x, ref) -> tuple:
+        E, model, yddd = self._terms(x, ref)
+        self.E = E
+        u1, u2 = self._raw(E, model, yddd)
+        um = self.config.u_max
+        w1, w2 = u1 + self.offset[0], u2 + self.offset[1]
+        c1, c2 = min(max(w1, -um), um), min(max(w2, -um), um)
+        for i, (ax, w, c) in enumerate(((self.axes[0], w1, c1), (self.axes[1], w2, c2))):
+            ax.advance(E[i][0], dt, saturated=(w != c))
+        if self.offset[0] or self.offset[1]:
+            decay = math.exp(-dt / self.config.bumpless_tau)
+            self.offset = [o * decay for o in self.offset]
+            if abs(self.offset[0]) < 1e-12 and abs(self.offset[1]) < 1e-12:
+                self.offset = [0.0, 0.0]
+        self.u = (c1, c2)
+        return self.u
+
+    # -- switching ------------------------------------------------------------------------------
+    def switch(self, law: str, x, ref, gains: dict | None = None) -> None:
+        """Change law (and/or gains) without a bump.
+
+        The new law's states (integral, super-twisting w, PID integral) are set so that its
+        output at (x, ref) equals the last command; what remains (laws without such a state)
+        goes into an offset that decays with ``bumpless_tau``. Raises ConfigError (and changes
+        nothing) if the law or its gains are invalid.
+        """
+        cfg = self.config
+        new_gains = dict(cfg.gains)
+        if gains is not None:
+            new_gains[law] = gains
+        if law not in LAWS:
+            raise ConfigError(f'law: expected one of {", ".join(LAWS)}, got {law!r}')
+        if law not in new_gains:
+            raise ConfigError(f'law {law}: no gain set loaded')
+        axes = [make_axis(law, new_gains[law].get(a, {}), f'{law}.{a}') for a in AXES]
+        u_prev = self.u
+        old = (self.axes, self.law, cfg.gains)
+        self.axes, self.law, cfg.gains = axes, law, new_gains
+        cfg.law = law
+        try:
+            E, model, yddd = self._terms(x, ref)
+            F1, F2, g11, g21, g22 = model
+            # Pitch first (yaw's inversion uses the applied u1).
+            self.offset = [0.0, 0.0]
+            targets = (u_prev[0] * g11 - yddd[0] + F1,
+                       u_prev[1] * g22 - yddd[1] + F2 + g21 * u_prev[0])
+            for i, ax in enumerate(axes):
+                if ax.model_based:
+                    ax.absorb(*E[i], targets[i])
+                else:
+                    ax.absorb_u(E[i][0], E[i][1], u_prev[i])
+            u1, u2 = self._raw(E, model, yddd)
+            self.offset = [u_prev[0] - u1, u_prev[1] - u2]
+        except Exception:
+            self.axes, self.law, cfg.gains = old
+            cfg.law = self.law
+            raise
+
+    def state_values(self) -> list:
+        out = []
+        for i, ax in enumerate(self.axes):
+            out.extend(ax.values())
+            out.extend((self.u_eq[i], self.u_sw[i], self.offset[i]))
+        return out

@@ -1,0 +1,75 @@
+"""Controller configuration from YAML: the gain sets of ``config/controllers/*.yaml``.
+
+The gain files are in ``ros__parameters`` form, so the same file is a ``--params-file`` of the
+controller node and the source of the in-process engine's gains. Gains never live in code.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+from trms_plant.params import ConfigError, check_keys, config_dir, load_parameter_set, load_yaml
+
+from .laws import AXES, LAWS, ControllerConfig
+
+NODE = '/trms/controller'
+CONTROLLER_KEYS = ('law', 'decoupling', 'model_fidelity', 'parameter_set', 'u_max',
+                   'bumpless_tau', 'source', 'gains')
+SOURCES = ('truth', 'observer', 'ured', 'estimate')
+
+
+def gain_files(folder: Path | None = None) -> list:
+    return sorted((folder or config_dir() / 'controllers').glob('*.yaml'))
+
+
+def read_gain_file(path: Path) -> dict:
+    """law -> axis -> gains from one ``ros__parameters`` file."""
+    data = load_yaml(path)
+    try:
+        params = data[NODE]['ros__parameters']
+    except (TypeError, KeyError):
+        raise ConfigError(f'{path}: expected "{NODE}: ros__parameters:" at the top') from None
+    return {law: axes for law, axes in params.items() if law in LAWS}
+
+
+def load_gain_sets(files=None) -> dict:
+    """All gain sets: law -> axis -> gains (later files override earlier ones)."""
+    out = {}
+    for f in files if files is not None else gain_files():
+        for law, axes in read_gain_file(Path(f)).items():
+            merged = {a: dict(out.get(law, {}).get(a, {})) for a in AXES}
+            for a, g in (axes or {}).items():
+                if a not in AXES:
+                    raise ConfigError(f'{f}: {law}.{a}: expected an axis ({", ".join(AXES)})')
+                merged[a].update(g or {})
+            out[law] = merged
+    return out
+
+
+def controller_config(spec: Mapping[str, Any] | None, *, u_max: float = 2.5,
+                      gain_sets: dict | None = None) -> ControllerConfig:
+    """A scenario's ``controller:`` block -> ControllerConfig.
+
+    ``gains`` in the block overrides single gains: ``{ismc: {pitch: {eta: 0.5}}}``.
+    """
+    spec = dict(spec or {})
+    check_keys(spec, CONTROLLER_KEYS, 'controller')
+    gains = {law: {a: dict(g) for a, g in axes.items()}
+             for law, axes in (gain_sets if gain_sets is not None else load_gain_sets()).items()}
+    for law, axes in (spec.get('gains') or {}).items():
+        if law not in LAWS:
+            raise ConfigError(f'controller.gains: {law!r} is not a law ({", ".join(LAWS)})')
+        for a, g in (axes or {}).items():
+            if a not in AXES:
+                raise ConfigError(f'controller.gains.{law}: {a!r} is not an axis')
+            gains.setdefault(law, {}).setdefault(a, {}).update(g or {})
+    source = spec.get('source', 'truth')
+    if source not in SOURCES:
+        raise ConfigError(f'controller.source: expected one of {", ".join(SOURCES)}, '
+                          f'got {source!r}')
+    return ControllerConfig(
+        law=spec.get('law', 'ismc'), gains=gains,
+        params=load_parameter_set(spec.get('parameter_set', 'seed')),
+        model_fidelity=spec.get('model_fidelity', 'seed'),
+        decoupling=spec.get('decoupling', 'cancel'),
+        u_max=spec.get('u_max', u_max), bumpless_tau=spec.get('bumpless_tau', 0.5))

@@ -1,0 +1,94 @@
+"""Input-output linearization of the TRMS model: the outputs' derivatives up to the third.
+
+Both outputs, pitch y1 = psi and yaw y2 = phi, have relative degree 3:
+
+    y1''' = F1(x) + g11(x) u1
+    y2''' = F2(x) + g21(x) u1 + g22(x) u2
+
+``g12 = 0`` because u2 reaches pitch only through tau2 -> phi'' -> (gyroscopic term), one
+derivative later. ``g21 != 0`` because the cross-reaction moment M_R depends on tau1 (statically
+in the seed fidelity, through its lead-lag in the full fidelity), and tau1' contains u1. The
+decoupling matrix ``[[g11, 0], [g21, g22]]`` is lower triangular, invertible when g11 and g22 are
+non-zero: ``g22 = (2 a2 |tau2| + b2) K2 / (I2 T21) > 0`` always, and
+``g11 = (2 a1 |tau1| + b1)(1 - Kgy phi' cos psi) K1 / (I1 T11)``, whose second factor vanishes
+only at |phi'| >= 1/Kgy (25 rad/s with the seed set): it is floored at ``GAIN_FLOOR``.
+
+``coupling=False`` is the paper's decoupled design (its eq. 12-13): the gyroscopic and
+centrifugal terms and the cross reaction are left out of the model and treated as disturbances.
+Coulomb friction is never inverted (its regularised derivative is stiff near zero rate); it is a
+disturbance for the controller. docs/control.md derives every term; a sympy test checks them.
+"""
+from __future__ import annotations
+
+import math
+
+from .params import PlantParams
+
+GAIN_FLOOR = 0.1  # lower bound on (1 - Kgy phi' cos psi)
+
+
+def output_derivatives(x, p: PlantParams, fidelity: str = 'seed', coupling: bool = True) -> tuple:
+    """Terms of the linearized outputs at state ``x``.
+
+    Parameters
+    ----------
+    x : sequence of float
+        (psi, psi', phi, phi', tau1, tau2, M_R); M_R is used in the full fidelity only.
+    p : PlantParams
+        Model parameters.
+    fidelity : {'seed', 'full'}
+        Cross-reaction model: static (seed) or lead-lag state (full).
+    coupling : bool
+        Include the cross-coupling terms (True) or leave them to the robustness of the law.
+
+    Returns
+    -------
+    tuple
+        (y1dd, y2dd, F1, F2, g11, g21, g22): the outputs' second derivatives (rad/s^2), the
+        drift of their third derivatives (rad/s^3) and the input gains (rad/s^3 per V).
+    """
+    psi, dpsi, _phi, dphi, tau1, tau2, mr = x
+    I1, I2 = p.I1, p.I2
+    m1 = p.a1 * tau1 * abs(tau1) + p.b1 * tau1
+    m2 = p.a2 * tau2 * abs(tau2) + p.b2 * tau2
+    dm1 = 2.0 * p.a1 * abs(tau1) + p.b1         # dM1/dtau1
+    dm2 = 2.0 * p.a2 * abs(tau2) + p.b2
+    dtau1_0 = -p.T10 / p.T11 * tau1              # tau1' with u1 = 0
+    dtau2_0 = -p.T20 / p.T21 * tau2
+    k1, k2 = p.K1 / p.T11, p.K2 / p.T21          # d tau' / du
+    s, c = math.sin(psi), math.cos(psi)
+
+    if coupling:
+        if fidelity == 'full':
+            mr_eff = mr
+            dmr_0 = (p.Kc * (p.T0 * dtau1_0 + tau1) - mr) / p.Tp   # M_R' with u1 = 0
+            dmr_du1 = p.Kc * p.T0 * k1 / p.Tp
+        else:
+            mr_eff = 1.75 * p.Kc * m1
+            dmr_0 = 1.75 * p.Kc * dm1 * dtau1_0
+            dmr_du1 = 1.75 * p.Kc * dm1 * k1
+    else:
+        mr_eff = dmr_0 = dmr_du1 = 0.0
+    kgy = p.Kgy if coupling else 0.0
+    h2 = 0.5 * p.H if coupling else 0.0
+
+    # Second derivatives (the model's accelerations without Coulomb friction).
+    y1dd = (m1 - p.Mg * s - p.B1psi * dpsi - kgy * m1 * dphi * c
+            + h2 * math.sin(2.0 * psi) * dphi * dphi) / I1
+    y2dd = (m2 - p.B1phi * dphi - mr_eff) / I2
+
+    # Partial derivatives of y1'' and y2''.
+    d1_psi = (-p.Mg * c + kgy * m1 * dphi * s + 2.0 * h2 * math.cos(2.0 * psi) * dphi * dphi) / I1
+    d1_dpsi = -p.B1psi / I1
+    d1_dphi = (-kgy * m1 * c + 2.0 * h2 * math.sin(2.0 * psi) * dphi) / I1
+    gyro = max(1.0 - kgy * dphi * c, GAIN_FLOOR)
+    d1_tau1 = dm1 * gyro / I1
+    d2_dphi = -p.B1phi / I2
+    d2_tau2 = dm2 / I2
+
+    F1 = d1_psi * dpsi + d1_dpsi * y1dd + d1_dphi * y2dd + d1_tau1 * dtau1_0
+    F2 = d2_dphi * y2dd + d2_tau2 * dtau2_0 - dmr_0 / I2
+    g11 = d1_tau1 * k1
+    g21 = -dmr_du1 / I2
+    g22 = d2_tau2 * k2
+    return y1dd, y2dd, F1, F2, g11, g21, g22
