@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,3 +89,15 @@ def test_readme_opens_with_the_two_commands():
     assert commands == ['./trms run', './run-tests']
     ci = (ROOT / '.ci' / 'run').read_text()
     assert './run-tests' in ci
+
+
+def test_every_shipped_scenario_loads_and_closed_loop_ones_run():
+    from trms_bringup.engine import run_scenario
+    from trms_bringup.scenario import load_scenario
+    names = sorted(p.stem for p in (ROOT / 'config' / 'scenarios').glob('*.yaml'))
+    assert 'case41_step_disturbance' in names and 'plant_open_loop' in names
+    for name in names:
+        scn = load_scenario(name)
+        if scn.closed_loop:
+            r = run_scenario(scn, steps=500)
+            assert np.all(np.isfinite(r.truth)) and np.max(np.abs(r.applied)) <= 2.5

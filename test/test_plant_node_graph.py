@@ -58,9 +58,10 @@ def test_watchdog_zeroes_the_applied_voltage_within_timeout_plus_one_period(tmp_
     assert np.all(applied[1:last_valid + 1, 1] == 1.2)
     assert t_valid < first_zero <= t_valid + timeout + 1e-3 + 1e-9
     assert np.all(applied[zero[0]:, 1:] == 0.0)              # latched
-    diag = {kv.key: kv.value for kv in r.driver.diagnostics[-1].values}
+    last = r.driver.last_diagnostics('trms/plant')
+    diag = {kv.key: kv.value for kv in last.values}
     assert diag['watchdog'] == 'True' and int(diag['rejected_commands']) == 600 - last_valid - 1
-    assert 'watchdog' in r.driver.diagnostics[-1].message
+    assert 'watchdog' in last.message
 
 
 def test_out_of_range_commands_are_clamped_before_the_dynamics(tmp_path, domain_id):

@@ -35,6 +35,9 @@ setup(
         'Reference generators and sliding-mode control laws (SMC, ISMC, TSMC) for the TRMS.'),
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'reference_node = trms_control.reference_node:main',
+            'controller_node = trms_control.controller_node:main',
+        ],
     },
 )

@@ -53,9 +53,8 @@ def write_trajectory(path: Path, driver) -> int:
 
 
 def _diag_values(driver) -> dict:
-    if not driver.diagnostics:
-        return {}
-    return {kv.key: kv.value for kv in driver.diagnostics[-1].values}
+    last = driver.last_diagnostics('trms/plant')
+    return {kv.key: kv.value for kv in last.values} if last is not None else {}
 
 
 def cmd_run(args) -> int:
@@ -92,7 +91,8 @@ def cmd_run(args) -> int:
         'final_pitch_rad': last[1], 'final_yaw_rad': last[3],
         'max_abs_pitch_rad': max((abs(r[1]) for r in d.truth), default=math.nan),
         'deadline_misses': int(diag.get('deadline_misses', '0')),
-        'faults': d.diagnostics[-1].message if d.diagnostics else 'unknown',
+        'faults': (d.last_diagnostics('trms/plant').message
+                   if d.last_diagnostics('trms/plant') else 'unknown'),
         'exit_codes': res.exit_codes,
     }
     (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')

@@ -1,8 +1,9 @@
-"""Start the plant node as its own process and drive it from this process.
+"""Start a graph of node processes and watch it from this process.
 
-This is the graph run of open-loop plant scenarios, and the harness the graph tests use. The
-plant runs exactly as ``ros2 run trms_plant plant_node --ros-args --params-file ...`` would; the
-command source is a :class:`~trms_bringup.driver_node.LockstepDriver` in this process.
+:class:`Graph` writes each node's ``--params-file``, starts every node as its own process
+(exactly as ``ros2 run <pkg> <exe> --ros-args --params-file ...`` would), hosts an observer (or
+driver) node in this process, spins until a condition holds, and stops everything: no process
+is left behind, every exit code is collected, and a node that dies is reported by name.
 """
 from __future__ import annotations
 
@@ -30,6 +31,94 @@ def pick_domain_id() -> int:
     return random.SystemRandom().randint(1, 101)
 
 
+class Graph:
+    """Node processes plus in-process nodes on one private ROS domain.
+
+    Use as a context manager; :meth:`stop` (also on exit) stops every process.
+    """
+
+    def __init__(self, run_dir: Path, domain_id: int | None = None):
+        self.run_dir = Path(run_dir)
+        self.domain_id = pick_domain_id() if domain_id is None else domain_id
+        self.env = ros_env(self.domain_id, log_dir=self.run_dir / 'logs' / 'ros')
+        self.procs: list[NodeProcess] = []
+        self.nodes = []
+        self.exit_codes: dict = {}
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=self.domain_id, args=[sys.argv[0]])
+        self.executor = make_executor(context=self.ctx)
+        self._stopped = False
+
+    def add(self, name: str, module: str, node_fqn: str, params: dict) -> NodeProcess:
+        """Start ``python -m module`` with ``params`` as its params file."""
+        pfile = write_params(self.run_dir / 'params' / f'{name}.yaml', node_fqn, params)
+        proc = NodeProcess(name, module, pfile, self.run_dir / 'logs' / f'{name}.log',
+                           self.env).start()
+        self.procs.append(proc)
+        return proc
+
+    def node(self, factory: Callable, *args, **kw):
+        """Create a node in this process (``factory(*args, context=..., **kw)``)."""
+        n = factory(*args, context=self.ctx, **kw)
+        self.nodes.append(n)
+        self.executor.add_node(n)
+        return n
+
+    def check(self, allow_exit: tuple = ()) -> None:
+        for p in self.procs:
+            code = p.poll()
+            if code is not None and not (p.name in allow_exit and code == 0):
+                raise GraphError(f'node {p.name} exited with code {code}: {p.last_error()}')
+
+    def spin_until(self, done: Callable[[], bool], timeout: float, *,
+                   progress: Callable | None = None, allow_exit: tuple = ()) -> float:
+        """Spin until ``done()``; raise GraphError on a dead node or the timeout."""
+        start = time.monotonic()
+        last = start
+        while not done():
+            self.executor.spin_once(timeout_sec=0.05)
+            self.check(allow_exit)
+            now = time.monotonic()
+            if now - start > timeout:
+                raise GraphError(f'timed out after {timeout:.0f} s')
+            if progress is not None and now - last >= 1.0:
+                progress()
+                last = now
+        return time.monotonic() - start
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def wait_exit(self, name: str, timeout: float) -> int | None:
+        """Spin while waiting for process ``name`` to exit by itself."""
+        proc = next(p for p in self.procs if p.name == name)
+        end = time.monotonic() + timeout
+        while proc.poll() is None and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+        return proc.poll()
+
+    def stop(self) -> dict:
+        if self._stopped:
+            return self.exit_codes
+        self._stopped = True
+        from .processes import stop_all
+        try:
+            self.exit_codes = stop_all(self.procs)
+        finally:
+            for n in self.nodes:
+                n.destroy_node()
+            rclpy.try_shutdown(context=self.ctx)
+        return self.exit_codes
+
+    def __enter__(self) -> 'Graph':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
 @dataclass
 class LockstepResult:
     driver: object
@@ -44,61 +133,22 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
                           progress: Callable | None = None) -> LockstepResult:
     """Run the plant node (own process) against a driver in this process.
 
-    Parameters
-    ----------
-    plant_params : dict
-        The plant node's ``ros__parameters`` (``mode`` defaults to lockstep).
-    policy : callable
-        ``policy(k, t, y) -> (u1, u2)``.
-    samples : int
-        Measurements to answer; the plant's ``duration`` is set to match.
-    run_dir : Path
-        Receives ``params/plant.yaml`` and ``logs/plant.log``.
+    ``plant_params`` are the plant node's ``ros__parameters`` (``mode`` defaults to lockstep);
+    its ``duration`` is set to ``samples`` periods.
     """
     from .driver_node import LockstepDriver
 
-    domain_id = pick_domain_id() if domain_id is None else domain_id
-    run_dir = Path(run_dir)
     params = dict(plant_params)
     params.setdefault('mode', 'lockstep')
     params['duration'] = samples / float(params.get('rate_hz', 1000.0))
-    pfile = write_params(run_dir / 'params' / 'plant.yaml', '/trms/plant', params)
-    env = ros_env(domain_id, log_dir=run_dir / 'logs' / 'ros')
-    plant = NodeProcess('plant', 'trms_plant.plant_node', pfile, run_dir / 'logs' / 'plant.log',
-                        env).start()
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id, args=[sys.argv[0]])
-    driver = None
-    t_start = time.monotonic()
-    try:
-        driver = LockstepDriver(policy, samples, context=ctx)
-        executor = make_executor(context=ctx)
-        executor.add_node(driver)
-        deadline = t_start + timeout
-        last_report = t_start
-        while not driver.done:
-            executor.spin_once(timeout_sec=0.05)
-            now = time.monotonic()
-            if plant.poll() is not None:
-                raise GraphError(f'plant exited with code {plant.poll()} after '
-                                 f'{len(driver.measurements)} samples: {plant.last_error()}')
-            if now > deadline:
-                raise GraphError(f'timed out after {timeout:.0f} s with '
-                                 f'{len(driver.measurements)} of {samples} samples')
-            if progress is not None and now - last_report >= 1.0:
-                progress(len(driver.measurements), samples)
-                last_report = now
+    with Graph(run_dir, domain_id) as g:
+        plant = g.add('plant', 'trms_plant.plant_node', '/trms/plant', params)
+        driver = g.node(LockstepDriver, policy, samples)
+        report = (lambda: progress(len(driver.measurements), samples)) if progress else None
+        wall = g.spin_until(lambda: driver.done, timeout, progress=report, allow_exit=('plant',))
         # The plant publishes its last applied command and diagnostics after the last sample.
-        end = time.monotonic() + 5.0
-        while plant.poll() is None and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.02)
-        for _ in range(10):
-            executor.spin_once(timeout_sec=0.01)
-        wall = time.monotonic() - t_start
-    finally:
-        code = plant.stop()
-        if driver is not None:
-            driver.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-    return LockstepResult(driver=driver, exit_codes={'plant': code}, wall_s=wall,
-                          run_dir=run_dir, logs={'plant': plant.log_path})
+        g.wait_exit('plant', 5.0)
+        g.spin_for(0.1)
+        codes = g.stop()
+    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir),
+                          logs={'plant': plant.log_path})

@@ -177,3 +177,33 @@ def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
                        else value)
     params.update(extra)
     return params
+
+
+def reference_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
+    """Parameters of the reference node for this scenario."""
+    return {'reference': yaml.safe_dump(scn.reference, default_flow_style=True).strip(),
+            'rate_hz': float(scn.rate_hz), 'trigger': 'clock' if mode == 'lockstep' else 'timer',
+            'use_sim_time': mode == 'lockstep'}
+
+
+def controller_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
+    """Parameters of the controller node: the scenario's choices and gain overrides.
+
+    The gain sets themselves come from ``config/controllers/*.yaml``, which the node loads.
+    """
+    c = scn.controller
+    params = {'rate_hz': float(scn.rate_hz), 'use_sim_time': mode == 'lockstep',
+              'sync': 'exact' if mode == 'lockstep' else 'latest'}
+    for key in ('law', 'decoupling', 'model_fidelity', 'parameter_set', 'source'):
+        if key in c:
+            params[key] = str(c[key])
+    for key in ('u_max', 'bumpless_tau'):
+        if key in c:
+            params[key] = float(c[key])
+    if 'u_max' not in c and 'u_max' in scn.plant:
+        params['u_max'] = float(scn.plant['u_max'])
+    for law, axes in (c.get('gains') or {}).items():
+        for axis, gains in (axes or {}).items():
+            for g, v in (gains or {}).items():
+                params[f'{law}.{axis}.{g}'] = float(v)
+    return params

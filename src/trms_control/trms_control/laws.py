@@ -468,8 +468,11 @@ class Controller:
                     ax.absorb(*E[i], targets[i])
                 else:
                     ax.absorb_u(E[i][0], E[i][1], u_prev[i])
-            u1, u2 = self._raw(E, model, yddd)
-            self.offset = [u_prev[0] - u1, u_prev[1] - u2]
+            # Offsets in order: yaw's cross-reaction term sees pitch's offset.
+            u1, _ = self._raw(E, model, yddd)
+            self.offset[0] = u_prev[0] - u1
+            _, u2 = self._raw(E, model, yddd)
+            self.offset[1] = u_prev[1] - u2
         except Exception:
             self.axes, self.law, cfg.gains = old
             cfg.law = self.law

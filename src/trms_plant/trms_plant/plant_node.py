@@ -65,6 +65,9 @@ PARAMETERS = {
     'yaw_envelope': ([-2.9, 2.9], 'yaw outside -> 0 V and a latched fault (rad)'),
     'lockstep_timeout': (1.0, 'lockstep: wall seconds to wait for a command before a miss'),
     'start_peers': (1, 'measurement subscribers and command publishers to wait for'),
+    'start_clock_peers': (0, 'lockstep: /clock subscribers to wait for (the reference node)'),
+    'start_state_peers': (0, 'state/truth subscribers to wait for (a controller on truth)'),
+    'start_delay': (0.25, 'wall seconds between the peers appearing and sample 0'),
     'start_timeout': (30.0, 'wall seconds to wait for the peers (0: forever)'),
 }
 # Parameters that may change while the node runs (the others need a restart).
@@ -123,6 +126,10 @@ class PlantNode(Node):
         self.lockstep_timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout',
                                          minimum=0.0, strict_min=True)
         self.start_peers = int(p['start_peers'])
+        self.start_clock_peers = int(p['start_clock_peers'])
+        self.start_state_peers = int(p['start_state_peers'])
+        self.start_delay = as_float(p['start_delay'], 'start_delay', minimum=0.0)
+        self.peers_since = None
         self.start_timeout = as_float(p['start_timeout'], 'start_timeout', minimum=0.0)
         self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
         self.safety = SafetySupervisor(safety_config_from_params(p))
@@ -218,17 +225,28 @@ class PlantNode(Node):
         """Start when the graph is connected; in lockstep, count a miss when a command is late."""
         now = time.monotonic()
         if not self.started:
-            peers = min(self.pub_meas.get_subscription_count(), self.sub_cmd.get_publisher_count())
-            if peers >= self.start_peers:
-                self.started = True
-                self.start()
+            if self.peers_ready():
+                if self.peers_since is None:
+                    self.peers_since = now
+                if now - self.peers_since >= self.start_delay:
+                    self.started = True
+                    self.start()
             elif self.start_timeout > 0 and now - self._created > self.start_timeout:
-                self.get_logger().error('no controller connected within start_timeout; exiting')
+                self.get_logger().error('the graph did not connect within start_timeout '
+                                        '(no controller?); exiting')
                 self.exit_code, self.done = 3, True
             return
         if self.waiting and now - self.wait_since > self.lockstep_timeout:
             self.deadline_misses += 1
             self.cycle()
+
+    def peers_ready(self) -> bool:
+        ok = min(self.pub_meas.get_subscription_count(),
+                 self.sub_cmd.get_publisher_count()) >= self.start_peers
+        ok = ok and self.pub_truth.get_subscription_count() >= self.start_state_peers
+        if self.pub_clock is not None:
+            ok = ok and self.pub_clock.get_subscription_count() >= self.start_clock_peers
+        return ok
 
     def start(self) -> None:
         if self.mode == 'lockstep':

@@ -1,4 +1,4 @@
-name: step
+name: case43_step
 description: >
   Step tracking (the paper's case 4.3 in shape): a 0.2 rad pitch step and a 0.5 rad yaw step at
   t = 1 s, each through the reference prefilter (w/(s + w))^4, w = 2 rad/s (2 % settling of y_d in 4.5 s), so that y_d has

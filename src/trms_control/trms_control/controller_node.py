@@ -1,0 +1,205 @@
+"""Controller node: the law in force turns (state, reference) into ``/trms/command``.
+
+Subscribes the state (``source: truth`` -> ``/trms/state/truth``, otherwise
+``/trms/state/estimate``) and ``/trms/reference``; each state sample is answered once its
+reference is there (``sync: exact``, matched by stamp: lockstep) or with the newest reference
+(``sync: latest``: realtime). The command carries the state's stamp.
+
+Gains are ROS parameters ``<law>.<axis>.<gain>``, declared from ``config/controllers/*.yaml``
+(the same files serve as ``--params-file``). ``law`` and every gain can be changed at run time:
+``ros2 param set /trms/controller law tsmc``. The change is validated first (an unknown law or an
+invalid gain is refused with the reason, and nothing changes), then applied without a bump.
+"""
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from trms_plant import conversions as cv
+from trms_plant.node_runtime import OK, WARN, diagnostic_status, run_node
+from trms_plant.params import ConfigError, as_float
+from trms_plant.plant_node import SENSOR_QOS
+
+from .conversions import StateArrayWriter, reference_from_msg
+from .laws import AXES, GAINS, LAWS, Controller, make_axis
+from .params import controller_config, load_gain_sets
+from .reference import controller_reference
+
+PARAMETERS = {
+    'law': ('ismc', 'smc, ismc, tsmc, sta or pid (live)'),
+    'decoupling': ('cancel', 'cancel the cross-coupling, or treat it as disturbance'),
+    'model_fidelity': ('seed', 'cross-reaction model used by the inversion: seed or full'),
+    'parameter_set': ('seed', 'model parameters for the inversion'),
+    'u_max': (2.5, 'output clamp (V)'),
+    'bumpless_tau': (0.5, 'decay time of the bumpless-transfer offset (s)'),
+    'source': ('truth', 'truth, or an estimator source (observer, ured): state/estimate'),
+    'rate_hz': (1000.0, 'loop rate (Hz), for the integral states'),
+    'sync': ('auto', 'exact (stamp-matched reference), latest, or auto (exact with sim time)'),
+}
+FIXED = ('decoupling', 'model_fidelity', 'parameter_set', 'u_max', 'bumpless_tau', 'source',
+         'rate_hz', 'sync')
+
+
+class ControllerNode(Node):
+    def __init__(self):
+        super().__init__('controller', namespace='trms')
+        for name, (default, text) in PARAMETERS.items():
+            self.declare_parameter(name, default,
+                                   ParameterDescriptor(description=text, dynamic_typing=True))
+        for law, axes in load_gain_sets().items():
+            for axis, gains in axes.items():
+                for g, v in gains.items():
+                    self.declare_parameter(f'{law}.{axis}.{g}', float(v), ParameterDescriptor(
+                        description=f'{law} gain {g} on {axis}', dynamic_typing=True))
+        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+        spec = {k: p[k] for k in ('law', 'decoupling', 'model_fidelity', 'parameter_set',
+                                  'u_max', 'bumpless_tau', 'source')}
+        self.core = Controller(controller_config(spec, gain_sets=self.gain_sets()))
+        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        self.dt = int(round(1e9 / rate)) * 1e-9
+        self.steps_per_diag = max(1, int(round(rate)))
+        sync = p['sync']
+        if sync == 'auto':
+            sync = 'exact' if self.get_parameter('use_sim_time').value else 'latest'
+        if sync not in ('exact', 'latest'):
+            raise ConfigError(f'sync: expected exact, latest or auto, got {sync!r}')
+        self.sync = sync
+        self.refs = {}                  # stamp_ns -> (now, next, period)
+        self.latest_ref = None
+        self.pending = {}               # stamp_ns -> state tuple waiting for its reference
+        self.last = ((0.0,) * 7, ((0.0,) * 4, (0.0,) * 4))
+        self.updates = 0
+        self.saturated = 0
+        self.switches = 0
+        self.pending_switch = None
+
+        topic = 'state/truth' if p['source'] == 'truth' else 'state/estimate'
+        self.pub_cmd = self.create_publisher(JointState, 'command', SENSOR_QOS)
+        self.pub_state = self.create_publisher(Float64MultiArray, 'controller/state', SENSOR_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(JointState, topic, self.on_state, SENSOR_QOS)
+        self.create_subscription(JointTrajectory, 'reference', self.on_reference, SENSOR_QOS)
+        self.add_on_set_parameters_callback(self.validate_parameters)
+        self.add_post_set_parameters_callback(self.apply_parameters)
+        self.w_cmd = cv.command_writer()
+        self.w_state = StateArrayWriter(Controller.STATE_LABELS)
+        self.get_logger().info(f'law {self.core.law}, {self.core.config.decoupling} coupling, '
+                               f'state from {topic}, sync {self.sync}')
+
+    def gain_sets(self, changes: dict | None = None) -> dict:
+        """law -> axis -> gains from the node's parameters (with pending ``changes``)."""
+        out = {}
+        for law, gains in GAINS.items():
+            out[law] = {}
+            for axis in AXES:
+                axis_gains = {}
+                for g in gains:
+                    name = f'{law}.{axis}.{g}'
+                    if changes and name in changes:
+                        axis_gains[g] = changes[name]
+                    elif self.has_parameter(name):
+                        axis_gains[g] = self.get_parameter(name).value
+                if axis_gains:
+                    out[law][axis] = axis_gains
+            if not out[law]:
+                del out[law]
+        return out
+
+    # -- parameters: validate, then apply ---------------------------------------------------
+    def validate_parameters(self, params) -> SetParametersResult:
+        changes = {q.name: q.value for q in params}
+        fixed = [n for n in changes if n in FIXED]
+        if fixed:
+            return SetParametersResult(successful=False, reason=(
+                f'{", ".join(fixed)}: fixed at start-up; restart the node to change'))
+        law = changes.get('law', self.core.law)
+        if law not in LAWS:
+            return SetParametersResult(successful=False, reason=(
+                f'law: expected one of {", ".join(LAWS)}, got {law!r}'))
+        try:
+            gains = self.gain_sets(changes)
+            if law not in gains:
+                raise ConfigError(f'law {law}: no gains loaded')
+            for name in changes:
+                if name != 'law' and name.count('.') == 2:
+                    l_, a_, _ = name.split('.')
+                    make_axis(l_, gains[l_][a_], f'{l_}.{a_}')
+            for axis in AXES:
+                make_axis(law, gains[law][axis], f'{law}.{axis}')
+        except (ConfigError, KeyError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def apply_parameters(self, params) -> None:
+        names = {q.name for q in params}
+        law = self.get_parameter('law').value
+        if 'law' in names or any(n.startswith(f'{law}.') for n in names):
+            self.pending_switch = law
+            self.get_logger().info(f'switching to {law} at the next sample')
+
+    # -- the loop ---------------------------------------------------------------------------
+    def on_reference(self, msg: JointTrajectory) -> None:
+        stamp, now, nxt, period = reference_from_msg(msg)
+        ref = controller_reference(now, nxt, period)
+        self.latest_ref = ref
+        if self.sync == 'exact':
+            state = self.pending.pop(stamp, None)
+            if state is not None:
+                self.compute(stamp, state, ref)
+            else:
+                self.refs[stamp] = ref
+                if len(self.refs) > 1000:
+                    self.refs.pop(next(iter(self.refs)))
+
+    def on_state(self, msg: JointState) -> None:
+        stamp = cv.stamp_to_ns(msg.header.stamp)
+        x = cv.state_from_msg(msg)
+        if self.sync == 'exact':
+            ref = self.refs.pop(stamp, None)
+            if ref is None:
+                self.pending[stamp] = x
+                if len(self.pending) > 1000:
+                    self.pending.pop(next(iter(self.pending)))
+                return
+        else:
+            ref = self.latest_ref
+            if ref is None:
+                return
+        self.compute(stamp, x, ref)
+
+    def compute(self, stamp: int, x, ref) -> None:
+        if self.pending_switch is not None:
+            law, self.pending_switch = self.pending_switch, None
+            self.core.switch(law, x, ref, gains=self.gain_sets()[law])
+            self.switches += 1
+        u = self.core.update(stamp * 1e-9, self.dt, x, ref)
+        self.pub_cmd.publish(self.w_cmd.fill(stamp, u))
+        self.pub_state.publish(self.w_state.fill(stamp, self.core.state_values()))
+        self.updates += 1
+        um = self.core.config.u_max
+        if abs(u[0]) >= um or abs(u[1]) >= um:
+            self.saturated += 1
+        if self.updates % self.steps_per_diag == 0:
+            self.publish_diagnostics(stamp)
+
+    def publish_diagnostics(self, stamp: int) -> None:
+        msg = DiagnosticArray()
+        cv.ns_to_stamp(stamp, msg.header.stamp)
+        level = WARN if self.pending else OK
+        msg.status.append(diagnostic_status(
+            'trms/controller', 'trms_controller', level, f'law {self.core.law}',
+            {'law': self.core.law, 'updates': self.updates, 'saturated_updates': self.saturated,
+             'switches': self.switches, 'waiting_for_reference': len(self.pending)}))
+        self.pub_diag.publish(msg)
+
+
+def main(args=None) -> int:
+    return run_node('controller_node', ControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

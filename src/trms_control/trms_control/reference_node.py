@@ -1,0 +1,73 @@
+"""Reference node: publishes ``/trms/reference`` from a reference spec (see reference.py).
+
+``trigger: clock`` (lockstep): one reference per ``/clock`` message, stamped with that time, so
+every sample the plant takes has its reference. ``trigger: timer``: a wall timer at ``rate_hz``,
+stamped with the node clock (realtime). The spec is the scenario's ``reference:`` block as a
+YAML string; a bad spec at start-up is a one-line error and exit code 2.
+"""
+from __future__ import annotations
+
+import yaml
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import JointTrajectory
+
+from trms_plant.conversions import stamp_to_ns
+from trms_plant.node_runtime import run_node
+from trms_plant.params import ConfigError, as_float
+from trms_plant.plant_node import SENSOR_QOS
+
+from .conversions import ReferenceWriter
+from .reference import Reference
+
+PARAMETERS = {
+    'reference': ('', 'YAML mapping {pitch: [components], yaw: [components]}'),
+    'rate_hz': (1000.0, 'loop rate (Hz); the second point is one period ahead'),
+    'trigger': ('clock', 'clock (one reference per /clock message) or timer'),
+}
+
+
+class ReferenceNode(Node):
+    def __init__(self):
+        super().__init__('reference', namespace='trms')
+        for name, (default, text) in PARAMETERS.items():
+            self.declare_parameter(name, default,
+                                   ParameterDescriptor(description=text, dynamic_typing=True))
+        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+        try:
+            spec = yaml.safe_load(p['reference']) if str(p['reference']).strip() else {}
+        except yaml.YAMLError as exc:
+            raise ConfigError(f'reference: not valid YAML: {str(exc).splitlines()[0]}') from None
+        self.core = Reference(spec)
+        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        self.period_ns = int(round(1e9 / rate))
+        self.writer = ReferenceWriter(self.period_ns)
+        self.pub = self.create_publisher(JointTrajectory, 'reference', SENSOR_QOS)
+        if p['trigger'] == 'clock':
+            self.create_subscription(Clock, '/clock', self.on_clock, SENSOR_QOS)
+        elif p['trigger'] == 'timer':
+            self.create_timer(1.0 / rate, self.on_timer)
+        else:
+            raise ConfigError(f"trigger: expected clock or timer, got {p['trigger']!r}")
+        self.count = 0
+
+    def publish_at(self, stamp_ns: int) -> None:
+        now = self.core.sample(stamp_ns * 1e-9)
+        nxt = self.core.sample((stamp_ns + self.period_ns) * 1e-9)
+        self.pub.publish(self.writer.fill(stamp_ns, now, nxt))
+        self.count += 1
+
+    def on_clock(self, msg: Clock) -> None:
+        self.publish_at(stamp_to_ns(msg.clock))
+
+    def on_timer(self) -> None:
+        self.publish_at(self.get_clock().now().nanoseconds)
+
+
+def main(args=None) -> int:
+    return run_node('reference_node', ReferenceNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,101 @@
+"""Plant, reference and controller nodes as processes in lockstep; parameters set live."""
+import copy
+
+import numpy as np
+import pytest
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
+
+from trms_analysis import metrics as M
+from trms_bringup.driver_node import Observer
+from trms_bringup.graph_launch import Graph
+from trms_bringup.scenario import (controller_node_params, load_scenario, plant_node_params,
+                                   reference_node_params, scenario_from_mapping)
+from trms_plant.params import load_yaml
+
+pytestmark = pytest.mark.graph
+
+
+def start_graph(g, scn, samples):
+    plant = plant_node_params(scn, start_clock_peers=1, start_state_peers=1,
+                              duration=samples / scn.rate_hz)
+    g.add('plant', 'trms_plant.plant_node', '/trms/plant', plant)
+    g.add('reference', 'trms_control.reference_node', '/trms/reference',
+          reference_node_params(scn))
+    g.add('controller', 'trms_control.controller_node', '/trms/controller',
+          controller_node_params(scn))
+    return g.node(Observer, samples)
+
+
+def call(g, node, srv_type, name, request, timeout=10.0):
+    client = node.create_client(srv_type, name)
+    assert client.wait_for_service(timeout_sec=timeout)
+    future = client.call_async(request)
+    g.spin_until(future.done, timeout)
+    return future.result()
+
+
+def set_law(g, node, value):
+    req = SetParameters.Request()
+    req.parameters = [Parameter(name='law', value=ParameterValue(
+        type=ParameterType.PARAMETER_STRING, string_value=value))]
+    return call(g, node, SetParameters, '/trms/controller/set_parameters', req).results[0]
+
+
+def get_law(g, node):
+    req = GetParameters.Request(names=['law'])
+    return call(g, node, GetParameters, '/trms/controller/get_parameters', req).values[0]
+
+
+def test_controller_node_tracks_a_step_and_refuses_a_bad_law(tmp_path, domain_id):
+    d = copy.deepcopy(load_yaml(load_scenario('case43_step').path))
+    d['duration'] = 7.0
+    scn = scenario_from_mapping(d)
+    n = scn.steps
+    with Graph(tmp_path, domain_id) as g:
+        obs = start_graph(g, scn, n)
+        g.spin_until(lambda: len(obs.measurements) >= 1500, 60.0, allow_exit=('plant',))
+        refused = set_law(g, obs, 'lqr')
+        assert not refused.successful and 'lqr' in refused.reason
+        assert get_law(g, obs).string_value == 'ismc'
+        bad_gain = SetParameters.Request(parameters=[Parameter(
+            name='ismc.pitch.eta', value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                        double_value=-3.0))])
+        res = call(g, obs, SetParameters, '/trms/controller/set_parameters', bad_gain)
+        assert not res.results[0].successful and 'eta' in res.results[0].reason
+        g.spin_until(lambda: obs.done, 120.0, allow_exit=('plant',))
+        g.wait_exit('plant', 5.0)
+        g.spin_for(0.2)
+        codes = g.stop()
+    assert codes == {'plant': 0, 'reference': 0, 'controller': 0}
+    stamps = [m[0] for m in obs.measurements]
+    assert stamps == [k * 1_000_000 for k in range(n)]
+    assert [c[0] for c in obs.commands] == stamps     # every sample answered, in order
+    truth = np.array(obs.truth)
+    t = truth[:, 0] * 1e-9
+    for axis, amp in ((0, 0.2), (1, 0.5)):
+        m = M.step_metrics(t, truth[:, 1 + 2 * axis], 1.0, 0.0, amp)
+        assert m['settling_time'] <= 6.0 and m['overshoot_pct'] < 5.0, (axis, m)
+    applied = np.array(obs.applied)
+    assert np.max(np.abs(applied[:, 1:])) <= 2.5
+    diags = obs.diagnostics.get('trms/controller')
+    assert diags and {kv.key: kv.value for kv in diags[-1].values}['law'] == 'ismc'
+
+
+def test_live_law_switch_through_the_parameter_service_is_bumpless(tmp_path, domain_id):
+    d = copy.deepcopy(load_yaml(load_scenario('case43_step').path))
+    d['duration'] = 5.0
+    scn = scenario_from_mapping(d)
+    with Graph(tmp_path, domain_id) as g:
+        obs = start_graph(g, scn, scn.steps)
+        g.spin_until(lambda: len(obs.measurements) >= 2000, 60.0, allow_exit=('plant',))
+        assert set_law(g, obs, 'tsmc').successful
+        g.spin_until(lambda: obs.done, 120.0, allow_exit=('plant',))
+        g.wait_exit('plant', 5.0)
+        g.spin_for(0.2)
+        codes = g.stop()
+    assert codes == {'plant': 0, 'reference': 0, 'controller': 0}
+    diags = obs.diagnostics['trms/controller']
+    assert {kv.key: kv.value for kv in diags[-1].values}['law'] == 'tsmc'
+    u = np.array(obs.commands)[:, 1:]
+    assert np.max(np.abs(np.diff(u, axis=0))) < 0.1   # no bump anywhere, the switch included
