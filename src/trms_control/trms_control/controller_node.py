@@ -13,14 +13,14 @@ invalid gain is refused with the reason, and nothing changes), then applied with
 from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant import conversions as cv
-from trms_plant.node_runtime import OK, WARN, diagnostic_status, run_node
+from trms_plant.node_runtime import OK, WARN, declare_parameters, diagnostic_status, run_node
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
 
@@ -47,15 +47,11 @@ FIXED = ('decoupling', 'model_fidelity', 'parameter_set', 'u_max', 'bumpless_tau
 class ControllerNode(Node):
     def __init__(self):
         super().__init__('controller', namespace='trms')
-        for name, (default, text) in PARAMETERS.items():
-            self.declare_parameter(name, default,
-                                   ParameterDescriptor(description=text, dynamic_typing=True))
-        for law, axes in load_gain_sets().items():
-            for axis, gains in axes.items():
-                for g, v in gains.items():
-                    self.declare_parameter(f'{law}.{axis}.{g}', float(v), ParameterDescriptor(
-                        description=f'{law} gain {g} on {axis}', dynamic_typing=True))
-        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
+        declare_parameters(self, {
+            f'{law}.{axis}.{g}': (float(v), f'{law} gain {g} on {axis}')
+            for law, axes in load_gain_sets().items()
+            for axis, gains in axes.items() for g, v in gains.items()})
         spec = {k: p[k] for k in ('law', 'decoupling', 'model_fidelity', 'parameter_set',
                                   'u_max', 'bumpless_tau', 'source')}
         self.core = Controller(controller_config(spec, gain_sets=self.gain_sets()))

@@ -8,13 +8,12 @@ YAML string; a bad spec at start-up is a one-line error and exit code 2.
 from __future__ import annotations
 
 import yaml
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant.conversions import stamp_to_ns
-from trms_plant.node_runtime import run_node
+from trms_plant.node_runtime import declare_parameters, run_node
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
 
@@ -31,10 +30,7 @@ PARAMETERS = {
 class ReferenceNode(Node):
     def __init__(self):
         super().__init__('reference', namespace='trms')
-        for name, (default, text) in PARAMETERS.items():
-            self.declare_parameter(name, default,
-                                   ParameterDescriptor(description=text, dynamic_typing=True))
-        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
         try:
             spec = yaml.safe_load(p['reference']) if str(p['reference']).strip() else {}
         except yaml.YAMLError as exc:

@@ -18,6 +18,7 @@ from typing import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
@@ -81,6 +82,15 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def declare_parameters(node, table: dict) -> dict:
+    """Declare ``{name: (default, description)}`` (types checked by the node, not rclpy);
+    return the values in force (defaults overridden by ``--params-file``)."""
+    for name, (default, text) in table.items():
+        node.declare_parameter(name, default,
+                               ParameterDescriptor(description=text, dynamic_typing=True))
+    return {n: node.get_parameter(n).value for n in table}
 
 
 def diagnostic_status(name: str, hardware_id: str, level: int, message: str,

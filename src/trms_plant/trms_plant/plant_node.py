@@ -25,7 +25,7 @@ import time
 import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from rosgraph_msgs.msg import Clock
@@ -35,7 +35,7 @@ from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from .model import TrmsPlant
-from .node_runtime import ERROR, OK, WARN, diagnostic_status, run_node
+from .node_runtime import ERROR, OK, WARN, declare_parameters, diagnostic_status, run_node
 from .params import ConfigError, PlantConfig, as_float
 from .safety import SafetyConfig, SafetySupervisor
 
@@ -110,10 +110,7 @@ class PlantNode(Node):
 
     def __init__(self):
         super().__init__('plant', namespace='trms')
-        for name, (default, text) in PARAMETERS.items():
-            self.declare_parameter(name, default,
-                                   ParameterDescriptor(description=text, dynamic_typing=True))
-        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
         self.mode = p['mode']
         if self.mode not in ('lockstep', 'realtime'):
             raise ConfigError(f"mode: expected lockstep or realtime, got {self.mode!r}")
