@@ -1,12 +1,15 @@
 """The ``trms`` command line.
 
-``trms run [SCENARIO]`` runs a scenario through the ROS graph (each node its own process) and
-prints what happened. Errors are one line on stderr with a non-zero exit status.
+- ``trms run [SCENARIO]``: the scenario through the ROS graph, every node its own process.
+- ``trms sim [SCENARIO]``: the same scenario through the in-process engine.
+
+Both write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
+``summary.json``) and print the same metrics table. Errors are one line on stderr with a
+non-zero exit status: 2 for a bad scenario or option, 1 for a run that failed.
 """
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import sys
@@ -21,112 +24,163 @@ EXIT_ERROR = 1
 EXIT_USAGE = 2
 
 
-def _progress(done: int, total: int) -> None:
-    width = 30
-    frac = done / total if total else 1.0
-    bar = '#' * int(frac * width)
-    sys.stderr.write(f'\r  [{bar:<{width}}] {100 * frac:5.1f} %  {done}/{total} samples')
-    sys.stderr.flush()
+class Progress:
+    """A one-line progress bar on stderr (silent when quiet)."""
+
+    def __init__(self, total: int, quiet: bool):
+        self.total, self.quiet, self.shown = total, quiet, False
+
+    def __call__(self, done: int, total: int | None = None) -> None:
+        if self.quiet:
+            return
+        total = total or self.total
+        frac = done / total if total else 1.0
+        bar = '#' * int(frac * 30)
+        sys.stderr.write(f'\r  [{bar:<30}] {100 * frac:5.1f} %  {done}/{total} samples')
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write('\n')
+            self.shown = False
 
 
-def _run_dir(out: str | None, name: str) -> Path:
+def _run_dir(out: str | None, name: str, verb: str) -> Path:
     if out:
         return Path(out)
-    return Path('runs') / f'{time.strftime("%Y%m%d-%H%M%S")}-{name}'
+    return Path('runs') / f'{time.strftime("%Y%m%d-%H%M%S")}-{verb}-{name}'
 
 
-def write_trajectory(path: Path, driver) -> int:
-    """CSV of every sample: stamp, measured angles, command, applied voltages, true state."""
-    applied = {row[0]: row[1:] for row in driver.applied}
-    truth = {row[0]: row[1:] for row in driver.truth}
-    commands = {row[0]: row[1:] for row in driver.commands}
-    nan7 = (math.nan,) * 7
-    with path.open('w', newline='') as fh:
-        w = csv.writer(fh)
-        w.writerow(['stamp_ns', 'pitch_meas', 'yaw_meas', 'u1_cmd', 'u2_cmd', 'u1_applied',
-                    'u2_applied', 'pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2',
-                    'cross_reaction'])
-        for stamp, psi, phi in driver.measurements:
-            w.writerow([stamp, psi, phi, *commands.get(stamp, (math.nan,) * 2),
-                        *applied.get(stamp, (math.nan,) * 2), *truth.get(stamp, nan7)])
-    return len(driver.measurements)
+def _jsonable(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
 
 
-def _diag_values(driver) -> dict:
-    last = driver.last_diagnostics('trms/plant')
-    return {kv.key: kv.value for kv in last.values} if last is not None else {}
+def report(scn, data, run_dir: Path, *, verb: str, mode: str, wall: float,
+           exit_codes: dict) -> dict:
+    """Write trajectory.csv, metrics.json, summary.json; print the table. Returns metrics."""
+    from trms_analysis.report import format_table, run_metrics
+    data.write_csv(run_dir / 'trajectory.csv')
+    n = len(data)
+    metrics = {}
+    if scn.closed_loop and n:
+        metrics = run_metrics(data.t, data.truth[:, [0, 2]], data.reference, data.applied,
+                              scn.safety_config().u_max)
+        (run_dir / 'metrics.json').write_text(json.dumps(
+            {a: {k: _jsonable(v) for k, v in m.items()} for a, m in metrics.items()},
+            indent=2) + '\n')
+    plant_time = n / scn.rate_hz
+    summary = {
+        'scenario': scn.name, 'verb': verb, 'mode': mode,
+        'law': scn.controller.get('law') if scn.closed_loop else 'open_loop',
+        'samples': n, 'plant_time_s': plant_time, 'wall_time_s': round(wall, 3),
+        'real_time_factor': round(plant_time / wall, 2) if wall > 0 else None,
+        'exit_codes': exit_codes,
+        'final_state': [_jsonable(float(v)) for v in data.truth[-1]] if n else [],
+    }
+    summary.update(data.info)
+    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2, default=str) + '\n')
+    title = (f'{scn.name}  ({verb}, {mode}, law {summary["law"]}, {n} samples, '
+             f'{plant_time:g} s in {wall:.1f} s wall)')
+    if metrics:
+        print(format_table(metrics, title))
+    else:
+        print(title)
+        print(f'final pitch {data.truth[-1, 0]:.4f} rad, yaw {data.truth[-1, 2]:.4f} rad')
+    faults = data.info.get('plant_diagnostics', {}).get('message')
+    if faults:
+        print(f'plant: {faults}')
+    print(f'\noutput: {run_dir}/ (trajectory.csv, summary.json'
+          f'{", metrics.json" if metrics else ""})')
+    return metrics
 
 
 def cmd_run(args) -> int:
-    scn = load_scenario(args.scenario, duration=args.duration)
-    if not scn.open_loop:
-        raise ConfigError(f'{scn.name}: needs an open_loop voltage profile (closed-loop '
-                          'scenarios arrive with the controller node)')
-    run_dir = _run_dir(args.out, scn.name)
+    scn = load_scenario(args.scenario, law=args.law, duration=args.duration)
+    run_dir = _run_dir(args.out, scn.name, 'run')
     run_dir.mkdir(parents=True, exist_ok=True)
-    from .graph_launch import GraphError, run_plant_with_driver
-    print(f'trms run: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz, {args.mode}, '
-          f'output in {run_dir}', file=sys.stderr)
+    from .graph_launch import GraphError, run_plant_with_driver, run_scenario_graph
+    print(f'trms run: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz, {args.mode}'
+          + (f', law {scn.controller["law"]}' if scn.closed_loop else ', open loop')
+          + f'; nodes as processes, output in {run_dir}', file=sys.stderr)
+    bar = Progress(scn.steps, args.quiet)
     try:
-        res = run_plant_with_driver(
-            plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(k * scn.dt),
-            scn.steps, run_dir, domain_id=args.domain_id,
-            progress=None if args.quiet else _progress)
+        if scn.closed_loop:
+            data, codes, wall = run_scenario_graph(scn, run_dir, mode=args.mode,
+                                                   domain_id=args.domain_id, progress=bar)
+        else:
+            res = run_plant_with_driver(
+                plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(t),
+                scn.steps, run_dir, domain_id=args.domain_id, progress=bar)
+            data, codes, wall = res.driver.run_data({'mode': args.mode}), res.exit_codes, \
+                res.wall_s
     except GraphError as exc:
-        if not args.quiet:
-            sys.stderr.write('\n')
-        print(f'trms run: error: {exc}', file=sys.stderr)
+        bar.close()
+        print(f'trms run: error: {exc} (logs in {run_dir / "logs"})', file=sys.stderr)
         return EXIT_ERROR
-    if not args.quiet:
-        _progress(scn.steps, scn.steps)
-        sys.stderr.write('\n')
-    d = res.driver
-    n = write_trajectory(run_dir / 'trajectory.csv', d)
-    diag = _diag_values(d)
-    last = d.truth[-1] if d.truth else (0,) + (math.nan,) * 7
-    summary = {
-        'scenario': scn.name, 'mode': args.mode, 'samples': n,
-        'plant_time_s': n * scn.dt, 'wall_time_s': round(res.wall_s, 3),
-        'real_time_factor': round(n * scn.dt / res.wall_s, 2) if res.wall_s > 0 else None,
-        'final_pitch_rad': last[1], 'final_yaw_rad': last[3],
-        'max_abs_pitch_rad': max((abs(r[1]) for r in d.truth), default=math.nan),
-        'deadline_misses': int(diag.get('deadline_misses', '0')),
-        'faults': (d.last_diagnostics('trms/plant').message
-                   if d.last_diagnostics('trms/plant') else 'unknown'),
-        'exit_codes': res.exit_codes,
-    }
-    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
-    print(f"\n{'quantity':<22}{'value':>16}")
-    for key in ('samples', 'plant_time_s', 'wall_time_s', 'real_time_factor', 'final_pitch_rad',
-                'final_yaw_rad', 'max_abs_pitch_rad', 'deadline_misses', 'faults'):
-        v = summary[key]
-        text = f'{v:.4f}' if isinstance(v, float) else str(v)
-        print(f'{key:<22}{text:>16}')
-    print(f'\ntrajectory: {run_dir / "trajectory.csv"}\nsummary:    {run_dir / "summary.json"}')
-    bad = {k: c for k, c in res.exit_codes.items() if c != 0}
+    bar(scn.steps)
+    bar.close()
+    report(scn, data, run_dir, verb='run', mode=args.mode, wall=wall, exit_codes=codes)
+    bad = {k: c for k, c in codes.items() if c != 0}
     if bad:
-        print(f'trms run: error: node exit codes {bad}', file=sys.stderr)
+        print(f'trms run: error: node exit codes {bad} (logs in {run_dir / "logs"})',
+              file=sys.stderr)
         return EXIT_ERROR
     return 0
+
+
+def cmd_sim(args) -> int:
+    scn = load_scenario(args.scenario, law=args.law, duration=args.duration)
+    run_dir = _run_dir(args.out, scn.name, 'sim')
+    run_dir.mkdir(parents=True, exist_ok=True)
+    from .engine import Engine
+    print(f'trms sim: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz in process, '
+          f'output in {run_dir}', file=sys.stderr)
+    eng = Engine(scn)
+    bar = Progress(scn.steps, args.quiet)
+    every = max(1, scn.steps // 20)
+    hooks = {k: (lambda e, k: bar(k)) for k in range(0, scn.steps, every)}
+    t0 = time.perf_counter()
+    result = eng.run(hooks=hooks)
+    wall = time.perf_counter() - t0
+    bar(scn.steps)
+    bar.close()
+    data = result.run_data(eng.period_ns, {'mode': 'in-process'})
+    report(scn, data, run_dir, verb='sim', mode='in-process', wall=wall, exit_codes={})
+    return 0
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument('scenario', nargs='?', default=None,
+                   help=f'scenario name under config/scenarios, or a YAML file '
+                        f'(default: {DEFAULT_SCENARIO})')
+    p.add_argument('--law', default=None, help='override the law (smc, ismc, tsmc, sta, pid)')
+    p.add_argument('--duration', type=float, default=None, help='override the duration (s)')
+    p.add_argument('--out', default=None,
+                   help='output folder (default runs/<time>-<verb>-<scenario>)')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='trms', description='TRMS ROS 2 control stack.')
     sub = ap.add_subparsers(dest='verb', metavar='VERB')
     run = sub.add_parser('run', help='run a scenario through the ROS graph',
-                         description='Run a scenario through the ROS graph: every node its own '
-                                     'process, lockstep by default. Without SCENARIO: '
-                                     f'{DEFAULT_SCENARIO}.')
-    run.add_argument('scenario', nargs='?', default=None,
-                     help='scenario name under config/scenarios, or a YAML file')
-    run.add_argument('--mode', choices=['lockstep'], default='lockstep',
-                     help='timing mode (realtime arrives with the full graph)')
-    run.add_argument('--duration', type=float, default=None, help='override the duration (s)')
-    run.add_argument('--out', default=None, help='output folder (default runs/<time>-<name>)')
+                         description='Run a scenario through the ROS graph: plant, reference and '
+                                     'controller, each its own process, on a private ROS '
+                                     'domain; print its metrics.')
+    _common(run)
+    run.add_argument('--mode', choices=['lockstep', 'realtime'], default='lockstep',
+                     help='lockstep (plant owns /clock, reproducible) or realtime (1 kHz wall)')
     run.add_argument('--domain-id', type=int, default=None,
                      help='ROS domain for the run (default: a random one, isolated)')
-    run.add_argument('--quiet', action='store_true', help='no progress bar')
     run.set_defaults(func=cmd_run)
+    sim = sub.add_parser('sim', help='run a scenario through the in-process engine',
+                         description='Run a scenario through the in-process engine (the same '
+                                     'core objects, one loop, no ROS); same outputs as run.')
+    _common(sim)
+    sim.set_defaults(func=cmd_sim)
     return ap
 
 

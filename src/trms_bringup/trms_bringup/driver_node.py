@@ -13,6 +13,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from trajectory_msgs.msg import JointTrajectory
+
+from trms_control.conversions import reference_from_msg
 from trms_plant import conversions as cv
 from trms_plant.plant_node import SENSOR_QOS
 
@@ -27,12 +30,14 @@ class Observer(Node):
         self.applied = []           # (stamp_ns, u1, u2)
         self.truth = []             # (stamp_ns, x0..x6)
         self.commands = []          # (stamp_ns, u1, u2)
+        self.references = []        # (stamp_ns, psi_d, phi_d)
         self.diagnostics = {}       # status name -> list of DiagnosticStatus
         self.create_subscription(JointState, 'measurement', self.on_measurement, SENSOR_QOS)
         self.create_subscription(JointState, 'applied_command', self.on_applied, SENSOR_QOS)
         self.create_subscription(JointState, 'state/truth', self.on_truth, SENSOR_QOS)
         if commands:
             self.create_subscription(JointState, 'command', self.on_command, SENSOR_QOS)
+        self.create_subscription(JointTrajectory, 'reference', self.on_reference, SENSOR_QOS)
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
 
     @property
@@ -50,6 +55,15 @@ class Observer(Node):
 
     def on_command(self, msg: JointState) -> None:
         self.commands.append((cv.stamp_to_ns(msg.header.stamp),) + tuple(cv.efforts(msg)))
+
+    def on_reference(self, msg: JointTrajectory) -> None:
+        stamp, now, _, _ = reference_from_msg(msg)
+        self.references.append((stamp, now[0][0], now[1][0]))
+
+    def run_data(self, info=None):
+        from .rundata import RunData
+        return RunData.from_records(self.measurements, self.references, self.commands,
+                                    self.applied, self.truth, info)
 
     def on_diag(self, msg: DiagnosticArray) -> None:
         for s in msg.status:

@@ -43,6 +43,12 @@ class RunResult:
         """Tracking error of the true angle (axis 0 pitch, 1 yaw)."""
         return self.truth[:, 2 * axis] - self.reference[:, axis, 0]
 
+    def run_data(self, period_ns: int, info=None):
+        from .rundata import RunData
+        stamps = np.arange(self.t.size, dtype=np.int64) * period_ns
+        return RunData(stamps, self.measurement, self.reference[:, :, 0], self.command,
+                       self.applied, self.truth, dict(info or {}))
+
 
 class Engine:
     """Runs a closed-loop scenario in process.
@@ -55,7 +61,9 @@ class Engine:
         self.scenario = scenario
         self.plant = TrmsPlant(scenario.plant_config(), np.random.default_rng(scenario.seed))
         self.reference = scenario.reference_core()
-        self.controller = Controller(scenario.controller_config())
+        # Open-loop scenarios have no controller: the command is the voltage profile.
+        self.controller = (Controller(scenario.controller_config()) if scenario.closed_loop
+                           else OpenLoop(scenario))
         self.safety = SafetySupervisor(scenario.safety_config())
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.dt = self.period_ns * 1e-9
@@ -104,6 +112,27 @@ class Engine:
             plant.step(t, dt, a[0], a[1])
             y = plant.measure()
         return RunResult(T, Y, X, R, U, A, S, ctrl.STATE_LABELS, laws)
+
+
+class OpenLoop:
+    """Stands in for the controller in open-loop scenarios: the scenario's voltage profile."""
+
+    STATE_LABELS = ()
+    law = 'open_loop'
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.u = (0.0, 0.0)
+
+    def reset(self) -> None:
+        self.u = (0.0, 0.0)
+
+    def update(self, t, dt, x, ref) -> tuple:
+        self.u = self.scenario.voltage(t)
+        return self.u
+
+    def state_values(self) -> list:
+        return []
 
 
 def run_scenario(scenario: Scenario, **kw) -> RunResult:

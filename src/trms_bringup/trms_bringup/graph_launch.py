@@ -152,3 +152,42 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
         codes = g.stop()
     return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir),
                           logs={'plant': plant.log_path})
+
+
+def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
+                       domain_id: int | None = None, progress: Callable | None = None,
+                       timeout: float | None = None):
+    """Run a closed-loop scenario through the graph: plant, reference and controller, each its
+    own process, watched by an observer here. Returns (RunData, exit codes, wall seconds)."""
+    from .driver_node import Observer
+    from .scenario import controller_node_params, plant_node_params, reference_node_params
+
+    n = scn.steps
+    truth_peers = 1 if scn.controller.get('source', 'truth') == 'truth' else 0
+    plant = plant_node_params(scn, mode=mode, start_clock_peers=1 if mode == 'lockstep' else 0,
+                              start_state_peers=truth_peers)
+    timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
+    with Graph(run_dir, domain_id) as g:
+        g.add('plant', 'trms_plant.plant_node', '/trms/plant', plant)
+        g.add('reference', 'trms_control.reference_node', '/trms/reference',
+              reference_node_params(scn, mode))
+        g.add('controller', 'trms_control.controller_node', '/trms/controller',
+              controller_node_params(scn, mode))
+        obs = g.node(Observer, n)
+        report = (lambda: progress(len(obs.measurements), n)) if progress else None
+        wall = g.spin_until(lambda: obs.done, timeout, progress=report, allow_exit=('plant',))
+        g.wait_exit('plant', 5.0)
+        g.spin_for(0.2)
+        codes = g.stop()
+    info = {'mode': mode, 'domain_id': g.domain_id,
+            'plant_diagnostics': _values(obs.last_diagnostics('trms/plant')),
+            'controller_diagnostics': _values(obs.last_diagnostics('trms/controller'))}
+    return obs.run_data(info), codes, wall
+
+
+def _values(status) -> dict:
+    if status is None:
+        return {}
+    out = {kv.key: kv.value for kv in status.values}
+    out['message'] = status.message
+    return out

@@ -17,7 +17,7 @@ import yaml
 from trms_plant.params import ConfigError, PlantConfig, as_float, check_keys, config_dir, load_yaml
 from trms_plant.safety import SafetyConfig
 
-DEFAULT_SCENARIO = 'plant_open_loop'
+DEFAULT_SCENARIO = 'case41_step_disturbance'
 SAFETY_KEYS = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope')
 SAFETY_DEFAULTS = {'watchdog_timeout': 0.1, 'latch_watchdog': True,
                    'pitch_envelope': [-1.1, 1.1], 'yaw_envelope': [-2.9, 2.9]}

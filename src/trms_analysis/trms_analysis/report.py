@@ -1,0 +1,86 @@
+"""Per-axis metrics of a run from plain arrays, and their text table.
+
+The same function serves the in-process engine, a graph run's observer and a recorded bag:
+whatever produced the arrays, the numbers are computed one way.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import metrics as M
+
+AXES = ('pitch', 'yaw')
+KEYS = ('ISE', 'IAE', 'ITSE', 'ITAE', 'e_rms', 'e_max', 'settling_time', 'rise_time',
+        'overshoot_pct', 'steady_state_error', 'u_energy', 'u_norm', 'u_mean_abs',
+        'chattering_tv', 'chattering_hf', 'saturation_fraction')
+
+
+def _step_like(t, yd) -> tuple | None:
+    """(t0, y0, y_final) when the reference goes from one level to another and stays there."""
+    span = float(np.max(yd) - np.min(yd))
+    if span <= 1e-9:
+        return None
+    tail = t >= t[0] + 0.8 * (t[-1] - t[0])
+    if np.ptp(yd[tail]) > 1e-3 * span:
+        return None
+    y0, yf = float(yd[0]), float(yd[-1])
+    if abs(yf - y0) < 0.5 * span:
+        return None
+    moved = np.flatnonzero(np.abs(yd - y0) > 1e-9 * max(1.0, abs(yf - y0)))
+    return float(t[moved[0]]), y0, yf
+
+
+def axis_metrics(t, y, yd, u, u_max: float = 2.5, band: float = 0.02) -> dict:
+    """Metrics of one axis: output y, reference yd, input u, all sampled at t (s).
+
+    Step-like references (one level to another, flat over the last 20 % of the window) get the
+    classical step figures (settling to ``band`` of the step, 10-90 % rise, overshoot) from the
+    reference's first movement. Otherwise settling_time is the first time after which
+    |e| <= band * span(yd) for good, and rise time and overshoot are NaN.
+    """
+    t, y, yd, u = (np.asarray(a, dtype=float) for a in (t, y, yd, u))
+    e = y - yd
+    out = {'ISE': M.ise(t, e), 'IAE': M.iae(t, e), 'ITSE': M.itse(t, e), 'ITAE': M.itae(t, e),
+           'e_rms': M.e_rms(t, e), 'e_max': M.e_max(e),
+           'steady_state_error': M.steady_state_error(t, e),
+           'u_energy': M.u_energy(t, u), 'u_norm': float(np.sqrt(M.u_energy(t, u))),
+           'u_mean_abs': M.u_mean_abs(t, u), 'chattering_tv': M.chattering_tv(t, u),
+           'chattering_hf': M.chattering_hf(t, u),
+           'saturation_fraction': M.saturation_fraction(u, u_max)}
+    step = _step_like(t, yd)
+    if step is not None:
+        out.update(M.step_metrics(t, y, step[0], step[1], step[2], band=band))
+    else:
+        span = float(np.ptp(yd)) if yd.size else 0.0
+        outside = np.abs(e) > band * span if span > 0 else np.abs(e) > 0
+        if not outside.any():
+            settling = 0.0
+        elif outside[-1]:
+            settling = math.nan
+        else:
+            settling = float(t[np.flatnonzero(outside)[-1] + 1] - t[0])
+        out.update({'settling_time': settling, 'rise_time': math.nan,
+                    'overshoot_pct': math.nan})
+    return {k: out[k] for k in KEYS}
+
+
+def run_metrics(t, angles, reference, u, u_max: float = 2.5) -> dict:
+    """Both axes: ``angles`` (n, 2), ``reference`` (n, 2) y_d, ``u`` (n, 2)."""
+    return {a: axis_metrics(t, angles[:, i], reference[:, i], u[:, i], u_max)
+            for i, a in enumerate(AXES)}
+
+
+def format_table(metrics: dict, title: str = '') -> str:
+    """Metrics side by side per axis, as a text table."""
+    cols = list(metrics)
+    lines = [title] if title else []
+    lines.append(f'{"metric":<22}' + ''.join(f'{c:>14}' for c in cols))
+    for k in KEYS:
+        row = f'{k:<22}'
+        for c in cols:
+            v = metrics[c].get(k, math.nan)
+            row += f'{v:>14.4g}' if isinstance(v, float) else f'{str(v):>14}'
+        lines.append(row)
+    return '\n'.join(lines)

@@ -1,0 +1,60 @@
+"""The arrays of one run, whichever way it ran (graph, in-process engine, later a bag).
+
+One row per plant sample, matched by stamp. ``write_csv`` and ``summary`` are what ``trms run``
+and ``trms sim`` write, so the two produce the same files.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+COLUMNS = ('stamp_ns', 'pitch_meas', 'yaw_meas', 'pitch_ref', 'yaw_ref', 'u1_cmd', 'u2_cmd',
+           'u1_applied', 'u2_applied', 'pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2',
+           'cross_reaction')
+
+
+@dataclass
+class RunData:
+    """Arrays of shape (n,), (n, 2) or (n, 7); NaN where a topic had no message."""
+
+    stamp_ns: np.ndarray
+    measurement: np.ndarray
+    reference: np.ndarray
+    command: np.ndarray
+    applied: np.ndarray
+    truth: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def t(self) -> np.ndarray:
+        return (self.stamp_ns - self.stamp_ns[0]) * 1e-9 if self.stamp_ns.size else self.stamp_ns
+
+    def __len__(self) -> int:
+        return int(self.stamp_ns.size)
+
+    @classmethod
+    def from_records(cls, measurements, references, commands, applied, truth,
+                     info=None) -> 'RunData':
+        """From lists of (stamp_ns, values...) tuples, aligned on the measurement stamps."""
+        stamps = np.array([m[0] for m in measurements], dtype=np.int64)
+
+        def table(rows, width):
+            index = {r[0]: r[1:] for r in rows}
+            nan = (math.nan,) * width
+            return np.array([index.get(s, nan) for s in stamps], dtype=float).reshape(-1, width)
+
+        return cls(stamps, np.array([m[1:] for m in measurements], dtype=float).reshape(-1, 2),
+                   table(references, 2), table(commands, 2), table(applied, 2), table(truth, 7),
+                   dict(info or {}))
+
+    def write_csv(self, path: Path) -> None:
+        with Path(path).open('w', newline='') as fh:
+            w = csv.writer(fh)
+            w.writerow(COLUMNS)
+            for i in range(len(self)):
+                w.writerow([int(self.stamp_ns[i]), *self.measurement[i], *self.reference[i],
+                            *self.command[i], *self.applied[i], *self.truth[i]])
