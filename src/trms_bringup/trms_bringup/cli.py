@@ -65,9 +65,10 @@ def report(scn, data, run_dir: Path, *, verb: str, mode: str, wall: float,
     data.write_csv(run_dir / 'trajectory.csv')
     n = len(data)
     metrics = {}
-    if scn.closed_loop and n:
-        metrics = run_metrics(data.t, data.truth[:, [0, 2]], data.reference, data.applied,
-                              scn.safety_config().u_max)
+    ok = data.complete()
+    if scn.closed_loop and ok.sum() > 10:
+        metrics = run_metrics(data.t[ok], data.truth[ok][:, [0, 2]], data.reference[ok],
+                              data.applied[ok], scn.safety_config().u_max)
         (run_dir / 'metrics.json').write_text(json.dumps(
             {a: {k: _jsonable(v) for k, v in m.items()} for a, m in metrics.items()},
             indent=2) + '\n')

@@ -39,7 +39,12 @@ class RunData:
     @classmethod
     def from_records(cls, measurements, references, commands, applied, truth,
                      info=None) -> 'RunData':
-        """From lists of (stamp_ns, values...) tuples, aligned on the measurement stamps."""
+        """From lists of (stamp_ns, values...) tuples, aligned on the measurement stamps.
+
+        Commands, applied voltages and true states carry the measurement's stamp and are
+        matched exactly; references are matched as of the sample (the newest at or before it),
+        since in realtime the reference node stamps with its own timer.
+        """
         stamps = np.array([m[0] for m in measurements], dtype=np.int64)
 
         def table(rows, width):
@@ -47,9 +52,21 @@ class RunData:
             nan = (math.nan,) * width
             return np.array([index.get(s, nan) for s in stamps], dtype=float).reshape(-1, width)
 
+        ref = np.full((stamps.size, 2), math.nan)
+        if references:
+            rs = sorted(references)
+            rstamps = np.array([r[0] for r in rs], dtype=np.int64)
+            vals = np.array([r[1:] for r in rs], dtype=float)
+            idx = np.searchsorted(rstamps, stamps, side='right') - 1
+            ok = idx >= 0
+            ref[ok] = vals[idx[ok]]
         return cls(stamps, np.array([m[1:] for m in measurements], dtype=float).reshape(-1, 2),
-                   table(references, 2), table(commands, 2), table(applied, 2), table(truth, 7),
-                   dict(info or {}))
+                   ref, table(commands, 2), table(applied, 2), table(truth, 7), dict(info or {}))
+
+    def complete(self) -> np.ndarray:
+        """Rows where reference, applied voltage and true angles are all known."""
+        return (np.isfinite(self.reference).all(1) & np.isfinite(self.applied).all(1)
+                & np.isfinite(self.truth[:, [0, 2]]).all(1))
 
     def write_csv(self, path: Path) -> None:
         with Path(path).open('w', newline='') as fh:

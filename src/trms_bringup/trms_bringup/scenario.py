@@ -182,7 +182,8 @@ def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
 def reference_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
     """Parameters of the reference node for this scenario."""
     return {'reference': yaml.safe_dump(scn.reference, default_flow_style=True).strip(),
-            'rate_hz': float(scn.rate_hz), 'trigger': 'clock' if mode == 'lockstep' else 'timer',
+            'rate_hz': float(scn.rate_hz),
+            'trigger': 'clock' if mode == 'lockstep' else 'measurement',
             'use_sim_time': mode == 'lockstep'}
 
 

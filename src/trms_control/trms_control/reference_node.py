@@ -1,15 +1,19 @@
 """Reference node: publishes ``/trms/reference`` from a reference spec (see reference.py).
 
 ``trigger: clock`` (lockstep): one reference per ``/clock`` message, stamped with that time, so
-every sample the plant takes has its reference. ``trigger: timer``: a wall timer at ``rate_hz``,
-stamped with the node clock (realtime). The spec is the scenario's ``reference:`` block as a
-YAML string; a bad spec at start-up is a one-line error and exit code 2.
+every sample the plant takes has its reference; scenario time is the clock. ``trigger:
+measurement`` (realtime): one reference per ``/trms/measurement``, stamped like it; scenario
+time counts from the first measurement, so a realtime run starts its references with the plant.
+``trigger: timer``: a wall timer at ``rate_hz``; scenario time counts from the node's start.
+The spec is the scenario's ``reference:`` block as a YAML string; a bad spec at start-up is a
+one-line error and exit code 2.
 """
 from __future__ import annotations
 
 import yaml
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant.conversions import stamp_to_ns
@@ -23,7 +27,7 @@ from .reference import Reference
 PARAMETERS = {
     'reference': ('', 'YAML mapping {pitch: [components], yaw: [components]}'),
     'rate_hz': (1000.0, 'loop rate (Hz); the second point is one period ahead'),
-    'trigger': ('clock', 'clock (one reference per /clock message) or timer'),
+    'trigger': ('clock', 'clock (lockstep), measurement (realtime) or timer'),
 }
 
 
@@ -40,22 +44,33 @@ class ReferenceNode(Node):
         self.period_ns = int(round(1e9 / rate))
         self.writer = ReferenceWriter(self.period_ns)
         self.pub = self.create_publisher(JointTrajectory, 'reference', SENSOR_QOS)
+        self.origin_ns = None           # scenario time 0 (None: the clock's own zero)
         if p['trigger'] == 'clock':
+            self.origin_ns = 0
             self.create_subscription(Clock, '/clock', self.on_clock, SENSOR_QOS)
+        elif p['trigger'] == 'measurement':
+            self.create_subscription(JointState, 'measurement', self.on_measurement, SENSOR_QOS)
         elif p['trigger'] == 'timer':
             self.create_timer(1.0 / rate, self.on_timer)
         else:
-            raise ConfigError(f"trigger: expected clock or timer, got {p['trigger']!r}")
+            raise ConfigError(f"trigger: expected clock, measurement or timer, got "
+                              f"{p['trigger']!r}")
         self.count = 0
 
     def publish_at(self, stamp_ns: int) -> None:
-        now = self.core.sample(stamp_ns * 1e-9)
-        nxt = self.core.sample((stamp_ns + self.period_ns) * 1e-9)
+        if self.origin_ns is None:
+            self.origin_ns = stamp_ns
+        rel = stamp_ns - self.origin_ns
+        now = self.core.sample(rel * 1e-9)
+        nxt = self.core.sample((rel + self.period_ns) * 1e-9)
         self.pub.publish(self.writer.fill(stamp_ns, now, nxt))
         self.count += 1
 
     def on_clock(self, msg: Clock) -> None:
         self.publish_at(stamp_to_ns(msg.clock))
+
+    def on_measurement(self, msg: JointState) -> None:
+        self.publish_at(stamp_to_ns(msg.header.stamp))
 
     def on_timer(self) -> None:
         self.publish_at(self.get_clock().now().nanoseconds)
