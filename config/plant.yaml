@@ -25,7 +25,9 @@
     pitch_envelope: [-1.1, 1.1] # rad: outside -> 0 V, latched fault
     yaw_envelope: [-2.9, 2.9]
     lockstep_timeout: 1.0       # wall s to wait for a command before counting a miss
-    start_peers: 1              # measurement subscribers and command publishers to wait for
+    start_peers: 1              # measurement subscribers to wait for before sample 0
+    start_command_peers: 1      # command publishers to wait for (the controller)
+    start_applied_peers: 0      # applied_command subscribers to wait for (an estimator)
     start_clock_peers: 0        # lockstep: /clock subscribers to wait for (the reference node)
     start_state_peers: 0        # state/truth subscribers to wait for (a controller on truth)
     start_delay: 0.25           # wall s between the peers appearing and sample 0

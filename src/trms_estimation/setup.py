@@ -34,6 +34,8 @@ setup(
     description='URED differentiator and nonlinear observer for the TRMS.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'estimator_node = trms_estimation.estimator_node:main',
+        ],
     },
 )

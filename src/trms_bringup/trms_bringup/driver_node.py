@@ -17,7 +17,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from trms_control.conversions import reference_from_msg
 from trms_plant import conversions as cv
-from trms_plant.plant_node import SENSOR_QOS
+from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
 
 
 class Observer(Node):
@@ -31,13 +31,16 @@ class Observer(Node):
         self.truth = []             # (stamp_ns, x0..x6)
         self.commands = []          # (stamp_ns, u1, u2)
         self.references = []        # (stamp_ns, psi_d, phi_d)
+        self.estimates = []         # (stamp_ns, x0..x6)
         self.diagnostics = {}       # status name -> list of DiagnosticStatus
-        self.create_subscription(JointState, 'measurement', self.on_measurement, SENSOR_QOS)
-        self.create_subscription(JointState, 'applied_command', self.on_applied, SENSOR_QOS)
-        self.create_subscription(JointState, 'state/truth', self.on_truth, SENSOR_QOS)
+        q = MONITOR_QOS
+        self.create_subscription(JointState, 'measurement', self.on_measurement, q)
+        self.create_subscription(JointState, 'applied_command', self.on_applied, q)
+        self.create_subscription(JointState, 'state/truth', self.on_truth, q)
+        self.create_subscription(JointState, 'state/estimate', self.on_estimate, q)
         if commands:
-            self.create_subscription(JointState, 'command', self.on_command, SENSOR_QOS)
-        self.create_subscription(JointTrajectory, 'reference', self.on_reference, SENSOR_QOS)
+            self.create_subscription(JointState, 'command', self.on_command, q)
+        self.create_subscription(JointTrajectory, 'reference', self.on_reference, q)
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
 
     @property
@@ -53,6 +56,9 @@ class Observer(Node):
     def on_truth(self, msg: JointState) -> None:
         self.truth.append((cv.stamp_to_ns(msg.header.stamp),) + cv.state_from_msg(msg))
 
+    def on_estimate(self, msg: JointState) -> None:
+        self.estimates.append((cv.stamp_to_ns(msg.header.stamp),) + cv.state_from_msg(msg))
+
     def on_command(self, msg: JointState) -> None:
         self.commands.append((cv.stamp_to_ns(msg.header.stamp),) + tuple(cv.efforts(msg)))
 
@@ -63,7 +69,7 @@ class Observer(Node):
     def run_data(self, info=None):
         from .rundata import RunData
         return RunData.from_records(self.measurements, self.references, self.commands,
-                                    self.applied, self.truth, info)
+                                    self.applied, self.truth, info, self.estimates)
 
     def on_diag(self, msg: DiagnosticArray) -> None:
         for s in msg.status:

@@ -4,7 +4,9 @@ Per period k, in the order the graph runs them (so that a lockstep graph run rep
 
 1. the plant's state x_k and measurement y_k (sampled after the previous step);
 2. the reference at t_k and t_k + dt -> y_d, y_d', y_d'', y_d''';
-3. the controller's command from the state source (the true state for now);
+3. the state the controller sees: the truth, or the estimator's estimate from y_k and the
+   voltage applied over the previous period;
+   then the controller's command;
 4. the safety supervisor's applied voltage (clamp, NaN/Inf, watchdog, envelope);
 5. the plant steps over [t_k, t_k+1) with the applied voltage held.
 
@@ -19,6 +21,7 @@ import numpy as np
 
 from trms_control.laws import Controller
 from trms_control.reference import controller_reference
+from trms_estimation.estimator import Estimator
 from trms_plant.model import TrmsPlant
 from trms_plant.safety import SafetySupervisor
 
@@ -38,6 +41,7 @@ class RunResult:
     controller_state: np.ndarray
     state_labels: tuple
     law: list
+    estimate: np.ndarray | None = None
 
     def error(self, axis: int) -> np.ndarray:
         """Tracking error of the true angle (axis 0 pitch, 1 yaw)."""
@@ -46,8 +50,10 @@ class RunResult:
     def run_data(self, period_ns: int, info=None):
         from .rundata import RunData
         stamps = np.arange(self.t.size, dtype=np.int64) * period_ns
+        estimate = self.estimate if self.estimate is not None and np.any(self.estimate
+                                                                         != self.truth) else None
         return RunData(stamps, self.measurement, self.reference[:, :, 0], self.command,
-                       self.applied, self.truth, dict(info or {}))
+                       self.applied, self.truth, dict(info or {}), estimate)
 
 
 class Engine:
@@ -65,6 +71,8 @@ class Engine:
         self.controller = (Controller(scenario.controller_config()) if scenario.closed_loop
                            else OpenLoop(scenario))
         self.safety = SafetySupervisor(scenario.safety_config())
+        self.estimator = (Estimator(scenario.estimator_config())
+                          if scenario.source in ('observer', 'ured') else None)
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.dt = self.period_ns * 1e-9
 
@@ -73,6 +81,8 @@ class Engine:
         self.reference.reset()
         self.controller.reset()
         self.safety.reset()
+        if self.estimator is not None:
+            self.estimator.reset()
 
     def reference_at(self, k: int) -> tuple:
         t = k * self.period_ns * 1e-9
@@ -95,14 +105,19 @@ class Engine:
         A = np.empty((n, 2))
         S = np.empty((n, nl))
         laws = []
+        est = self.estimator
+        E = np.empty((n, 7))
         y = plant.measure()
+        a = (0.0, 0.0)
         for k in range(n):
             if k in hooks:
                 hooks[k](self, k)
             t = k * self.period_ns * 1e-9
             x = plant.x
+            xs = x if est is None else est.update(y, a, dt)
+            E[k] = xs
             ref = self.reference_at(k)
-            u = ctrl.update(t, dt, x, ref)
+            u = ctrl.update(t, dt, xs, ref)
             safety.command(t, u[0], u[1])
             a = safety.output(t, y[0], y[1])
             T[k], Y[k], X[k], R[k], U[k], A[k] = t, y, x, ref, u, a
@@ -111,7 +126,7 @@ class Engine:
                 laws.append((k, ctrl.law))
             plant.step(t, dt, a[0], a[1])
             y = plant.measure()
-        return RunResult(T, Y, X, R, U, A, S, ctrl.STATE_LABELS, laws)
+        return RunResult(T, Y, X, R, U, A, S, ctrl.STATE_LABELS, laws, E)
 
 
 class OpenLoop:

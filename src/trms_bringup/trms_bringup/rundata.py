@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-COLUMNS = ('stamp_ns', 'pitch_meas', 'yaw_meas', 'pitch_ref', 'yaw_ref', 'u1_cmd', 'u2_cmd',
-           'u1_applied', 'u2_applied', 'pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2',
-           'cross_reaction')
+STATE = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
+COLUMNS = (('stamp_ns', 'pitch_meas', 'yaw_meas', 'pitch_ref', 'yaw_ref', 'u1_cmd', 'u2_cmd',
+            'u1_applied', 'u2_applied') + STATE + tuple('est_' + s for s in STATE))
 
 
 @dataclass
@@ -28,6 +28,11 @@ class RunData:
     applied: np.ndarray
     truth: np.ndarray
     info: dict = field(default_factory=dict)
+    estimate: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.estimate is None:
+            self.estimate = np.full((self.stamp_ns.size, 7), math.nan)
 
     @property
     def t(self) -> np.ndarray:
@@ -38,7 +43,7 @@ class RunData:
 
     @classmethod
     def from_records(cls, measurements, references, commands, applied, truth,
-                     info=None) -> 'RunData':
+                     info=None, estimates=()) -> 'RunData':
         """From lists of (stamp_ns, values...) tuples, aligned on the measurement stamps.
 
         Commands, applied voltages and true states carry the measurement's stamp and are
@@ -61,7 +66,8 @@ class RunData:
             ok = idx >= 0
             ref[ok] = vals[idx[ok]]
         return cls(stamps, np.array([m[1:] for m in measurements], dtype=float).reshape(-1, 2),
-                   ref, table(commands, 2), table(applied, 2), table(truth, 7), dict(info or {}))
+                   ref, table(commands, 2), table(applied, 2), table(truth, 7), dict(info or {}),
+                   table(estimates, 7))
 
     def complete(self) -> np.ndarray:
         """Rows where reference, applied voltage and true angles are all known."""
@@ -74,4 +80,5 @@ class RunData:
             w.writerow(COLUMNS)
             for i in range(len(self)):
                 w.writerow([int(self.stamp_ns[i]), *self.measurement[i], *self.reference[i],
-                            *self.command[i], *self.applied[i], *self.truth[i]])
+                            *self.command[i], *self.applied[i], *self.truth[i],
+                            *self.estimate[i]])

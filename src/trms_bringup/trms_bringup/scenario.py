@@ -38,6 +38,18 @@ class Scenario:
     description: str = ''
     reference: dict = field(default_factory=dict)
     controller: dict = field(default_factory=dict)
+    estimator: dict = field(default_factory=dict)
+
+    @property
+    def source(self) -> str:
+        return self.controller.get('source', 'truth') if self.controller else 'truth'
+
+    def estimator_config(self):
+        from trms_estimation.estimator import estimator_config
+        spec = dict(self.estimator)
+        if self.source in ('observer', 'ured'):
+            spec.setdefault('source', self.source)
+        return estimator_config(spec)
 
     @property
     def closed_loop(self) -> bool:
@@ -108,7 +120,7 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
     if not isinstance(data, Mapping):
         raise ConfigError(f'{where}: expected a mapping at the top level')
     check_keys(data, ('name', 'description', 'duration', 'rate_hz', 'seed', 'plant', 'safety',
-                      'open_loop', 'reference', 'controller'), where)
+                      'open_loop', 'reference', 'controller', 'estimator'), where)
     data = dict(data)
     data.update({k: v for k, v in overrides.items() if v is not None})
     seed = data.get('seed', 0)
@@ -135,6 +147,7 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
         description=str(data.get('description', '')).strip(),
         reference=dict(data.get('reference') or {}),
         controller=dict(data.get('controller') or {}),
+        estimator=dict(data.get('estimator') or {}),
     )
     if scn.open_loop and scn.controller:
         raise ConfigError(f'{where}: give either open_loop or controller, not both')
@@ -144,6 +157,7 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
         scn.reference_core()
         if scn.controller:
             scn.controller_config()
+            scn.estimator_config()
     except ConfigError as exc:
         raise ConfigError(f'{where}: {exc}') from None
     return scn
@@ -207,4 +221,23 @@ def controller_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
         for axis, gains in (axes or {}).items():
             for g, v in (gains or {}).items():
                 params[f'{law}.{axis}.{g}'] = float(v)
+    return params
+
+
+def estimator_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
+    """Parameters of the estimator node: the scenario's source and gain overrides.
+
+    The gains themselves come from ``config/estimation.yaml``, which the node loads.
+    """
+    e = dict(scn.estimator)
+    params = {'rate_hz': float(scn.rate_hz), 'use_sim_time': mode == 'lockstep',
+              'sync': 'exact' if mode == 'lockstep' else 'latest',
+              'source': str(e.get('source', scn.source))}
+    for key in ('parameter_set', 'model_fidelity'):
+        if key in e:
+            params[key] = str(e[key])
+    for group in ('ured', 'observer'):
+        for axis, gains in (e.get(group) or {}).items():
+            for g, v in (gains or {}).items():
+                params[f'{group}.{axis}.{g}'] = float(v)
     return params

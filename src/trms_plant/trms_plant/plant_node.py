@@ -10,8 +10,8 @@ Timing modes (parameter ``mode``):
   it publishes the measurement and applies the latest valid command (zero-order hold). A command
   answering sample k-1 that has not arrived by deadline k counts as late.
 
-Both modes start when the graph is connected (``start_peers`` measurement subscribers and
-command publishers), or exit with code 3 after ``start_timeout``.
+Both modes start when the graph is connected (the ``start_*peers`` counts of subscribers and
+publishers, then ``start_delay``), or exit with code 3 after ``start_timeout``.
 
 Safety (DESIGN section 7) is the :class:`~trms_plant.safety.SafetySupervisor`; ``/trms/estop``
 latches a fault, the ``/trms/reset_faults`` service clears it. ``/diagnostics`` every second of
@@ -64,7 +64,9 @@ PARAMETERS = {
     'pitch_envelope': ([-1.1, 1.1], 'pitch outside -> 0 V and a latched fault (rad)'),
     'yaw_envelope': ([-2.9, 2.9], 'yaw outside -> 0 V and a latched fault (rad)'),
     'lockstep_timeout': (1.0, 'lockstep: wall seconds to wait for a command before a miss'),
-    'start_peers': (1, 'measurement subscribers and command publishers to wait for'),
+    'start_peers': (1, 'measurement subscribers to wait for before sample 0'),
+    'start_command_peers': (1, 'command publishers to wait for (the controller)'),
+    'start_applied_peers': (0, 'applied_command subscribers to wait for (an estimator)'),
     'start_clock_peers': (0, 'lockstep: /clock subscribers to wait for (the reference node)'),
     'start_state_peers': (0, 'state/truth subscribers to wait for (a controller on truth)'),
     'start_delay': (0.25, 'wall seconds between the peers appearing and sample 0'),
@@ -75,6 +77,10 @@ LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_en
         'lockstep_timeout')
 SENSOR_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
+# For subscribers that watch rather than control (observers, recorders): a slow reader must
+# not lose samples while it catches up, so its history holds a minute at 1 kHz.
+MONITOR_QOS = QoSProfile(depth=60000, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST)
 
 
 def _yaml_param(text: str, name: str, default):
@@ -123,6 +129,8 @@ class PlantNode(Node):
         self.lockstep_timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout',
                                          minimum=0.0, strict_min=True)
         self.start_peers = int(p['start_peers'])
+        self.start_command_peers = int(p['start_command_peers'])
+        self.start_applied_peers = int(p['start_applied_peers'])
         self.start_clock_peers = int(p['start_clock_peers'])
         self.start_state_peers = int(p['start_state_peers'])
         self.start_delay = as_float(p['start_delay'], 'start_delay', minimum=0.0)
@@ -238,9 +246,10 @@ class PlantNode(Node):
             self.cycle()
 
     def peers_ready(self) -> bool:
-        ok = min(self.pub_meas.get_subscription_count(),
-                 self.sub_cmd.get_publisher_count()) >= self.start_peers
-        ok = ok and self.pub_truth.get_subscription_count() >= self.start_state_peers
+        ok = (self.pub_meas.get_subscription_count() >= self.start_peers
+              and self.sub_cmd.get_publisher_count() >= self.start_command_peers
+              and self.pub_applied.get_subscription_count() >= self.start_applied_peers
+              and self.pub_truth.get_subscription_count() >= self.start_state_peers)
         if self.pub_clock is not None:
             ok = ok and self.pub_clock.get_subscription_count() >= self.start_clock_peers
         return ok

@@ -1,0 +1,130 @@
+"""Estimator node: ``/trms/measurement`` + ``/trms/applied_command`` -> ``/trms/state/estimate``.
+
+Each estimate carries its measurement's stamp and uses the voltage applied over the period
+before it. With ``sync: exact`` (lockstep) measurement k waits for the applied command stamped
+one period earlier, so the result does not depend on the order in which the two topics arrive;
+with ``sync: latest`` (realtime) the newest applied command is used. ``source: truth`` forwards
+``/trms/state/truth`` (simulation only). Gains: ``config/estimation.yaml``.
+"""
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from trms_plant import conversions as cv
+from trms_plant.node_runtime import OK, WARN, declare_parameters, diagnostic_status, run_node
+from trms_plant.params import ConfigError, as_float
+from trms_plant.plant_node import SENSOR_QOS
+
+from .estimator import Estimator, estimator_config, load_estimation_yaml
+
+PARAMETERS = {
+    'source': ('observer', 'observer, ured (+ rotor model) or truth (simulation only)'),
+    'parameter_set': ('seed', 'model parameters'),
+    'model_fidelity': ('seed', 'seed or full (cross-reaction lag)'),
+    'rate_hz': (1000.0, 'loop rate (Hz)'),
+    'sync': ('auto', 'exact (applied command matched by stamp), latest, or auto'),
+}
+
+
+class EstimatorNode(Node):
+    def __init__(self):
+        super().__init__('estimator', namespace='trms')
+        defaults = load_estimation_yaml()
+        table = dict(PARAMETERS)
+        for k in ('source', 'parameter_set', 'model_fidelity'):
+            if k in defaults:
+                table[k] = (defaults[k], PARAMETERS[k][1])
+        for group in ('ured', 'observer'):
+            for axis, gains in defaults.get(group, {}).items():
+                for g, v in gains.items():
+                    table[f'{group}.{axis}.{g}'] = (float(v), f'{group} gain {g} on {axis}')
+        p = declare_parameters(self, table)
+        spec = {'source': p['source'], 'parameter_set': p['parameter_set'],
+                'model_fidelity': p['model_fidelity'], 'ured': {}, 'observer': {}}
+        for name, value in p.items():
+            if name.count('.') == 2:
+                group, axis, g = name.split('.')
+                spec[group].setdefault(axis, {})[g] = value
+        self.core = Estimator(estimator_config(spec, base={}))
+        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        self.period_ns = int(round(1e9 / rate))
+        self.h = self.period_ns * 1e-9
+        sync = p['sync']
+        if sync == 'auto':
+            sync = 'exact' if self.get_parameter('use_sim_time').value else 'latest'
+        if sync not in ('exact', 'latest'):
+            raise ConfigError(f'sync: expected exact, latest or auto, got {sync!r}')
+        self.sync = sync
+        self.applied = {}           # stamp_ns -> (u1, u2)
+        self.latest_u = (0.0, 0.0)
+        self.pending = {}           # stamp_ns -> angles waiting for the previous applied command
+        self.first_ns = None
+        self.count = 0
+        self.pub = self.create_publisher(JointState, 'state/estimate', SENSOR_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.writer = cv.StateWriter()
+        if self.core.config.source == 'truth':
+            self.create_subscription(JointState, 'state/truth', self.on_truth, SENSOR_QOS)
+        else:
+            self.create_subscription(JointState, 'measurement', self.on_measurement, SENSOR_QOS)
+            self.create_subscription(JointState, 'applied_command', self.on_applied, SENSOR_QOS)
+        self.get_logger().info(f'source {self.core.config.source}, sync {self.sync}')
+
+    def on_truth(self, msg: JointState) -> None:
+        self.pub.publish(msg)
+        self.count += 1
+
+    def on_applied(self, msg: JointState) -> None:
+        stamp = cv.stamp_to_ns(msg.header.stamp)
+        u = cv.efforts(msg)
+        self.latest_u = u
+        if self.sync == 'latest':
+            return
+        nxt = stamp + self.period_ns
+        y = self.pending.pop(nxt, None)
+        if y is not None:
+            self.estimate(nxt, y, u)
+        else:
+            self.applied[stamp] = u
+            if len(self.applied) > 1000:
+                self.applied.pop(next(iter(self.applied)))
+
+    def on_measurement(self, msg: JointState) -> None:
+        stamp = cv.stamp_to_ns(msg.header.stamp)
+        y = cv.angles(msg)
+        if self.first_ns is None:
+            self.first_ns = stamp
+        if self.sync == 'latest' or stamp == self.first_ns:
+            self.estimate(stamp, y, self.latest_u if stamp != self.first_ns else (0.0, 0.0))
+            return
+        u = self.applied.pop(stamp - self.period_ns, None)
+        if u is None:
+            self.pending[stamp] = y
+            if len(self.pending) > 1000:
+                self.pending.pop(next(iter(self.pending)))
+            return
+        self.estimate(stamp, y, u)
+
+    def estimate(self, stamp: int, y, u) -> None:
+        x = self.core.update(y, u, self.h)
+        self.pub.publish(self.writer.fill(stamp, x))
+        self.count += 1
+        if self.count % int(round(1e9 / self.period_ns)) == 0:
+            msg = DiagnosticArray()
+            cv.ns_to_stamp(stamp, msg.header.stamp)
+            msg.status.append(diagnostic_status(
+                'trms/estimator', 'trms_estimator', WARN if self.pending else OK,
+                f'source {self.core.config.source}',
+                {'source': self.core.config.source, 'estimates': self.count,
+                 'waiting_for_applied': len(self.pending)}))
+            self.pub_diag.publish(msg)
+
+
+def main(args=None) -> int:
+    return run_node('estimator_node', EstimatorNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

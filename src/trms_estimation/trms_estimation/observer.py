@@ -1,0 +1,106 @@
+"""Nonlinear observer per subsystem (seed eq. 57-61): the model plus output injection through the
+inverse Jacobian of the linearizing coordinates.
+
+For pitch the coordinates are xi = (psi, psi', f_psi(x)) = (y, y', y''), for yaw
+(phi, phi', f_phi(x)). In xi coordinates the subsystem is a chain of integrators plus the
+input term, so the injection ``L (y - y_hat)`` with L = (3 lam, 3 lam^2, lam^3) places the
+error poles of each subsystem at -lam; mapping it back to the model's states uses the inverse
+of d xi / d(angle, rate, rotor state), which is lower triangular:
+
+    d angle = l1 e,   d rate = l2 e,   d tau = (l3 e - df/d angle l1 e - df/d rate l2 e) / df/d tau
+
+df/d tau1 = M1'(tau1) (1 - Kgy phi' cos psi) / I1 and df/d tau2 = M2'(tau2) / I2 never vanish
+(the same floor as the controller's input gain). The cross-reaction moment M_R (full fidelity)
+is not observable from yaw alone on a short horizon; it is propagated through its model from
+the estimated tau1, which is stable (a lead-lag with pole -1/Tp).
+
+Time stepping, per sample k: predict with the model over one period with the voltage applied
+over that period (RK4, the plant core's integrator), then correct with the new angles. The
+estimate at t_k therefore uses y_k and u_(k-1): it is causal, as the rig needs.
+"""
+from __future__ import annotations
+
+import math
+
+from trms_plant.linearization import GAIN_FLOOR
+from trms_plant.model import make_rhs, rk4_step
+from trms_plant.params import PlantParams
+
+ZERO_D = (0.0, 0.0, 0.0, 0.0)
+
+
+class NonlinearObserver:
+    """Both subsystems' observers on the full model state x = (psi, psi', phi, phi', tau1, tau2,
+    M_R).
+
+    Parameters
+    ----------
+    params : PlantParams
+        Model parameters.
+    fidelity : {'seed', 'full'}
+        Model used for the prediction.
+    lam : tuple of float
+        Error pole (rad/s) of the pitch and the yaw subsystem.
+    coulomb_velocity : float
+        Regularisation of Coulomb friction in the prediction (full fidelity).
+    """
+
+    def __init__(self, params: PlantParams, fidelity: str = 'seed', lam=(20.0, 20.0),
+                 coulomb_velocity: float = 1e-3):
+        self.params = params
+        self.fidelity = fidelity
+        self.lam = tuple(float(v) for v in lam)
+        if min(self.lam) <= 0:
+            raise ValueError('observer poles must be positive')
+        self._rhs = make_rhs(params, fidelity, 'none', coulomb_velocity)
+        self.reset()
+
+    def reset(self) -> None:
+        self.x = (0.0,) * 7
+        self.initialized = False
+
+    def initialize(self, psi: float, phi: float, x0=None) -> None:
+        """Start from the first measurement: angles measured, rates and rotor states at rest."""
+        base = tuple(x0) if x0 is not None else (0.0,) * 7
+        self.x = (psi, base[1], phi, base[3], base[4], base[5], base[6])
+        self.initialized = True
+
+    def update(self, psi_m: float, phi_m: float, u_prev, h: float) -> tuple:
+        """Predict over the last period with ``u_prev``, correct with the angles; return x."""
+        if not self.initialized:
+            self.initialize(psi_m, phi_m)
+            return self.x
+        x = rk4_step(self._rhs, self.x, u_prev[0], u_prev[1], ZERO_D, h)
+        if self.fidelity == 'seed':
+            p = self.params
+            x = x[:6] + (1.75 * p.Kc * (p.a1 * x[4] * abs(x[4]) + p.b1 * x[4]),)
+        self.x = self._correct(x, psi_m - x[0], phi_m - x[2], h)
+        return self.x
+
+    def _correct(self, x, e1: float, e2: float, h: float) -> tuple:
+        p = self.params
+        psi, dpsi, phi, dphi, tau1, tau2, mr = x
+        l1p, l2p, l3p = self._gains(self.lam[0], h)
+        l1y, l2y, l3y = self._gains(self.lam[1], h)
+        c = math.cos(psi)
+        m1 = p.a1 * tau1 * abs(tau1) + p.b1 * tau1
+        # Partial derivatives of f_psi and f_phi (as in trms_plant.linearization).
+        d1_psi = (-p.Mg * c + p.Kgy * m1 * dphi * math.sin(psi)
+                  + p.H * math.cos(2.0 * psi) * dphi * dphi) / p.I1
+        d1_dpsi = -p.B1psi / p.I1
+        d1_tau = (2.0 * p.a1 * abs(tau1) + p.b1) * max(1.0 - p.Kgy * dphi * c, GAIN_FLOOR) / p.I1
+        d2_dphi = -p.B1phi / p.I2
+        d2_tau = (2.0 * p.a2 * abs(tau2) + p.b2) / p.I2
+        # Injection in xi coordinates, mapped back through the inverse Jacobian.
+        a1, a2, a3 = l1p * e1, l2p * e1, l3p * e1
+        b1, b2, b3 = l1y * e2, l2y * e2, l3y * e2
+        return (psi + a1, dpsi + a2, phi + b1, dphi + b2,
+                tau1 + (a3 - d1_psi * a1 - d1_dpsi * a2) / d1_tau,
+                tau2 + (b3 - d2_dphi * b2) / d2_tau, mr)
+
+    @staticmethod
+    def _gains(lam: float, h: float) -> tuple:
+        """Discrete injection gains for poles at -lam: the continuous (3 lam, 3 lam^2, lam^3)
+        integrated over one step, with the angle gain kept below 1 (a pure correction)."""
+        l1 = min(3.0 * lam * h, 0.9)
+        return l1, 3.0 * lam * lam * h, lam ** 3 * h
