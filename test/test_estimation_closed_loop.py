@@ -11,6 +11,7 @@ from trms_plant.params import load_yaml
 
 _BASE = load_yaml(load_scenario('case41_step_disturbance').path)
 STEP = (0.2, 0.5)
+T_STEP = 0.0            # case 4.1's steps start at t = 0
 
 
 def scenario(source, **plant):
@@ -21,7 +22,7 @@ def scenario(source, **plant):
 
 
 def setpoint_iae(r, axis):
-    return M.iae(r.t, r.truth[:, 2 * axis] - STEP[axis] * (r.t >= 1.0))
+    return M.iae(r.t, r.truth[:, 2 * axis] - STEP[axis] * (r.t >= T_STEP))
 
 
 def test_observer_recovers_from_rotor_states_off_by_100_percent():

@@ -23,7 +23,7 @@ def _step_like(t, yd) -> tuple | None:
     if span <= 1e-9:
         return None
     tail = t >= t[0] + 0.8 * (t[-1] - t[0])
-    if np.ptp(yd[tail]) > 1e-3 * span:
+    if np.ptp(yd[tail]) > 1e-2 * span:
         return None
     y0, yf = float(yd[0]), float(yd[-1])
     if abs(yf - y0) < 0.5 * span:
@@ -35,7 +35,8 @@ def _step_like(t, yd) -> tuple | None:
 def axis_metrics(t, y, yd, u, u_max: float = 2.5, band: float = 0.02) -> dict:
     """Metrics of one axis: output y, reference yd, input u, all sampled at t (s).
 
-    Step-like references (one level to another, flat over the last 20 % of the window) get the
+    Step-like references (one level to another, flat to 1 % of the step over the last 20 % of
+    the window) get the
     classical step figures (settling to ``band`` of the step, 10-90 % rise, overshoot) from the
     reference's first movement. Otherwise settling_time is the first time after which
     |e| <= band * span(yd) for good, and rise time and overshoot are NaN.

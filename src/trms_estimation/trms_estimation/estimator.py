@@ -3,8 +3,10 @@
 - ``observer``: :class:`~trms_estimation.observer.NonlinearObserver` (angles, rates and rotor
   states corrected by output injection; M_R through its model).
 - ``ured``: one :class:`~trms_estimation.ured.Ured` per angle for the angle and its rate, and the
-  rotor model run open loop on the applied voltages for tau1, tau2 (and M_R): the seed's
-  "URED with the rotor model".
+  rotor model on the applied voltages for tau1, tau2 (and M_R): the seed's "URED with the rotor
+  model". The rotor states are corrected by the one-step innovation of the URED's rate against
+  the model's prediction, r = z1_(k+1) - (z1_k + h f(z0_k, z1_k, tau_k)), through the gain
+  ``rotor_gain`` / (df/dtau): a reduced-order observer for tau (0: the rotor model open loop).
 - ``truth``: nothing to estimate (simulation only); the node forwards the plant's truth.
 
 ``update(y, u_prev, h)`` takes the new angles and the voltage applied over the last period.
@@ -18,6 +20,8 @@ from typing import Any, Mapping
 from trms_plant.params import (ConfigError, PlantParams, as_float, check_keys, config_dir,
                                load_parameter_set, load_yaml)
 
+from trms_plant.linearization import output_derivatives
+
 from .observer import NonlinearObserver
 from .ured import Ured
 
@@ -30,7 +34,7 @@ class EstimatorConfig:
     source: str
     params: PlantParams
     fidelity: str = 'seed'
-    ured: dict = field(default_factory=dict)       # axis -> {k1, k2, mu}
+    ured: dict = field(default_factory=dict)       # axis -> {k1, k2, mu, rotor_gain}
     observer: dict = field(default_factory=dict)   # axis -> {lambda}
 
 
@@ -66,10 +70,12 @@ def estimator_config(spec: Mapping[str, Any] | None = None, base: Mapping | None
     ured, obs = {}, {}
     for axis in ('pitch', 'yaw'):
         g = dict(merged.get('ured', {}).get(axis, {}))
-        check_keys(g, ('k1', 'k2', 'mu'), f'estimator.ured.{axis}')
+        check_keys(g, ('k1', 'k2', 'mu', 'rotor_gain'), f'estimator.ured.{axis}')
         ured[axis] = {'k1': as_float(g.get('k1'), f'ured.{axis}.k1', minimum=0, strict_min=True),
                       'k2': as_float(g.get('k2'), f'ured.{axis}.k2', minimum=0, strict_min=True),
-                      'mu': as_float(g.get('mu', 0.0), f'ured.{axis}.mu', minimum=0)}
+                      'mu': as_float(g.get('mu', 0.0), f'ured.{axis}.mu', minimum=0),
+                      'rotor_gain': as_float(g.get('rotor_gain', 0.0), f'ured.{axis}.rotor_gain',
+                                             minimum=0, maximum=1.0)}
         o = dict(merged.get('observer', {}).get(axis, {}))
         check_keys(o, ('lambda',), f'estimator.observer.{axis}')
         obs[axis] = {'lambda': as_float(o.get('lambda'), f'observer.{axis}.lambda', minimum=0,
@@ -87,7 +93,9 @@ class Estimator:
         c = config
         self.observer = NonlinearObserver(c.params, c.fidelity, (c.observer['pitch']['lambda'],
                                                                  c.observer['yaw']['lambda']))
-        self.ureds = tuple(Ured(**c.ured[a]) for a in ('pitch', 'yaw'))
+        self.ureds = tuple(Ured(c.ured[a]['k1'], c.ured[a]['k2'], c.ured[a]['mu'])
+                           for a in ('pitch', 'yaw'))
+        self.rotor_gain = (c.ured['pitch']['rotor_gain'], c.ured['yaw']['rotor_gain'])
         self.reset()
 
     def reset(self) -> None:
@@ -102,12 +110,28 @@ class Estimator:
         if self.config.source == 'observer':
             self.x = self.observer.update(y[0], y[1], u_prev, h)
             return self.x
+        prev = self.x
         (a0, a1), (b0, b1) = (u.update(v, h) for u, v in zip(self.ureds, y))
         if self.started:
             self.rotor = self._rotor_step(self.rotor, u_prev, h)
+            if self.rotor_gain[0] or self.rotor_gain[1]:
+                self.rotor = self._rotor_correct(prev, (a1, b1), h)
         self.started = True
         self.x = (a0, a1, b0, b1) + self.rotor
         return self.x
+
+    def _rotor_correct(self, prev, rates, h) -> tuple:
+        """Move tau along the rate innovation (the model's one-step rate prediction from the
+        previous estimate against the URED's new rate)."""
+        p = self.config.params
+        y1dd, y2dd, *_ = output_derivatives(prev, p, self.config.fidelity, True)
+        tau1, tau2, mr = self.rotor
+        r1 = rates[0] - (prev[1] + h * y1dd)
+        r2 = rates[1] - (prev[3] + h * y2dd)
+        d1 = (2.0 * p.a1 * abs(prev[4]) + p.b1) / p.I1
+        d2 = (2.0 * p.a2 * abs(prev[5]) + p.b2) / p.I2
+        return (tau1 + self.rotor_gain[0] * r1 / (h * d1),
+                tau2 + self.rotor_gain[1] * r2 / (h * d2), mr)
 
     def _rotor_step(self, r, u, h) -> tuple:
         """Exact discretisation of the rotor lags; M_R through its model."""

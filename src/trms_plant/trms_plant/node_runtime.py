@@ -34,7 +34,17 @@ def make_executor(context=None):
     if kind == 'single':
         return SingleThreadedExecutor(context=context)
     from rclpy.experimental.events_executor import EventsExecutor
-    return EventsExecutor(context=context)
+    # Its constructor calls faulthandler.enable(), which needs a stderr with a file descriptor:
+    # give it the process's own while it is built (a captured or notebook stderr has none).
+    saved = sys.stderr
+    try:
+        sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        sys.stderr = sys.__stderr__
+    try:
+        return EventsExecutor(context=context)
+    finally:
+        sys.stderr = saved
 
 
 def _one_line(exc: BaseException) -> str:
