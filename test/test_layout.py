@@ -61,6 +61,11 @@ def test_colcon_build_produces_the_ros_layout(tmp_path):
     assert exe.exists() and exe.stat().st_mode & 0o111
     share = inst / 'trms_plant' / 'share' / 'trms_plant'
     assert (share / 'config' / 'plant' / 'seed.yaml').exists()
+    assert (inst / 'trms_bringup' / 'share' / 'trms_bringup' / 'launch'
+            / 'trms.launch.py').exists()
+    for pkg, exe in (('trms_control', 'controller_node'), ('trms_control', 'reference_node'),
+                     ('trms_estimation', 'estimator_node')):
+        assert (inst / pkg / 'lib' / pkg / exe).exists()
     # The installed package finds its installed parameter sets, away from the source tree.
     site = next((inst / 'trms_plant' / 'lib').glob('python3*/site-packages'))
     code = ('import trms_plant.params as p; '

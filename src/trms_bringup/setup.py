@@ -16,6 +16,7 @@ def shared(pattern):
 data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
+    ('share/' + package_name + '/launch', ['launch/trms.launch.py']),
 ]
 for folder in ['config/scenarios']:
     files = shared(os.path.join('..', '..', folder, '*.yaml'))

@@ -161,26 +161,17 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     controller's source is an estimator) and controller, each its own process, watched by an
     observer here. Returns (RunData, exit codes, wall seconds)."""
     from .driver_node import Observer
-    from .scenario import (controller_node_params, estimator_node_params, plant_node_params,
-                           reference_node_params)
+    from .scenario import graph_nodes
 
     n = scn.steps
-    estimated = scn.source in ('observer', 'ured')
-    # Sample 0 waits until every subscriber of the plant's topics is connected.
-    plant = plant_node_params(
-        scn, mode=mode, start_peers=1 + int(estimated) + int(mode != 'lockstep'),
-        start_applied_peers=int(estimated), start_state_peers=0 if estimated else 1,
-        start_clock_peers=1 if mode == 'lockstep' else 0)
+    nodes = graph_nodes(scn, mode)
+    # The observer here subscribes to the measurement too; the gates count the graph's own
+    # subscribers, so sample 0 still waits for them.
+    nodes[0].params['start_peers'] += 1
     timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
     with Graph(run_dir, domain_id) as g:
-        g.add('plant', 'trms_plant.plant_node', '/trms/plant', plant)
-        g.add('reference', 'trms_control.reference_node', '/trms/reference',
-              reference_node_params(scn, mode))
-        if estimated:
-            g.add('estimator', 'trms_estimation.estimator_node', '/trms/estimator',
-                  estimator_node_params(scn, mode))
-        g.add('controller', 'trms_control.controller_node', '/trms/controller',
-              controller_node_params(scn, mode))
+        for spec in nodes:
+            g.add(spec.name, spec.module, spec.fqn, spec.params)
         obs = g.node(Observer, n)
         report = (lambda: progress(len(obs.measurements), n)) if progress else None
         wall = g.spin_until(lambda: obs.done, timeout, progress=report, allow_exit=('plant',))

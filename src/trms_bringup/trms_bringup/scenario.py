@@ -241,3 +241,44 @@ def estimator_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
             for g, v in (gains or {}).items():
                 params[f'{group}.{axis}.{g}'] = float(v)
     return params
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of the graph: how ``ros2 run`` and ``python -m`` start it, and its parameters."""
+
+    name: str
+    package: str
+    executable: str
+    module: str
+    params: dict
+
+    @property
+    def fqn(self) -> str:
+        return f'/trms/{self.name}'
+
+
+def graph_nodes(scn: Scenario, mode: str = 'lockstep') -> list:
+    """The nodes of a closed-loop scenario's graph, in start order, with their parameters.
+
+    The graph launcher (``trms run``) and the ROS launch file both build the graph from this
+    list, so they cannot disagree. Sample 0 waits until every subscriber of the plant's topics
+    is connected (the ``start_*peers`` gates).
+    """
+    if not scn.closed_loop:
+        raise ConfigError(f'{scn.name}: the graph needs a controller (open-loop scenarios run '
+                          'the plant against trms run\'s own driver)')
+    estimated = scn.source in ('observer', 'ured')
+    plant = plant_node_params(
+        scn, mode=mode, start_peers=int(estimated) + int(mode != 'lockstep'),
+        start_applied_peers=int(estimated), start_state_peers=0 if estimated else 1,
+        start_clock_peers=1 if mode == 'lockstep' else 0)
+    nodes = [NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node', plant),
+             NodeSpec('reference', 'trms_control', 'reference_node',
+                      'trms_control.reference_node', reference_node_params(scn, mode))]
+    if estimated:
+        nodes.append(NodeSpec('estimator', 'trms_estimation', 'estimator_node',
+                              'trms_estimation.estimator_node', estimator_node_params(scn, mode)))
+    nodes.append(NodeSpec('controller', 'trms_control', 'controller_node',
+                          'trms_control.controller_node', controller_node_params(scn, mode)))
+    return nodes

@@ -1,0 +1,33 @@
+"""Launch a TRMS scenario on a ROS 2 Jazzy install: ``ros2 launch trms_bringup trms.launch.py``.
+
+Arguments: ``scenario`` (a name under config/scenarios or a YAML path; default: case 4.1),
+``law`` (override), ``mode`` (lockstep or realtime). The nodes and their parameters come from
+``trms_bringup.scenario.graph_nodes``, the same function ``trms run`` uses, so a launch and a
+``trms run`` of one scenario start the same graph.
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+from trms_bringup.scenario import DEFAULT_SCENARIO, graph_nodes, load_scenario
+
+
+def _graph(context, *args, **kwargs):
+    law = LaunchConfiguration('law').perform(context) or None
+    mode = LaunchConfiguration('mode').perform(context)
+    scn = load_scenario(LaunchConfiguration('scenario').perform(context), law=law)
+    return [Node(package=spec.package, executable=spec.executable, name=spec.name,
+                 namespace='trms', parameters=[spec.params], output='screen')
+            for spec in graph_nodes(scn, mode)]
+
+
+def generate_launch_description():
+    return LaunchDescription([
+        DeclareLaunchArgument('scenario', default_value=DEFAULT_SCENARIO,
+                              description='scenario name or YAML path'),
+        DeclareLaunchArgument('law', default_value='', description='override the law'),
+        DeclareLaunchArgument('mode', default_value='lockstep',
+                              description='lockstep or realtime'),
+        OpaqueFunction(function=_graph),
+    ])

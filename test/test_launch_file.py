@@ -1,0 +1,62 @@
+"""The ROS launch file builds the same graph as trms run (checked against stand-ins for the
+launch packages, which this environment does not have)."""
+import importlib.util
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+from trms_bringup.scenario import graph_nodes, load_scenario
+
+LAUNCH = Path(__file__).resolve().parents[1] / 'src' / 'trms_bringup' / 'launch' / 'trms.launch.py'
+
+
+class _Record:
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+class _Config:
+    values = {}
+
+    def __init__(self, name):
+        self.name = name
+
+    def perform(self, context):
+        return context[self.name]
+
+
+@pytest.fixture
+def launch_module(monkeypatch):
+    mods = {'launch': types.ModuleType('launch'),
+            'launch.actions': types.ModuleType('launch.actions'),
+            'launch.substitutions': types.ModuleType('launch.substitutions'),
+            'launch_ros': types.ModuleType('launch_ros'),
+            'launch_ros.actions': types.ModuleType('launch_ros.actions')}
+    mods['launch'].LaunchDescription = lambda items: list(items)
+    mods['launch.actions'].DeclareLaunchArgument = _Record
+    mods['launch.actions'].OpaqueFunction = _Record
+    mods['launch.substitutions'].LaunchConfiguration = _Config
+    mods['launch_ros.actions'].Node = _Record
+    for name, mod in mods.items():
+        monkeypatch.setitem(sys.modules, name, mod)
+    spec = importlib.util.spec_from_file_location('trms_launch', LAUNCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize('scenario, law, mode', [('case41_step_disturbance', '', 'lockstep'),
+                                                 ('case42_sine', 'tsmc', 'realtime')])
+def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, mode):
+    items = launch_module.generate_launch_description()
+    args = {i.args[0]: i.kwargs['default_value'] for i in items if 'default_value' in i.kwargs}
+    assert set(args) == {'scenario', 'law', 'mode'}
+    opaque = [i for i in items if 'function' in i.kwargs][0]
+    nodes = opaque.kwargs['function']({'scenario': scenario, 'law': law, 'mode': mode})
+    expected = graph_nodes(load_scenario(scenario, law=law or None), mode)
+    assert [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['name']) for n in nodes] == [
+        (s.package, s.executable, s.name) for s in expected]
+    assert [n.kwargs['parameters'] for n in nodes] == [[s.params] for s in expected]
+    assert all(n.kwargs['namespace'] == 'trms' for n in nodes)
