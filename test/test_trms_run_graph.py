@@ -38,6 +38,7 @@ def test_two_lockstep_runs_give_identical_payloads(tmp_path, domain_id):
     for field in ('stamp_ns', 'measurement', 'reference', 'command', 'applied', 'truth',
                   'estimate'):
         x, y = getattr(a, field), getattr(b, field)
+        assert np.all(np.isfinite(x)), field
         assert np.array_equal(x, y), field
     assert np.all(np.isfinite(a.command)) and np.any(a.measurement != 0)
 

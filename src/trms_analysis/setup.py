@@ -34,6 +34,8 @@ setup(
     description='MCAP recording, bag replay, metrics, reports and plots for TRMS runs.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'recorder_node = trms_analysis.recorder_node:main',
+        ],
     },
 )

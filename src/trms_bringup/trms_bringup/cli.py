@@ -1,9 +1,11 @@
 """The ``trms`` command line.
 
-- ``trms run [SCENARIO]``: the scenario through the ROS graph, every node its own process.
+- ``trms run [SCENARIO]``: the scenario through the ROS graph, every node its own process,
+  recorded to ``<out>/bag`` (rosbag2/MCAP) and analysed from that bag.
 - ``trms sim [SCENARIO]``: the same scenario through the in-process engine.
+- ``trms analyze BAG``: metrics, timing, JSON and figures of a recorded bag.
 
-Both write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
+run and sim write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
 ``summary.json``) and print the same metrics table. Errors are one line on stderr with a
 non-zero exit status: 2 for a bad scenario or option, 1 for a run that failed.
 """
@@ -123,7 +125,13 @@ def cmd_run(args) -> int:
         return EXIT_ERROR
     bar(scn.steps)
     bar.close()
+    bag_path = data.info.get('bag')
     report(scn, data, run_dir, verb='run', mode=args.mode, wall=wall, exit_codes=codes)
+    if bag_path:
+        from trms_analysis.analyze import timing_table
+        from trms_analysis.bag import read_bag, timing
+        print(f'\ntiming (from the bag)\n{timing_table(timing(read_bag(bag_path)))}')
+        print(f'bag: {bag_path} (analysed from it; trms analyze {bag_path} --plots DIR)')
     bad = {k: c for k, c in codes.items() if c != 0}
     if bad:
         print(f'trms run: error: node exit codes {bad} (logs in {run_dir / "logs"})',
@@ -150,6 +158,29 @@ def cmd_sim(args) -> int:
     bar.close()
     data = result.run_data(eng.period_ns, {'mode': 'in-process'})
     report(scn, data, run_dir, verb='sim', mode='in-process', wall=wall, exit_codes={})
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    from trms_analysis.analyze import analyze, plot, print_report, write_json
+    from trms_analysis.bag import BagError
+    try:
+        metrics, data, bag = analyze(args.bag, window=args.window)
+    except BagError as exc:
+        print(f'trms analyze: error: {exc}', file=sys.stderr)
+        return EXIT_ERROR
+    info = metrics['bag']
+    if bag.truncated:
+        print(f'trms analyze: recovered a truncated bag ({bag.reason}): {info["samples"]} '
+              f'samples, up to t = {info["recovered_until_s"]:.3f} s', file=sys.stderr)
+    print_report(metrics, f'{args.bag} ({info["samples"]} samples'
+                          f'{", recovered" if bag.truncated else ""})')
+    if args.json:
+        write_json(metrics, args.json)
+        print(f'json: {args.json}')
+    if args.plots:
+        files = plot(data, bag, args.plots)
+        print('plots: ' + ', '.join(str(f) for f in files))
     return 0
 
 
@@ -182,6 +213,15 @@ def build_parser() -> argparse.ArgumentParser:
                                      'core objects, one loop, no ROS); same outputs as run.')
     _common(sim)
     sim.set_defaults(func=cmd_sim)
+    an = sub.add_parser('analyze', help='metrics and figures of a recorded bag',
+                        description='Per-axis metrics and loop timing of a recorded bag '
+                                    '(rosbag2/MCAP directory or .mcap file); recovers what a '
+                                    'truncated bag holds.')
+    an.add_argument('bag', help='bag directory (or .mcap file)')
+    an.add_argument('--window', default=None, help='T0:T1 in seconds from the first sample')
+    an.add_argument('--json', default=None, help='write the metrics to this JSON file')
+    an.add_argument('--plots', default=None, help='write PNG figures into this folder')
+    an.set_defaults(func=cmd_analyze)
     return ap
 
 

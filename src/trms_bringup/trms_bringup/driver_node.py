@@ -67,7 +67,7 @@ class Observer(Node):
         self.references.append((stamp, now[0][0], now[1][0]))
 
     def run_data(self, info=None):
-        from .rundata import RunData
+        from trms_analysis.rundata import RunData
         return RunData.from_records(self.measurements, self.references, self.commands,
                                     self.applied, self.truth, info, self.estimates)
 

@@ -48,7 +48,7 @@ class RunResult:
         return self.truth[:, 2 * axis] - self.reference[:, axis, 0]
 
     def run_data(self, period_ns: int, info=None):
-        from .rundata import RunData
+        from trms_analysis.rundata import RunData
         stamps = np.arange(self.t.size, dtype=np.int64) * period_ns
         estimate = self.estimate if self.estimate is not None and np.any(self.estimate
                                                                          != self.truth) else None

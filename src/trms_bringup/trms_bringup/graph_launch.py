@@ -156,7 +156,7 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
 
 def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
                        domain_id: int | None = None, progress: Callable | None = None,
-                       timeout: float | None = None):
+                       timeout: float | None = None, record: bool = True):
     """Run a closed-loop scenario through the graph: plant, reference, estimator (when the
     controller's source is an estimator) and controller, each its own process, watched by an
     observer here. Returns (RunData, exit codes, wall seconds)."""
@@ -164,24 +164,58 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     from .scenario import graph_nodes
 
     n = scn.steps
-    nodes = graph_nodes(scn, mode)
+    bag = Path(run_dir) / 'bag' if record else None
+    nodes = graph_nodes(scn, mode, bag=bag)
     # The observer here subscribes to the measurement too; the gates count the graph's own
     # subscribers, so sample 0 still waits for them.
-    nodes[0].params['start_peers'] += 1
+    plant = next(s for s in nodes if s.name == 'plant')
+    plant.params['start_peers'] += 1
     timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
     with Graph(run_dir, domain_id) as g:
         for spec in nodes:
             g.add(spec.name, spec.module, spec.fqn, spec.params)
         obs = g.node(Observer, n)
         report = (lambda: progress(len(obs.measurements), n)) if progress else None
-        wall = g.spin_until(lambda: obs.done, timeout, progress=report, allow_exit=('plant',))
+        plant_proc = next(p for p in g.procs if p.name == 'plant')
+        quiet = _Quiet(lambda: len(obs.measurements), 2.0)
+
+        def finished() -> bool:
+            # The observer here is not gated into the run; once the plant has finished and
+            # nothing more arrives, the recorder's bag is what counts.
+            return obs.done or (record and plant_proc.poll() == 0 and quiet())
+
+        wall = g.spin_until(finished, timeout, progress=report, allow_exit=('plant',))
         g.wait_exit('plant', 5.0)
         g.spin_for(0.2)
         codes = g.stop()
-    info = {'mode': mode, 'domain_id': g.domain_id,
+    info = {'mode': mode, 'domain_id': g.domain_id, 'bag': str(bag) if bag else None,
             'plant_diagnostics': _values(obs.last_diagnostics('trms/plant')),
             'controller_diagnostics': _values(obs.last_diagnostics('trms/controller'))}
-    return obs.run_data(info), codes, wall
+    if bag is None:
+        return obs.run_data(info), codes, wall
+    # The recorder is gated into the start of the run, the observer here is not: the run's
+    # data is what the bag holds.
+    from trms_analysis.bag import BagError, read_bag, run_data
+    try:
+        data = run_data(read_bag(bag))
+    except BagError as exc:
+        raise GraphError(f'the run\'s bag: {exc}') from None
+    data.info = dict(info, samples_seen_live=len(obs.measurements))
+    return data, codes, wall
+
+
+class _Quiet:
+    """True once ``value()`` has not changed for ``seconds``."""
+
+    def __init__(self, value: Callable, seconds: float):
+        self.value, self.seconds = value, seconds
+        self.last, self.since = None, time.monotonic()
+
+    def __call__(self) -> bool:
+        v = self.value()
+        if v != self.last:
+            self.last, self.since = v, time.monotonic()
+        return time.monotonic() - self.since >= self.seconds
 
 
 def _values(status) -> dict:

@@ -258,24 +258,29 @@ class NodeSpec:
         return f'/trms/{self.name}'
 
 
-def graph_nodes(scn: Scenario, mode: str = 'lockstep') -> list:
+def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None) -> list:
     """The nodes of a closed-loop scenario's graph, in start order, with their parameters.
 
     The graph launcher (``trms run``) and the ROS launch file both build the graph from this
-    list, so they cannot disagree. Sample 0 waits until every subscriber of the plant's topics
-    is connected (the ``start_*peers`` gates).
+    list, so they cannot disagree. With ``bag``, the recorder comes first (so it is stopped
+    last and loses nothing). Sample 0 waits until every subscriber of the plant's topics is
+    connected (the ``start_*peers`` gates).
     """
     if not scn.closed_loop:
         raise ConfigError(f'{scn.name}: the graph needs a controller (open-loop scenarios run '
                           'the plant against trms run\'s own driver)')
     estimated = scn.source in ('observer', 'ured')
+    rec = int(bag is not None)
     plant = plant_node_params(
-        scn, mode=mode, start_peers=int(estimated) + int(mode != 'lockstep'),
-        start_applied_peers=int(estimated), start_state_peers=0 if estimated else 1,
-        start_clock_peers=1 if mode == 'lockstep' else 0)
-    nodes = [NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node', plant),
-             NodeSpec('reference', 'trms_control', 'reference_node',
-                      'trms_control.reference_node', reference_node_params(scn, mode))]
+        scn, mode=mode, start_peers=int(estimated) + int(mode != 'lockstep') + rec,
+        start_applied_peers=int(estimated) + rec,
+        start_state_peers=(0 if estimated else 1) + rec,
+        start_clock_peers=(1 + rec) if mode == 'lockstep' else 0)
+    nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
+                      'trms_analysis.recorder_node', {'bag': str(bag)})] if bag else []
+    nodes += [NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node', plant),
+              NodeSpec('reference', 'trms_control', 'reference_node',
+                       'trms_control.reference_node', reference_node_params(scn, mode))]
     if estimated:
         nodes.append(NodeSpec('estimator', 'trms_estimation', 'estimator_node',
                               'trms_estimation.estimator_node', estimator_node_params(scn, mode)))

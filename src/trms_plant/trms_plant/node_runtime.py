@@ -26,11 +26,13 @@ from .params import ConfigError
 
 EXIT_CONFIG = 2
 LINGER_S = 0.3
+DRAIN_IDLE_S = 0.3
 
 
-def make_executor(context=None):
-    """The executor named by ``$TRMS_EXECUTOR`` (``events``, the default, or ``single``)."""
-    kind = os.environ.get('TRMS_EXECUTOR', 'events')
+def make_executor(context=None, kind: str | None = None):
+    """The executor named by ``kind`` or ``$TRMS_EXECUTOR`` (``events``, the default, or
+    ``single``)."""
+    kind = kind or os.environ.get('TRMS_EXECUTOR', 'events')
     if kind == 'single':
         return SingleThreadedExecutor(context=context)
     from rclpy.experimental.events_executor import EventsExecutor
@@ -56,10 +58,26 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
     """Run the node built by ``factory()`` (Jazzy main pattern); return the exit code.
 
     The node may define ``done`` (bool attribute): spinning stops when it becomes true, and
-    ``close()``, called before the node is destroyed.
+    ``close()``, called before the node is destroyed. A node class with ``DRAIN_ON_STOP`` (the
+    recorder) handles SIGINT/SIGTERM itself: on a stop request it keeps spinning until its
+    ``activity`` counter has not moved for ``DRAIN_IDLE_S``, so nothing queued is lost.
     """
+    drain = getattr(factory, 'DRAIN_ON_STOP', False)
+    stop = []
+    if drain:
+        import signal
+
+        def request_stop(signum, frame):
+            stop.append(signum)
+
+        signal.signal(signal.SIGINT, request_stop)
+        signal.signal(signal.SIGTERM, request_stop)
     try:
-        rclpy.init(args=args)
+        if drain:
+            from rclpy.signals import SignalHandlerOptions
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        else:
+            rclpy.init(args=args)
     except Exception as exc:  # rclpy raises RCLError (a RuntimeError) for bad --ros-args
         msg = _one_line(exc)
         if 'params file' in msg:
@@ -70,10 +88,18 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
     code = 0
     try:
         node = factory()
-        executor = make_executor()
+        # A node class may insist on one (the recorder: rclpy 7.1's EventsExecutor fails on raw
+        # subscriptions whose callback takes the message info).
+        executor = make_executor(kind=getattr(factory, 'EXECUTOR', None))
         executor.add_node(node)
-        while rclpy.ok() and not getattr(node, 'done', False):
+        while rclpy.ok() and not getattr(node, 'done', False) and not stop:
             executor.spin_once(timeout_sec=0.05)
+        if stop:
+            last, idle_since = node.activity, time.monotonic()
+            while rclpy.ok() and time.monotonic() - idle_since < DRAIN_IDLE_S:
+                executor.spin_once(timeout_sec=0.02)
+                if node.activity != last:
+                    last, idle_since = node.activity, time.monotonic()
         code = getattr(node, 'exit_code', 0)
         # Done by itself: give reliable subscribers a moment to take the last messages.
         end = time.monotonic() + LINGER_S

@@ -75,7 +75,10 @@ PARAMETERS = {
 # Parameters that may change while the node runs (the others need a restart).
 LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope',
         'lockstep_timeout')
-SENSOR_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+# Reliable, and a second of history at 1 kHz: a reliable writer can only resend what its
+# history still holds, so a reader that lost a packet under load (shared-memory queues do
+# overflow on a busy two-core machine) needs the writer to keep it long enough.
+SENSOR_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
 # For subscribers that watch rather than control (observers, recorders): a slow reader must
 # not lose samples while it catches up, so its history holds a minute at 1 kHz.

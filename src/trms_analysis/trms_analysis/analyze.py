@@ -1,0 +1,112 @@
+"""``trms analyze``: a bag's per-axis metrics, timing, JSON and figures."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .bag import Bag, BagError, read_bag, run_data, timing
+from .report import AXES, format_table, run_metrics
+
+
+def _window(spec: str | None):
+    if not spec:
+        return None
+    try:
+        lo, hi = spec.split(':')
+        return (float(lo) if lo else -math.inf, float(hi) if hi else math.inf)
+    except ValueError:
+        raise BagError(f'--window: expected T0:T1 in seconds, got {spec!r}') from None
+
+
+def analyze(path, *, window: str | None = None, u_max: float = 2.5) -> dict:
+    """Metrics (per axis) and timing of a bag; raises BagError with a one-line reason."""
+    bag = read_bag(path)
+    data = run_data(bag)
+    w = _window(window)
+    sel = data.complete()
+    if w is not None:
+        sel &= (data.t >= w[0]) & (data.t <= w[1])
+    if sel.sum() < 10:
+        raise BagError(f'{path}: fewer than 10 complete samples in the window')
+    m = run_metrics(data.t[sel], data.truth[sel][:, [0, 2]] if np.isfinite(data.truth[sel]).all()
+                    else data.measurement[sel], data.reference[sel], data.applied[sel], u_max)
+    m['timing'] = timing(bag)
+    m['bag'] = {'path': str(path), 'samples': int(len(data)), 'finalized': bag.finalized,
+                'truncated': bag.truncated,
+                'recovered_until_s': (data.t[-1] if bag.truncated else None)}
+    return m, data, bag
+
+
+def write_json(metrics: dict, path) -> None:
+    def clean(v):
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+    Path(path).write_text(json.dumps(clean(metrics), indent=2) + '\n')
+
+
+def plot(data, bag: Bag, out_dir) -> list:
+    """PNG figures: angle vs reference, error, control input, sliding variables."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = data.t
+    truth = np.isfinite(data.truth).all()
+    angle = data.truth[:, [0, 2]] if truth else data.measurement
+    files = []
+    for name, series, ylabel in (
+            ('angles', [(angle, 'true angle' if truth else 'measured'),
+                        (data.reference, 'reference')], 'angle (rad)'),
+            ('error', [(angle - data.reference, 'error')], 'error (rad)'),
+            ('input', [(data.applied, 'applied voltage')], 'u (V)')):
+        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+        for i, ax in enumerate(axes):
+            for arr, label in series:
+                ax.plot(t, arr[:, i], label=label, lw=1)
+            ax.set_ylabel(f'{AXES[i]}\n{ylabel}')
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(loc='best')
+        axes[-1].set_xlabel('t (s)')
+        fig.tight_layout()
+        f = out / f'{name}.png'
+        fig.savefig(f, dpi=110)
+        plt.close(fig)
+        files.append(f)
+    states = bag.decoded('/trms/controller/state')
+    if states:
+        labels = [d.label for d in states[0].layout.dim]
+        arr = np.array([s.data for s in states])
+        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+        ts = arr[:, 0] - arr[0, 0]
+        for i, axis in enumerate(AXES):
+            if f's_{axis}' in labels:
+                axes[i].plot(ts, arr[:, labels.index(f's_{axis}')], lw=1)
+            axes[i].set_ylabel(f'{axis}\nsliding variable s')
+            axes[i].grid(True, alpha=0.3)
+        axes[-1].set_xlabel('t (s)')
+        fig.tight_layout()
+        f = out / 'sliding.png'
+        fig.savefig(f, dpi=110)
+        plt.close(fig)
+        files.append(f)
+    return files
+
+
+def timing_table(t: dict) -> str:
+    keys = ('latency_p50_us', 'latency_p99_us', 'latency_max_us', 'on_time_fraction',
+            'deadline_misses', 'gaps')
+    return '\n'.join(f'{k:<22}{t[k]:>14.4g}' if isinstance(t[k], float)
+                     else f'{k:<22}{t[k]:>14}' for k in keys)
+
+
+def print_report(metrics: dict, title: str) -> None:
+    print(format_table({a: metrics[a] for a in AXES}, title))
+    print('\ntiming (from reception times)')
+    print(timing_table(metrics['timing']))

@@ -1,0 +1,141 @@
+"""A rosbag2 directory with one MCAP file, written from serialized messages (no ROS import).
+
+Layout: ``<bag>/metadata.yaml`` (rosbag2 version 9, storage ``mcap``) and
+``<bag>/<bag>_0.mcap`` (profile ``ros2``, ``ros2msg`` schemas, ``cdr`` channels with their
+``offered_qos_profiles`` in the channel metadata), which Jazzy's ``ros2 bag``, Foxglove, the
+``rosbags`` library and the ``mcap`` library read.
+
+Crash safety: chunks are small (``chunk_size``) and :meth:`flush` forces the open chunk out and
+flushes the file; the recorder calls it at least once a second. A killed writer leaves an MCAP
+file without its summary section, whose complete chunks a streaming reader still recovers
+(:mod:`trms_analysis.bag`). ``metadata.yaml`` is written at open (with no counts) and again,
+complete, at :meth:`close`.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import yaml
+from mcap.writer import CompressionType, Writer
+from rosbags.typesys import Stores, get_typestore
+
+_TYPESTORE = None
+
+
+def typestore():
+    """The Jazzy message definitions (rosbags' built-in store), loaded once."""
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+    return _TYPESTORE
+
+
+def qos_dicts(reliability='reliable', durability='volatile', history='keep_last',
+              depth=100) -> list:
+    """One offered QoS profile in rosbag2's version 9 form."""
+    never = {'sec': 2147483647, 'nsec': 4294967295}
+    return [{'history': history, 'depth': depth, 'reliability': reliability,
+             'durability': durability, 'deadline': dict(never), 'lifespan': dict(never),
+             'liveliness': 'automatic', 'liveliness_lease_duration': dict(never),
+             'avoid_ros_namespace_conventions': False}]
+
+
+class BagWriter:
+    """Write serialized (CDR) messages to a new rosbag2/MCAP directory.
+
+    Parameters
+    ----------
+    path : path-like
+        The bag directory; must not exist yet.
+    chunk_size : int
+        Chunk size in bytes; small chunks lose little on a crash.
+    """
+
+    def __init__(self, path, chunk_size: int = 256 * 1024):
+        self.path = Path(path)
+        if self.path.exists():
+            raise FileExistsError(f'{self.path} exists; a bag is never overwritten')
+        self.path.mkdir(parents=True)
+        self.mcap_name = f'{self.path.name}_0.mcap'
+        self._fh = open(self.path / self.mcap_name, 'wb')
+        self._writer = Writer(self._fh, chunk_size=chunk_size,
+                              compression=CompressionType.NONE)
+        self._writer.start(profile='ros2', library='trms_analysis')
+        self.topics = {}            # name -> dict(channel, type, qos, count)
+        self._schemas = {}
+        self.start_ns = None
+        self.end_ns = None
+        self.closed = False
+        self._write_metadata()
+
+    def add_topic(self, name: str, msgtype: str, qos: list | None = None) -> None:
+        """Register a topic (``msgtype`` like ``sensor_msgs/msg/JointState``)."""
+        if name in self.topics:
+            return
+        if msgtype not in self._schemas:
+            msgdef, _ = typestore().generate_msgdef(msgtype, ros_version=2)
+            self._schemas[msgtype] = self._writer.register_schema(
+                name=msgtype, encoding='ros2msg', data=msgdef.encode())
+        qos = qos if qos is not None else qos_dicts()
+        channel = self._writer.register_channel(
+            topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
+            metadata={'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False).strip()})
+        self.topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos, 'count': 0}
+
+    def write(self, topic: str, log_time_ns: int, data: bytes, publish_time_ns: int | None = None
+              ) -> None:
+        t = self.topics[topic]
+        self._writer.add_message(channel_id=t['channel'], log_time=log_time_ns, data=data,
+                                 publish_time=publish_time_ns or log_time_ns,
+                                 sequence=t['count'])
+        t['count'] += 1
+        if self.start_ns is None or log_time_ns < self.start_ns:
+            self.start_ns = log_time_ns
+        if self.end_ns is None or log_time_ns > self.end_ns:
+            self.end_ns = log_time_ns
+
+    def flush(self) -> None:
+        """Write the open chunk out and flush the file to the OS."""
+        finalize = getattr(self._writer, '_Writer__finalize_chunk', None)
+        if finalize is not None:        # mcap 1.6: the only way to end a chunk early
+            finalize()
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+    @property
+    def message_count(self) -> int:
+        return sum(t['count'] for t in self.topics.values())
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self._writer.finish()
+        self._fh.close()
+        self.closed = True
+        self._write_metadata()
+
+    def _write_metadata(self) -> None:
+        start = self.start_ns or 0
+        duration = (self.end_ns - self.start_ns) if self.start_ns is not None else 0
+        count = self.message_count
+        info = {
+            'version': 9, 'storage_identifier': 'mcap', 'relative_file_paths': [self.mcap_name],
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': count,
+            'topics_with_message_count': [
+                {'topic_metadata': {'name': name, 'type': t['type'], 'serialization_format': 'cdr',
+                                    'offered_qos_profiles': t['qos'],
+                                    'type_description_hash': typestore().hash_rihs01(t['type'])},
+                 'message_count': t['count']}
+                for name, t in self.topics.items()],
+            'compression_format': '', 'compression_mode': '',
+            'files': [{'path': self.mcap_name, 'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration}, 'message_count': count}],
+            'custom_data': {'trms_finalized': 'true' if self.closed else 'false'},
+            'ros_distro': 'jazzy',
+        }
+        tmp = self.path / 'metadata.yaml.tmp'
+        tmp.write_text(yaml.safe_dump({'rosbag2_bagfile_information': info}, sort_keys=False))
+        tmp.replace(self.path / 'metadata.yaml')

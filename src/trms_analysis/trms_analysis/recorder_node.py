@@ -1,0 +1,111 @@
+"""Recorder node: every ``/trms`` topic, ``/diagnostics`` and ``/clock`` into a rosbag2/MCAP bag.
+
+Subscriptions are raw (the serialized CDR bytes go to the file untouched; nothing is
+deserialized) with a deep reliable history, so a busy moment does not drop messages. The log time
+of each message is its reception time, the publish time its source timestamp. The open chunk is
+flushed every ``flush_period`` seconds (0.5 by default: a killed recorder loses less than a
+second); a clean stop (SIGINT, SIGTERM) finalizes the MCAP file and ``metadata.yaml``. Topics that
+appear later under ``/trms`` are picked up by a discovery timer.
+"""
+from __future__ import annotations
+
+import importlib
+import time
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from rclpy.node import Node
+
+from trms_plant.node_runtime import declare_parameters, run_node
+from trms_plant.params import ConfigError, as_float
+from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
+
+from .bagwriter import BagWriter, qos_dicts
+
+TOPICS = {
+    '/trms/measurement': JointState, '/trms/applied_command': JointState,
+    '/trms/state/truth': JointState, '/trms/state/estimate': JointState,
+    '/trms/reference': JointTrajectory, '/trms/command': JointState,
+    '/trms/controller/state': Float64MultiArray, '/trms/estop': Bool,
+    '/diagnostics': DiagnosticArray, '/clock': Clock,
+}
+PARAMETERS = {
+    'bag': ('', 'bag directory to create (required; never overwritten)'),
+    'flush_period': (0.5, 'seconds between forced chunk flushes'),
+    'chunk_size': (262144, 'MCAP chunk size (bytes)'),
+    'discover': (True, 'also record /trms topics that appear later'),
+}
+
+
+def type_name(cls) -> str:
+    """``sensor_msgs.msg.JointState`` -> ``sensor_msgs/msg/JointState``."""
+    return f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__('recorder', namespace='trms')
+        p = declare_parameters(self, PARAMETERS)
+        if not p['bag']:
+            raise ConfigError('bag: a bag directory is required')
+        path = Path(p['bag'])
+        if path.exists():
+            raise ConfigError(f'bag: {path} exists; choose a new directory')
+        self.writer = BagWriter(path, chunk_size=int(p['chunk_size']))
+        self.flush_period = as_float(p['flush_period'], 'flush_period', minimum=0.05,
+                                     maximum=1.0)
+        self.subs = {}
+        self.activity = 0
+        for topic, cls in TOPICS.items():
+            self.record(topic, cls)
+        self.create_timer(self.flush_period, self.writer.flush)
+        if p['discover']:
+            self.create_timer(1.0, self.discover)
+        self.get_logger().info(f'recording {len(self.subs)} topics to {path}')
+
+    # run_node: on SIGINT/SIGTERM keep taking queued messages until idle, then close().
+    DRAIN_ON_STOP = True
+    # rclpy 7.1's EventsExecutor raises SystemError on raw subscriptions with message info.
+    EXECUTOR = 'single'
+
+    def record(self, topic: str, cls) -> None:
+        self.writer.add_topic(topic, type_name(cls), qos_dicts(depth=SENSOR_QOS.depth))
+        write = self.writer.write
+
+        def on_message(data, info, topic=topic):
+            write(topic, info['received_timestamp'], data, info['source_timestamp'])
+            self.activity += 1
+
+        self.subs[topic] = self.create_subscription(cls, topic, on_message, MONITOR_QOS,
+                                                    raw=True)
+
+    def discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or not topic.startswith('/trms/') or len(types) != 1:
+                continue
+            pkg, kind, cls_name = types[0].split('/')
+            try:
+                cls = getattr(importlib.import_module(f'{pkg}.{kind}'), cls_name)
+            except (ImportError, AttributeError):
+                continue
+            self.record(topic, cls)
+            self.get_logger().info(f'recording {topic} ({types[0]}) as it appeared')
+
+    def close(self) -> None:
+        t0 = time.monotonic()
+        self.writer.close()
+        self.get_logger().info(f'closed {self.writer.path}: {self.writer.message_count} messages '
+                               f'({time.monotonic() - t0:.2f} s to finalize)')
+
+
+def main(args=None) -> int:
+    return run_node('recorder_node', RecorderNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,130 @@
+"""Recording: exact counts, two independent readers agree, a killed recorder, bad bags."""
+import copy
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+
+from trms_analysis.bag import BagError, read_bag, run_data
+from trms_analysis.bagwriter import typestore
+from trms_bringup.driver_node import Observer
+from trms_bringup.engine import run_scenario
+from trms_bringup.graph_launch import Graph, run_scenario_graph
+from trms_bringup.scenario import graph_nodes, load_scenario, scenario_from_mapping
+from trms_plant.params import load_yaml
+
+pytestmark = pytest.mark.graph
+
+
+def scenario(duration):
+    d = copy.deepcopy(load_yaml(load_scenario('case41_step_disturbance').path))
+    d['duration'] = duration
+    d['controller']['source'] = 'observer'
+    return scenario_from_mapping(d)
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    import random
+    tmp = tmp_path_factory.mktemp('rec')
+    scn = scenario(3.0)
+    data, codes, _ = run_scenario_graph(scn, tmp, domain_id=random.randint(1, 101))
+    assert set(codes.values()) == {0}
+    return scn, tmp / 'bag', data
+
+
+def test_every_published_message_is_in_the_bag(recorded):
+    scn, bag_path, data = recorded
+    n = scn.steps
+    bag = read_bag(bag_path)
+    assert bag.finalized and not bag.truncated
+    for topic in ('/trms/measurement', '/trms/applied_command', '/trms/state/truth',
+                  '/trms/state/estimate', '/trms/reference', '/trms/command',
+                  '/trms/controller/state', '/clock'):
+        assert bag.count(topic) == n, topic
+    # Diagnostics: the plant, estimator and controller, once per second of plant time.
+    assert bag.count('/diagnostics') == 3 * int(scn.duration)
+    rd = run_data(bag)
+    sim = run_scenario(scn).run_data(1_000_000)
+    for field in ('measurement', 'reference', 'command', 'applied', 'truth', 'estimate'):
+        assert np.array_equal(getattr(rd, field), getattr(sim, field)), field
+
+
+def test_rosbags_and_mcap_read_the_same_messages(recorded):
+    _, bag_path, _ = recorded
+    ts = typestore()
+    with AnyReader([bag_path], default_typestore=ts) as reader:
+        by_rosbags = {}
+        for conn, t, raw in reader.messages():
+            by_rosbags.setdefault(conn.topic, []).append((t, bytes(raw)))
+        assert reader.duration > 0
+        js = [c for c in reader.connections if c.topic == '/trms/measurement'][0]
+        first = next(reader.messages(connections=[js]))
+        msg = reader.deserialize(first[2], js.msgtype)
+        assert list(msg.name) == ['pitch', 'yaw']
+    by_mcap = {}
+    with open(next(bag_path.glob('*.mcap')), 'rb') as fh:
+        r = make_reader(fh)
+        for schema, channel, message in r.iter_messages():
+            assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
+            assert 'offered_qos_profiles' in channel.metadata
+            by_mcap.setdefault(channel.topic, []).append((message.log_time, message.data))
+        assert r.get_header().profile == 'ros2'
+    assert {k: len(v) for k, v in by_rosbags.items()} == {k: len(v) for k, v in by_mcap.items()}
+    for topic in by_mcap:
+        assert sorted(by_rosbags[topic]) == sorted(by_mcap[topic]), topic
+
+
+def test_killed_recorder_leaves_a_bag_recoverable_but_for_the_last_second(tmp_path, domain_id):
+    scn = scenario(30.0)
+    nodes = graph_nodes(scn, 'lockstep', bag=tmp_path / 'bag')
+    next(s for s in nodes if s.name == 'plant').params['start_peers'] += 1
+    history = []
+    with Graph(tmp_path, domain_id) as g:
+        procs = {s.name: g.add(s.name, s.module, s.fqn, s.params) for s in nodes}
+        obs = g.node(Observer, scn.steps)
+        g.spin_until(lambda: len(obs.measurements) > 3000, 60.0)
+        t_end = time.monotonic() + 2.0
+        while time.monotonic() < t_end:
+            g.executor.spin_once(timeout_sec=0.01)
+            history.append((time.monotonic(), len(obs.measurements)))
+        os.kill(procs['recorder'].pid, signal.SIGKILL)
+        killed_at = time.monotonic()
+        seen_at_kill = len(obs.measurements)
+        g.spin_for(0.5)
+    one_second_before = max(n for t, n in history if t <= killed_at - 1.0)
+    bag = read_bag(tmp_path / 'bag')
+    assert bag.truncated and not bag.finalized
+    recovered = bag.count('/trms/measurement')
+    assert one_second_before <= recovered <= seen_at_kill
+    out = subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'analyze',
+                          str(tmp_path / 'bag')], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0
+    assert 'recovered a truncated bag' in out.stderr
+    assert 'IAE' in out.stdout
+
+
+@pytest.mark.parametrize('make', ['missing', 'garbage', 'empty_dir', 'bad_metadata'])
+def test_corrupt_or_missing_bag_is_a_one_line_error(tmp_path, make):
+    bag = tmp_path / 'bag'
+    if make == 'garbage':
+        bag.mkdir()
+        (bag / 'bag_0.mcap').write_bytes(os.urandom(4096))
+    elif make == 'empty_dir':
+        bag.mkdir()
+    elif make == 'bad_metadata':
+        bag.mkdir()
+        (bag / 'metadata.yaml').write_text('rosbag2_bagfile_information: [1, 2\n')
+    with pytest.raises(BagError):
+        read_bag(bag)
+    out = subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'analyze', str(bag)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith('trms analyze: error:'), out.stderr
