@@ -2,7 +2,7 @@
 
 Subscriptions are raw (the serialized CDR bytes go to the file untouched; nothing is
 deserialized) with a deep reliable history, so a busy moment does not drop messages. The log time
-of each message is its reception time, the publish time its source timestamp. The open chunk is
+of each message is its reception time in the callback (system clock). The open chunk is
 flushed every ``flush_period`` seconds (0.5 by default: a killed recorder loses less than a
 second); a clean stop (SIGINT, SIGTERM) finalizes the MCAP file and ``metadata.yaml``. Topics that
 appear later under ``/trms`` are picked up by a discovery timer.
@@ -70,15 +70,16 @@ class RecorderNode(Node):
 
     # run_node: on SIGINT/SIGTERM keep taking queued messages until idle, then close().
     DRAIN_ON_STOP = True
-    # rclpy 7.1's EventsExecutor raises SystemError on raw subscriptions with message info.
-    EXECUTOR = 'single'
+    # rclpy 7.1's EventsExecutor raises SystemError on raw subscriptions whose callback takes
+    # the message info, so the callback takes the bytes alone and stamps the reception itself.
 
     def record(self, topic: str, cls) -> None:
         self.writer.add_topic(topic, type_name(cls), qos_dicts(depth=SENSOR_QOS.depth))
         write = self.writer.write
+        now = time.time_ns
 
-        def on_message(data, info, topic=topic):
-            write(topic, info['received_timestamp'], data, info['source_timestamp'])
+        def on_message(data, topic=topic):
+            write(topic, now(), data)
             self.activity += 1
 
         self.subs[topic] = self.create_subscription(cls, topic, on_message, MONITOR_QOS,

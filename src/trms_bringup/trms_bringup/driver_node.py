@@ -21,9 +21,15 @@ from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
 
 
 class Observer(Node):
-    """Records the graph's topics; ``done`` once ``samples`` measurements were seen."""
+    """Records the graph's topics; ``done`` once ``samples`` measurements were seen.
 
-    def __init__(self, samples: int, *, context=None, name='observer', commands=True):
+    ``light``: only the measurements (for progress) and the diagnostics, for runs whose data
+    comes from the recorder's bag; deserializing every topic at 1 kHz costs a good part of a
+    core that the graph needs.
+    """
+
+    def __init__(self, samples: int, *, context=None, name='observer', commands=True,
+                 light=False):
         super().__init__(name, namespace='trms', context=context)
         self.samples = samples
         self.measurements = []      # (stamp_ns, psi, phi)
@@ -35,13 +41,15 @@ class Observer(Node):
         self.diagnostics = {}       # status name -> list of DiagnosticStatus
         q = MONITOR_QOS
         self.create_subscription(JointState, 'measurement', self.on_measurement, q)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
+        if light:
+            return
         self.create_subscription(JointState, 'applied_command', self.on_applied, q)
         self.create_subscription(JointState, 'state/truth', self.on_truth, q)
         self.create_subscription(JointState, 'state/estimate', self.on_estimate, q)
         if commands:
             self.create_subscription(JointState, 'command', self.on_command, q)
         self.create_subscription(JointTrajectory, 'reference', self.on_reference, q)
-        self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
 
     @property
     def done(self) -> bool:

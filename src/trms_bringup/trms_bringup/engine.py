@@ -75,8 +75,10 @@ class Engine:
                           if scenario.source in ('observer', 'ured') else None)
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.dt = self.period_ns * 1e-9
+        self._ref_cache = None
 
     def reset(self) -> None:
+        self._ref_cache = None
         self.plant.reset(rng=np.random.default_rng(self.scenario.seed))
         self.reference.reset()
         self.controller.reset()
@@ -85,10 +87,15 @@ class Engine:
             self.estimator.reset()
 
     def reference_at(self, k: int) -> tuple:
-        t = k * self.period_ns * 1e-9
-        t_next = (k + 1) * self.period_ns * 1e-9
-        return controller_reference(self.reference.sample(t), self.reference.sample(t_next),
-                                    self.dt)
+        # The sample at t_(k+1) taken for step k is the one step k+1 needs first: keep it.
+        cached = self._ref_cache
+        if cached is not None and cached[0] == k:
+            now = cached[1]
+        else:
+            now = self.reference.sample(k * self.period_ns * 1e-9)
+        nxt = self.reference.sample((k + 1) * self.period_ns * 1e-9)
+        self._ref_cache = (k + 1, nxt)
+        return controller_reference(now, nxt, self.dt)
 
     def run(self, steps: int | None = None, hooks: dict | None = None) -> RunResult:
         n = self.scenario.steps if steps is None else steps

@@ -174,7 +174,7 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     with Graph(run_dir, domain_id) as g:
         for spec in nodes:
             g.add(spec.name, spec.module, spec.fqn, spec.params)
-        obs = g.node(Observer, n)
+        obs = g.node(Observer, n, light=record)
         report = (lambda: progress(len(obs.measurements), n)) if progress else None
         plant_proc = next(p for p in g.procs if p.name == 'plant')
         quiet = _Quiet(lambda: len(obs.measurements), 2.0)

@@ -102,7 +102,9 @@ class Component:
             return (self.value, 0.0, 0.0, 0.0)
         tau = t - self.t0
         if k == 'step':
-            return tuple(self.amplitude * v for v in filtered_step(tau, self.w))
+            a = self.amplitude
+            y, d1, d2, d3 = filtered_step(tau, self.w)
+            return (a * y, a * d1, a * d2, a * d3)
         if k == 'square':
             return self._square(tau)
         if tau < 0.0:

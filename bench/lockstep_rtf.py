@@ -1,0 +1,50 @@
+"""Real-time factor of a lockstep graph run (trms run) and of the in-process engine (trms sim).
+
+Usage: .venv/bin/python bench/lockstep_rtf.py [--scenario NAME] [--duration S] [--source SRC]
+Prints JSON. The graph figure includes the recorder; wall time counts from sample 0 to the
+observer seeing the last sample (process start-up excluded, reported separately).
+"""
+import argparse
+import json
+import random
+import tempfile
+import time
+from pathlib import Path
+
+from trms_bringup.engine import Engine
+from trms_bringup.graph_launch import run_scenario_graph
+from trms_bringup.scenario import load_scenario, scenario_from_mapping
+from trms_plant.params import load_yaml
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--scenario', default='case41_step_disturbance')
+    ap.add_argument('--duration', type=float, default=10.0)
+    ap.add_argument('--source', default=None, help='controller state source override')
+    args = ap.parse_args()
+    d = load_yaml(load_scenario(args.scenario).path)
+    d['duration'] = args.duration
+    if args.source:
+        d['controller']['source'] = args.source
+    scn = scenario_from_mapping(d)
+    out = {'bench': 'lockstep_rtf', 'scenario': scn.name, 'source': scn.source,
+           'plant_time_s': scn.duration}
+    eng = Engine(scn)
+    t0 = time.perf_counter()
+    eng.run()
+    sim = time.perf_counter() - t0
+    out['sim'] = {'wall_s': round(sim, 3), 'real_time_factor': round(scn.duration / sim, 1),
+                  'us_per_step': round(sim / scn.steps * 1e6, 2)}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        data, codes, wall = run_scenario_graph(scn, Path(tmp), domain_id=random.randint(1, 101))
+        total = time.perf_counter() - t0
+    out['graph'] = {'wall_s': round(wall, 3), 'total_with_startup_s': round(total, 3),
+                    'real_time_factor': round(scn.duration / wall, 2), 'samples': len(data),
+                    'exit_codes': codes}
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == '__main__':
+    main()
