@@ -33,6 +33,7 @@ class Bag:
     finalized: bool = False
     truncated: bool = False
     reason: str = ''
+    _decoded: dict = field(default_factory=dict, repr=False)
 
     def count(self, topic: str) -> int:
         return len(self.messages.get(topic, ()))
@@ -43,10 +44,13 @@ class Bag:
         return max(ends) if ends else None
 
     def decoded(self, topic: str):
-        """Deserialized messages of ``topic``, in recorded order."""
-        ts = typestore()
-        msgtype = self.types.get(topic)
-        return [ts.deserialize_cdr(raw, msgtype) for _, raw in self.messages.get(topic, ())]
+        """Deserialized messages of ``topic``, in recorded order (decoded once, then kept)."""
+        if topic not in self._decoded:
+            ts = typestore()
+            msgtype = self.types.get(topic)
+            self._decoded[topic] = [ts.deserialize_cdr(raw, msgtype)
+                                    for _, raw in self.messages.get(topic, ())]
+        return self._decoded[topic]
 
 
 def _mcap_file(path: Path) -> Path:
