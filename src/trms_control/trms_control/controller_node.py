@@ -21,6 +21,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant import conversions as cv
 from trms_plant.node_runtime import OK, WARN, declare_parameters, diagnostic_status, run_node
+from trms_plant.pairing import StampPairing
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
 
@@ -64,9 +65,8 @@ class ControllerNode(Node):
         if sync not in ('exact', 'latest'):
             raise ConfigError(f'sync: expected exact, latest or auto, got {sync!r}')
         self.sync = sync
-        self.refs = {}                  # stamp_ns -> (now, next, period)
+        self.pairs = StampPairing()     # state (left) with the reference (right) of its stamp
         self.latest_ref = None
-        self.pending = {}               # stamp_ns -> state tuple waiting for its reference
         self.last = ((0.0,) * 7, ((0.0,) * 4, (0.0,) * 4))
         self.updates = 0
         self.saturated = 0
@@ -143,23 +143,16 @@ class ControllerNode(Node):
         ref = controller_reference(now, nxt, period)
         self.latest_ref = ref
         if self.sync == 'exact':
-            state = self.pending.pop(stamp, None)
+            state = self.pairs.right(stamp, ref)
             if state is not None:
                 self.compute(stamp, state, ref)
-            else:
-                self.refs[stamp] = ref
-                if len(self.refs) > 1000:
-                    self.refs.pop(next(iter(self.refs)))
 
     def on_state(self, msg: JointState) -> None:
         stamp = cv.stamp_to_ns(msg.header.stamp)
         x = cv.state_from_msg(msg)
         if self.sync == 'exact':
-            ref = self.refs.pop(stamp, None)
+            ref = self.pairs.left(stamp, x)
             if ref is None:
-                self.pending[stamp] = x
-                if len(self.pending) > 1000:
-                    self.pending.pop(next(iter(self.pending)))
                 return
         else:
             ref = self.latest_ref
@@ -185,11 +178,12 @@ class ControllerNode(Node):
     def publish_diagnostics(self, stamp: int) -> None:
         msg = DiagnosticArray()
         cv.ns_to_stamp(stamp, msg.header.stamp)
-        level = WARN if self.pending else OK
+        waiting = self.pairs.waiting_left
+        level = WARN if waiting else OK
         msg.status.append(diagnostic_status(
             'trms/controller', 'trms_controller', level, f'law {self.core.law}',
             {'law': self.core.law, 'updates': self.updates, 'saturated_updates': self.saturated,
-             'switches': self.switches, 'waiting_for_reference': len(self.pending)}))
+             'switches': self.switches, 'waiting_for_reference': waiting}))
         self.pub_diag.publish(msg)
 
 

@@ -14,6 +14,7 @@ from sensor_msgs.msg import JointState
 
 from trms_plant import conversions as cv
 from trms_plant.node_runtime import OK, WARN, declare_parameters, diagnostic_status, run_node
+from trms_plant.pairing import StampPairing
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
 
@@ -57,9 +58,9 @@ class EstimatorNode(Node):
         if sync not in ('exact', 'latest'):
             raise ConfigError(f'sync: expected exact, latest or auto, got {sync!r}')
         self.sync = sync
-        self.applied = {}           # stamp_ns -> (u1, u2)
+        # Measurement k (left) with the voltage applied over period k-1 (right, keyed k).
+        self.pairs = StampPairing()
         self.latest_u = (0.0, 0.0)
-        self.pending = {}           # stamp_ns -> angles waiting for the previous applied command
         self.first_ns = None
         self.count = 0
         self.pub = self.create_publisher(JointState, 'state/estimate', SENSOR_QOS)
@@ -83,13 +84,9 @@ class EstimatorNode(Node):
         if self.sync == 'latest':
             return
         nxt = stamp + self.period_ns
-        y = self.pending.pop(nxt, None)
+        y = self.pairs.right(nxt, u)
         if y is not None:
             self.estimate(nxt, y, u)
-        else:
-            self.applied[stamp] = u
-            if len(self.applied) > 1000:
-                self.applied.pop(next(iter(self.applied)))
 
     def on_measurement(self, msg: JointState) -> None:
         stamp = cv.stamp_to_ns(msg.header.stamp)
@@ -99,13 +96,9 @@ class EstimatorNode(Node):
         if self.sync == 'latest' or stamp == self.first_ns:
             self.estimate(stamp, y, self.latest_u if stamp != self.first_ns else (0.0, 0.0))
             return
-        u = self.applied.pop(stamp - self.period_ns, None)
-        if u is None:
-            self.pending[stamp] = y
-            if len(self.pending) > 1000:
-                self.pending.pop(next(iter(self.pending)))
-            return
-        self.estimate(stamp, y, u)
+        u = self.pairs.left(stamp, y)
+        if u is not None:
+            self.estimate(stamp, y, u)
 
     def estimate(self, stamp: int, y, u) -> None:
         x = self.core.update(y, u, self.h)
@@ -115,10 +108,10 @@ class EstimatorNode(Node):
             msg = DiagnosticArray()
             cv.ns_to_stamp(stamp, msg.header.stamp)
             msg.status.append(diagnostic_status(
-                'trms/estimator', 'trms_estimator', WARN if self.pending else OK,
+                'trms/estimator', 'trms_estimator', WARN if self.pairs.waiting_left else OK,
                 f'source {self.core.config.source}',
                 {'source': self.core.config.source, 'estimates': self.count,
-                 'waiting_for_applied': len(self.pending)}))
+                 'waiting_for_applied': self.pairs.waiting_left}))
             self.pub_diag.publish(msg)
 
 

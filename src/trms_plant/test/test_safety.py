@@ -83,3 +83,14 @@ def test_config_validation():
         SafetyConfig.from_values(2.5, 0.0, True, [-1, 1], [-2, 2])
     with pytest.raises(ConfigError, match='latch_watchdog'):
         SafetyConfig.from_values(2.5, 0.1, 'yes', [-1, 1], [-2, 2])
+
+
+def test_stamp_pairing_completes_whichever_half_comes_second():
+    from trms_plant.pairing import StampPairing
+    p = StampPairing(limit=3)
+    assert p.left(1, 'state1') is None and p.right(1, 'ref1') == 'state1'
+    assert p.right(2, 'ref2') is None and p.left(2, 'state2') == 'ref2'
+    for k in range(10, 15):
+        p.left(k, k)
+    assert p.waiting_left == 3 and p.right(10, 'x') is None   # the oldest were dropped
+    assert p.right(14, 'y') == 14
