@@ -1,14 +1,17 @@
 """Shared test fixtures: every test that starts ROS nodes gets its own domain and log folder."""
 import os
-import random
 
 import pytest
+
+from trms_bringup.processes import DomainLease
 
 
 @pytest.fixture
 def domain_id():
-    """A ROS domain of its own (other ROS processes may share the machine)."""
-    return random.SystemRandom().randint(1, 101)
+    """A ROS domain of its own for the test's life: leased, so that no other TRMS run or test
+    session on the machine uses it meanwhile."""
+    with DomainLease() as lease:
+        yield lease.domain_id
 
 
 @pytest.fixture(autouse=True, scope='session')

@@ -3,7 +3,6 @@
 Usage: .venv/bin/python bench/analysis.py [BAG]   (default: records a 60 s case 4.1 bag first)
 """
 import json
-import random
 import sys
 import tempfile
 import time
@@ -22,7 +21,7 @@ def main():
         from trms_bringup.scenario import load_scenario
         tmp = tempfile.TemporaryDirectory()
         scn = load_scenario('case41_step_disturbance', duration=60.0)
-        run_scenario_graph(scn, Path(tmp.name), domain_id=random.randint(1, 101))
+        run_scenario_graph(scn, Path(tmp.name), domain_id=None)
         bag = Path(tmp.name) / 'bag'
     t0 = time.perf_counter()
     b = read_bag(bag)

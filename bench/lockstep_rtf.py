@@ -6,7 +6,6 @@ observer seeing the last sample (process start-up excluded, reported separately)
 """
 import argparse
 import json
-import random
 import tempfile
 import time
 from pathlib import Path
@@ -38,7 +37,7 @@ def main():
                   'us_per_step': round(sim / scn.steps * 1e6, 2)}
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        data, codes, wall = run_scenario_graph(scn, Path(tmp), domain_id=random.randint(1, 101))
+        data, codes, wall = run_scenario_graph(scn, Path(tmp), domain_id=None)
         total = time.perf_counter() - t0
     out['graph'] = {'wall_s': round(wall, 3), 'total_with_startup_s': round(total, 3),
                     'real_time_factor': round(scn.duration / wall, 2), 'samples': len(data),

@@ -8,7 +8,6 @@ answers (matched by stamp); on time = before the next sample. CPU per node from 
 import argparse
 import json
 import os
-import random
 import tempfile
 import threading
 import time
@@ -60,7 +59,7 @@ def main():
     th.start()
     with tempfile.TemporaryDirectory() as tmp:
         data, codes, wall = graph_launch.run_scenario_graph(
-            scn, Path(tmp), mode='realtime', domain_id=random.randint(1, 101))
+            scn, Path(tmp), mode='realtime', domain_id=None)
         stop.set()
         bag = read_bag(Path(tmp) / 'bag')
         t = timing(bag)

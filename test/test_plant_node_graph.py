@@ -23,7 +23,7 @@ def test_lockstep_answers_n_commands_with_n_measurements_deterministically(tmp_p
     n = 1500
     policy = lambda k, t, y: (1.0 + 0.5 * math.sin(3 * t), 0.0)  # noqa: E731
     runs = [run_plant_with_driver(params, policy, n, tmp_path / f'run{i}',
-                                  domain_id=domain_id + i if domain_id < 100 else domain_id - i)
+                                  domain_id=domain_id)
             for i in range(2)]
     for r in runs:
         d = r.driver

@@ -31,10 +31,9 @@ def scenario(duration):
 
 @pytest.fixture(scope='module')
 def recorded(tmp_path_factory):
-    import random
     tmp = tmp_path_factory.mktemp('rec')
     scn = scenario(3.0)
-    data, codes, _ = run_scenario_graph(scn, tmp, domain_id=random.randint(1, 101))
+    data, codes, _ = run_scenario_graph(scn, tmp, domain_id=None)
     assert set(codes.values()) == {0}
     return scn, tmp / 'bag', data
 

@@ -206,7 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--mode', choices=['lockstep', 'realtime'], default='lockstep',
                      help='lockstep (plant owns /clock, reproducible) or realtime (1 kHz wall)')
     run.add_argument('--domain-id', type=int, default=None,
-                     help='ROS domain for the run (default: a random one, isolated)')
+                     help='ROS domain for the run (default: a free one, leased for the run)')
     run.set_defaults(func=cmd_run)
     sim = sub.add_parser('sim', help='run a scenario through the in-process engine',
                          description='Run a scenario through the in-process engine (the same '

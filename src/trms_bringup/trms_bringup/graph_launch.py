@@ -7,7 +7,6 @@ is left behind, every exit code is collected, and a node that dies is reported b
 """
 from __future__ import annotations
 
-import random
 import sys
 import time
 from dataclasses import dataclass, field
@@ -19,16 +18,11 @@ from rclpy.context import Context
 
 from trms_plant.node_runtime import make_executor
 
-from .processes import NodeProcess, ros_env, write_params
+from .processes import DomainLease, NodeProcess, ros_env, write_params
 
 
 class GraphError(RuntimeError):
     """A node failed to start or died; the message names it and says why."""
-
-
-def pick_domain_id() -> int:
-    """A ROS domain for an isolated run (1..101, the range safe on Linux)."""
-    return random.SystemRandom().randint(1, 101)
 
 
 class Graph:
@@ -39,7 +33,9 @@ class Graph:
 
     def __init__(self, run_dir: Path, domain_id: int | None = None):
         self.run_dir = Path(run_dir)
-        self.domain_id = pick_domain_id() if domain_id is None else domain_id
+        # Without an explicit domain, lease a free one (released when the graph stops).
+        self.lease = DomainLease() if domain_id is None else None
+        self.domain_id = self.lease.domain_id if self.lease else domain_id
         self.env = ros_env(self.domain_id, log_dir=self.run_dir / 'logs' / 'ros')
         self.procs: list[NodeProcess] = []
         self.nodes = []
@@ -110,6 +106,8 @@ class Graph:
             for n in self.nodes:
                 n.destroy_node()
             rclpy.try_shutdown(context=self.ctx)
+            if self.lease is not None:
+                self.lease.release()
         return self.exit_codes
 
     def __enter__(self) -> 'Graph':

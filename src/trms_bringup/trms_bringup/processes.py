@@ -6,8 +6,11 @@ then SIGTERM, then SIGKILL, so that no process is ever left behind.
 """
 from __future__ import annotations
 
+import fcntl
 import os
+import random
 import signal
+import tempfile
 import subprocess
 import sys
 import time
@@ -15,6 +18,46 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+
+
+DOMAIN_RANGE = range(1, 102)      # the domain IDs safe on Linux
+
+
+class DomainLease:
+    """An exclusive claim on a ROS domain ID among this machine's TRMS runs and tests.
+
+    Each ID has a lock file under the temp folder, held with ``flock`` for the lease's life, so
+    two runs started at once (two test sessions, a test and a ``trms run``) never share a domain
+    and hear each other. IDs are tried in random order; the lock goes with the process.
+    """
+
+    def __init__(self, domain_id: int | None = None):
+        folder = Path(tempfile.gettempdir()) / 'trms-ros-domains'
+        folder.mkdir(exist_ok=True)
+        ids = [domain_id] if domain_id is not None else random.sample(list(DOMAIN_RANGE),
+                                                                      len(DOMAIN_RANGE))
+        self.fh = None
+        for i in ids:
+            fh = open(folder / f'{i}.lock', 'w')
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.close()
+                continue
+            self.domain_id, self.fh = i, fh
+            return
+        raise RuntimeError('no free ROS domain ID (all 101 leased by other TRMS runs)')
+
+    def release(self) -> None:
+        if self.fh is not None:
+            self.fh.close()
+            self.fh = None
+
+    def __enter__(self) -> 'DomainLease':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
 
 
 def write_params(path: Path, node_fqn: str, params: dict) -> Path:

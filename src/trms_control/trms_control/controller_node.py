@@ -20,7 +20,8 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant import conversions as cv
-from trms_plant.node_runtime import OK, WARN, declare_parameters, diagnostic_status, run_node
+from trms_plant.node_runtime import (OK, WARN, declare_parameters, diagnostic_status, run_node,
+                                     sync_mode)
 from trms_plant.pairing import StampPairing
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
@@ -59,12 +60,7 @@ class ControllerNode(Node):
         rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
         self.dt = int(round(1e9 / rate)) * 1e-9
         self.steps_per_diag = max(1, int(round(rate)))
-        sync = p['sync']
-        if sync == 'auto':
-            sync = 'exact' if self.get_parameter('use_sim_time').value else 'latest'
-        if sync not in ('exact', 'latest'):
-            raise ConfigError(f'sync: expected exact, latest or auto, got {sync!r}')
-        self.sync = sync
+        self.sync = sync_mode(self, p['sync'])
         self.pairs = StampPairing()     # state (left) with the reference (right) of its stamp
         self.latest_ref = None
         self.last = ((0.0,) * 7, ((0.0,) * 4, (0.0,) * 4))

@@ -13,9 +13,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from trms_plant import conversions as cv
-from trms_plant.node_runtime import OK, WARN, declare_parameters, diagnostic_status, run_node
+from trms_plant.node_runtime import (OK, WARN, declare_parameters, diagnostic_status, run_node,
+                                     sync_mode)
 from trms_plant.pairing import StampPairing
-from trms_plant.params import ConfigError, as_float
+from trms_plant.params import as_float
 from trms_plant.plant_node import SENSOR_QOS
 
 from .estimator import Estimator, estimator_config, load_estimation_yaml
@@ -52,12 +53,7 @@ class EstimatorNode(Node):
         rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
         self.period_ns = int(round(1e9 / rate))
         self.h = self.period_ns * 1e-9
-        sync = p['sync']
-        if sync == 'auto':
-            sync = 'exact' if self.get_parameter('use_sim_time').value else 'latest'
-        if sync not in ('exact', 'latest'):
-            raise ConfigError(f'sync: expected exact, latest or auto, got {sync!r}')
-        self.sync = sync
+        self.sync = sync_mode(self, p['sync'])
         # Measurement k (left) with the voltage applied over period k-1 (right, keyed k).
         self.pairs = StampPairing()
         self.latest_u = (0.0, 0.0)

@@ -129,6 +129,16 @@ def declare_parameters(node, table: dict) -> dict:
     return {n: node.get_parameter(n).value for n in table}
 
 
+def sync_mode(node, value: str) -> str:
+    """``exact`` (pair inputs by stamp: lockstep), ``latest`` (newest input: realtime), or
+    ``auto``: exact when the node runs on sim time."""
+    if value == 'auto':
+        return 'exact' if node.get_parameter('use_sim_time').value else 'latest'
+    if value not in ('exact', 'latest'):
+        raise ConfigError(f'sync: expected exact, latest or auto, got {value!r}')
+    return value
+
+
 def diagnostic_status(name: str, hardware_id: str, level: int, message: str,
                       values: dict) -> DiagnosticStatus:
     """One DiagnosticStatus; ``values`` are formatted with ``str`` (floats with repr)."""
