@@ -118,3 +118,39 @@ def test_unreadable_params_file_is_one_line_and_non_zero_exit(tmp_path, domain_i
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith('plant_node:')]
     assert len(lines) == 1 and 'params file' in lines[0]
     assert 'Traceback' not in p.stderr
+
+
+def test_estop_zeroes_the_output_until_reset_faults(tmp_path, domain_id):
+    from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
+
+    from trms_bringup.driver_node import LockstepDriver
+    from trms_bringup.graph_launch import Graph
+
+    scn, params = scenario_params(duration=1.5)
+    n = 1500
+    box = {}
+
+    def policy(k, t, y):
+        if k == 300:
+            box['pub'].publish(Bool(data=True))
+        return (1.0, 0.0)
+
+    with Graph(tmp_path, domain_id) as g:
+        g.add('plant', 'trms_plant.plant_node', '/trms/plant', params)
+        driver = g.node(LockstepDriver, policy, n)
+        box['pub'] = driver.create_publisher(Bool, 'estop', 10)
+        g.spin_until(lambda: len(driver.measurements) >= 700, 60.0, allow_exit=('plant',))
+        client = driver.create_client(Trigger, 'reset_faults')
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(Trigger.Request())
+        g.spin_until(future.done, 10.0)
+        reset_at = len(driver.measurements)
+        g.spin_until(lambda: driver.done, 60.0, allow_exit=('plant',))
+        g.wait_exit('plant', 5.0)
+        g.spin_for(0.1)
+    assert future.result().success and 'estop' in future.result().message
+    u = np.array(driver.applied)[:, 1]
+    assert np.all(u[1:300] == 1.0)
+    assert np.all(u[350:reset_at - 5] == 0.0)        # latched until the reset
+    assert np.all(u[reset_at + 50:] == 1.0)          # and back once commands flow again
