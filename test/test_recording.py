@@ -127,3 +127,25 @@ def test_corrupt_or_missing_bag_is_a_one_line_error(tmp_path, make):
     assert out.returncode == 1
     lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith('trms analyze: error:'), out.stderr
+
+
+def test_compare_puts_two_recorded_laws_side_by_side(tmp_path):
+    import json
+    for law in ('smc', 'ismc'):
+        scn = load_scenario('case43_step', law=law, duration=2.0)
+        run_scenario_graph(scn, tmp_path / law, domain_id=None)
+        summary = {'law': law, 'scenario': scn.name}
+        (tmp_path / law / 'summary.json').write_text(json.dumps(summary))
+    out = subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'compare',
+                          str(tmp_path / 'smc' / 'bag'), str(tmp_path / 'ismc' / 'bag'),
+                          '--json', str(tmp_path / 'c.json'), '--plots', str(tmp_path / 'p')],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    rows = [ln for ln in out.stdout.splitlines() if ln.startswith('| smc') or
+            ln.startswith('| ismc')]
+    assert len(rows) == 4
+    data = json.loads((tmp_path / 'c.json').read_text())
+    smc, ismc = data['smc (case43_step)'], data['ismc (case43_step)']
+    assert smc['pitch']['chattering_tv'] > 5 * ismc['pitch']['chattering_tv']
+    pngs = {p.name for p in (tmp_path / 'p').glob('*.png')}
+    assert pngs == {'compare_angles.png', 'compare_input.png'}

@@ -110,3 +110,76 @@ def print_report(metrics: dict, title: str) -> None:
     print(format_table({a: metrics[a] for a in AXES}, title))
     print('\ntiming (from reception times)')
     print(timing_table(metrics['timing']))
+
+
+COMPARE_COLUMNS = ('settling_time', 'rise_time', 'overshoot_pct', 'steady_state_error', 'IAE',
+                   'ISE', 'ITAE', 'ITSE', 'chattering_tv', 'u_energy')
+
+
+def label_of(path) -> str:
+    """A bag's label: the law and scenario from the run's summary.json, else the folder name."""
+    p = Path(path)
+    summary = p.parent / 'summary.json'
+    if summary.is_file():
+        try:
+            s = json.loads(summary.read_text())
+            return f'{s.get("law", "?")} ({s.get("scenario", p.parent.name)})'
+        except (ValueError, OSError):
+            pass
+    return p.parent.name if p.name == 'bag' else p.name
+
+
+def compare(paths, *, window: str | None = None) -> list:
+    """[(label, metrics, data, bag)] for each bag, in order."""
+    out = []
+    for p in paths:
+        m, data, bag = analyze(p, window=window)
+        out.append((label_of(p), m, data, bag))
+    return out
+
+
+def compare_table(rows) -> str:
+    """Markdown table in the shape of the paper's Table 4: one row per law and angle."""
+    head = '| control | angle | ' + ' | '.join(COMPARE_COLUMNS) + ' |'
+    lines = [head, '|' + ' --- |' * (len(COMPARE_COLUMNS) + 2)]
+    for label, m, _, _ in rows:
+        for axis in AXES:
+            vals = []
+            for k in COMPARE_COLUMNS:
+                v = m[axis][k]
+                vals.append('n/a' if isinstance(v, float) and not math.isfinite(v) else f'{v:.4g}')
+            lines.append(f'| {label} | {axis} | ' + ' | '.join(vals) + ' |')
+    return '\n'.join(lines)
+
+
+def compare_plots(rows, out_dir) -> list:
+    """Overlay figures (the shape of the paper's Figures 5-18): angles and inputs per axis."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    for name, pick, ylabel in (('compare_angles', lambda d: _angles(d), 'angle (rad)'),
+                               ('compare_input', lambda d: d.applied, 'u (V)')):
+        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+        for i, ax in enumerate(axes):
+            if name == 'compare_angles':
+                d0 = rows[0][2]
+                ax.plot(d0.t, d0.reference[:, i], 'k--', lw=1, label='reference')
+            for label, _, data, _ in rows:
+                ax.plot(data.t, pick(data)[:, i], lw=1, label=label)
+            ax.set_ylabel(f'{AXES[i]}\n{ylabel}')
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(loc='best', fontsize=8)
+        axes[-1].set_xlabel('t (s)')
+        fig.tight_layout()
+        f = out / f'{name}.png'
+        fig.savefig(f, dpi=110)
+        plt.close(fig)
+        files.append(f)
+    return files
+
+
+def _angles(data):
+    return data.truth[:, [0, 2]] if np.isfinite(data.truth).all() else data.measurement

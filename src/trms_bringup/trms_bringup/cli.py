@@ -4,6 +4,7 @@
   recorded to ``<out>/bag`` (rosbag2/MCAP) and analysed from that bag.
 - ``trms sim [SCENARIO]``: the same scenario through the in-process engine.
 - ``trms analyze BAG``: metrics, timing, JSON and figures of a recorded bag.
+- ``trms compare BAG...``: recorded runs side by side (table, JSON, overlay figures).
 
 run and sim write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
 ``summary.json``) and print the same metrics table. Errors are one line on stderr with a
@@ -184,6 +185,23 @@ def cmd_analyze(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from trms_analysis.analyze import compare, compare_plots, compare_table, write_json
+    from trms_analysis.bag import BagError
+    try:
+        rows = compare(args.bags, window=args.window)
+    except BagError as exc:
+        print(f'trms compare: error: {exc}', file=sys.stderr)
+        return EXIT_ERROR
+    print(compare_table(rows))
+    if args.json:
+        write_json({label: m for label, m, _, _ in rows}, args.json)
+        print(f'json: {args.json}')
+    if args.plots:
+        print('plots: ' + ', '.join(str(f) for f in compare_plots(rows, args.plots)))
+    return 0
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument('scenario', nargs='?', default=None,
                    help=f'scenario name under config/scenarios, or a YAML file '
@@ -222,6 +240,14 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument('--json', default=None, help='write the metrics to this JSON file')
     an.add_argument('--plots', default=None, help='write PNG figures into this folder')
     an.set_defaults(func=cmd_analyze)
+    cp = sub.add_parser('compare', help='recorded runs side by side',
+                        description='Metrics of several bags side by side (a Markdown table '
+                                    'in the shape of the paper\'s Table 4) and overlay figures.')
+    cp.add_argument('bags', nargs='+', help='bag directories')
+    cp.add_argument('--window', default=None, help='T0:T1 in seconds from the first sample')
+    cp.add_argument('--json', default=None, help='write the metrics of every bag to this file')
+    cp.add_argument('--plots', default=None, help='write overlay PNG figures into this folder')
+    cp.set_defaults(func=cmd_compare)
     return ap
 
 
