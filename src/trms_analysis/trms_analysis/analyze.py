@@ -31,8 +31,8 @@ def analyze(path, *, window: str | None = None, u_max: float = 2.5) -> dict:
         sel &= (data.t >= w[0]) & (data.t <= w[1])
     if sel.sum() < 10:
         raise BagError(f'{path}: fewer than 10 complete samples in the window')
-    m = run_metrics(data.t[sel], data.truth[sel][:, [0, 2]] if np.isfinite(data.truth[sel]).all()
-                    else data.measurement[sel], data.reference[sel], data.applied[sel], u_max)
+    m = run_metrics(data.t[sel], data.angles()[sel], data.reference[sel], data.applied[sel],
+                    u_max)
     m['timing'] = timing(bag)
     m['bag'] = {'path': str(path), 'samples': int(len(data)), 'finalized': bag.finalized,
                 'truncated': bag.truncated,
@@ -40,62 +40,66 @@ def analyze(path, *, window: str | None = None, u_max: float = 2.5) -> dict:
     return m, data, bag
 
 
-def write_json(metrics: dict, path) -> None:
-    def clean(v):
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        return v
-    Path(path).write_text(json.dumps(clean(metrics), indent=2) + '\n')
+def jsonable(v):
+    """Nested dicts and lists with non-finite floats as null (JSON has no NaN)."""
+    if isinstance(v, dict):
+        return {k: jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [jsonable(x) for x in v]
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def write_json(obj, path) -> None:
+    Path(path).write_text(json.dumps(jsonable(obj), indent=2, default=str) + '\n')
+
+
+def _two_axis_figure(ylabels):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    for ax, axis in zip(axes, AXES):
+        ax.set_ylabel(f'{axis}\n{ylabels}')
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel('t (s)')
+    return plt, fig, axes
+
+
+def _save(plt, fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def plot(data, bag: Bag, out_dir) -> list:
     """PNG figures: angle vs reference, error, control input, sliding variables."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    t = data.t
-    truth = np.isfinite(data.truth).all()
-    angle = data.truth[:, [0, 2]] if truth else data.measurement
+    t, angle = data.t, data.angles()
     files = []
     for name, series, ylabel in (
-            ('angles', [(angle, 'true angle' if truth else 'measured'),
+            ('angles', [(angle, 'true angle' if data.has_truth else 'measured'),
                         (data.reference, 'reference')], 'angle (rad)'),
             ('error', [(angle - data.reference, 'error')], 'error (rad)'),
             ('input', [(data.applied, 'applied voltage')], 'u (V)')):
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+        plt, fig, axes = _two_axis_figure(ylabel)
         for i, ax in enumerate(axes):
             for arr, label in series:
                 ax.plot(t, arr[:, i], label=label, lw=1)
-            ax.set_ylabel(f'{AXES[i]}\n{ylabel}')
-            ax.grid(True, alpha=0.3)
         axes[0].legend(loc='best')
-        axes[-1].set_xlabel('t (s)')
-        fig.tight_layout()
-        f = out / f'{name}.png'
-        fig.savefig(f, dpi=110)
-        plt.close(fig)
-        files.append(f)
+        files.append(_save(plt, fig, out / f'{name}.png'))
     states = bag.decoded('/trms/controller/state')
     if states:
         labels = [d.label for d in states[0].layout.dim]
         arr = np.array([s.data for s in states])
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
-        ts = arr[:, 0] - arr[0, 0]
+        plt, fig, axes = _two_axis_figure('sliding variable s')
         for i, axis in enumerate(AXES):
             if f's_{axis}' in labels:
-                axes[i].plot(ts, arr[:, labels.index(f's_{axis}')], lw=1)
-            axes[i].set_ylabel(f'{axis}\nsliding variable s')
-            axes[i].grid(True, alpha=0.3)
-        axes[-1].set_xlabel('t (s)')
-        fig.tight_layout()
-        f = out / 'sliding.png'
-        fig.savefig(f, dpi=110)
-        plt.close(fig)
-        files.append(f)
+                axes[i].plot(arr[:, 0] - arr[0, 0], arr[:, labels.index(f's_{axis}')], lw=1)
+        files.append(_save(plt, fig, out / 'sliding.png'))
     return files
 
 
@@ -154,32 +158,18 @@ def compare_table(rows) -> str:
 
 def compare_plots(rows, out_dir) -> list:
     """Overlay figures (the shape of the paper's Figures 5-18): angles and inputs per axis."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = []
-    for name, pick, ylabel in (('compare_angles', lambda d: _angles(d), 'angle (rad)'),
+    for name, pick, ylabel in (('compare_angles', lambda d: d.angles(), 'angle (rad)'),
                                ('compare_input', lambda d: d.applied, 'u (V)')):
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+        plt, fig, axes = _two_axis_figure(ylabel)
         for i, ax in enumerate(axes):
             if name == 'compare_angles':
                 d0 = rows[0][2]
                 ax.plot(d0.t, d0.reference[:, i], 'k--', lw=1, label='reference')
             for label, _, data, _ in rows:
                 ax.plot(data.t, pick(data)[:, i], lw=1, label=label)
-            ax.set_ylabel(f'{AXES[i]}\n{ylabel}')
-            ax.grid(True, alpha=0.3)
         axes[0].legend(loc='best', fontsize=8)
-        axes[-1].set_xlabel('t (s)')
-        fig.tight_layout()
-        f = out / f'{name}.png'
-        fig.savefig(f, dpi=110)
-        plt.close(fig)
-        files.append(f)
+        files.append(_save(plt, fig, out / f'{name}.png'))
     return files
-
-
-def _angles(data):
-    return data.truth[:, [0, 2]] if np.isfinite(data.truth).all() else data.measurement

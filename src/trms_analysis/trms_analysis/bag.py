@@ -17,6 +17,9 @@ from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
 
+from trms_control.reference import reference_from_msg
+from trms_plant.layout import angles, efforts, state_from_msg, stamp_to_ns
+
 from .bagwriter import typestore
 from .rundata import RunData
 
@@ -114,41 +117,27 @@ def read_bag(path) -> Bag:
     return bag
 
 
-def _stamp(h) -> int:
-    return int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec)
-
-
-def _named(names, values, wanted) -> tuple:
-    idx = {n: i for i, n in enumerate(names)}
-    return tuple(float(values[idx[n]]) if n in idx and idx[n] < len(values) else math.nan
-                 for n in wanted)
-
-
 def run_data(bag: Bag) -> RunData:
-    """The run's arrays from a bag, aligned on the measurement stamps."""
-    meas = [(_stamp(m.header),) + _named(m.name, m.position, ('pitch', 'yaw'))
-            for m in bag.decoded('/trms/measurement')]
+    """The run's arrays from a bag, aligned on the measurement stamps.
+
+    The messages are read with the same layout readers the nodes use (``trms_plant.layout``,
+    ``trms_control.reference``), so a bag and a live run cannot disagree on what a field means.
+    """
+    def rows(topic, read):
+        return [(stamp_to_ns(m.header.stamp),) + tuple(read(m)) for m in bag.decoded(topic)]
+
+    meas = rows('/trms/measurement', angles)
     if not meas:
         raise BagError(f'{bag.path}: no /trms/measurement messages')
-
-    def efforts(topic):
-        return [(_stamp(m.header),) + _named(m.name, m.effort, ('main_rotor', 'tail_rotor'))
-                for m in bag.decoded(topic)]
-
-    def states(topic):
-        out = []
-        for m in bag.decoded(topic):
-            p = _named(m.name, m.position, ('pitch', 'yaw', 'cross_reaction'))
-            v = _named(m.name, m.velocity, ('pitch', 'yaw', 'main_rotor', 'tail_rotor'))
-            out.append((_stamp(m.header), p[0], v[0], p[1], v[1], v[2], v[3], p[2]))
-        return out
-
-    refs = [(_stamp(m.header), float(m.points[0].positions[0]), float(m.points[0].positions[1]))
-            for m in bag.decoded('/trms/reference') if m.points]
+    refs = []
+    for m in bag.decoded('/trms/reference'):
+        stamp, now, _, _ = reference_from_msg(m)
+        refs.append((stamp, now[0][0], now[1][0]))
     info = {'bag': str(bag.path), 'finalized': bag.finalized, 'truncated': bag.truncated}
-    return RunData.from_records(meas, refs, efforts('/trms/command'),
-                                efforts('/trms/applied_command'), states('/trms/state/truth'),
-                                info, states('/trms/state/estimate'))
+    return RunData.from_records(meas, refs, rows('/trms/command', efforts),
+                                rows('/trms/applied_command', efforts),
+                                rows('/trms/state/truth', state_from_msg), info,
+                                rows('/trms/state/estimate', state_from_msg))
 
 
 def timing(bag: Bag, period_ns: int | None = None) -> dict:
@@ -158,10 +147,10 @@ def timing(bag: Bag, period_ns: int | None = None) -> dict:
     measurement it answers (matched by stamp); on time means before the next sample was taken.
     """
     rows = zip(bag.messages.get('/trms/measurement', []), bag.decoded('/trms/measurement'))
-    meas = {_stamp(m.header): t for (t, _), m in rows}
+    meas = {stamp_to_ns(m.header.stamp): t for (t, _), m in rows}
     lat = []
     for (t, _), m in zip(bag.messages.get('/trms/command', []), bag.decoded('/trms/command')):
-        s = _stamp(m.header)
+        s = stamp_to_ns(m.header.stamp)
         if s in meas:
             lat.append(t - meas[s])
     stamps = np.array(sorted(meas), dtype=np.int64)

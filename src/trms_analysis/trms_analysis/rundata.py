@@ -69,10 +69,19 @@ class RunData:
                    ref, table(commands, 2), table(applied, 2), table(truth, 7), dict(info or {}),
                    table(estimates, 7))
 
+    @property
+    def has_truth(self) -> bool:
+        """True state recorded for every sample (simulation); a rig run has measurements only."""
+        return bool(np.isfinite(self.truth[:, [0, 2]]).all())
+
+    def angles(self) -> np.ndarray:
+        """(n, 2) angles to judge tracking by: the true ones if recorded, else the measured."""
+        return self.truth[:, [0, 2]] if self.has_truth else self.measurement
+
     def complete(self) -> np.ndarray:
-        """Rows where reference, applied voltage and true angles are all known."""
+        """Rows where reference, applied voltage and the judged angles are all known."""
         return (np.isfinite(self.reference).all(1) & np.isfinite(self.applied).all(1)
-                & np.isfinite(self.truth[:, [0, 2]]).all(1))
+                & np.isfinite(self.angles()).all(1))
 
     def write_csv(self, path: Path) -> None:
         with Path(path).open('w', newline='') as fh:

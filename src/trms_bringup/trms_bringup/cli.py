@@ -13,8 +13,6 @@ non-zero exit status: 2 for a bad scenario or option, 1 for a run that failed.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -55,26 +53,19 @@ def _run_dir(out: str | None, name: str, verb: str) -> Path:
     return Path('runs') / f'{time.strftime("%Y%m%d-%H%M%S")}-{verb}-{name}'
 
 
-def _jsonable(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
 def report(scn, data, run_dir: Path, *, verb: str, mode: str, wall: float,
            exit_codes: dict) -> dict:
     """Write trajectory.csv, metrics.json, summary.json; print the table. Returns metrics."""
+    from trms_analysis.analyze import write_json
     from trms_analysis.report import format_table, run_metrics
     data.write_csv(run_dir / 'trajectory.csv')
     n = len(data)
     metrics = {}
     ok = data.complete()
     if scn.closed_loop and ok.sum() > 10:
-        metrics = run_metrics(data.t[ok], data.truth[ok][:, [0, 2]], data.reference[ok],
+        metrics = run_metrics(data.t[ok], data.angles()[ok], data.reference[ok],
                               data.applied[ok], scn.safety_config().u_max)
-        (run_dir / 'metrics.json').write_text(json.dumps(
-            {a: {k: _jsonable(v) for k, v in m.items()} for a, m in metrics.items()},
-            indent=2) + '\n')
+        write_json(metrics, run_dir / 'metrics.json')
     plant_time = n / scn.rate_hz
     summary = {
         'scenario': scn.name, 'verb': verb, 'mode': mode,
@@ -82,10 +73,10 @@ def report(scn, data, run_dir: Path, *, verb: str, mode: str, wall: float,
         'samples': n, 'plant_time_s': plant_time, 'wall_time_s': round(wall, 3),
         'real_time_factor': round(plant_time / wall, 2) if wall > 0 else None,
         'exit_codes': exit_codes,
-        'final_state': [_jsonable(float(v)) for v in data.truth[-1]] if n else [],
+        'final_state': [float(v) for v in data.truth[-1]] if n else [],
     }
     summary.update(data.info)
-    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2, default=str) + '\n')
+    write_json(summary, run_dir / 'summary.json')
     title = (f'{scn.name}  ({verb}, {mode}, law {summary["law"]}, {n} samples, '
              f'{plant_time:g} s in {wall:.1f} s wall)')
     if metrics:

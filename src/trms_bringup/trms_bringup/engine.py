@@ -14,7 +14,6 @@ Time is ``t_k = (k * period_ns) * 1e-9``, exactly as the nodes compute it from s
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,7 +40,7 @@ class RunResult:
     controller_state: np.ndarray
     state_labels: tuple
     law: list
-    estimate: np.ndarray | None = None
+    estimate: np.ndarray | None = None      # (n, 7), None when the controller used the truth
 
     def error(self, axis: int) -> np.ndarray:
         """Tracking error of the true angle (axis 0 pitch, 1 yaw)."""
@@ -50,10 +49,8 @@ class RunResult:
     def run_data(self, period_ns: int, info=None):
         from trms_analysis.rundata import RunData
         stamps = np.arange(self.t.size, dtype=np.int64) * period_ns
-        estimate = self.estimate if self.estimate is not None and np.any(self.estimate
-                                                                         != self.truth) else None
         return RunData(stamps, self.measurement, self.reference[:, :, 0], self.command,
-                       self.applied, self.truth, dict(info or {}), estimate)
+                       self.applied, self.truth, dict(info or {}), self.estimate)
 
 
 class Engine:
@@ -113,7 +110,7 @@ class Engine:
         S = np.empty((n, nl))
         laws = []
         est = self.estimator
-        E = np.empty((n, 7))
+        E = np.empty((n, 7)) if est is not None else None
         y = plant.measure()
         a = (0.0, 0.0)
         for k in range(n):
@@ -121,8 +118,10 @@ class Engine:
                 hooks[k](self, k)
             t = k * self.period_ns * 1e-9
             x = plant.x
-            xs = x if est is None else est.update(y, a, dt)
-            E[k] = xs
+            if est is None:
+                xs = x
+            else:
+                xs = E[k] = est.update(y, a, dt)
             ref = self.reference_at(k)
             u = ctrl.update(t, dt, xs, ref)
             safety.command(t, u[0], u[1])
@@ -160,7 +159,3 @@ class OpenLoop:
 def run_scenario(scenario: Scenario, **kw) -> RunResult:
     """Convenience: build an engine and run the scenario once."""
     return Engine(scenario).run(**kw)
-
-
-def finite(result: RunResult) -> bool:
-    return bool(np.all(np.isfinite(result.truth)) and not math.isnan(result.command.sum()))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -123,7 +123,6 @@ class LockstepResult:
     exit_codes: dict
     wall_s: float
     run_dir: Path
-    logs: dict = field(default_factory=dict)
 
 
 def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, run_dir: Path, *,
@@ -140,7 +139,7 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
     params.setdefault('mode', 'lockstep')
     params['duration'] = samples / float(params.get('rate_hz', 1000.0))
     with Graph(run_dir, domain_id) as g:
-        plant = g.add('plant', 'trms_plant.plant_node', '/trms/plant', params)
+        g.add('plant', 'trms_plant.plant_node', '/trms/plant', params)
         driver = g.node(LockstepDriver, policy, samples)
         report = (lambda: progress(len(driver.measurements), samples)) if progress else None
         wall = g.spin_until(lambda: driver.done, timeout, progress=report, allow_exit=('plant',))
@@ -148,8 +147,7 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
         g.wait_exit('plant', 5.0)
         g.spin_for(0.1)
         codes = g.stop()
-    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir),
-                          logs={'plant': plant.log_path})
+    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir))
 
 
 def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',

@@ -13,7 +13,6 @@ import signal
 import tempfile
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -138,13 +137,6 @@ class NodeProcess:
         self._log.close()
         return code
 
-    def tail(self, lines: int = 5) -> str:
-        try:
-            text = self.log_path.read_text(errors='replace').strip().splitlines()
-        except OSError:
-            return ''
-        return '\n'.join(text[-lines:])
-
     def last_error(self) -> str:
         """The last line that looks like an error in the node's output, or its last line."""
         try:
@@ -163,13 +155,3 @@ def stop_all(procs, grace: float = 5.0) -> dict:
     for p in reversed(list(procs)):
         codes[p.name] = p.stop(grace)
     return codes
-
-
-def wait_any_exit(procs, until: float, poll: float = 0.05):
-    """Wait until one process exits or the monotonic time ``until``; returns it or None."""
-    while time.monotonic() < until:
-        for p in procs:
-            if p.poll() is not None:
-                return p
-        time.sleep(poll)
-    return None

@@ -15,7 +15,9 @@ from builtin_interfaces.msg import Duration
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from trms_plant.conversions import ANGLE_NAMES, ns_to_stamp, stamp_to_ns
+from trms_plant.conversions import ANGLE_NAMES, ns_to_stamp
+
+from .reference import reference_from_msg  # noqa: F401  (ROS-free; re-exported for the nodes)
 
 
 class ReferenceWriter:
@@ -35,16 +37,6 @@ class ReferenceWriter:
             point.velocities = [sample[0][1], sample[1][1]]
             point.accelerations = [sample[0][2], sample[1][2]]
         return self.msg
-
-
-def reference_from_msg(msg: JointTrajectory) -> tuple:
-    """(stamp_ns, now, next, period_s) with now/next per axis (y, y', y'')."""
-    p0, p1 = msg.points[0], msg.points[1]
-    d = p1.time_from_start
-    period = d.sec + d.nanosec * 1e-9
-    now = tuple((p0.positions[i], p0.velocities[i], p0.accelerations[i]) for i in (0, 1))
-    nxt = tuple((p1.positions[i], p1.velocities[i], p1.accelerations[i]) for i in (0, 1))
-    return stamp_to_ns(msg.header.stamp), now, nxt, period
 
 
 class StateArrayWriter:

@@ -376,7 +376,6 @@ class Controller:
         self.offset = [0.0, 0.0]
         self.u_eq = [0.0, 0.0]
         self.u_sw = [0.0, 0.0]
-        self.E = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
     # -- the 1 kHz step --------------------------------------------------------------------------
     def _terms(self, x, ref):
@@ -419,7 +418,6 @@ class Controller:
 
     def update(self, t: float, dt: float, x, ref) -> tuple:
         E, model, yddd = self._terms(x, ref)
-        self.E = E
         u1, u2 = self._raw(E, model, yddd)
         um = self.config.u_max
         w1, w2 = u1 + self.offset[0], u2 + self.offset[1]

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
+from trms_plant.layout import stamp_to_ns
 from trms_plant.params import ConfigError, as_float, check_keys
 
 AXES = ('pitch', 'yaw')
@@ -206,3 +207,14 @@ def controller_reference(now: tuple, nxt: tuple, dt: float) -> tuple:
     call this, so they compute the same y_d''' to the last bit.
     """
     return tuple((a[0], a[1], a[2], (b[2] - a[2]) / dt) for a, b in zip(now, nxt))
+
+
+def reference_from_msg(msg) -> tuple:
+    """(stamp_ns, now, next, period_s) from a ``/trms/reference`` JointTrajectory (any
+    message-shaped object: rclpy or rosbags), now/next per axis (y, y', y'')."""
+    p0, p1 = msg.points[0], msg.points[1]
+    d = p1.time_from_start
+    period = d.sec + d.nanosec * 1e-9
+    now = tuple((p0.positions[i], p0.velocities[i], p0.accelerations[i]) for i in (0, 1))
+    nxt = tuple((p1.positions[i], p1.velocities[i], p1.accelerations[i]) for i in (0, 1))
+    return stamp_to_ns(msg.header.stamp), now, nxt, period

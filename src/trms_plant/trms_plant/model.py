@@ -29,7 +29,6 @@ from .disturbances import DisturbanceSchedule
 from .params import PlantConfig, PlantParams
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
-N_STATES = len(STATE_NAMES)
 
 
 def thrust(tau: float, a: float, b: float) -> float:
@@ -170,7 +169,6 @@ class TrmsPlant:
         self.x = self._report_static(x)
         self._schedule.reset()
         self._noise = []
-        self.last_disturbance = (0.0, 0.0, 0.0, 0.0)
         self.stop_hits = 0
         return self.x
 
@@ -188,7 +186,6 @@ class TrmsPlant:
         u1 = min(max(u1, -um), um) if u1 == u1 and abs(u1) != math.inf else 0.0
         u2 = min(max(u2, -um), um) if u2 == u2 and abs(u2) != math.inf else 0.0
         d = self._schedule.evaluate(t, dt, self.rng) if self._schedule else self._schedule._zero
-        self.last_disturbance = d
         x = self.x
         n = cfg.substeps
         h = dt / n

@@ -1,0 +1,66 @@
+"""The JointState layouts of the TRMS topics, read from any message-shaped object (no ROS import).
+
+The readers only use attributes (``name``, ``position``, ``velocity``, ``effort``, ``stamp``), so
+the nodes apply them to rclpy messages and the bag reader to messages decoded by rosbags: one
+definition of each layout. The writers, which need the message types, are in ``conversions``.
+
+Layout of ``/trms/state/truth`` and ``/trms/state/estimate``:
+
+======================  ==========================  =============================
+name                    position                    velocity
+======================  ==========================  =============================
+pitch                   psi (rad)                   psi' (rad/s)
+yaw                     phi (rad)                   phi' (rad/s)
+main_rotor              NaN (rotor angle unknown)   tau1 (main rotor state)
+tail_rotor              NaN                         tau2 (tail rotor state)
+cross_reaction          M_R (N m)                   NaN
+======================  ==========================  =============================
+"""
+from __future__ import annotations
+
+import math
+
+ANGLE_NAMES = ['pitch', 'yaw']
+ROTOR_NAMES = ['main_rotor', 'tail_rotor']
+STATE_JOINTS = ['pitch', 'yaw', 'main_rotor', 'tail_rotor', 'cross_reaction']
+NAN = math.nan
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def state_from_msg(msg) -> tuple:
+    """Inverse of :class:`StateWriter` (by name, so a reordered message still reads right)."""
+    idx = {n: i for i, n in enumerate(msg.name)}
+    p, v = msg.position, msg.velocity
+
+    def get(arr, name):
+        i = idx.get(name)
+        return arr[i] if i is not None and i < len(arr) else NAN
+
+    return (get(p, 'pitch'), get(v, 'pitch'), get(p, 'yaw'), get(v, 'yaw'),
+            get(v, 'main_rotor'), get(v, 'tail_rotor'), get(p, 'cross_reaction'))
+
+
+def efforts(msg) -> tuple:
+    """(u1, u2) from a command JointState, by name; a missing or short message gives NaN."""
+    e = msg.effort
+    if msg.name == ROTOR_NAMES and len(e) == 2:
+        return e[0], e[1]
+    idx = {n: i for i, n in enumerate(msg.name)}
+    out = []
+    for n in ROTOR_NAMES:
+        i = idx.get(n)
+        out.append(e[i] if i is not None and i < len(e) else NAN)
+    return out[0], out[1]
+
+
+def angles(msg) -> tuple:
+    """(psi, phi) from a measurement JointState, by name."""
+    p = msg.position
+    if msg.name == ANGLE_NAMES and len(p) == 2:
+        return p[0], p[1]
+    idx = {n: i for i, n in enumerate(msg.name)}
+    return tuple(p[idx[n]] if n in idx and idx[n] < len(p) else NAN for n in ANGLE_NAMES)
