@@ -21,9 +21,10 @@ def _window(spec: str | None):
         raise BagError(f'--window: expected T0:T1 in seconds, got {spec!r}') from None
 
 
-def analyze(path, *, window: str | None = None, u_max: float = 2.5) -> dict:
-    """Metrics (per axis) and timing of a bag; raises BagError with a one-line reason."""
-    bag = read_bag(path)
+def analyze(path, *, window: str | None = None, u_max: float = 2.5, progress=None) -> dict:
+    """Metrics (per axis) and timing of a bag; raises BagError with a one-line reason.
+    ``progress(done_bytes, total_bytes)`` follows the reading of the file."""
+    bag = read_bag(path, progress)
     data = run_data(bag)
     w = _window(window)
     sel = data.complete()
@@ -91,10 +92,12 @@ def plot(data, bag: Bag, out_dir) -> list:
                 ax.plot(t, arr[:, i], label=label, lw=1)
         axes[0].legend(loc='best')
         files.append(_save(plt, fig, out / f'{name}.png'))
-    states = bag.decoded('/trms/controller/state')
+    states = bag.batches('/trms/controller/state')
     if states:
-        labels = [d.label for d in states[0].layout.dim]
-        arr = np.array([s.data for s in states])
+        # One batch when the layout never changed; the first layout's labels otherwise.
+        labels = [d.label for d in states[0][1].layout.dim]
+        arr = np.vstack([np.atleast_2d(np.asarray(b.data, dtype=float)).T for _, b in states
+                         if len(b.data) == len(labels)])
         plt, fig, axes = _two_axis_figure('sliding variable s')
         for i, axis in enumerate(AXES):
             if f's_{axis}' in labels:

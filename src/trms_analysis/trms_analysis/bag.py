@@ -1,26 +1,27 @@
-"""Read a recorded bag into arrays (no ROS import: the ``mcap`` and ``rosbags`` libraries).
+"""Read a recorded bag into arrays (no ROS import).
 
-The MCAP file is read as a stream of records, so a bag whose recorder was killed (no summary,
-a torn last chunk) still yields every complete chunk; :class:`Bag` says whether it was
-finalized or recovered, and up to when. Messages are decoded from CDR with the rosbags Jazzy
-type store. Stamps stay integer nanoseconds.
+The MCAP file is scanned record by record (:mod:`.mcapscan`), so a bag whose recorder was
+killed (no summary, a torn last chunk) still yields every complete chunk; :class:`Bag` says
+whether it was finalized or recovered, and up to when. The TRMS topics are decoded in bulk into
+columns (:mod:`.cdr`) and read with the same layout readers the nodes use; any other type is
+decoded message by message with the rosbags Jazzy type store. Stamps stay integer nanoseconds.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import yaml
-from mcap.exceptions import McapError
-from mcap.records import Channel, Chunk, Footer, Message, Schema
-from mcap.stream_reader import StreamReader
 
 from trms_control.reference import reference_from_msg
 from trms_plant.layout import angles, efforts, state_from_msg, stamp_to_ns
 
 from .bagwriter import typestore
+from .cdr import decode_batch
+from .mcapscan import ScanError, scan_mcap
 from .rundata import RunData
 
 
@@ -47,13 +48,48 @@ class Bag:
         return max(ends) if ends else None
 
     def decoded(self, topic: str):
-        """Deserialized messages of ``topic``, in recorded order (decoded once, then kept)."""
+        """Deserialized messages of ``topic``, in recorded order (rosbags; decoded once)."""
         if topic not in self._decoded:
             ts = typestore()
             msgtype = self.types.get(topic)
             self._decoded[topic] = [ts.deserialize_cdr(raw, msgtype)
                                     for _, raw in self.messages.get(topic, ())]
         return self._decoded[topic]
+
+    def log_ns(self, topic: str) -> np.ndarray:
+        """Recorded (reception) times of ``topic``, int64 ns."""
+        return np.array([t for t, _ in self.messages.get(topic, ())], dtype=np.int64)
+
+    def batches(self, topic: str) -> list:
+        """``topic`` as [(indices, message-shaped columns)], decoded in bulk where the type
+        allows and message by message otherwise (each message then is a batch of one)."""
+        key = ('batches', topic)
+        if key not in self._decoded:
+            raws = [raw for _, raw in self.messages.get(topic, ())]
+            try:
+                got = decode_batch(self.types.get(topic, ''), raws) if raws else []
+            except (ValueError, IndexError):
+                got = None
+            if got is None:
+                got = [(np.array([i]), m) for i, m in enumerate(self.decoded(topic))]
+            self._decoded[key] = got
+        return self._decoded[key]
+
+    def table(self, topic: str, read: Callable) -> tuple:
+        """(stamps int64 (m,), values (m, w)) of ``topic`` in recorded order, where
+        ``read(msg)`` gives a message's (or a batch's) values."""
+        stamps, values, order = [], [], []
+        for idx, msg in self.batches(topic):
+            n = idx.size
+            stamps.append(np.broadcast_to(np.asarray(stamp_to_ns(msg.header.stamp),
+                                                     dtype=np.int64), (n,)))
+            cols = [np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in read(msg)]
+            values.append(np.column_stack(cols) if cols else np.empty((n, 0)))
+            order.append(idx)
+        if not order:
+            return np.empty(0, dtype=np.int64), None
+        order = np.argsort(np.concatenate(order), kind='stable')
+        return np.concatenate(stamps)[order], np.concatenate(values)[order]
 
 
 def _mcap_file(path: Path) -> Path:
@@ -78,42 +114,29 @@ def _mcap_file(path: Path) -> Path:
     return files[0]
 
 
-def read_bag(path) -> Bag:
-    """Every message of the bag's MCAP file, recovering what a truncated file holds."""
+def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
+    """Every message of the bag's MCAP file, recovering what a truncated file holds.
+    ``progress(done_bytes, total_bytes)`` is called while the file is read."""
     path = Path(path)
     file = _mcap_file(path)
     bag = Bag(path=path)
-    channels, schemas = {}, {}
     try:
-        fh = file.open('rb')
+        scan = scan_mcap(file, progress)
+    except ScanError as exc:
+        raise BagError(f'{file}: not a readable MCAP file ({exc})') from None
     except OSError as exc:
         raise BagError(f'{file}: {exc.strerror}') from None
-    with fh:
-        try:
-            for rec in StreamReader(fh, skip_magic=False).records:
-                if isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
-                elif isinstance(rec, Channel):
-                    channels[rec.id] = rec.topic
-                    bag.types[rec.topic] = schemas.get(rec.schema_id, '')
-                    bag.messages.setdefault(rec.topic, [])
-                elif isinstance(rec, Message):
-                    topic = channels.get(rec.channel_id)
-                    if topic is not None:
-                        bag.messages[topic].append((rec.log_time, rec.data))
-                elif isinstance(rec, Footer):
-                    bag.finalized = True
-                elif isinstance(rec, Chunk):
-                    pass
-        except (McapError, EOFError, ValueError, OSError, IndexError, KeyError) as exc:
-            if not channels:
-                raise BagError(f'{file}: not a readable MCAP file ({type(exc).__name__})') \
-                    from None
-            bag.truncated, bag.reason = True, f'{type(exc).__name__}: {exc}'
-    if not bag.finalized and not bag.truncated:
+    if not scan.channels:
+        raise BagError(f'{file}: no channels (empty, not a TRMS bag, or torn before any '
+                       f'data{": " + scan.torn if scan.torn else ""})')
+    for cid, (topic, sid) in scan.channels.items():
+        bag.types[topic] = scan.schemas.get(sid, '')
+        bag.messages.setdefault(topic, []).extend(scan.messages.get(cid, ()))
+    bag.finalized = scan.finalized
+    if scan.torn:
+        bag.truncated, bag.reason = True, scan.torn
+    elif not scan.finalized:
         bag.truncated, bag.reason = True, 'no footer'
-    if not channels:
-        raise BagError(f'{file}: no channels (empty or not a TRMS bag)')
     return bag
 
 
@@ -123,21 +146,24 @@ def run_data(bag: Bag) -> RunData:
     The messages are read with the same layout readers the nodes use (``trms_plant.layout``,
     ``trms_control.reference``), so a bag and a live run cannot disagree on what a field means.
     """
-    def rows(topic, read):
-        return [(stamp_to_ns(m.header.stamp),) + tuple(read(m)) for m in bag.decoded(topic)]
-
-    meas = rows('/trms/measurement', angles)
-    if not meas:
+    meas = bag.table('/trms/measurement', angles)
+    if not bag.count('/trms/measurement'):
         raise BagError(f'{bag.path}: no /trms/measurement messages')
-    refs = []
-    for m in bag.decoded('/trms/reference'):
-        stamp, now, _, _ = reference_from_msg(m)
-        refs.append((stamp, now[0][0], now[1][0]))
+
+    def reference(msg):
+        _, now, _, _ = reference_from_msg(msg)
+        return now[0][0], now[1][0]
+
+    def table(topic, read, width):
+        got = bag.table(topic, read)
+        return got if got[1] is not None else (got[0], np.empty((0, width)))
+
     info = {'bag': str(bag.path), 'finalized': bag.finalized, 'truncated': bag.truncated}
-    return RunData.from_records(meas, refs, rows('/trms/command', efforts),
-                                rows('/trms/applied_command', efforts),
-                                rows('/trms/state/truth', state_from_msg), info,
-                                rows('/trms/state/estimate', state_from_msg))
+    return RunData.from_series(meas, table('/trms/reference', reference, 2),
+                               table('/trms/command', efforts, 2),
+                               table('/trms/applied_command', efforts, 2),
+                               table('/trms/state/truth', state_from_msg, 7), info,
+                               table('/trms/state/estimate', state_from_msg, 7))
 
 
 def timing(bag: Bag, period_ns: int | None = None) -> dict:
@@ -146,18 +172,23 @@ def timing(bag: Bag, period_ns: int | None = None) -> dict:
     The latency of a sample is the recorder's reception time of the command minus that of the
     measurement it answers (matched by stamp); on time means before the next sample was taken.
     """
-    rows = zip(bag.messages.get('/trms/measurement', []), bag.decoded('/trms/measurement'))
-    meas = {stamp_to_ns(m.header.stamp): t for (t, _), m in rows}
-    lat = []
-    for (t, _), m in zip(bag.messages.get('/trms/command', []), bag.decoded('/trms/command')):
-        s = stamp_to_ns(m.header.stamp)
-        if s in meas:
-            lat.append(t - meas[s])
-    stamps = np.array(sorted(meas), dtype=np.int64)
-    if period_ns is None and stamps.size > 1:
-        period_ns = int(np.median(np.diff(stamps)))
-    lat = np.array(lat, dtype=float) * 1e-3
-    gaps = int(np.sum(np.diff(stamps) > 1.5 * period_ns)) if stamps.size > 1 else 0
+    def stamps(topic):
+        s, _ = bag.table(topic, lambda m: ())
+        return s
+
+    m_stamp, m_log = stamps('/trms/measurement'), bag.log_ns('/trms/measurement')
+    c_stamp, c_log = stamps('/trms/command'), bag.log_ns('/trms/command')
+    lat = np.empty(0)
+    if m_stamp.size and c_stamp.size:
+        order = np.argsort(m_stamp, kind='stable')
+        ms, ml = m_stamp[order], m_log[order]
+        idx = np.searchsorted(ms, c_stamp, side='right') - 1
+        ok = (idx >= 0) & (ms[np.maximum(idx, 0)] == c_stamp)
+        lat = (c_log[ok] - ml[idx[ok]]).astype(float) * 1e-3
+    uniq = np.unique(m_stamp)
+    if period_ns is None and uniq.size > 1:
+        period_ns = int(np.median(np.diff(uniq)))
+    gaps = int(np.sum(np.diff(uniq) > 1.5 * period_ns)) if uniq.size > 1 else 0
     out = {'latency_p50_us': float(np.percentile(lat, 50)) if lat.size else math.nan,
            'latency_p99_us': float(np.percentile(lat, 99)) if lat.size else math.nan,
            'latency_max_us': float(lat.max()) if lat.size else math.nan,

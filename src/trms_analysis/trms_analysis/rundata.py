@@ -17,6 +17,30 @@ COLUMNS = (('stamp_ns', 'pitch_meas', 'yaw_meas', 'pitch_ref', 'yaw_ref', 'u1_cm
             'u1_applied', 'u2_applied') + STATE + tuple('est_' + s for s in STATE))
 
 
+def series(rows, width: int) -> tuple:
+    """(stamps int64 (m,), values float (m, width)) from (stamp_ns, values...) tuples."""
+    stamps = np.array([r[0] for r in rows], dtype=np.int64)
+    values = np.array([r[1:] for r in rows], dtype=float).reshape(-1, width)
+    return stamps, values
+
+
+def _align(stamps: np.ndarray, ser: tuple, exact: bool = True) -> np.ndarray:
+    """Rows of ``ser`` at ``stamps``: the last one with that stamp (``exact``) or the newest
+    at or before it; NaN where there is none."""
+    s, v = ser
+    out = np.full((stamps.size, v.shape[1]), math.nan)
+    if s.size == 0:
+        return out
+    order = np.argsort(s, kind='stable')
+    s, v = s[order], v[order]
+    idx = np.searchsorted(s, stamps, side='right') - 1
+    ok = idx >= 0
+    if exact:
+        ok &= s[np.maximum(idx, 0)] == stamps
+    out[ok] = v[idx[ok]]
+    return out
+
+
 @dataclass
 class RunData:
     """Arrays of shape (n,), (n, 2) or (n, 7); NaN where a topic had no message."""
@@ -44,30 +68,26 @@ class RunData:
     @classmethod
     def from_records(cls, measurements, references, commands, applied, truth,
                      info=None, estimates=()) -> 'RunData':
-        """From lists of (stamp_ns, values...) tuples, aligned on the measurement stamps.
+        """From lists of (stamp_ns, values...) tuples; see :meth:`from_series`."""
+        return cls.from_series(*(series(rows, w) for rows, w in (
+            (measurements, 2), (references, 2), (commands, 2), (applied, 2), (truth, 7))),
+            info, series(estimates, 7))
 
-        Commands, applied voltages and true states carry the measurement's stamp and are
-        matched exactly; references are matched as of the sample (the newest at or before it),
-        since in realtime the reference node stamps with its own timer.
+    @classmethod
+    def from_series(cls, measurements, references, commands, applied, truth,
+                    info=None, estimates=None) -> 'RunData':
+        """From (stamps int64 (m,), values (m, w)) pairs, aligned on the measurement stamps.
+
+        Commands, applied voltages and states carry the measurement's stamp and are matched
+        exactly (the last one wins if a stamp repeats); references are matched as of the sample
+        (the newest at or before it), since in realtime the reference node stamps with its own
+        timer.
         """
-        stamps = np.array([m[0] for m in measurements], dtype=np.int64)
-
-        def table(rows, width):
-            index = {r[0]: r[1:] for r in rows}
-            nan = (math.nan,) * width
-            return np.array([index.get(s, nan) for s in stamps], dtype=float).reshape(-1, width)
-
-        ref = np.full((stamps.size, 2), math.nan)
-        if references:
-            rs = sorted(references)
-            rstamps = np.array([r[0] for r in rs], dtype=np.int64)
-            vals = np.array([r[1:] for r in rs], dtype=float)
-            idx = np.searchsorted(rstamps, stamps, side='right') - 1
-            ok = idx >= 0
-            ref[ok] = vals[idx[ok]]
-        return cls(stamps, np.array([m[1:] for m in measurements], dtype=float).reshape(-1, 2),
-                   ref, table(commands, 2), table(applied, 2), table(truth, 7), dict(info or {}),
-                   table(estimates, 7))
+        stamps, meas = measurements
+        est = estimates if estimates is not None else series((), 7)
+        return cls(stamps, meas, _align(stamps, references, exact=False),
+                   _align(stamps, commands), _align(stamps, applied), _align(stamps, truth),
+                   dict(info or {}), _align(stamps, est))
 
     @property
     def has_truth(self) -> bool:

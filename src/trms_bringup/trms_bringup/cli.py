@@ -23,13 +23,15 @@ from .scenario import DEFAULT_SCENARIO, load_scenario, plant_node_params
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2
+LONG_BAG_BYTES = 32 * 2 ** 20         # trms analyze shows a progress bar above this size
 
 
 class Progress:
     """A one-line progress bar on stderr (silent when quiet)."""
 
-    def __init__(self, total: int, quiet: bool):
+    def __init__(self, total: int, quiet: bool, unit: str = 'samples', scale: float = 1.0):
         self.total, self.quiet, self.shown = total, quiet, False
+        self.unit, self.scale = unit, scale
 
     def __call__(self, done: int, total: int | None = None) -> None:
         if self.quiet:
@@ -37,7 +39,8 @@ class Progress:
         total = total or self.total
         frac = done / total if total else 1.0
         bar = '#' * int(frac * 30)
-        sys.stderr.write(f'\r  [{bar:<30}] {100 * frac:5.1f} %  {done}/{total} samples')
+        sys.stderr.write(f'\r  [{bar:<30}] {100 * frac:5.1f} %  '
+                         f'{done / self.scale:.0f}/{total / self.scale:.0f} {self.unit}')
         sys.stderr.flush()
         self.shown = True
 
@@ -156,11 +159,19 @@ def cmd_sim(args) -> int:
 def cmd_analyze(args) -> int:
     from trms_analysis.analyze import analyze, plot, print_report, write_json
     from trms_analysis.bag import BagError
+    bar = Progress(0, args.quiet, unit='MiB read', scale=2 ** 20)
+
+    def progress(done, total):
+        if total >= LONG_BAG_BYTES:         # a bar only where reading takes a while
+            bar(done, total)
+
     try:
-        metrics, data, bag = analyze(args.bag, window=args.window)
+        metrics, data, bag = analyze(args.bag, window=args.window, progress=progress)
     except BagError as exc:
+        bar.close()
         print(f'trms analyze: error: {exc}', file=sys.stderr)
         return EXIT_ERROR
+    bar.close()
     info = metrics['bag']
     if bag.truncated:
         print(f'trms analyze: recovered a truncated bag ({bag.reason}): {info["samples"]} '
@@ -230,6 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument('--window', default=None, help='T0:T1 in seconds from the first sample')
     an.add_argument('--json', default=None, help='write the metrics to this JSON file')
     an.add_argument('--plots', default=None, help='write PNG figures into this folder')
+    an.add_argument('--quiet', action='store_true', help='no progress bar on long bags')
     an.set_defaults(func=cmd_analyze)
     cp = sub.add_parser('compare', help='recorded runs side by side',
                         description='Metrics of several bags side by side (a Markdown table '

@@ -1,8 +1,10 @@
 """The JointState layouts of the TRMS topics, read from any message-shaped object (no ROS import).
 
 The readers only use attributes (``name``, ``position``, ``velocity``, ``effort``, ``stamp``), so
-the nodes apply them to rclpy messages and the bag reader to messages decoded by rosbags: one
-definition of each layout. The writers, which need the message types, are in ``conversions``.
+the nodes apply them to rclpy messages and the bag reader to decoded bags: one definition of
+each layout. A bag topic is read as a batch whose fields are columns (``position[i]`` is joint
+i over all messages, ``stamp.sec`` an integer array); the readers then return columns. The
+writers, which need the message types, are in ``conversions``.
 
 Layout of ``/trms/state/truth`` and ``/trms/state/estimate``:
 
@@ -27,8 +29,8 @@ NAN = math.nan
 
 
 def stamp_to_ns(stamp) -> int:
-    """builtin_interfaces/Time -> integer nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    """builtin_interfaces/Time -> integer nanoseconds (Python ints or int64 arrays)."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def state_from_msg(msg) -> tuple:

@@ -1,0 +1,169 @@
+"""The bag reader's own parts against independent ones: the bulk CDR decoder against rosbags'
+per-message decoder, the MCAP scan against the mcap library, and the scan of torn files."""
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from trms_analysis.bag import BagError, read_bag, run_data
+from trms_analysis.bagwriter import BagWriter, typestore
+from trms_analysis.cdr import decode_batch
+from trms_analysis.mcapscan import scan_mcap
+from trms_plant.layout import state_from_msg, stamp_to_ns
+
+TS = typestore()
+T = TS.types
+JS = 'sensor_msgs/msg/JointState'
+JT = 'trajectory_msgs/msg/JointTrajectory'
+
+
+def joint_state(sec, nsec, names, pos, vel, eff, frame=''):
+    return T[JS](header=T['std_msgs/msg/Header'](
+        stamp=T['builtin_interfaces/msg/Time'](sec=sec, nanosec=nsec), frame_id=frame),
+        name=list(names), position=np.array(pos, dtype=float),
+        velocity=np.array(vel, dtype=float), effort=np.array(eff, dtype=float))
+
+
+def trajectory(sec, vals):
+    pt = T['trajectory_msgs/msg/JointTrajectoryPoint']
+    dur = T['builtin_interfaces/msg/Duration']
+    points = [pt(positions=np.array(v[:2]), velocities=np.array(v[2:4]),
+                 accelerations=np.array(v[4:6]), effort=np.array([]),
+                 time_from_start=dur(sec=0, nanosec=k * 1_000_000)) for k, v in enumerate(vals)]
+    return T[JT](header=T['std_msgs/msg/Header'](
+        stamp=T['builtin_interfaces/msg/Time'](sec=sec, nanosec=7), frame_id=''),
+        joint_names=['pitch', 'yaw'], points=points)
+
+
+def columns_to_messages(batches, n, fields):
+    """Per-message values out of the batches, in the original order."""
+    out = [None] * n
+    for idx, b in batches:
+        for j, i in enumerate(idx):
+            out[i] = tuple(np.asarray(f(b))[..., j].tolist() for f in fields)
+    return out
+
+
+names = st.lists(st.sampled_from(['pitch', 'yaw', 'main_rotor', 'tail_rotor', 'x']),
+                 min_size=0, max_size=4)
+floats = st.floats(allow_nan=False, width=64)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1), names,
+                          st.lists(floats, max_size=4), st.lists(floats, max_size=3),
+                          st.sampled_from(['', 'base', 'a_longer_frame'])),
+                min_size=1, max_size=12))
+def test_bulk_joint_state_decode_equals_per_message_decode(rows):
+    msgs = [joint_state(s, ns, nm, p, p[:1], p[::-1], frame=f) for s, ns, nm, p, _, f in rows]
+    raws = [bytes(TS.serialize_cdr(m, JS)) for m in msgs]
+    batches = decode_batch(JS, raws)
+    assert sorted(np.concatenate([i for i, _ in batches]).tolist()) == list(range(len(raws)))
+    for idx, b in batches:
+        for j, i in enumerate(idx):
+            m = msgs[i]
+            assert b.name == list(m.name)
+            assert int(stamp_to_ns(b.header.stamp)[j]) == stamp_to_ns(m.header.stamp)
+            for f in ('position', 'velocity', 'effort'):
+                assert np.asarray(getattr(b, f))[:, j].tolist() == getattr(m, f).tolist()
+
+
+def test_uniform_topic_is_one_batch_and_reads_like_the_nodes():
+    names = ['pitch', 'yaw', 'main_rotor', 'tail_rotor', 'cross_reaction']
+    rng = np.random.default_rng(3)
+    msgs = [joint_state(k // 1000, (k % 1000) * 1_000_000, names, rng.normal(size=5),
+                        rng.normal(size=5), []) for k in range(500)]
+    raws = [bytes(TS.serialize_cdr(m, JS)) for m in msgs]
+    (idx, batch), = decode_batch(JS, raws)
+    got = np.column_stack(state_from_msg(batch))
+    want = np.array([state_from_msg(m) for m in msgs])
+    np.testing.assert_array_equal(got, want)
+    assert stamp_to_ns(batch.header.stamp).tolist() == [k * 1_000_000 for k in range(500)]
+
+
+def test_bulk_trajectory_decode_equals_per_message_decode():
+    rng = np.random.default_rng(1)
+    msgs = [trajectory(k, rng.normal(size=(2, 6))) for k in range(20)]
+    raws = [bytes(TS.serialize_cdr(m, JT)) for m in msgs]
+    (idx, b), = decode_batch(JT, raws)
+    for j, m in enumerate(msgs):
+        for p in (0, 1):
+            for f in ('positions', 'velocities', 'accelerations'):
+                assert getattr(b.points[p], f)[:, j].tolist() == \
+                    getattr(m.points[p], f).tolist()
+            assert b.points[p].time_from_start.nanosec[j] == m.points[p].time_from_start.nanosec
+
+
+def test_a_type_without_bulk_schema_or_a_garbled_message_is_refused():
+    assert decode_batch('std_msgs/msg/String', [b'\x00\x01\x00\x00']) is None
+    with pytest.raises(ValueError):
+        decode_batch(JS, [b'\x00\x01\x00\x00\xff\xff'])
+
+
+def write_bag(path, n=3000, chunk_size=4096):
+    w = BagWriter(path, chunk_size=chunk_size)
+    w.add_topic('/trms/measurement', JS)
+    for k in range(n):
+        m = joint_state(0, k * 1_000_000, ['pitch', 'yaw'], [k * 1e-3, -k * 1e-3], [], [])
+        w.write('/trms/measurement', 10 + k, bytes(TS.serialize_cdr(m, JS)))
+    w.close()
+    return next(path.glob('*.mcap'))
+
+
+def test_scan_equals_the_mcap_library_reader(tmp_path):
+    file = write_bag(tmp_path / 'bag')
+    scan = scan_mcap(file)
+    mine = [(scan.channels[c][0], t, d) for c, msgs in scan.messages.items() for t, d in msgs]
+    with file.open('rb') as fh:
+        theirs = [(ch.topic, m.log_time, bytes(m.data))
+                  for _, ch, m in make_reader(fh).iter_messages(log_time_order=False)]
+    assert scan.finalized and not scan.torn
+    assert mine == theirs and len(mine) == 3000
+
+
+@pytest.mark.parametrize('compression', [CompressionType.ZSTD, CompressionType.LZ4])
+def test_compressed_chunks_are_read(tmp_path, compression):
+    file = tmp_path / 'c.mcap'
+    with file.open('wb') as fh:
+        w = Writer(fh, chunk_size=2048, compression=compression)
+        w.start('ros2', 'test')
+        sid = w.register_schema(JS, 'ros2msg', b'')
+        cid = w.register_channel('/trms/measurement', 'cdr', sid)
+        for k in range(400):
+            w.add_message(cid, log_time=k, data=bytes([k % 256]) * 50, publish_time=k)
+        w.finish()
+    scan = scan_mcap(file)
+    got = scan.messages[cid]
+    assert len(got) == 400 and got[399] == (399, bytes([399 % 256]) * 50)
+
+
+def test_a_torn_file_yields_every_complete_chunk_before_the_tear(tmp_path):
+    file = write_bag(tmp_path / 'bag')
+    full = file.read_bytes()
+    for cut in (len(full) // 3, len(full) // 2, len(full) - 100):
+        torn = tmp_path / f'torn{cut}.mcap'
+        torn.write_bytes(full[:cut])
+        scan = scan_mcap(torn)
+        msgs = next(iter(scan.messages.values()))
+        assert scan.torn and not scan.finalized
+        # a prefix of the stream, nothing invented, nearly everything before the cut
+        assert [t for t, _ in msgs] == list(range(10, 10 + len(msgs)))
+        per_message = len(full) / 3000      # bytes of file per message, indexes included
+        assert len(msgs) * per_message > cut - 2 * 4096
+    flipped = bytearray(full)
+    flipped[len(full) // 2] ^= 0xFF
+    torn = tmp_path / 'flipped.mcap'
+    torn.write_bytes(bytes(flipped))
+    assert 'CRC' in scan_mcap(torn).torn or 'cut short' in scan_mcap(torn).torn
+
+
+def test_run_data_reads_a_bag_without_optional_topics(tmp_path):
+    write_bag(tmp_path / 'bag', n=50)
+    data = run_data(read_bag(tmp_path / 'bag'))
+    assert len(data) == 50 and np.isnan(data.reference).all()
+    assert data.measurement[49].tolist() == [0.049, -0.049]
+    (tmp_path / 'empty').mkdir()
+    with pytest.raises(BagError):
+        read_bag(tmp_path / 'empty')
