@@ -36,6 +36,7 @@ setup(
     entry_points={
         'console_scripts': [
             'recorder_node = trms_analysis.recorder_node:main',
+            'replay_node = trms_analysis.replay_node:main',
         ],
     },
 )

@@ -47,6 +47,12 @@ class Bag:
         ends = [m[-1][0] for m in self.messages.values() if m]
         return max(ends) if ends else None
 
+    @property
+    def duration_s(self) -> float:
+        """From the first to the last recorded message (reception times)."""
+        starts = [m[0][0] for m in self.messages.values() if m]
+        return (self.end_ns - min(starts)) * 1e-9 if starts else 0.0
+
     def decoded(self, topic: str):
         """Deserialized messages of ``topic``, in recorded order (rosbags; decoded once)."""
         if topic not in self._decoded:

@@ -5,6 +5,8 @@
 - ``trms sim [SCENARIO]``: the same scenario through the in-process engine.
 - ``trms analyze BAG``: metrics, timing, JSON and figures of a recorded bag.
 - ``trms compare BAG...``: recorded runs side by side (table, JSON, overlay figures).
+- ``trms replay BAG``: a bag published back with /clock; ``--rerun estimator|controller``
+  re-runs that node on the recorded inputs into a new bag and compares its outputs.
 
 run and sim write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
 ``summary.json``) and print the same metrics table. Errors are one line on stderr with a
@@ -204,6 +206,61 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_replay(args) -> int:
+    import os
+
+    from .graph_launch import GraphError
+    from .replay_launch import replay_graph
+    if args.rate <= 0:
+        print('trms replay: error: --rate must be > 0', file=sys.stderr)
+        return EXIT_USAGE
+    if not Path(args.bag).exists():
+        print(f'trms replay: error: {args.bag}: no such bag', file=sys.stderr)
+        return EXIT_ERROR
+    scn = load_scenario(args.scenario, law=args.law) if args.rerun else None
+    run_dir = _run_dir(args.out, Path(args.bag).name, 'replay')
+    run_dir.mkdir(parents=True, exist_ok=True)
+    domain = args.domain_id
+    if domain is None and not args.rerun:          # publish where the user's nodes listen
+        domain = int(os.environ.get('ROS_DOMAIN_ID', '0') or 0)
+    what = f're-running the {args.rerun} on it' if args.rerun else f'on ROS domain {domain}'
+    print(f'trms replay: {args.bag} at rate {args.rate:g}, {what}; output in {run_dir}',
+          file=sys.stderr)
+    bar = Progress(0, args.quiet, unit='outputs' if args.rerun else 's')
+    try:
+        res = replay_graph(args.bag, run_dir, rerun=args.rerun, scn=scn, rate=args.rate,
+                           topics=args.topics, domain_id=domain, source=args.source,
+                           progress=bar)
+    except GraphError as exc:
+        bar.close()
+        print(f'trms replay: error: {exc} (logs in {run_dir / "logs"})', file=sys.stderr)
+        return EXIT_ERROR
+    if args.rerun:
+        bar(res.produced, res.expected)
+    bar.close()
+    from dataclasses import asdict
+
+    from trms_analysis.analyze import write_json
+    summary = asdict(res)
+    write_json(summary, run_dir / 'replay.json')
+    print(f'replayed {", ".join(res.replayed_topics)} in {res.wall_s:.1f} s')
+    if args.rerun:
+        print(f'{args.rerun}: {res.produced} of {res.expected} outputs on {res.output_topic}, '
+              f'recorded with the replayed inputs in {res.bag}')
+        if res.max_abs_diff is not None:
+            print(f'against the original bag: {res.compared} samples compared, max |difference| '
+                  f'{res.max_abs_diff:.3g}' + (' (identical)' if res.max_abs_diff == 0 else ''))
+        for note in res.notes:
+            print(f'note: {note}')
+    print(f'summary: {run_dir / "replay.json"}')
+    bad = {k: c for k, c in res.exit_codes.items() if c != 0}
+    if bad or (args.rerun and res.produced < res.expected):
+        print(f'trms replay: error: node exit codes {bad}, {res.produced}/{res.expected} '
+              f'outputs (logs in {run_dir / "logs"})', file=sys.stderr)
+        return EXIT_ERROR
+    return 0
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument('scenario', nargs='?', default=None,
                    help=f'scenario name under config/scenarios, or a YAML file '
@@ -251,6 +308,29 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument('--json', default=None, help='write the metrics of every bag to this file')
     cp.add_argument('--plots', default=None, help='write overlay PNG figures into this folder')
     cp.set_defaults(func=cmd_compare)
+    rp = sub.add_parser('replay', help='publish a bag back, or re-run a node on it',
+                        description='Publish a recorded bag back at the recorded pace (times '
+                                    '--rate) with /clock. With --rerun, re-run the estimator '
+                                    'or the controller on the recorded inputs (private ROS '
+                                    'domain), record its outputs into a new bag and compare '
+                                    'them with the original ones.')
+    rp.add_argument('bag', help='bag directory (or .mcap file)')
+    rp.add_argument('--rate', type=float, default=1.0, help='replay speed (default 1)')
+    rp.add_argument('--topics', nargs='+', default=None, help='topics to replay (default all)')
+    rp.add_argument('--rerun', choices=['estimator', 'controller'], default=None,
+                    help='node to re-run on the recorded inputs')
+    rp.add_argument('--scenario', default=None,
+                    help=f'scenario whose node parameters the re-run uses '
+                         f'(default {DEFAULT_SCENARIO})')
+    rp.add_argument('--law', default=None, help='controller re-run: the law to use')
+    rp.add_argument('--source', choices=['observer', 'ured'], default=None,
+                    help='estimator re-run: the estimator (default: the scenario\'s, else '
+                         'observer)')
+    rp.add_argument('--out', default=None, help='output folder (default runs/<time>-replay-..)')
+    rp.add_argument('--domain-id', type=int, default=None,
+                    help='ROS domain (default $ROS_DOMAIN_ID, or a leased one for --rerun)')
+    rp.add_argument('--quiet', action='store_true', help='no progress bar')
+    rp.set_defaults(func=cmd_replay)
     return ap
 
 

@@ -106,3 +106,15 @@ class LockstepDriver(Observer):
         u = self.policy(k, stamp * 1e-9, (psi, phi))
         self.commands.append((stamp, u[0], u[1]))
         self.pub.publish(self.writer.fill(stamp, u))
+
+
+class Counter(Node):
+    """Counts the messages on ``topic`` (raw: nothing is deserialized)."""
+
+    def __init__(self, topic: str, msg_type, *, context=None, name='counter'):
+        super().__init__(name, namespace='trms', context=context)
+        self.count = 0
+        self.create_subscription(msg_type, topic, self.on_message, MONITOR_QOS, raw=True)
+
+    def on_message(self, data) -> None:
+        self.count += 1

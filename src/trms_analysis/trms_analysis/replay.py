@@ -1,0 +1,85 @@
+"""What a replay publishes, and when (no ROS import).
+
+A :class:`Playlist` is the bag's messages of the chosen topics, merged in recorded order, each
+with its offset from the first one (recorded reception times). Played at ``rate``, the message
+at offset t goes out at wall time t / rate after the start.
+
+``/clock``: the bag's own ``/clock`` (a lockstep run records the plant's) is replayed as it is;
+a bag without one (a realtime or rig run) gets a ``/clock`` synthesised from the measurement
+stamps, sent just before each measurement. Nodes on sim time thus see the recorded sample
+instants either way.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bag import Bag, BagError
+
+CLOCK = '/clock'
+CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
+MEASUREMENT = '/trms/measurement'
+_CDR_LE = b'\x00\x01\x00\x00'
+
+
+def clock_cdr(stamp_ns: int) -> bytes:
+    """A serialized ``rosgraph_msgs/Clock`` at ``stamp_ns``."""
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    return _CDR_LE + struct.pack('<iI', sec, nsec)
+
+
+@dataclass
+class Playlist:
+    offsets_ns: np.ndarray                      # (n,) int64, non-decreasing
+    topics: list                                # (n,) topic of each message
+    payloads: list                              # (n,) serialized CDR
+    types: dict = field(default_factory=dict)   # topic -> type name
+
+    def __len__(self) -> int:
+        return len(self.payloads)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.offsets_ns[-1]) * 1e-9 if len(self) else 0.0
+
+    def count(self, topic: str) -> int:
+        return sum(1 for t in self.topics if t == topic)
+
+    def due(self, start: int, elapsed_ns: float, rate: float) -> int:
+        """Index after the last message due ``elapsed_ns`` into a replay at ``rate``."""
+        return max(start, int(np.searchsorted(self.offsets_ns, elapsed_ns * rate,
+                                              side='right')))
+
+    @classmethod
+    def from_bag(cls, bag: Bag, topics=None, clock: str = 'bag') -> 'Playlist':
+        """``topics``: the topics to replay (None: every recorded one). ``clock``: 'bag'
+        (replay or synthesise ``/clock``) or 'none'."""
+        if clock not in ('bag', 'none'):
+            raise ValueError(f'clock: expected bag or none, got {clock!r}')
+        recorded = [t for t in bag.messages if bag.messages[t]]
+        chosen = list(recorded if topics is None else topics)
+        missing = [t for t in chosen if t not in recorded]
+        if missing:
+            raise BagError(f'{bag.path}: nothing recorded on {", ".join(missing)} '
+                           f'(recorded: {", ".join(recorded)})')
+        if clock == 'none':
+            chosen = [t for t in chosen if t != CLOCK]
+        rows = []                   # (log_ns, order, topic, payload)
+        for rank, topic in enumerate(chosen):
+            rows += [(t, rank, topic, raw) for t, raw in bag.messages[topic]]
+        types = {t: bag.types[t] for t in chosen}
+        if clock == 'bag' and CLOCK not in chosen and MEASUREMENT in chosen:
+            if bag.count(CLOCK):
+                rows += [(t, -1, CLOCK, raw) for t, raw in bag.messages[CLOCK]]
+            else:
+                stamps, _ = bag.table(MEASUREMENT, lambda m: ())
+                rows += [(t, -1, CLOCK, clock_cdr(s))
+                         for (t, _), s in zip(bag.messages[MEASUREMENT], stamps.tolist())]
+            types[CLOCK] = CLOCK_TYPE
+        rows.sort(key=lambda r: (r[0], r[1]))
+        if not rows:
+            raise BagError(f'{bag.path}: nothing to replay')
+        log = np.array([r[0] for r in rows], dtype=np.int64)
+        return cls(log - log[0], [r[2] for r in rows], [r[3] for r in rows], types)

@@ -1,0 +1,130 @@
+"""Replay node: publishes a recorded bag back, at the recorded pace times ``rate``, with /clock.
+
+The serialized messages go out untouched (raw publishing), on publishers of the recorded types
+with the graph's QoS, so the estimator or the controller can be re-run on recorded data: start
+them (and a recorder) first, list their subscriptions in ``wait_for``, and the replay begins
+once they are all connected. The node exits when the last message is out (exit code 0), or with
+code 3 when ``wait_for`` is not met within ``start_timeout``.
+"""
+from __future__ import annotations
+
+import importlib
+import time
+
+from rclpy.node import Node
+
+from trms_plant.node_runtime import declare_parameters, run_node
+from trms_plant.params import ConfigError, as_float
+from trms_plant.plant_node import SENSOR_QOS
+
+from .bag import BagError, read_bag
+from .replay import Playlist
+
+PARAMETERS = {
+    'bag': ('', 'bag directory (or .mcap file) to replay (required)'),
+    'rate': (1.0, 'replay speed: 1 = recorded pace, 2 = twice as fast'),
+    'topics': ('', 'topics to replay, comma separated (empty: every recorded topic)'),
+    'clock': ('bag', 'bag: replay the recorded /clock or make one from the measurement stamps; '
+                     'none'),
+    'wait_for': ('', 'start gate, comma separated topic:subscribers pairs'),
+    'start_delay': (0.5, 'seconds to wait after the gate opens (discovery settles)'),
+    'start_timeout': (30.0, 'seconds to wait for the gate before giving up (exit code 3)'),
+}
+TICK_S = 0.001
+
+
+def message_class(type_name: str):
+    """``sensor_msgs/msg/JointState`` -> the rclpy message class."""
+    pkg, kind, name = type_name.split('/')
+    try:
+        return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+    except (ImportError, AttributeError):
+        raise ConfigError(f'message type {type_name} is not installed') from None
+
+
+def parse_gate(text) -> dict:
+    """``'/trms/measurement:2, /trms/applied_command:2'`` -> {topic: count}."""
+    items = text if isinstance(text, (list, tuple)) else str(text).split(',')
+    gate = {}
+    for item in (i.strip() for i in items):
+        if not item:
+            continue
+        topic, _, count = item.rpartition(':')
+        if not topic or not count.isdigit():
+            raise ConfigError(f'wait_for: expected topic:count, got {item!r}')
+        gate[topic] = int(count)
+    return gate
+
+
+class ReplayNode(Node):
+    def __init__(self):
+        super().__init__('replay', namespace='trms')
+        p = declare_parameters(self, PARAMETERS)
+        if not p['bag']:
+            raise ConfigError('bag: a bag to replay is required')
+        self.rate = as_float(p['rate'], 'rate', minimum=1e-3, maximum=1000.0)
+        topics = p['topics']
+        if isinstance(topics, str):
+            topics = [t.strip() for t in topics.split(',') if t.strip()]
+        try:
+            self.playlist = Playlist.from_bag(read_bag(p['bag']), topics or None,
+                                              clock=str(p['clock']))
+        except (BagError, ValueError) as exc:
+            raise ConfigError(str(exc)) from None
+        self.gate = parse_gate(p['wait_for'])
+        self.start_delay = as_float(p['start_delay'], 'start_delay', minimum=0.0)
+        self.start_timeout = as_float(p['start_timeout'], 'start_timeout', minimum=0.0)
+        self.pubs = {}
+        for topic, type_name in self.playlist.types.items():
+            qos = 10 if topic == '/diagnostics' else SENSOR_QOS
+            self.pubs[topic] = self.create_publisher(message_class(type_name), topic, qos)
+        unknown = set(self.gate) - set(self.pubs)
+        if unknown:
+            raise ConfigError(f'wait_for: {", ".join(sorted(unknown))} is not replayed')
+        self.created = time.monotonic()
+        self.gate_open_at = None
+        self.t0 = None
+        self.next = 0
+        self.published = 0
+        self.done = False
+        self.exit_code = 0
+        self.create_timer(TICK_S, self.tick)
+        self.get_logger().info(f'{len(self.playlist)} messages on {len(self.pubs)} topics, '
+                               f'{self.playlist.duration_s:.1f} s at rate {self.rate:g}')
+
+    def gate_open(self) -> bool:
+        return all(self.pubs[t].get_subscription_count() >= n for t, n in self.gate.items())
+
+    def tick(self) -> None:
+        if self.done:
+            return
+        now = time.monotonic()
+        if self.t0 is None:
+            if self.gate_open_at is None:
+                if self.gate_open():
+                    self.gate_open_at = now
+                elif self.start_timeout and now - self.created > self.start_timeout:
+                    self.get_logger().error(f'wait_for not met within {self.start_timeout:g} s')
+                    self.exit_code, self.done = 3, True
+                return
+            if now - self.gate_open_at < self.start_delay:
+                return
+            self.t0 = now
+        pl = self.playlist
+        end = pl.due(self.next, (now - self.t0) * 1e9, self.rate)
+        for i in range(self.next, end):
+            self.pubs[pl.topics[i]].publish(pl.payloads[i])
+        self.published += end - self.next
+        self.next = end
+        if self.next >= len(pl):
+            self.done = True
+            self.get_logger().info(f'replayed {self.published} messages in '
+                                   f'{now - self.t0:.2f} s')
+
+
+def main(args=None) -> int:
+    return run_node('replay_node', ReplayNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
