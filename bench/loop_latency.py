@@ -34,15 +34,17 @@ def main():
     args = ap.parse_args()
     os.environ['TRMS_EXECUTOR'] = args.executor
     scn = load_scenario(args.scenario, duration=args.duration)
-    samples = {}
-    orig_add = graph_launch.Graph.add
+    samples = {'launcher': [os.getpid(), None, None]}
 
-    def add(self, name, *a, **kw):          # remember each node's pid for the CPU figures
-        proc = orig_add(self, name, *a, **kw)
-        samples[name] = [proc.pid, None, None]
-        return proc
+    def remember(orig):                     # each process's pid, for the CPU figures
+        def add(self, name, *a, **kw):
+            proc = orig(self, name, *a, **kw)
+            samples[name] = [proc.pid, None, None]
+            return proc
+        return add
 
-    graph_launch.Graph.add = add
+    graph_launch.Graph.add = remember(graph_launch.Graph.add)
+    graph_launch.Graph.add_process = remember(graph_launch.Graph.add_process)
     stop = threading.Event()
 
     def sampler():                          # CPU at the start and the end of stepping

@@ -34,6 +34,9 @@ setup(
     description='Hardware bridge for the physical TRMS: serial protocol, device emulator.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'bridge_node = trms_bridge.bridge_node:main',
+            'device_emulator = trms_bridge.emulator:main',
+        ],
     },
 )

@@ -13,7 +13,7 @@ import time
 
 from rclpy.node import Node
 
-from trms_plant.node_runtime import declare_parameters, run_node
+from trms_plant.node_runtime import StartGate, declare_parameters, run_node
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
 
@@ -72,7 +72,6 @@ class ReplayNode(Node):
         except (BagError, ValueError) as exc:
             raise ConfigError(str(exc)) from None
         self.gate = parse_gate(p['wait_for'])
-        self.start_delay = as_float(p['start_delay'], 'start_delay', minimum=0.0)
         self.start_timeout = as_float(p['start_timeout'], 'start_timeout', minimum=0.0)
         self.pubs = {}
         for topic, type_name in self.playlist.types.items():
@@ -81,8 +80,8 @@ class ReplayNode(Node):
         unknown = set(self.gate) - set(self.pubs)
         if unknown:
             raise ConfigError(f'wait_for: {", ".join(sorted(unknown))} is not replayed')
-        self.created = time.monotonic()
-        self.gate_open_at = None
+        self.start = StartGate(self.gate_open, as_float(p['start_delay'], 'start_delay',
+                                                        minimum=0.0), self.start_timeout)
         self.t0 = None
         self.next = 0
         self.published = 0
@@ -100,14 +99,11 @@ class ReplayNode(Node):
             return
         now = time.monotonic()
         if self.t0 is None:
-            if self.gate_open_at is None:
-                if self.gate_open():
-                    self.gate_open_at = now
-                elif self.start_timeout and now - self.created > self.start_timeout:
-                    self.get_logger().error(f'wait_for not met within {self.start_timeout:g} s')
-                    self.exit_code, self.done = 3, True
-                return
-            if now - self.gate_open_at < self.start_delay:
+            state = self.start.poll(now)
+            if state == 'timeout':
+                self.get_logger().error(f'wait_for not met within {self.start_timeout:g} s')
+                self.exit_code, self.done = 3, True
+            if state != 'open':
                 return
             self.t0 = now
         pl = self.playlist

@@ -99,6 +99,8 @@ def report(scn, data, run_dir: Path, *, verb: str, mode: str, wall: float,
 
 def cmd_run(args) -> int:
     scn = load_scenario(args.scenario, law=args.law, duration=args.duration)
+    if args.mode is None:
+        args.mode = 'realtime' if scn.on_rig else 'lockstep'
     run_dir = _run_dir(args.out, scn.name, 'run')
     run_dir.mkdir(parents=True, exist_ok=True)
     from .graph_launch import GraphError, run_plant_with_driver, run_scenario_graph
@@ -280,8 +282,9 @@ def build_parser() -> argparse.ArgumentParser:
                                      'controller, each its own process, on a private ROS '
                                      'domain; print its metrics.')
     _common(run)
-    run.add_argument('--mode', choices=['lockstep', 'realtime'], default='lockstep',
-                     help='lockstep (plant owns /clock, reproducible) or realtime (1 kHz wall)')
+    run.add_argument('--mode', choices=['lockstep', 'realtime'], default=None,
+                     help='lockstep (plant owns /clock, reproducible) or realtime (1 kHz wall); '
+                          'default lockstep, realtime for a scenario with a bridge')
     run.add_argument('--domain-id', type=int, default=None,
                      help='ROS domain for the run (default: a free one, leased for the run)')
     run.set_defaults(func=cmd_run)

@@ -23,9 +23,9 @@ from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
 class Observer(Node):
     """Records the graph's topics; ``done`` once ``samples`` measurements were seen.
 
-    ``light``: only the measurements (for progress) and the diagnostics, for runs whose data
-    comes from the recorder's bag; deserializing every topic at 1 kHz costs a good part of a
-    core that the graph needs.
+    ``light``: only the diagnostics (progress from the plant's step count), for runs whose
+    data comes from the recorder's bag; every extra subscriber of a 1 kHz topic costs its
+    publisher one more delivery per sample.
     """
 
     def __init__(self, samples: int, *, context=None, name='observer', commands=True,
@@ -40,10 +40,10 @@ class Observer(Node):
         self.estimates = []         # (stamp_ns, x0..x6)
         self.diagnostics = {}       # status name -> list of DiagnosticStatus
         q = MONITOR_QOS
-        self.create_subscription(JointState, 'measurement', self.on_measurement, q)
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
         if light:
             return
+        self.create_subscription(JointState, 'measurement', self.on_measurement, q)
         self.create_subscription(JointState, 'applied_command', self.on_applied, q)
         self.create_subscription(JointState, 'state/truth', self.on_truth, q)
         self.create_subscription(JointState, 'state/estimate', self.on_estimate, q)
@@ -54,6 +54,15 @@ class Observer(Node):
     @property
     def done(self) -> bool:
         return len(self.measurements) >= self.samples
+
+    @property
+    def samples_seen(self) -> int:
+        """Measurements seen here, or (light) the steps the plant last reported."""
+        if self.measurements:
+            return len(self.measurements)
+        st = self.last_diagnostics('trms/plant')
+        vals = {kv.key: kv.value for kv in st.values} if st is not None else {}
+        return int(vals.get('steps', 0))
 
     def on_measurement(self, msg: JointState) -> None:
         self.measurements.append((cv.stamp_to_ns(msg.header.stamp),) + tuple(cv.angles(msg)))
@@ -89,7 +98,9 @@ class Observer(Node):
 
 
 class LockstepDriver(Observer):
-    """Publishes ``/trms/command`` stamped like each ``/trms/measurement`` it answers."""
+    """Publishes ``/trms/command`` stamped like each ``/trms/measurement`` it answers (in
+    realtime too: it is a command source that answers every sample). A policy returning None
+    leaves the sample unanswered (a controller gone silent)."""
 
     def __init__(self, policy: Callable, samples: int, *, context=None, name='driver'):
         super().__init__(samples, context=context, name=name, commands=False)
@@ -104,6 +115,8 @@ class LockstepDriver(Observer):
             return
         stamp, psi, phi = self.measurements[-1]
         u = self.policy(k, stamp * 1e-9, (psi, phi))
+        if u is None:
+            return
         self.commands.append((stamp, u[0], u[1]))
         self.pub.publish(self.writer.fill(stamp, u))
 

@@ -21,6 +21,9 @@ from trms_plant.node_runtime import make_executor
 from .processes import DomainLease, NodeProcess, ros_env, write_params
 
 
+SOURCES = ('plant', 'bridge')      # the node that owns the samples: simulator or rig
+
+
 class GraphError(RuntimeError):
     """A node failed to start or died; the message names it and says why."""
 
@@ -52,6 +55,24 @@ class Graph:
                            self.env).start()
         self.procs.append(proc)
         return proc
+
+    def add_process(self, name: str, module: str, args: list) -> NodeProcess:
+        """Start ``python -m module args`` (a process that is not a ROS node)."""
+        proc = NodeProcess(name, module, None, self.run_dir / 'logs' / f'{name}.log', self.env,
+                           extra_args=list(args)).start()
+        self.procs.append(proc)
+        return proc
+
+    def wait_for_path(self, path: Path, name: str, timeout: float = 10.0) -> None:
+        """Wait until process ``name`` has created ``path``."""
+        proc = next(p for p in self.procs if p.name == name)
+        end = time.monotonic() + timeout
+        while not Path(path).exists():
+            if proc.poll() is not None:
+                raise GraphError(f'{name} exited with code {proc.poll()}: {proc.last_error()}')
+            if time.monotonic() > end:
+                raise GraphError(f'{name} did not create {path} within {timeout:g} s')
+            time.sleep(0.02)
 
     def node(self, factory: Callable, *args, **kw):
         """Create a node in this process (``factory(*args, context=..., **kw)``)."""
@@ -157,34 +178,42 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     controller's source is an estimator) and controller, each its own process, watched by an
     observer here. Returns (RunData, exit codes, wall seconds)."""
     from .driver_node import Observer
-    from .scenario import graph_nodes
+    from .scenario import emulator_args, graph_nodes
 
     n = scn.steps
     bag = Path(run_dir) / 'bag' if record else None
-    nodes = graph_nodes(scn, mode, bag=bag)
-    # The observer here subscribes to the measurement too; the gates count the graph's own
-    # subscribers, so sample 0 still waits for them.
-    plant = next(s for s in nodes if s.name == 'plant')
-    plant.params['start_peers'] += 1
+    link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
+    nodes = graph_nodes(scn, mode, bag=bag, port=str(link) if link else None)
+    source = next(s for s in nodes if s.name in SOURCES)
+    if not record:
+        # The observer here subscribes to the measurement too; the gates count the graph's own
+        # subscribers, so sample 0 still waits for them. With a recorder, the observer only
+        # listens to /diagnostics: every subscriber of a 1 kHz topic costs its publisher a
+        # delivery per sample, which the realtime loop feels.
+        source.params['start_peers'] += 1
     timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
     with Graph(run_dir, domain_id) as g:
+        if link is not None:
+            # The emulated rig first (stopped last): the bridge finds its port at start-up.
+            g.add_process('emulator', 'trms_bridge.emulator', emulator_args(scn, str(link)))
+            g.wait_for_path(link, 'emulator')
         for spec in nodes:
             g.add(spec.name, spec.module, spec.fqn, spec.params)
         obs = g.node(Observer, n, light=record)
-        report = (lambda: progress(len(obs.measurements), n)) if progress else None
-        plant_proc = next(p for p in g.procs if p.name == 'plant')
-        quiet = _Quiet(lambda: len(obs.measurements), 2.0)
+        report = (lambda: progress(obs.samples_seen, n)) if progress else None
+        plant_proc = next(p for p in g.procs if p.name == source.name)
 
         def finished() -> bool:
-            # The observer here is not gated into the run; once the plant has finished and
-            # nothing more arrives, the recorder's bag is what counts.
-            return obs.done or (record and plant_proc.poll() == 0 and quiet())
+            # With a recorder, the run is over when the plant (or bridge) has finished: the
+            # recorder is stopped last and drains what is still on its way.
+            return obs.done or (record and plant_proc.poll() == 0)
 
-        wall = g.spin_until(finished, timeout, progress=report, allow_exit=('plant',))
-        g.wait_exit('plant', 5.0)
+        wall = g.spin_until(finished, timeout, progress=report, allow_exit=(source.name,))
+        g.wait_exit(source.name, 5.0)
         g.spin_for(0.2)
         codes = g.stop()
-    info = {'mode': mode, 'domain_id': g.domain_id, 'bag': str(bag) if bag else None,
+    info = {'mode': mode, 'backend': source.name, 'domain_id': g.domain_id,
+            'bag': str(bag) if bag else None,
             'plant_diagnostics': _values(obs.last_diagnostics('trms/plant')),
             'controller_diagnostics': _values(obs.last_diagnostics('trms/controller'))}
     if bag is None:
@@ -196,7 +225,7 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
         data = run_data(read_bag(bag))
     except BagError as exc:
         raise GraphError(f'the run\'s bag: {exc}') from None
-    data.info = dict(info, samples_seen_live=len(obs.measurements))
+    data.info = dict(info, samples_reported_live=obs.samples_seen)
     return data, codes, wall
 
 

@@ -18,6 +18,11 @@ from trms_plant.params import ConfigError, PlantConfig, as_float, check_keys, co
 from trms_plant.safety import SafetyConfig
 
 DEFAULT_SCENARIO = 'case41_step_disturbance'
+EMULATOR = 'emulator'            # bridge.port: the device emulator on a pty, run with the graph
+EMULATOR_LINK = '/tmp/trms-rig-emulator'    # its port when the launch file starts it
+BRIDGE_KEYS = ('port', 'baud', 'calibration', 'zero_at_start', 'zero_samples', 'zero_tolerance',
+               'reconnect_period', 'emulator')
+EMULATOR_KEYS = ('pitch_offset', 'yaw_sign', 'watchdog_ms')
 SAFETY_KEYS = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope')
 SAFETY_DEFAULTS = {'watchdog_timeout': 0.1, 'latch_watchdog': True,
                    'pitch_envelope': [-1.1, 1.1], 'yaw_envelope': [-2.9, 2.9]}
@@ -39,6 +44,16 @@ class Scenario:
     reference: dict = field(default_factory=dict)
     controller: dict = field(default_factory=dict)
     estimator: dict = field(default_factory=dict)
+    bridge: dict = field(default_factory=dict)
+
+    @property
+    def on_rig(self) -> bool:
+        """Through the hardware bridge (a real rig or the device emulator), not the plant node."""
+        return bool(self.bridge)
+
+    @property
+    def emulated(self) -> bool:
+        return self.bridge.get('port') == EMULATOR
 
     @property
     def source(self) -> str:
@@ -120,7 +135,7 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
     if not isinstance(data, Mapping):
         raise ConfigError(f'{where}: expected a mapping at the top level')
     check_keys(data, ('name', 'description', 'duration', 'rate_hz', 'seed', 'plant', 'safety',
-                      'open_loop', 'reference', 'controller', 'estimator'), where)
+                      'open_loop', 'reference', 'controller', 'estimator', 'bridge'), where)
     data = dict(data)
     data.update({k: v for k, v in overrides.items() if v is not None})
     seed = data.get('seed', 0)
@@ -148,6 +163,7 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
         reference=dict(data.get('reference') or {}),
         controller=dict(data.get('controller') or {}),
         estimator=dict(data.get('estimator') or {}),
+        bridge=dict(data.get('bridge') or {}),
     )
     if scn.open_loop and scn.controller:
         raise ConfigError(f'{where}: give either open_loop or controller, not both')
@@ -158,9 +174,26 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
         if scn.controller:
             scn.controller_config()
             scn.estimator_config()
+        if scn.bridge:
+            _check_bridge(scn)
     except ConfigError as exc:
         raise ConfigError(f'{where}: {exc}') from None
     return scn
+
+
+def _check_bridge(scn: Scenario) -> None:
+    from trms_bridge.calibration import Calibration
+    b = scn.bridge
+    check_keys(b, BRIDGE_KEYS, 'bridge')
+    if not isinstance(b.get('port'), str) or not b['port']:
+        raise ConfigError(f'bridge.port: a serial port path or {EMULATOR!r} is required')
+    Calibration.from_mapping(b.get('calibration'), 'bridge.calibration')
+    if b.get('emulator') is not None:
+        if not scn.emulated:
+            raise ConfigError(f'bridge.emulator: only with port: {EMULATOR}')
+        check_keys(b['emulator'], EMULATOR_KEYS, 'bridge.emulator')
+    if scn.controller and scn.source == 'truth':
+        raise ConfigError('controller.source: a rig has no true state; use observer or ured')
 
 
 def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
@@ -193,11 +226,49 @@ def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
     return params
 
 
+def bridge_node_params(scn: Scenario, port: str, **extra) -> dict:
+    """Parameters of the bridge node: the port, the calibration, the safety limits."""
+    b = scn.bridge
+    params = {'port': port, 'rate_hz': float(scn.rate_hz), 'duration': float(scn.duration)}
+    if 'u_max' in scn.plant:
+        params['u_max'] = float(scn.plant['u_max'])
+    for key in ('baud', 'zero_samples', 'zero_tolerance'):
+        if key in b:
+            params[key] = int(b[key])
+    if 'zero_at_start' in b:
+        params['zero_at_start'] = bool(b['zero_at_start'])
+    if 'reconnect_period' in b:
+        params['reconnect_period'] = float(b['reconnect_period'])
+    for axis, cal in (b.get('calibration') or {}).items():
+        for key, value in (cal or {}).items():
+            params[f'{axis}_{key}'] = int(value)
+    for key, value in scn.safety.items():
+        params[key] = ([float(v) for v in value] if isinstance(value, (list, tuple))
+                       else value)
+    params.update(extra)
+    return params
+
+
+def emulator_args(scn: Scenario, link: str) -> list:
+    """Command-line arguments of the device emulator for this scenario: the scenario's plant
+    block is the emulated rig."""
+    e = dict(scn.bridge.get('emulator') or {})
+    plant = dict(scn.plant)
+    counts = int(plant.pop('counts_per_turn', 4096)) or 4096
+    args = ['--link', link, '--rate', str(int(scn.rate_hz)), '--seed', str(int(scn.seed)),
+            '--counts-per-turn', str(counts),
+            '--plant', yaml.safe_dump(plant, default_flow_style=True).strip()]
+    for key in EMULATOR_KEYS:
+        if key in e:
+            args += ['--' + key.replace('_', '-'), str(e[key])]
+    return args
+
+
 def reference_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
     """Parameters of the reference node for this scenario."""
     return {'reference': yaml.safe_dump(scn.reference, default_flow_style=True).strip(),
             'rate_hz': float(scn.rate_hz),
-            'trigger': 'clock' if mode == 'lockstep' else 'measurement',
+            'trigger': 'clock' if mode == 'lockstep' else 'timer',
             'use_sim_time': mode == 'lockstep'}
 
 
@@ -258,7 +329,8 @@ class NodeSpec:
         return f'/trms/{self.name}'
 
 
-def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None) -> list:
+def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
+                port: str | None = None) -> list:
     """The nodes of a closed-loop scenario's graph, in start order, with their parameters.
 
     The graph launcher (``trms run``) and the ROS launch file both build the graph from this
@@ -271,15 +343,25 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None) -
                           'the plant against trms run\'s own driver)')
     estimated = scn.source in ('observer', 'ured')
     rec = int(bag is not None)
-    plant = plant_node_params(
-        scn, mode=mode, start_peers=int(estimated) + int(mode != 'lockstep') + rec,
-        start_applied_peers=int(estimated) + rec,
-        start_state_peers=(0 if estimated else 1) + rec,
-        start_clock_peers=(1 + rec) if mode == 'lockstep' else 0)
     nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
                       'trms_analysis.recorder_node', {'bag': str(bag)})] if bag else []
-    nodes += [NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node', plant),
-              NodeSpec('reference', 'trms_control', 'reference_node',
+    if scn.on_rig:
+        if mode != 'realtime':
+            raise ConfigError(f'{scn.name}: a rig runs in realtime mode only (--mode realtime)')
+        if port is None:
+            port = EMULATOR_LINK if scn.emulated else scn.bridge['port']
+        nodes.append(NodeSpec('bridge', 'trms_bridge', 'bridge_node', 'trms_bridge.bridge_node',
+                              bridge_node_params(scn, port, start_peers=int(estimated) + 1 + rec,
+                                                 start_applied_peers=int(estimated) + rec)))
+    else:
+        plant = plant_node_params(
+            scn, mode=mode, start_peers=int(estimated) + int(mode != 'lockstep') + rec,
+            start_applied_peers=int(estimated) + rec,
+            start_state_peers=(0 if estimated else 1) + rec,
+            start_clock_peers=(1 + rec) if mode == 'lockstep' else 0)
+        nodes.append(NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node',
+                              plant))
+    nodes += [NodeSpec('reference', 'trms_control', 'reference_node',
                        'trms_control.reference_node', reference_node_params(scn, mode))]
     if estimated:
         nodes.append(NodeSpec('estimator', 'trms_estimation', 'estimator_node',

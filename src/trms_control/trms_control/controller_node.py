@@ -24,7 +24,7 @@ from trms_plant.node_runtime import (OK, WARN, declare_parameters, diagnostic_st
                                      sync_mode)
 from trms_plant.pairing import StampPairing
 from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import SENSOR_QOS
+from trms_plant.plant_node import LATEST_QOS, SENSOR_QOS
 
 from .conversions import StateArrayWriter, reference_from_msg
 from .laws import AXES, GAINS, LAWS, Controller, make_axis
@@ -65,6 +65,7 @@ class ControllerNode(Node):
         self.latest_ref = None
         self.last = ((0.0,) * 7, ((0.0,) * 4, (0.0,) * 4))
         self.updates = 0
+        self.last_stamp = None
         self.saturated = 0
         self.switches = 0
         self.pending_switch = None
@@ -73,8 +74,12 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(JointState, 'command', SENSOR_QOS)
         self.pub_state = self.create_publisher(Float64MultiArray, 'controller/state', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, topic, self.on_state, SENSOR_QOS)
-        self.create_subscription(JointTrajectory, 'reference', self.on_reference, SENSOR_QOS)
+        # Lockstep answers every sample; realtime answers the newest one: a keep-last-1 reader
+        # drops a state that a newer one overtook, so a busy moment never builds a queue of
+        # stale states (and a growing delay) in front of the law.
+        qos = SENSOR_QOS if self.sync == 'exact' else LATEST_QOS
+        self.create_subscription(JointState, topic, self.on_state, qos)
+        self.create_subscription(JointTrajectory, 'reference', self.on_reference, qos)
         self.add_on_set_parameters_callback(self.validate_parameters)
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.w_cmd = cv.command_writer()
@@ -161,7 +166,13 @@ class ControllerNode(Node):
             law, self.pending_switch = self.pending_switch, None
             self.core.switch(law, x, ref, gains=self.gain_sets()[law])
             self.switches += 1
-        u = self.core.update(stamp * 1e-9, self.dt, x, ref)
+        dt = self.dt
+        if self.sync == 'latest' and self.last_stamp is not None:
+            # Realtime: a state overtaken by a newer one was dropped; the laws' integrators
+            # and filters then advance by the time that really passed (at most 20 periods).
+            dt = min(max((stamp - self.last_stamp) * 1e-9, self.dt), 20 * self.dt)
+        self.last_stamp = stamp
+        u = self.core.update(stamp * 1e-9, dt, x, ref)
         self.pub_cmd.publish(self.w_cmd.fill(stamp, u))
         self.pub_state.publish(self.w_state.fill(stamp, self.core.state_values()))
         self.updates += 1

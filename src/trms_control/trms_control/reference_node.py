@@ -4,7 +4,10 @@
 every sample the plant takes has its reference; scenario time is the clock. ``trigger:
 measurement`` (realtime): one reference per ``/trms/measurement``, stamped like it; scenario
 time counts from the first measurement, so a realtime run starts its references with the plant.
-``trigger: timer``: a wall timer at ``rate_hz``; scenario time counts from the node's start.
+``trigger: timer`` (realtime): a timer at ``rate_hz`` stamped with the node's clock; scenario
+time counts from the first measurement, after which the node stops listening to the
+measurements (each subscriber of a 1 kHz topic costs the plant a delivery per sample; the
+controller takes the newest reference in realtime anyway); nothing is published before it.
 The spec is the scenario's ``reference:`` block as a YAML string; a bad spec at start-up is a
 one-line error and exit code 2.
 """
@@ -51,7 +54,9 @@ class ReferenceNode(Node):
         elif p['trigger'] == 'measurement':
             self.create_subscription(JointState, 'measurement', self.on_measurement, SENSOR_QOS)
         elif p['trigger'] == 'timer':
-            self.create_timer(1.0 / rate, self.on_timer)
+            self.first = self.create_subscription(JointState, 'measurement', self.on_first,
+                                                  SENSOR_QOS)
+            self.timer_period = 1.0 / rate
         else:
             raise ConfigError(f"trigger: expected clock, measurement or timer, got "
                               f"{p['trigger']!r}")
@@ -71,6 +76,15 @@ class ReferenceNode(Node):
 
     def on_measurement(self, msg: JointState) -> None:
         self.publish_at(stamp_to_ns(msg.header.stamp))
+
+    def on_first(self, msg: JointState) -> None:
+        if self.first is None:
+            return
+        self.destroy_subscription(self.first)
+        self.first = None
+        self.origin_ns = stamp_to_ns(msg.header.stamp)
+        self.publish_at(self.origin_ns)
+        self.create_timer(self.timer_period, self.on_timer)
 
     def on_timer(self) -> None:
         self.publish_at(self.get_clock().now().nanoseconds)

@@ -27,6 +27,7 @@ from .params import ConfigError
 EXIT_CONFIG = 2
 LINGER_S = 0.3
 DRAIN_IDLE_S = 0.3
+GIL_SWITCH_S = 1e-4
 
 
 def make_executor(context=None, kind: str | None = None):
@@ -62,6 +63,9 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
     recorder) handles SIGINT/SIGTERM itself: on a stop request it keeps spinning until its
     ``activity`` counter has not moved for ``DRAIN_IDLE_S``, so nothing queued is lost.
     """
+    # A node runs a loop thread (plant, bridge) beside the executor's: hand the GIL over within
+    # a tenth of a period, not CPython's default 5 ms, or a callback waits that long for it.
+    sys.setswitchinterval(GIL_SWITCH_S)
     drain = getattr(factory, 'DRAIN_ON_STOP', False)
     stop = []
     if drain:
@@ -137,6 +141,31 @@ def sync_mode(node, value: str) -> str:
     if value not in ('exact', 'latest'):
         raise ConfigError(f'sync: expected exact, latest or auto, got {value!r}')
     return value
+
+
+class StartGate:
+    """Sample 0 waits until the graph is connected: ``ready()`` must hold for ``delay``
+    seconds; after ``timeout`` seconds (0: never) without that, the gate gives up.
+
+    :meth:`poll` returns ``'open'`` (go), ``'wait'`` or ``'timeout'``.
+    """
+
+    def __init__(self, ready: Callable[[], bool], delay: float, timeout: float):
+        self.ready, self.delay, self.timeout = ready, delay, timeout
+        self.created = time.monotonic()
+        self.since = None
+
+    def poll(self, now: float | None = None) -> str:
+        now = time.monotonic() if now is None else now
+        if self.ready():
+            if self.since is None:
+                self.since = now
+            if now - self.since >= self.delay:
+                return 'open'
+            return 'wait'
+        if self.timeout > 0 and now - self.created > self.timeout:
+            return 'timeout'
+        return 'wait'
 
 
 def diagnostic_status(name: str, hardware_id: str, level: int, message: str,

@@ -35,7 +35,8 @@ from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from .model import TrmsPlant
-from .node_runtime import ERROR, OK, WARN, declare_parameters, diagnostic_status, run_node
+from .node_runtime import (ERROR, OK, WARN, StartGate, declare_parameters, diagnostic_status,
+                           run_node)
 from .params import ConfigError, PlantConfig, as_float
 from .safety import SafetyConfig, SafetySupervisor
 
@@ -79,6 +80,9 @@ LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_en
 # history still holds, so a reader that lost a packet under load (shared-memory queues do
 # overflow on a busy two-core machine) needs the writer to keep it long enough.
 SENSOR_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                        history=HistoryPolicy.KEEP_LAST)
+# For realtime consumers that want the newest sample only (the controller): reliable, keep last 1.
+LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
 # For subscribers that watch rather than control (observers, recorders): a slow reader must
 # not lose samples while it catches up, so its history holds a minute at 1 kHz.
@@ -136,9 +140,9 @@ class PlantNode(Node):
         self.start_applied_peers = int(p['start_applied_peers'])
         self.start_clock_peers = int(p['start_clock_peers'])
         self.start_state_peers = int(p['start_state_peers'])
-        self.start_delay = as_float(p['start_delay'], 'start_delay', minimum=0.0)
-        self.peers_since = None
-        self.start_timeout = as_float(p['start_timeout'], 'start_timeout', minimum=0.0)
+        self.gate = StartGate(self.peers_ready,
+                              as_float(p['start_delay'], 'start_delay', minimum=0.0),
+                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0))
         self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
         self.safety = SafetySupervisor(safety_config_from_params(p))
         self.lock = threading.Lock()
@@ -156,7 +160,6 @@ class PlantNode(Node):
         self.stale_commands = 0
         self.pending = None                 # realtime: (stamp_ns, u1, u2) from the callback
         self.answered_ns = -1               # realtime: stamp of the newest command received
-        self._created = time.monotonic()
 
         self.pub_meas = self.create_publisher(JointState, 'measurement', SENSOR_QOS)
         self.pub_applied = self.create_publisher(JointState, 'applied_command', SENSOR_QOS)
@@ -233,13 +236,11 @@ class PlantNode(Node):
         """Start when the graph is connected; in lockstep, count a miss when a command is late."""
         now = time.monotonic()
         if not self.started:
-            if self.peers_ready():
-                if self.peers_since is None:
-                    self.peers_since = now
-                if now - self.peers_since >= self.start_delay:
-                    self.started = True
-                    self.start()
-            elif self.start_timeout > 0 and now - self._created > self.start_timeout:
+            state = self.gate.poll(now)
+            if state == 'open':
+                self.started = True
+                self.start()
+            elif state == 'timeout':
                 self.get_logger().error('the graph did not connect within start_timeout '
                                         '(no controller?); exiting')
                 self.exit_code, self.done = 3, True
@@ -279,16 +280,18 @@ class PlantNode(Node):
 
     # -- realtime -------------------------------------------------------------------------------
     def realtime_loop(self) -> None:
-        """Absolute deadlines t0 + k*period; late wake-ups are counted and caught up."""
+        """Absolute deadlines t0 + k*period; wake-ups later than a period are counted as deadline
+        misses and caught up."""
         start = time.monotonic_ns()
         period = self.period_ns
         while self.running:
             deadline = start + self.k * period
-            now = time.monotonic_ns()
-            if deadline - now > 200_000:
-                time.sleep((deadline - now - 150_000) * 1e-9)
-            while time.monotonic_ns() < deadline:
-                pass
+            # Sleep, never spin: a spinning thread holds the GIL the executor thread needs
+            # for the command callbacks, and burns a share of the two cores the graph shares.
+            # Wake-ups are late by about 0.1 ms here; the stamps stay on the grid.
+            wait = deadline - time.monotonic_ns()
+            if wait > 0:
+                time.sleep(wait * 1e-9)
             if time.monotonic_ns() - deadline > period:
                 self.deadline_misses += 1
             pending, self.pending = self.pending, None

@@ -1,0 +1,325 @@
+"""Bridge node: the physical rig (or its emulator) behind the plant node's topics.
+
+It publishes and subscribes exactly like the plant node in realtime mode: ``/trms/measurement``
+and ``/trms/applied_command`` out, ``/trms/command`` and ``/trms/estop`` in, the
+``/trms/reset_faults`` service, and ``/diagnostics`` under the plant's status name
+(``trms/plant``, hardware id ``trms_bridge``), so the rest of the graph cannot tell sim from
+rig. The device is the clock master: each SENSOR frame is one sample (see
+``docs/bridge-protocol.md``).
+
+A serial thread reads the port, decodes frames (:mod:`.protocol`), and for each sample asks
+:class:`~trms_bridge.core.BridgeCore` for the measurement, the applied voltages and the
+ACTUATOR frame, which it writes back at once. A lost port (cable pulled, device reset,
+emulator closed) is a fault in ``/diagnostics``, not a crash: the thread retries every
+``reconnect_period`` and carries on when the port returns; the safety supervisor's latched
+watchdog keeps the outputs at 0 V until ``/trms/reset_faults``.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from trms_plant import conversions as cv
+from trms_plant.node_runtime import (ERROR, OK, WARN, StartGate, declare_parameters,
+                                     diagnostic_status, run_node)
+from trms_plant.params import ConfigError, as_float
+from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, SENSOR_QOS, \
+    safety_config_from_params
+
+from . import protocol as pr
+from .calibration import AxisCalibration, Calibration
+from .core import BridgeCore
+
+SHARED = ('rate_hz', 'duration', 'u_max', 'watchdog_timeout', 'latch_watchdog',
+          'pitch_envelope', 'yaw_envelope', 'start_peers', 'start_command_peers',
+          'start_applied_peers', 'start_delay', 'start_timeout')
+PARAMETERS = {k: PLANT_PARAMETERS[k] for k in SHARED}
+PARAMETERS.update({
+    'port': ('/dev/ttyACM0', 'serial port of the rig\'s microcontroller'),
+    'baud': (921600, 'baud rate (ignored by USB CDC devices)'),
+    'reconnect_period': (0.5, 'seconds between attempts to reopen a lost port'),
+    'pitch_counts_per_turn': (4096, 'pitch encoder counts per turn'),
+    'yaw_counts_per_turn': (4096, 'yaw encoder counts per turn'),
+    'pitch_sign': (1, 'pitch encoder direction: 1 or -1'),
+    'yaw_sign': (1, 'yaw encoder direction: 1 or -1'),
+    'pitch_offset': (0, 'pitch count at the model zero (beam hanging at rest)'),
+    'yaw_offset': (0, 'yaw count at the model zero'),
+    'zero_at_start': (False, 'on each connection, take the rest position as zero'),
+    'zero_samples': (500, 'samples at rest used for zeroing'),
+    'zero_tolerance': (2, 'largest spread (counts) accepted at rest'),
+})
+HEARTBEAT_S = 0.1
+
+
+def calibration_from_params(p: dict) -> Calibration:
+    axes = {}
+    for axis in ('pitch', 'yaw'):
+        try:
+            axes[axis] = AxisCalibration(int(p[f'{axis}_counts_per_turn']),
+                                         int(p[f'{axis}_sign']), int(p[f'{axis}_offset']))
+        except (ConfigError, TypeError, ValueError) as exc:
+            raise ConfigError(f'{axis} calibration: {exc}') from None
+    return Calibration(**axes)
+
+
+class BridgeNode(Node):
+    def __init__(self):
+        super().__init__('bridge', namespace='trms')
+        p = declare_parameters(self, PARAMETERS)
+        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        self.period_ns = int(round(1e9 / rate))
+        duration = as_float(p['duration'], 'duration', minimum=0.0)
+        self.max_steps = int(round(duration * rate)) if duration > 0 else 0
+        self.steps_per_diag = max(1, int(round(rate)))
+        self.port_name = str(p['port'])
+        self.baud = int(p['baud'])
+        self.reconnect_period = as_float(p['reconnect_period'], 'reconnect_period',
+                                         minimum=0.01)
+        self.zero = bool(p['zero_at_start'])
+        self.zero_samples = int(p['zero_samples'])
+        self.zero_tolerance = int(p['zero_tolerance'])
+        self.core = BridgeCore(calibration_from_params(p), safety_config_from_params(p))
+        self.decoder = pr.FrameDecoder()
+        self.lock = threading.Lock()
+        self.start_peers = int(p['start_peers'])
+        self.start_command_peers = int(p['start_command_peers'])
+        self.start_applied_peers = int(p['start_applied_peers'])
+        self.gate = StartGate(self.peers_ready,
+                              as_float(p['start_delay'], 'start_delay', minimum=0.0),
+                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0))
+        self.started = False
+        self.done = False
+        self.exit_code = 0
+        self.k = 0                          # samples published
+        self.connected = False
+        self.connects = 0
+        self.port_faults = 0
+        self.last_error = ''
+        self.hello = None
+        self.rest = []                      # counts collected for zeroing
+        self.zeroed = not self.zero
+
+        self.pub_meas = self.create_publisher(JointState, 'measurement', SENSOR_QOS)
+        self.pub_applied = self.create_publisher(JointState, 'applied_command', SENSOR_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command,
+                                                SENSOR_QOS)
+        self.create_subscription(Bool, 'estop', self.on_estop, 10)
+        self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.w_meas = cv.measurement_writer()
+        self.w_applied = cv.command_writer()
+        self.create_timer(1.0, self.on_diag_timer)
+        self.running = True
+        self.thread = threading.Thread(target=self.serial_loop, name='bridge_serial',
+                                       daemon=True)
+        self.thread.start()
+        self.get_logger().info(f'bridge on {self.port_name} at {rate:g} Hz')
+
+    # -- ROS side -------------------------------------------------------------------------------
+    def peers_ready(self) -> bool:
+        return (self.pub_meas.get_subscription_count() >= self.start_peers
+                and self.sub_cmd.get_publisher_count() >= self.start_command_peers
+                and self.pub_applied.get_subscription_count() >= self.start_applied_peers)
+
+    def on_command(self, msg: JointState) -> None:
+        u1, u2 = cv.efforts(msg)
+        with self.lock:
+            self.core.command(time.monotonic(), cv.stamp_to_ns(msg.header.stamp), u1, u2)
+
+    def on_estop(self, msg: Bool) -> None:
+        if msg.data:
+            with self.lock:
+                self.core.estop()
+            self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
+
+    def on_reset_faults(self, request, response):
+        with self.lock:
+            ok, text = self.core.reset_faults(time.monotonic())
+        response.success, response.message = ok, text
+        self.get_logger().info(f'reset_faults: {text}')
+        return response
+
+    def on_set_parameters(self, params) -> SetParametersResult:
+        live = [n for n in LIVE if n in PARAMETERS]
+        frozen = [q.name for q in params if q.name not in live]
+        if frozen:
+            return SetParametersResult(
+                successful=False,
+                reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change')
+        p = {n: self.get_parameter(n).value for n in live}
+        p.update({q.name: q.value for q in params})
+        try:
+            cfg = safety_config_from_params(p)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        with self.lock:
+            self.core.safety.config = cfg
+        return SetParametersResult(successful=True)
+
+    def on_diag_timer(self) -> None:
+        # Samples drive the diagnostics; without samples (port lost) this timer does.
+        if not self.connected or not self.started:
+            self.publish_diagnostics(self.get_clock().now().nanoseconds)
+
+    # -- serial side ----------------------------------------------------------------------------
+    def open_port(self):
+        import serial
+        port = serial.Serial(self.port_name, self.baud, timeout=0.02, write_timeout=0.05)
+        port.reset_input_buffer()
+        with self.lock:
+            self.core.link_reset()
+        self.decoder.reset()
+        self.rest = []
+        self.zeroed = not self.zero
+        port.write(pr.encode(pr.HelloRequest(), 0))
+        return port
+
+    def serial_loop(self) -> None:
+        import serial
+        port = None
+        last_beat = 0.0
+        while self.running:
+            if port is None:
+                try:
+                    port = self.open_port()
+                except (serial.SerialException, OSError, ValueError) as exc:
+                    self.lost(f'cannot open {self.port_name}: {exc}')
+                    time.sleep(self.reconnect_period)
+                    continue
+                self.connected = True
+                self.connects += 1
+                self.get_logger().info(f'connected to {self.port_name}'
+                                       + (f' (reconnection {self.connects - 1})'
+                                          if self.connects > 1 else ''))
+            try:
+                data = port.read(port.in_waiting or 1)
+                frames = self.decoder.feed(data) if data else []
+                for f in frames:
+                    self.on_frame(port, f)
+                now = time.monotonic()
+                if now - last_beat > HEARTBEAT_S:
+                    port.write(pr.encode(pr.Heartbeat(int(now * 1000) & 0xFFFFFFFF), 0))
+                    last_beat = now
+            except (serial.SerialException, OSError) as exc:
+                try:
+                    port.close()
+                except (serial.SerialException, OSError):
+                    pass
+                port = None
+                self.lost(f'lost {self.port_name}: {exc}')
+        if port is not None:
+            try:
+                port.write(self.core.actuator_frame((0.0, 0.0), enable=False))
+                port.close()
+            except (serial.SerialException, OSError):
+                pass
+
+    def lost(self, why: str) -> None:
+        if self.connected or not self.last_error:
+            self.port_faults += 1
+            self.get_logger().error(f'{why}; retrying every {self.reconnect_period:g} s')
+        self.connected = False
+        self.last_error = why
+
+    def on_frame(self, port, f) -> None:
+        body = f.body
+        if isinstance(body, pr.Hello):
+            self.hello = body
+            if body.protocol != pr.VERSION:
+                self.get_logger().error(f'device speaks protocol {body.protocol}, '
+                                        f'the bridge {pr.VERSION}')
+            return
+        if not isinstance(body, pr.Sensor):
+            return
+        if not self.zeroed:
+            self.collect_rest(body)
+        if not self.started and self.zeroed:
+            state = self.gate.poll()
+            if state == 'open':
+                self.started = True
+            elif state == 'timeout':
+                self.get_logger().error('the graph did not connect within start_timeout; '
+                                        'exiting')
+                self.exit_code, self.done, self.running = 3, True, False
+        active = self.started and not self.done
+        with self.lock:
+            s = self.core.on_sensor(body, time.monotonic(), self.get_clock().now().nanoseconds,
+                                    active=active)
+        port.write(s.actuator)
+        if not active:
+            return
+        self.pub_meas.publish(self.w_meas.fill(s.stamp_ns, s.angles))
+        if s.applied is not None and self.k > 0:
+            self.pub_applied.publish(self.w_applied.fill(s.applied[0], s.applied[1:]))
+        self.k += 1
+        if self.k % self.steps_per_diag == 0:
+            self.publish_diagnostics(s.stamp_ns)
+        if self.max_steps and self.k >= self.max_steps:
+            self.publish_diagnostics(s.stamp_ns)
+            self.get_logger().info(f'done after {self.k} samples')
+            self.done, self.running = True, False
+
+    def collect_rest(self, body: pr.Sensor) -> None:
+        self.rest.append((body.pitch_counts, body.yaw_counts))
+        if len(self.rest) < self.zero_samples:
+            return
+        cal = self.core.calibration
+        try:
+            pitch = cal.pitch.zeroed([r[0] for r in self.rest], self.zero_tolerance)
+            yaw = cal.yaw.zeroed([r[1] for r in self.rest], self.zero_tolerance)
+        except ConfigError as exc:
+            self.get_logger().warn(f'{exc}; trying again')
+            self.rest = []
+            return
+        self.core.calibration = Calibration(pitch, yaw)
+        self.zeroed = True
+        self.get_logger().info(f'zeroed at rest: pitch offset {pitch.offset}, '
+                               f'yaw offset {yaw.offset} counts')
+
+    def publish_diagnostics(self, stamp_ns: int) -> None:
+        c, s, d = self.core, self.core.safety, self.decoder
+        device_off = bool(c.status & pr.ST_OUTPUTS_OFF)
+        level = ERROR if (s.faulted or not self.connected or device_off) else \
+            (WARN if c.late_commands or d.seq_gaps or d.crc_errors else OK)
+        if not self.connected:
+            text = f'port lost: {self.last_error}'
+        else:
+            text = f'faults: {s.fault_text()}; device: {c.device_flags()}'
+        msg = DiagnosticArray()
+        cv.ns_to_stamp(stamp_ns, msg.header.stamp)
+        values = {'mode': 'realtime', 'backend': 'bridge', 'port': self.port_name,
+                  'connected': self.connected, 'connections': self.connects,
+                  'port_faults': self.port_faults, 'steps': self.k,
+                  'rate_hz': 1e9 / self.period_ns, 'deadline_misses': d.seq_gaps,
+                  'late_commands': c.late_commands, 'accepted_commands': s.accepted,
+                  'rejected_commands': s.rejected, 'clamped_commands': s.clamped,
+                  'saturated_steps': s.saturated_steps, 'zeroed_steps': s.zeroed_steps,
+                  'watchdog': s.watchdog, 'watchdog_trips': s.watchdog_trips,
+                  'envelope': s.envelope, 'estop': s.estopped,
+                  'device_flags': c.device_flags(), 'device_faults': c.device_faults,
+                  'calibrated': self.zeroed}
+        values.update({f'link_{k}': v for k, v in d.counters().items()})
+        if self.hello is not None:
+            values['firmware'] = f'{self.hello.firmware_major}.{self.hello.firmware_minor}'
+        msg.status.append(diagnostic_status('trms/plant', 'trms_bridge', level, text, values))
+        self.pub_diag.publish(msg)
+
+    def close(self) -> None:
+        self.running = False
+        self.thread.join(timeout=2.0)
+
+
+def main(args=None) -> int:
+    return run_node('bridge_node', BridgeNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,145 @@
+"""The bridge's logic between the serial link and the topics (no ROS, no serial port).
+
+Per SENSOR frame k from the device, :meth:`BridgeCore.on_sensor` gives:
+
+- the measurement of sample k (calibrated angles) and its stamp: the device's sample time on the
+  host clock (:class:`ClockSync`);
+- the voltages really applied over [t_{k-1}, t_k), as the device reports them in frame k, stamped
+  t_{k-1} (the plant node's convention: an applied command carries the stamp of the sample that
+  starts its period);
+- the ACTUATOR frame to send back: the safety supervisor's output for sample k (the plant
+  node's supervisor: clamp, NaN/Inf, watchdog, angle envelope, e-stop), converted for the wire by
+  :func:`~trms_bridge.protocol.volts_to_mv`, which clamps again, so nothing unclamped is ever
+  written.
+
+The supervisor runs on the host's monotonic clock (seconds), on which commands are stamped as
+they arrive; so its watchdog zeroes the output at the first sample more than
+``watchdog_timeout`` after the last valid command.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from trms_plant.safety import SafetyConfig, SafetySupervisor
+
+from . import protocol as pr
+from .calibration import Calibration
+
+
+class ClockSync:
+    """Device time (u32 microseconds, wrapping) -> host nanoseconds.
+
+    The offset host - device is the smallest one seen (the frame with the least transport
+    delay), raised by ``drift_ppm`` per elapsed device time so that a device clock running
+    slow is followed; :meth:`reset` on reconnection (the device may have rebooted).
+    """
+
+    def __init__(self, drift_ppm: float = 200.0):
+        self.drift = drift_ppm * 1e-6
+        self.reset()
+
+    def reset(self) -> None:
+        self.offset_ns = None
+        self.last_us = None
+        self.wraps = 0
+        self.last_dev_ns = 0
+
+    def device_ns(self, device_time_us: int) -> int:
+        if self.last_us is not None and device_time_us < self.last_us \
+                and self.last_us - device_time_us > 1 << 31:
+            self.wraps += 1
+        self.last_us = device_time_us
+        return ((self.wraps << 32) + device_time_us) * 1000
+
+    def host_ns(self, device_time_us: int, rx_ns: int) -> int:
+        dev = self.device_ns(device_time_us)
+        seen = rx_ns - dev
+        if self.offset_ns is None:
+            self.offset_ns = seen
+        else:
+            leak = int((dev - self.last_dev_ns) * self.drift)
+            self.offset_ns = min(self.offset_ns + leak, seen)
+        self.last_dev_ns = dev
+        return dev + self.offset_ns
+
+
+@dataclass
+class Sample:
+    stamp_ns: int                       # sample k on the host clock
+    angles: tuple                       # (psi, phi), rad
+    applied: tuple | None               # (stamp_ns of sample k-1, u1, u2), V; None at first
+    actuator: bytes                     # frame to send now
+
+
+class BridgeCore:
+    def __init__(self, calibration: Calibration, safety: SafetyConfig):
+        self.calibration = calibration
+        self.safety = SafetySupervisor(safety)
+        self.clock = ClockSync()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the link (a new connection): clock, sequence numbers, last sample."""
+        self.safety.reset()
+        self.link_reset()
+
+    def link_reset(self) -> None:
+        self.clock.reset()
+        self.seq = 0
+        self.prev_stamp = None
+        self.angles = (0.0, 0.0)
+        self.status = 0
+        self.clear_pending = False
+        self.samples = 0
+        self.late_commands = 0
+        self.answered_ns = -1
+        self.device_faults = 0
+
+    # -- host side inputs ----------------------------------------------------------------------
+    def command(self, t: float, stamp_ns: int, u1: float, u2: float) -> bool:
+        """A command received at host time ``t`` (s), answering the sample ``stamp_ns``."""
+        self.answered_ns = max(self.answered_ns, stamp_ns)
+        return self.safety.command(t, u1, u2)
+
+    def estop(self) -> None:
+        self.safety.estop()
+
+    def reset_faults(self, t: float) -> tuple:
+        ok, text = self.safety.reset_faults(self.angles[0], self.angles[1], t)
+        if ok:
+            self.clear_pending = True       # and ask the device to clear its own
+        return ok, text
+
+    # -- device side ---------------------------------------------------------------------------
+    def actuator_frame(self, u: tuple, enable: bool) -> bytes:
+        um = self.safety.config.u_max
+        flags = (pr.ACT_ENABLE if enable else 0) | (pr.ACT_CLEAR if self.clear_pending else 0)
+        self.clear_pending = False
+        frame = pr.encode(pr.Actuator(pr.volts_to_mv(u[0], um), pr.volts_to_mv(u[1], um),
+                                      flags), self.seq)
+        self.seq = (self.seq + 1) & 0xFFFF
+        return frame
+
+    def on_sensor(self, s: pr.Sensor, t: float, rx_ns: int, active: bool = True) -> Sample:
+        """Frame ``s`` received at host time ``t`` (monotonic s) and ``rx_ns`` (ROS clock).
+        ``active`` False (graph not connected yet): outputs stay off."""
+        stamp = self.clock.host_ns(s.device_time_us, rx_ns)
+        self.angles = self.calibration.angles(s.pitch_counts, s.yaw_counts)
+        if s.status & pr.ST_OUTPUTS_OFF and not self.status & pr.ST_OUTPUTS_OFF:
+            self.device_faults += 1
+        self.status = s.status
+        applied = None
+        if self.prev_stamp is not None:
+            applied = (self.prev_stamp, s.applied_main_mv * 1e-3, s.applied_tail_mv * 1e-3)
+            if active and self.answered_ns < self.prev_stamp \
+                    and self.safety.last_valid_time is not None:
+                self.late_commands += 1
+        u = self.safety.output(t, *self.angles) if active else (0.0, 0.0)
+        frame = self.actuator_frame(u, enable=active and not self.safety.faulted)
+        self.prev_stamp = stamp
+        self.samples += 1
+        return Sample(stamp, self.angles, applied, frame)
+
+    def device_flags(self) -> str:
+        names = [n for bit, n in pr.STATUS_NAMES.items() if self.status & bit]
+        return ', '.join(names) if names else 'none'

@@ -1,0 +1,227 @@
+"""Device emulator: the plant model behind a pseudo-terminal, speaking the bridge protocol.
+
+It plays the rig's microcontroller as ``docs/bridge-protocol.md`` specifies it: every period it
+samples the encoders (the plant's angles through an encoder calibration, counts relative to
+power-up), sends a SENSOR frame, and applies the voltages of the last valid ACTUATOR frame
+(clamped to the driver's limit) over the next period; without a valid ACTUATOR frame for
+``watchdog_ms`` it applies 0 V and sets the watchdog flag, until the next one. Corrupt frames
+are counted and dropped. :class:`DeviceEmulator` is that logic without I/O; :func:`main` runs
+it on a pty whose slave is linked at ``--link`` (the port the bridge opens), in real time::
+
+    python -m trms_bridge.emulator --link /tmp/trms-rig [--rate 1000] [--plant "{...}"] ...
+
+The link is removed when the emulator stops, and recreated when it starts again, so a bridge
+sees the port vanish and come back as it would with a USB cable.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import sys
+import time
+import tty
+
+import numpy as np
+import yaml
+
+from trms_plant.model import TrmsPlant
+from trms_plant.params import ConfigError, PlantConfig
+
+from . import protocol as pr
+from .calibration import AxisCalibration, Calibration
+
+FIRMWARE = (1, 0)
+
+
+class DeviceEmulator:
+    def __init__(self, plant: TrmsPlant, calibration: Calibration, rate_hz: int = 1000,
+                 watchdog_ms: int = 50, u_limit: float = 2.5):
+        self.plant = plant
+        self.calibration = calibration
+        self.rate_hz = int(rate_hz)
+        self.period_us = int(round(1e6 / rate_hz))
+        self.watchdog_us = int(watchdog_ms) * 1000
+        self.u_limit = u_limit
+        self.decoder = pr.FrameDecoder()
+        self.reset()
+
+    def reset(self) -> None:
+        """Power-up."""
+        self.plant.reset()
+        self.decoder.reset()
+        self.k = 0
+        self.seq = 0
+        self.u = (0.0, 0.0)             # last valid ACTUATOR voltages
+        self.applied = (0.0, 0.0)       # what the drivers applied over the last period
+        self.last_actuator_us = None
+        self.last_actuator_seq = 0
+        self.enabled = False
+        self.rx_error = False
+        self.out = bytearray()
+        self.actuator_frames = 0
+        self.send(self.hello())
+
+    @property
+    def time_us(self) -> int:
+        return self.k * self.period_us
+
+    def hello(self) -> pr.Hello:
+        return pr.Hello(pr.VERSION, FIRMWARE[0], FIRMWARE[1], 0, self.rate_hz,
+                        self.watchdog_us // 1000, self.calibration.pitch.counts_per_turn,
+                        self.calibration.yaw.counts_per_turn)
+
+    def send(self, body) -> None:
+        self.out += pr.encode(body, self.seq)
+        self.seq = (self.seq + 1) & 0xFFFF
+
+    def receive(self, data: bytes) -> None:
+        errors = self.decoder.crc_errors + self.decoder.bad_headers
+        for f in self.decoder.feed(data):
+            body = f.body
+            if isinstance(body, pr.Actuator):
+                lim = self.u_limit
+                u1 = min(max(body.main_mv * 1e-3, -lim), lim)
+                u2 = min(max(body.tail_mv * 1e-3, -lim), lim)
+                self.enabled = bool(body.flags & pr.ACT_ENABLE)
+                self.u = (u1, u2) if self.enabled else (0.0, 0.0)
+                self.last_actuator_us = self.time_us
+                self.last_actuator_seq = f.seq
+                self.actuator_frames += 1
+            elif isinstance(body, pr.HelloRequest):
+                self.send(self.hello())
+        if self.decoder.crc_errors + self.decoder.bad_headers > errors:
+            self.rx_error = True
+
+    def watchdog(self) -> bool:
+        return (self.last_actuator_us is None
+                or self.time_us - self.last_actuator_us > self.watchdog_us)
+
+    def tick(self) -> bytes:
+        """Sample k: send SENSOR k (reporting what was applied up to now), then apply the
+        allowed voltages over [t_k, t_k+1) and step the plant. Returns the bytes to send."""
+        wd = self.watchdog()
+        u = (0.0, 0.0) if wd else self.u
+        psi, phi = self.plant.measure()
+        status = (pr.ST_WATCHDOG if wd else 0) | (pr.ST_RX_ERROR if self.rx_error else 0)
+        if self.time_us < 1_000_000:
+            status |= pr.ST_BOOT
+        self.rx_error = False
+        applied = self.applied
+        self.send(pr.Sensor(self.time_us & 0xFFFFFFFF, self.calibration.pitch.counts(psi),
+                            self.calibration.yaw.counts(phi),
+                            int(round(applied[0] * 1000)), int(round(applied[1] * 1000)),
+                            status, self.last_actuator_seq))
+        self.plant.step(self.time_us * 1e-6, self.period_us * 1e-6, u[0], u[1])
+        self.applied = u
+        self.k += 1
+        out, self.out = bytes(self.out), bytearray()
+        return out
+
+
+def build_plant(plant_yaml: str, seed: int) -> TrmsPlant:
+    """The emulated rig: a plant block (as in a scenario) given as YAML."""
+    try:
+        spec = yaml.safe_load(plant_yaml) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f'--plant: not valid YAML: {str(exc).splitlines()[0]}') from None
+    if not isinstance(spec, dict):
+        raise ConfigError('--plant: expected a mapping')
+    # The device's encoders quantize (calibration.counts), not the model.
+    spec = dict(spec, counts_per_turn=0)
+    return TrmsPlant(PlantConfig.from_mapping(spec), np.random.default_rng(seed))
+
+
+def open_pty(link: str) -> tuple:
+    """A raw pty; its slave is linked at ``link``. Returns (master fd, slave fd)."""
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    os.set_blocking(master, False)
+    tmp = f'{link}.tmp{os.getpid()}'
+    os.symlink(os.ttyname(slave), tmp)
+    os.replace(tmp, link)
+    return master, slave
+
+
+def run(device: DeviceEmulator, link: str, duration: float = 0.0) -> dict:
+    """Serve ``device`` on a pty linked at ``link`` in real time until SIGINT/SIGTERM or
+    ``duration`` seconds; returns counters."""
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *a: stop.append(1))
+    master, slave = open_pty(link)
+    dropped = late = 0
+    period = device.period_us * 1000
+    try:
+        start = time.monotonic_ns()
+        while not stop and (duration <= 0 or device.time_us < duration * 1e6):
+            deadline = start + device.k * period
+            wait = deadline - time.monotonic_ns()
+            if wait > 0:
+                time.sleep(wait * 1e-9)
+            elif -wait > period:
+                late += 1
+            try:
+                while True:
+                    data = os.read(master, 4096)
+                    if not data:
+                        break
+                    device.receive(data)
+            except BlockingIOError:
+                pass
+            except OSError:             # EIO: nobody has the slave open right now
+                pass
+            out = device.tick()
+            try:
+                os.write(master, out)
+            except (BlockingIOError, OSError):
+                dropped += 1            # the host is not reading: the frame is lost
+    finally:
+        try:
+            if os.path.islink(link) and os.readlink(link) == os.ttyname(slave):
+                os.unlink(link)
+        except OSError:
+            pass
+        os.close(master)
+        os.close(slave)
+    return {'samples': device.k, 'dropped_frames': dropped, 'late_ticks': late,
+            'actuator_frames': device.actuator_frames, **device.decoder.counters()}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='trms_bridge.emulator',
+                                 description='The TRMS device (plant model) behind a pty.')
+    ap.add_argument('--link', required=True, help='path of the port to create (a symlink)')
+    ap.add_argument('--rate', type=int, default=1000, help='SENSOR frames per second')
+    ap.add_argument('--watchdog-ms', type=int, default=50, help='device watchdog (ms)')
+    ap.add_argument('--plant', default='{}',
+                    help='the emulated rig: a scenario plant block as YAML, e.g. '
+                         '"{parameter_set: seed, noise_std: 5e-4}"')
+    ap.add_argument('--seed', type=int, default=0, help='random seed (encoder noise, gusts)')
+    ap.add_argument('--counts-per-turn', type=int, default=4096, help='encoder resolution')
+    ap.add_argument('--pitch-offset', type=int, default=0,
+                    help='pitch count at the model zero (what the host must calibrate away)')
+    ap.add_argument('--yaw-sign', type=int, default=1, help='yaw encoder direction (1 or -1)')
+    ap.add_argument('--duration', type=float, default=0.0, help='stop after this (s; 0: never)')
+    args = ap.parse_args(argv)
+    try:
+        cal = Calibration(AxisCalibration(args.counts_per_turn, 1, args.pitch_offset),
+                          AxisCalibration(args.counts_per_turn, args.yaw_sign, 0))
+        device = DeviceEmulator(build_plant(args.plant, args.seed), cal, args.rate,
+                                args.watchdog_ms)
+    except ConfigError as exc:
+        print(f'trms_bridge.emulator: error: {exc}', file=sys.stderr)
+        return 2
+    if not math.isfinite(args.duration) or args.rate <= 0:
+        print('trms_bridge.emulator: error: bad --rate or --duration', file=sys.stderr)
+        return 2
+    print(f'emulator: plant {device.plant.params.name}/{device.plant.config.fidelity} at '
+          f'{args.rate} Hz on {args.link}', flush=True)
+    counters = run(device, args.link, args.duration)
+    print(f'emulator: stopped: {counters}', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,131 @@
+"""The bridge node against the device emulator on a pty, in realtime: tracking through the
+bridge, the watchdog when commands stop, and a port that vanishes and comes back."""
+import copy
+import json
+import time
+
+import numpy as np
+import pytest
+from std_srvs.srv import Trigger
+
+from trms_bringup import cli
+from trms_bringup.driver_node import LockstepDriver
+from trms_bringup.graph_launch import Graph
+from trms_bringup.scenario import (bridge_node_params, emulator_args, load_scenario,
+                                   scenario_from_mapping)
+from trms_plant.params import load_yaml
+
+pytestmark = pytest.mark.graph
+PERIOD = 1e-3
+
+
+def rig(**plant):
+    d = copy.deepcopy(load_yaml(load_scenario('rig_emulated_step').path))
+    d['plant'].update(plant)
+    return scenario_from_mapping(d)
+
+
+def bridge_graph(g, scn, link, policy, samples):
+    g.add_process('emulator', 'trms_bridge.emulator', emulator_args(scn, str(link)))
+    g.wait_for_path(link, 'emulator')
+    g.add('bridge', 'trms_bridge.bridge_node', '/trms/bridge',
+          bridge_node_params(scn, str(link), duration=0.0, start_peers=1))
+    return g.node(LockstepDriver, policy, samples)
+
+
+def diag_values(driver):
+    return [({kv.key: kv.value for kv in s.values}, s.level[0] if isinstance(s.level, bytes)
+             else s.level, s.message) for s in driver.diagnostics.get('trms/plant', [])]
+
+
+def test_ismc_tracks_a_pitch_step_through_the_bridge(tmp_path, domain_id):
+    out = tmp_path / 'run'
+    assert cli.main(['run', 'rig_emulated_step', '--out', str(out), '--quiet',
+                     '--domain-id', str(domain_id)]) == 0
+    m = json.loads((out / 'metrics.json').read_text())
+    traj = np.genfromtxt(out / 'trajectory.csv', delimiter=',', names=True)
+    assert traj.size == 8000
+    # the control issue's bounds: 2 % band within 6 s, overshoot below 5 %, |u| <= 2.5 V
+    assert m['pitch']['settling_time'] < 6.0
+    assert m['pitch']['overshoot_pct'] < 5.0
+    assert np.nanmax(np.abs([traj['u1_applied'], traj['u2_applied']])) <= 2.5
+    # zeroed at rest: the emulated encoder's 517-count offset is gone before sample 0
+    assert abs(traj['pitch_meas'][0]) <= 2 * np.pi / 4096
+    assert abs(traj['pitch_meas'][-1] - 0.2) < 0.004
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['backend'] == 'bridge'
+
+
+def test_watchdog_zeroes_the_rig_within_timeout_plus_one_period_until_reset(tmp_path,
+                                                                            domain_id):
+    scn = rig(locked='yaw')
+    timeout = scn.safety_config().watchdog_timeout
+    sent = []                               # (k, publish time ns)
+    silent = range(1500, 2000)              # the controller is gone for 0.5 s
+
+    def policy(k, t, y):
+        if k in silent:
+            return None
+        sent.append((k, time.time_ns()))
+        return (1.0, 0.2)
+
+    with Graph(tmp_path, domain_id) as g:
+        driver = bridge_graph(g, scn, tmp_path / 'rig.pty', policy, 3200)
+        client = driver.create_client(Trigger, 'reset_faults')
+        g.spin_until(lambda: len(driver.measurements) >= 2300, 30.0)
+        reset_k = len(driver.measurements)
+        fut = client.call_async(Trigger.Request())
+        g.spin_until(lambda: fut.done(), 10.0)
+        assert fut.result().success
+        g.spin_until(lambda: driver.done, 30.0)
+        g.spin_for(0.2)
+        assert g.procs[1].poll() is None    # the bridge is alive and well
+    # stamp, u1, u2 (what the device applied); float stamps are good to a microsecond here
+    applied = np.array(driver.applied)
+    stamps = np.array([m[0] for m in driver.measurements], dtype=float)
+    last_ns = max(t for k, t in sent if k < silent.start)
+    after = applied[applied[:, 0] > last_ns]
+    first_zero = after[after[:, 1] == 0.0][0, 0]
+    delay = (first_zero - last_ns) * 1e-9
+    # zeroed within the timeout plus one period (plus 2 ms for the command's own transport),
+    # and not before the timeout
+    assert timeout - 2 * PERIOD < delay <= timeout + PERIOD + 2e-3, delay
+    # commands are back from sample 2000 on, but the fault is latched until the reset
+    back = stamps[2000]
+    reset_at = stamps[reset_k]
+    latched = applied[(applied[:, 0] > back + 0.05e9) & (applied[:, 0] < reset_at)]
+    assert latched.size and np.all(latched[:, 1:] == 0.0)
+    resumed = applied[(applied[:, 0] > reset_at + 0.1e9) & (applied[:, 0] < stamps[3100])]
+    assert resumed.size and np.allclose(resumed[:, 1:], [1.0, 0.2])
+    before = applied[(applied[:, 0] > stamps[100]) & (applied[:, 0] < last_ns)]
+    assert np.allclose(before[:, 1:], [1.0, 0.2])
+    levels = [(v['watchdog'], lvl) for v, lvl, _ in diag_values(driver)]
+    assert ('True', 2) in levels            # the fault was reported as an error
+
+
+def test_a_vanished_port_is_a_fault_and_the_bridge_reconnects(tmp_path, domain_id):
+    scn = rig(locked='yaw')
+    link = tmp_path / 'rig.pty'
+    with Graph(tmp_path, domain_id) as g:
+        driver = bridge_graph(g, scn, link, lambda k, t, y: (0.5, 0.0), 10**6)
+        bridge = g.procs[1]
+        g.spin_until(lambda: len(driver.measurements) >= 500, 30.0)
+        g.procs[0].stop()                   # the emulator goes: the port vanishes
+        assert not link.exists()
+        lost_at = len(driver.measurements)
+        g.spin_for(2.0)
+        assert bridge.poll() is None        # a reported fault, not a crash
+        assert len(driver.measurements) - lost_at < 50
+        assert any('port lost' in msg and lvl == 2 for _, lvl, msg in diag_values(driver))
+        g.add_process('emulator2', 'trms_bridge.emulator', emulator_args(scn, str(link)))
+        g.wait_for_path(link, 'emulator2')
+        back = len(driver.measurements)
+        g.spin_until(lambda: len(driver.measurements) >= back + 1500, 30.0,
+                     allow_exit=('emulator',))
+        assert bridge.poll() is None
+    values = [v for v, _, _ in diag_values(driver)]
+    assert values[-1]['connected'] == 'True' and values[-1]['connections'] == '2'
+    # the watchdog tripped while the port was gone and stays latched: 0 V after reconnecting
+    applied = np.array(driver.applied)
+    assert np.all(applied[-500:, 1:] == 0.0)
+    assert values[-1]['watchdog'] == 'True'
