@@ -37,6 +37,7 @@ def launch_module(monkeypatch):
     mods['launch'].LaunchDescription = lambda items: list(items)
     mods['launch.actions'].DeclareLaunchArgument = _Record
     mods['launch.actions'].OpaqueFunction = _Record
+    mods['launch.actions'].ExecuteProcess = _Record
     mods['launch.substitutions'].LaunchConfiguration = _Config
     mods['launch_ros.actions'].Node = _Record
     for name, mod in mods.items():
@@ -60,3 +61,19 @@ def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, 
         (s.package, s.executable, s.name) for s in expected]
     assert [n.kwargs['parameters'] for n in nodes] == [[s.params] for s in expected]
     assert all(n.kwargs['namespace'] == 'trms' for n in nodes)
+
+
+def test_launch_file_starts_the_emulated_rig_like_trms_run(launch_module):
+    items = launch_module.generate_launch_description()
+    opaque = [i for i in items if 'function' in i.kwargs][0]
+    actions = opaque.kwargs['function']({'scenario': 'rig_emulated_step', 'law': '',
+                                         'mode': 'lockstep'})
+    emulator, nodes = actions[0], actions[1:]
+    scn = load_scenario('rig_emulated_step')
+    cmd = emulator.kwargs['cmd']
+    assert cmd[:4] == ['ros2', 'run', 'trms_bridge', 'device_emulator']
+    link = cmd[cmd.index('--link') + 1]
+    expected = graph_nodes(scn, 'realtime')
+    assert [n.kwargs['name'] for n in nodes] == [s.name for s in expected]
+    bridge = next(n for n in nodes if n.kwargs['name'] == 'bridge')
+    assert bridge.kwargs['parameters'][0]['port'] == link

@@ -100,3 +100,13 @@ def test_a_wrong_version_or_length_is_a_bad_header_and_is_skipped():
     got = dec.feed(bytes(wrong) + bytes(wrong_len) + good)
     assert [f.body for f in got] == [pr.Heartbeat(5)] and dec.bad_headers == 2
     assert struct.unpack_from('<H', good, 4) == (9,)
+
+
+def test_the_worked_example_of_the_protocol_document():
+    """docs/bridge-protocol.md prints these bytes; keep the two in step."""
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parents[3] / 'docs' / 'bridge-protocol.md').read_text()
+    frame = pr.encode(pr.Sensor(1000000, 517, -3, 1200, -300, 0, 6), 7)
+    assert '  '.join([' '.join(f'{b:02x}' for b in part) for part in (
+        frame[:7], frame[7:11], frame[11:15], frame[15:19], frame[19:21], frame[21:23],
+        frame[23:25], frame[25:27], frame[27:])]) in doc

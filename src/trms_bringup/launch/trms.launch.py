@@ -1,25 +1,36 @@
 """Launch a TRMS scenario on a ROS 2 Jazzy install: ``ros2 launch trms_bringup trms.launch.py``.
 
 Arguments: ``scenario`` (a name under config/scenarios or a YAML path; default: case 4.1),
-``law`` (override), ``mode`` (lockstep or realtime). The nodes and their parameters come from
-``trms_bringup.scenario.graph_nodes``, the same function ``trms run`` uses, so a launch and a
-``trms run`` of one scenario start the same graph.
+``law`` (override), ``mode`` (lockstep or realtime; a scenario with a ``bridge:`` block always
+runs in realtime, and with ``port: emulator`` the device emulator is started too). The nodes and
+their parameters come from ``trms_bringup.scenario.graph_nodes``, the same function ``trms run``
+uses, so a launch and a ``trms run`` of one scenario start the same graph.
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from trms_bringup.scenario import DEFAULT_SCENARIO, graph_nodes, load_scenario
+from trms_bringup.scenario import (DEFAULT_SCENARIO, EMULATOR_LINK, emulator_args, graph_nodes,
+                                   load_scenario)
 
 
 def _graph(context, *args, **kwargs):
     law = LaunchConfiguration('law').perform(context) or None
     mode = LaunchConfiguration('mode').perform(context)
     scn = load_scenario(LaunchConfiguration('scenario').perform(context), law=law)
-    return [Node(package=spec.package, executable=spec.executable, name=spec.name,
-                 namespace='trms', parameters=[spec.params], output='screen')
-            for spec in graph_nodes(scn, mode)]
+    if scn.on_rig and mode == 'lockstep':
+        mode = 'realtime'               # a rig has its own clock
+    actions = []
+    if scn.emulated:
+        # The device emulator is not a ROS node: started as a plain process, on the port the
+        # bridge node is given (graph_nodes uses the same EMULATOR_LINK).
+        actions.append(ExecuteProcess(
+            cmd=['ros2', 'run', 'trms_bridge', 'device_emulator']
+            + emulator_args(scn, EMULATOR_LINK), output='screen'))
+    return actions + [Node(package=spec.package, executable=spec.executable, name=spec.name,
+                           namespace='trms', parameters=[spec.params], output='screen')
+                      for spec in graph_nodes(scn, mode)]
 
 
 def generate_launch_description():

@@ -101,18 +101,15 @@ class Engine:
         plant, ctrl, safety = self.plant, self.controller, self.safety
         dt = self.dt
         nl = len(ctrl.STATE_LABELS)
-        T = np.empty(n)
-        Y = np.empty((n, 2))
-        X = np.empty((n, 7))
-        R = np.empty((n, 2, 4))
-        U = np.empty((n, 2))
-        A = np.empty((n, 2))
-        S = np.empty((n, nl))
+        # Rows go to Python lists and become arrays once at the end: a numpy row assignment
+        # per signal per step cost more than the plant's RK4 step.
+        T, Y, X, R, U, A, S = [], [], [], [], [], [], []
         laws = []
         est = self.estimator
-        E = np.empty((n, 7)) if est is not None else None
+        E = [] if est is not None else None
         y = plant.measure()
         a = (0.0, 0.0)
+        law = None
         for k in range(n):
             if k in hooks:
                 hooks[k](self, k)
@@ -121,17 +118,32 @@ class Engine:
             if est is None:
                 xs = x
             else:
-                xs = E[k] = est.update(y, a, dt)
+                xs = est.update(y, a, dt)
+                E.append(xs)
             ref = self.reference_at(k)
             u = ctrl.update(t, dt, xs, ref)
             safety.command(t, u[0], u[1])
             a = safety.output(t, y[0], y[1])
-            T[k], Y[k], X[k], R[k], U[k], A[k] = t, y, x, ref, u, a
-            S[k] = ctrl.state_values()
-            if not laws or laws[-1][1] != ctrl.law:
-                laws.append((k, ctrl.law))
+            T.append(t)
+            Y.append(y)
+            X.append(x)
+            R.append(ref)
+            U.append(u)
+            A.append(a)
+            S.append(ctrl.state_values())
+            if ctrl.law != law:
+                law = ctrl.law
+                laws.append((k, law))
             plant.step(t, dt, a[0], a[1])
             y = plant.measure()
+
+        def arr(rows, shape):
+            return np.array(rows, dtype=float).reshape((n,) + shape)
+
+        T, Y, X, R, U, A = (arr(T, ()), arr(Y, (2,)), arr(X, (7,)), arr(R, (2, 4)),
+                            arr(U, (2,)), arr(A, (2,)))
+        S = arr(S, (nl,))
+        E = arr(E, (7,)) if E is not None else None
         return RunResult(T, Y, X, R, U, A, S, ctrl.STATE_LABELS, laws, E)
 
 

@@ -1,7 +1,10 @@
 """Reference node: publishes ``/trms/reference`` from a reference spec (see reference.py).
 
-``trigger: clock`` (lockstep): one reference per ``/clock`` message, stamped with that time, so
-every sample the plant takes has its reference; scenario time is the clock. ``trigger:
+``trigger: clock`` (lockstep): one reference per ``/clock`` message, stamped ``lead`` periods
+after that time (the references of the first ``lead`` samples come with the first clock), so
+every sample the plant takes has its reference, and it is already at the controller when the
+sample arrives: the reference is a function of time, and running ahead takes one hop off the
+lockstep critical path. Scenario time is the clock. ``trigger:
 measurement`` (realtime): one reference per ``/trms/measurement``, stamped like it; scenario
 time counts from the first measurement, so a realtime run starts its references with the plant.
 ``trigger: timer`` (realtime): a timer at ``rate_hz`` stamped with the node's clock; scenario
@@ -31,6 +34,7 @@ PARAMETERS = {
     'reference': ('', 'YAML mapping {pitch: [components], yaw: [components]}'),
     'rate_hz': (1000.0, 'loop rate (Hz); the second point is one period ahead'),
     'trigger': ('clock', 'clock (lockstep), measurement (realtime) or timer'),
+    'lead': (1, 'trigger clock: publish this many periods ahead of the clock'),
 }
 
 
@@ -48,6 +52,10 @@ class ReferenceNode(Node):
         self.writer = ReferenceWriter(self.period_ns)
         self.pub = self.create_publisher(JointTrajectory, 'reference', SENSOR_QOS)
         self.origin_ns = None           # scenario time 0 (None: the clock's own zero)
+        self.lead = int(p['lead'])
+        if self.lead < 0:
+            raise ConfigError(f'lead: expected an integer >= 0, got {p["lead"]!r}')
+        self.clocks = 0
         if p['trigger'] == 'clock':
             self.origin_ns = 0
             self.create_subscription(Clock, '/clock', self.on_clock, SENSOR_QOS)
@@ -72,7 +80,11 @@ class ReferenceNode(Node):
         self.count += 1
 
     def on_clock(self, msg: Clock) -> None:
-        self.publish_at(stamp_to_ns(msg.clock))
+        stamp = stamp_to_ns(msg.clock)
+        first = 0 if self.clocks == 0 else self.lead
+        self.clocks += 1
+        for j in range(first, self.lead + 1):
+            self.publish_at(stamp + j * self.period_ns)
 
     def on_measurement(self, msg: JointState) -> None:
         self.publish_at(stamp_to_ns(msg.header.stamp))

@@ -312,13 +312,16 @@ class PlantNode(Node):
 
     # -- shared ---------------------------------------------------------------------------------
     def publish_sample(self) -> None:
-        """Publish /clock, truth and the measurement of sample k."""
+        """Publish the measurement, truth and /clock of sample k.
+
+        What the controller (or the estimator) waits for goes first; /clock last, since the
+        reference node publishes a period ahead of it in lockstep (its ``lead``)."""
         stamp = self.t0_ns + self.k * self.period_ns
+        self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
+        self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
         if self.pub_clock is not None:
             cv.ns_to_stamp(stamp, self.clock_msg.clock)
             self.pub_clock.publish(self.clock_msg)
-        self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
-        self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
 
     def advance(self) -> None:
         """Supervisor output for sample k, applied over one period; then k -> k+1."""
