@@ -44,9 +44,10 @@ def test_every_published_message_is_in_the_bag(recorded):
     bag = read_bag(bag_path)
     assert bag.finalized and not bag.truncated
     for topic in ('/trms/measurement', '/trms/applied_command', '/trms/state/truth',
-                  '/trms/state/estimate', '/trms/reference', '/trms/command',
-                  '/trms/controller/state', '/clock'):
+                  '/trms/state/estimate', '/trms/command', '/trms/controller/state', '/clock'):
         assert bag.count(topic) == n, topic
+    # the reference node runs one period ahead of /clock (lead 1): one reference past the end
+    assert bag.count('/trms/reference') == n + 1
     # Diagnostics: the plant, estimator and controller, once per second of plant time.
     assert bag.count('/diagnostics') == 3 * int(scn.duration)
     rd = run_data(bag)
