@@ -67,6 +67,7 @@ def test_each_law_completes_case_41_within_the_control_bounds(tmp_path, domain_i
     scn = load_scenario('case41_step_disturbance', law=law, duration=9.0)
     data, codes, _ = run_scenario_graph(scn, tmp_path, domain_id=domain_id)
     assert set(codes.values()) == {0}
+    assert data.complete().all(), 'a sample without reference, applied voltage or state'
     before = data.t < 5.0
     m = report.run_metrics(data.t[before], data.truth[before][:, [0, 2]],
                            data.reference[before], data.applied[before])

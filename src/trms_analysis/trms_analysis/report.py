@@ -18,7 +18,12 @@ KEYS = ('ISE', 'IAE', 'ITSE', 'ITAE', 'e_rms', 'e_max', 'settling_time', 'rise_t
 
 
 def _step_like(t, yd) -> tuple | None:
-    """(t0, y0, y_final) when the reference goes from one level to another and stays there."""
+    """(t0, y0, y_final) when the reference goes from one level to another and stays there.
+    Samples without a reference (NaN) are left out."""
+    ok = np.isfinite(yd)
+    if ok.sum() < 2:
+        return None
+    t, yd = t[ok], yd[ok]
     span = float(np.max(yd) - np.min(yd))
     if span <= 1e-9:
         return None
@@ -29,7 +34,7 @@ def _step_like(t, yd) -> tuple | None:
     if abs(yf - y0) < 0.5 * span:
         return None
     moved = np.flatnonzero(np.abs(yd - y0) > 1e-9 * max(1.0, abs(yf - y0)))
-    return float(t[moved[0]]), y0, yf
+    return (float(t[moved[0]]), y0, yf) if moved.size else None
 
 
 def axis_metrics(t, y, yd, u, u_max: float = 2.5, band: float = 0.02) -> dict:

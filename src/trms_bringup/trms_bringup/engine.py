@@ -14,6 +14,7 @@ Time is ``t_k = (k * period_ns) * 1e-9``, exactly as the nodes compute it from s
 """
 from __future__ import annotations
 
+import gc
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,6 +96,17 @@ class Engine:
         return controller_reference(now, nxt, self.dt)
 
     def run(self, steps: int | None = None, hooks: dict | None = None) -> RunResult:
+        # The loop builds no reference cycles; the cyclic collector would only walk the
+        # growing row lists again and again (about a tenth of the time per step).
+        was_enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return self._run(steps, hooks)
+        finally:
+            if was_enabled:
+                gc.enable()
+
+    def _run(self, steps, hooks) -> RunResult:
         n = self.scenario.steps if steps is None else steps
         hooks = hooks or {}
         self.reset()

@@ -47,7 +47,7 @@ def rerun_plan(rerun: str, scn, recorded: dict, source: str | None = None) -> tu
         params = estimator_node_params(scn, 'lockstep')
         params['source'] = source or ('observer' if params['source'] == 'truth'
                                       else params['source'])
-        params.update(use_sim_time=True, sync='exact')
+        params.update(use_sim_time=True, sync='exact', start_subscribers=1)     # the recorder
         spec = NodeSpec('estimator', 'trms_estimation', 'estimator_node',
                         'trms_estimation.estimator_node', params)
         consumed, output, per = (['/trms/measurement', '/trms/applied_command'],

@@ -352,20 +352,30 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
             port = EMULATOR_LINK if scn.emulated else scn.bridge['port']
         nodes.append(NodeSpec('bridge', 'trms_bridge', 'bridge_node', 'trms_bridge.bridge_node',
                               bridge_node_params(scn, port, start_peers=int(estimated) + 1 + rec,
-                                                 start_applied_peers=int(estimated) + rec)))
+                                                 start_applied_peers=int(estimated) + rec,
+                                                 start_delay=1.0)))
     else:
+        # start_delay: a second between the graph connecting and sample 0, for discovery to
+        # settle on the links the gate cannot see (with 0.25 s, one bag in a full test run
+        # lacked the first /clock and the first reference).
         plant = plant_node_params(
-            scn, mode=mode, start_peers=int(estimated) + int(mode != 'lockstep') + rec,
+            scn, mode=mode, start_delay=1.0,
+            start_peers=int(estimated) + int(mode != 'lockstep') + rec,
             start_applied_peers=int(estimated) + rec,
             start_state_peers=(0 if estimated else 1) + rec,
             start_clock_peers=(1 + rec) if mode == 'lockstep' else 0)
         nodes.append(NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node',
                               plant))
+    # The reference and the estimator take their inputs only once their outputs are heard by
+    # the controller (and the recorder): the plant's gate then covers the whole chain.
+    readers = 1 + rec
     nodes += [NodeSpec('reference', 'trms_control', 'reference_node',
-                       'trms_control.reference_node', reference_node_params(scn, mode))]
+                       'trms_control.reference_node',
+                       dict(reference_node_params(scn, mode), start_subscribers=readers))]
     if estimated:
         nodes.append(NodeSpec('estimator', 'trms_estimation', 'estimator_node',
-                              'trms_estimation.estimator_node', estimator_node_params(scn, mode)))
+                              'trms_estimation.estimator_node',
+                              dict(estimator_node_params(scn, mode), start_subscribers=readers)))
     nodes.append(NodeSpec('controller', 'trms_control', 'controller_node',
                           'trms_control.controller_node', controller_node_params(scn, mode)))
     return nodes

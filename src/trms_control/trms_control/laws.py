@@ -34,7 +34,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from trms_plant.linearization import output_derivatives
+from trms_plant.linearization import make_output_derivatives
 from trms_plant.params import ConfigError, PlantParams, as_float, check_keys
 
 LAWS = ('smc', 'ismc', 'tsmc', 'sta', 'pid')
@@ -364,6 +364,7 @@ class Controller:
         self.config = config
         self.law = config.law
         self.axes = self._make(config.law)
+        self._derivs_key = (None, None, None)
         self.reset()
 
     def _make(self, law: str) -> list:
@@ -380,8 +381,13 @@ class Controller:
     # -- the 1 kHz step --------------------------------------------------------------------------
     def _terms(self, x, ref):
         cfg = self.config
-        y1dd, y2dd, F1, F2, g11, g21, g22 = output_derivatives(
-            x, cfg.params, cfg.model_fidelity, cfg.decoupling == 'cancel')
+        key = self._derivs_key
+        if key[0] is not cfg.params or key[1] != cfg.model_fidelity or key[2] != cfg.decoupling:
+            # the model terms, specialised once per parameter set and design choice
+            self._derivs = make_output_derivatives(cfg.params, cfg.model_fidelity,
+                                                   cfg.decoupling == 'cancel')
+            self._derivs_key = (cfg.params, cfg.model_fidelity, cfg.decoupling)
+        y1dd, y2dd, F1, F2, g11, g21, g22 = self._derivs(x)
         (r1, r1d, r1dd, r1ddd), (r2, r2d, r2dd, r2ddd) = ref
         E = ((x[0] - r1, x[1] - r1d, y1dd - r1dd), (x[2] - r2, x[3] - r2d, y2dd - r2dd))
         return E, (F1, F2, g11, g21, g22), (r1ddd, r2ddd)

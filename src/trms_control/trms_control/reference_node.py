@@ -11,6 +11,8 @@ time counts from the first measurement, so a realtime run starts its references 
 time counts from the first measurement, after which the node stops listening to the
 measurements (each subscriber of a 1 kHz topic costs the plant a delivery per sample; the
 controller takes the newest reference in realtime anyway); nothing is published before it.
+With ``start_subscribers``, the node listens to its trigger only once that many readers of
+``/trms/reference`` are matched, so the plant's start gate also covers the reference's path.
 The spec is the scenario's ``reference:`` block as a YAML string; a bad spec at start-up is a
 one-line error and exit code 2.
 """
@@ -23,7 +25,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant.conversions import stamp_to_ns
-from trms_plant.node_runtime import declare_parameters, run_node
+from trms_plant.node_runtime import declare_parameters, run_node, subscribe_when_matched
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
 
@@ -35,6 +37,7 @@ PARAMETERS = {
     'rate_hz': (1000.0, 'loop rate (Hz); the second point is one period ahead'),
     'trigger': ('clock', 'clock (lockstep), measurement (realtime) or timer'),
     'lead': (1, 'trigger clock: publish this many periods ahead of the clock'),
+    'start_subscribers': (0, 'reference readers to wait for before listening to the trigger'),
 }
 
 
@@ -56,18 +59,27 @@ class ReferenceNode(Node):
         if self.lead < 0:
             raise ConfigError(f'lead: expected an integer >= 0, got {p["lead"]!r}')
         self.clocks = 0
-        if p['trigger'] == 'clock':
+        trigger = p['trigger']
+        if trigger == 'clock':
             self.origin_ns = 0
-            self.create_subscription(Clock, '/clock', self.on_clock, SENSOR_QOS)
-        elif p['trigger'] == 'measurement':
-            self.create_subscription(JointState, 'measurement', self.on_measurement, SENSOR_QOS)
-        elif p['trigger'] == 'timer':
-            self.first = self.create_subscription(JointState, 'measurement', self.on_first,
-                                                  SENSOR_QOS)
+
+            def listen():
+                self.create_subscription(Clock, '/clock', self.on_clock, SENSOR_QOS)
+        elif trigger == 'measurement':
+            def listen():
+                self.create_subscription(JointState, 'measurement', self.on_measurement,
+                                         SENSOR_QOS)
+        elif trigger == 'timer':
+            self.first = None
             self.timer_period = 1.0 / rate
+
+            def listen():
+                self.first = self.create_subscription(JointState, 'measurement', self.on_first,
+                                                      SENSOR_QOS)
         else:
             raise ConfigError(f"trigger: expected clock, measurement or timer, got "
-                              f"{p['trigger']!r}")
+                              f"{trigger!r}")
+        subscribe_when_matched(self, self.pub, int(p['start_subscribers']), listen)
         self.count = 0
 
     def publish_at(self, stamp_ns: int) -> None:

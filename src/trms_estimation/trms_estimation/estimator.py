@@ -20,7 +20,7 @@ from typing import Any, Mapping
 from trms_plant.params import (ConfigError, PlantParams, as_float, check_keys, config_dir,
                                load_parameter_set, load_yaml)
 
-from trms_plant.linearization import output_derivatives
+from trms_plant.linearization import make_output_derivatives
 
 from .observer import NonlinearObserver
 from .ured import Ured
@@ -96,6 +96,7 @@ class Estimator:
         self.ureds = tuple(Ured(c.ured[a]['k1'], c.ured[a]['k2'], c.ured[a]['mu'])
                            for a in ('pitch', 'yaw'))
         self.rotor_gain = (c.ured['pitch']['rotor_gain'], c.ured['yaw']['rotor_gain'])
+        self._derivs = None             # model terms, specialised on first use
         self.reset()
 
     def reset(self) -> None:
@@ -124,7 +125,9 @@ class Estimator:
         """Move tau along the rate innovation (the model's one-step rate prediction from the
         previous estimate against the URED's new rate)."""
         p = self.config.params
-        y1dd, y2dd, *_ = output_derivatives(prev, p, self.config.fidelity, True)
+        if self._derivs is None:
+            self._derivs = make_output_derivatives(p, self.config.fidelity, True)
+        y1dd, y2dd, *_ = self._derivs(prev)
         tau1, tau2, mr = self.rotor
         r1 = rates[0] - (prev[1] + h * y1dd)
         r2 = rates[1] - (prev[3] + h * y2dd)

@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from trms_plant import conversions as cv
 from trms_plant.node_runtime import (OK, WARN, declare_parameters, diagnostic_status, run_node,
-                                     sync_mode)
+                                     subscribe_when_matched, sync_mode)
 from trms_plant.pairing import StampPairing
 from trms_plant.params import as_float
 from trms_plant.plant_node import SENSOR_QOS
@@ -27,6 +27,7 @@ PARAMETERS = {
     'model_fidelity': ('seed', 'seed or full (cross-reaction lag)'),
     'rate_hz': (1000.0, 'loop rate (Hz)'),
     'sync': ('auto', 'exact (applied command matched by stamp), latest, or auto'),
+    'start_subscribers': (0, 'estimate readers to wait for before subscribing to the inputs'),
 }
 
 
@@ -62,11 +63,18 @@ class EstimatorNode(Node):
         self.pub = self.create_publisher(JointState, 'state/estimate', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.writer = cv.StateWriter()
-        if self.core.config.source == 'truth':
-            self.create_subscription(JointState, 'state/truth', self.on_truth, SENSOR_QOS)
-        else:
-            self.create_subscription(JointState, 'measurement', self.on_measurement, SENSOR_QOS)
-            self.create_subscription(JointState, 'applied_command', self.on_applied, SENSOR_QOS)
+
+        def listen():
+            if self.core.config.source == 'truth':
+                self.create_subscription(JointState, 'state/truth', self.on_truth, SENSOR_QOS)
+            else:
+                self.create_subscription(JointState, 'measurement', self.on_measurement,
+                                         SENSOR_QOS)
+                self.create_subscription(JointState, 'applied_command', self.on_applied,
+                                         SENSOR_QOS)
+
+        # Inputs only once the estimates have their readers (the plant's gate waits for them).
+        subscribe_when_matched(self, self.pub, int(p['start_subscribers']), listen)
         self.get_logger().info(f'source {self.core.config.source}, sync {self.sync}')
 
     def on_truth(self, msg: JointState) -> None:

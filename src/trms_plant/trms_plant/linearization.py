@@ -47,48 +47,58 @@ def output_derivatives(x, p: PlantParams, fidelity: str = 'seed', coupling: bool
         (y1dd, y2dd, F1, F2, g11, g21, g22): the outputs' second derivatives (rad/s^2), the
         drift of their third derivatives (rad/s^3) and the input gains (rad/s^3 per V).
     """
-    psi, dpsi, _phi, dphi, tau1, tau2, mr = x
-    I1, I2 = p.I1, p.I2
-    m1 = p.a1 * tau1 * abs(tau1) + p.b1 * tau1
-    m2 = p.a2 * tau2 * abs(tau2) + p.b2 * tau2
-    dm1 = 2.0 * p.a1 * abs(tau1) + p.b1         # dM1/dtau1
-    dm2 = 2.0 * p.a2 * abs(tau2) + p.b2
-    dtau1_0 = -p.T10 / p.T11 * tau1              # tau1' with u1 = 0
-    dtau2_0 = -p.T20 / p.T21 * tau2
-    k1, k2 = p.K1 / p.T11, p.K2 / p.T21          # d tau' / du
-    s, c = math.sin(psi), math.cos(psi)
+    return make_output_derivatives(p, fidelity, coupling)(x)
 
-    if coupling:
-        if fidelity == 'full':
-            mr_eff = mr
-            dmr_0 = (p.Kc * (p.T0 * dtau1_0 + tau1) - mr) / p.Tp   # M_R' with u1 = 0
-            dmr_du1 = p.Kc * p.T0 * k1 / p.Tp
-        else:
-            mr_eff = 1.75 * p.Kc * m1
-            dmr_0 = 1.75 * p.Kc * dm1 * dtau1_0
-            dmr_du1 = 1.75 * p.Kc * dm1 * k1
-    else:
-        mr_eff = dmr_0 = dmr_du1 = 0.0
+
+def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bool = True):
+    """:func:`output_derivatives` specialised for ``p``: ``f(x) -> tuple``, with every
+    parameter bound once (the laws and the observer call it at 1 kHz)."""
+    I1, I2, a1, b1, a2, b2 = p.I1, p.I2, p.a1, p.b1, p.a2, p.b2
+    Mg, B1psi, B1phi = p.Mg, p.B1psi, p.B1phi
+    r1, r2 = p.T10 / p.T11, p.T20 / p.T21      # tau' = k u - r tau
+    k1, k2 = p.K1 / p.T11, p.K2 / p.T21          # d tau' / du
+    full = fidelity == 'full'
+    Kc, T0, Tp = p.Kc, p.T0, p.Tp
+    kr = 1.75 * p.Kc
     kgy = p.Kgy if coupling else 0.0
     h2 = 0.5 * p.H if coupling else 0.0
+    sin, cos = math.sin, math.cos
 
-    # Second derivatives (the model's accelerations without Coulomb friction).
-    y1dd = (m1 - p.Mg * s - p.B1psi * dpsi - kgy * m1 * dphi * c
-            + h2 * math.sin(2.0 * psi) * dphi * dphi) / I1
-    y2dd = (m2 - p.B1phi * dphi - mr_eff) / I2
+    def f(x) -> tuple:
+        psi, dpsi, _phi, dphi, tau1, tau2, mr = x
+        at1, at2 = abs(tau1), abs(tau2)
+        m1 = a1 * tau1 * at1 + b1 * tau1
+        m2 = a2 * tau2 * at2 + b2 * tau2
+        dm1 = 2.0 * a1 * at1 + b1                # dM1/dtau1
+        dm2 = 2.0 * a2 * at2 + b2
+        dtau1_0 = -r1 * tau1                     # tau1' with u1 = 0
+        dtau2_0 = -r2 * tau2
+        s, c = sin(psi), cos(psi)
+        if not coupling:
+            mr_eff = dmr_0 = dmr_du1 = 0.0
+        elif full:
+            mr_eff = mr
+            dmr_0 = (Kc * (T0 * dtau1_0 + tau1) - mr) / Tp      # M_R' with u1 = 0
+            dmr_du1 = Kc * T0 * k1 / Tp
+        else:
+            mr_eff = kr * m1
+            dmr_0 = kr * dm1 * dtau1_0
+            dmr_du1 = kr * dm1 * k1
+        s2, c2 = sin(2.0 * psi), cos(2.0 * psi)
+        dphi2 = dphi * dphi
+        # Second derivatives (the model's accelerations without Coulomb friction).
+        y1dd = (m1 - Mg * s - B1psi * dpsi - kgy * m1 * dphi * c + h2 * s2 * dphi2) / I1
+        y2dd = (m2 - B1phi * dphi - mr_eff) / I2
+        # Partial derivatives of y1'' and y2''.
+        d1_psi = (-Mg * c + kgy * m1 * dphi * s + 2.0 * h2 * c2 * dphi2) / I1
+        d1_dpsi = -B1psi / I1
+        d1_dphi = (-kgy * m1 * c + 2.0 * h2 * s2 * dphi) / I1
+        gyro = max(1.0 - kgy * dphi * c, GAIN_FLOOR)
+        d1_tau1 = dm1 * gyro / I1
+        d2_dphi = -B1phi / I2
+        d2_tau2 = dm2 / I2
+        F1 = d1_psi * dpsi + d1_dpsi * y1dd + d1_dphi * y2dd + d1_tau1 * dtau1_0
+        F2 = d2_dphi * y2dd + d2_tau2 * dtau2_0 - dmr_0 / I2
+        return y1dd, y2dd, F1, F2, d1_tau1 * k1, -dmr_du1 / I2, d2_tau2 * k2
 
-    # Partial derivatives of y1'' and y2''.
-    d1_psi = (-p.Mg * c + kgy * m1 * dphi * s + 2.0 * h2 * math.cos(2.0 * psi) * dphi * dphi) / I1
-    d1_dpsi = -p.B1psi / I1
-    d1_dphi = (-kgy * m1 * c + 2.0 * h2 * math.sin(2.0 * psi) * dphi) / I1
-    gyro = max(1.0 - kgy * dphi * c, GAIN_FLOOR)
-    d1_tau1 = dm1 * gyro / I1
-    d2_dphi = -p.B1phi / I2
-    d2_tau2 = dm2 / I2
-
-    F1 = d1_psi * dpsi + d1_dpsi * y1dd + d1_dphi * y2dd + d1_tau1 * dtau1_0
-    F2 = d2_dphi * y2dd + d2_tau2 * dtau2_0 - dmr_0 / I2
-    g11 = d1_tau1 * k1
-    g21 = -dmr_du1 / I2
-    g22 = d2_tau2 * k2
-    return y1dd, y2dd, F1, F2, g11, g21, g22
+    return f

@@ -107,15 +107,25 @@ def derivatives(t: float, x, u, params: PlantParams, *, fidelity: str = 'seed',
 
 
 def rk4_step(rhs: Callable, x: tuple, u1: float, u2: float, d: tuple, h: float) -> tuple:
-    """One classical Runge-Kutta step of size ``h`` with inputs held constant."""
-    k1 = rhs(x, u1, u2, d)
+    """One classical Runge-Kutta step of size ``h`` with inputs held constant.
+
+    Written out for the 7 states: the generic zip-and-comprehension form cost a third of the
+    plant's step.
+    """
+    x0, x1, x2, x3, x4, x5, x6 = x
     h2 = 0.5 * h
-    k2 = rhs([xi + h2 * ki for xi, ki in zip(x, k1)], u1, u2, d)
-    k3 = rhs([xi + h2 * ki for xi, ki in zip(x, k2)], u1, u2, d)
-    k4 = rhs([xi + h * ki for xi, ki in zip(x, k3)], u1, u2, d)
+    a0, a1, a2, a3, a4, a5, a6 = rhs(x, u1, u2, d)
+    b0, b1, b2, b3, b4, b5, b6 = rhs((x0 + h2 * a0, x1 + h2 * a1, x2 + h2 * a2, x3 + h2 * a3,
+                                      x4 + h2 * a4, x5 + h2 * a5, x6 + h2 * a6), u1, u2, d)
+    c0, c1, c2, c3, c4, c5, c6 = rhs((x0 + h2 * b0, x1 + h2 * b1, x2 + h2 * b2, x3 + h2 * b3,
+                                      x4 + h2 * b4, x5 + h2 * b5, x6 + h2 * b6), u1, u2, d)
+    e0, e1, e2, e3, e4, e5, e6 = rhs((x0 + h * c0, x1 + h * c1, x2 + h * c2, x3 + h * c3,
+                                      x4 + h * c4, x5 + h * c5, x6 + h * c6), u1, u2, d)
     h6 = h / 6.0
-    return tuple([xi + h6 * (a + 2.0 * (b + c) + e)
-                  for xi, a, b, c, e in zip(x, k1, k2, k3, k4)])
+    return (x0 + h6 * (a0 + 2.0 * (b0 + c0) + e0), x1 + h6 * (a1 + 2.0 * (b1 + c1) + e1),
+            x2 + h6 * (a2 + 2.0 * (b2 + c2) + e2), x3 + h6 * (a3 + 2.0 * (b3 + c3) + e3),
+            x4 + h6 * (a4 + 2.0 * (b4 + c4) + e4), x5 + h6 * (a5 + 2.0 * (b5 + c5) + e5),
+            x6 + h6 * (a6 + 2.0 * (b6 + c6) + e6))
 
 
 class TrmsPlant:

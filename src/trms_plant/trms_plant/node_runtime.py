@@ -19,6 +19,7 @@ from typing import Callable
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
@@ -166,6 +167,29 @@ class StartGate:
         if self.timeout > 0 and now - self.created > self.timeout:
             return 'timeout'
         return 'wait'
+
+
+def subscribe_when_matched(node, publisher, subscribers: int, subscribe: Callable) -> None:
+    """Call ``subscribe()`` once ``publisher`` has ``subscribers`` matched readers.
+
+    A node in the middle of the chain (reference, estimator) takes its inputs only when its
+    outputs have their readers: the plant's start gate waits for those inputs' subscriptions,
+    so sample 0 cannot go out before the node's first output would be heard downstream.
+    """
+    if subscribers <= 0:
+        subscribe()
+        return
+    state = {}
+
+    def check():
+        if publisher.get_subscription_count() >= subscribers:
+            state['timer'].cancel()
+            node.destroy_timer(state['timer'])
+            subscribe()
+
+    # A steady clock: on sim time the node's own clock stands still until /clock runs, and
+    # /clock waits for this very subscription.
+    state['timer'] = node.create_timer(0.05, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
 def diagnostic_status(name: str, hardware_id: str, level: int, message: str,

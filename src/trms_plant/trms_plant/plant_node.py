@@ -179,6 +179,7 @@ class PlantNode(Node):
 
         self.thread = None
         self.running = False
+        self.truth_first = False
         self.create_timer(0.005, self.tick)
         self.get_logger().info(
             f'{self.mode} at {rate:g} Hz, {self.plant.config.fidelity} fidelity, '
@@ -235,6 +236,8 @@ class PlantNode(Node):
     def tick(self) -> None:
         """Start when the graph is connected; in lockstep, count a miss when a command is late."""
         now = time.monotonic()
+        if self.done:
+            return
         if not self.started:
             state = self.gate.poll(now)
             if state == 'open':
@@ -259,6 +262,10 @@ class PlantNode(Node):
         return ok
 
     def start(self) -> None:
+        # The topic the controller (or the estimator) reads is published first: the one with
+        # more subscribers (the recorder takes both).
+        self.truth_first = (self.pub_truth.get_subscription_count()
+                            > self.pub_meas.get_subscription_count())
         if self.mode == 'lockstep':
             self.publish_sample()
             self.waiting, self.wait_since = True, time.monotonic()
@@ -271,11 +278,15 @@ class PlantNode(Node):
     def cycle(self) -> None:
         """Apply what the supervisor allows over [t_k, t_k+1), step, publish sample k+1."""
         self.waiting = False
-        self.advance()
+        applied = self.advance(publish=False)
         if self.max_steps and self.k >= self.max_steps:
+            self.pub_applied.publish(applied)
             self.finish()
             return
+        # Sample k+1 first: the applied voltage of k is for the recorder and the estimator,
+        # which needs sample k+1 as well.
         self.publish_sample()
+        self.pub_applied.publish(applied)
         self.waiting, self.wait_since = True, time.monotonic()
 
     # -- realtime -------------------------------------------------------------------------------
@@ -317,24 +328,32 @@ class PlantNode(Node):
         What the controller (or the estimator) waits for goes first; /clock last, since the
         reference node publishes a period ahead of it in lockstep (its ``lead``)."""
         stamp = self.t0_ns + self.k * self.period_ns
-        self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
-        self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
+        if self.truth_first:
+            self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
+            self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
+        else:
+            self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
+            self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
         if self.pub_clock is not None:
             cv.ns_to_stamp(stamp, self.clock_msg.clock)
             self.pub_clock.publish(self.clock_msg)
 
-    def advance(self) -> None:
-        """Supervisor output for sample k, applied over one period; then k -> k+1."""
+    def advance(self, publish: bool = True):
+        """Supervisor output for sample k, applied over one period; then k -> k+1. Returns
+        the applied-command message (published here unless ``publish`` is false)."""
         t = self.k * self.period_ns * 1e-9
         stamp = self.t0_ns + self.k * self.period_ns
         with self.lock:
             u = self.safety.output(t, self.y[0], self.y[1])
-        self.pub_applied.publish(self.w_applied.fill(stamp, u))
+        applied = self.w_applied.fill(stamp, u)
+        if publish:
+            self.pub_applied.publish(applied)
         self.plant.step(t, self.dt, u[0], u[1])
         self.k += 1
         self.y = self.plant.measure()
         if self.k % self.steps_per_diag == 0:
             self.publish_diagnostics()
+        return applied
 
     def finish(self) -> None:
         if self.k % self.steps_per_diag:
