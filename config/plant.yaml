@@ -32,3 +32,4 @@
     start_state_peers: 0        # state/truth subscribers to wait for (a controller on truth)
     start_delay: 0.25           # wall s between the peers appearing and sample 0
     start_timeout: 30.0
+    rt_priority: 0              # SCHED_FIFO priority of the node's threads if permitted (0: off)

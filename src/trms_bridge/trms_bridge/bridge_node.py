@@ -30,6 +30,7 @@ from trms_plant import conversions as cv
 from trms_plant.node_runtime import (ERROR, OK, WARN, StartGate, declare_parameters,
                                      diagnostic_status, run_node)
 from trms_plant.params import ConfigError, as_float
+from trms_plant.timing import LatencyStats
 from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, SENSOR_QOS, \
     safety_config_from_params
 
@@ -39,7 +40,7 @@ from .core import BridgeCore
 
 SHARED = ('rate_hz', 'duration', 'u_max', 'watchdog_timeout', 'latch_watchdog',
           'pitch_envelope', 'yaw_envelope', 'start_peers', 'start_command_peers',
-          'start_applied_peers', 'start_delay', 'start_timeout')
+          'start_applied_peers', 'start_delay', 'start_timeout', 'rt_priority')
 PARAMETERS = {k: PLANT_PARAMETERS[k] for k in SHARED}
 PARAMETERS.update({
     'port': ('/dev/ttyACM0', 'serial port of the rig\'s microcontroller'),
@@ -94,6 +95,9 @@ class BridgeNode(Node):
         self.gate = StartGate(self.peers_ready,
                               as_float(p['start_delay'], 'start_delay', minimum=0.0),
                               as_float(p['start_timeout'], 'start_timeout', minimum=0.0))
+        self.rt_priority = int(p['rt_priority'])
+        self.latency = LatencyStats(self.period_ns)     # sample -> command arrival
+        self.scheduling = 'normal'          # set by run_node
         self.started = False
         self.done = False
         self.exit_code = 0
@@ -131,8 +135,10 @@ class BridgeNode(Node):
 
     def on_command(self, msg: JointState) -> None:
         u1, u2 = cv.efforts(msg)
+        stamp = cv.stamp_to_ns(msg.header.stamp)
+        self.latency.add(self.get_clock().now().nanoseconds - stamp)
         with self.lock:
-            self.core.command(time.monotonic(), cv.stamp_to_ns(msg.header.stamp), u1, u2)
+            self.core.command(time.monotonic(), stamp, u1, u2)
 
     def on_estop(self, msg: Bool) -> None:
         if msg.data:
@@ -295,7 +301,8 @@ class BridgeNode(Node):
             text = f'faults: {s.fault_text()}; device: {c.device_flags()}'
         msg = DiagnosticArray()
         cv.ns_to_stamp(stamp_ns, msg.header.stamp)
-        values = {'mode': 'realtime', 'backend': 'bridge', 'port': self.port_name,
+        values = {'mode': 'realtime', 'scheduling': self.scheduling, 'backend': 'bridge',
+                  'port': self.port_name,
                   'connected': self.connected, 'connections': self.connects,
                   'port_faults': self.port_faults, 'steps': self.k,
                   'rate_hz': 1e9 / self.period_ns, 'deadline_misses': d.seq_gaps,
@@ -307,6 +314,7 @@ class BridgeNode(Node):
                   'device_flags': c.device_flags(), 'device_faults': c.device_faults,
                   'calibrated': self.zeroed}
         values.update({f'link_{k}': v for k, v in d.counters().items()})
+        values.update({f'loop_{k}': v for k, v in self.latency.summary().items()})
         if self.hello is not None:
             values['firmware'] = f'{self.hello.firmware_major}.{self.hello.firmware_minor}'
         msg.status.append(diagnostic_status('trms/plant', 'trms_bridge', level, text, values))

@@ -18,6 +18,7 @@ from trms_plant.params import ConfigError, PlantConfig, as_float, check_keys, co
 from trms_plant.safety import SafetyConfig
 
 DEFAULT_SCENARIO = 'case41_step_disturbance'
+RT_PRIORITY = 10                 # SCHED_FIFO priority of the control chain's nodes in a graph
 EMULATOR = 'emulator'            # bridge.port: the device emulator on a pty, run with the graph
 EMULATOR_LINK = '/tmp/trms-rig-emulator'    # its port when the launch file starts it
 BRIDGE_KEYS = ('port', 'baud', 'calibration', 'zero_at_start', 'zero_samples', 'zero_tolerance',
@@ -366,16 +367,27 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
             start_clock_peers=(1 + rec) if mode == 'lockstep' else 0)
         nodes.append(NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node',
                               plant))
+    # Realtime: the control chain runs on SCHED_FIFO where the system permits (docs/plant.md),
+    # so the recorder and the launcher cannot delay it on a small machine. Not in lockstep:
+    # there the chain runs flat out and would starve the recorder (whose queue is then what
+    # a killed recorder loses).
+    rt = RT_PRIORITY if mode == 'realtime' else 0
+    for spec in nodes:
+        if spec.name in ('plant', 'bridge'):
+            spec.params['rt_priority'] = rt
     # The reference and the estimator take their inputs only once their outputs are heard by
     # the controller (and the recorder): the plant's gate then covers the whole chain.
     readers = 1 + rec
     nodes += [NodeSpec('reference', 'trms_control', 'reference_node',
                        'trms_control.reference_node',
-                       dict(reference_node_params(scn, mode), start_subscribers=readers))]
+                       dict(reference_node_params(scn, mode), start_subscribers=readers,
+                            rt_priority=rt))]
     if estimated:
         nodes.append(NodeSpec('estimator', 'trms_estimation', 'estimator_node',
                               'trms_estimation.estimator_node',
-                              dict(estimator_node_params(scn, mode), start_subscribers=readers)))
+                              dict(estimator_node_params(scn, mode), start_subscribers=readers,
+                                   rt_priority=rt)))
     nodes.append(NodeSpec('controller', 'trms_control', 'controller_node',
-                          'trms_control.controller_node', controller_node_params(scn, mode)))
+                          'trms_control.controller_node',
+                          dict(controller_node_params(scn, mode), rt_priority=rt)))
     return nodes

@@ -35,10 +35,11 @@ from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from .model import TrmsPlant
-from .node_runtime import (ERROR, OK, WARN, StartGate, declare_parameters, diagnostic_status,
-                           run_node)
+from .node_runtime import (ERROR, OK, RT_PRIORITY_PARAMETER, WARN, StartGate, declare_parameters,
+                           diagnostic_status, run_node)
 from .params import ConfigError, PlantConfig, as_float
 from .safety import SafetyConfig, SafetySupervisor
+from .timing import LatencyStats
 
 # name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
 PARAMETERS = {
@@ -72,6 +73,7 @@ PARAMETERS = {
     'start_state_peers': (0, 'state/truth subscribers to wait for (a controller on truth)'),
     'start_delay': (0.25, 'wall seconds between the peers appearing and sample 0'),
     'start_timeout': (30.0, 'wall seconds to wait for the peers (0: forever)'),
+    'rt_priority': RT_PRIORITY_PARAMETER,
 }
 # Parameters that may change while the node runs (the others need a restart).
 LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope',
@@ -180,6 +182,9 @@ class PlantNode(Node):
         self.thread = None
         self.running = False
         self.truth_first = False
+        self.rt_priority = int(p['rt_priority'])
+        self.latency = LatencyStats(self.period_ns)     # realtime: sample -> command arrival
+        self.scheduling = 'normal'          # set by run_node
         self.create_timer(0.005, self.tick)
         self.get_logger().info(
             f'{self.mode} at {rate:g} Hz, {self.plant.config.fidelity} fidelity, '
@@ -191,6 +196,7 @@ class PlantNode(Node):
         u1, u2 = cv.efforts(msg)
         if self.mode == 'realtime':
             self.pending = (stamp, u1, u2)
+            self.latency.add(self.get_clock().now().nanoseconds - stamp)
             return
         if not self.waiting or stamp != self.t0_ns + self.k * self.period_ns:
             self.stale_commands += 1
@@ -270,7 +276,6 @@ class PlantNode(Node):
             self.publish_sample()
             self.waiting, self.wait_since = True, time.monotonic()
             return
-        self.t0_ns = self.get_clock().now().nanoseconds
         self.running = True
         self.thread = threading.Thread(target=self.realtime_loop, name='plant_loop', daemon=True)
         self.thread.start()
@@ -293,7 +298,10 @@ class PlantNode(Node):
     def realtime_loop(self) -> None:
         """Absolute deadlines t0 + k*period; wake-ups later than a period are counted as deadline
         misses and caught up."""
+        # Sample k is taken at start + k periods (monotonic) and stamped t0 + k periods (ROS
+        # time): both read here, together, so that a stamp is the instant of its sample.
         start = time.monotonic_ns()
+        self.t0_ns = self.get_clock().now().nanoseconds
         period = self.period_ns
         while self.running:
             deadline = start + self.k * period
@@ -371,15 +379,21 @@ class PlantNode(Node):
         msg.status.append(diagnostic_status(
             'trms/plant', 'trms_plant_sim', level,
             f'faults: {s.fault_text()}',
-            {'mode': self.mode, 'steps': self.k, 'plant_time_s': self.k * self.dt,
+            {'mode': self.mode, 'scheduling': self.scheduling, 'steps': self.k,
+             'plant_time_s': self.k * self.dt,
              'rate_hz': 1.0 / self.dt, 'deadline_misses': self.deadline_misses,
              'late_commands': self.late_commands, 'stale_commands': self.stale_commands,
              'accepted_commands': s.accepted, 'rejected_commands': s.rejected,
              'clamped_commands': s.clamped, 'saturated_steps': s.saturated_steps,
              'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog,
              'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped,
-             'stop_hits': self.plant.stop_hits}))
+             'stop_hits': self.plant.stop_hits, **self.latency_values()}))
         self.pub_diag.publish(msg)
+
+    def latency_values(self) -> dict:
+        if self.mode != 'realtime':
+            return {}
+        return {f'loop_{k}': v for k, v in self.latency.summary().items()}
 
     def close(self) -> None:
         self.running = False
