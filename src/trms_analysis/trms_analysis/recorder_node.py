@@ -43,6 +43,15 @@ PARAMETERS = {
 }
 
 
+def message_class(type_name: str):
+    """``sensor_msgs/msg/JointState`` -> the rclpy message class (ConfigError if absent)."""
+    try:
+        pkg, kind, name = type_name.split('/')
+        return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+    except (ValueError, ImportError, AttributeError):
+        raise ConfigError(f'message type {type_name} is not installed') from None
+
+
 def type_name(cls) -> str:
     """``sensor_msgs.msg.JointState`` -> ``sensor_msgs/msg/JointState``."""
     return f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
@@ -91,10 +100,9 @@ class RecorderNode(Node):
         for topic, types in self.get_topic_names_and_types():
             if topic in self.subs or not topic.startswith('/trms/') or len(types) != 1:
                 continue
-            pkg, kind, cls_name = types[0].split('/')
             try:
-                cls = getattr(importlib.import_module(f'{pkg}.{kind}'), cls_name)
-            except (ImportError, AttributeError):
+                cls = message_class(types[0])
+            except ConfigError:
                 continue
             self.record(topic, cls)
             self.get_logger().info(f'recording {topic} ({types[0]}) as it appeared')

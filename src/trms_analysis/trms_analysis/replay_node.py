@@ -8,7 +8,6 @@ code 3 when ``wait_for`` is not met within ``start_timeout``.
 """
 from __future__ import annotations
 
-import importlib
 import time
 
 from rclpy.node import Node
@@ -18,6 +17,7 @@ from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
 
 from .bag import BagError, read_bag
+from .recorder_node import message_class
 from .replay import Playlist
 
 PARAMETERS = {
@@ -31,15 +31,6 @@ PARAMETERS = {
     'start_timeout': (30.0, 'seconds to wait for the gate before giving up (exit code 3)'),
 }
 TICK_S = 0.001
-
-
-def message_class(type_name: str):
-    """``sensor_msgs/msg/JointState`` -> the rclpy message class."""
-    pkg, kind, name = type_name.split('/')
-    try:
-        return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
-    except (ImportError, AttributeError):
-        raise ConfigError(f'message type {type_name} is not installed') from None
 
 
 def parse_gate(text) -> dict:

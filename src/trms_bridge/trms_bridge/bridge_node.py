@@ -32,7 +32,7 @@ from trms_plant.node_runtime import (ERROR, OK, WARN, StartGate, declare_paramet
 from trms_plant.params import ConfigError, as_float
 from trms_plant.timing import LatencyStats
 from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, SENSOR_QOS, \
-    safety_config_from_params
+    live_values, safety_config_from_params
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
@@ -154,14 +154,9 @@ class BridgeNode(Node):
         return response
 
     def on_set_parameters(self, params) -> SetParametersResult:
-        live = [n for n in LIVE if n in PARAMETERS]
-        frozen = [q.name for q in params if q.name not in live]
-        if frozen:
-            return SetParametersResult(
-                successful=False,
-                reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change')
-        p = {n: self.get_parameter(n).value for n in live}
-        p.update({q.name: q.value for q in params})
+        refusal, p = live_values(self, params, [n for n in LIVE if n in PARAMETERS])
+        if refusal is not None:
+            return refusal
         try:
             cfg = safety_config_from_params(p)
         except ConfigError as exc:

@@ -115,6 +115,20 @@ def plant_config_from_params(p: dict) -> PlantConfig:
     return PlantConfig.from_mapping(data)
 
 
+def live_values(node, params, live) -> tuple:
+    """For a parameter change: (refusal, values). A parameter outside ``live`` is refused
+    (fixed at start-up); otherwise the values of ``live`` with the change applied, for the
+    caller to validate."""
+    frozen = [q.name for q in params if q.name not in live]
+    if frozen:
+        return SetParametersResult(
+            successful=False,
+            reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change'), {}
+    p = {n: node.get_parameter(n).value for n in live}
+    p.update({q.name: q.value for q in params})
+    return None, p
+
+
 def safety_config_from_params(p: dict) -> SafetyConfig:
     return SafetyConfig.from_values(p['u_max'], p['watchdog_timeout'], p['latch_watchdog'],
                                     p['pitch_envelope'], p['yaw_envelope'])
@@ -220,13 +234,9 @@ class PlantNode(Node):
         return response
 
     def on_set_parameters(self, params) -> SetParametersResult:
-        frozen = [q.name for q in params if q.name not in LIVE]
-        if frozen:
-            return SetParametersResult(
-                successful=False,
-                reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change')
-        p = {n: self.get_parameter(n).value for n in LIVE}
-        p.update({q.name: q.value for q in params})
+        refusal, p = live_values(self, params, LIVE)
+        if refusal is not None:
+            return refusal
         try:
             cfg = safety_config_from_params(p)
             timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout', minimum=0.0,
