@@ -87,6 +87,8 @@ def test_watchdog_zeroes_the_rig_within_timeout_plus_one_period_until_reset(tmp_
     after = applied[applied[:, 0] > last_ns]
     first_zero = after[after[:, 1] == 0.0][0, 0]
     delay = (first_zero - last_ns) * 1e-9
+    print(f'watchdog: 0 V applied {delay * 1e3:.2f} ms after the last command was sent '
+          f'(timeout {timeout * 1e3:.0f} ms, period {PERIOD * 1e3:.0f} ms)')
     # zeroed within the timeout plus one period (plus 2 ms for the command's own transport),
     # and not before the timeout
     assert timeout - 2 * PERIOD < delay <= timeout + PERIOD + 2e-3, delay

@@ -21,7 +21,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from rclpy.node import Node
 
-from trms_plant.node_runtime import RT_PRIORITY_PARAMETER, declare_parameters, run_node
+from trms_plant.node_runtime import declare_parameters, run_node
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
 
@@ -39,7 +39,6 @@ PARAMETERS = {
     'flush_period': (0.5, 'seconds between forced chunk flushes'),
     'chunk_size': (262144, 'MCAP chunk size (bytes)'),
     'discover': (True, 'also record /trms topics that appear later'),
-    'rt_priority': RT_PRIORITY_PARAMETER,
 }
 
 
@@ -71,7 +70,6 @@ class RecorderNode(Node):
                                      maximum=1.0)
         self.subs = {}
         self.activity = 0
-        self.rt_priority = int(p['rt_priority'])
         for topic, cls in TOPICS.items():
             self.record(topic, cls)
         self.create_timer(self.flush_period, self.writer.flush)

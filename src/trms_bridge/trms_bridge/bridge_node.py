@@ -30,7 +30,7 @@ from trms_plant import conversions as cv
 from trms_plant.node_runtime import (ERROR, OK, WARN, StartGate, declare_parameters,
                                      diagnostic_status, run_node)
 from trms_plant.params import ConfigError, as_float
-from trms_plant.timing import LatencyStats
+from trms_plant.timing import LatencyStats, raise_priority
 from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, SENSOR_QOS, \
     live_values, safety_config_from_params
 
@@ -97,7 +97,7 @@ class BridgeNode(Node):
                               as_float(p['start_timeout'], 'start_timeout', minimum=0.0))
         self.rt_priority = int(p['rt_priority'])
         self.latency = LatencyStats(self.period_ns)     # sample -> command arrival
-        self.scheduling = 'normal'          # set by run_node
+        self.scheduling = 'normal'          # the serial thread's, once it runs
         self.started = False
         self.done = False
         self.exit_code = 0
@@ -185,6 +185,9 @@ class BridgeNode(Node):
 
     def serial_loop(self) -> None:
         import serial
+        self.scheduling = raise_priority(self.rt_priority)
+        if self.scheduling.startswith('normal ('):
+            self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
         port = None
         last_beat = 0.0
         while self.running:

@@ -28,6 +28,7 @@ import yaml
 
 from trms_plant.model import TrmsPlant
 from trms_plant.params import ConfigError, PlantConfig
+from trms_plant.timing import raise_priority
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
@@ -204,6 +205,9 @@ def main(argv=None) -> int:
                     help='pitch count at the model zero (what the host must calibrate away)')
     ap.add_argument('--yaw-sign', type=int, default=1, help='yaw encoder direction (1 or -1)')
     ap.add_argument('--duration', type=float, default=0.0, help='stop after this (s; 0: never)')
+    ap.add_argument('--rt-priority', type=int, default=0,
+                    help='SCHED_FIFO priority, if permitted (0: normal): a device keeps its own '
+                         'clock whatever the computer does')
     args = ap.parse_args(argv)
     try:
         cal = Calibration(AxisCalibration(args.counts_per_turn, 1, args.pitch_offset),
@@ -218,6 +222,9 @@ def main(argv=None) -> int:
         return 2
     print(f'emulator: plant {device.plant.params.name}/{device.plant.config.fidelity} at '
           f'{args.rate} Hz on {args.link}', flush=True)
+    sched = raise_priority(args.rt_priority)
+    if args.rt_priority and sched.startswith('normal'):
+        print(f'emulator: --rt-priority {args.rt_priority}: {sched}', flush=True)
     counters = run(device, args.link, args.duration)
     print(f'emulator: stopped: {counters}', flush=True)
     return 0

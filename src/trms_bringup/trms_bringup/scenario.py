@@ -18,7 +18,7 @@ from trms_plant.params import ConfigError, PlantConfig, as_float, check_keys, co
 from trms_plant.safety import SafetyConfig
 
 DEFAULT_SCENARIO = 'case41_step_disturbance'
-RT_PRIORITY = 10                 # SCHED_FIFO priority of the control chain's nodes in a graph
+RT_PRIORITY = 10                 # SCHED_FIFO priority of a realtime graph's sampling thread
 EMULATOR = 'emulator'            # bridge.port: the device emulator on a pty, run with the graph
 EMULATOR_LINK = '/tmp/trms-rig-emulator'    # its port when the launch file starts it
 BRIDGE_KEYS = ('port', 'baud', 'calibration', 'zero_at_start', 'zero_samples', 'zero_tolerance',
@@ -257,6 +257,7 @@ def emulator_args(scn: Scenario, link: str) -> list:
     plant = dict(scn.plant)
     counts = int(plant.pop('counts_per_turn', 4096)) or 4096
     args = ['--link', link, '--rate', str(int(scn.rate_hz)), '--seed', str(int(scn.seed)),
+            '--rt-priority', str(RT_PRIORITY),     # a device keeps its own clock
             '--counts-per-turn', str(counts),
             '--plant', yaml.safe_dump(plant, default_flow_style=True).strip()]
     for key in EMULATOR_KEYS:
@@ -367,27 +368,29 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
             start_clock_peers=(1 + rec) if mode == 'lockstep' else 0)
         nodes.append(NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node',
                               plant))
-    # Realtime: the control chain runs on SCHED_FIFO where the system permits (docs/plant.md),
-    # so the recorder and the launcher cannot delay it on a small machine. Not in lockstep:
-    # there the chain runs flat out and would starve the recorder (whose queue is then what
-    # a killed recorder loses).
+    # Realtime, where the system permits (docs/plant.md): the sampling thread of the plant or
+    # bridge on SCHED_FIFO; in simulation also the whole chain (plant, reference, estimator,
+    # controller), so that the recorder and the launcher cannot delay it on a small machine.
     rt = RT_PRIORITY if mode == 'realtime' else 0
+    chain = rt if not scn.on_rig else 0
     for spec in nodes:
         if spec.name in ('plant', 'bridge'):
             spec.params['rt_priority'] = rt
+        if spec.name == 'plant':
+            spec.params['rt_process_priority'] = chain
     # The reference and the estimator take their inputs only once their outputs are heard by
     # the controller (and the recorder): the plant's gate then covers the whole chain.
     readers = 1 + rec
     nodes += [NodeSpec('reference', 'trms_control', 'reference_node',
                        'trms_control.reference_node',
                        dict(reference_node_params(scn, mode), start_subscribers=readers,
-                            rt_priority=rt))]
+                            rt_process_priority=chain))]
     if estimated:
         nodes.append(NodeSpec('estimator', 'trms_estimation', 'estimator_node',
                               'trms_estimation.estimator_node',
                               dict(estimator_node_params(scn, mode), start_subscribers=readers,
-                                   rt_priority=rt)))
+                                   rt_process_priority=chain)))
     nodes.append(NodeSpec('controller', 'trms_control', 'controller_node',
                           'trms_control.controller_node',
-                          dict(controller_node_params(scn, mode), rt_priority=rt)))
+                          dict(controller_node_params(scn, mode), rt_process_priority=chain)))
     return nodes

@@ -20,7 +20,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant import conversions as cv
-from trms_plant.node_runtime import (OK, RT_PRIORITY_PARAMETER, WARN, declare_parameters,
+from trms_plant.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
                                      diagnostic_status, run_node, sync_mode)
 from trms_plant.pairing import StampPairing
 from trms_plant.params import ConfigError, as_float
@@ -41,10 +41,10 @@ PARAMETERS = {
     'source': ('truth', 'truth, or an estimator source (observer, ured): state/estimate'),
     'rate_hz': (1000.0, 'loop rate (Hz), for the integral states'),
     'sync': ('auto', 'exact (stamp-matched reference), latest, or auto (exact with sim time)'),
-    'rt_priority': RT_PRIORITY_PARAMETER,
+    'rt_process_priority': RT_PROCESS_PARAMETER,
 }
 FIXED = ('decoupling', 'model_fidelity', 'parameter_set', 'u_max', 'bumpless_tau', 'source',
-         'rate_hz', 'sync', 'rt_priority')
+         'rate_hz', 'sync', 'rt_process_priority')
 
 
 class ControllerNode(Node):
@@ -62,7 +62,7 @@ class ControllerNode(Node):
         self.dt = int(round(1e9 / rate)) * 1e-9
         self.steps_per_diag = max(1, int(round(rate)))
         self.sync = sync_mode(self, p['sync'])
-        self.rt_priority = int(p['rt_priority'])
+        self.rt_process_priority = int(p['rt_process_priority'])
         self.pairs = StampPairing()     # state (left) with the reference (right) of its stamp
         self.latest_ref = None
         self.last = ((0.0,) * 7, ((0.0,) * 4, (0.0,) * 4))

@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant.conversions import stamp_to_ns
-from trms_plant.node_runtime import (RT_PRIORITY_PARAMETER, declare_parameters, run_node,
+from trms_plant.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, run_node,
                                      subscribe_when_matched)
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
@@ -39,7 +39,7 @@ PARAMETERS = {
     'trigger': ('clock', 'clock (lockstep), measurement (realtime) or timer'),
     'lead': (1, 'trigger clock: publish this many periods ahead of the clock'),
     'start_subscribers': (0, 'reference readers to wait for before listening to the trigger'),
-    'rt_priority': RT_PRIORITY_PARAMETER,
+    'rt_process_priority': RT_PROCESS_PARAMETER,
 }
 
 
@@ -61,7 +61,7 @@ class ReferenceNode(Node):
         if self.lead < 0:
             raise ConfigError(f'lead: expected an integer >= 0, got {p["lead"]!r}')
         self.clocks = 0
-        self.rt_priority = int(p['rt_priority'])
+        self.rt_process_priority = int(p['rt_process_priority'])
         trigger = p['trigger']
         if trigger == 'clock':
             self.origin_ns = 0

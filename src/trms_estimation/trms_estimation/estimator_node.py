@@ -13,7 +13,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from trms_plant import conversions as cv
-from trms_plant.node_runtime import (OK, RT_PRIORITY_PARAMETER, WARN, declare_parameters,
+from trms_plant.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
                                      diagnostic_status, run_node, subscribe_when_matched,
                                      sync_mode)
 from trms_plant.pairing import StampPairing
@@ -29,7 +29,7 @@ PARAMETERS = {
     'rate_hz': (1000.0, 'loop rate (Hz)'),
     'sync': ('auto', 'exact (applied command matched by stamp), latest, or auto'),
     'start_subscribers': (0, 'estimate readers to wait for before subscribing to the inputs'),
-    'rt_priority': RT_PRIORITY_PARAMETER,
+    'rt_process_priority': RT_PROCESS_PARAMETER,
 }
 
 
@@ -57,7 +57,7 @@ class EstimatorNode(Node):
         self.period_ns = int(round(1e9 / rate))
         self.h = self.period_ns * 1e-9
         self.sync = sync_mode(self, p['sync'])
-        self.rt_priority = int(p['rt_priority'])
+        self.rt_process_priority = int(p['rt_process_priority'])
         # Measurement k (left) with the voltage applied over period k-1 (right, keyed k).
         self.pairs = StampPairing()
         self.latest_u = (0.0, 0.0)

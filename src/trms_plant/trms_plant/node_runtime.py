@@ -24,6 +24,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .params import ConfigError
+from .timing import raise_priority
 
 EXIT_CONFIG = 2
 LINGER_S = 0.3
@@ -31,30 +32,10 @@ DRAIN_IDLE_S = 0.3
 GIL_SWITCH_S = 1e-4
 
 
-RT_PRIORITY_PARAMETER = (0, 'SCHED_FIFO priority of every thread of the node, if the system '
-                            'permits it (0: normal scheduling)')
-
-
-def raise_priority(priority: int) -> str:
-    """Put every thread of this process on SCHED_FIFO at ``priority`` (threads started later
-    inherit it), if the system allows it (root, CAP_SYS_NICE or an rtprio limit). Returns what
-    it got, for the node's diagnostics.
-
-    The nodes of the control chain wait on events and sleep between samples, so a real-time
-    priority cannot starve the machine; it keeps the recorder, the launcher and everything else
-    from delaying the chain on a small machine. The DDS receive threads matter as much as the
-    executor's, hence every thread.
-    """
-    if priority <= 0:
-        return 'normal'
-    if not hasattr(os, 'sched_setscheduler'):
-        return 'normal (no SCHED_FIFO on this system)'
-    try:
-        for tid in os.listdir('/proc/self/task'):
-            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
-    except (PermissionError, OSError, ValueError):
-        return 'normal (SCHED_FIFO not permitted)'
-    return f'SCHED_FIFO {priority}'
+RT_PRIORITY_PARAMETER = (0, 'SCHED_FIFO priority of the sampling thread, if the system permits '
+                            'it (0: normal scheduling)')
+RT_PROCESS_PARAMETER = (0, 'SCHED_FIFO priority of every thread of the node, if permitted '
+                           '(0: normal scheduling)')
 
 
 def make_executor(context=None, kind: str | None = None):
@@ -123,9 +104,12 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
         # subscriptions whose callback takes the message info).
         executor = make_executor(kind=getattr(factory, 'EXECUTOR', None))
         executor.add_node(node)
-        node.scheduling = raise_priority(getattr(node, 'rt_priority', 0))
-        if node.scheduling.startswith('normal ('):
-            node.get_logger().warn(f'rt_priority {node.rt_priority}: {node.scheduling}')
+        prio = getattr(node, 'rt_process_priority', 0)
+        if prio > 0:
+            got = raise_priority(prio, whole_process=True)
+            if got.startswith('normal ('):
+                node.get_logger().warn(f'rt_process_priority {prio}: {got}')
+            node.process_scheduling = got
         while rclpy.ok() and not getattr(node, 'done', False) and not stop:
             executor.spin_once(timeout_sec=0.05)
         if stop:

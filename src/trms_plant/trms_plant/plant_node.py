@@ -35,11 +35,11 @@ from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from .model import TrmsPlant
-from .node_runtime import (ERROR, OK, RT_PRIORITY_PARAMETER, WARN, StartGate, declare_parameters,
-                           diagnostic_status, run_node)
+from .node_runtime import (ERROR, OK, RT_PRIORITY_PARAMETER, RT_PROCESS_PARAMETER, WARN,
+                           StartGate, declare_parameters, diagnostic_status, run_node)
 from .params import ConfigError, PlantConfig, as_float
 from .safety import SafetyConfig, SafetySupervisor
-from .timing import LatencyStats
+from .timing import LatencyStats, raise_priority
 
 # name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
 PARAMETERS = {
@@ -74,6 +74,7 @@ PARAMETERS = {
     'start_delay': (0.25, 'wall seconds between the peers appearing and sample 0'),
     'start_timeout': (30.0, 'wall seconds to wait for the peers (0: forever)'),
     'rt_priority': RT_PRIORITY_PARAMETER,
+    'rt_process_priority': RT_PROCESS_PARAMETER,
 }
 # Parameters that may change while the node runs (the others need a restart).
 LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope',
@@ -197,8 +198,9 @@ class PlantNode(Node):
         self.running = False
         self.truth_first = False
         self.rt_priority = int(p['rt_priority'])
+        self.rt_process_priority = int(p['rt_process_priority'])
         self.latency = LatencyStats(self.period_ns)     # realtime: sample -> command arrival
-        self.scheduling = 'normal'          # set by run_node
+        self.scheduling = 'normal'          # the stepping thread's, once it runs
         self.create_timer(0.005, self.tick)
         self.get_logger().info(
             f'{self.mode} at {rate:g} Hz, {self.plant.config.fidelity} fidelity, '
@@ -310,6 +312,9 @@ class PlantNode(Node):
         misses and caught up."""
         # Sample k is taken at start + k periods (monotonic) and stamped t0 + k periods (ROS
         # time): both read here, together, so that a stamp is the instant of its sample.
+        self.scheduling = raise_priority(self.rt_priority)
+        if self.scheduling.startswith('normal ('):
+            self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
         start = time.monotonic_ns()
         self.t0_ns = self.get_clock().now().nanoseconds
         period = self.period_ns

@@ -1,4 +1,5 @@
-"""Loop-latency statistics kept by a realtime loop itself (no ROS).
+"""Loop timing (no ROS): latency statistics kept by a realtime loop itself, and real-time
+scheduling for the processes of a realtime graph.
 
 The latency of a sample is the time from its sampling instant (its stamp) to the arrival of
 the command that answers it; on time means before the next sample. A histogram of 10 us bins
@@ -8,6 +9,7 @@ percentiles are read to the bin (10 us), the maximum exactly.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -49,3 +51,27 @@ class LatencyStats:
                 'latency_max_us': self.max_ns * 1e-3 if self.n else math.nan,
                 'on_time_fraction': self.on_time / self.n if self.n else math.nan,
                 'answered': self.n}
+
+
+def raise_priority(priority: int, whole_process: bool = False) -> str:
+    """Put the calling thread (or, with ``whole_process``, every thread of the process; threads
+    started later inherit it) on SCHED_FIFO at ``priority`` (0: leave it), if the system
+    allows it (root, CAP_SYS_NICE or an rtprio limit). Returns what it got, for diagnostics.
+
+    For code that sleeps or waits between samples, so that it cannot starve the machine. Two
+    uses (docs/plant.md): the sampling thread of the plant, the bridge and the device emulator;
+    and, in a simulated realtime graph, the whole control chain (plant, reference, estimator,
+    controller), whose load stays near one core. Not the rig graph's chain: its five processes
+    tripped the kernel's real-time throttling on two cores and stalled for a third of a second.
+    """
+    if priority <= 0:
+        return 'normal'
+    if not hasattr(os, 'sched_setscheduler'):
+        return 'normal (no SCHED_FIFO on this system)'
+    try:
+        tids = [int(t) for t in os.listdir('/proc/self/task')] if whole_process else [0]
+        for tid in tids:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, OSError, ValueError):
+        return 'normal (SCHED_FIFO not permitted)'
+    return f'SCHED_FIFO {priority}' + (' (process)' if whole_process else '')
