@@ -128,6 +128,13 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
         code = EXIT_CONFIG
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError as exc:
+        # rclpy 7.1's EventsExecutor can raise from a callback that the SIGINT shutdown cut
+        # short ("Unable to convert call argument ..."): a stop, not a failure. Anything while
+        # the context is still up is a real error.
+        if rclpy.ok():
+            raise
+        print(f'{prog}: stopped during a callback ({_one_line(exc)})', file=sys.stderr)
     finally:
         if node is not None:
             close = getattr(node, 'close', None)
