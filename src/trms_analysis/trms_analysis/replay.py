@@ -44,9 +44,6 @@ class Playlist:
     def duration_s(self) -> float:
         return float(self.offsets_ns[-1]) * 1e-9 if len(self) else 0.0
 
-    def count(self, topic: str) -> int:
-        return sum(1 for t in self.topics if t == topic)
-
     def due(self, start: int, elapsed_ns: float, rate: float) -> int:
         """Index after the last message due ``elapsed_ns`` into a replay at ``rate``."""
         return max(start, int(np.searchsorted(self.offsets_ns, elapsed_ns * rate,

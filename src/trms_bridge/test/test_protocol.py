@@ -110,3 +110,16 @@ def test_the_worked_example_of_the_protocol_document():
     assert '  '.join([' '.join(f'{b:02x}' for b in part) for part in (
         frame[:7], frame[7:11], frame[11:15], frame[15:19], frame[19:21], frame[21:23],
         frame[23:25], frame[25:27], frame[27:])]) in doc
+
+
+def test_sequence_gaps_count_across_frame_types_as_the_sender_numbers_them():
+    frames = [pr.encode(pr.Hello(1, 1, 0, 0, 1000, 50, 4096, 4096), 0),
+              pr.encode(pr.Sensor(0, 0, 0, 0, 0, 0, 0), 1),
+              pr.encode(pr.Heartbeat(3), 2),
+              pr.encode(pr.Sensor(1000, 0, 0, 0, 0, 0, 0), 3)]
+    dec = pr.FrameDecoder()
+    dec.feed(b''.join(frames))
+    assert dec.seq_gaps == 0 and dec.frames == 4
+    dec = pr.FrameDecoder()
+    dec.feed(frames[0] + frames[1] + frames[3])     # the heartbeat lost on the way
+    assert dec.seq_gaps == 1

@@ -180,7 +180,7 @@ class BridgeNode(Node):
         self.decoder.reset()
         self.rest = []
         self.zeroed = not self.zero
-        port.write(pr.encode(pr.HelloRequest(), 0))
+        port.write(self.core.frame(pr.HelloRequest()))
         return port
 
     def serial_loop(self) -> None:
@@ -210,7 +210,9 @@ class BridgeNode(Node):
                     self.on_frame(port, f)
                 now = time.monotonic()
                 if now - last_beat > HEARTBEAT_S:
-                    port.write(pr.encode(pr.Heartbeat(int(now * 1000) & 0xFFFFFFFF), 0))
+                    with self.lock:
+                        beat = self.core.frame(pr.Heartbeat(int(now * 1000) & 0xFFFFFFFF))
+                    port.write(beat)
                     last_beat = now
             except (serial.SerialException, OSError) as exc:
                 try:

@@ -115,10 +115,15 @@ class BridgeCore:
         um = self.safety.config.u_max
         flags = (pr.ACT_ENABLE if enable else 0) | (pr.ACT_CLEAR if self.clear_pending else 0)
         self.clear_pending = False
-        frame = pr.encode(pr.Actuator(pr.volts_to_mv(u[0], um), pr.volts_to_mv(u[1], um),
-                                      flags), self.seq)
+        return self.frame(pr.Actuator(pr.volts_to_mv(u[0], um), pr.volts_to_mv(u[1], um),
+                                      flags))
+
+    def frame(self, body) -> bytes:
+        """``body`` encoded with the host's next sequence number (one counter for every frame
+        the host sends, as the protocol says)."""
+        out = pr.encode(body, self.seq)
         self.seq = (self.seq + 1) & 0xFFFF
-        return frame
+        return out
 
     def on_sensor(self, s: pr.Sensor, t: float, rx_ns: int, active: bool = True) -> Sample:
         """Frame ``s`` received at host time ``t`` (monotonic s) and ``rx_ns`` (ROS clock).

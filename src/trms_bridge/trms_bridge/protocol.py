@@ -145,7 +145,8 @@ class FrameDecoder:
 
     Counters: ``frames`` (valid), ``crc_errors``, ``bad_headers`` (wrong version, unknown
     type, impossible length), ``skipped_bytes`` (bytes thrown away while resynchronising),
-    ``seq_gaps`` (frames missing between two valid ones of the same type, by sequence number).
+    ``seq_gaps`` (frames missing between two valid ones, by the sender's sequence number, which
+    counts every frame it sends, of any type).
     """
 
     def __init__(self):
@@ -158,7 +159,7 @@ class FrameDecoder:
         self.bad_headers = 0
         self.skipped_bytes = 0
         self.seq_gaps = 0
-        self._last_seq = {}
+        self._last_seq = None
 
     def _skip(self, n: int) -> None:
         del self.buf[:n]
@@ -195,11 +196,11 @@ class FrameDecoder:
                 self._skip(1)
                 continue
             body = cls(*cls.FORMAT.unpack_from(buf, HEADER_SIZE))
-            last = self._last_seq.get(code)
+            last = self._last_seq
             if last is not None:
                 gap = (seq - last - 1) & 0xFFFF
                 self.seq_gaps += gap if gap < 0x8000 else 0     # else: a repeat, not a loss
-            self._last_seq[code] = seq
+            self._last_seq = seq
             del buf[:end]
             self.frames += 1
             out.append(Frame(seq, body))

@@ -128,8 +128,7 @@ def cmd_run(args) -> int:
     report(scn, data, run_dir, verb='run', mode=args.mode, wall=wall, exit_codes=codes)
     if bag_path:
         from trms_analysis.analyze import timing_table
-        from trms_analysis.bag import read_bag, timing
-        print(f'\ntiming (from the bag)\n{timing_table(timing(read_bag(bag_path)))}')
+        print(f'\ntiming (from the bag)\n{timing_table(data.info["timing"])}')
         print(f'bag: {bag_path} (analysed from it; trms analyze {bag_path} --plots DIR)')
     bad = {k: c for k, c in codes.items() if c != 0}
     if bad:

@@ -220,27 +220,14 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
         return obs.run_data(info), codes, wall
     # The recorder is gated into the start of the run, the observer here is not: the run's
     # data is what the bag holds.
-    from trms_analysis.bag import BagError, read_bag, run_data
+    from trms_analysis.bag import BagError, read_bag, run_data, timing
     try:
-        data = run_data(read_bag(bag))
+        recorded = read_bag(bag)
+        data = run_data(recorded)
     except BagError as exc:
         raise GraphError(f'the run\'s bag: {exc}') from None
-    data.info = dict(info, samples_reported_live=obs.samples_seen)
+    data.info = dict(info, samples_reported_live=obs.samples_seen, timing=timing(recorded))
     return data, codes, wall
-
-
-class _Quiet:
-    """True once ``value()`` has not changed for ``seconds``."""
-
-    def __init__(self, value: Callable, seconds: float):
-        self.value, self.seconds = value, seconds
-        self.last, self.since = None, time.monotonic()
-
-    def __call__(self) -> bool:
-        v = self.value()
-        if v != self.last:
-            self.last, self.since = v, time.monotonic()
-        return time.monotonic() - self.since >= self.seconds
 
 
 def _values(status) -> dict:

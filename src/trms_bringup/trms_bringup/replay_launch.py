@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from .graph_launch import Graph, GraphError, _Quiet
+from .graph_launch import Graph, GraphError
 from .scenario import NodeSpec, controller_node_params, estimator_node_params
 
 CLOCK = '/clock'
@@ -36,6 +36,20 @@ class ReplayResult:
     compared: int = 0                   # outputs matched by stamp with the original ones
     max_abs_diff: float | None = None   # over every compared value (None: nothing to compare)
     notes: list = field(default_factory=list)
+
+
+class _Quiet:
+    """True once ``value()`` has not changed for ``seconds``."""
+
+    def __init__(self, value: Callable, seconds: float):
+        self.value, self.seconds = value, seconds
+        self.last, self.since = None, time.monotonic()
+
+    def __call__(self) -> bool:
+        v = self.value()
+        if v != self.last:
+            self.last, self.since = v, time.monotonic()
+        return time.monotonic() - self.since >= self.seconds
 
 
 def rerun_plan(rerun: str, scn, recorded: dict, source: str | None = None) -> tuple:

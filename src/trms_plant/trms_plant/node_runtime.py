@@ -109,7 +109,6 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
             got = raise_priority(prio, whole_process=True)
             if got.startswith('normal ('):
                 node.get_logger().warn(f'rt_process_priority {prio}: {got}')
-            node.process_scheduling = got
         while rclpy.ok() and not getattr(node, 'done', False) and not stop:
             executor.spin_once(timeout_sec=0.05)
         if stop:

@@ -23,7 +23,7 @@ class LatencyStats:
         self.reset()
 
     def reset(self) -> None:
-        self.counts = np.zeros(BINS + 1, dtype=np.int64)
+        self.counts = [0] * (BINS + 1)     # a list: numpy indexing per command costs more
         self.n = 0
         self.on_time = 0
         self.max_ns = 0
@@ -43,7 +43,7 @@ class LatencyStats:
         if not self.n:
             return math.nan
         rank = math.ceil(q / 100.0 * self.n)
-        i = int(np.searchsorted(np.cumsum(self.counts), max(rank, 1)))
+        i = int(np.searchsorted(np.cumsum(self.counts), max(rank, 1)))   # once, when read
         return min((i + 1) * BIN_NS, max(self.max_ns, BIN_NS)) * 1e-3
 
     def summary(self) -> dict:
