@@ -30,7 +30,7 @@
     start_applied_peers: 0      # applied_command subscribers to wait for (an estimator)
     start_clock_peers: 0        # lockstep: /clock subscribers to wait for (the reference node)
     start_state_peers: 0        # state/truth subscribers to wait for (a controller on truth)
-    start_delay: 0.25           # wall s between the peers appearing and sample 0
+    start_delay: 2.0            # wall s between the peers appearing and sample 0 (discovery)
     start_timeout: 30.0
     rt_priority: 0              # realtime: SCHED_FIFO priority of the stepping thread (0: off)
     rt_process_priority: 0      # SCHED_FIFO priority of every thread of the node (0: off)

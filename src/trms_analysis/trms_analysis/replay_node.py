@@ -14,7 +14,7 @@ from rclpy.node import Node
 
 from trms_plant.node_runtime import StartGate, declare_parameters, run_node
 from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import SENSOR_QOS
+from trms_plant.plant_node import SENSOR_QOS, START_DELAY_S
 
 from .bag import BagError, read_bag
 from .recorder_node import message_class
@@ -27,7 +27,7 @@ PARAMETERS = {
     'clock': ('bag', 'bag: replay the recorded /clock or make one from the measurement stamps; '
                      'none'),
     'wait_for': ('', 'start gate, comma separated topic:subscribers pairs'),
-    'start_delay': (0.5, 'seconds to wait after the gate opens (discovery settles)'),
+    'start_delay': (START_DELAY_S, 'seconds to wait after the gate opens (discovery settles)'),
     'start_timeout': (30.0, 'seconds to wait for the gate before giving up (exit code 3)'),
 }
 TICK_S = 0.001

@@ -97,7 +97,6 @@ def replay_graph(bag_path, run_dir: Path, *, rerun: str | None = None, scn=None,
     if rerun is None:
         if topics:
             params['topics'] = ','.join(topics)
-        params['start_delay'] = 1.0         # let the user's nodes discover the publishers
         duration = original.duration_s
         with Graph(run_dir, domain_id) as g:
             proc = g.add('replay', 'trms_analysis.replay_node', '/trms/replay', params)

@@ -354,14 +354,13 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
             port = EMULATOR_LINK if scn.emulated else scn.bridge['port']
         nodes.append(NodeSpec('bridge', 'trms_bridge', 'bridge_node', 'trms_bridge.bridge_node',
                               bridge_node_params(scn, port, start_peers=int(estimated) + 1 + rec,
-                                                 start_applied_peers=int(estimated) + rec,
-                                                 start_delay=1.0)))
+                                                 start_applied_peers=int(estimated) + rec)))
     else:
-        # start_delay: a second between the graph connecting and sample 0, for discovery to
-        # settle on the links the gate cannot see (with 0.25 s, one bag in a full test run
-        # lacked the first /clock and the first reference).
+        # The plant's default start_delay (2 s) lets discovery settle on the links the gate
+        # cannot see (with 0.25 s, one bag in a full test run lacked the first /clock and the
+        # first reference; with 1 s, one run still lost its first samples under load).
         plant = plant_node_params(
-            scn, mode=mode, start_delay=1.0,
+            scn, mode=mode,
             start_peers=int(estimated) + int(mode != 'lockstep') + rec,
             start_applied_peers=int(estimated) + rec,
             start_state_peers=(0 if estimated else 1) + rec,

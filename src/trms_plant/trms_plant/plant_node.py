@@ -41,6 +41,7 @@ from .params import ConfigError, PlantConfig, as_float
 from .safety import SafetyConfig, SafetySupervisor
 from .timing import LatencyStats, raise_priority
 
+START_DELAY_S = 2.0          # see start_delay below
 # name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
 PARAMETERS = {
     'mode': ('lockstep', 'lockstep (plant owns /clock) or realtime (absolute wall deadlines)'),
@@ -71,7 +72,10 @@ PARAMETERS = {
     'start_applied_peers': (0, 'applied_command subscribers to wait for (an estimator)'),
     'start_clock_peers': (0, 'lockstep: /clock subscribers to wait for (the reference node)'),
     'start_state_peers': (0, 'state/truth subscribers to wait for (a controller on truth)'),
-    'start_delay': (0.25, 'wall seconds between the peers appearing and sample 0'),
+    # The gate sees a reader matched from the writer's side; the reader may take longer to
+    # match the writer (Fast DDS discovery is asymmetric), and drops what comes before. On a
+    # loaded two-core machine that took over 2 s once (an observer missed 2412 samples).
+    'start_delay': (START_DELAY_S, 'wall seconds between the peers appearing and sample 0'),
     'start_timeout': (30.0, 'wall seconds to wait for the peers (0: forever)'),
     'rt_priority': RT_PRIORITY_PARAMETER,
     'rt_process_priority': RT_PROCESS_PARAMETER,
