@@ -1,11 +1,13 @@
 """Real-time factor of a lockstep graph run (trms run) and of the in-process engine (trms sim).
 
 Usage: .venv/bin/python bench/lockstep_rtf.py [--scenario NAME] [--duration S] [--source SRC]
+       [--sim-runs N]
 Prints JSON. The graph figure includes the recorder; wall time counts from sample 0 to the
 observer seeing the last sample (process start-up excluded, reported separately).
 """
 import argparse
 import json
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -21,6 +23,7 @@ def main():
     ap.add_argument('--scenario', default='case41_step_disturbance')
     ap.add_argument('--duration', type=float, default=10.0)
     ap.add_argument('--source', default=None, help='controller state source override')
+    ap.add_argument('--sim-runs', type=int, default=5, help='engine runs (median reported)')
     args = ap.parse_args()
     d = load_yaml(load_scenario(args.scenario).path)
     d['duration'] = args.duration
@@ -29,12 +32,20 @@ def main():
     scn = scenario_from_mapping(d)
     out = {'bench': 'lockstep_rtf', 'scenario': scn.name, 'source': scn.source,
            'plant_time_s': scn.duration}
+    # The engine runs several times (this machine's speed drifts by 20 % over seconds): the
+    # median is the figure, the first run (cold caches, interpreter specialisation) is shown.
     eng = Engine(scn)
-    t0 = time.perf_counter()
-    eng.run()
-    sim = time.perf_counter() - t0
-    out['sim'] = {'wall_s': round(sim, 3), 'real_time_factor': round(scn.duration / sim, 1),
-                  'us_per_step': round(sim / scn.steps * 1e6, 2)}
+    walls = []
+    for _ in range(args.sim_runs):
+        t0 = time.perf_counter()
+        eng.run()
+        walls.append(time.perf_counter() - t0)
+    med = statistics.median(walls)
+    out['sim'] = {'runs': len(walls), 'wall_s_median': round(med, 3),
+                  'real_time_factor': round(scn.duration / med, 1),
+                  'real_time_factor_first': round(scn.duration / walls[0], 1),
+                  'real_time_factor_best': round(scn.duration / min(walls), 1),
+                  'us_per_step': round(med / scn.steps * 1e6, 2)}
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         data, codes, wall = run_scenario_graph(scn, Path(tmp), domain_id=None)

@@ -113,8 +113,10 @@ class Engine:
         plant, ctrl, safety = self.plant, self.controller, self.safety
         dt = self.dt
         nl = len(ctrl.STATE_LABELS)
-        # Rows go to Python lists and become arrays once at the end: a numpy row assignment
-        # per signal per step cost more than the plant's RK4 step.
+        # Rows go flat into Python lists and become arrays once at the end: a numpy row
+        # assignment per signal per step cost more than the plant's RK4 step, a list of row
+        # tuples a fifth of the step (the tuples stay alive and numpy converts them one by
+        # one), array.array.extend from a tuple as much.
         T, Y, X, R, U, A, S = [], [], [], [], [], [], []
         laws = []
         est = self.estimator
@@ -131,26 +133,27 @@ class Engine:
                 xs = x
             else:
                 xs = est.update(y, a, dt)
-                E.append(xs)
+                E.extend(xs)
             ref = self.reference_at(k)
             u = ctrl.update(t, dt, xs, ref)
             safety.command(t, u[0], u[1])
             a = safety.output(t, y[0], y[1])
             T.append(t)
-            Y.append(y)
-            X.append(x)
-            R.append(ref)
-            U.append(u)
-            A.append(a)
-            S.append(ctrl.state_values())
+            Y.extend(y)
+            X.extend(x)
+            R.extend(ref[0])
+            R.extend(ref[1])
+            U.extend(u)
+            A.extend(a)
+            S.extend(ctrl.state_values())
             if ctrl.law != law:
                 law = ctrl.law
                 laws.append((k, law))
             plant.step(t, dt, a[0], a[1])
             y = plant.measure()
 
-        def arr(rows, shape):
-            return np.array(rows, dtype=float).reshape((n,) + shape)
+        def arr(flat, shape):
+            return np.fromiter(flat, dtype=float, count=len(flat)).reshape((n,) + shape)
 
         T, Y, X, R, U, A = (arr(T, ()), arr(Y, (2,)), arr(X, (7,)), arr(R, (2, 4)),
                             arr(U, (2,)), arr(A, (2,)))

@@ -75,11 +75,9 @@ class LinearSurface:
     def __init__(self, c1: float, c2: float):
         self.c1, self.c2 = c1, c2
 
-    def value(self, z, e, e1, e2) -> float:
-        return e2 + self.c2 * e1 + self.c1 * e
-
-    def drift(self, z, e, e1, e2) -> float:
-        return self.c2 * e2 + self.c1 * e1
+    def terms(self, z, e, e1, e2) -> tuple:
+        """(s, s' - e''') at the error coordinates: the surface and its drift."""
+        return e2 + self.c2 * e1 + self.c1 * e, self.c2 * e2 + self.c1 * e1
 
 
 class IntegralSurface:
@@ -93,11 +91,9 @@ class IntegralSurface:
                               f'(got a2*a1 = {a2 * a1:g}, a0 = {a0:g})')
         self.a0, self.a1, self.a2 = a0, a1, a2
 
-    def value(self, z, e, e1, e2) -> float:
-        return e2 + self.a2 * e1 + self.a1 * e + self.a0 * z
-
-    def drift(self, z, e, e1, e2) -> float:
-        return self.a2 * e2 + self.a1 * e1 + self.a0 * e
+    def terms(self, z, e, e1, e2) -> tuple:
+        return (e2 + self.a2 * e1 + self.a1 * e + self.a0 * z,
+                self.a2 * e2 + self.a1 * e1 + self.a0 * e)
 
 
 class TerminalSurface:
@@ -123,11 +119,10 @@ class TerminalSurface:
             return sgn(e) * ae ** self.gamma, self.gamma * ae ** (self.gamma - 1.0)
         return self._a * e + self._b * e ** 3, self._a + 3.0 * self._b * e * e
 
-    def value(self, z, e, e1, e2) -> float:
-        return e2 + self.c2 * e1 + self.c1 * e + self.beta * self.terminal(e)[0]
-
-    def drift(self, z, e, e1, e2) -> float:
-        return self.c2 * e2 + self.c1 * e1 + self.beta * self.terminal(e)[1] * e1
+    def terms(self, z, e, e1, e2) -> tuple:
+        sg, dsg = self.terminal(e)
+        return (e2 + self.c2 * e1 + self.c1 * e + self.beta * sg,
+                self.c2 * e2 + self.c1 * e1 + self.beta * dsg * e1)
 
 
 # -- reaching laws -----------------------------------------------------------------------------
@@ -212,11 +207,9 @@ class SlidingAxis:
         self.reaching.reset()
 
     def v(self, e: float, e1: float, e2: float) -> float:
-        sf = self.surface
-        self.s = sf.value(self.z, e, e1, e2)
-        self.drift = sf.drift(self.z, e, e1, e2)
-        self.r = self.reaching.value(self.s)
-        return -self.drift + self.r
+        self.s, self.drift = s, drift = self.surface.terms(self.z, e, e1, e2)
+        self.r = r = self.reaching.value(s)
+        return r - drift
 
     def advance(self, e: float, dt: float, saturated: bool) -> None:
         if self.surface.uses_integral and not saturated:
@@ -226,16 +219,17 @@ class SlidingAxis:
     def absorb(self, e: float, e1: float, e2: float, v_target: float) -> bool:
         """Set internal states so that v(E) equals ``v_target`` (bumpless switch)."""
         sf = self.surface
-        r_target = v_target + sf.drift(self.z, e, e1, e2)
+        s_now, drift = sf.terms(self.z, e, e1, e2)
+        r_target = v_target + drift
         if isinstance(self.reaching, SuperTwisting):
-            self.w_adjust(r_target, sf.value(self.z, e, e1, e2))
+            self.w_adjust(r_target, s_now)
             return True
         if not sf.uses_integral or not isinstance(self.reaching, SmoothReaching):
             return False
         s = self.reaching.inverse(r_target)
         if s is None:
             return False
-        base = sf.value(0.0, e, e1, e2)
+        base = sf.terms(0.0, e, e1, e2)[0]
         self.z = (s - base) / sf.a0
         return True
 
@@ -411,7 +405,8 @@ class Controller:
         u1_cross = u1 + self.offset[0]
         if a1.model_based and not a1.reaching.continuous:
             u1_cross -= self.u_sw[0]
-        u1_cross = min(max(u1_cross, -um), um)
+        # Clamps as conditional expressions: min(max(...)) costs ten times more per call.
+        u1_cross = um if u1_cross > um else -um if u1_cross < -um else u1_cross
         if a2.model_based:
             v2 = a2.v(*E[1])
             u2 = (yddd[1] + v2 - F2 - g21 * u1_cross) / g22
@@ -426,11 +421,14 @@ class Controller:
         E, model, yddd = self._terms(x, ref)
         u1, u2 = self._raw(E, model, yddd)
         um = self.config.u_max
-        w1, w2 = u1 + self.offset[0], u2 + self.offset[1]
-        c1, c2 = min(max(w1, -um), um), min(max(w2, -um), um)
-        for i, (ax, w, c) in enumerate(((self.axes[0], w1, c1), (self.axes[1], w2, c2))):
-            ax.advance(E[i][0], dt, saturated=(w != c))
-        if self.offset[0] or self.offset[1]:
+        off = self.offset
+        w1, w2 = u1 + off[0], u2 + off[1]
+        c1 = um if w1 > um else -um if w1 < -um else w1
+        c2 = um if w2 > um else -um if w2 < -um else w2
+        a1, a2 = self.axes
+        a1.advance(E[0][0], dt, w1 != c1)    # saturated: the integral holds (anti-windup)
+        a2.advance(E[1][0], dt, w2 != c2)
+        if off[0] or off[1]:
             decay = math.exp(-dt / self.config.bumpless_tau)
             self.offset = [o * decay for o in self.offset]
             if abs(self.offset[0]) < 1e-12 and abs(self.offset[1]) < 1e-12:

@@ -55,7 +55,8 @@ def filtered_step(tau: float, w: float) -> tuple:
 
 
 class Component:
-    """One term of an axis reference; ``sample(t)`` returns (y, y', y'', y''')."""
+    """One term of an axis reference; ``sample(t)`` returns (y, y', y'', y''') (the kind's
+    method, bound at construction)."""
 
     def __init__(self, spec: Mapping[str, Any], where: str):
         kind = spec.get('kind')
@@ -96,35 +97,35 @@ class Component:
             self.f0 = f('f0', minimum=0.0)
             self.f1 = f('f1', minimum=0.0)
             self.sweep = f('sweep', minimum=0.0, strict_min=True)
+        # The kind's method, bound once: the reference is sampled twice per period.
+        self.sample = getattr(self, '_' + kind)
 
-    def sample(self, t: float) -> tuple:
-        k = self.kind
-        if k == 'hold':
-            return (self.value, 0.0, 0.0, 0.0)
+    def _hold(self, t: float) -> tuple:
+        return (self.value, 0.0, 0.0, 0.0)
+
+    def _step(self, t: float) -> tuple:
+        a = self.amplitude
+        y, d1, d2, d3 = filtered_step(t - self.t0, self.w)
+        return (a * y, a * d1, a * d2, a * d3)
+
+    def _sine(self, t: float) -> tuple:
         tau = t - self.t0
-        if k == 'step':
-            a = self.amplitude
-            y, d1, d2, d3 = filtered_step(tau, self.w)
-            return (a * y, a * d1, a * d2, a * d3)
-        if k == 'square':
-            return self._square(tau)
         if tau < 0.0:
-            if k == 'sine':
-                return (self.offset + self.amplitude * math.sin(self.phase), 0.0, 0.0, 0.0)
-            if k == 'multisine':
-                return (sum(a * math.sin(p) for a, _, p in self.components), 0.0, 0.0, 0.0)
-            return (0.0, 0.0, 0.0, 0.0)
-        if k == 'sine':
-            return _sine(self.amplitude, self.omega, self.phase, tau, self.offset)
-        if k == 'multisine':
-            out = [0.0, 0.0, 0.0, 0.0]
-            for a, w, p in self.components:
-                for i, v in enumerate(_sine(a, w, p, tau, 0.0)):
-                    out[i] += v
-            return tuple(out)
-        return self._chirp(tau)
+            return (self.offset + self.amplitude * math.sin(self.phase), 0.0, 0.0, 0.0)
+        return _sine(self.amplitude, self.omega, self.phase, tau, self.offset)
 
-    def _square(self, tau: float) -> tuple:
+    def _multisine(self, t: float) -> tuple:
+        tau = t - self.t0
+        if tau < 0.0:
+            return (sum(a * math.sin(p) for a, _, p in self.components), 0.0, 0.0, 0.0)
+        out = [0.0, 0.0, 0.0, 0.0]
+        for a, w, p in self.components:
+            for i, v in enumerate(_sine(a, w, p, tau, 0.0)):
+                out[i] += v
+        return tuple(out)
+
+    def _square(self, t: float) -> tuple:
+        tau = t - self.t0
         if tau < 0.0:
             return (self.offset, 0.0, 0.0, 0.0)
         n = int(tau // self.half)                 # index of the latest transition
@@ -137,7 +138,10 @@ class Component:
                 out[i] += jump * v
         return tuple(out)
 
-    def _chirp(self, tau: float) -> tuple:
+    def _chirp(self, t: float) -> tuple:
+        tau = t - self.t0
+        if tau < 0.0:
+            return (0.0, 0.0, 0.0, 0.0)
         a = self.amplitude
         rate = (self.f1 - self.f0) / self.sweep
         if tau <= self.sweep:
@@ -169,10 +173,10 @@ class AxisReference:
             raise ConfigError(f'{where}: expected a list of components')
         self.components = [Component(s if isinstance(s, Mapping) else {}, f'{where}[{i}]')
                            for i, s in enumerate(specs)]
+        if len(self.components) == 1:
+            self.sample = self.components[0].sample
 
     def sample(self, t: float) -> tuple:
-        if len(self.components) == 1:
-            return self.components[0].sample(t)
         out = [0.0, 0.0, 0.0, 0.0]
         for c in self.components:
             for i, v in enumerate(c.sample(t)):
@@ -191,12 +195,13 @@ class Reference:
         check_keys(spec, AXES, 'reference')
         self.axes = tuple(AxisReference(spec.get(a, [{'kind': 'hold', 'value': 0.0}]),
                                         f'reference.{a}') for a in AXES)
+        self._pitch, self._yaw = (a.sample for a in self.axes)
 
     def reset(self) -> None:
         pass
 
     def sample(self, t: float) -> tuple:
-        return (self.axes[0].sample(t), self.axes[1].sample(t))
+        return (self._pitch(t), self._yaw(t))
 
 
 def controller_reference(now: tuple, nxt: tuple, dt: float) -> tuple:
@@ -206,7 +211,8 @@ def controller_reference(now: tuple, nxt: tuple, dt: float) -> tuple:
     the third derivative is their difference quotient. The node and the in-process engine both
     call this, so they compute the same y_d''' to the last bit.
     """
-    return tuple((a[0], a[1], a[2], (b[2] - a[2]) / dt) for a, b in zip(now, nxt))
+    (a, b), (c, d) = now, nxt   # per axis: a, c pitch; b, d yaw
+    return ((a[0], a[1], a[2], (c[2] - a[2]) / dt), (b[0], b[1], b[2], (d[2] - b[2]) / dt))
 
 
 def reference_from_msg(msg) -> tuple:

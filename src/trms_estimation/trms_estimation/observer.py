@@ -58,6 +58,7 @@ class NonlinearObserver:
     def reset(self) -> None:
         self.x = (0.0,) * 7
         self.initialized = False
+        self._gains_h = None        # the step the cached injection gains were computed for
 
     def initialize(self, psi: float, phi: float, x0=None) -> None:
         """Start from the first measurement: angles measured, rates and rotor states at rest."""
@@ -80,15 +81,20 @@ class NonlinearObserver:
     def _correct(self, x, e1: float, e2: float, h: float) -> tuple:
         p = self.params
         psi, dpsi, phi, dphi, tau1, tau2, mr = x
-        l1p, l2p, l3p = self._gains(self.lam[0], h)
-        l1y, l2y, l3y = self._gains(self.lam[1], h)
+        if h != self._gains_h:
+            self._gains_h = h
+            self._gains_both = self._gains(self.lam[0], h) + self._gains(self.lam[1], h)
+        l1p, l2p, l3p, l1y, l2y, l3y = self._gains_both
         c = math.cos(psi)
         m1 = p.a1 * tau1 * abs(tau1) + p.b1 * tau1
         # Partial derivatives of f_psi and f_phi (as in trms_plant.linearization).
         d1_psi = (-p.Mg * c + p.Kgy * m1 * dphi * math.sin(psi)
                   + p.H * math.cos(2.0 * psi) * dphi * dphi) / p.I1
         d1_dpsi = -p.B1psi / p.I1
-        d1_tau = (2.0 * p.a1 * abs(tau1) + p.b1) * max(1.0 - p.Kgy * dphi * c, GAIN_FLOOR) / p.I1
+        gyro = 1.0 - p.Kgy * dphi * c
+        if gyro < GAIN_FLOOR:          # max() costs ten times more than the comparison
+            gyro = GAIN_FLOOR
+        d1_tau = (2.0 * p.a1 * abs(tau1) + p.b1) * gyro / p.I1
         d2_dphi = -p.B1phi / p.I2
         d2_tau = (2.0 * p.a2 * abs(tau2) + p.b2) / p.I2
         # Injection in xi coordinates, mapped back through the inverse Jacobian.

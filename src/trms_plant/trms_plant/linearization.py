@@ -93,7 +93,9 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
         d1_psi = (-Mg * c + kgy * m1 * dphi * s + 2.0 * h2 * c2 * dphi2) / I1
         d1_dpsi = -B1psi / I1
         d1_dphi = (-kgy * m1 * c + 2.0 * h2 * s2 * dphi) / I1
-        gyro = max(1.0 - kgy * dphi * c, GAIN_FLOOR)
+        gyro = 1.0 - kgy * dphi * c
+        if gyro < GAIN_FLOOR:
+            gyro = GAIN_FLOOR
         d1_tau1 = dm1 * gyro / I1
         d2_dphi = -B1phi / I2
         d2_tau2 = dm2 / I2

@@ -193,8 +193,10 @@ class TrmsPlant:
         """
         cfg = self.config
         um = cfg.u_max
-        u1 = min(max(u1, -um), um) if u1 == u1 and abs(u1) != math.inf else 0.0
-        u2 = min(max(u2, -um), um) if u2 == u2 and abs(u2) != math.inf else 0.0
+        # Clamps as conditional expressions (min(max(...)) costs ten times more per call);
+        # u - u is 0 for a finite u only.
+        u1 = (um if u1 > um else -um if u1 < -um else u1) if u1 - u1 == 0.0 else 0.0
+        u2 = (um if u2 > um else -um if u2 < -um else u2) if u2 - u2 == 0.0 else 0.0
         d = self._schedule.evaluate(t, dt, self.rng) if self._schedule else self._schedule._zero
         x = self.x
         n = cfg.substeps

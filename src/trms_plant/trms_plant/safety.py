@@ -75,7 +75,8 @@ class SafetySupervisor:
             self.rejected += 1
             return False
         um = self.config.u_max
-        c1, c2 = min(max(u1, -um), um), min(max(u2, -um), um)
+        c1 = um if u1 > um else -um if u1 < -um else u1    # min/max cost ten times more
+        c2 = um if u2 > um else -um if u2 < -um else u2
         if c1 != u1 or c2 != u2:
             self.clamped += 1
         self.u = (c1, c2)
