@@ -17,6 +17,8 @@ from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_plant.params import load_yaml
 
+from cpu import NodeCpu
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -46,12 +48,15 @@ def main():
                   'real_time_factor_first': round(scn.duration / walls[0], 1),
                   'real_time_factor_best': round(scn.duration / min(walls), 1),
                   'us_per_step': round(med / scn.steps * 1e6, 2)}
+    cpu_meter = NodeCpu()
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         data, codes, wall = run_scenario_graph(scn, Path(tmp), domain_id=None)
         total = time.perf_counter() - t0
+    cpu = cpu_meter.stop()
     out['graph'] = {'wall_s': round(wall, 3), 'total_with_startup_s': round(total, 3),
                     'real_time_factor': round(scn.duration / wall, 2), 'samples': len(data),
+                    'cpu_cores_total': cpu.pop('total'), 'cpu_cores_per_node': cpu,
                     'exit_codes': codes}
     print(json.dumps(out, indent=2))
 

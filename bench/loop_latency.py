@@ -13,25 +13,17 @@ import argparse
 import json
 import os
 import tempfile
-import threading
-import time
 from pathlib import Path
 
 from trms_analysis.bag import read_bag, timing
 from trms_bringup import graph_launch
 from trms_bringup.scenario import load_scenario
 
+from cpu import NodeCpu
+
 
 def num(value, digits=1):
     return round(float(value), digits) if value is not None else None
-
-
-def cpu_seconds(pid: int) -> float:
-    try:
-        fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
-    except OSError:
-        return 0.0
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def rate(bag) -> float | None:
@@ -48,40 +40,14 @@ def main():
     args = ap.parse_args()
     os.environ['TRMS_EXECUTOR'] = args.executor
     scn = load_scenario(args.scenario, duration=args.duration)
-    samples = {'launcher': [os.getpid(), None, None]}
-
-    def remember(orig):                     # each process's pid, for the CPU figures
-        def add(self, name, *a, **kw):
-            proc = orig(self, name, *a, **kw)
-            samples[name] = [proc.pid, None, None]
-            return proc
-        return add
-
-    graph_launch.Graph.add = remember(graph_launch.Graph.add)
-    graph_launch.Graph.add_process = remember(graph_launch.Graph.add_process)
-    stop = threading.Event()
-
-    def sampler():                          # CPU at the start and the end of stepping
-        time.sleep(3.0)
-        for v in samples.values():
-            v[1] = (time.monotonic(), cpu_seconds(v[0]))
-        while not stop.wait(0.5):
-            for v in samples.values():
-                c = cpu_seconds(v[0])
-                if c:
-                    v[2] = (time.monotonic(), c)
-
-    th = threading.Thread(target=sampler, daemon=True)
-    th.start()
+    cpu_meter = NodeCpu()
     with tempfile.TemporaryDirectory() as tmp:
         data, codes, wall = graph_launch.run_scenario_graph(
             scn, Path(tmp), mode='realtime', domain_id=None)
-        stop.set()
+        cpu = cpu_meter.stop()
         bag = read_bag(Path(tmp) / 'bag')
         t = timing(bag)
     diag = data.info.get('plant_diagnostics', {})
-    cpu = {name: round((v[2][1] - v[1][1]) / (v[2][0] - v[1][0]), 3)
-           for name, v in samples.items() if v[1] and v[2] and v[2][0] > v[1][0]}
     out = {'bench': 'loop_latency', 'executor': args.executor, 'scenario': scn.name,
            'duration_s': args.duration, 'samples': len(data),
            'achieved_rate_hz': rate(bag),
@@ -99,8 +65,8 @@ def main():
                              'on_time_fraction': round(t['on_time_fraction'], 4)},
            'deadline_misses': int(diag.get('deadline_misses', -1)),
            'late_commands': int(diag.get('late_commands', -1)),
-           'gaps': t['gaps'], 'cpu_cores_per_node': cpu,
-           'cpu_cores_total': round(sum(cpu.values()), 3), 'exit_codes': codes}
+           'gaps': t['gaps'], 'cpu_cores_total': cpu.pop('total'),
+           'cpu_cores_per_node': cpu, 'exit_codes': codes}
     print(json.dumps(out, indent=2))
 
 
