@@ -81,6 +81,31 @@ def test_rosbags_and_mcap_read_the_same_messages(recorded):
         assert sorted(by_rosbags[topic]) == sorted(by_mcap[topic]), topic
 
 
+def test_log_and_publish_times_are_the_middleware_stamps(recorded):
+    # log time = reception, publish time = the sender's source timestamp (both system clock),
+    # and the file is written in order of reception although the recorder takes in batches.
+    _, bag_path, _ = recorded
+    rows = []
+    with open(next(bag_path.glob('*.mcap')), 'rb') as fh:
+        for _, channel, m in make_reader(fh).iter_messages(log_time_order=False):
+            rows.append((channel.topic, m.log_time, m.publish_time))
+    log = np.array([r[1] for r in rows], dtype=np.int64)
+    pub = np.array([r[2] for r in rows], dtype=np.int64)
+    now = time.time_ns()
+    assert np.all((log > now - 600 * 10**9) & (log < now))
+    delay = log - pub
+    assert np.all(delay >= 0) and np.all(delay < 10**9)
+    assert np.any(delay > 0)          # publish time is not a copy of the log time
+    # Per topic, reception order is publication order.
+    for topic in {r[0] for r in rows}:
+        sel = np.array([r[0] == topic for r in rows])
+        assert np.all(np.diff(pub[sel]) >= 0), topic
+    # Across topics, a take writes in reception order; takes follow each other, so only a
+    # message taken late can step back, and never by more than a few take periods.
+    back = np.maximum.accumulate(log) - log
+    assert back.max() < 50_000_000
+
+
 def test_killed_recorder_leaves_a_bag_recoverable_but_for_the_last_second(tmp_path, domain_id):
     scn = scenario(30.0)
     nodes = graph_nodes(scn, 'lockstep', bag=tmp_path / 'bag')

@@ -1,16 +1,25 @@
 """Recorder node: every ``/trms`` topic, ``/diagnostics`` and ``/clock`` into a rosbag2/MCAP bag.
 
 Subscriptions are raw (the serialized CDR bytes go to the file untouched; nothing is
-deserialized) with a deep reliable history, so a busy moment does not drop messages. The log time
-of each message is its reception time in the callback (system clock). The open chunk is
-flushed every ``flush_period`` seconds (0.5 by default: a killed recorder loses less than a
-second); a clean stop (SIGINT, SIGTERM) finalizes the MCAP file and ``metadata.yaml``. Topics that
-appear later under ``/trms`` are picked up by a discovery timer.
+deserialized) with a deep reliable history (a minute at 1 kHz), so a busy moment does not drop
+messages. They are not dispatched one by one: every ``take_period`` (5 ms) the recorder takes
+whatever each subscription holds and writes it in order of reception. A recorder woken per
+message cost 0.36 of the two cores in a lockstep run (seven 1 kHz topics, a wake-up each);
+taking in batches costs 0.21. The subscriptions live on a helper node of the same process,
+``recorder_taps``, which no executor spins, so nothing dispatches them.
+
+Times come from the middleware, not from the moment the recorder looks: the log time of a
+message is its reception time and its publish time the sender's source timestamp (both system
+clock, ns), as rosbag2 records them. The open chunk is flushed every ``flush_period`` seconds (0.5
+by default: a killed recorder loses less than a second); a clean stop (SIGINT, SIGTERM) takes
+what is left, then finalizes the MCAP file and ``metadata.yaml``. Topics that appear later under
+``/trms`` are picked up by a discovery timer.
 """
 from __future__ import annotations
 
 import importlib
 import time
+from operator import itemgetter
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -19,6 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
+import rclpy
 from rclpy.node import Node
 
 from trms_plant.node_runtime import declare_parameters, run_node
@@ -38,8 +48,13 @@ PARAMETERS = {
     'bag': ('', 'bag directory to create (required; never overwritten)'),
     'flush_period': (0.5, 'seconds between forced chunk flushes'),
     'chunk_size': (262144, 'MCAP chunk size (bytes)'),
+    'take_period': (0.005, 'seconds between takes of the queued messages'),
     'discover': (True, 'also record /trms topics that appear later'),
 }
+
+
+def _not_dispatched(_msg) -> None:
+    """The taps' callback: never called (the node is not spun; ``take`` reads the queues)."""
 
 
 def message_class(type_name: str):
@@ -68,10 +83,15 @@ class RecorderNode(Node):
         self.writer = BagWriter(path, chunk_size=int(p['chunk_size']))
         self.flush_period = as_float(p['flush_period'], 'flush_period', minimum=0.05,
                                      maximum=1.0)
+        take_period = as_float(p['take_period'], 'take_period', minimum=0.001, maximum=0.1)
         self.subs = {}
         self.activity = 0
+        # Never spun: its subscriptions only queue, and take() empties them.
+        self.taps = rclpy.create_node('recorder_taps', namespace='trms', context=self.context,
+                                      start_parameter_services=False, enable_rosout=False)
         for topic, cls in TOPICS.items():
             self.record(topic, cls)
+        self.create_timer(take_period, self.take)
         self.create_timer(self.flush_period, self.writer.flush)
         if p['discover']:
             self.create_timer(1.0, self.discover)
@@ -79,20 +99,26 @@ class RecorderNode(Node):
 
     # run_node: on SIGINT/SIGTERM keep taking queued messages until idle, then close().
     DRAIN_ON_STOP = True
-    # rclpy 7.1's EventsExecutor raises SystemError on raw subscriptions whose callback takes
-    # the message info, so the callback takes the bytes alone and stamps the reception itself.
 
     def record(self, topic: str, cls) -> None:
         self.writer.add_topic(topic, type_name(cls), qos_dicts(depth=SENSOR_QOS.depth))
+        self.subs[topic] = self.taps.create_subscription(cls, topic, _not_dispatched,
+                                                         MONITOR_QOS, raw=True)
+
+    def take(self) -> None:
+        """Write every queued message, in order of reception across topics."""
+        got = []
+        for topic, sub in self.subs.items():
+            # What rclpy's own wait_for_message calls: (bytes, message info) or None.
+            take, cls = sub.handle.take_message, sub.msg_type
+            while (item := take(cls, True)) is not None:
+                data, info = item
+                got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
+        got.sort(key=itemgetter(0))
         write = self.writer.write
-        now = time.time_ns
-
-        def on_message(data, topic=topic):
-            write(topic, now(), data)
-            self.activity += 1
-
-        self.subs[topic] = self.create_subscription(cls, topic, on_message, MONITOR_QOS,
-                                                    raw=True)
+        for received, sent, topic, data in got:
+            write(topic, received, data, sent)
+        self.activity += len(got)
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -107,6 +133,8 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         t0 = time.monotonic()
+        self.take()
+        self.taps.destroy_node()
         self.writer.close()
         self.get_logger().info(f'closed {self.writer.path}: {self.writer.message_count} messages '
                                f'({time.monotonic() - t0:.2f} s to finalize)')
