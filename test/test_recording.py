@@ -96,8 +96,9 @@ def test_log_and_publish_times_are_the_middleware_stamps(recorded):
     delay = log - pub
     assert np.all(delay >= 0) and np.all(delay < 10**9)
     assert np.any(delay > 0)          # publish time is not a copy of the log time
-    # Per topic, reception order is publication order.
-    for topic in {r[0] for r in rows}:
+    # Per topic with one publisher, reception order is publication order (/diagnostics has
+    # three, whose messages may cross on the way).
+    for topic in {r[0] for r in rows} - {'/diagnostics'}:
         sel = np.array([r[0] == topic for r in rows])
         assert np.all(np.diff(pub[sel]) >= 0), topic
     # Across topics, a take writes in reception order; takes follow each other, so only a
