@@ -22,8 +22,8 @@ import time
 
 import numpy as np
 
-DELIVERIES_PER_LOCKSTEP_STEP = 11   # truth x2, measurement, /clock x2, applied, reference x2,
-                                    # command x2, controller state (recorder on)
+# truth x2, measurement, /clock x2, applied, reference x2, command x2, controller state
+DELIVERIES_PER_LOCKSTEP_STEP = 11
 
 
 def cpu_s(pid: int) -> float:

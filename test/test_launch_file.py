@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from trms_bringup.processes import DDS_PROFILE_VAR, dds_profile
 from trms_bringup.scenario import graph_nodes, load_scenario
 
 LAUNCH = Path(__file__).resolve().parents[1] / 'src' / 'trms_bringup' / 'launch' / 'trms.launch.py'
@@ -61,6 +62,17 @@ def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, 
         (s.package, s.executable, s.name) for s in expected]
     assert [n.kwargs['parameters'] for n in nodes] == [[s.params] for s in expected]
     assert all(n.kwargs['namespace'] == 'trms' for n in nodes)
+
+
+def test_launch_file_gives_the_nodes_the_dds_profile_unless_one_is_set(launch_module, monkeypatch):
+    opaque = [i for i in launch_module.generate_launch_description() if 'function' in i.kwargs][0]
+    run = lambda: opaque.kwargs['function']({'scenario': 'case41_step_disturbance',  # noqa
+                                             'law': '', 'mode': 'lockstep'})
+    monkeypatch.delenv(DDS_PROFILE_VAR, raising=False)
+    assert all(n.kwargs['additional_env'] == {DDS_PROFILE_VAR: str(dds_profile())}
+               for n in run())
+    monkeypatch.setenv(DDS_PROFILE_VAR, '/lab/own.xml')      # the lab's own: left alone
+    assert all(n.kwargs['additional_env'] == {} for n in run())
 
 
 def test_launch_file_starts_the_emulated_rig_like_trms_run(launch_module):

@@ -6,11 +6,14 @@ runs in realtime, and with ``port: emulator`` the device emulator is started too
 their parameters come from ``trms_bringup.scenario.graph_nodes``, the same function ``trms run``
 uses, so a launch and a ``trms run`` of one scenario start the same graph.
 """
+import os
+
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from trms_bringup.processes import use_dds_profile
 from trms_bringup.scenario import (DEFAULT_SCENARIO, EMULATOR_LINK, emulator_args, graph_nodes,
                                    load_scenario)
 
@@ -28,8 +31,13 @@ def _graph(context, *args, **kwargs):
         actions.append(ExecuteProcess(
             cmd=['ros2', 'run', 'trms_bridge', 'device_emulator']
             + emulator_args(scn, EMULATOR_LINK), output='screen'))
+    # The project's Fast DDS profile (config/fastdds.xml), unless one is set already.
+    env = {}
+    use_dds_profile(env)
+    env = {k: v for k, v in env.items() if k not in os.environ}
     return actions + [Node(package=spec.package, executable=spec.executable, name=spec.name,
-                           namespace='trms', parameters=[spec.params], output='screen')
+                           namespace='trms', parameters=[spec.params], output='screen',
+                           additional_env=env)
                       for spec in graph_nodes(scn, mode)]
 
 

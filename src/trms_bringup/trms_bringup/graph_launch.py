@@ -7,6 +7,7 @@ is left behind, every exit code is collected, and a node that dies is reported b
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from rclpy.context import Context
 
 from trms_plant.node_runtime import make_executor
 
-from .processes import DomainLease, NodeProcess, ros_env, write_params
+from .processes import DomainLease, NodeProcess, ros_env, use_dds_profile, write_params
 
 
 SOURCES = ('plant', 'bridge')      # the node that owns the samples: simulator or rig
@@ -44,6 +45,8 @@ class Graph:
         self.nodes = []
         self.exit_codes: dict = {}
         self.ctx = Context()
+        # This process's participant too (Fast DDS reads the profile at the process's first).
+        use_dds_profile(os.environ)
         rclpy.init(context=self.ctx, domain_id=self.domain_id, args=[sys.argv[0]])
         self.executor = make_executor(context=self.ctx)
         self._stopped = False

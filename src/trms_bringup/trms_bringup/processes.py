@@ -18,8 +18,23 @@ from pathlib import Path
 
 import yaml
 
+from trms_plant.params import config_dir
 
 DOMAIN_RANGE = range(1, 102)      # the domain IDs safe on Linux
+DDS_PROFILE_VAR = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+
+
+def dds_profile() -> Path:
+    """The project's Fast DDS profile, ``config/fastdds.xml`` (its comment says why)."""
+    return config_dir() / 'fastdds.xml'
+
+
+def use_dds_profile(env) -> None:
+    """Point ``env`` (a dict or ``os.environ``) at the project's Fast DDS profile, unless it
+    names a profile already."""
+    profile = dds_profile()
+    if profile.is_file():
+        env.setdefault(DDS_PROFILE_VAR, str(profile))
 
 
 class DomainLease:
@@ -69,8 +84,10 @@ def write_params(path: Path, node_fqn: str, params: dict) -> Path:
 
 def ros_env(domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
             base: dict | None = None) -> dict:
-    """Environment for node processes: own domain, own log folder, Fast DDS."""
+    """Environment for node processes: own domain, own log folder, Fast DDS with the project's
+    profile."""
     env = dict(os.environ if base is None else base)
+    use_dds_profile(env)
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
     if log_dir is not None:
