@@ -133,9 +133,13 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         t0 = time.monotonic()
-        self.take()
-        self.taps.destroy_node()
-        self.writer.close()
+        try:
+            self.take()                 # what is still queued
+            self.taps.destroy_node()
+        except Exception as exc:        # the context gone under us (an external shutdown)
+            self.get_logger().warn(f'could not take the last messages: {exc}')
+        finally:
+            self.writer.close()         # the bag is finalized whatever happened
         self.get_logger().info(f'closed {self.writer.path}: {self.writer.message_count} messages '
                                f'({time.monotonic() - t0:.2f} s to finalize)')
 
