@@ -211,8 +211,9 @@ def controller_reference(now: tuple, nxt: tuple, dt: float) -> tuple:
     the third derivative is their difference quotient. The node and the in-process engine both
     call this, so they compute the same y_d''' to the last bit.
     """
-    (a, b), (c, d) = now, nxt   # per axis: a, c pitch; b, d yaw
-    return ((a[0], a[1], a[2], (c[2] - a[2]) / dt), (b[0], b[1], b[2], (d[2] - b[2]) / dt))
+    (p0, y0), (p1, y1) = now, nxt          # pitch and yaw, now and one period later
+    return ((p0[0], p0[1], p0[2], (p1[2] - p0[2]) / dt),
+            (y0[0], y0[1], y0[2], (y1[2] - y0[2]) / dt))
 
 
 def reference_from_msg(msg) -> tuple:
