@@ -22,34 +22,27 @@ import time
 
 import numpy as np
 
+from cpu import cpu_seconds
+
 # truth x2, measurement, /clock x2, applied, reference x2, command x2, controller state
 DELIVERIES_PER_LOCKSTEP_STEP = 11
 
 
-def cpu_s(pid: int) -> float:
-    fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-def reader(topic: str, echo: str | None) -> None:
-    """A reader process: subscribe (and echo back when asked) until SIGINT."""
-    import rclpy
+def reader(topic: str, echo: str | None) -> int:
+    """A reader process (echoing back when asked), run like the graph's nodes until SIGINT."""
+    from rclpy.node import Node
     from sensor_msgs.msg import JointState
-    from trms_plant.node_runtime import GIL_SWITCH_S, make_executor
+    from trms_plant.node_runtime import run_node
     from trms_plant.plant_node import SENSOR_QOS
-    sys.setswitchinterval(GIL_SWITCH_S)
-    rclpy.init()
-    node = rclpy.create_node('delivery_reader')
-    pub = node.create_publisher(JointState, echo, SENSOR_QOS) if echo else None
-    node.create_subscription(JointState, topic, pub.publish if pub else (lambda m: None),
-                             SENSOR_QOS)
-    ex = make_executor()
-    ex.add_node(node)
-    try:
-        while rclpy.ok():
-            ex.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, Exception):
-        pass
+
+    class Reader(Node):
+        def __init__(self):
+            super().__init__('delivery_reader')
+            pub = self.create_publisher(JointState, echo, SENSOR_QOS) if echo else None
+            self.create_subscription(JointState, topic,
+                                     pub.publish if pub else (lambda m: None), SENSOR_QOS)
+
+    return run_node('delivery_reader', Reader)
 
 
 def main():
@@ -59,7 +52,7 @@ def main():
     ap.add_argument('--echo', help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.reader:
-        return reader(args.reader, args.echo)
+        raise SystemExit(reader(args.reader, args.echo))
 
     from trms_bringup.processes import DomainLease, ros_env
     lease = DomainLease()
@@ -101,7 +94,7 @@ def main():
         procs = [start('--reader', topic) for _ in range(k)]
         wait_for(lambda: pub.get_subscription_count() >= k, f'{k} readers')
         durations = np.empty(args.messages)
-        c0 = [cpu_s(me)] + [cpu_s(p.pid) for p in procs]
+        c0 = [cpu_seconds(me)] + [cpu_seconds(p.pid) for p in procs]
         period = 1_000_000
         t0 = time.monotonic_ns()
         for i in range(args.messages):
@@ -113,7 +106,7 @@ def main():
             pub.publish(msg)
             durations[i] = time.perf_counter_ns() - a
         time.sleep(0.2)
-        c1 = [cpu_s(me)] + [cpu_s(p.pid) for p in procs]
+        c1 = [cpu_seconds(me)] + [cpu_seconds(p.pid) for p in procs]
         stop(procs)
         node.destroy_publisher(pub)
         per = [(b - a) / args.messages * 1e6 for a, b in zip(c0, c1)]
@@ -133,7 +126,7 @@ def main():
     wait_for(lambda: ping.get_subscription_count() >= 1 and echo.poll() is None, 'the echo')
     n = min(args.messages, 2000)
     rtt = np.empty(n)
-    c0 = (cpu_s(me), cpu_s(echo.pid))
+    c0 = (cpu_seconds(me), cpu_seconds(echo.pid))
     for i in range(n):
         a = time.perf_counter_ns()
         ping.publish(writer.fill(i, x))
@@ -141,7 +134,7 @@ def main():
         while len(got) <= i and time.monotonic() < end:
             ex.spin_once(timeout_sec=0.01)
         rtt[i] = time.perf_counter_ns() - a
-    c1 = (cpu_s(me), cpu_s(echo.pid))
+    c1 = (cpu_seconds(me), cpu_seconds(echo.pid))
     stop([echo])
     out['ping_pong'] = {'round_trips': n, 'answered': len(got),
                         'rtt_p50_us': round(float(np.percentile(rtt, 50)) * 1e-3, 1),
