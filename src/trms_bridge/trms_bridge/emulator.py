@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import signal
 import sys
 import time
 import tty
@@ -26,6 +25,7 @@ import tty
 import numpy as np
 import yaml
 
+from trms_plant.lifetime import StopRequest, die_with_parent
 from trms_plant.model import TrmsPlant
 from trms_plant.params import ConfigError, PlantConfig
 from trms_plant.timing import raise_priority
@@ -148,9 +148,9 @@ def open_pty(link: str) -> tuple:
 def run(device: DeviceEmulator, link: str, duration: float = 0.0) -> dict:
     """Serve ``device`` on a pty linked at ``link`` in real time until SIGINT/SIGTERM or
     ``duration`` seconds; returns counters."""
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *a: stop.append(1))
+    stop = StopRequest().install()
+    if not die_with_parent():
+        return {'samples': 0}
     master, slave = open_pty(link)
     dropped = late = 0
     period = device.period_us * 1000

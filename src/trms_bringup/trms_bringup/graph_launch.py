@@ -17,7 +17,7 @@ from typing import Callable
 import rclpy
 from rclpy.context import Context
 
-from trms_plant.node_runtime import make_executor
+from trms_plant.node_runtime import make_executor, shutdown_context
 
 from .processes import DomainLease, NodeProcess, ros_env, use_dds_profile, write_params
 
@@ -129,7 +129,7 @@ class Graph:
         finally:
             for n in self.nodes:
                 n.destroy_node()
-            rclpy.try_shutdown(context=self.ctx)
+            shutdown_context(self.ctx)
             if self.lease is not None:
                 self.lease.release()
         return self.exit_codes

@@ -2,7 +2,8 @@
 
 Each node runs as ``python -m <module> --ros-args --params-file <file>``, the same arguments
 ``ros2 run`` passes. Stopping sends SIGINT (the Jazzy ``main()`` pattern shuts down cleanly on it),
-then SIGTERM, then SIGKILL, so that no process is ever left behind.
+then SIGTERM, then SIGKILL, so that no process is ever left behind; and each process started
+here ends by itself when this one dies, however it dies (``trms_plant.lifetime``).
 """
 from __future__ import annotations
 
@@ -13,11 +14,13 @@ import signal
 import tempfile
 import subprocess
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
+from trms_plant.lifetime import PARENT_PID_VAR
 from trms_plant.params import config_dir
 
 DOMAIN_RANGE = range(1, 102)      # the domain IDs safe on Linux
@@ -117,7 +120,11 @@ class NodeProcess:
             cmd += ['--ros-args', '--params-file', str(self.params_file)]
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = self.log_path.open('wb')
-        self.proc = subprocess.Popen(cmd, env=self.env, stdout=self._log,
+        # The node asks the kernel for SIGTERM when this process dies (its die_with_parent);
+        # the kernel sends it when the thread that started it ends, so start nodes from a
+        # thread that lives as long as the run (the main thread, here).
+        env = dict(self.env, **{PARENT_PID_VAR: str(os.getpid())})
+        self.proc = subprocess.Popen(cmd, env=env, stdout=self._log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      start_new_session=True)
         return self
@@ -135,10 +142,20 @@ class NodeProcess:
         except subprocess.TimeoutExpired:
             return None
 
+    def handles_stop(self) -> bool:
+        """True once the process has its own SIGTERM handler (``StopRequest``): from then on
+        a stop takes the node's orderly path. Before that (the interpreter still importing),
+        a signal would end it with the signal's default action."""
+        return catches_signal(self.pid, signal.SIGTERM)
+
     def stop(self, grace: float = 5.0) -> int:
-        """SIGINT, then SIGTERM, then SIGKILL; returns the exit code."""
+        """SIGINT, then SIGTERM, then SIGKILL; returns the exit code. A process still starting
+        up is given up to ``grace`` seconds to take over its signals first."""
         if self.proc is None:
             return 0
+        end = time.monotonic() + grace
+        while self.proc.poll() is None and not self.handles_stop() and time.monotonic() < end:
+            time.sleep(0.02)
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
             if self.proc.poll() is not None:
                 break
@@ -164,6 +181,19 @@ class NodeProcess:
             if 'error' in line.lower():
                 return line.strip()
         return text[-1].strip() if text else ''
+
+
+def catches_signal(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler installed for ``sig`` (Linux: ``SigCgt`` in
+    ``/proc/<pid>/status``); False when that cannot be read."""
+    try:
+        with open(f'/proc/{pid}/status') as fh:
+            for line in fh:
+                if line.startswith('SigCgt:'):
+                    return bool(int(line.split()[1], 16) >> (int(sig) - 1) & 1)
+    except (OSError, ValueError):
+        pass
+    return False
 
 
 def stop_all(procs, grace: float = 5.0) -> dict:

@@ -1,7 +1,8 @@
 """What every TRMS node's ``main()`` shares: the Jazzy entry-point pattern and diagnostics.
 
 - :func:`run_node` initialises rclpy, builds the node, spins it until it says it is done or the
-  process is told to stop (SIGINT/SIGTERM), and shuts down cleanly. A configuration error at
+  process is told to stop (SIGINT/SIGTERM, or its launcher dying: ``trms_plant.lifetime``),
+  and shuts down cleanly: a stop is never a failure exit code. A configuration error at
   start-up (bad parameter value, unreadable params file) is one line on stderr and exit code 2,
   never a traceback.
 - :func:`diagnostic_status` builds one ``diagnostic_msgs/DiagnosticStatus``.
@@ -24,11 +25,13 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .params import ConfigError
+from .lifetime import StopRequest, die_with_parent
 from .timing import raise_priority
 
 EXIT_CONFIG = 2
 LINGER_S = 0.3
 DRAIN_IDLE_S = 0.3
+DRAIN_MAX_S = 1.0     # a graph still publishing never goes idle: stop draining after this
 GIL_SWITCH_S = 1e-4
 
 
@@ -63,33 +66,33 @@ def _one_line(exc: BaseException) -> str:
     return text[0] if text else type(exc).__name__
 
 
+def shutdown_context(context=None) -> None:
+    """``rclpy.try_shutdown`` that never fails a stop: a context shut down meanwhile (by an
+    external shutdown) is what was wanted."""
+    try:
+        rclpy.try_shutdown(context=context)
+    except RuntimeError:          # RCLError: rcl_shutdown already called on the given context
+        pass
+
+
 def run_node(prog: str, factory: Callable, args=None) -> int:
     """Run the node built by ``factory()`` (Jazzy main pattern); return the exit code.
 
     The node may define ``done`` (bool attribute): spinning stops when it becomes true, and
     ``close()``, called before the node is destroyed. A node class with ``DRAIN_ON_STOP`` (the
-    recorder) handles SIGINT/SIGTERM itself: on a stop request it keeps spinning until its
-    ``activity`` counter has not moved for ``DRAIN_IDLE_S``, so nothing queued is lost.
+    recorder) keeps spinning after a stop request until its ``activity`` counter has not moved
+    for ``DRAIN_IDLE_S`` (at most ``DRAIN_MAX_S``), so nothing queued is lost. SIGINT and
+    SIGTERM are stops: exit code 0 (or the node's own ``exit_code``), never a failure.
     """
     # A node runs a loop thread (plant, bridge) beside the executor's: hand the GIL over within
     # a tenth of a period, not CPython's default 5 ms, or a callback waits that long for it.
     sys.setswitchinterval(GIL_SWITCH_S)
-    drain = getattr(factory, 'DRAIN_ON_STOP', False)
-    stop = []
-    if drain:
-        import signal
-
-        def request_stop(signum, frame):
-            stop.append(signum)
-
-        signal.signal(signal.SIGINT, request_stop)
-        signal.signal(signal.SIGTERM, request_stop)
+    stop = StopRequest().install()
+    if not die_with_parent():
+        return 0
+    from rclpy.signals import SignalHandlerOptions
     try:
-        if drain:
-            from rclpy.signals import SignalHandlerOptions
-            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        else:
-            rclpy.init(args=args)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rclpy raises RCLError (a RuntimeError) for bad --ros-args
         msg = _one_line(exc)
         if 'params file' in msg:
@@ -111,36 +114,42 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
                 node.get_logger().warn(f'rt_process_priority {prio}: {got}')
         while rclpy.ok() and not getattr(node, 'done', False) and not stop:
             executor.spin_once(timeout_sec=0.05)
-        if stop:
+        if stop and getattr(factory, 'DRAIN_ON_STOP', False):
             last, idle_since = node.activity, time.monotonic()
-            while rclpy.ok() and time.monotonic() - idle_since < DRAIN_IDLE_S:
+            end = idle_since + DRAIN_MAX_S
+            while (rclpy.ok() and time.monotonic() - idle_since < DRAIN_IDLE_S
+                   and time.monotonic() < end):
                 executor.spin_once(timeout_sec=0.02)
                 if node.activity != last:
                     last, idle_since = node.activity, time.monotonic()
         code = getattr(node, 'exit_code', 0)
-        # Done by itself: give reliable subscribers a moment to take the last messages.
-        end = time.monotonic() + LINGER_S
-        while rclpy.ok() and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.02)
+        if not stop:
+            # Done by itself: give reliable subscribers a moment to take the last messages.
+            end = time.monotonic() + LINGER_S
+            while rclpy.ok() and time.monotonic() < end and not stop:
+                executor.spin_once(timeout_sec=0.02)
     except (ConfigError, ParameterException) as exc:
         print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
         code = EXIT_CONFIG
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError as exc:
-        # rclpy 7.1's EventsExecutor can raise from a callback that the SIGINT shutdown cut
+        # rclpy 7.1's EventsExecutor can raise from a callback that an external shutdown cut
         # short ("Unable to convert call argument ..."): a stop, not a failure. Anything while
         # the context is still up is a real error.
         if rclpy.ok():
             raise
         print(f'{prog}: stopped during a callback ({_one_line(exc)})', file=sys.stderr)
     finally:
-        if node is not None:
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            if node is not None:
+                close = getattr(node, 'close', None)
+                if close is not None:
+                    close()
+                node.destroy_node()
+        finally:
+            shutdown_context()
+            stop.restore()
     return code
 
 

@@ -1,0 +1,66 @@
+"""How a TRMS process stops (no ROS): on a signal, and when the process that started it dies.
+
+- :class:`StopRequest` turns SIGINT and SIGTERM into a flag that a loop reads, so that a stop
+  always takes the same orderly path and ends with exit code 0.
+- :func:`die_with_parent` asks the kernel to send SIGTERM when the launcher dies, whatever
+  killed it (``kill -9`` included), so that no node outlives its run.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import sys
+
+PARENT_PID_VAR = 'TRMS_PARENT_PID'    # set by the launcher for the processes it starts
+PR_SET_PDEATHSIG = 1                   # from <linux/prctl.h>
+
+
+class StopRequest:
+    """SIGINT/SIGTERM as a flag that the spin loop reads, instead of rclpy's signal handler.
+
+    rclpy's handler shuts the context down from its own thread, which races the node's
+    ``finally: try_shutdown()`` ("rcl_shutdown already called") and turned a plain stop into
+    exit code 1. Here a signal only sets the flag; the main thread stops spinning, drains if the
+    node asks for it, destroys the node and shuts rclpy down, in that order, every time.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.signum = None
+        self._saved = {}
+
+    def __bool__(self) -> bool:
+        return self.signum is not None
+
+    def _handle(self, signum, frame) -> None:
+        self.signum = signum
+
+    def install(self) -> 'StopRequest':
+        for sig in self.SIGNALS:
+            self._saved[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def restore(self) -> None:
+        for sig, handler in self._saved.items():
+            signal.signal(sig, handler)
+        self._saved.clear()
+
+
+def die_with_parent() -> bool:
+    """Ask the kernel for SIGTERM when the process that started this one dies.
+
+    The launcher names itself in ``$TRMS_PARENT_PID``; without it (``ros2 run``, a shell) this
+    does nothing. Returns False when that parent is already gone (it died before the request
+    could be made): the caller should stop at once.
+    """
+    want = os.environ.get(PARENT_PID_VAR)
+    if not want or not sys.platform.startswith('linux'):
+        return True
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+    return str(os.getppid()) == want
