@@ -12,7 +12,7 @@ import time
 
 from rclpy.node import Node
 
-from trms_plant.node_runtime import StartGate, declare_parameters, run_node
+from trms_plant.node_runtime import StartGate, declare_parameters, missing_peers, run_node
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS, START_DELAY_S
 
@@ -71,8 +71,9 @@ class ReplayNode(Node):
         unknown = set(self.gate) - set(self.pubs)
         if unknown:
             raise ConfigError(f'wait_for: {", ".join(sorted(unknown))} is not replayed')
-        self.start = StartGate(self.gate_open, as_float(p['start_delay'], 'start_delay',
-                                                        minimum=0.0), self.start_timeout)
+        self.start = StartGate(self.gate_missing, as_float(p['start_delay'], 'start_delay',
+                                                           minimum=0.0), self.start_timeout,
+                               log=self.get_logger().info if self.gate else None)
         self.t0 = None
         self.next = 0
         self.published = 0
@@ -82,8 +83,9 @@ class ReplayNode(Node):
         self.get_logger().info(f'{len(self.playlist)} messages on {len(self.pubs)} topics, '
                                f'{self.playlist.duration_s:.1f} s at rate {self.rate:g}')
 
-    def gate_open(self) -> bool:
-        return all(self.pubs[t].get_subscription_count() >= n for t, n in self.gate.items())
+    def gate_missing(self) -> list:
+        return missing_peers((f'{t} readers', self.pubs[t].get_subscription_count(), n)
+                             for t, n in self.gate.items())
 
     def tick(self) -> None:
         if self.done:

@@ -28,11 +28,11 @@ from std_srvs.srv import Trigger
 
 from trms_plant import conversions as cv
 from trms_plant.node_runtime import (ERROR, OK, WARN, StartGate, declare_parameters,
-                                     diagnostic_status, run_node)
+                                     diagnostic_status, missing_peers, run_node, summary_line)
 from trms_plant.params import ConfigError, as_float
 from trms_plant.timing import LatencyStats, raise_priority
 from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, SENSOR_QOS, \
-    live_values, safety_config_from_params
+    SUMMARY_S, live_values, safety_config_from_params
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
@@ -92,9 +92,10 @@ class BridgeNode(Node):
         self.start_peers = int(p['start_peers'])
         self.start_command_peers = int(p['start_command_peers'])
         self.start_applied_peers = int(p['start_applied_peers'])
-        self.gate = StartGate(self.peers_ready,
+        self.gate = StartGate(self.peers_missing,
                               as_float(p['start_delay'], 'start_delay', minimum=0.0),
-                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0))
+                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0),
+                              log=self.get_logger().info)
         self.rt_priority = int(p['rt_priority'])
         self.latency = LatencyStats(self.period_ns)     # sample -> command arrival
         self.scheduling = 'normal'          # the serial thread's, once it runs
@@ -128,10 +129,14 @@ class BridgeNode(Node):
         self.get_logger().info(f'bridge on {self.port_name} at {rate:g} Hz')
 
     # -- ROS side -------------------------------------------------------------------------------
-    def peers_ready(self) -> bool:
-        return (self.pub_meas.get_subscription_count() >= self.start_peers
-                and self.sub_cmd.get_publisher_count() >= self.start_command_peers
-                and self.pub_applied.get_subscription_count() >= self.start_applied_peers)
+    def peers_missing(self) -> list:
+        return missing_peers([
+            ('/trms/measurement readers', self.pub_meas.get_subscription_count(),
+             self.start_peers),
+            ('/trms/command writers', self.sub_cmd.get_publisher_count(),
+             self.start_command_peers),
+            ('/trms/applied_command readers', self.pub_applied.get_subscription_count(),
+             self.start_applied_peers)])
 
     def on_command(self, msg: JointState) -> None:
         u1, u2 = cv.efforts(msg)
@@ -251,6 +256,9 @@ class BridgeNode(Node):
             state = self.gate.poll()
             if state == 'open':
                 self.started = True
+                self.get_logger().info(
+                    'sample 0 out: stepping on the device\'s clock'
+                    + (f', {self.max_steps} samples' if self.max_steps else ', until stopped'))
             elif state == 'timeout':
                 self.get_logger().error('the graph did not connect within start_timeout; '
                                         'exiting')
@@ -268,6 +276,13 @@ class BridgeNode(Node):
         self.k += 1
         if self.k % self.steps_per_diag == 0:
             self.publish_diagnostics(s.stamp_ns)
+            if self.k % (SUMMARY_S * self.steps_per_diag) == 0:
+                sf = self.core.safety
+                self.get_logger().info(summary_line(
+                    self.k * self.period_ns * 1e-9, self.k,
+                    {'faults': sf.fault_text(), 'device': self.core.device_flags(),
+                     'late commands': self.core.late_commands,
+                     'on time': f'{self.latency.summary()["on_time_fraction"]:.3f}'}))
         if self.max_steps and self.k >= self.max_steps:
             self.publish_diagnostics(s.stamp_ns)
             self.get_logger().info(f'done after {self.k} samples')

@@ -178,6 +178,10 @@ class ControllerNode(Node):
         self.pub_cmd.publish(self.w_cmd.fill(stamp, u))
         self.pub_state.publish(self.w_state.fill(stamp, self.core.state_values()))
         self.updates += 1
+        if self.updates == 1:
+            self.get_logger().info(
+                f'first command: u = ({u[0]:.3f}, {u[1]:.3f}) V for the sample at '
+                f't = {stamp * 1e-9:.3f} s, law {self.core.law}')
         um = self.core.config.u_max
         if abs(u[0]) >= um or abs(u[1]) >= um:
             self.saturated += 1

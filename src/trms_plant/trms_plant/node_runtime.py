@@ -173,28 +173,54 @@ def sync_mode(node, value: str) -> str:
 
 
 class StartGate:
-    """Sample 0 waits until the graph is connected: ``ready()`` must hold for ``delay``
-    seconds; after ``timeout`` seconds (0: never) without that, the gate gives up.
+    """Sample 0 waits until the graph is connected: ``missing()`` (the peers still missing, as
+    words) must stay empty for ``delay`` seconds; after ``timeout`` seconds (0: never)
+    without that, the gate gives up.
 
-    :meth:`poll` returns ``'open'`` (go), ``'wait'`` or ``'timeout'``.
+    :meth:`poll` returns ``'open'`` (go), ``'wait'`` or ``'timeout'``. With a ``log``
+    (``node.get_logger().info``), what the gate waits for is said when it changes and every
+    ``REPORT_S`` seconds while it lasts, so a graph started by hand says what it lacks.
     """
 
-    def __init__(self, ready: Callable[[], bool], delay: float, timeout: float):
-        self.ready, self.delay, self.timeout = ready, delay, timeout
+    REPORT_S = 5.0
+
+    def __init__(self, missing: Callable[[], list], delay: float, timeout: float,
+                 log: Callable[[str], None] | None = None):
+        self.missing, self.delay, self.timeout, self.log = missing, delay, timeout, log
         self.created = time.monotonic()
         self.since = None
+        self.said, self.said_at = None, 0.0
 
     def poll(self, now: float | None = None) -> str:
         now = time.monotonic() if now is None else now
-        if self.ready():
+        missing = self.missing()
+        if self.log is not None and (missing != self.said or now - self.said_at >= self.REPORT_S):
+            if missing:
+                self.log('waiting for ' + ', '.join(missing))
+            elif self.said:
+                self.log(f'graph connected; sample 0 in {self.delay:g} s')
+            self.said, self.said_at = missing, now
+        if not missing:
             if self.since is None:
                 self.since = now
             if now - self.since >= self.delay:
                 return 'open'
             return 'wait'
+        self.since = None
         if self.timeout > 0 and now - self.created > self.timeout:
             return 'timeout'
         return 'wait'
+
+
+def missing_peers(checks) -> list:
+    """``[(what, have, want), ...]`` -> the words for those with ``have < want``, e.g.
+    ``'/trms/command writers 0/1'``."""
+    return [f'{what} {have}/{want}' for what, have, want in checks if have < want]
+
+
+def summary_line(t: float, steps: int, values: dict) -> str:
+    """One line of a node's periodic summary: ``t = 10.0 s, 10000 steps, key value, ...``."""
+    return f't = {t:.1f} s, {steps} steps, ' + ', '.join(f'{k} {v}' for k, v in values.items())
 
 
 def subscribe_when_matched(node, publisher, subscribers: int, subscribe: Callable) -> None:

@@ -36,12 +36,14 @@ from std_srvs.srv import Trigger
 from . import conversions as cv
 from .model import TrmsPlant
 from .node_runtime import (ERROR, OK, RT_PRIORITY_PARAMETER, RT_PROCESS_PARAMETER, WARN,
-                           StartGate, declare_parameters, diagnostic_status, run_node)
+                           StartGate, declare_parameters, diagnostic_status, missing_peers,
+                           run_node, summary_line)
 from .params import ConfigError, PlantConfig, as_float
 from .safety import SafetyConfig, SafetySupervisor
 from .timing import LatencyStats, raise_priority
 
 START_DELAY_S = 2.0          # see start_delay below
+SUMMARY_S = 10               # a summary line at INFO every this many seconds of plant time
 # name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
 PARAMETERS = {
     'mode': ('lockstep', 'lockstep (plant owns /clock) or realtime (absolute wall deadlines)'),
@@ -161,9 +163,10 @@ class PlantNode(Node):
         self.start_applied_peers = int(p['start_applied_peers'])
         self.start_clock_peers = int(p['start_clock_peers'])
         self.start_state_peers = int(p['start_state_peers'])
-        self.gate = StartGate(self.peers_ready,
+        self.gate = StartGate(self.peers_missing,
                               as_float(p['start_delay'], 'start_delay', minimum=0.0),
-                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0))
+                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0),
+                              log=self.get_logger().info)
         self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
         self.safety = SafetySupervisor(safety_config_from_params(p))
         self.lock = threading.Lock()
@@ -274,20 +277,29 @@ class PlantNode(Node):
             self.deadline_misses += 1
             self.cycle()
 
-    def peers_ready(self) -> bool:
-        ok = (self.pub_meas.get_subscription_count() >= self.start_peers
-              and self.sub_cmd.get_publisher_count() >= self.start_command_peers
-              and self.pub_applied.get_subscription_count() >= self.start_applied_peers
-              and self.pub_truth.get_subscription_count() >= self.start_state_peers)
+    def peers_missing(self) -> list:
+        checks = [('/trms/measurement readers', self.pub_meas.get_subscription_count(),
+                   self.start_peers),
+                  ('/trms/command writers', self.sub_cmd.get_publisher_count(),
+                   self.start_command_peers),
+                  ('/trms/applied_command readers', self.pub_applied.get_subscription_count(),
+                   self.start_applied_peers),
+                  ('/trms/state/truth readers', self.pub_truth.get_subscription_count(),
+                   self.start_state_peers)]
         if self.pub_clock is not None:
-            ok = ok and self.pub_clock.get_subscription_count() >= self.start_clock_peers
-        return ok
+            checks.append(('/clock readers', self.pub_clock.get_subscription_count(),
+                           self.start_clock_peers))
+        return missing_peers(checks)
 
     def start(self) -> None:
         # The topic the controller (or the estimator) reads is published first: the one with
         # more subscribers (the recorder takes both).
         self.truth_first = (self.pub_truth.get_subscription_count()
                             > self.pub_meas.get_subscription_count())
+        self.get_logger().info(
+            'sample 0 out: ' + ('waiting for each command (lockstep)' if self.mode == 'lockstep'
+                                else 'stepping on the wall clock (realtime)')
+            + (f', {self.max_steps} steps' if self.max_steps else ', until stopped'))
         if self.mode == 'lockstep':
             self.publish_sample()
             self.waiting, self.wait_since = True, time.monotonic()
@@ -380,6 +392,8 @@ class PlantNode(Node):
         self.y = self.plant.measure()
         if self.k % self.steps_per_diag == 0:
             self.publish_diagnostics()
+            if self.k % (SUMMARY_S * self.steps_per_diag) == 0:
+                self.log_summary()
         return applied
 
     def finish(self) -> None:
@@ -408,6 +422,14 @@ class PlantNode(Node):
              'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped,
              'stop_hits': self.plant.stop_hits, **self.latency_values()}))
         self.pub_diag.publish(msg)
+
+    def log_summary(self) -> None:
+        s = self.safety
+        values = {'faults': s.fault_text(), 'deadline misses': self.deadline_misses,
+                  'late commands': self.late_commands}
+        if self.mode == 'realtime':
+            values['on time'] = f'{self.latency.summary()["on_time_fraction"]:.3f}'
+        self.get_logger().info(summary_line(self.k * self.dt, self.k, values))
 
     def latency_values(self) -> dict:
         if self.mode != 'realtime':
