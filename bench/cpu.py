@@ -1,14 +1,27 @@
 """CPU per node of a graph run, from /proc: user + system time over the stepping, in cores.
 
-``NodeCpu`` records the pid of every process the launcher starts (it wraps ``Graph.add`` and
-``Graph.add_process``), samples them from a thread while the graph runs, and reports each
-node's cores between a first sample (after start-up) and the last one.
+``NodeCpu`` records the pid of every process the launcher starts after it (this module wraps
+``NodeProcess.start`` once), samples them from a thread while the graph runs, and reports each
+process's cores (a node's, or a container's) between a first sample (after start-up) and the
+last one.
 """
 import os
 import threading
 import time
 
-from trms_bringup import graph_launch
+from trms_bringup import processes
+
+_started = []                       # (name, pid) of every process started, in order
+_start = processes.NodeProcess.start
+
+
+def _remembered_start(proc):
+    out = _start(proc)
+    _started.append((proc.name, proc.pid))
+    return out
+
+
+processes.NodeProcess.start = _remembered_start
 
 
 def cpu_seconds(pid: int) -> float:
@@ -22,22 +35,16 @@ def cpu_seconds(pid: int) -> float:
 class NodeCpu:
     def __init__(self, settle_s: float = 3.0, every_s: float = 0.5):
         self.samples = {'launcher': [os.getpid(), None, None]}
+        self.first = len(_started)
         self.settle_s, self.every_s = settle_s, every_s
         self._stop = threading.Event()
-        graph_launch.Graph.add = self._remember(graph_launch.Graph.add)
-        graph_launch.Graph.add_process = self._remember(graph_launch.Graph.add_process)
         threading.Thread(target=self._sample, daemon=True).start()
-
-    def _remember(self, orig):
-        def add(graph, name, *a, **kw):
-            proc = orig(graph, name, *a, **kw)
-            self.samples[name] = [proc.pid, None, None]
-            return proc
-        return add
 
     def _sample(self):
         if self._stop.wait(self.settle_s):
             return
+        for name, pid in _started[self.first:]:
+            self.samples[name] = [pid, None, None]
         for v in list(self.samples.values()):
             v[1] = (time.monotonic(), cpu_seconds(v[0]))
         while not self._stop.wait(self.every_s):

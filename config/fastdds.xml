@@ -26,6 +26,14 @@
         <type>UDPv4</type>
       </transport_descriptor>
     </transport_descriptors>
+    <data_writer profile_name="trms_writer" is_default_profile="true">
+      <times>
+        <nackSupressionDuration>
+          <sec>0</sec>
+          <nanosec>20000000</nanosec>
+        </nackSupressionDuration>
+      </times>
+    </data_writer>
     <participant profile_name="trms_participant" is_default_profile="true">
       <rtps>
         <userTransports>

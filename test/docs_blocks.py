@@ -61,7 +61,10 @@ class Block:
         return out
 
     def script(self) -> str:
-        return '\n'.join(self.commands()) + '\n'
+        """The block as bash gets it (heredocs and indentation kept), less ``without`` lines."""
+        lines = [ln for ln in self.text.splitlines()
+                 if not (self.without and ln.strip().startswith(self.without))]
+        return '\n'.join(lines) + '\n'
 
 
 def docs() -> list:

@@ -117,7 +117,7 @@ def run_long_block(b, cwd: Path, env: dict, log_dir: Path) -> None:
 
 # What a document's blocks must have produced beyond exiting 0.
 def check_readme(cwd: Path) -> None:
-    for run in ('by-hand', 'by-hand-rt'):
+    for run in ('by-hand', 'by-hand-rt', 'by-hand-container'):
         m = json.loads((cwd / 'runs' / run / 'metrics.json').read_text())
         pitch = m['pitch']
         # the by-hand graphs track the 0.2 rad pitch step: settled (2 % band) within 5 s of

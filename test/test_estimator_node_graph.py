@@ -22,7 +22,7 @@ def test_one_estimate_per_measurement_equal_to_the_in_process_estimator(tmp_path
     d['plant']['noise_std'] = 5e-4
     scn = scenario_from_mapping(d)
     data, codes, _ = run_scenario_graph(scn, tmp_path, domain_id=domain_id)
-    assert codes == {'recorder': 0, 'plant': 0, 'reference': 0, 'estimator': 0, 'controller': 0}
+    assert codes == {'container': 0}
     n = scn.steps
     assert len(data) == n
     assert np.array_equal(data.stamp_ns, np.arange(n) * 1_000_000)

@@ -6,6 +6,7 @@ import types
 from pathlib import Path
 
 import pytest
+import yaml
 
 from trms_bringup.processes import DDS_PROFILE_VAR, dds_profile
 from trms_bringup.scenario import graph_nodes, load_scenario
@@ -49,14 +50,21 @@ def launch_module(monkeypatch):
     return module
 
 
+def graph(opaque, scenario='case41_step_disturbance', law='', mode='lockstep',
+          layout='isolated'):
+    return opaque.kwargs['function']({'scenario': scenario, 'law': law, 'mode': mode,
+                                      'layout': layout})
+
+
 @pytest.mark.parametrize('scenario, law, mode', [('case41_step_disturbance', '', 'lockstep'),
                                                  ('case42_sine', 'tsmc', 'realtime')])
 def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, mode):
     items = launch_module.generate_launch_description()
     args = {i.args[0]: i.kwargs['default_value'] for i in items if 'default_value' in i.kwargs}
-    assert set(args) == {'scenario', 'law', 'mode'}
+    assert set(args) == {'scenario', 'law', 'mode', 'layout'}
+    assert args['layout'] == 'container'
     opaque = [i for i in items if 'function' in i.kwargs][0]
-    nodes = opaque.kwargs['function']({'scenario': scenario, 'law': law, 'mode': mode})
+    nodes = graph(opaque, scenario, law, mode)
     expected = graph_nodes(load_scenario(scenario, law=law or None), mode)
     assert [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['name']) for n in nodes] == [
         (s.package, s.executable, s.name) for s in expected]
@@ -64,10 +72,22 @@ def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, 
     assert all(n.kwargs['namespace'] == 'trms' for n in nodes)
 
 
+def test_launch_file_container_is_one_node_action_with_every_nodes_section(launch_module):
+    opaque = [i for i in launch_module.generate_launch_description() if 'function' in i.kwargs][0]
+    (action,) = graph(opaque, layout='container')
+    expected = graph_nodes(load_scenario('case41_step_disturbance'), 'lockstep')
+    assert (action.kwargs['package'], action.kwargs['executable']) == ('trms_bringup',
+                                                                       'trms_container')
+    assert action.kwargs['arguments'] == [s.name for s in expected]
+    assert 'name' not in action.kwargs and 'namespace' not in action.kwargs
+    (path,) = action.kwargs['parameters']
+    assert yaml.safe_load(Path(path).read_text()) == {
+        s.fqn: {'ros__parameters': s.params} for s in expected}
+
+
 def test_launch_file_gives_the_nodes_the_dds_profile_unless_one_is_set(launch_module, monkeypatch):
     opaque = [i for i in launch_module.generate_launch_description() if 'function' in i.kwargs][0]
-    run = lambda: opaque.kwargs['function']({'scenario': 'case41_step_disturbance',  # noqa
-                                             'law': '', 'mode': 'lockstep'})
+    run = lambda: graph(opaque) + graph(opaque, layout='container')  # noqa: E731
     monkeypatch.delenv(DDS_PROFILE_VAR, raising=False)
     assert all(n.kwargs['additional_env'] == {DDS_PROFILE_VAR: str(dds_profile())}
                for n in run())
@@ -78,8 +98,7 @@ def test_launch_file_gives_the_nodes_the_dds_profile_unless_one_is_set(launch_mo
 def test_launch_file_starts_the_emulated_rig_like_trms_run(launch_module):
     items = launch_module.generate_launch_description()
     opaque = [i for i in items if 'function' in i.kwargs][0]
-    actions = opaque.kwargs['function']({'scenario': 'rig_emulated_step', 'law': '',
-                                         'mode': 'lockstep'})
+    actions = graph(opaque, 'rig_emulated_step')
     emulator, nodes = actions[0], actions[1:]
     scn = load_scenario('rig_emulated_step')
     cmd = emulator.kwargs['cmd']

@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('trms_plant', 'trms_control', 'trms_estimation', 'trms_bridge', 'trms_analysis',
             'trms_bringup')
 # Modules that talk to ROS by design: nodes, message conversions, process glue around rclpy.
-ROS_FACING = ('_node', 'conversions', 'node_runtime', 'graph_launch', 'launch')
+ROS_FACING = ('_node', 'conversions', 'node_runtime', 'graph_launch', 'launch', 'container')
 
 
 def core_modules():

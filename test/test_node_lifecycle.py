@@ -100,7 +100,7 @@ def test_killing_the_launcher_leaves_no_node_and_a_readable_bag(tmp_path, domain
             assert launcher.poll() is None, 'the run ended before it was killed'
             assert time.monotonic() < end, 'the run did not start recording'
             time.sleep(0.2)
-        assert len(_run_processes(str(out))) >= 4
+        assert _run_processes(str(out))
     finally:
         launcher.kill()
         launcher.wait()

@@ -1,4 +1,5 @@
-"""``trms run`` end to end: determinism, graph == in-process, the three laws, a node killed."""
+"""``trms run`` end to end: determinism across layouts, graph == in-process, the three laws, a
+node killed (isolated layout) or failing (container layout)."""
 import copy
 import os
 import signal
@@ -29,12 +30,19 @@ def short(name, **changes):
     return d
 
 
-def test_two_lockstep_runs_give_identical_payloads(tmp_path, domain_id):
+def test_lockstep_runs_are_identical_in_both_layouts(tmp_path, domain_id):
+    """A container run and a process-per-node run of one scenario give the same bag, bit for
+    bit (and so does a second run: the graph is deterministic)."""
     scn = scenario_from_mapping(short('case41_step_disturbance', duration=2.0,
                                       plant={'noise_std': 1e-3},
                                       controller={'source': 'observer'}))
-    a, _, _ = run_scenario_graph(scn, tmp_path / 'a', domain_id=domain_id)
-    b, _, _ = run_scenario_graph(scn, tmp_path / 'b', domain_id=domain_id)
+    a, codes_a, _ = run_scenario_graph(scn, tmp_path / 'a', domain_id=domain_id,
+                                       layout='container')
+    b, codes_b, _ = run_scenario_graph(scn, tmp_path / 'b', domain_id=domain_id,
+                                       layout='isolated')
+    assert set(codes_a) == {'container'} and set(codes_b) == {
+        'recorder', 'plant', 'reference', 'estimator', 'controller'}
+    assert set(codes_a.values()) == set(codes_b.values()) == {0}
     for field in ('stamp_ns', 'measurement', 'reference', 'command', 'applied', 'truth',
                   'estimate'):
         x, y = getattr(a, field), getattr(b, field)
@@ -88,7 +96,7 @@ def children(pid):
 def test_a_killed_node_stops_the_run_and_is_named(tmp_path, domain_id):
     env = dict(os.environ, ROS_LOG_DIR=str(tmp_path / 'roslog'))
     cmd = [sys.executable, '-m', 'trms_bringup.cli', 'run', '--duration', '60', '--quiet',
-           '--out', str(tmp_path / 'run'), '--domain-id', str(domain_id)]
+           '--layout', 'isolated', '--out', str(tmp_path / 'run'), '--domain-id', str(domain_id)]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     try:
@@ -115,3 +123,41 @@ def test_a_killed_node_stops_the_run_and_is_named(tmp_path, domain_id):
     alive = [p for p in nodes if p != victim and os.path.exists(f'/proc/{p}')
              and open(f'/proc/{p}/stat').read().split()[2] != 'Z']
     assert not alive, 'processes left behind'
+
+
+FAILING = """
+from rclpy.node import Node
+
+
+class FailingNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__('failing', namespace='trms', **kwargs)
+        self.create_timer(1.5, self.fail)
+
+    def fail(self):
+        raise ZeroDivisionError('a bug in a callback')
+"""
+
+
+def test_a_node_failing_in_the_container_is_named_and_stops_it(tmp_path, domain_id):
+    """The container runs the graph with one node of the test's own that raises in a callback
+    1.5 s in: the container names it, closes every node and exits 1."""
+    from trms_bringup.processes import ros_env, write_params_file
+    from trms_bringup.scenario import graph_nodes, graph_processes
+    (tmp_path / 'failing_node.py').write_text(FAILING)
+    scn = load_scenario('case41_step_disturbance', duration=30.0)
+    (proc,) = graph_processes(graph_nodes(scn, 'lockstep', bag=tmp_path / 'bag'))
+    params = write_params_file(tmp_path / 'container.yaml', proc.params())
+    env = ros_env(domain_id, log_dir=tmp_path / 'ros')
+    env['PYTHONPATH'] = os.pathsep.join([str(tmp_path), env.get('PYTHONPATH', '')])
+    t0 = time.monotonic()
+    run = subprocess.run([sys.executable, '-m', 'trms_bringup.container', *proc.args,
+                          'failing_node:FailingNode', '--ros-args', '--params-file', str(params)],
+                         env=env, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 1, run.stderr
+    assert ('trms_container: error: node /trms/failing failed: ZeroDivisionError: a bug in a '
+            'callback') in run.stderr
+    assert 'Traceback' not in run.stderr
+    assert time.monotonic() - t0 < 20
+    from trms_analysis.bag import read_bag
+    assert read_bag(tmp_path / 'bag').finalized      # the recorder inside was closed too

@@ -36,7 +36,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'trms = trms_bringup.cli:main'
+            'trms = trms_bringup.cli:main',
+            'trms_container = trms_bringup.container:main',
         ],
     },
 )

@@ -1,4 +1,4 @@
-"""Tracking and control-effort metrics as plain numpy functions (DESIGN section 6).
+"""Tracking and control-effort metrics as plain numpy functions (docs/recording.md).
 
 Every function takes time ``t`` (s, 1-D, increasing) and a signal sampled at those instants.
 Integrals use the left-rectangle rule over the sample intervals, which is what a zero-order-hold

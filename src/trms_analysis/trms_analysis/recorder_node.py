@@ -72,8 +72,9 @@ def type_name(cls) -> str:
 
 
 class RecorderNode(Node):
-    def __init__(self):
-        super().__init__('recorder', namespace='trms')
+    def __init__(self, node_name: str = 'recorder', *, namespace: str = 'trms', **kwargs):
+        # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
+        super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         if not p['bag']:
             raise ConfigError('bag: a bag directory is required')

@@ -48,8 +48,9 @@ def parse_gate(text) -> dict:
 
 
 class ReplayNode(Node):
-    def __init__(self):
-        super().__init__('replay', namespace='trms')
+    def __init__(self, node_name: str = 'replay', *, namespace: str = 'trms', **kwargs):
+        # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
+        super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         if not p['bag']:
             raise ConfigError('bag: a bag to replay is required')

@@ -71,8 +71,9 @@ def calibration_from_params(p: dict) -> Calibration:
 
 
 class BridgeNode(Node):
-    def __init__(self):
-        super().__init__('bridge', namespace='trms')
+    def __init__(self, node_name: str = 'bridge', *, namespace: str = 'trms', **kwargs):
+        # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
+        super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
         self.period_ns = int(round(1e9 / rate))
@@ -320,7 +321,7 @@ class BridgeNode(Node):
                   'port': self.port_name,
                   'connected': self.connected, 'connections': self.connects,
                   'port_faults': self.port_faults, 'steps': self.k,
-                  'rate_hz': 1e9 / self.period_ns, 'deadline_misses': d.seq_gaps,
+                  'rate_hz': 1e9 / self.period_ns,
                   'late_commands': c.late_commands, 'accepted_commands': s.accepted,
                   'rejected_commands': s.rejected, 'clamped_commands': s.clamped,
                   'saturated_steps': s.saturated_steps, 'zeroed_steps': s.zeroed_steps,

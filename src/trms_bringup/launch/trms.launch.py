@@ -2,20 +2,25 @@
 
 Arguments: ``scenario`` (a name under config/scenarios or a YAML path; default: case 4.1),
 ``law`` (override), ``mode`` (lockstep or realtime; a scenario with a ``bridge:`` block always
-runs in realtime, and with ``port: emulator`` the device emulator is started too). The nodes and
-their parameters come from ``trms_bringup.scenario.graph_nodes``, the same function ``trms run``
-uses, so a launch and a ``trms run`` of one scenario start the same graph.
+runs in realtime, and with ``port: emulator`` the device emulator is started too), ``layout``
+(``container``, the default: the control nodes in one ``trms_container`` process, started by one
+``Node`` action with a params file holding every node's section; ``isolated``: a ``Node``
+action per node). The nodes and their parameters come from ``trms_bringup.scenario``'s
+``graph_nodes`` and ``graph_processes``, the functions ``trms run`` uses, so a launch and a
+``trms run`` of one scenario start the same graph (recording is ``ros2 bag record``'s job here).
 """
 import os
+import tempfile
+from pathlib import Path
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from trms_bringup.processes import use_dds_profile
+from trms_bringup.processes import use_dds_profile, write_params_file
 from trms_bringup.scenario import (DEFAULT_SCENARIO, EMULATOR_LINK, emulator_args, graph_nodes,
-                                   load_scenario)
+                                   graph_processes, load_scenario)
 
 
 def _graph(context, *args, **kwargs):
@@ -35,10 +40,22 @@ def _graph(context, *args, **kwargs):
     env = {}
     use_dds_profile(env)
     env = {k: v for k, v in env.items() if k not in os.environ}
-    return actions + [Node(package=spec.package, executable=spec.executable, name=spec.name,
-                           namespace='trms', parameters=[spec.params], output='screen',
-                           additional_env=env)
-                      for spec in graph_nodes(scn, mode)]
+    for proc in graph_processes(graph_nodes(scn, mode),
+                                LaunchConfiguration('layout').perform(context)):
+        if len(proc.nodes) == 1:
+            spec = proc.nodes[0]
+            actions.append(Node(package=spec.package, executable=spec.executable, name=spec.name,
+                                namespace='trms', parameters=[spec.params], output='screen',
+                                additional_env=env))
+            continue
+        # One process, one params file with a section per node (rcl gives each its own); no
+        # name or namespace here, which would remap every node of the container.
+        folder = Path(tempfile.mkdtemp(prefix='trms_launch_'))
+        params = write_params_file(folder / f'{proc.name}.yaml', proc.params())
+        actions.append(Node(package='trms_bringup', executable='trms_container',
+                            arguments=proc.args, parameters=[str(params)], output='screen',
+                            additional_env=env))
+    return actions
 
 
 def generate_launch_description():
@@ -48,5 +65,7 @@ def generate_launch_description():
         DeclareLaunchArgument('law', default_value='', description='override the law'),
         DeclareLaunchArgument('mode', default_value='lockstep',
                               description='lockstep or realtime'),
+        DeclareLaunchArgument('layout', default_value='container',
+                              description='container (one process) or isolated'),
         OpaqueFunction(function=_graph),
     ])

@@ -1,7 +1,8 @@
 """The ``trms`` command line.
 
-- ``trms run [SCENARIO]``: the scenario through the ROS graph, every node its own process,
-  recorded to ``<out>/bag`` (rosbag2/MCAP) and analysed from that bag.
+- ``trms run [SCENARIO]``: the scenario through the ROS graph (the control nodes in one
+  container process, or a process per node with ``--layout isolated``), recorded to
+  ``<out>/bag`` (rosbag2/MCAP) and analysed from that bag.
 - ``trms sim [SCENARIO]``: the same scenario through the in-process engine.
 - ``trms analyze BAG``: metrics, timing, JSON and figures of a recorded bag.
 - ``trms compare BAG...``: recorded runs side by side (table, JSON, overlay figures).
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from trms_plant.params import ConfigError
 
-from .scenario import DEFAULT_SCENARIO, load_scenario, plant_node_params
+from .scenario import DEFAULT_SCENARIO, LAYOUTS, load_scenario, plant_node_params
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2
@@ -106,11 +107,12 @@ def cmd_run(args) -> int:
     from .graph_launch import GraphError, run_plant_with_driver, run_scenario_graph
     print(f'trms run: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz, {args.mode}'
           + (f', law {scn.controller["law"]}' if scn.closed_loop else ', open loop')
-          + f'; nodes as processes, output in {run_dir}', file=sys.stderr)
+          + f'; layout {args.layout}, output in {run_dir}', file=sys.stderr)
     bar = Progress(scn.steps, args.quiet)
     try:
         if scn.closed_loop:
             data, codes, wall = run_scenario_graph(scn, run_dir, mode=args.mode,
+                                                   layout=args.layout,
                                                    domain_id=args.domain_id, progress=bar)
         else:
             res = run_plant_with_driver(
@@ -278,12 +280,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest='verb', metavar='VERB')
     run = sub.add_parser('run', help='run a scenario through the ROS graph',
                          description='Run a scenario through the ROS graph: plant, reference and '
-                                     'controller, each its own process, on a private ROS '
-                                     'domain; print its metrics.')
+                                     'controller nodes (in one container process, or each its '
+                                     'own with --layout isolated) and a recorder, on a private '
+                                     'ROS domain; print its metrics, computed from the bag.')
     _common(run)
     run.add_argument('--mode', choices=['lockstep', 'realtime'], default=None,
                      help='lockstep (plant owns /clock, reproducible) or realtime (1 kHz wall); '
                           'default lockstep, realtime for a scenario with a bridge')
+    run.add_argument('--layout', choices=list(LAYOUTS), default='container',
+                     help='container (default: the control graph in one process, the recorder '
+                          'beside it) or isolated (a process per node)')
     run.add_argument('--domain-id', type=int, default=None,
                      help='ROS domain for the run (default: a free one, leased for the run)')
     run.set_defaults(func=cmd_run)

@@ -1,9 +1,10 @@
 """Start a graph of node processes and watch it from this process.
 
-:class:`Graph` writes each node's ``--params-file``, starts every node as its own process
-(exactly as ``ros2 run <pkg> <exe> --ros-args --params-file ...`` would), hosts an observer (or
-driver) node in this process, spins until a condition holds, and stops everything: no process
-is left behind, every exit code is collected, and a node that dies is reported by name.
+:class:`Graph` writes each process's ``--params-file``, starts each node as its own process
+(exactly as ``ros2 run <pkg> <exe> --ros-args --params-file ...`` would) or several nodes in
+one container process (``trms_container``), hosts an observer (or driver) node in this
+process, spins until a condition holds, and stops everything: no process is left behind,
+every exit code is collected, and a node that dies is reported by name.
 """
 from __future__ import annotations
 
@@ -19,7 +20,8 @@ from rclpy.context import Context
 
 from trms_plant.node_runtime import make_executor, shutdown_context
 
-from .processes import DomainLease, NodeProcess, ros_env, use_dds_profile, write_params
+from .processes import (DomainLease, NodeProcess, ros_env, use_dds_profile, write_params,
+                        write_params_file)
 
 
 SOURCES = ('plant', 'bridge')      # the node that owns the samples: simulator or rig
@@ -56,6 +58,15 @@ class Graph:
         pfile = write_params(self.run_dir / 'params' / f'{name}.yaml', node_fqn, params)
         proc = NodeProcess(name, module, pfile, self.run_dir / 'logs' / f'{name}.log',
                            self.env).start()
+        self.procs.append(proc)
+        return proc
+
+    def add_processes(self, spec) -> NodeProcess:
+        """Start a :class:`~trms_bringup.scenario.ProcessSpec`: one node, or a container."""
+        pfile = write_params_file(self.run_dir / 'params' / f'{spec.name}.yaml', spec.params())
+        proc = NodeProcess(spec.name, spec.module, pfile,
+                           self.run_dir / 'logs' / f'{spec.name}.log', self.env,
+                           extra_args=spec.args).start()
         self.procs.append(proc)
         return proc
 
@@ -175,13 +186,16 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
 
 
 def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
+                       layout: str = 'container', recorder_in_container: bool = True,
                        domain_id: int | None = None, progress: Callable | None = None,
                        timeout: float | None = None, record: bool = True):
-    """Run a closed-loop scenario through the graph: plant, reference, estimator (when the
-    controller's source is an estimator) and controller, each its own process, watched by an
-    observer here. Returns (RunData, exit codes, wall seconds)."""
+    """Run a closed-loop scenario through the graph: plant (or bridge), reference, estimator
+    (when the controller's source is an estimator) and controller, in one container process
+    with the recorder (``layout='container'``; ``recorder_in_container=False`` keeps the
+    recorder apart) or each its own process (``'isolated'``), watched by an observer here.
+    Returns (RunData, exit codes, wall seconds)."""
     from .driver_node import Observer
-    from .scenario import emulator_args, graph_nodes
+    from .scenario import emulator_args, graph_nodes, graph_processes
 
     n = scn.steps
     bag = Path(run_dir) / 'bag' if record else None
@@ -194,28 +208,34 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
         # listens to /diagnostics: every subscriber of a 1 kHz topic costs its publisher a
         # delivery per sample, which the realtime loop feels.
         source.params['start_peers'] += 1
+    processes = graph_processes(nodes, layout, recorder_in_container)
+    # The processes that end by themselves: the one with the plant (or bridge), and the
+    # reference's (done at the scenario's end).
+    ending = tuple(p.name for p in processes
+                   if any(x.name in SOURCES + ('reference',) for x in p.nodes))
+    source_proc_name = next(p.name for p in processes if source in p.nodes)
     timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
     with Graph(run_dir, domain_id) as g:
         if link is not None:
             # The emulated rig first (stopped last): the bridge finds its port at start-up.
             g.add_process('emulator', 'trms_bridge.emulator', emulator_args(scn, str(link)))
             g.wait_for_path(link, 'emulator')
-        for spec in nodes:
-            g.add(spec.name, spec.module, spec.fqn, spec.params)
+        for spec in processes:
+            g.add_processes(spec)
         obs = g.node(Observer, n, light=record)
         report = (lambda: progress(obs.samples_seen, n)) if progress else None
-        plant_proc = next(p for p in g.procs if p.name == source.name)
+        source_proc = next(p for p in g.procs if p.name == source_proc_name)
 
         def finished() -> bool:
             # With a recorder, the run is over when the plant (or bridge) has finished: the
             # recorder is stopped last and drains what is still on its way.
-            return obs.done or (record and plant_proc.poll() == 0)
+            return obs.done or (record and source_proc.poll() == 0)
 
-        wall = g.spin_until(finished, timeout, progress=report, allow_exit=(source.name,))
-        g.wait_exit(source.name, 5.0)
+        wall = g.spin_until(finished, timeout, progress=report, allow_exit=ending)
+        g.wait_exit(source_proc_name, 5.0)
         g.spin_for(0.2)
         codes = g.stop()
-    info = {'mode': mode, 'backend': source.name, 'domain_id': g.domain_id,
+    info = {'mode': mode, 'layout': layout, 'backend': source.name, 'domain_id': g.domain_id,
             'bag': str(bag) if bag else None,
             'plant_diagnostics': _values(obs.last_diagnostics('trms/plant')),
             'controller_diagnostics': _values(obs.last_diagnostics('trms/controller'))}

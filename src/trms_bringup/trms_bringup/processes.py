@@ -79,9 +79,14 @@ class DomainLease:
 
 def write_params(path: Path, node_fqn: str, params: dict) -> Path:
     """Write a ``--params-file`` YAML: ``{node_fqn: {ros__parameters: params}}``."""
+    return write_params_file(path, {node_fqn: {'ros__parameters': params}})
+
+
+def write_params_file(path: Path, sections: dict) -> Path:
+    """Write a ``--params-file`` YAML of several nodes: ``{fqn: {ros__parameters: ...}}``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open('w', encoding='utf-8') as fh:
-        yaml.safe_dump({node_fqn: {'ros__parameters': params}}, fh, sort_keys=False)
+        yaml.safe_dump(sections, fh, sort_keys=False)
     return path
 
 

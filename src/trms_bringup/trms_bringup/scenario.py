@@ -269,7 +269,7 @@ def emulator_args(scn: Scenario, link: str) -> list:
 def reference_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
     """Parameters of the reference node for this scenario."""
     return {'reference': yaml.safe_dump(scn.reference, default_flow_style=True).strip(),
-            'rate_hz': float(scn.rate_hz),
+            'rate_hz': float(scn.rate_hz), 'duration': float(scn.duration),
             'trigger': 'clock' if mode == 'lockstep' else 'timer',
             'use_sim_time': mode == 'lockstep'}
 
@@ -329,6 +329,49 @@ class NodeSpec:
     @property
     def fqn(self) -> str:
         return f'/trms/{self.name}'
+
+
+LAYOUTS = ('container', 'isolated')
+CONTAINER = 'container'             # the process name of the control graph's container
+
+
+@dataclass(frozen=True)
+class ProcessSpec:
+    """One process of a graph: a single node (``ros2 run``) or a container of several."""
+
+    name: str
+    nodes: tuple
+
+    @property
+    def module(self) -> str:
+        return self.nodes[0].module if len(self.nodes) == 1 else 'trms_bringup.container'
+
+    @property
+    def args(self) -> list:
+        """Arguments before ``--ros-args``: the container's node names."""
+        return [] if len(self.nodes) == 1 else [n.name for n in self.nodes]
+
+    def params(self) -> dict:
+        """The params file's content: one section per node."""
+        return {n.fqn: {'ros__parameters': n.params} for n in self.nodes}
+
+
+def graph_processes(nodes: list, layout: str = 'container',
+                    recorder_in_container: bool = True) -> list:
+    """How the nodes of :func:`graph_nodes` map to processes, in start order.
+
+    ``isolated``: a process per node. ``container``: the control graph (plant or bridge,
+    reference, estimator, controller) and the recorder in one container process; with
+    ``recorder_in_container`` false, the recorder in a process of its own (measured slower
+    in both modes: docs/performance.md).
+    """
+    if layout not in LAYOUTS:
+        raise ConfigError(f'layout: expected one of {", ".join(LAYOUTS)}, got {layout!r}')
+    if layout == 'isolated':
+        return [ProcessSpec(n.name, (n,)) for n in nodes]
+    inside = [n for n in nodes if n.name != 'recorder' or recorder_in_container]
+    alone = [ProcessSpec(n.name, (n,)) for n in nodes if n not in inside]
+    return alone + [ProcessSpec(CONTAINER, tuple(inside))]
 
 
 def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,

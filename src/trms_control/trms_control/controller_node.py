@@ -48,8 +48,9 @@ FIXED = ('decoupling', 'model_fidelity', 'parameter_set', 'u_max', 'bumpless_tau
 
 
 class ControllerNode(Node):
-    def __init__(self):
-        super().__init__('controller', namespace='trms')
+    def __init__(self, node_name: str = 'controller', *, namespace: str = 'trms', **kwargs):
+        # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
+        super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         declare_parameters(self, {
             f'{law}.{axis}.{g}': (float(v), f'{law} gain {g} on {axis}')

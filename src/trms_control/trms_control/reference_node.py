@@ -11,8 +11,10 @@ time counts from the first measurement, so a realtime run starts its references 
 time counts from the first measurement, after which the node stops listening to the
 measurements (each subscriber of a 1 kHz topic costs the plant a delivery per sample; the
 controller takes the newest reference in realtime anyway); nothing is published before it.
-With ``start_subscribers``, the node listens to its trigger only once that many readers of
-``/trms/reference`` are matched, so the plant's start gate also covers the reference's path.
+With ``duration``, the node is done (and exits) once the scenario's last sample has its
+reference. With ``start_subscribers``, the node listens to its trigger only once that many
+readers of ``/trms/reference`` are matched, so the plant's start gate also covers the
+reference's path.
 The spec is the scenario's ``reference:`` block as a YAML string; a bad spec at start-up is a
 one-line error and exit code 2.
 """
@@ -39,13 +41,15 @@ PARAMETERS = {
     'trigger': ('clock', 'clock (lockstep), measurement (realtime) or timer'),
     'lead': (1, 'trigger clock: publish this many periods ahead of the clock'),
     'start_subscribers': (0, 'reference readers to wait for before listening to the trigger'),
+    'duration': (0.0, 'scenario time (s) after which the node is done and exits; 0: never'),
     'rt_process_priority': RT_PROCESS_PARAMETER,
 }
 
 
 class ReferenceNode(Node):
-    def __init__(self):
-        super().__init__('reference', namespace='trms')
+    def __init__(self, node_name: str = 'reference', *, namespace: str = 'trms', **kwargs):
+        # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
+        super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         try:
             spec = yaml.safe_load(p['reference']) if str(p['reference']).strip() else {}
@@ -57,14 +61,18 @@ class ReferenceNode(Node):
         self.writer = ReferenceWriter(self.period_ns)
         self.pub = self.create_publisher(JointTrajectory, 'reference', SENSOR_QOS)
         self.origin_ns = None           # scenario time 0 (None: the clock's own zero)
+        self.duration_ns = int(round(as_float(p['duration'], 'duration', minimum=0.0) * 1e9))
+        self.done = False if self.duration_ns else None     # None: no end of its own
         self.lead = int(p['lead'])
         if self.lead < 0:
             raise ConfigError(f'lead: expected an integer >= 0, got {p["lead"]!r}')
         self.clocks = 0
         self.rt_process_priority = int(p['rt_process_priority'])
         trigger = p['trigger']
+        self.end_margin_ns = self.period_ns    # the last sample is at duration - period
         if trigger == 'clock':
             self.origin_ns = 0
+            self.end_margin_ns = self.period_ns * (1 - self.lead)
 
             def listen():
                 self.create_subscription(Clock, '/clock', self.on_clock, SENSOR_QOS)
@@ -93,6 +101,13 @@ class ReferenceNode(Node):
         nxt = self.core.sample((rel + self.period_ns) * 1e-9)
         self.pub.publish(self.writer.fill(stamp_ns, now, nxt))
         self.count += 1
+        # Done once the last sample of the scenario has its reference (on the clock, the
+        # reference of the last clock too: ``lead`` periods past it).
+        if self.duration_ns and rel >= self.duration_ns - self.end_margin_ns:
+            if self.done is False:
+                self.get_logger().info(f'done: {self.count} references, the last at '
+                                       f't = {rel * 1e-9:.3f} s')
+            self.done = True
 
     def on_clock(self, msg: Clock) -> None:
         stamp = stamp_to_ns(msg.clock)

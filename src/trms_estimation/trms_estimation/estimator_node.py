@@ -34,8 +34,9 @@ PARAMETERS = {
 
 
 class EstimatorNode(Node):
-    def __init__(self):
-        super().__init__('estimator', namespace='trms')
+    def __init__(self, node_name: str = 'estimator', *, namespace: str = 'trms', **kwargs):
+        # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
+        super().__init__(node_name, namespace=namespace, **kwargs)
         defaults = load_estimation_yaml()
         table = dict(PARAMETERS)
         for k in ('source', 'parameter_set', 'model_fidelity'):

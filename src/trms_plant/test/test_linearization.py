@@ -9,7 +9,7 @@ from trms_plant.params import load_parameter_set
 
 
 def symbolic_third_derivatives(p, fidelity, coupling):
-    """y''' = F + G u by sympy, from the DESIGN section 3 equations (no Coulomb friction)."""
+    """y''' = F + G u by sympy, from the docs/plant.md equations (no Coulomb friction)."""
     names = 'psi dpsi phi dphi t1 t2 mr u1 u2'
     psi, dpsi, phi, dphi, t1, t2, mr, u1, u2 = sp.symbols(names, real=True)
     # Evaluated where tau > 0, so tau|tau| = tau^2 and the derivative is smooth.

@@ -1,4 +1,4 @@
-"""Messages <-> plain numbers for the TRMS topics (DESIGN section 2).
+"""Messages <-> plain numbers for the TRMS topics (docs/architecture.md, section 2).
 
 The only core-adjacent module of trms_plant that imports message types. Stamps are integer
 nanoseconds everywhere in the project; these helpers convert at the message boundary.

@@ -1,4 +1,4 @@
-"""The corrected TRMS model (DESIGN section 3) and the plant core that integrates it.
+"""The corrected TRMS model (docs/plant.md) and the plant core that integrates it.
 
 State x = (psi, psi', phi, phi', tau1, tau2, M_R):
 

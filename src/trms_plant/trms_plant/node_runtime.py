@@ -28,10 +28,15 @@ from .params import ConfigError
 from .lifetime import StopRequest, die_with_parent
 from .timing import raise_priority
 
+EXIT_FAILED = 1
 EXIT_CONFIG = 2
+POLL_S = 0.05         # longest wait in the executor: how soon a stop or a finish is seen
+CHECK_NS = 5_000_000  # how often the spinner asks whether to go on
 LINGER_S = 0.3
 DRAIN_IDLE_S = 0.3
 DRAIN_MAX_S = 1.0     # a graph still publishing never goes idle: stop draining after this
+# A bridge runs its serial thread beside the executor's: hand the GIL over within a tenth of
+# a period, not CPython's default 5 ms, or a callback waits that long for it.
 GIL_SWITCH_S = 1e-4
 
 
@@ -75,18 +80,108 @@ def shutdown_context(context=None) -> None:
         pass
 
 
-def run_node(prog: str, factory: Callable, args=None) -> int:
-    """Run the node built by ``factory()`` (Jazzy main pattern); return the exit code.
+def _node_of(exc: BaseException, nodes) -> str | None:
+    """The name of the node whose callback raised ``exc`` (from the traceback's frames)."""
+    tb, found = exc.__traceback__, None
+    while tb is not None:
+        owner = tb.tb_frame.f_locals.get('self')
+        for n in nodes:
+            if owner is n:
+                found = n.get_fully_qualified_name()
+        tb = tb.tb_next
+    return found
 
-    The node may define ``done`` (bool attribute): spinning stops when it becomes true, and
-    ``close()``, called before the node is destroyed. A node class with ``DRAIN_ON_STOP`` (the
-    recorder) keeps spinning after a stop request until its ``activity`` counter has not moved
-    for ``DRAIN_IDLE_S`` (at most ``DRAIN_MAX_S``), so nothing queued is lost. SIGINT and
-    SIGTERM are stops: exit code 0 (or the node's own ``exit_code``), never a failure.
+
+class Spinner:
+    """Spin ``nodes`` on one executor in the calling thread, until a stop request, a failed
+    node, or every node that can finish (a ``done`` attribute) has finished.
+
+    A node with ``next_sample_ns`` (monotonic ns of its next realtime sample, or None) and
+    ``sample()`` is a sampler (the realtime plant): the spinner waits in the executor until
+    that instant at most, then calls ``sample()``. So a sample, the callbacks it sets off in
+    the other nodes of the process and the command that comes back all run on one thread: no
+    second Python thread fights the executor for the GIL.
     """
-    # A node runs a loop thread (plant, bridge) beside the executor's: hand the GIL over within
-    # a tenth of a period, not CPython's default 5 ms, or a callback waits that long for it.
-    sys.setswitchinterval(GIL_SWITCH_S)
+
+    def __init__(self, executor, nodes, stop, context=None):
+        self.executor, self.nodes, self.stop, self.context = executor, list(nodes), stop, context
+        self.samplers = [n for n in self.nodes if hasattr(n, 'next_sample_ns')]
+        # Nodes that end by themselves: ``done`` False until they have; None (or no ``done``):
+        # a node without an end of its own (a reference without a duration), which does not
+        # keep the process alive. No such node at all: the process runs until stopped.
+        self.finishing = [n for n in self.nodes if getattr(n, 'done', None) is not None]
+
+    def ok(self) -> bool:
+        return rclpy.ok(context=self.context) and not self.stop
+
+    def finished(self) -> bool:
+        if any(getattr(n, 'exit_code', 0) for n in self.finishing):
+            return True                 # a node gave up (e.g. its start gate timed out)
+        return bool(self.finishing) and all(n.done for n in self.finishing)
+
+    def spin_once(self, timeout: float) -> None:
+        for s in self.samplers:
+            due = s.next_sample_ns
+            if due is not None:
+                wait = (due - time.monotonic_ns()) * 1e-9
+                if wait <= 0:
+                    s.sample()
+                    return
+                timeout = min(timeout, wait)
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def run(self) -> None:
+        # Whether to go on is asked every CHECK_NS, not at every event: a lockstep step is a
+        # dozen events, and the question costs a few microseconds.
+        check_at = 0
+        while True:
+            now = time.monotonic_ns()
+            if now >= check_at:
+                if not self.ok() or self.finished():
+                    break
+                check_at = now + CHECK_NS
+            self.spin_once(POLL_S)
+        if self.stop:
+            self.drain()
+        elif self.ok():
+            # Done by itself: give reliable subscribers a moment to take the last messages.
+            end = time.monotonic() + LINGER_S
+            while self.ok() and time.monotonic() < end:
+                self.executor.spin_once(timeout_sec=0.02)
+
+    def drain(self) -> None:
+        """After a stop request: spin while a ``DRAIN_ON_STOP`` node (the recorder) still takes
+        messages, until it has been idle for ``DRAIN_IDLE_S`` (``DRAIN_MAX_S`` at most)."""
+        drains = [n for n in self.nodes if getattr(n, 'DRAIN_ON_STOP', False)]
+        if not drains:
+            return
+        last, idle_since = sum(n.activity for n in drains), time.monotonic()
+        end = idle_since + DRAIN_MAX_S
+        while (rclpy.ok(context=self.context) and time.monotonic() - idle_since < DRAIN_IDLE_S
+               and time.monotonic() < end):
+            self.executor.spin_once(timeout_sec=0.02)
+            now = sum(n.activity for n in drains)
+            if now != last:
+                last, idle_since = now, time.monotonic()
+
+
+def run_node(prog: str, factory: Callable, args=None) -> int:
+    """Run the node built by ``factory()`` (Jazzy main pattern); return the exit code."""
+    return run_nodes(prog, {prog: factory}, args)
+
+
+def run_nodes(prog: str, factories: dict, args=None) -> int:
+    """Build every node of ``factories`` (label -> factory) in this process, spin them on one
+    executor (see :class:`Spinner`), and shut down cleanly; return the exit code.
+
+    A node may define ``done`` (False until it has finished; the process ends when every node
+    with a ``done`` that is not None has finished), ``exit_code``, and ``close()``, called
+    before the node is destroyed. A node class with ``DRAIN_ON_STOP`` (the recorder) keeps
+    taking messages after a stop request until idle. SIGINT and SIGTERM are stops: exit code 0
+    (or a node's own ``exit_code``), never a failure. A node that fails at start-up or in a
+    callback is named on stderr; the others are closed and the process exits non-zero.
+    """
+    sys.setswitchinterval(GIL_SWITCH_S)     # a bridge's serial thread shares the GIL
     stop = StopRequest().install()
     if not die_with_parent():
         return 0
@@ -99,36 +194,40 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
             msg = 'cannot read the params file: ' + msg.split('Error:')[-1].split(', at ')[0]
         print(f'{prog}: error: {msg}', file=sys.stderr)
         return EXIT_CONFIG
-    node = None
+    nodes = []
     code = 0
+    where = lambda n: f'{n}: ' if len(factories) > 1 else ''   # noqa: E731
     try:
-        node = factory()
-        # A node class may insist on one (the recorder: rclpy 7.1's EventsExecutor fails on raw
-        # subscriptions whose callback takes the message info).
-        executor = make_executor(kind=getattr(factory, 'EXECUTOR', None))
-        executor.add_node(node)
-        prio = getattr(node, 'rt_process_priority', 0)
+        for label, factory in factories.items():
+            try:
+                nodes.append(factory())
+            except (ConfigError, ParameterException) as exc:
+                raise ConfigError(f'{where(label)}{_one_line(exc)}') from None
+        executor = make_executor()
+        for n in nodes:
+            executor.add_node(n)
+        prio = max((getattr(n, 'rt_process_priority', 0) for n in nodes), default=0)
         if prio > 0:
             got = raise_priority(prio, whole_process=True)
             if got.startswith('normal ('):
-                node.get_logger().warn(f'rt_process_priority {prio}: {got}')
-        while rclpy.ok() and not getattr(node, 'done', False) and not stop:
-            executor.spin_once(timeout_sec=0.05)
-        if stop and getattr(factory, 'DRAIN_ON_STOP', False):
-            last, idle_since = node.activity, time.monotonic()
-            end = idle_since + DRAIN_MAX_S
-            while (rclpy.ok() and time.monotonic() - idle_since < DRAIN_IDLE_S
-                   and time.monotonic() < end):
-                executor.spin_once(timeout_sec=0.02)
-                if node.activity != last:
-                    last, idle_since = node.activity, time.monotonic()
-        code = getattr(node, 'exit_code', 0)
-        if not stop:
-            # Done by itself: give reliable subscribers a moment to take the last messages.
-            end = time.monotonic() + LINGER_S
-            while rclpy.ok() and time.monotonic() < end and not stop:
-                executor.spin_once(timeout_sec=0.02)
-    except (ConfigError, ParameterException) as exc:
+                nodes[0].get_logger().warn(f'rt_process_priority {prio}: {got}')
+        spinner = Spinner(executor, nodes, stop)
+        try:
+            spinner.run()
+        except Exception as exc:
+            name = _node_of(exc, nodes)
+            if name is None or not rclpy.ok():
+                raise
+            print(f'{prog}: error: node {name} failed: {type(exc).__name__}: {_one_line(exc)}',
+                  file=sys.stderr)
+            code = EXIT_FAILED
+        if not code:
+            code = next((n.exit_code for n in nodes if getattr(n, 'exit_code', 0)), 0)
+            failed = next((n for n in nodes if getattr(n, 'exit_code', 0)), None)
+            if failed is not None and len(nodes) > 1:
+                print(f'{prog}: node {failed.get_fully_qualified_name()} ended with exit code '
+                      f'{code}', file=sys.stderr)
+    except ConfigError as exc:
         print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
         code = EXIT_CONFIG
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -142,11 +241,11 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
         print(f'{prog}: stopped during a callback ({_one_line(exc)})', file=sys.stderr)
     finally:
         try:
-            if node is not None:
-                close = getattr(node, 'close', None)
+            for n in reversed(nodes):
+                close = getattr(n, 'close', None)
                 if close is not None:
                     close()
-                node.destroy_node()
+                n.destroy_node()
         finally:
             shutdown_context()
             stop.restore()

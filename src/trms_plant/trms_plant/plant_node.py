@@ -1,4 +1,4 @@
-"""Plant simulator node: the TRMS core behind the topics of DESIGN section 2.
+"""Plant simulator node: the TRMS core behind the topics of docs/architecture.md.
 
 Timing modes (parameter ``mode``):
 
@@ -6,20 +6,21 @@ Timing modes (parameter ``mode``):
   the command whose stamp equals measurement k's, applies it over one period, steps, and goes on.
   A command that does not come within ``lockstep_timeout`` (wall seconds) counts a deadline miss
   and the step proceeds with what the safety supervisor allows.
-- ``realtime``: a dedicated thread steps on absolute wall-clock deadlines (no drift); each period
-  it publishes the measurement and applies the latest valid command (zero-order hold). A command
-  answering sample k-1 that has not arrived by deadline k counts as late.
+- ``realtime``: the node steps on absolute wall-clock deadlines (no drift); each period it
+  publishes the measurement and applies the latest valid command (zero-order hold). A command
+  answering sample k-1 that has not arrived by deadline k counts as late. The samples are
+  taken by the process's spinner (``node_runtime.Spinner``) on the executor's thread, between
+  callbacks: no second Python thread, so nothing waits for the GIL.
 
 Both modes start when the graph is connected (the ``start_*peers`` counts of subscribers and
 publishers, then ``start_delay``), or exit with code 3 after ``start_timeout``.
 
-Safety (DESIGN section 7) is the :class:`~trms_plant.safety.SafetySupervisor`; ``/trms/estop``
+Safety (docs/plant.md) is the :class:`~trms_plant.safety.SafetySupervisor`; ``/trms/estop``
 latches a fault, the ``/trms/reset_faults`` service clears it. ``/diagnostics`` every second of
 plant time (every ``rate_hz`` steps, so lockstep runs stay reproducible).
 """
 from __future__ import annotations
 
-import threading
 import time
 
 import numpy as np
@@ -144,8 +145,9 @@ def safety_config_from_params(p: dict) -> SafetyConfig:
 class PlantNode(Node):
     """Wiring only: parameters, publishers, subscriptions; the work is in the cores."""
 
-    def __init__(self):
-        super().__init__('plant', namespace='trms')
+    def __init__(self, node_name: str = 'plant', *, namespace: str = 'trms', **kwargs):
+        # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
+        super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
         self.mode = p['mode']
         if self.mode not in ('lockstep', 'realtime'):
@@ -169,7 +171,6 @@ class PlantNode(Node):
                               log=self.get_logger().info)
         self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
         self.safety = SafetySupervisor(safety_config_from_params(p))
-        self.lock = threading.Lock()
 
         self.k = 0                          # index of the current sample
         self.t0_ns = 0                      # stamp of sample 0
@@ -201,8 +202,9 @@ class PlantNode(Node):
         self.w_truth = cv.StateWriter()
         self.clock_msg = Clock()
 
-        self.thread = None
-        self.running = False
+        self.next_sample_ns = None          # realtime: monotonic ns of the next sample
+        self.step_due = False               # realtime: the period opened by sample() to step
+        self.u = (0.0, 0.0)                 # realtime: the voltage over that period
         self.truth_first = False
         self.rt_priority = int(p['rt_priority'])
         self.rt_process_priority = int(p['rt_process_priority'])
@@ -220,24 +222,23 @@ class PlantNode(Node):
         if self.mode == 'realtime':
             self.pending = (stamp, u1, u2)
             self.latency.add(self.get_clock().now().nanoseconds - stamp)
+            if self.step_due:
+                self.step_period()
             return
         if not self.waiting or stamp != self.t0_ns + self.k * self.period_ns:
             self.stale_commands += 1
             return
-        with self.lock:
-            self.safety.command(self.k * self.period_ns * 1e-9, u1, u2)
+        self.safety.command(self.k * self.period_ns * 1e-9, u1, u2)
         self.cycle()
 
     def on_estop(self, msg: Bool) -> None:
         if msg.data:
-            with self.lock:
-                self.safety.estop()
+            self.safety.estop()
             self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
 
     def on_reset_faults(self, request, response):
-        with self.lock:
-            ok, text = self.safety.reset_faults(self.y[0], self.y[1],
-                                                self.k * self.period_ns * 1e-9)
+        ok, text = self.safety.reset_faults(self.y[0], self.y[1],
+                                            self.k * self.period_ns * 1e-9)
         response.success, response.message = ok, text
         self.get_logger().info(f'reset_faults: {text}')
         return response
@@ -252,9 +253,8 @@ class PlantNode(Node):
                                strict_min=True)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        with self.lock:
-            self.safety.config = cfg
-            self.lockstep_timeout = timeout
+        self.safety.config = cfg
+        self.lockstep_timeout = timeout
         return SetParametersResult(successful=True)
 
     # -- lockstep -------------------------------------------------------------------------------
@@ -304,9 +304,16 @@ class PlantNode(Node):
             self.publish_sample()
             self.waiting, self.wait_since = True, time.monotonic()
             return
-        self.running = True
-        self.thread = threading.Thread(target=self.realtime_loop, name='plant_loop', daemon=True)
-        self.thread.start()
+        # Sample k is taken at start + k periods (monotonic) and stamped t0 + k periods (ROS
+        # time): both read here, together, so that a stamp is the instant of its sample. The
+        # spinner of the process (node_runtime.Spinner) calls sample() at each deadline, on the
+        # executor's own thread.
+        self.scheduling = raise_priority(self.rt_priority)
+        if self.scheduling.startswith('normal ('):
+            self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
+        self.start_mono_ns = time.monotonic_ns()
+        self.t0_ns = self.get_clock().now().nanoseconds
+        self.next_sample_ns = self.start_mono_ns
 
     def cycle(self) -> None:
         """Apply what the supervisor allows over [t_k, t_k+1), step, publish sample k+1."""
@@ -323,42 +330,48 @@ class PlantNode(Node):
         self.waiting, self.wait_since = True, time.monotonic()
 
     # -- realtime -------------------------------------------------------------------------------
-    def realtime_loop(self) -> None:
-        """Absolute deadlines t0 + k*period; wake-ups later than a period are counted as deadline
-        misses and caught up."""
-        # Sample k is taken at start + k periods (monotonic) and stamped t0 + k periods (ROS
-        # time): both read here, together, so that a stamp is the instant of its sample.
-        self.scheduling = raise_priority(self.rt_priority)
-        if self.scheduling.startswith('normal ('):
-            self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
-        start = time.monotonic_ns()
-        self.t0_ns = self.get_clock().now().nanoseconds
-        period = self.period_ns
-        while self.running:
-            deadline = start + self.k * period
-            # Sleep, never spin: a spinning thread holds the GIL the executor thread needs
-            # for the command callbacks, and burns a share of the two cores the graph shares.
-            # Wake-ups are late by about 0.1 ms here; the stamps stay on the grid.
-            wait = deadline - time.monotonic_ns()
-            if wait > 0:
-                time.sleep(wait * 1e-9)
-            if time.monotonic_ns() - deadline > period:
-                self.deadline_misses += 1
-            pending, self.pending = self.pending, None
-            t = self.k * self.period_ns * 1e-9
-            expected = self.t0_ns + (self.k - 1) * period
-            if pending is not None:
-                with self.lock:
-                    self.safety.command(t, pending[1], pending[2])
-                self.answered_ns = pending[0]
-            if (self.k > 0 and self.answered_ns < expected
-                    and self.safety.last_valid_time is not None):
-                self.late_commands += 1
-            self.publish_sample()
-            self.advance()
-            if self.max_steps and self.k >= self.max_steps:
-                self.finish()
+    def sample(self) -> None:
+        """Realtime sample k, due at ``next_sample_ns`` (absolute deadlines start + k periods:
+        no drift). A wake-up later than a period counts a deadline miss; the samples missed
+        meanwhile are taken at once, one per call, so the grid is kept.
+
+        Only what the control chain waits for happens here: the latest command goes to the
+        supervisor, sample k goes out, and the voltage for [t_k, t_k+1) is fixed. The step
+        to t_k+1 (and the applied-command message) waits until the command answering sample k
+        has come (:meth:`on_command`), or the next deadline: in one process the controller's
+        callback would otherwise wait for the integration."""
+        if self.step_due:
+            self.step_period()
+            if self.done:
                 return
+        deadline = self.next_sample_ns
+        period = self.period_ns
+        if time.monotonic_ns() - deadline > period:
+            self.deadline_misses += 1
+        pending, self.pending = self.pending, None
+        t = self.k * period * 1e-9
+        expected = self.t0_ns + (self.k - 1) * period
+        if pending is not None:
+            self.safety.command(t, pending[1], pending[2])
+            self.answered_ns = pending[0]
+        if (self.k > 0 and self.answered_ns < expected
+                and self.safety.last_valid_time is not None):
+            self.late_commands += 1
+        self.publish_sample()
+        self.u = self.safety.output(t, self.y[0], self.y[1])
+        self.step_due = True
+        self.next_sample_ns = deadline + period
+
+    def step_period(self) -> None:
+        """Realtime: the period that :meth:`sample` opened, x_k -> x_k+1 under its voltage,
+        and its applied-command message (stamp k)."""
+        self.step_due = False
+        self.pub_applied.publish(self.w_applied.fill(self.t0_ns + self.k * self.period_ns,
+                                                     self.u))
+        self.step(self.u)
+        if self.max_steps and self.k >= self.max_steps:
+            self.next_sample_ns = None
+            self.finish()
 
     # -- shared ---------------------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -382,25 +395,27 @@ class PlantNode(Node):
         the applied-command message (published here unless ``publish`` is false)."""
         t = self.k * self.period_ns * 1e-9
         stamp = self.t0_ns + self.k * self.period_ns
-        with self.lock:
-            u = self.safety.output(t, self.y[0], self.y[1])
+        u = self.safety.output(t, self.y[0], self.y[1])
         applied = self.w_applied.fill(stamp, u)
         if publish:
             self.pub_applied.publish(applied)
-        self.plant.step(t, self.dt, u[0], u[1])
+        self.step(u)
+        return applied
+
+    def step(self, u) -> None:
+        """Apply ``u`` over [t_k, t_k+1) and integrate: k -> k+1."""
+        self.plant.step(self.k * self.period_ns * 1e-9, self.dt, u[0], u[1])
         self.k += 1
         self.y = self.plant.measure()
         if self.k % self.steps_per_diag == 0:
             self.publish_diagnostics()
             if self.k % (SUMMARY_S * self.steps_per_diag) == 0:
                 self.log_summary()
-        return applied
 
     def finish(self) -> None:
         if self.k % self.steps_per_diag:
             self.publish_diagnostics()
         self.get_logger().info(f'done after {self.k} steps ({self.k * self.dt:.3f} s)')
-        self.running = False
         self.done = True
 
     def publish_diagnostics(self) -> None:
@@ -437,9 +452,7 @@ class PlantNode(Node):
         return {f'loop_{k}': v for k, v in self.latency.summary().items()}
 
     def close(self) -> None:
-        self.running = False
-        if self.thread is not None:
-            self.thread.join(timeout=2.0)
+        self.next_sample_ns = None
 
 
 def main(args=None) -> int:

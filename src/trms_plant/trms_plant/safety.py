@@ -1,4 +1,4 @@
-"""Safety supervisor shared by the plant simulator and the hardware bridge (DESIGN section 7).
+"""Safety supervisor shared by the plant simulator and the hardware bridge (docs/plant.md).
 
 Pure logic, no ROS: the node feeds it commands, e-stops and angles with their times, and asks
 it which voltages may be applied. Rules:

@@ -1,0 +1,57 @@
+"""The node classes composed in the test's own process, as the container composes them: each
+built with a context and parameter overrides (no params file, no process), all spun by one
+Spinner on one executor. A lockstep run of case 4.1 then gives the in-process engine's numbers,
+and the nodes keep their own names and parameters."""
+import numpy as np
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from trms_bringup.container import node_class
+from trms_bringup.driver_node import Observer
+from trms_bringup.engine import run_scenario
+from trms_bringup.scenario import graph_nodes, load_scenario
+from trms_plant.lifetime import StopRequest
+from trms_plant.node_runtime import Spinner, make_executor, shutdown_context
+
+pytestmark = pytest.mark.graph
+
+
+def overrides(params: dict) -> list:
+    return [Parameter(k, value=v) for k, v in params.items()]
+
+
+def test_composed_graph_steps_like_the_engine_in_one_process(domain_id):
+    scn = load_scenario('case41_step_disturbance', duration=0.6)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id,
+               signal_handler_options=SignalHandlerOptions.NO)
+    nodes = []
+    try:
+        for spec in graph_nodes(scn, 'lockstep'):
+            params = dict(spec.params)
+            if spec.name == 'plant':
+                params.update(start_delay=0.3, start_peers=1)    # and wait for the observer
+            nodes.append(node_class(spec.name)(context=ctx,
+                                               parameter_overrides=overrides(params)))
+        obs = Observer(scn.steps, context=ctx)
+        executor = make_executor(context=ctx)
+        for n in nodes + [obs]:
+            executor.add_node(n)
+        assert [n.get_fully_qualified_name() for n in nodes] == [
+            '/trms/plant', '/trms/reference', '/trms/controller']
+        assert nodes[2].get_parameter('law').value == scn.controller['law']
+        Spinner(executor, nodes + [obs], StopRequest(), context=ctx).run()
+        data = obs.run_data({})
+    finally:
+        for n in nodes:
+            n.close() if hasattr(n, 'close') else None
+            n.destroy_node()
+        shutdown_context(ctx)
+    ref = run_scenario(scn)
+    assert len(data) == scn.steps
+    for field in ('measurement', 'truth', 'command', 'applied'):
+        assert np.max(np.abs(getattr(data, field) - getattr(ref, field))) <= 1e-9, field
+    assert np.max(np.abs(data.reference - ref.reference[..., 0])) <= 1e-9
