@@ -14,6 +14,7 @@ complete, at :meth:`close`.
 from __future__ import annotations
 
 import os
+import threading
 from pathlib import Path
 
 import yaml
@@ -67,6 +68,7 @@ class BagWriter:
         self.start_ns = None
         self.end_ns = None
         self.closed = False
+        self._syncer = None             # the fsync thread, started by the first flush
         self._write_metadata()
 
     def add_topic(self, name: str, msgtype: str, qos: list | None = None) -> None:
@@ -96,12 +98,32 @@ class BagWriter:
             self.end_ns = log_time_ns
 
     def flush(self) -> None:
-        """Write the open chunk out and flush the file to the OS."""
+        """Write the open chunk out and hand the file to the OS (a killed recorder loses
+        nothing written so far); the sync to disk runs on a thread of its own, since it can
+        take milliseconds and the caller may be a 1 kHz control loop (the recorder in a
+        container)."""
         finalize = getattr(self._writer, '_Writer__finalize_chunk', None)
         if finalize is not None:        # mcap 1.6: the only way to end a chunk early
             finalize()
         self._fh.flush()
-        os.fsync(self._fh.fileno())
+        if self._syncer is None:
+            self._sync_wanted = threading.Event()
+            self._syncer = threading.Thread(target=self._sync_loop, name='bag_fsync',
+                                            daemon=True)
+            self._syncer.start()
+        self._sync_wanted.set()
+
+    def _sync_loop(self) -> None:
+        fd = self._fh.fileno()
+        while True:
+            self._sync_wanted.wait()
+            self._sync_wanted.clear()
+            if self.closed:
+                return
+            try:
+                os.fsync(fd)            # releases the GIL while the disk works
+            except OSError:
+                return
 
     @property
     def message_count(self) -> int:
@@ -111,8 +133,13 @@ class BagWriter:
         if self.closed:
             return
         self._writer.finish()
-        self._fh.close()
+        self._fh.flush()
         self.closed = True
+        if self._syncer is not None:
+            self._sync_wanted.set()
+            self._syncer.join(timeout=5.0)
+        os.fsync(self._fh.fileno())
+        self._fh.close()
         self._write_metadata()
 
     def _write_metadata(self) -> None:
