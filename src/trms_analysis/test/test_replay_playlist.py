@@ -37,18 +37,32 @@ def bag(with_clock: bool) -> Bag:
 
 
 def test_messages_merge_in_recorded_order_with_offsets():
-    pl = Playlist.from_bag(bag(True), ['/trms/measurement', '/trms/command'], clock='none')
+    pl = Playlist.from_bag(bag(False), ['/trms/measurement', '/trms/command'], clock='none')
     assert pl.topics[:4] == ['/trms/measurement', '/trms/command'] * 2
     assert pl.offsets_ns[:4].tolist() == [0, 300, 1_000_000, 1_000_300]
     assert '/clock' not in pl.types
 
 
 def test_pacing_follows_the_rate():
-    pl = Playlist.from_bag(bag(True), ['/trms/measurement', '/trms/command'], clock='none')
+    pl = Playlist.from_bag(bag(False), ['/trms/measurement', '/trms/command'], clock='none')
     assert pl.due(0, 0.0, 1.0) == 1                      # offset 0 is due at once
     assert pl.due(0, 1_000_000.0, 1.0) == 3              # ... up to offset 1 ms
     assert pl.due(0, 1_000_000.0, 2.0) == 5              # twice as fast: up to 2 ms
     assert pl.due(7, 0.0, 1.0) == 7                      # never goes back
+
+
+def test_a_lockstep_bag_is_paced_by_its_simulated_time_not_by_the_recording_speed():
+    """A lockstep run that stepped three times faster than real time (received every 1/3 ms)
+    replays at its own pace: sample k (and what came with it) k ms after the start, at rate 1;
+    with or without /clock among the replayed topics."""
+    b = bag(True)
+    for topic in ('/clock', '/trms/measurement', '/trms/command'):
+        b.messages[topic] = [(t // 3, raw) for t, raw in b.messages[topic]]
+    for clock in ('bag', 'none'):
+        pl = Playlist.from_bag(b, ['/trms/measurement', '/trms/command'], clock=clock)
+        mine = [o for o, t in zip(pl.offsets_ns.tolist(), pl.topics) if t != '/clock']
+        assert mine == [k * 1_000_000 for k in range(5) for _ in (0, 1)]
+        assert pl.due(0, 2_000_000.0, 1.0) < len(pl) <= pl.due(0, 4_000_000.0, 1.0)
 
 
 def test_recorded_clock_is_replayed_and_a_missing_one_is_made_from_the_stamps():

@@ -1,8 +1,11 @@
 """What a replay publishes, and when (no ROS import).
 
 A :class:`Playlist` is the bag's messages of the chosen topics, merged in recorded order, each
-with its offset from the first one (recorded reception times). Played at ``rate``, the message
-at offset t goes out at wall time t / rate after the start.
+with its offset from the first one. Played at ``rate``, the message at offset t goes out at
+wall time t / rate after the start. The offsets are the run's own time: in a lockstep bag (it
+has a ``/clock``) the simulated time in force when the message was recorded, so the replay's
+pace does not depend on how fast the recording machine stepped (a container steps at twice
+real time or more); otherwise the recorded reception times.
 
 ``/clock``: the bag's own ``/clock`` (a lockstep run records the plant's) is replayed as it is;
 a bag without one (a realtime or rig run) gets a ``/clock`` synthesised from the measurement
@@ -79,4 +82,18 @@ class Playlist:
         if not rows:
             raise BagError(f'{bag.path}: nothing to replay')
         log = np.array([r[0] for r in rows], dtype=np.int64)
-        return cls(log - log[0], [r[2] for r in rows], [r[3] for r in rows], types)
+        pace = sim_time(bag, log)
+        return cls(pace - pace[0], [r[2] for r in rows], [r[3] for r in rows], types)
+
+
+def sim_time(bag: Bag, log_ns: np.ndarray) -> np.ndarray:
+    """For reception times ``log_ns``: the last recorded ``/clock`` value at each (the first
+    one before it), or ``log_ns`` itself for a bag without ``/clock``."""
+    if not bag.count(CLOCK):
+        return log_ns
+    clock_log = np.array([t for t, _ in bag.messages[CLOCK]], dtype=np.int64)
+    stamps = np.array([sec * 1_000_000_000 + nsec for sec, nsec in
+                       (struct.unpack_from('<iI', raw, 4) for _, raw in bag.messages[CLOCK])],
+                      dtype=np.int64)
+    idx = np.maximum(np.searchsorted(clock_log, log_ns, side='right') - 1, 0)
+    return np.maximum.accumulate(stamps[idx])
