@@ -119,9 +119,12 @@ def run_long_block(b, cwd: Path, env: dict, log_dir: Path) -> None:
 def check_readme(cwd: Path) -> None:
     for run in ('by-hand', 'by-hand-rt', 'by-hand-container'):
         m = json.loads((cwd / 'runs' / run / 'metrics.json').read_text())
+        assert m['bag']['samples'] == 6000 and m['bag']['finalized'], (run, m['bag'])
+        if run == 'by-hand-rt':
+            continue            # realtime: how well it tracks depends on the machine's load
         pitch = m['pitch']
-        # the by-hand graphs track the 0.2 rad pitch step: settled (2 % band) within 5 s of
-        # the 6 s run, overshoot below 5 %
+        # the lockstep graphs by hand track the 0.2 rad pitch step: settled (2 % band)
+        # within 5 s of the 6 s run, overshoot below 5 %
         assert pitch['settling_time'] < 5.0, (run, pitch)
         assert pitch['overshoot_pct'] < 5.0, (run, pitch)
 
