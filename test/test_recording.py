@@ -122,13 +122,19 @@ def test_killed_recorder_leaves_a_bag_recoverable_but_for_the_last_second(tmp_pa
             history.append((time.monotonic(), len(obs.measurements)))
         os.kill(procs['recorder'].pid, signal.SIGKILL)
         killed_at = time.monotonic()
-        seen_at_kill = len(obs.measurements)
-        g.spin_for(0.5)
+        t_end = killed_at + 0.5
+        while time.monotonic() < t_end:
+            g.executor.spin_once(timeout_sec=0.01)
+            history.append((time.monotonic(), len(obs.measurements)))
     one_second_before = max(n for t, n in history if t <= killed_at - 1.0)
+    # Nothing published after the kill can be in the bag. The observer here sees a sample a
+    # little after the recorder may (a CI run had the recorder 59 samples ahead of it at the
+    # kill), so the bound is what it had seen 0.2 s later.
+    published_by_kill = min(n for t, n in history if t >= killed_at + 0.2)
     bag = read_bag(tmp_path / 'bag')
     assert bag.truncated and not bag.finalized
     recovered = bag.count('/trms/measurement')
-    assert one_second_before <= recovered <= seen_at_kill
+    assert one_second_before <= recovered <= published_by_kill
     out = subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'analyze',
                           str(tmp_path / 'bag')], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0
