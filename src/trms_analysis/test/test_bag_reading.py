@@ -167,3 +167,30 @@ def test_run_data_reads_a_bag_without_optional_topics(tmp_path):
     (tmp_path / 'empty').mkdir()
     with pytest.raises(BagError):
         read_bag(tmp_path / 'empty')
+
+
+def test_chunks_end_at_their_size_or_when_the_caller_says(tmp_path):
+    m = joint_state(0, 0, ['pitch', 'yaw'], [0.1, 0.2], [], [])
+    data = bytes(TS.serialize_cdr(m, JS))
+    per_message = len(data) + BagWriter.MESSAGE_OVERHEAD
+    for ends in ('auto', 'caller', 'never'):
+        w = BagWriter(tmp_path / ends, chunk_size=20 * per_message,
+                      chunk_ends='auto' if ends == 'auto' else 'caller')
+        w.add_topic('/trms/measurement', JS)
+        for k in range(100):
+            w.write('/trms/measurement', k, data)
+            if ends == 'caller' and k == 49:
+                assert w.chunk_full
+                w.end_chunk()
+        w.close()
+        file = next((tmp_path / ends).glob('*.mcap'))
+        scan = scan_mcap(file)
+        assert scan.finalized and [t for t, _ in scan.messages[1]] == list(range(100))
+        with file.open('rb') as fh:
+            chunks = [(c.message_start_time, c.message_end_time)
+                      for c in make_reader(fh).get_summary().chunk_indexes]
+        # auto: a chunk every 20 messages; the caller's: 50, then the rest (under 4 x 20);
+        # a caller that never ends one: the hard limit, 4 x 20
+        want = {'auto': [(k, k + 19) for k in range(0, 100, 20)], 'caller': [(0, 49), (50, 99)],
+                'never': [(0, 79), (80, 99)]}[ends]
+        assert chunks == want, ends

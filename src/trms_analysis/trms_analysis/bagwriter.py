@@ -6,7 +6,10 @@ Layout: ``<bag>/metadata.yaml`` (rosbag2 version 9, storage ``mcap``) and
 ``rosbags`` library and the ``mcap`` library read.
 
 Crash safety: chunks are small (``chunk_size``) and :meth:`flush` forces the open chunk out and
-flushes the file; the recorder calls it at least once a second. A killed writer leaves an MCAP
+flushes the file; the recorder calls it at least once a second. A chunk ends in :meth:`write`
+once it holds ``chunk_size`` bytes, or, with ``chunk_ends='caller'``, when the caller says so
+(:meth:`end_chunk`, when :attr:`chunk_full`): ending a chunk costs a few hundred microseconds,
+which a recorder in a realtime process schedules between two samples. A killed writer leaves an MCAP
 file without its summary section, whose complete chunks a streaming reader still recovers
 (:mod:`trms_analysis.bag`). ``metadata.yaml`` is written at open (with no counts) and again,
 complete, at :meth:`close`.
@@ -50,18 +53,32 @@ class BagWriter:
     path : path-like
         The bag directory; must not exist yet.
     chunk_size : int
-        Chunk size in bytes; small chunks lose little on a crash.
+        Chunk size in bytes; small chunks lose little on a crash, and take less time to end.
+    chunk_ends : str
+        ``'auto'``: a write ends the chunk once it is full; ``'caller'``: the caller ends it
+        (:meth:`end_chunk`), and a write only once it holds ``CHUNK_HARD_LIMIT`` times the size.
     """
 
-    def __init__(self, path, chunk_size: int = 256 * 1024):
+    CHUNK_HARD_LIMIT = 4
+    # The MCAP record of a message: opcode, length, channel, sequence, two times.
+    MESSAGE_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8
+
+    def __init__(self, path, chunk_size: int = 64 * 1024, chunk_ends: str = 'auto'):
+        if chunk_ends not in ('auto', 'caller'):
+            raise ValueError(f"chunk_ends: 'auto' or 'caller', got {chunk_ends!r}")
         self.path = Path(path)
         if self.path.exists():
             raise FileExistsError(f'{self.path} exists; a bag is never overwritten')
         self.path.mkdir(parents=True)
         self.mcap_name = f'{self.path.name}_0.mcap'
         self._fh = open(self.path / self.mcap_name, 'wb')
-        self._writer = Writer(self._fh, chunk_size=chunk_size,
-                              compression=CompressionType.NONE)
+        # The chunks are ended here (the library's own size check would end them in the middle
+        # of a write, whenever): its limit is set out of reach.
+        self.chunk_size = int(chunk_size)
+        self._end_at = self.chunk_size * (1 if chunk_ends == 'auto' else self.CHUNK_HARD_LIMIT)
+        self._open_bytes = 0
+        self._writer = Writer(self._fh, chunk_size=1 << 62, compression=CompressionType.NONE)
+        self._finalize = getattr(self._writer, '_Writer__finalize_chunk', None)  # mcap 1.6
         self._writer.start(profile='ros2', library='trms_analysis')
         self.topics = {}            # name -> dict(channel, type, qos, count)
         self._schemas = {}
@@ -92,19 +109,32 @@ class BagWriter:
                                  publish_time=publish_time_ns or log_time_ns,
                                  sequence=t['count'])
         t['count'] += 1
+        self._open_bytes += len(data) + self.MESSAGE_OVERHEAD
+        if self._open_bytes >= self._end_at:
+            self.end_chunk()
         if self.start_ns is None or log_time_ns < self.start_ns:
             self.start_ns = log_time_ns
         if self.end_ns is None or log_time_ns > self.end_ns:
             self.end_ns = log_time_ns
+
+    @property
+    def chunk_full(self) -> bool:
+        """The open chunk holds ``chunk_size`` bytes or more (``chunk_ends='caller'``: time
+        to call :meth:`end_chunk`)."""
+        return self._open_bytes >= self.chunk_size
+
+    def end_chunk(self) -> None:
+        """Write the open chunk (and its message indexes) to the file."""
+        if self._open_bytes:
+            self._finalize()
+            self._open_bytes = 0
 
     def flush(self) -> None:
         """Write the open chunk out and hand the file to the OS (a killed recorder loses
         nothing written so far); the sync to disk runs on a thread of its own, since it can
         take milliseconds and the caller may be a 1 kHz control loop (the recorder in a
         container)."""
-        finalize = getattr(self._writer, '_Writer__finalize_chunk', None)
-        if finalize is not None:        # mcap 1.6: the only way to end a chunk early
-            finalize()
+        self.end_chunk()
         self._fh.flush()
         if self._syncer is None:
             self._sync_wanted = threading.Event()

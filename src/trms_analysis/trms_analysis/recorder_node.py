@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import importlib
 import time
+from collections import deque
 from operator import itemgetter
 from pathlib import Path
 
@@ -31,7 +32,7 @@ from trajectory_msgs.msg import JointTrajectory
 import rclpy
 from rclpy.node import Node
 
-from trms_plant.node_runtime import declare_parameters, run_node
+from trms_plant.node_runtime import declare_parameters, run_node, slack_task
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
 
@@ -47,10 +48,13 @@ TOPICS = {
 PARAMETERS = {
     'bag': ('', 'bag directory to create (required; never overwritten)'),
     'flush_period': (0.5, 'seconds between forced chunk flushes'),
-    'chunk_size': (262144, 'MCAP chunk size (bytes)'),
+    'chunk_size': (65536, 'MCAP chunk size (bytes)'),
     'take_period': (0.005, 'seconds between takes of the queued messages'),
     'discover': (True, 'also record /trms topics that appear later'),
 }
+
+# What ending a 64 KiB chunk takes here (a few hundred us): not begun with less time than this.
+CHUNK_END_NS = 400_000
 
 
 def _not_dispatched(_msg) -> None:
@@ -81,19 +85,21 @@ class RecorderNode(Node):
         path = Path(p['bag'])
         if path.exists():
             raise ConfigError(f'bag: {path} exists; choose a new directory')
-        self.writer = BagWriter(path, chunk_size=int(p['chunk_size']))
+        self.writer = BagWriter(path, chunk_size=int(p['chunk_size']), chunk_ends='caller')
         self.flush_period = as_float(p['flush_period'], 'flush_period', minimum=0.05,
                                      maximum=1.0)
         take_period = as_float(p['take_period'], 'take_period', minimum=0.001, maximum=0.1)
         self.subs = {}
         self.activity = 0
+        self.backlog = deque()          # taken, not yet written: (received, sent, topic, data)
         # Never spun: its subscriptions only queue, and take() empties them.
         self.taps = rclpy.create_node('recorder_taps', namespace='trms', context=self.context,
                                       start_parameter_services=False, enable_rosout=False)
         for topic, cls in TOPICS.items():
             self.record(topic, cls)
-        self.create_timer(take_period, self.take)
-        self.create_timer(self.flush_period, self.writer.flush)
+        # Off the control path in a realtime container: between a command and the next sample.
+        slack_task(self, take_period, self.take)
+        slack_task(self, self.flush_period, self.flush)
         if p['discover']:
             self.create_timer(1.0, self.discover)
         self.get_logger().info(f'recording {len(self.subs)} topics to {path}')
@@ -106,8 +112,10 @@ class RecorderNode(Node):
         self.subs[topic] = self.taps.create_subscription(cls, topic, _not_dispatched,
                                                          MONITOR_QOS, raw=True)
 
-    def take(self) -> None:
-        """Write every queued message, in order of reception across topics."""
+    def take(self, deadline_ns: int | None = None) -> None:
+        """Take every queued message, in order of reception across topics, and write what
+        time allows: all of it, or (``deadline_ns``, monotonic, given by the spinner of a
+        realtime process) until then; the rest waits for the next take."""
         got = []
         for topic, sub in self.subs.items():
             # What rclpy's own wait_for_message calls: (bytes, message info) or None.
@@ -116,10 +124,30 @@ class RecorderNode(Node):
                 data, info = item
                 got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
         got.sort(key=itemgetter(0))
-        write = self.writer.write
-        for received, sent, topic, data in got:
-            write(topic, received, data, sent)
+        self.backlog.extend(got)
         self.activity += len(got)
+        self.write_backlog(deadline_ns)
+
+    def write_backlog(self, deadline_ns: int | None = None) -> None:
+        backlog, writer, write = self.backlog, self.writer, self.writer.write
+        clock = time.monotonic_ns
+        while backlog:
+            if deadline_ns is not None:
+                left = deadline_ns - clock()
+                if left <= 0 or (writer.chunk_full and left < CHUNK_END_NS):
+                    return
+            if writer.chunk_full:
+                writer.end_chunk()
+            received, sent, topic, data = backlog.popleft()
+            write(topic, received, data, sent)
+        if writer.chunk_full and (deadline_ns is None
+                                  or deadline_ns - clock() >= CHUNK_END_NS):
+            writer.end_chunk()
+
+    def flush(self, deadline_ns: int | None = None) -> None:
+        """Every ``flush_period``: the open chunk to the file (unless the time is short)."""
+        if deadline_ns is None or deadline_ns - time.monotonic_ns() >= CHUNK_END_NS:
+            self.writer.flush()
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -135,7 +163,7 @@ class RecorderNode(Node):
     def close(self) -> None:
         t0 = time.monotonic()
         try:
-            self.take()                 # what is still queued
+            self.take()                 # what is still queued, and the backlog
             self.taps.destroy_node()
         except Exception as exc:        # the context gone under us (an external shutdown)
             self.get_logger().warn(f'could not take the last messages: {exc}')

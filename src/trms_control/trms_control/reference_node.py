@@ -28,6 +28,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from trms_plant.conversions import stamp_to_ns
 from trms_plant.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, run_node,
+                                     slack_task,
                                      subscribe_when_matched)
 from trms_plant.params import ConfigError, as_float
 from trms_plant.plant_node import SENSOR_QOS
@@ -126,9 +127,9 @@ class ReferenceNode(Node):
         self.first = None
         self.origin_ns = stamp_to_ns(msg.header.stamp)
         self.publish_at(self.origin_ns)
-        self.create_timer(self.timer_period, self.on_timer)
+        slack_task(self, self.timer_period, self.on_timer)
 
-    def on_timer(self) -> None:
+    def on_timer(self, deadline_ns: int | None = None) -> None:
         self.publish_at(self.get_clock().now().nanoseconds)
 
 

@@ -33,6 +33,7 @@ EXIT_CONFIG = 2
 POLL_S = 0.05         # longest wait in the executor: how soon a stop or a finish is seen
 CHECK_NS = 5_000_000  # how often the spinner asks whether to go on
 LINGER_S = 0.3
+SLACK_MARGIN_NS = 50_000   # a slack task is asked to end this long before the next sample
 DRAIN_IDLE_S = 0.3
 DRAIN_MAX_S = 1.0     # a graph still publishing never goes idle: stop draining after this
 # A bridge runs its serial thread beside the executor's: hand the GIL over within a tenth of
@@ -92,20 +93,53 @@ def _node_of(exc: BaseException, nodes) -> str | None:
     return found
 
 
+class SlackTask:
+    """Periodic work that need not run at an exact instant (the recorder's take, a reference
+    on a timer): on a timer of its own, unless the process has a realtime sampler; there the
+    :class:`Spinner` runs it in the sampler's slack, between the reply to a sample and the
+    next sample, so that it never sits between a sample and the command that answers it.
+    Deferred at most one period. ``callback(deadline_ns)``: from the spinner, the monotonic ns
+    by which it should return (the next sample, less a margin); from its timer, no argument:
+    a callback takes ``deadline_ns=None``."""
+
+    def __init__(self, node, period_s: float, callback: Callable[[], None]):
+        self.node, self.period_ns = node, max(1, int(round(period_s * 1e9)))
+        self.callback = callback
+        self.timer = node.create_timer(period_s, callback)
+        self.due_ns = None
+
+
+def slack_task(node, period_s: float, callback: Callable[[], None]) -> SlackTask:
+    """Run ``callback`` every ``period_s`` (see :class:`SlackTask`); kept in
+    ``node.slack_tasks``, where the spinner of the node's process finds it."""
+    task = SlackTask(node, period_s, callback)
+    if not hasattr(node, 'slack_tasks'):
+        node.slack_tasks = []
+    node.slack_tasks.append(task)
+    return task
+
+
 class Spinner:
     """Spin ``nodes`` on one executor in the calling thread, until a stop request, a failed
     node, or every node that can finish (a ``done`` attribute) has finished.
 
-    A node with ``next_sample_ns`` (monotonic ns of its next realtime sample, or None) and
-    ``sample()`` is a sampler (the realtime plant): the spinner waits in the executor until
-    that instant at most, then calls ``sample()``. So a sample, the callbacks it sets off in
-    the other nodes of the process and the command that comes back all run on one thread: no
-    second Python thread fights the executor for the GIL.
+    A node with ``next_sample_ns`` (monotonic ns of its next realtime sample, or None),
+    ``sample()`` and ``awaiting_reply`` (True from a sample until the command that answers it)
+    is a sampler (the realtime plant): the spinner waits in the executor until that instant at
+    most, then calls ``sample()``. So a sample, the callbacks it sets off in the other nodes of
+    the process and the command that comes back all run on one thread: no second Python thread
+    fights the executor for the GIL. In a process with a sampler, the nodes' slack tasks
+    (:func:`slack_task`) run here, while no sampler awaits its reply, instead of on their
+    timers.
     """
 
     def __init__(self, executor, nodes, stop, context=None):
         self.executor, self.nodes, self.stop, self.context = executor, list(nodes), stop, context
         self.samplers = [n for n in self.nodes if hasattr(n, 'next_sample_ns')]
+        # The nodes' lists themselves: a node may add a task later (the reference, at its
+        # first measurement).
+        self.slack = ([n.__dict__.setdefault('slack_tasks', []) for n in self.nodes]
+                      if self.samplers else [])
         # Nodes that end by themselves: ``done`` False until they have; None (or no ``done``):
         # a node without an end of its own (a reference without a duration), which does not
         # keep the process alive. No such node at all: the process runs until stopped.
@@ -119,15 +153,35 @@ class Spinner:
             return True                 # a node gave up (e.g. its start gate timed out)
         return bool(self.finishing) and all(n.done for n in self.finishing)
 
-    def spin_once(self, timeout: float) -> None:
-        for s in self.samplers:
-            due = s.next_sample_ns
-            if due is not None:
-                wait = (due - time.monotonic_ns()) * 1e-9
-                if wait <= 0:
-                    s.sample()
+    def spin_once(self, timeout: float, sample: bool = True) -> None:
+        """One step: a sample that is due, else a slack task that may run, else the
+        executor's next event (waiting ``timeout`` at most, and no later than either)."""
+        now = time.monotonic_ns()
+        busy, deadline = False, None
+        if sample:
+            for s in self.samplers:
+                due = s.next_sample_ns
+                if due is not None:
+                    if due <= now:
+                        s.sample()
+                        return
+                    timeout = min(timeout, (due - now) * 1e-9)
+                    busy = busy or s.awaiting_reply
+                    deadline = due if deadline is None else min(deadline, due)
+        for tasks in self.slack:
+            for task in tasks:
+                if task.timer is not None:          # adopted: from now on it runs here
+                    task.node.destroy_timer(task.timer)
+                    task.timer, task.due_ns = None, now + task.period_ns
+                # While a sample awaits its reply, a task waits, one period at most.
+                run_at = task.due_ns + (task.period_ns if busy else 0)
+                if run_at <= now:
+                    task.due_ns += task.period_ns
+                    if task.due_ns <= now:          # fell behind: keep the period from here
+                        task.due_ns = now + task.period_ns
+                    task.callback(None if deadline is None else deadline - SLACK_MARGIN_NS)
                     return
-                timeout = min(timeout, wait)
+                timeout = min(timeout, (run_at - now) * 1e-9)
         self.executor.spin_once(timeout_sec=timeout)
 
     def run(self) -> None:
@@ -147,7 +201,7 @@ class Spinner:
             # Done by itself: give reliable subscribers a moment to take the last messages.
             end = time.monotonic() + LINGER_S
             while self.ok() and time.monotonic() < end:
-                self.executor.spin_once(timeout_sec=0.02)
+                self.spin_once(0.02, sample=False)
 
     def drain(self) -> None:
         """After a stop request: spin while a ``DRAIN_ON_STOP`` node (the recorder) still takes
@@ -159,7 +213,7 @@ class Spinner:
         end = idle_since + DRAIN_MAX_S
         while (rclpy.ok(context=self.context) and time.monotonic() - idle_since < DRAIN_IDLE_S
                and time.monotonic() < end):
-            self.executor.spin_once(timeout_sec=0.02)
+            self.spin_once(0.02, sample=False)
             now = sum(n.activity for n in drains)
             if now != last:
                 last, idle_since = now, time.monotonic()

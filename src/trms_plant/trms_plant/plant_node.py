@@ -362,6 +362,11 @@ class PlantNode(Node):
         self.step_due = True
         self.next_sample_ns = deadline + period
 
+    @property
+    def awaiting_reply(self) -> bool:
+        """Realtime: sample k is out and its command has not come (node_runtime.Spinner)."""
+        return self.step_due
+
     def step_period(self) -> None:
         """Realtime: the period that :meth:`sample` opened, x_k -> x_k+1 under its voltage,
         and its applied-command message (stamp k)."""

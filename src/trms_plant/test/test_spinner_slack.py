@@ -1,0 +1,113 @@
+"""The spinner's slack tasks on a driven clock: in a process with a realtime sampler, a slack
+task (the recorder's take, a reference on a timer) never runs between a sample and its reply,
+is told the deadline of the next sample, keeps its period, and waits one period at most when
+no reply comes; without a sampler it stays on its own timer."""
+import pytest
+
+from trms_plant import node_runtime
+from trms_plant.node_runtime import SLACK_MARGIN_NS, Spinner, slack_task
+
+MS = 1_000_000
+
+
+class Clock:
+    def __init__(self):
+        self.now = 0
+
+    def __call__(self):
+        return self.now
+
+
+class Node:
+    """What slack_task needs of a node: timers."""
+
+    def __init__(self):
+        self.timers, self.destroyed = [], []
+
+    def create_timer(self, period, callback):
+        self.timers.append((period, callback))
+        return len(self.timers)
+
+    def destroy_timer(self, timer):
+        self.destroyed.append(timer)
+
+
+class Sampler:
+    """A plant-like sampler on a 1 ms grid; its reply comes ``reply_ns`` after each sample
+    (None: never)."""
+
+    def __init__(self, clock, reply_ns):
+        self.clock, self.reply_ns = clock, reply_ns
+        self.next_sample_ns, self.awaiting_reply = 0, False
+        self.samples, self.reply_at = [], None
+
+    def sample(self):
+        self.samples.append(self.clock.now)
+        self.awaiting_reply = True
+        self.reply_at = None if self.reply_ns is None else self.clock.now + self.reply_ns
+        self.next_sample_ns += MS
+
+
+class Executor:
+    """Waits (the clock jumps) until the timeout or the sampler's reply, whichever first."""
+
+    def __init__(self, clock, sampler):
+        self.clock, self.sampler = clock, sampler
+
+    def spin_once(self, timeout_sec):
+        end = self.clock.now + int(round(timeout_sec * 1e9))
+        s = self.sampler
+        if s is not None and s.awaiting_reply and s.reply_at is not None and s.reply_at <= end:
+            self.clock.now = max(self.clock.now, s.reply_at)
+            s.awaiting_reply = False
+        else:
+            self.clock.now = end
+
+
+@pytest.fixture
+def clock(monkeypatch):
+    c = Clock()
+    monkeypatch.setattr(node_runtime.time, 'monotonic_ns', c)
+    return c
+
+
+def run(spinner, clock, until_ns):
+    while clock.now < until_ns:
+        spinner.spin_once(0.05)
+
+
+def test_a_slack_task_runs_between_a_reply_and_the_next_sample(clock):
+    sampler = Sampler(clock, reply_ns=300_000)
+    node = Node()
+    calls = []
+    slack_task(node, 0.005, lambda deadline_ns=None: calls.append((clock.now, deadline_ns,
+                                                                   sampler.awaiting_reply)))
+    spinner = Spinner(Executor(clock, sampler), [sampler, node], stop=None)
+    run(spinner, clock, 100 * MS)
+    assert node.destroyed == [1]                 # its timer was replaced by the spinner
+    assert len(sampler.samples) == 100
+    assert sampler.samples == [k * MS for k in range(100)]     # no sample was delayed
+    assert 19 <= len(calls) <= 20                # every 5 ms
+    for t, deadline, awaiting in calls:
+        assert not awaiting                      # never between a sample and its reply
+        assert t % MS >= 300_000
+        assert deadline == (t // MS + 1) * MS - SLACK_MARGIN_NS
+
+
+def test_without_a_reply_a_slack_task_waits_one_period_at_most(clock):
+    sampler = Sampler(clock, reply_ns=None)
+    node = Node()
+    calls = []
+    slack_task(node, 0.005, lambda deadline_ns=None: calls.append(clock.now))
+    spinner = Spinner(Executor(clock, sampler), [sampler, node], stop=None)
+    run(spinner, clock, 100 * MS)
+    assert 9 <= len(calls) <= 10                 # every other period of its own
+    assert all(b - a <= 10 * MS for a, b in zip(calls, calls[1:]))
+
+
+def test_without_a_sampler_a_slack_task_keeps_its_timer(clock):
+    node = Node()
+    slack_task(node, 0.005, lambda deadline_ns=None: None)
+    spinner = Spinner(Executor(clock, None), [node], stop=None)
+    run(spinner, clock, 20 * MS)
+    assert spinner.slack == [] and node.destroyed == []
