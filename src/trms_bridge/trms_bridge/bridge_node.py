@@ -7,16 +7,19 @@ and ``/trms/applied_command`` out, ``/trms/command`` and ``/trms/estop`` in, the
 rig. The device is the clock master: each SENSOR frame is one sample (see
 ``docs/bridge-protocol.md``).
 
-A serial thread reads the port, decodes frames (:mod:`.protocol`), and for each sample asks
-:class:`~trms_bridge.core.BridgeCore` for the measurement, the applied voltages and the
-ACTUATOR frame, which it writes back at once. A lost port (cable pulled, device reset,
-emulator closed) is a fault in ``/diagnostics``, not a crash: the thread retries every
+The port is read on the executor's own thread, between callbacks: the node is a sampler of
+its process's spinner (``trms_plant.node_runtime.Spinner``), which calls :meth:`sample` (a
+look at the port) when a frame is due (a period after the last one, a little early) and then
+every ``POLL_NS`` until it has come. So in a container the bridge, the controller and the recorder share one thread, and
+no serial thread fights the executor for the interpreter lock. For each SENSOR frame
+(:mod:`.protocol`) :class:`~trms_bridge.core.BridgeCore` gives the measurement, the applied
+voltages and the ACTUATOR frame, which goes back at once. A lost port (cable pulled, device
+reset, emulator closed) is a fault in ``/diagnostics``, not a crash: the node retries every
 ``reconnect_period`` and carries on when the port returns; the safety supervisor's latched
 watchdog keeps the outputs at 0 V until ``/trms/reset_faults``.
 """
 from __future__ import annotations
 
-import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -57,6 +60,9 @@ PARAMETERS.update({
     'zero_tolerance': (2, 'largest spread (counts) accepted at rest'),
 })
 HEARTBEAT_S = 0.1
+POLL_NS = 50_000            # between two looks at the port while a frame is due
+EARLY_NS = 200_000          # the first look: this long before a period after the last frame
+IDLE_POLL_NS = 2_000_000    # no frames coming (before HELLO, a silent device)
 
 
 def calibration_from_params(p: dict) -> Calibration:
@@ -89,7 +95,6 @@ class BridgeNode(Node):
         self.zero_tolerance = int(p['zero_tolerance'])
         self.core = BridgeCore(calibration_from_params(p), safety_config_from_params(p))
         self.decoder = pr.FrameDecoder()
-        self.lock = threading.Lock()
         self.start_peers = int(p['start_peers'])
         self.start_command_peers = int(p['start_command_peers'])
         self.start_applied_peers = int(p['start_applied_peers'])
@@ -99,7 +104,7 @@ class BridgeNode(Node):
                               log=self.get_logger().info)
         self.rt_priority = int(p['rt_priority'])
         self.latency = LatencyStats(self.period_ns)     # sample -> command arrival
-        self.scheduling = 'normal'          # the serial thread's, once it runs
+        self.scheduling = None              # the spinner thread's, from the first poll
         self.started = False
         self.done = False
         self.exit_code = 0
@@ -123,10 +128,15 @@ class BridgeNode(Node):
         self.w_meas = cv.measurement_writer()
         self.w_applied = cv.command_writer()
         self.create_timer(1.0, self.on_diag_timer)
-        self.running = True
-        self.thread = threading.Thread(target=self.serial_loop, name='bridge_serial',
-                                       daemon=True)
-        self.thread.start()
+        self.port = None
+        self.retry_ns = 0                   # monotonic ns of the next attempt to open the port
+        self.last_beat = 0.0
+        self.last_frame_ns = None           # monotonic ns of the last SENSOR frame
+        # The spinner's sampler protocol: the next look at the port (None: no more), and
+        # whether a measurement is out whose command has not come (slack tasks wait).
+        self.next_sample_ns = time.monotonic_ns()
+        self.awaiting_reply = False
+        self.out_stamp_ns = 0               # stamp of the last measurement published
         self.get_logger().info(f'bridge on {self.port_name} at {rate:g} Hz')
 
     # -- ROS side -------------------------------------------------------------------------------
@@ -143,18 +153,17 @@ class BridgeNode(Node):
         u1, u2 = cv.efforts(msg)
         stamp = cv.stamp_to_ns(msg.header.stamp)
         self.latency.add(self.get_clock().now().nanoseconds - stamp)
-        with self.lock:
-            self.core.command(time.monotonic(), stamp, u1, u2)
+        self.core.command(time.monotonic(), stamp, u1, u2)
+        if stamp >= self.out_stamp_ns:
+            self.awaiting_reply = False
 
     def on_estop(self, msg: Bool) -> None:
         if msg.data:
-            with self.lock:
-                self.core.estop()
+            self.core.estop()
             self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
 
     def on_reset_faults(self, request, response):
-        with self.lock:
-            ok, text = self.core.reset_faults(time.monotonic())
+        ok, text = self.core.reset_faults(time.monotonic())
         response.success, response.message = ok, text
         self.get_logger().info(f'reset_faults: {text}')
         return response
@@ -167,8 +176,7 @@ class BridgeNode(Node):
             cfg = safety_config_from_params(p)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        with self.lock:
-            self.core.safety.config = cfg
+        self.core.safety.config = cfg
         return SetParametersResult(successful=True)
 
     def on_diag_timer(self) -> None:
@@ -179,60 +187,79 @@ class BridgeNode(Node):
     # -- serial side ----------------------------------------------------------------------------
     def open_port(self):
         import serial
-        port = serial.Serial(self.port_name, self.baud, timeout=0.02, write_timeout=0.05)
+        # Never blocks: the spinner's thread reads what is there and comes back.
+        port = serial.Serial(self.port_name, self.baud, timeout=0, write_timeout=0.05)
         port.reset_input_buffer()
-        with self.lock:
-            self.core.link_reset()
+        self.core.link_reset()
         self.decoder.reset()
         self.rest = []
         self.zeroed = not self.zero
         port.write(self.core.frame(pr.HelloRequest()))
         return port
 
-    def serial_loop(self) -> None:
+    def sample(self) -> None:
+        """A look at the port (the spinner calls it at ``next_sample_ns``): open it if it is
+        closed, take the frames that have come, send a heartbeat when one is due, and say
+        when to look next."""
         import serial
-        self.scheduling = raise_priority(self.rt_priority)
-        if self.scheduling.startswith('normal ('):
-            self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
-        port = None
-        last_beat = 0.0
-        while self.running:
-            if port is None:
-                try:
-                    port = self.open_port()
-                except (serial.SerialException, OSError, ValueError) as exc:
-                    self.lost(f'cannot open {self.port_name}: {exc}')
-                    time.sleep(self.reconnect_period)
-                    continue
-                self.connected = True
-                self.connects += 1
-                self.get_logger().info(f'connected to {self.port_name}'
-                                       + (f' (reconnection {self.connects - 1})'
-                                          if self.connects > 1 else ''))
+        if self.scheduling is None:
+            self.scheduling = raise_priority(self.rt_priority)
+            if self.scheduling.startswith('normal ('):
+                self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
+        now = time.monotonic_ns()
+        if self.port is None:
+            if now < self.retry_ns:
+                self.next_sample_ns = self.retry_ns
+                return
             try:
-                data = port.read(port.in_waiting or 1)
-                frames = self.decoder.feed(data) if data else []
-                for f in frames:
-                    self.on_frame(port, f)
-                now = time.monotonic()
-                if now - last_beat > HEARTBEAT_S:
-                    with self.lock:
-                        beat = self.core.frame(pr.Heartbeat(int(now * 1000) & 0xFFFFFFFF))
-                    port.write(beat)
-                    last_beat = now
-            except (serial.SerialException, OSError) as exc:
-                try:
-                    port.close()
-                except (serial.SerialException, OSError):
-                    pass
-                port = None
-                self.lost(f'lost {self.port_name}: {exc}')
-        if port is not None:
-            try:
+                self.port = self.open_port()
+            except (serial.SerialException, OSError, ValueError) as exc:
+                self.lost(f'cannot open {self.port_name}: {exc}')
+                self.retry_ns = self.next_sample_ns = now + int(self.reconnect_period * 1e9)
+                return
+            self.connected = True
+            self.connects += 1
+            self.last_frame_ns = None
+            self.get_logger().info(f'connected to {self.port_name}'
+                                   + (f' (reconnection {self.connects - 1})'
+                                      if self.connects > 1 else ''))
+        port = self.port
+        try:
+            waiting = port.in_waiting
+            frames = self.decoder.feed(port.read(waiting)) if waiting else []
+            for f in frames:
+                if self.on_frame(port, f):
+                    self.last_frame_ns = now
+            if now * 1e-9 - self.last_beat > HEARTBEAT_S:
+                port.write(self.core.frame(pr.Heartbeat(int(now // 1_000_000) & 0xFFFFFFFF)))
+                self.last_beat = now * 1e-9
+        except (serial.SerialException, OSError) as exc:
+            self.close_port()
+            self.lost(f'lost {self.port_name}: {exc}')
+            self.retry_ns = self.next_sample_ns = now + int(self.reconnect_period * 1e9)
+            return
+        if self.done:
+            self.next_sample_ns = None
+            self.close_port(disable=True)
+            return
+        if self.last_frame_ns is None or now - self.last_frame_ns > 4 * self.period_ns:
+            self.next_sample_ns = now + IDLE_POLL_NS         # no stream (yet)
+        elif self.last_frame_ns == now:                       # a frame now: the next is a period on
+            self.next_sample_ns = now + max(POLL_NS, self.period_ns - EARLY_NS)
+        else:
+            self.next_sample_ns = now + POLL_NS
+
+    def close_port(self, disable: bool = False) -> None:
+        import serial
+        port, self.port = self.port, None
+        if port is None:
+            return
+        try:
+            if disable:
                 port.write(self.core.actuator_frame((0.0, 0.0), enable=False))
-                port.close()
-            except (serial.SerialException, OSError):
-                pass
+            port.close()
+        except (serial.SerialException, OSError):
+            pass
 
     def lost(self, why: str) -> None:
         if self.connected or not self.last_error:
@@ -241,16 +268,17 @@ class BridgeNode(Node):
         self.connected = False
         self.last_error = why
 
-    def on_frame(self, port, f) -> None:
+    def on_frame(self, port, f) -> bool:
+        """One frame from the device; True for a SENSOR frame."""
         body = f.body
         if isinstance(body, pr.Hello):
             self.hello = body
             if body.protocol != pr.VERSION:
                 self.get_logger().error(f'device speaks protocol {body.protocol}, '
                                         f'the bridge {pr.VERSION}')
-            return
+            return False
         if not isinstance(body, pr.Sensor):
-            return
+            return False
         if not self.zeroed:
             self.collect_rest(body)
         if not self.started and self.zeroed:
@@ -263,15 +291,15 @@ class BridgeNode(Node):
             elif state == 'timeout':
                 self.get_logger().error('the graph did not connect within start_timeout; '
                                         'exiting')
-                self.exit_code, self.done, self.running = 3, True, False
+                self.exit_code, self.done = 3, True
         active = self.started and not self.done
-        with self.lock:
-            s = self.core.on_sensor(body, time.monotonic(), self.get_clock().now().nanoseconds,
-                                    active=active)
+        s = self.core.on_sensor(body, time.monotonic(), self.get_clock().now().nanoseconds,
+                                active=active)
         port.write(s.actuator)
         if not active:
-            return
+            return True
         self.pub_meas.publish(self.w_meas.fill(s.stamp_ns, s.angles))
+        self.out_stamp_ns, self.awaiting_reply = s.stamp_ns, True
         if s.applied is not None and self.k > 0:
             self.pub_applied.publish(self.w_applied.fill(s.applied[0], s.applied[1:]))
         self.k += 1
@@ -287,7 +315,8 @@ class BridgeNode(Node):
         if self.max_steps and self.k >= self.max_steps:
             self.publish_diagnostics(s.stamp_ns)
             self.get_logger().info(f'done after {self.k} samples')
-            self.done, self.running = True, False
+            self.done = True
+        return True
 
     def collect_rest(self, body: pr.Sensor) -> None:
         self.rest.append((body.pitch_counts, body.yaw_counts))
@@ -317,7 +346,8 @@ class BridgeNode(Node):
             text = f'faults: {s.fault_text()}; device: {c.device_flags()}'
         msg = DiagnosticArray()
         cv.ns_to_stamp(stamp_ns, msg.header.stamp)
-        values = {'mode': 'realtime', 'scheduling': self.scheduling, 'backend': 'bridge',
+        values = {'mode': 'realtime', 'scheduling': self.scheduling or 'normal',
+                  'backend': 'bridge',
                   'port': self.port_name,
                   'connected': self.connected, 'connections': self.connects,
                   'port_faults': self.port_faults, 'steps': self.k,
@@ -337,8 +367,8 @@ class BridgeNode(Node):
         self.pub_diag.publish(msg)
 
     def close(self) -> None:
-        self.running = False
-        self.thread.join(timeout=2.0)
+        self.next_sample_ns = None
+        self.close_port(disable=True)
 
 
 def main(args=None) -> int:

@@ -36,8 +36,8 @@ LINGER_S = 0.3
 SLACK_MARGIN_NS = 50_000   # a slack task is asked to end this long before the next sample
 DRAIN_IDLE_S = 0.3
 DRAIN_MAX_S = 1.0     # a graph still publishing never goes idle: stop draining after this
-# A bridge runs its serial thread beside the executor's: hand the GIL over within a tenth of
-# a period, not CPython's default 5 ms, or a callback waits that long for it.
+# Another Python thread of a node process (the recorder's disk sync) hands the GIL over within
+# a tenth of a period, not CPython's default 5 ms, or a callback could wait that long for it.
 GIL_SWITCH_S = 1e-4
 
 
@@ -235,7 +235,7 @@ def run_nodes(prog: str, factories: dict, args=None) -> int:
     (or a node's own ``exit_code``), never a failure. A node that fails at start-up or in a
     callback is named on stderr; the others are closed and the process exits non-zero.
     """
-    sys.setswitchinterval(GIL_SWITCH_S)     # a bridge's serial thread shares the GIL
+    sys.setswitchinterval(GIL_SWITCH_S)
     stop = StopRequest().install()
     if not die_with_parent():
         return 0
