@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from trms_bringup.processes import DDS_PROFILE_VAR, dds_profile
-from trms_bringup.scenario import graph_nodes, load_scenario
+from trms_bringup.scenario import IN_PROCESS_START_DELAY_S, graph_nodes, load_scenario
 
 LAUNCH = Path(__file__).resolve().parents[1] / 'src' / 'trms_bringup' / 'launch' / 'trms.launch.py'
 
@@ -81,8 +81,11 @@ def test_launch_file_container_is_one_node_action_with_every_nodes_section(launc
     assert action.kwargs['arguments'] == [s.name for s in expected]
     assert 'name' not in action.kwargs and 'namespace' not in action.kwargs
     (path,) = action.kwargs['parameters']
+    # The container's params: every node's section, and sample 0 after the in-process delay
+    # (every reader the plant's gate counts is in the container).
+    plant = dict(expected[0].params, start_delay=IN_PROCESS_START_DELAY_S)
     assert yaml.safe_load(Path(path).read_text()) == {
-        s.fqn: {'ros__parameters': s.params} for s in expected}
+        s.fqn: {'ros__parameters': plant if s.name == 'plant' else s.params} for s in expected}
 
 
 def test_launch_file_gives_the_nodes_the_dds_profile_unless_one_is_set(launch_module, monkeypatch):

@@ -108,33 +108,28 @@ def test_log_and_publish_times_are_the_middleware_stamps(recorded):
 
 
 def test_killed_recorder_leaves_a_bag_recoverable_but_for_the_last_second(tmp_path, domain_id):
-    scn = scenario(30.0)
+    scn = scenario(120.0)               # still running at the kill, however slow the machine
     nodes = graph_nodes(scn, 'lockstep', bag=tmp_path / 'bag')
     next(s for s in nodes if s.name == 'plant').params['start_peers'] += 1
-    history = []
     with Graph(tmp_path, domain_id) as g:
         procs = {s.name: g.add(s.name, s.module, s.fqn, s.params) for s in nodes}
         obs = g.node(Observer, scn.steps)
         g.spin_until(lambda: len(obs.measurements) > 3000, 60.0)
-        t_end = time.monotonic() + 2.0
-        while time.monotonic() < t_end:
-            g.executor.spin_once(timeout_sec=0.01)
-            history.append((time.monotonic(), len(obs.measurements)))
+        g.spin_for(2.0)
+        # The bag's log times are the recorder's reception times on the system clock: the
+        # kill's instant on that clock bounds them (an observer's count would not: on a busy
+        # machine it lags the recorder by seconds).
+        killed_ns = time.time_ns()
         os.kill(procs['recorder'].pid, signal.SIGKILL)
-        killed_at = time.monotonic()
-        t_end = killed_at + 0.5
-        while time.monotonic() < t_end:
-            g.executor.spin_once(timeout_sec=0.01)
-            history.append((time.monotonic(), len(obs.measurements)))
-    one_second_before = max(n for t, n in history if t <= killed_at - 1.0)
-    # Nothing published after the kill can be in the bag. The observer here sees a sample a
-    # little after the recorder may (a CI run had the recorder 59 samples ahead of it at the
-    # kill), so the bound is what it had seen 0.2 s later.
-    published_by_kill = min(n for t, n in history if t >= killed_at + 0.2)
+        g.spin_for(0.5)
     bag = read_bag(tmp_path / 'bag')
     assert bag.truncated and not bag.finalized
-    recovered = bag.count('/trms/measurement')
-    assert one_second_before <= recovered <= published_by_kill
+    log = bag.log_ns('/trms/measurement')
+    stamps, _ = bag.table('/trms/measurement', lambda m: ())
+    assert log.size > 3000
+    # Nothing after the kill, at most the last second lost, and no hole before that.
+    assert killed_ns - 1_000_000_000 <= log.max() <= killed_ns
+    assert np.array_equal(stamps, np.arange(stamps.size) * int(round(1e9 / scn.rate_hz)))
     out = subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'analyze',
                           str(tmp_path / 'bag')], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0

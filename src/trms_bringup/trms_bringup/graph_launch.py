@@ -208,12 +208,14 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
         # listens to /diagnostics: every subscriber of a 1 kHz topic costs its publisher a
         # delivery per sample, which the realtime loop feels.
         source.params['start_peers'] += 1
-    processes = graph_processes(nodes, layout, recorder_in_container)
+    processes = graph_processes(nodes, layout, recorder_in_container,
+                                outside_readers=not record)
     # The processes that end by themselves: the one with the plant (or bridge), and the
     # reference's (done at the scenario's end).
     ending = tuple(p.name for p in processes
                    if any(x.name in SOURCES + ('reference',) for x in p.nodes))
-    source_proc_name = next(p.name for p in processes if source in p.nodes)
+    source_proc_name = next(p.name for p in processes
+                            if any(x.name == source.name for x in p.nodes))
     timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
     with Graph(run_dir, domain_id) as g:
         if link is not None:

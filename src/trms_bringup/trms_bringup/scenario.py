@@ -8,7 +8,7 @@ launcher and the ROS launch file both call it, so they cannot disagree.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -333,6 +333,10 @@ class NodeSpec:
 
 LAYOUTS = ('container', 'isolated')
 CONTAINER = 'container'             # the process name of the control graph's container
+# Sample 0's wait once the gate sees every reader, when every node it waits for shares the
+# plant's process: there a reader and a writer match each other in one step (the participant's
+# own endpoints), so the 2 s that links between processes need would only be lost time.
+IN_PROCESS_START_DELAY_S = 0.25
 
 
 @dataclass(frozen=True)
@@ -357,13 +361,15 @@ class ProcessSpec:
 
 
 def graph_processes(nodes: list, layout: str = 'container',
-                    recorder_in_container: bool = True) -> list:
+                    recorder_in_container: bool = True, outside_readers: bool = False) -> list:
     """How the nodes of :func:`graph_nodes` map to processes, in start order.
 
     ``isolated``: a process per node. ``container``: the control graph (plant or bridge,
     reference, estimator, controller) and the recorder in one container process; with
     ``recorder_in_container`` false, the recorder in a process of its own (measured slower
-    in both modes: docs/performance.md).
+    in both modes: docs/performance.md). When every node is in the container and the plant's
+    gate counts no reader elsewhere (``outside_readers``: the launcher's observer), sample 0
+    waits ``IN_PROCESS_START_DELAY_S`` after the gate sees the graph, not 2 s.
     """
     if layout not in LAYOUTS:
         raise ConfigError(f'layout: expected one of {", ".join(LAYOUTS)}, got {layout!r}')
@@ -371,6 +377,9 @@ def graph_processes(nodes: list, layout: str = 'container',
         return [ProcessSpec(n.name, (n,)) for n in nodes]
     inside = [n for n in nodes if n.name != 'recorder' or recorder_in_container]
     alone = [ProcessSpec(n.name, (n,)) for n in nodes if n not in inside]
+    if not alone and not outside_readers:
+        inside = [replace(n, params=dict(n.params, start_delay=IN_PROCESS_START_DELAY_S))
+                  if n.name in ('plant', 'bridge') else n for n in inside]
     return alone + [ProcessSpec(CONTAINER, tuple(inside))]
 
 
