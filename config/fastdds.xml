@@ -1,9 +1,13 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS profile of the TRMS graph: the default transports (shared memory, then UDPv4), with
-  one change: the shared-memory port health check gives up after 100 ms instead of 1000 ms.
+  three changes (docs/performance.md): the shared-memory port health check gives up after 100 ms
+  instead of 1000 ms; a writer's nack suppression lasts 20 ms, not 0 (a 0 restarts a timer, and
+  wakes the event thread, for every sample to a reader in another process); and its heartbeat
+  period is 100 ms, not 3 s (a node that has finished waits for its last messages to be
+  acknowledged before it exits; with 3 s the /diagnostics to the launcher took the whole wait).
 
-  Why: a writer that opens the port of another participant checks that the port's listeners are
+  Why the health check: a writer that opens the port of another participant checks that the port's listeners are
   alive, and sleeps a third of this timeout between two looks while holding the send path's
   lock. With the default 1000 ms, a publisher stopped for 0.33 s about 2.5 s after a group of
   nodes started: in 13 of 20 runs of a 1 kHz publisher joined by six nodes (test/dds_probe.py),
@@ -28,6 +32,10 @@
     </transport_descriptors>
     <data_writer profile_name="trms_writer" is_default_profile="true">
       <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
         <nackSupressionDuration>
           <sec>0</sec>
           <nanosec>20000000</nanosec>

@@ -31,10 +31,11 @@ from trajectory_msgs.msg import JointTrajectory
 
 import rclpy
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_plant.node_runtime import declare_parameters, run_node, slack_task
 from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
+from trms_plant.plant_node import SENSOR_QOS
 
 from .bagwriter import BagWriter, qos_dicts
 
@@ -45,11 +46,16 @@ TOPICS = {
     '/trms/controller/state': Float64MultiArray, '/trms/estop': Bool,
     '/diagnostics': DiagnosticArray, '/clock': Clock,
 }
+# Each subscription's history: half a second at 1 kHz, a hundred take periods. A deeper one
+# costs every publisher in the recorder's process: Fast DDS walks the reader's history on every
+# delivery (60 000: a third of a realtime container's CPU; 1000: a quarter; 10: nothing seen).
+QUEUE_DEPTH = 500
 PARAMETERS = {
     'bag': ('', 'bag directory to create (required; never overwritten)'),
     'flush_period': (0.5, 'seconds between forced chunk flushes'),
     'chunk_size': (65536, 'MCAP chunk size (bytes)'),
     'take_period': (0.005, 'seconds between takes of the queued messages'),
+    'queue_depth': (QUEUE_DEPTH, 'messages each subscription holds until taken'),
     'discover': (True, 'also record /trms topics that appear later'),
 }
 
@@ -89,6 +95,11 @@ class RecorderNode(Node):
         self.flush_period = as_float(p['flush_period'], 'flush_period', minimum=0.05,
                                      maximum=1.0)
         take_period = as_float(p['take_period'], 'take_period', minimum=0.001, maximum=0.1)
+        depth = p['queue_depth']
+        if not isinstance(depth, int) or isinstance(depth, bool) or depth < 1:
+            raise ConfigError(f'queue_depth: expected an integer >= 1, got {depth!r}')
+        self.qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST)
         self.subs = {}
         self.activity = 0
         self.backlog = deque()          # taken, not yet written: (received, sent, topic, data)
@@ -110,7 +121,7 @@ class RecorderNode(Node):
     def record(self, topic: str, cls) -> None:
         self.writer.add_topic(topic, type_name(cls), qos_dicts(depth=SENSOR_QOS.depth))
         self.subs[topic] = self.taps.create_subscription(cls, topic, _not_dispatched,
-                                                         MONITOR_QOS, raw=True)
+                                                         self.qos, raw=True)
 
     def take(self, deadline_ns: int | None = None) -> None:
         """Take every queued message, in order of reception across topics, and write what

@@ -34,7 +34,7 @@ from trms_plant.node_runtime import (ERROR, OK, WARN, StartGate, declare_paramet
                                      diagnostic_status, missing_peers, run_node, summary_line)
 from trms_plant.params import ConfigError, as_float
 from trms_plant.timing import LatencyStats, raise_priority
-from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, SENSOR_QOS, \
+from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, READER_QOS, SENSOR_QOS, \
     SUMMARY_S, live_values, safety_config_from_params
 
 from . import protocol as pr
@@ -121,7 +121,7 @@ class BridgeNode(Node):
         self.pub_applied = self.create_publisher(JointState, 'applied_command', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command,
-                                                SENSOR_QOS)
+                                                READER_QOS)
         self.create_subscription(Bool, 'estop', self.on_estop, 10)
         self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
         self.add_on_set_parameters_callback(self.on_set_parameters)

@@ -24,7 +24,7 @@ from trms_plant.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_par
                                      diagnostic_status, run_node, sync_mode)
 from trms_plant.pairing import StampPairing
 from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import LATEST_QOS, SENSOR_QOS
+from trms_plant.plant_node import LATEST_QOS, READER_QOS, SENSOR_QOS
 
 from .conversions import StateArrayWriter, reference_from_msg
 from .laws import AXES, GAINS, LAWS, Controller, make_axis
@@ -80,7 +80,7 @@ class ControllerNode(Node):
         # Lockstep answers every sample; realtime answers the newest one: a keep-last-1 reader
         # drops a state that a newer one overtook, so a busy moment never builds a queue of
         # stale states (and a growing delay) in front of the law.
-        qos = SENSOR_QOS if self.sync == 'exact' else LATEST_QOS
+        qos = READER_QOS if self.sync == 'exact' else LATEST_QOS
         self.create_subscription(JointState, topic, self.on_state, qos)
         self.create_subscription(JointTrajectory, 'reference', self.on_reference, qos)
         self.add_on_set_parameters_callback(self.validate_parameters)

@@ -31,7 +31,7 @@ from trms_plant.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, r
                                      slack_task,
                                      subscribe_when_matched)
 from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import SENSOR_QOS
+from trms_plant.plant_node import READER_QOS, SENSOR_QOS
 
 from .conversions import ReferenceWriter
 from .reference import Reference
@@ -76,18 +76,18 @@ class ReferenceNode(Node):
             self.end_margin_ns = self.period_ns * (1 - self.lead)
 
             def listen():
-                self.create_subscription(Clock, '/clock', self.on_clock, SENSOR_QOS)
+                self.create_subscription(Clock, '/clock', self.on_clock, READER_QOS)
         elif trigger == 'measurement':
             def listen():
                 self.create_subscription(JointState, 'measurement', self.on_measurement,
-                                         SENSOR_QOS)
+                                         READER_QOS)
         elif trigger == 'timer':
             self.first = None
             self.timer_period = 1.0 / rate
 
             def listen():
                 self.first = self.create_subscription(JointState, 'measurement', self.on_first,
-                                                      SENSOR_QOS)
+                                                      READER_QOS)
         else:
             raise ConfigError(f"trigger: expected clock, measurement or timer, got "
                               f"{trigger!r}")

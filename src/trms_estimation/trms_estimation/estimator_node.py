@@ -18,7 +18,7 @@ from trms_plant.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_par
                                      sync_mode)
 from trms_plant.pairing import StampPairing
 from trms_plant.params import as_float
-from trms_plant.plant_node import SENSOR_QOS
+from trms_plant.plant_node import READER_QOS, SENSOR_QOS
 
 from .estimator import Estimator, estimator_config, load_estimation_yaml
 
@@ -70,12 +70,12 @@ class EstimatorNode(Node):
 
         def listen():
             if self.core.config.source == 'truth':
-                self.create_subscription(JointState, 'state/truth', self.on_truth, SENSOR_QOS)
+                self.create_subscription(JointState, 'state/truth', self.on_truth, READER_QOS)
             else:
                 self.create_subscription(JointState, 'measurement', self.on_measurement,
-                                         SENSOR_QOS)
+                                         READER_QOS)
                 self.create_subscription(JointState, 'applied_command', self.on_applied,
-                                         SENSOR_QOS)
+                                         READER_QOS)
 
         # Inputs only once the estimates have their readers (the plant's gate waits for them).
         subscribe_when_matched(self, self.pub, int(p['start_subscribers']), listen)

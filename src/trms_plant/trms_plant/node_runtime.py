@@ -12,6 +12,7 @@ rclpy 7.1), falling back on the SingleThreadedExecutor when ``TRMS_EXECUTOR=sing
 """
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import time
@@ -21,6 +22,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
@@ -198,10 +200,16 @@ class Spinner:
         if self.stop:
             self.drain()
         elif self.ok():
-            # Done by itself: give reliable subscribers a moment to take the last messages.
+            # Done by itself: the last messages reach every reliable subscriber (they ack
+            # them), LINGER_S at most. In one process that is at once; a fixed wait was 0.3 s
+            # of every lockstep run.
             end = time.monotonic() + LINGER_S
-            while self.ok() and time.monotonic() < end:
-                self.spin_once(0.02, sample=False)
+            for n in self.nodes:
+                for pub in n.publishers:
+                    left = end - time.monotonic()
+                    if left <= 0 or not self.ok():
+                        return
+                    pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
     def drain(self) -> None:
         """After a stop request: spin while a ``DRAIN_ON_STOP`` node (the recorder) still takes
@@ -265,6 +273,10 @@ def run_nodes(prog: str, factories: dict, args=None) -> int:
             got = raise_priority(prio, whole_process=True)
             if got.startswith('normal ('):
                 nodes[0].get_logger().warn(f'rt_process_priority {prio}: {got}')
+        # What start-up built (modules, nodes) is never garbage: kept out of the collector's
+        # way, a collection only walks what the loop allocates.
+        gc.collect()
+        gc.freeze()
         spinner = Spinner(executor, nodes, stop)
         try:
             spinner.run()

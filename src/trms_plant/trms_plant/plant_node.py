@@ -91,6 +91,11 @@ LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_en
 # overflow on a busy two-core machine) needs the writer to keep it long enough.
 SENSOR_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
+# What the graph's nodes subscribe with: reliable, and a tenth of a second of backlog (a reader
+# keeps up or the loop is lost anyway). Not deeper: Fast DDS walks a reader's history on every
+# delivery, so a deep reader costs its publisher (docs/performance.md).
+READER_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                        history=HistoryPolicy.KEEP_LAST)
 # For realtime consumers that want the newest sample only (the controller): reliable, keep last 1.
 LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
@@ -192,7 +197,7 @@ class PlantNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = (self.create_publisher(Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
-        self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command, SENSOR_QOS)
+        self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command, READER_QOS)
         self.create_subscription(Bool, 'estop', self.on_estop, 10)
         self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
         self.add_on_set_parameters_callback(self.on_set_parameters)
