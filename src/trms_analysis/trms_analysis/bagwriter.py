@@ -9,8 +9,8 @@ Crash safety: chunks are small (``chunk_size``) and :meth:`flush` forces the ope
 flushes the file; the recorder calls it at least once a second. A chunk ends in :meth:`write`
 once it holds ``chunk_size`` bytes, or, with ``chunk_ends='caller'``, when the caller says so
 (:meth:`end_chunk`, when :attr:`chunk_full`): ending a chunk costs a few hundred microseconds,
-which a recorder in a realtime process schedules between two samples. A killed writer leaves an MCAP
-file without its summary section, whose complete chunks a streaming reader still recovers
+which a recorder in a realtime process schedules between two samples. A killed writer leaves an
+MCAP file without its summary section, whose complete chunks a streaming reader still recovers
 (:mod:`trms_analysis.bag`). ``metadata.yaml`` is written at open (with no counts) and again,
 complete, at :meth:`close`.
 """

@@ -7,16 +7,16 @@ and ``/trms/applied_command`` out, ``/trms/command`` and ``/trms/estop`` in, the
 rig. The device is the clock master: each SENSOR frame is one sample (see
 ``docs/bridge-protocol.md``).
 
-The port is read on the executor's own thread, between callbacks: the node is a sampler of
-its process's spinner (``trms_plant.node_runtime.Spinner``), which calls :meth:`sample` (a
-look at the port) when a frame is due (a period after the last one, a little early) and then
-every ``POLL_NS`` until it has come. So in a container the bridge, the controller and the recorder share one thread, and
-no serial thread fights the executor for the interpreter lock. For each SENSOR frame
-(:mod:`.protocol`) :class:`~trms_bridge.core.BridgeCore` gives the measurement, the applied
-voltages and the ACTUATOR frame, which goes back at once. A lost port (cable pulled, device
-reset, emulator closed) is a fault in ``/diagnostics``, not a crash: the node retries every
-``reconnect_period`` and carries on when the port returns; the safety supervisor's latched
-watchdog keeps the outputs at 0 V until ``/trms/reset_faults``.
+The port is read on the executor's own thread, between callbacks: the node is a sampler of its
+process's spinner (``trms_plant.node_runtime.Spinner``), which calls :meth:`sample` (a look at
+the port) when a frame is due (a period after the last one, a little early) and then every
+``POLL_NS`` until it has come. So in a container the bridge, the controller and the recorder
+share one thread, and no serial thread fights the executor for the interpreter lock. For each
+SENSOR frame (:mod:`.protocol`) :class:`~trms_bridge.core.BridgeCore` gives the measurement,
+the applied voltages and the ACTUATOR frame, which goes back at once. A lost port (cable
+pulled, device reset, emulator closed) is a fault in ``/diagnostics``, not a crash: the node
+retries every ``reconnect_period`` and carries on when the port returns; the safety
+supervisor's latched watchdog keeps the outputs at 0 V until ``/trms/reset_faults``.
 """
 from __future__ import annotations
 
@@ -244,7 +244,7 @@ class BridgeNode(Node):
             return
         if self.last_frame_ns is None or now - self.last_frame_ns > 4 * self.period_ns:
             self.next_sample_ns = now + IDLE_POLL_NS         # no stream (yet)
-        elif self.last_frame_ns == now:                       # a frame now: the next is a period on
+        elif self.last_frame_ns == now:       # a frame now: the next one is a period on
             self.next_sample_ns = now + max(POLL_NS, self.period_ns - EARLY_NS)
         else:
             self.next_sample_ns = now + POLL_NS

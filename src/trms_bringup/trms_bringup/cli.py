@@ -289,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
                           'default lockstep, realtime for a scenario with a bridge')
     run.add_argument('--layout', choices=list(LAYOUTS), default='container',
                      help='container (default: the control graph in one process, the recorder '
-                          'beside it) or isolated (a process per node)')
+                          'in it) or isolated (a process per node)')
     run.add_argument('--domain-id', type=int, default=None,
                      help='ROS domain for the run (default: a free one, leased for the run)')
     run.set_defaults(func=cmd_run)
