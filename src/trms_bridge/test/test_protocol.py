@@ -1,5 +1,6 @@
 """The serial protocol: round trips, CRC, and a decoder that survives any corruption."""
 import math
+import random
 import struct
 
 from hypothesis import given, settings
@@ -123,3 +124,17 @@ def test_sequence_gaps_count_across_frame_types_as_the_sender_numbers_them():
     dec = pr.FrameDecoder()
     dec.feed(frames[0] + frames[1] + frames[3])     # the heartbeat lost on the way
     assert dec.seq_gaps == 1
+
+
+def test_crc_equals_the_bitwise_definition():
+    """CRC-16/CCITT-FALSE bit by bit (MSB first), against the module's on random frames."""
+    def bitwise(data, crc=0xFFFF):
+        for byte in data:
+            crc ^= byte << 8
+            for _ in range(8):
+                crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+        return crc
+    rng = random.Random(7)
+    for n in (0, 1, 2, 17, 64):
+        data = bytes(rng.randrange(256) for _ in range(n))
+        assert pr.crc16(data) == bitwise(data)

@@ -10,6 +10,7 @@ frames, and counts and drops everything else, resynchronising on the next ``0xA5
 """
 from __future__ import annotations
 
+import binascii
 import math
 import struct
 from dataclasses import dataclass
@@ -100,25 +101,11 @@ class Frame:
     body: object
 
 
-def _crc_table() -> list:
-    table = []
-    for i in range(256):
-        c = i << 8
-        for _ in range(8):
-            c = ((c << 1) ^ 0x1021) if c & 0x8000 else (c << 1)
-        table.append(c & 0xFFFF)
-    return table
-
-
-_TABLE = _crc_table()
-
-
 def crc16(data: bytes, crc: int = 0xFFFF) -> int:
-    """CRC-16/CCITT-FALSE; ``crc16(b'123456789') == 0x29B1``."""
-    t = _TABLE
-    for b in data:
-        crc = ((crc << 8) & 0xFFFF) ^ t[((crc >> 8) ^ b) & 0xFF]
-    return crc
+    """CRC-16/CCITT-FALSE (polynomial 0x1021, initial 0xFFFF, no reflection, no final XOR);
+    ``crc16(b'123456789') == 0x29B1``. ``binascii.crc_hqx`` is that CRC from a given initial
+    value, in C: a twentieth of a table-driven loop in Python."""
+    return binascii.crc_hqx(data, crc)
 
 
 def encode(body, seq: int) -> bytes:

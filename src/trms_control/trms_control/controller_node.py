@@ -24,7 +24,7 @@ from trms_plant.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_par
                                      diagnostic_status, run_node, sync_mode)
 from trms_plant.pairing import StampPairing
 from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import LATEST_QOS, READER_QOS, SENSOR_QOS
+from trms_plant.plant_node import LATEST_QOS, SENSOR_QOS
 
 from .conversions import StateArrayWriter, reference_from_msg
 from .laws import AXES, GAINS, LAWS, Controller, make_axis
@@ -77,10 +77,12 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(JointState, 'command', SENSOR_QOS)
         self.pub_state = self.create_publisher(Float64MultiArray, 'controller/state', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        # Lockstep answers every sample; realtime answers the newest one: a keep-last-1 reader
-        # drops a state that a newer one overtook, so a busy moment never builds a queue of
-        # stale states (and a growing delay) in front of the law.
-        qos = READER_QOS if self.sync == 'exact' else LATEST_QOS
+        # Lockstep and replay answer every sample, so their readers hold as much as the writers
+        # do (a replay at twice real time once left a reader of 100 behind); realtime answers
+        # the newest one: a keep-last-1 reader drops a state that a newer one overtook, so a
+        # busy moment never builds a queue of stale states (and a growing delay) in front of
+        # the law.
+        qos = SENSOR_QOS if self.sync == 'exact' else LATEST_QOS
         self.create_subscription(JointState, topic, self.on_state, qos)
         self.create_subscription(JointTrajectory, 'reference', self.on_reference, qos)
         self.add_on_set_parameters_callback(self.validate_parameters)

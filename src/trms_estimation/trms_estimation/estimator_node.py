@@ -68,14 +68,16 @@ class EstimatorNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.writer = cv.StateWriter()
 
+        # Pairing by stamp (lockstep, replay) needs every input: readers as deep as the
+        # writers; realtime takes the newest, and a shallow reader costs its publisher less.
+        qos = SENSOR_QOS if self.sync == 'exact' else READER_QOS
+
         def listen():
             if self.core.config.source == 'truth':
-                self.create_subscription(JointState, 'state/truth', self.on_truth, READER_QOS)
+                self.create_subscription(JointState, 'state/truth', self.on_truth, qos)
             else:
-                self.create_subscription(JointState, 'measurement', self.on_measurement,
-                                         READER_QOS)
-                self.create_subscription(JointState, 'applied_command', self.on_applied,
-                                         READER_QOS)
+                self.create_subscription(JointState, 'measurement', self.on_measurement, qos)
+                self.create_subscription(JointState, 'applied_command', self.on_applied, qos)
 
         # Inputs only once the estimates have their readers (the plant's gate waits for them).
         subscribe_when_matched(self, self.pub, int(p['start_subscribers']), listen)

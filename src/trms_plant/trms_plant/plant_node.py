@@ -91,9 +91,11 @@ LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_en
 # overflow on a busy two-core machine) needs the writer to keep it long enough.
 SENSOR_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
-# What the graph's nodes subscribe with: reliable, and a tenth of a second of backlog (a reader
-# keeps up or the loop is lost anyway). Not deeper: Fast DDS walks a reader's history on every
-# delivery, so a deep reader costs its publisher (docs/performance.md).
+# What a node subscribes with where it does not pair every message by stamp (the plant's
+# commands, realtime inputs): reliable, and a tenth of a second of backlog (a reader keeps up or
+# the loop is lost anyway). Not deeper: Fast DDS walks a reader's history on every delivery, so
+# a deep reader costs its publisher (docs/performance.md). Readers that pair by stamp (lockstep,
+# replay) take SENSOR_QOS, as deep as the writers.
 READER_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
 # For realtime consumers that want the newest sample only (the controller): reliable, keep last 1.
