@@ -23,19 +23,16 @@ from __future__ import annotations
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import SetParametersResult
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
-from std_srvs.srv import Trigger
 
 from trms_plant import conversions as cv
-from trms_plant.node_runtime import (ERROR, OK, WARN, StartGate, declare_parameters,
-                                     diagnostic_status, missing_peers, run_node, summary_line)
+from trms_plant.node_runtime import (ERROR, OK, WARN, declare_parameters, diagnostic_status,
+                                     run_node, summary_line)
 from trms_plant.params import ConfigError, as_float
+from trms_plant.plant_node import PARAMETERS as PLANT_PARAMETERS, READER_QOS, SENSOR_QOS, \
+    SUMMARY_S
+from trms_plant.source_node import SourceNode, safety_config_from_params, safety_values
 from trms_plant.timing import LatencyStats, raise_priority
-from trms_plant.plant_node import LIVE, PARAMETERS as PLANT_PARAMETERS, READER_QOS, SENSOR_QOS, \
-    SUMMARY_S, live_values, safety_config_from_params
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
@@ -76,7 +73,7 @@ def calibration_from_params(p: dict) -> Calibration:
     return Calibration(**axes)
 
 
-class BridgeNode(Node):
+class BridgeNode(SourceNode):
     def __init__(self, node_name: str = 'bridge', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
@@ -94,14 +91,8 @@ class BridgeNode(Node):
         self.zero_samples = int(p['zero_samples'])
         self.zero_tolerance = int(p['zero_tolerance'])
         self.core = BridgeCore(calibration_from_params(p), safety_config_from_params(p))
+        self.supervisor = self.core.safety
         self.decoder = pr.FrameDecoder()
-        self.start_peers = int(p['start_peers'])
-        self.start_command_peers = int(p['start_command_peers'])
-        self.start_applied_peers = int(p['start_applied_peers'])
-        self.gate = StartGate(self.peers_missing,
-                              as_float(p['start_delay'], 'start_delay', minimum=0.0),
-                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0),
-                              log=self.get_logger().info)
         self.rt_priority = int(p['rt_priority'])
         self.latency = LatencyStats(self.period_ns)     # sample -> command arrival
         self.scheduling = None              # the spinner thread's, from the first poll
@@ -122,9 +113,7 @@ class BridgeNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command,
                                                 READER_QOS)
-        self.create_subscription(Bool, 'estop', self.on_estop, 10)
-        self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.init_source(p)
         self.w_meas = cv.measurement_writer()
         self.w_applied = cv.command_writer()
         self.create_timer(1.0, self.on_diag_timer)
@@ -140,15 +129,6 @@ class BridgeNode(Node):
         self.get_logger().info(f'bridge on {self.port_name} at {rate:g} Hz')
 
     # -- ROS side -------------------------------------------------------------------------------
-    def peers_missing(self) -> list:
-        return missing_peers([
-            ('/trms/measurement readers', self.pub_meas.get_subscription_count(),
-             self.start_peers),
-            ('/trms/command writers', self.sub_cmd.get_publisher_count(),
-             self.start_command_peers),
-            ('/trms/applied_command readers', self.pub_applied.get_subscription_count(),
-             self.start_applied_peers)])
-
     def on_command(self, msg: JointState) -> None:
         u1, u2 = cv.efforts(msg)
         stamp = cv.stamp_to_ns(msg.header.stamp)
@@ -157,27 +137,8 @@ class BridgeNode(Node):
         if stamp >= self.out_stamp_ns:
             self.awaiting_reply = False
 
-    def on_estop(self, msg: Bool) -> None:
-        if msg.data:
-            self.core.estop()
-            self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
-
-    def on_reset_faults(self, request, response):
-        ok, text = self.core.reset_faults(time.monotonic())
-        response.success, response.message = ok, text
-        self.get_logger().info(f'reset_faults: {text}')
-        return response
-
-    def on_set_parameters(self, params) -> SetParametersResult:
-        refusal, p = live_values(self, params, [n for n in LIVE if n in PARAMETERS])
-        if refusal is not None:
-            return refusal
-        try:
-            cfg = safety_config_from_params(p)
-        except ConfigError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        self.core.safety.config = cfg
-        return SetParametersResult(successful=True)
+    def reset_supervisor(self) -> tuple:
+        return self.core.reset_faults(time.monotonic())
 
     def on_diag_timer(self) -> None:
         # Samples drive the diagnostics; without samples (port lost) this timer does.
@@ -352,11 +313,7 @@ class BridgeNode(Node):
                   'connected': self.connected, 'connections': self.connects,
                   'port_faults': self.port_faults, 'steps': self.k,
                   'rate_hz': 1e9 / self.period_ns,
-                  'late_commands': c.late_commands, 'accepted_commands': s.accepted,
-                  'rejected_commands': s.rejected, 'clamped_commands': s.clamped,
-                  'saturated_steps': s.saturated_steps, 'zeroed_steps': s.zeroed_steps,
-                  'watchdog': s.watchdog, 'watchdog_trips': s.watchdog_trips,
-                  'envelope': s.envelope, 'estop': s.estopped,
+                  'late_commands': c.late_commands, **safety_values(s),
                   'device_flags': c.device_flags(), 'device_faults': c.device_faults,
                   'calibrated': self.zeroed}
         values.update({f'link_{k}': v for k, v in d.counters().items()})

@@ -26,21 +26,17 @@ import time
 import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import SetParametersResult
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
-from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from .model import TrmsPlant
 from .node_runtime import (ERROR, OK, RT_PRIORITY_PARAMETER, RT_PROCESS_PARAMETER, WARN,
-                           StartGate, declare_parameters, diagnostic_status, missing_peers,
-                           run_node, summary_line)
+                           declare_parameters, diagnostic_status, run_node, summary_line)
 from .params import ConfigError, PlantConfig, as_float
-from .safety import SafetyConfig, SafetySupervisor
+from .safety import SafetySupervisor
+from .source_node import SAFETY_LIVE, SourceNode, safety_config_from_params, safety_values
 from .timing import LatencyStats, raise_priority
 
 START_DELAY_S = 2.0          # see start_delay below
@@ -83,9 +79,6 @@ PARAMETERS = {
     'rt_priority': RT_PRIORITY_PARAMETER,
     'rt_process_priority': RT_PROCESS_PARAMETER,
 }
-# Parameters that may change while the node runs (the others need a restart).
-LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope',
-        'lockstep_timeout')
 # Reliable, and a second of history at 1 kHz: a reliable writer can only resend what its
 # history still holds, so a reader that lost a packet under load (shared-memory queues do
 # overflow on a busy two-core machine) needs the writer to keep it long enough.
@@ -130,27 +123,11 @@ def plant_config_from_params(p: dict) -> PlantConfig:
     return PlantConfig.from_mapping(data)
 
 
-def live_values(node, params, live) -> tuple:
-    """For a parameter change: (refusal, values). A parameter outside ``live`` is refused
-    (fixed at start-up); otherwise the values of ``live`` with the change applied, for the
-    caller to validate."""
-    frozen = [q.name for q in params if q.name not in live]
-    if frozen:
-        return SetParametersResult(
-            successful=False,
-            reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change'), {}
-    p = {n: node.get_parameter(n).value for n in live}
-    p.update({q.name: q.value for q in params})
-    return None, p
-
-
-def safety_config_from_params(p: dict) -> SafetyConfig:
-    return SafetyConfig.from_values(p['u_max'], p['watchdog_timeout'], p['latch_watchdog'],
-                                    p['pitch_envelope'], p['yaw_envelope'])
-
-
-class PlantNode(Node):
+class PlantNode(SourceNode):
     """Wiring only: parameters, publishers, subscriptions; the work is in the cores."""
+
+    # Parameters that may change while the node runs (the others need a restart).
+    LIVE = SAFETY_LIVE + ('lockstep_timeout',)
 
     def __init__(self, node_name: str = 'plant', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
@@ -167,17 +144,10 @@ class PlantNode(Node):
         self.max_steps = int(round(duration / self.dt)) if duration > 0 else 0
         self.lockstep_timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout',
                                          minimum=0.0, strict_min=True)
-        self.start_peers = int(p['start_peers'])
-        self.start_command_peers = int(p['start_command_peers'])
-        self.start_applied_peers = int(p['start_applied_peers'])
         self.start_clock_peers = int(p['start_clock_peers'])
         self.start_state_peers = int(p['start_state_peers'])
-        self.gate = StartGate(self.peers_missing,
-                              as_float(p['start_delay'], 'start_delay', minimum=0.0),
-                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0),
-                              log=self.get_logger().info)
         self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
-        self.safety = SafetySupervisor(safety_config_from_params(p))
+        self.safety = self.supervisor = SafetySupervisor(safety_config_from_params(p))
 
         self.k = 0                          # index of the current sample
         self.t0_ns = 0                      # stamp of sample 0
@@ -200,9 +170,7 @@ class PlantNode(Node):
         self.pub_clock = (self.create_publisher(Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
         self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command, READER_QOS)
-        self.create_subscription(Bool, 'estop', self.on_estop, 10)
-        self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.init_source(p)
 
         self.w_meas = cv.measurement_writer()
         self.w_applied = cv.command_writer()
@@ -238,31 +206,14 @@ class PlantNode(Node):
         self.safety.command(self.k * self.period_ns * 1e-9, u1, u2)
         self.cycle()
 
-    def on_estop(self, msg: Bool) -> None:
-        if msg.data:
-            self.safety.estop()
-            self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
+    def reset_supervisor(self) -> tuple:
+        return self.safety.reset_faults(self.y[0], self.y[1], self.k * self.period_ns * 1e-9)
 
-    def on_reset_faults(self, request, response):
-        ok, text = self.safety.reset_faults(self.y[0], self.y[1],
-                                            self.k * self.period_ns * 1e-9)
-        response.success, response.message = ok, text
-        self.get_logger().info(f'reset_faults: {text}')
-        return response
-
-    def on_set_parameters(self, params) -> SetParametersResult:
-        refusal, p = live_values(self, params, LIVE)
-        if refusal is not None:
-            return refusal
-        try:
-            cfg = safety_config_from_params(p)
-            timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout', minimum=0.0,
-                               strict_min=True)
-        except ConfigError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        self.safety.config = cfg
+    def apply_live(self, p: dict) -> None:
+        timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout', minimum=0.0,
+                           strict_min=True)
+        super().apply_live(p)
         self.lockstep_timeout = timeout
-        return SetParametersResult(successful=True)
 
     # -- lockstep -------------------------------------------------------------------------------
     def tick(self) -> None:
@@ -284,19 +235,14 @@ class PlantNode(Node):
             self.deadline_misses += 1
             self.cycle()
 
-    def peers_missing(self) -> list:
-        checks = [('/trms/measurement readers', self.pub_meas.get_subscription_count(),
-                   self.start_peers),
-                  ('/trms/command writers', self.sub_cmd.get_publisher_count(),
-                   self.start_command_peers),
-                  ('/trms/applied_command readers', self.pub_applied.get_subscription_count(),
-                   self.start_applied_peers),
-                  ('/trms/state/truth readers', self.pub_truth.get_subscription_count(),
-                   self.start_state_peers)]
+    def gate_checks(self) -> list:
+        checks = super().gate_checks() + [
+            ('/trms/state/truth readers', self.pub_truth.get_subscription_count(),
+             self.start_state_peers)]
         if self.pub_clock is not None:
             checks.append(('/clock readers', self.pub_clock.get_subscription_count(),
                            self.start_clock_peers))
-        return missing_peers(checks)
+        return checks
 
     def start(self) -> None:
         # The topic the controller (or the estimator) reads is published first: the one with
@@ -443,11 +389,7 @@ class PlantNode(Node):
              'plant_time_s': self.k * self.dt,
              'rate_hz': 1.0 / self.dt, 'deadline_misses': self.deadline_misses,
              'late_commands': self.late_commands, 'stale_commands': self.stale_commands,
-             'accepted_commands': s.accepted, 'rejected_commands': s.rejected,
-             'clamped_commands': s.clamped, 'saturated_steps': s.saturated_steps,
-             'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog,
-             'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped,
-             'stop_hits': self.plant.stop_hits, **self.latency_values()}))
+             **safety_values(s), 'stop_hits': self.plant.stop_hits, **self.latency_values()}))
         self.pub_diag.publish(msg)
 
     def log_summary(self) -> None:

@@ -1,0 +1,119 @@
+"""What the plant node and the bridge node share: the two sources of the graph's samples.
+
+Both publish ``/trms/measurement`` and ``/trms/applied_command``, obey ``/trms/command``
+through a :class:`~trms_plant.safety.SafetySupervisor`, and offer the same safety surface:
+
+- ``/trms/estop`` (``std_msgs/Bool``, true: 0 V, latched), open to every writer;
+- the ``/trms/reset_faults`` service (``std_srvs/Trigger``), the only way back from a latch;
+- the live safety parameters (``LIVE``), validated before they apply, refused with the reason;
+- the start gate: sample 0 waits until the peers the run expects are matched.
+
+A subclass sets ``self.supervisor`` (its SafetySupervisor) and defines
+:meth:`reset_supervisor`; it may extend :meth:`gate_checks` and :meth:`apply_live`.
+"""
+from __future__ import annotations
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from .node_runtime import StartGate, missing_peers
+from .params import ConfigError, as_float
+from .safety import SafetyConfig
+
+# Parameters that may change while the node runs (the others need a restart).
+SAFETY_LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope')
+
+
+def live_values(node, params, live) -> tuple:
+    """For a parameter change: (refusal, values). A parameter outside ``live`` is refused
+    (fixed at start-up); otherwise the values of ``live`` with the change applied, for the
+    caller to validate."""
+    frozen = [q.name for q in params if q.name not in live]
+    if frozen:
+        return SetParametersResult(
+            successful=False,
+            reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change'), {}
+    p = {n: node.get_parameter(n).value for n in live}
+    p.update({q.name: q.value for q in params})
+    return None, p
+
+
+def safety_config_from_params(p: dict) -> SafetyConfig:
+    return SafetyConfig.from_values(p['u_max'], p['watchdog_timeout'], p['latch_watchdog'],
+                                    p['pitch_envelope'], p['yaw_envelope'])
+
+
+def safety_values(s) -> dict:
+    """The supervisor's counters and states for ``/diagnostics`` (one set of keys for both
+    sources)."""
+    return {'accepted_commands': s.accepted, 'rejected_commands': s.rejected,
+            'clamped_commands': s.clamped, 'saturated_steps': s.saturated_steps,
+            'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog,
+            'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped}
+
+
+class SourceNode(Node):
+    """Base of the plant and bridge nodes (see the module docstring)."""
+
+    LIVE = SAFETY_LIVE
+
+    def init_source(self, p: dict) -> None:
+        """After the parameters are declared (``p``) and ``self.supervisor`` is set: the
+        start gate, the e-stop, the reset service and the live-parameter check."""
+        self.start_peers = int(p['start_peers'])
+        self.start_command_peers = int(p['start_command_peers'])
+        self.start_applied_peers = int(p['start_applied_peers'])
+        self.gate = StartGate(self.peers_missing,
+                              as_float(p['start_delay'], 'start_delay', minimum=0.0),
+                              as_float(p['start_timeout'], 'start_timeout', minimum=0.0),
+                              log=self.get_logger().info)
+        self.create_subscription(Bool, 'estop', self.on_estop, 10)
+        self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+
+    # -- the start gate ---------------------------------------------------------------------
+    def gate_checks(self) -> list:
+        """``[(what, have, want), ...]``: the peers sample 0 waits for."""
+        return [('/trms/measurement readers', self.pub_meas.get_subscription_count(),
+                 self.start_peers),
+                ('/trms/command writers', self.sub_cmd.get_publisher_count(),
+                 self.start_command_peers),
+                ('/trms/applied_command readers', self.pub_applied.get_subscription_count(),
+                 self.start_applied_peers)]
+
+    def peers_missing(self) -> list:
+        return missing_peers(self.gate_checks())
+
+    # -- safety -----------------------------------------------------------------------------
+    def on_estop(self, msg: Bool) -> None:
+        if msg.data:
+            self.supervisor.estop()
+            self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
+
+    def reset_supervisor(self) -> tuple:
+        """Clear the latched faults if the state allows it: (ok, text)."""
+        raise NotImplementedError
+
+    def on_reset_faults(self, request, response):
+        ok, text = self.reset_supervisor()
+        response.success, response.message = ok, text
+        self.get_logger().info(f'reset_faults: {text}')
+        return response
+
+    def apply_live(self, p: dict) -> None:
+        """Validate and apply a live change (``p``: every ``LIVE`` value, the change
+        included); raise ConfigError to refuse it. The base applies the safety limits."""
+        self.supervisor.config = safety_config_from_params(p)
+
+    def on_set_parameters(self, params) -> SetParametersResult:
+        refusal, p = live_values(self, params, self.LIVE)
+        if refusal is not None:
+            return refusal
+        try:
+            safety_config_from_params(p)
+            self.apply_live(p)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
