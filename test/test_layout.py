@@ -1,4 +1,5 @@
 """Project layout: cores free of ROS, packages that colcon builds into the ROS layout."""
+import os
 import shutil
 import subprocess
 import sys
@@ -66,16 +67,32 @@ def test_colcon_build_produces_the_ros_layout(tmp_path):
     for pkg, exe in (('trms_control', 'controller_node'), ('trms_control', 'reference_node'),
                      ('trms_estimation', 'estimator_node')):
         assert (inst / pkg / 'lib' / pkg / exe).exists()
-    # The installed package finds its installed parameter sets, away from the source tree.
-    site = next((inst / 'trms_plant' / 'lib').glob('python3*/site-packages'))
-    code = ('import trms_plant.params as p; '
-            'print(p.config_dir()); print(p.load_parameter_set("feedback_33_949").Mg)')
-    q = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                       env={'PYTHONPATH': str(site), 'PATH': '/usr/bin:/bin'}, cwd=tmp_path,
-                       timeout=60)
+    # Away from the source tree, with what `source install/setup.bash` sets (the packages'
+    # site folders and AMENT_PREFIX_PATH), each package finds its own installed files.
+    sites = [str(next((inst / pkg / 'lib').glob('python3*/site-packages'))) for pkg in PACKAGES]
+    env = {'PYTHONPATH': os.pathsep.join(sites + [p for p in sys.path if 'site-packages' in p
+                                                  and 'trms' not in p]),
+           'AMENT_PREFIX_PATH': os.pathsep.join(str(inst / pkg) for pkg in PACKAGES),
+           'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path)}
+    code = (
+        'import trms_plant.params as p, trms_control.params as c, trms_estimation.estimator as e\n'
+        'from trms_bringup.scenario import load_scenario\n'
+        'from trms_bringup.processes import dds_profile\n'
+        'print(p.load_parameter_set("feedback_33_949").Mg)\n'
+        'print(load_scenario("case43_step").path)\n'
+        'print(c.gain_files()[0])\n'
+        'print(p.config_dir("trms_estimation") / "estimation.yaml"); e.load_estimation_yaml()\n'
+        'print(dds_profile())\n')
+    q = subprocess.run([sys.executable, '-S', '-c', code], capture_output=True, text=True,
+                       env=env, cwd=tmp_path, timeout=60)
     assert q.returncode == 0, q.stderr
-    where, mg = q.stdout.split()
-    assert where.startswith(str(inst)) and float(mg) == 0.32
+    mg, scenario, gains, estimation, profile = q.stdout.split()
+    assert float(mg) == 0.32
+    share = lambda pkg: str(inst / pkg / 'share' / pkg / 'config')    # noqa: E731
+    assert scenario.startswith(share('trms_bringup'))
+    assert gains.startswith(share('trms_control'))
+    assert estimation.startswith(share('trms_estimation'))
+    assert profile.startswith(share('trms_plant')) and Path(profile).is_file()
 
 
 def test_documented_plant_parameters_match_the_node_defaults():

@@ -17,8 +17,9 @@ data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
 ]
-for folder in []:
-    files = shared(os.path.join('..', '..', folder, '*.yaml'))
+# The estimator's gains (config/estimation.yaml), which the node reads by default.
+for folder, pattern in [('config', 'estimation.yaml')]:
+    files = shared(os.path.join('..', '..', folder, pattern))
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))
 

@@ -17,8 +17,9 @@ data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
 ]
-# The plant parameter sets, and the graph's Fast DDS profile (config/fastdds.xml).
-for folder, pattern in [('config/plant', '*.yaml'), ('config', '*.xml')]:
+# The plant parameter sets, the documented parameters file (config/plant.yaml) and the graph's
+# Fast DDS profile (config/fastdds.xml).
+for folder, pattern in [('config/plant', '*.yaml'), ('config', 'plant.yaml'), ('config', '*.xml')]:
     files = shared(os.path.join('..', '..', folder, pattern))
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))

@@ -29,7 +29,7 @@ DDS_PROFILE_VAR = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 
 def dds_profile() -> Path:
     """The project's Fast DDS profile, ``config/fastdds.xml`` (its comment says why)."""
-    return config_dir() / 'fastdds.xml'
+    return config_dir('trms_plant') / 'fastdds.xml'
 
 
 def use_dds_profile(env) -> None:

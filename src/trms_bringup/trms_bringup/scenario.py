@@ -110,9 +110,10 @@ def scenario_path(name_or_path: str) -> Path:
     p = Path(name_or_path)
     if p.suffix in ('.yaml', '.yml'):
         return p
-    p = config_dir() / 'scenarios' / f'{name_or_path}.yaml'
+    folder = config_dir('trms_bringup') / 'scenarios'
+    p = folder / f'{name_or_path}.yaml'
     if not p.is_file():
-        known = sorted(f.stem for f in (config_dir() / 'scenarios').glob('*.yaml'))
+        known = sorted(f.stem for f in folder.glob('*.yaml'))
         raise ConfigError(f'unknown scenario {name_or_path!r}; known: {", ".join(known)}')
     return p
 

@@ -19,7 +19,7 @@ SOURCES = ('truth', 'observer', 'ured', 'estimate')
 
 
 def gain_files(folder: Path | None = None) -> list:
-    return sorted((folder or config_dir() / 'controllers').glob('*.yaml'))
+    return sorted((folder or config_dir('trms_control') / 'controllers').glob('*.yaml'))
 
 
 def read_gain_file(path: Path) -> dict:

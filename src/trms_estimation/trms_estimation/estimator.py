@@ -40,7 +40,7 @@ class EstimatorConfig:
 
 def load_estimation_yaml(path=None) -> dict:
     """The ``ros__parameters`` of ``config/estimation.yaml`` (the estimator node's file)."""
-    p = path or config_dir() / 'estimation.yaml'
+    p = path or config_dir('trms_estimation') / 'estimation.yaml'
     data = load_yaml(p)
     try:
         return dict(data[NODE]['ros__parameters'])

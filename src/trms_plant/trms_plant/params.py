@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -32,22 +31,36 @@ FIDELITIES = ('seed', 'full')
 LOCKS = ('none', 'pitch', 'yaw')
 
 
-def config_dir() -> Path:
-    """Folder holding the project's ``config/`` tree.
+# The source checkout this module runs from, if it does (src/trms_plant/trms_plant/params.py).
+_CHECKOUT = Path(__file__).resolve().parents[3]
 
-    Looked up in this order: ``$TRMS_CONFIG_DIR``; the source checkout this module lives in
-    (``<repo>/config``); the installed share folder of a colcon install
-    (``<install>/share/trms_plant/config``, found relative to this module).
+
+def config_dir(package: str = 'trms_plant') -> Path:
+    """The ``config/`` folder that holds ``package``'s files (its parameter sets, gains,
+    scenarios, ...).
+
+    Looked up in this order: ``$TRMS_CONFIG_DIR`` (one folder for every package: a lab's own
+    copy of the tree); the source checkout this module runs from (the project's venv, or a
+    symlinked colcon install), ``<repo>/config``; the package's installed share folder, found
+    the ROS way (``ament_index_python.get_package_share_directory(package)/config``, on the
+    ``AMENT_PREFIX_PATH`` that ``source install/setup.bash`` sets).
     """
     env = os.environ.get('TRMS_CONFIG_DIR')
     if env:
         return Path(env)
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        for candidate in (parent / 'config', parent / 'share' / 'trms_plant' / 'config'):
-            if (candidate / 'plant').is_dir():
-                return candidate
-    return Path(sys.prefix) / 'share' / 'trms_plant' / 'config'
+    if (_CHECKOUT / 'config' / 'plant').is_dir() and (_CHECKOUT / 'src' / 'trms_plant').is_dir():
+        return _CHECKOUT / 'config'
+    try:
+        from ament_index_python.packages import (PackageNotFoundError,
+                                                 get_package_share_directory)
+    except ImportError:
+        raise ConfigError(f'{package}: not in a source checkout, and ament_index_python is not '
+                          'installed to find its share folder') from None
+    try:
+        return Path(get_package_share_directory(package)) / 'config'
+    except (PackageNotFoundError, ValueError):
+        raise ConfigError(f'{package}: no installed share folder on AMENT_PREFIX_PATH (source '
+                          'the install\'s setup.bash) and no source checkout') from None
 
 
 def load_yaml(path: str | os.PathLike) -> Any:
@@ -157,9 +170,10 @@ def load_parameter_set(name_or_path: str) -> PlantParams:
         raise ConfigError(f'parameter_set: expected a name or a file path, got {name_or_path!r}')
     p = Path(name_or_path)
     if p.suffix not in ('.yaml', '.yml'):
-        p = config_dir() / 'plant' / f'{name_or_path}.yaml'
+        folder = config_dir('trms_plant') / 'plant'
+        p = folder / f'{name_or_path}.yaml'
         if not p.is_file():
-            known = sorted(f.stem for f in (config_dir() / 'plant').glob('*.yaml'))
+            known = sorted(f.stem for f in folder.glob('*.yaml'))
             raise ConfigError(f'parameter_set: unknown set {name_or_path!r}; '
                               f'known: {", ".join(known) or "none found"}')
     return PlantParams.from_mapping(load_yaml(p), where=f'parameter_set {p.stem}')
