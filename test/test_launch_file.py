@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from trms_bringup.processes import DDS_PROFILE_VAR, dds_profile
-from trms_bringup.scenario import IN_PROCESS_START_DELAY_S, graph_nodes, load_scenario
+from trms_bringup.scenario import (IN_PROCESS_START_DELAY_S, graph_nodes, graph_processes,
+                                   load_scenario)
 
 LAUNCH = Path(__file__).resolve().parents[1] / 'src' / 'trms_bringup' / 'launch' / 'trms.launch.py'
 
@@ -51,41 +52,60 @@ def launch_module(monkeypatch):
 
 
 def graph(opaque, scenario='case41_step_disturbance', law='', mode='lockstep',
-          layout='isolated'):
+          layout='isolated', bag='none'):
     return opaque.kwargs['function']({'scenario': scenario, 'law': law, 'mode': mode,
-                                      'layout': layout})
+                                      'layout': layout, 'bag': bag})
 
 
 @pytest.mark.parametrize('scenario, law, mode', [('case41_step_disturbance', '', 'lockstep'),
                                                  ('case42_sine', 'tsmc', 'realtime')])
-def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, mode):
+def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, mode, tmp_path):
     items = launch_module.generate_launch_description()
     args = {i.args[0]: i.kwargs['default_value'] for i in items if 'default_value' in i.kwargs}
-    assert set(args) == {'scenario', 'law', 'mode', 'layout'}
-    assert args['layout'] == 'container'
+    assert set(args) == {'scenario', 'law', 'mode', 'layout', 'bag'}
+    assert args['layout'] == 'container' and args['bag'] == ''
     opaque = [i for i in items if 'function' in i.kwargs][0]
-    nodes = graph(opaque, scenario, law, mode)
-    expected = graph_nodes(load_scenario(scenario, law=law or None), mode)
+    bag = tmp_path / 'bag'
+    nodes = graph(opaque, scenario, law, mode, bag=str(bag))
+    expected = graph_nodes(load_scenario(scenario, law=law or None), mode, bag=str(bag))
+    assert expected[0].name == 'recorder'
     assert [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['name']) for n in nodes] == [
         (s.package, s.executable, s.name) for s in expected]
     assert [n.kwargs['parameters'] for n in nodes] == [[s.params] for s in expected]
     assert all(n.kwargs['namespace'] == 'trms' for n in nodes)
 
 
-def test_launch_file_container_is_one_node_action_with_every_nodes_section(launch_module):
+def test_launch_file_container_is_one_node_action_with_every_nodes_section(launch_module,
+                                                                           tmp_path):
     opaque = [i for i in launch_module.generate_launch_description() if 'function' in i.kwargs][0]
-    (action,) = graph(opaque, layout='container')
-    expected = graph_nodes(load_scenario('case41_step_disturbance'), 'lockstep')
+    bag = str(tmp_path / 'bag')
+    (action,) = graph(opaque, layout='container', bag=bag)
+    # What trms run starts for the same scenario (graph_launch.run_scenario_graph, recording).
+    (proc,) = graph_processes(graph_nodes(load_scenario('case41_step_disturbance'), 'lockstep',
+                                          bag=bag), 'container')
     assert (action.kwargs['package'], action.kwargs['executable']) == ('trms_bringup',
                                                                        'trms_container')
-    assert action.kwargs['arguments'] == [s.name for s in expected]
+    assert action.kwargs['arguments'] == proc.args == ['recorder', 'plant', 'reference',
+                                                       'controller']
     assert 'name' not in action.kwargs and 'namespace' not in action.kwargs
     (path,) = action.kwargs['parameters']
-    # The container's params: every node's section, and sample 0 after the in-process delay
-    # (every reader the plant's gate counts is in the container).
-    plant = dict(expected[0].params, start_delay=IN_PROCESS_START_DELAY_S)
-    assert yaml.safe_load(Path(path).read_text()) == {
-        s.fqn: {'ros__parameters': plant if s.name == 'plant' else s.params} for s in expected}
+    assert yaml.safe_load(Path(path).read_text()) == proc.params()
+    # Sample 0 after the in-process delay: every reader the plant's gate counts is inside.
+    assert proc.params()['/trms/plant']['ros__parameters']['start_delay'] == \
+        IN_PROCESS_START_DELAY_S
+
+
+def test_launch_file_records_into_a_new_run_folder_unless_told_not_to(launch_module, tmp_path,
+                                                                      monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    opaque = [i for i in launch_module.generate_launch_description() if 'function' in i.kwargs][0]
+    nodes = graph(opaque, bag='')
+    assert nodes[0].kwargs['name'] == 'recorder'
+    bag = Path(nodes[0].kwargs['parameters'][0]['bag'])
+    assert bag.name == 'bag' and bag.parent.parent == tmp_path / 'runs'
+    assert bag.parent.name.endswith('-launch-case41_step_disturbance') and not bag.exists()
+    names = [n.kwargs['name'] for n in graph(opaque, bag='none')]
+    assert names == ['plant', 'reference', 'controller']
 
 
 def test_launch_file_gives_the_nodes_the_dds_profile_unless_one_is_set(launch_module, monkeypatch):

@@ -9,11 +9,13 @@ action per node). Measured on a 2-core machine (docs/performance.md): the contai
 realtime with 99.6-99.8 % of commands on time in 0.6 core and steps lockstep at 2.5-2.9x real
 time; isolated, 95-98.6 % in 1.2-1.45 cores and about 1x. The nodes and their parameters come
 from ``trms_bringup.scenario``'s ``graph_nodes`` and ``graph_processes``, the functions
-``trms run`` uses, so a launch and a ``trms run`` of one scenario start the same graph
-(recording is ``ros2 bag record``'s job here).
+``trms run`` uses, so a launch and a ``trms run`` of one scenario start the same graph,
+recorder included: ``bag`` (default ``runs/<time>-launch-<scenario>/bag``; ``none``: no
+recorder, for a graph recorded with ``ros2 bag record``).
 """
 import os
 import tempfile
+import time
 from pathlib import Path
 
 from launch import LaunchDescription
@@ -32,6 +34,12 @@ def _graph(context, *args, **kwargs):
     scn = load_scenario(LaunchConfiguration('scenario').perform(context), law=law)
     if scn.on_rig and mode == 'lockstep':
         mode = 'realtime'               # a rig has its own clock
+    # The recorder, as in trms run: into runs/<time>-launch-<scenario>/bag unless told
+    # otherwise (bag:=none for no recorder: a graph recorded by ros2 bag record instead).
+    bag = LaunchConfiguration('bag').perform(context)
+    if bag == '':
+        bag = str(Path('runs') / f'{time.strftime("%Y%m%d-%H%M%S")}-launch-{scn.name}' / 'bag')
+    bag = None if bag == 'none' else str(Path(bag).resolve())
     actions = []
     if scn.emulated:
         # The device emulator is not a ROS node: started as a plain process, on the port the
@@ -43,7 +51,7 @@ def _graph(context, *args, **kwargs):
     env = {}
     use_dds_profile(env)
     env = {k: v for k, v in env.items() if k not in os.environ}
-    for proc in graph_processes(graph_nodes(scn, mode),
+    for proc in graph_processes(graph_nodes(scn, mode, bag=bag),
                                 LaunchConfiguration('layout').perform(context)):
         if len(proc.nodes) == 1:
             spec = proc.nodes[0]
@@ -70,5 +78,9 @@ def generate_launch_description():
                               description='lockstep or realtime'),
         DeclareLaunchArgument('layout', default_value='container',
                               description='container (one process) or isolated'),
+        DeclareLaunchArgument('bag', default_value='',
+                              description='bag directory to record (default '
+                                          'runs/<time>-launch-<scenario>/bag; none: no '
+                                          'recorder)'),
         OpaqueFunction(function=_graph),
     ])
