@@ -32,8 +32,8 @@ def reader(topic: str, echo: str | None) -> int:
     """A reader process (echoing back when asked), run like the graph's nodes until SIGINT."""
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
-    from trms_plant.node_runtime import run_node
-    from trms_plant.plant_node import SENSOR_QOS
+    from trms_common.node_runtime import run_node
+    from trms_common.qos import SENSOR_QOS
 
     class Reader(Node):
         def __init__(self):
@@ -60,9 +60,9 @@ def main():
     os.environ.update(env)
     import rclpy
     from sensor_msgs.msg import JointState
-    from trms_plant import conversions as cv
-    from trms_plant.node_runtime import GIL_SWITCH_S, make_executor
-    from trms_plant.plant_node import SENSOR_QOS
+    from trms_common import conversions as cv
+    from trms_common.node_runtime import GIL_SWITCH_S, make_executor
+    from trms_common.qos import SENSOR_QOS
     sys.setswitchinterval(GIL_SWITCH_S)
     rclpy.init()
     node = rclpy.create_node('delivery_cost')

@@ -19,7 +19,7 @@ from trms_analysis.bag import read_bag
 from trms_bringup.engine import Engine
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
-from trms_plant.params import load_yaml
+from trms_common.config import load_yaml
 
 from cpu import NodeCpu
 

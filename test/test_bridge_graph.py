@@ -14,7 +14,7 @@ from trms_bringup.driver_node import LockstepDriver
 from trms_bringup.graph_launch import Graph
 from trms_bringup.scenario import (bridge_node_params, emulator_args, load_scenario,
                                    scenario_from_mapping)
-from trms_plant.params import load_yaml
+from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph
 PERIOD = 1e-3

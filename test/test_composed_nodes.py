@@ -13,8 +13,8 @@ from trms_bringup.container import node_class
 from trms_bringup.driver_node import Observer
 from trms_bringup.engine import run_scenario
 from trms_bringup.scenario import graph_nodes, load_scenario
-from trms_plant.lifetime import StopRequest
-from trms_plant.node_runtime import Spinner, make_executor, shutdown_context
+from trms_common.lifetime import StopRequest
+from trms_common.node_runtime import Spinner, make_executor, shutdown_context
 
 pytestmark = pytest.mark.graph
 

@@ -11,7 +11,7 @@ from trms_bringup.driver_node import Observer
 from trms_bringup.graph_launch import Graph
 from trms_bringup.scenario import (controller_node_params, load_scenario, plant_node_params,
                                    reference_node_params, scenario_from_mapping)
-from trms_plant.params import load_yaml
+from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph
 

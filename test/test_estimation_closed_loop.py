@@ -7,7 +7,7 @@ import pytest
 from trms_analysis import metrics as M
 from trms_bringup.engine import Engine, run_scenario
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
-from trms_plant.params import load_yaml
+from trms_common.config import load_yaml
 
 _BASE = load_yaml(load_scenario('case41_step_disturbance').path)
 STEP = (0.2, 0.5)

@@ -8,7 +8,7 @@ import pytest
 from trms_bringup.engine import run_scenario
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
-from trms_plant.params import load_yaml
+from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph
 

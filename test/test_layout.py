@@ -9,10 +9,12 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ('trms_plant', 'trms_control', 'trms_estimation', 'trms_bridge', 'trms_analysis',
-            'trms_bringup')
-# Modules that talk to ROS by design: nodes, message conversions, process glue around rclpy.
-ROS_FACING = ('_node', 'conversions', 'node_runtime', 'graph_launch', 'launch', 'container')
+PACKAGES = ('trms_common', 'trms_plant', 'trms_control', 'trms_estimation', 'trms_bridge',
+            'trms_analysis', 'trms_bringup')
+# Modules that talk to ROS by design: nodes and their bases, message conversions, QoS, process
+# glue around rclpy.
+ROS_FACING = ('_node', 'source_base', 'conversions', 'qos', 'node_runtime', 'graph_launch',
+              'launch', 'container')
 
 
 def core_modules():
@@ -37,6 +39,38 @@ def test_core_imports_without_rclpy_or_messages(module):
         'assert not leaked, leaked\n')
     p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr.strip().splitlines()[-1:]
+
+
+def trms_imports(path: Path) -> set:
+    """The ``trms_*`` modules that the module at ``path`` imports (absolute imports)."""
+    import ast
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.add(node.module)
+            # ``from pkg import module``: the names that are modules of the project
+            top = node.module.split('.')[0]
+            base = ROOT / 'src' / top / Path(*node.module.split('.'))
+            found.update(f'{node.module}.{a.name}' for a in node.names
+                         if (base / f'{a.name}.py').exists())
+        elif isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+    return {m for m in found if m.startswith('trms_')}
+
+
+def test_the_packages_import_each_other_in_layers():
+    """trms_common imports no other trms package; trms_plant only trms_common; and no module
+    imports a ``*_node`` module of another package (what nodes share lives in trms_common)."""
+    for pkg in PACKAGES:
+        for f in sorted((ROOT / 'src' / pkg / pkg).rglob('*.py')):
+            for mod in trms_imports(f):
+                other = mod.split('.')[0]
+                if pkg == 'trms_common':
+                    assert other == 'trms_common', (f, mod)
+                if pkg == 'trms_plant':
+                    assert other in ('trms_common', 'trms_plant'), (f, mod)
+                if other != pkg:
+                    assert not any(part.endswith('_node') for part in mod.split('.')[1:]), (f, mod)
 
 
 def test_there_are_core_modules_to_check():

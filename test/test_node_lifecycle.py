@@ -16,7 +16,7 @@ import pytest
 
 from trms_bringup.processes import NodeProcess, ros_env, write_params
 from trms_bringup.scenario import graph_nodes, load_scenario, scenario_from_mapping
-from trms_plant.params import load_yaml
+from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph
 

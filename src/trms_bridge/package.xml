@@ -7,6 +7,7 @@
   <maintainer email="trms-stack@users.noreply.invalid">TRMS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>trms_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>trms_plant</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -16,8 +16,7 @@ from typing import Callable
 import numpy as np
 import yaml
 
-from trms_control.reference import reference_from_msg
-from trms_plant.layout import angles, efforts, state_from_msg, stamp_to_ns
+from trms_common.layout import angles, efforts, reference_from_msg, state_from_msg, stamp_to_ns
 
 from .bagwriter import typestore
 from .cdr import decode_batch
@@ -149,7 +148,7 @@ def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
 def run_data(bag: Bag) -> RunData:
     """The run's arrays from a bag, aligned on the measurement stamps.
 
-    The messages are read with the same layout readers the nodes use (``trms_plant.layout``,
+    The messages are read with the same layout readers the nodes use (``trms_common.layout``,
     ``trms_control.reference``), so a bag and a live run cannot disagree on what a field means.
     """
     meas = bag.table('/trms/measurement', angles)

@@ -8,7 +8,7 @@ and then reads each numeric field of every message as one numpy column.
 
 The result is *message-shaped*: ``batch.header.stamp.sec`` is an array over the messages,
 ``batch.position`` an array of shape (joints, messages), so ``batch.position[i]`` is joint i's
-column. The layout readers in ``trms_plant.layout`` (written for single messages) therefore
+column. The layout readers in ``trms_common.layout`` (written for single messages) therefore
 apply unchanged to a batch and return columns. Messages with another skeleton are split off
 and decoded as their own batches; a type without a schema here returns None (the caller falls
 back on a generic per-message decoder).

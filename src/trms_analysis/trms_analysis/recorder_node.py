@@ -23,29 +23,17 @@ from collections import deque
 from operator import itemgetter
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
-
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from trms_plant.node_runtime import declare_parameters, run_node, slack_task
-from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import SENSOR_QOS
+from trms_common.conversions import TOPICS
+from trms_common.node_runtime import declare_parameters, run_node, slack_task
+from trms_common.config import ConfigError, as_float
+from trms_common.qos import SENSOR_QOS
 
 from .bagwriter import BagWriter, qos_dicts
 
-TOPICS = {
-    '/trms/measurement': JointState, '/trms/applied_command': JointState,
-    '/trms/state/truth': JointState, '/trms/state/estimate': JointState,
-    '/trms/reference': JointTrajectory, '/trms/command': JointState,
-    '/trms/controller/state': Float64MultiArray, '/trms/estop': Bool,
-    '/diagnostics': DiagnosticArray, '/clock': Clock,
-}
 # Each subscription's history: half a second at 1 kHz, a hundred take periods. A deeper one
 # costs every publisher in the recorder's process: Fast DDS walks the reader's history on every
 # delivery (60 000: a third of a realtime container's CPU; 1000: a quarter; 10: nothing seen).

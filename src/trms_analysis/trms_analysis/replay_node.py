@@ -12,9 +12,10 @@ import time
 
 from rclpy.node import Node
 
-from trms_plant.node_runtime import StartGate, declare_parameters, missing_peers, run_node
-from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import SENSOR_QOS, START_DELAY_S
+from trms_common.node_runtime import StartGate, declare_parameters, missing_peers, run_node
+from trms_common.config import ConfigError, as_float
+from trms_common.qos import SENSOR_QOS
+from trms_plant.source_base import START_DELAY_S
 
 from .bag import BagError, read_bag
 from .recorder_node import message_class

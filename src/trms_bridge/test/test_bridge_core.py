@@ -11,7 +11,8 @@ from trms_bridge.calibration import AxisCalibration, Calibration
 from trms_bridge.core import BridgeCore, ClockSync
 from trms_bridge.emulator import DeviceEmulator
 from trms_plant.model import TrmsPlant
-from trms_plant.params import ConfigError, PlantConfig
+from trms_common.config import ConfigError
+from trms_plant.params import PlantConfig
 from trms_plant.safety import SafetyConfig
 
 

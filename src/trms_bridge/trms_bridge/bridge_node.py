@@ -8,7 +8,7 @@ rig. The device is the clock master: each SENSOR frame is one sample (see
 ``docs/bridge-protocol.md``).
 
 The port is read on the executor's own thread, between callbacks: the node is a sampler of its
-process's spinner (``trms_plant.node_runtime.Spinner``), which calls :meth:`sample` (a look at
+process's spinner (``trms_common.node_runtime.Spinner``), which calls :meth:`sample` (a look at
 the port) when a frame is due (a period after the last one, a little early) and then every
 ``POLL_NS`` until it has come. So in a container the bridge, the controller and the recorder
 share one thread, and no serial thread fights the executor for the interpreter lock. For each
@@ -25,23 +25,20 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
-from trms_plant import conversions as cv
-from trms_plant.node_runtime import (ERROR, OK, WARN, declare_parameters, diagnostic_status,
-                                     run_node, summary_line)
-from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import PARAMETERS as PLANT_PARAMETERS, READER_QOS, SENSOR_QOS, \
-    SUMMARY_S
-from trms_plant.source_node import SourceNode, safety_config_from_params, safety_values
-from trms_plant.timing import LatencyStats, raise_priority
+from trms_common import conversions as cv
+from trms_common.node_runtime import (ERROR, OK, WARN, declare_parameters, diagnostic_status,
+                                      run_node, summary_line)
+from trms_common.config import ConfigError, as_float
+from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.timing import LatencyStats, raise_priority
+from trms_plant.source_base import (SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
+                                    safety_config_from_params, safety_values)
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
 from .core import BridgeCore
 
-SHARED = ('rate_hz', 'duration', 'u_max', 'watchdog_timeout', 'latch_watchdog',
-          'pitch_envelope', 'yaw_envelope', 'start_peers', 'start_command_peers',
-          'start_applied_peers', 'start_delay', 'start_timeout', 'rt_priority')
-PARAMETERS = {k: PLANT_PARAMETERS[k] for k in SHARED}
+PARAMETERS = dict(SOURCE_PARAMETERS)
 PARAMETERS.update({
     'port': ('/dev/ttyACM0', 'serial port of the rig\'s microcontroller'),
     'baud': (921600, 'baud rate (ignored by USB CDC devices)'),

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Sequence
 
-from trms_plant.params import ConfigError
+from trms_common.config import ConfigError
 
 
 @dataclass(frozen=True)

@@ -25,10 +25,11 @@ import tty
 import numpy as np
 import yaml
 
-from trms_plant.lifetime import StopRequest, die_with_parent
+from trms_common.lifetime import StopRequest, die_with_parent
 from trms_plant.model import TrmsPlant
-from trms_plant.params import ConfigError, PlantConfig
-from trms_plant.timing import raise_priority
+from trms_common.config import ConfigError
+from trms_plant.params import PlantConfig
+from trms_common.timing import raise_priority
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration

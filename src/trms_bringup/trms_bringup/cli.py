@@ -20,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from trms_plant.params import ConfigError
+from trms_common.config import ConfigError
 
 from .scenario import DEFAULT_SCENARIO, LAYOUTS, load_scenario, plant_node_params
 

@@ -15,9 +15,9 @@ from sensor_msgs.msg import JointState
 
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_control.conversions import reference_from_msg
-from trms_plant import conversions as cv
-from trms_plant.plant_node import MONITOR_QOS, SENSOR_QOS
+from trms_common.layout import reference_from_msg
+from trms_common import conversions as cv
+from trms_common.qos import MONITOR_QOS, SENSOR_QOS
 
 
 class Observer(Node):

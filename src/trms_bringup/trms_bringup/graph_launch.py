@@ -18,7 +18,7 @@ from typing import Callable
 import rclpy
 from rclpy.context import Context
 
-from trms_plant.node_runtime import make_executor, shutdown_context
+from trms_common.node_runtime import make_executor, shutdown_context
 
 from .processes import (DomainLease, NodeProcess, ros_env, use_dds_profile, write_params,
                         write_params_file)

@@ -3,7 +3,7 @@
 Each node runs as ``python -m <module> --ros-args --params-file <file>``, the same arguments
 ``ros2 run`` passes. Stopping sends SIGINT (the Jazzy ``main()`` pattern shuts down cleanly on it),
 then SIGTERM, then SIGKILL, so that no process is ever left behind; and each process started
-here ends by itself when this one dies, however it dies (``trms_plant.lifetime``).
+here ends by itself when this one dies, however it dies (``trms_common.lifetime``).
 """
 from __future__ import annotations
 
@@ -20,8 +20,8 @@ from pathlib import Path
 
 import yaml
 
-from trms_plant.lifetime import PARENT_PID_VAR
-from trms_plant.params import config_dir
+from trms_common.lifetime import PARENT_PID_VAR
+from trms_common.config import config_dir
 
 DOMAIN_RANGE = range(1, 102)      # the domain IDs safe on Linux
 DDS_PROFILE_VAR = 'FASTRTPS_DEFAULT_PROFILES_FILE'

@@ -115,7 +115,7 @@ def replay_graph(bag_path, run_dir: Path, *, rerun: str | None = None, scn=None,
     params.update(topics=','.join(rtopics), wait_for=','.join(wait_for))
     expected = recorded[per]
     new_bag = Path(run_dir) / 'bag'
-    from trms_analysis.recorder_node import TOPICS
+    from trms_common.conversions import TOPICS
     from .driver_node import Counter
     with Graph(run_dir, domain_id) as g:
         g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
@@ -141,7 +141,7 @@ def replay_graph(bag_path, run_dir: Path, *, rerun: str | None = None, scn=None,
 
 def compare_outputs(res: ReplayResult, original, new) -> None:
     """Fill ``res`` with the comparison of the re-run's outputs with the recorded ones."""
-    from trms_plant.layout import efforts, state_from_msg
+    from trms_common.layout import efforts, state_from_msg
     read = efforts if res.output_topic == '/trms/command' else state_from_msg
     res.produced = new.count(res.output_topic)
     if not original.count(res.output_topic):

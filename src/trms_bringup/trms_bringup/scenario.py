@@ -14,7 +14,8 @@ from typing import Any, Mapping
 
 import yaml
 
-from trms_plant.params import ConfigError, PlantConfig, as_float, check_keys, config_dir, load_yaml
+from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
+from trms_plant.params import PlantConfig
 from trms_plant.safety import SafetyConfig
 
 DEFAULT_SCENARIO = 'case41_step_disturbance'

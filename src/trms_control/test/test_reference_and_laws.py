@@ -8,7 +8,7 @@ from trms_control.laws import (Controller, ControllerConfig, SmoothReaching, Ter
                                make_axis)
 from trms_control.params import controller_config, load_gain_sets
 from trms_control.reference import Reference, controller_reference, filtered_step
-from trms_plant.params import ConfigError
+from trms_common.config import ConfigError
 
 SPECS = {
     'step': [{'kind': 'step', 't0': 0.5, 'amplitude': 0.3, 'prefilter': 2.5}],

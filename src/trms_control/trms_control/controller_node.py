@@ -19,12 +19,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_plant import conversions as cv
-from trms_plant.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
-                                     diagnostic_status, run_node, sync_mode)
-from trms_plant.pairing import StampPairing
-from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import LATEST_QOS, SENSOR_QOS
+from trms_common import conversions as cv
+from trms_common.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
+                                      diagnostic_status, run_node, sync_mode)
+from trms_common.pairing import StampPairing
+from trms_common.config import ConfigError, as_float
+from trms_common.qos import LATEST_QOS, SENSOR_QOS
 
 from .conversions import StateArrayWriter, reference_from_msg
 from .laws import AXES, GAINS, LAWS, Controller, make_axis

@@ -15,9 +15,9 @@ from builtin_interfaces.msg import Duration
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from trms_plant.conversions import ANGLE_NAMES, ns_to_stamp
+from trms_common.conversions import ANGLE_NAMES, ns_to_stamp
 
-from .reference import reference_from_msg  # noqa: F401  (ROS-free; re-exported for the nodes)
+from trms_common.layout import reference_from_msg  # noqa: F401  (ROS-free; for the nodes)
 
 
 class ReferenceWriter:

@@ -35,7 +35,8 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from trms_plant.linearization import make_output_derivatives
-from trms_plant.params import ConfigError, PlantParams, as_float, check_keys
+from trms_common.config import ConfigError, as_float, check_keys
+from trms_plant.params import PlantParams
 
 LAWS = ('smc', 'ismc', 'tsmc', 'sta', 'pid')
 AXES = ('pitch', 'yaw')

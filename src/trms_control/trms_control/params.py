@@ -8,7 +8,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from trms_plant.params import ConfigError, check_keys, config_dir, load_parameter_set, load_yaml
+from trms_common.config import ConfigError, check_keys, config_dir, load_yaml
+from trms_plant.params import load_parameter_set
 
 from .laws import AXES, LAWS, ControllerConfig
 

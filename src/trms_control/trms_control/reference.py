@@ -24,8 +24,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-from trms_plant.layout import stamp_to_ns
-from trms_plant.params import ConfigError, as_float, check_keys
+from trms_common.config import ConfigError, as_float, check_keys
 
 AXES = ('pitch', 'yaw')
 KINDS = ('hold', 'step', 'square', 'sine', 'multisine', 'chirp')
@@ -214,14 +213,3 @@ def controller_reference(now: tuple, nxt: tuple, dt: float) -> tuple:
     (p0, y0), (p1, y1) = now, nxt          # pitch and yaw, now and one period later
     return ((p0[0], p0[1], p0[2], (p1[2] - p0[2]) / dt),
             (y0[0], y0[1], y0[2], (y1[2] - y0[2]) / dt))
-
-
-def reference_from_msg(msg) -> tuple:
-    """(stamp_ns, now, next, period_s) from a ``/trms/reference`` JointTrajectory (any
-    message-shaped object: rclpy or rosbags), now/next per axis (y, y', y'')."""
-    p0, p1 = msg.points[0], msg.points[1]
-    d = p1.time_from_start
-    period = d.sec + d.nanosec * 1e-9
-    now = tuple((p0.positions[i], p0.velocities[i], p0.accelerations[i]) for i in (0, 1))
-    nxt = tuple((p1.positions[i], p1.velocities[i], p1.accelerations[i]) for i in (0, 1))
-    return stamp_to_ns(msg.header.stamp), now, nxt, period

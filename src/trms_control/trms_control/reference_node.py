@@ -26,12 +26,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_plant.conversions import stamp_to_ns
-from trms_plant.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, run_node,
-                                     slack_task,
-                                     subscribe_when_matched)
-from trms_plant.params import ConfigError, as_float
-from trms_plant.plant_node import READER_QOS, SENSOR_QOS
+from trms_common.conversions import stamp_to_ns
+from trms_common.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, run_node,
+                                      slack_task,
+                                      subscribe_when_matched)
+from trms_common.config import ConfigError, as_float
+from trms_common.qos import READER_QOS, SENSOR_QOS
 
 from .conversions import ReferenceWriter
 from .reference import Reference

@@ -17,8 +17,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from trms_plant.params import (ConfigError, PlantParams, as_float, check_keys, config_dir,
-                               load_parameter_set, load_yaml)
+from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
+from trms_plant.params import PlantParams, load_parameter_set
 
 from trms_plant.linearization import make_output_derivatives
 

@@ -12,13 +12,13 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from trms_plant import conversions as cv
-from trms_plant.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
-                                     diagnostic_status, run_node, subscribe_when_matched,
-                                     sync_mode)
-from trms_plant.pairing import StampPairing
-from trms_plant.params import as_float
-from trms_plant.plant_node import READER_QOS, SENSOR_QOS
+from trms_common import conversions as cv
+from trms_common.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
+                                      diagnostic_status, run_node, subscribe_when_matched,
+                                      sync_mode)
+from trms_common.pairing import StampPairing
+from trms_common.config import as_float
+from trms_common.qos import READER_QOS, SENSOR_QOS
 
 from .estimator import Estimator, estimator_config, load_estimation_yaml
 

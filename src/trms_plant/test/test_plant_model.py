@@ -8,7 +8,8 @@ from scipy.integrate import solve_ivp
 
 from trms_plant.disturbances import DisturbanceSchedule, parse_disturbances
 from trms_plant.model import TrmsPlant, derivatives, make_rhs
-from trms_plant.params import ConfigError, PlantConfig, load_parameter_set
+from trms_common.config import ConfigError
+from trms_plant.params import PlantConfig, load_parameter_set
 
 
 def plant(**kw):

@@ -3,7 +3,8 @@ import math
 
 import pytest
 
-from trms_plant.params import ConfigError, Limits
+from trms_common.config import ConfigError
+from trms_plant.params import Limits
 from trms_plant.safety import SafetyConfig, SafetySupervisor
 
 
@@ -86,7 +87,7 @@ def test_config_validation():
 
 
 def test_stamp_pairing_completes_whichever_half_comes_second():
-    from trms_plant.pairing import StampPairing
+    from trms_common.pairing import StampPairing
     p = StampPairing(limit=3)
     assert p.left(1, 'state1') is None and p.right(1, 'ref1') == 'state1'
     assert p.right(2, 'ref2') is None and p.left(2, 'state2') == 'ref2'

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
-from .params import ConfigError, as_float, check_keys
+from trms_common.config import ConfigError, as_float, check_keys
 
 CHANNELS = ('d2a', 'd3a', 'd2b', 'd3b')
 KINDS = ('impulse', 'step', 'pulse', 'sine', 'gust')

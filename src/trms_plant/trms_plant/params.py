@@ -6,16 +6,11 @@ Every loader raises :class:`ConfigError` with a one-line, human-readable reason.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
-
-class ConfigError(ValueError):
-    """A configuration value is missing, of the wrong type or out of range."""
+from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
 
 
 PARAMETER_NAMES = (
@@ -29,79 +24,6 @@ _NON_NEGATIVE = ('a1', 'b1', 'a2', 'b2', 'B1psi', 'B2psi', 'B1phi', 'B2phi', 'Kg
 
 FIDELITIES = ('seed', 'full')
 LOCKS = ('none', 'pitch', 'yaw')
-
-
-# The source checkout this module runs from, if it does (src/trms_plant/trms_plant/params.py).
-_CHECKOUT = Path(__file__).resolve().parents[3]
-
-
-def config_dir(package: str = 'trms_plant') -> Path:
-    """The ``config/`` folder that holds ``package``'s files (its parameter sets, gains,
-    scenarios, ...).
-
-    Looked up in this order: ``$TRMS_CONFIG_DIR`` (one folder for every package: a lab's own
-    copy of the tree); the source checkout this module runs from (the project's venv, or a
-    symlinked colcon install), ``<repo>/config``; the package's installed share folder, found
-    the ROS way (``ament_index_python.get_package_share_directory(package)/config``, on the
-    ``AMENT_PREFIX_PATH`` that ``source install/setup.bash`` sets).
-    """
-    env = os.environ.get('TRMS_CONFIG_DIR')
-    if env:
-        return Path(env)
-    if (_CHECKOUT / 'config' / 'plant').is_dir() and (_CHECKOUT / 'src' / 'trms_plant').is_dir():
-        return _CHECKOUT / 'config'
-    try:
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
-    except ImportError:
-        raise ConfigError(f'{package}: not in a source checkout, and ament_index_python is not '
-                          'installed to find its share folder') from None
-    try:
-        return Path(get_package_share_directory(package)) / 'config'
-    except (PackageNotFoundError, ValueError):
-        raise ConfigError(f'{package}: no installed share folder on AMENT_PREFIX_PATH (source '
-                          'the install\'s setup.bash) and no source checkout') from None
-
-
-def load_yaml(path: str | os.PathLike) -> Any:
-    """Read a YAML file, turning every failure into a one-line :class:`ConfigError`."""
-    p = Path(path)
-    try:
-        with p.open('r', encoding='utf-8') as fh:
-            return yaml.safe_load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f'{p}: no such file') from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark else ''
-        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-        raise ConfigError(f'{p}: invalid YAML{where}: {problem}') from None
-    except OSError as exc:
-        raise ConfigError(f'{p}: {exc.strerror}') from None
-
-
-def as_float(value: Any, name: str, *, minimum: float | None = None,
-             maximum: float | None = None, strict_min: bool = False) -> float:
-    """Convert ``value`` to a finite float or raise a :class:`ConfigError` naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f'{name}: expected a number, got {value!r}')
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigError(f'{name}: must be finite, got {v}')
-    if minimum is not None and (v < minimum or (strict_min and v == minimum)):
-        rel = '>' if strict_min else '>='
-        raise ConfigError(f'{name}: must be {rel} {minimum}, got {v}')
-    if maximum is not None and v > maximum:
-        raise ConfigError(f'{name}: must be <= {maximum}, got {v}')
-    return v
-
-
-def check_keys(data: Mapping[str, Any], allowed, where: str) -> None:
-    """Refuse unknown keys, so that a typo in a YAML file is an error and not a silent default."""
-    unknown = sorted(set(data) - set(allowed))
-    if unknown:
-        raise ConfigError(f'{where}: unknown key(s) {", ".join(unknown)}; '
-                          f'allowed: {", ".join(sorted(allowed))}')
 
 
 @dataclass(frozen=True)

@@ -26,32 +26,33 @@ import time
 import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from . import conversions as cv
-from .model import TrmsPlant
-from .node_runtime import (ERROR, OK, RT_PRIORITY_PARAMETER, RT_PROCESS_PARAMETER, WARN,
-                           declare_parameters, diagnostic_status, run_node, summary_line)
-from .params import ConfigError, PlantConfig, as_float
-from .safety import SafetySupervisor
-from .source_node import SAFETY_LIVE, SourceNode, safety_config_from_params, safety_values
-from .timing import LatencyStats, raise_priority
+from trms_common import conversions as cv
+from trms_common.config import ConfigError, as_float
+from trms_common.node_runtime import (ERROR, OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
+                                      diagnostic_status, run_node, summary_line)
+from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.timing import LatencyStats, raise_priority
 
-START_DELAY_S = 2.0          # see start_delay below
-SUMMARY_S = 10               # a summary line at INFO every this many seconds of plant time
+from .model import TrmsPlant
+from .params import PlantConfig
+from .safety import SafetySupervisor
+from .source_base import (SAFETY_LIVE, SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
+                          safety_config_from_params, safety_values)
+
 # name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
 PARAMETERS = {
     'mode': ('lockstep', 'lockstep (plant owns /clock) or realtime (absolute wall deadlines)'),
-    'rate_hz': (1000.0, 'loop rate (Hz)'),
-    'duration': (0.0, 'stop after this much plant time (s); 0 runs until stopped'),
+    'rate_hz': SOURCE_PARAMETERS['rate_hz'],
+    'duration': SOURCE_PARAMETERS['duration'],
     'seed': (0, 'seed of the random generator (noise, gusts, random perturbation)'),
     'parameter_set': ('seed', 'seed, feedback_33_949, or a path to a parameter YAML'),
     'fidelity': ('seed', 'seed or full (cross-reaction lag, Coulomb friction)'),
     'perturbation': ('', 'YAML mapping of relative parameter changes, e.g. "{I1: 0.1}"'),
     'perturbation_random': (0.0, 'uniform relative perturbation bound drawn at reset'),
-    'u_max': (2.5, 'input clamp (V)'),
+    'u_max': SOURCE_PARAMETERS['u_max'],
     'pitch_stops': ([-1.2, 1.2], 'mechanical pitch stops (rad)'),
     'yaw_stops': ([-3.0, 3.0], 'mechanical yaw stops (rad)'),
     'counts_per_turn': (4096, 'encoder counts per turn; 0 disables quantization'),
@@ -61,43 +62,21 @@ PARAMETERS = {
     'coulomb_velocity': (1e-3, 'Coulomb friction regularisation velocity (rad/s)'),
     'substeps': (1, 'RK4 sub-steps per period'),
     'initial_state': ([0.0] * 7, 'psi, psi_rate, phi, phi_rate, tau1, tau2, M_R'),
-    'watchdog_timeout': (0.1, 'no valid command for this long (s) -> 0 V and a fault'),
-    'latch_watchdog': (True, 'watchdog fault stays until /trms/reset_faults'),
-    'pitch_envelope': ([-1.1, 1.1], 'pitch outside -> 0 V and a latched fault (rad)'),
-    'yaw_envelope': ([-2.9, 2.9], 'yaw outside -> 0 V and a latched fault (rad)'),
+    'watchdog_timeout': SOURCE_PARAMETERS['watchdog_timeout'],
+    'latch_watchdog': SOURCE_PARAMETERS['latch_watchdog'],
+    'pitch_envelope': SOURCE_PARAMETERS['pitch_envelope'],
+    'yaw_envelope': SOURCE_PARAMETERS['yaw_envelope'],
     'lockstep_timeout': (1.0, 'lockstep: wall seconds to wait for a command before a miss'),
-    'start_peers': (1, 'measurement subscribers to wait for before sample 0'),
-    'start_command_peers': (1, 'command publishers to wait for (the controller)'),
-    'start_applied_peers': (0, 'applied_command subscribers to wait for (an estimator)'),
+    'start_peers': SOURCE_PARAMETERS['start_peers'],
+    'start_command_peers': SOURCE_PARAMETERS['start_command_peers'],
+    'start_applied_peers': SOURCE_PARAMETERS['start_applied_peers'],
     'start_clock_peers': (0, 'lockstep: /clock subscribers to wait for (the reference node)'),
     'start_state_peers': (0, 'state/truth subscribers to wait for (a controller on truth)'),
-    # The gate sees a reader matched from the writer's side; the reader may take longer to
-    # match the writer (Fast DDS discovery is asymmetric), and drops what comes before. On a
-    # loaded two-core machine that took over 2 s once (an observer missed 2412 samples).
-    'start_delay': (START_DELAY_S, 'wall seconds between the peers appearing and sample 0'),
-    'start_timeout': (30.0, 'wall seconds to wait for the peers (0: forever)'),
-    'rt_priority': RT_PRIORITY_PARAMETER,
+    'start_delay': SOURCE_PARAMETERS['start_delay'],
+    'start_timeout': SOURCE_PARAMETERS['start_timeout'],
+    'rt_priority': SOURCE_PARAMETERS['rt_priority'],
     'rt_process_priority': RT_PROCESS_PARAMETER,
 }
-# Reliable, and a second of history at 1 kHz: a reliable writer can only resend what its
-# history still holds, so a reader that lost a packet under load (shared-memory queues do
-# overflow on a busy two-core machine) needs the writer to keep it long enough.
-SENSOR_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                        history=HistoryPolicy.KEEP_LAST)
-# What a node subscribes with where it does not pair every message by stamp (the plant's
-# commands, realtime inputs): reliable, and a tenth of a second of backlog (a reader keeps up or
-# the loop is lost anyway). Not deeper: Fast DDS walks a reader's history on every delivery, so
-# a deep reader costs its publisher (docs/performance.md). Readers that pair by stamp (lockstep,
-# replay) take SENSOR_QOS, as deep as the writers.
-READER_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                        history=HistoryPolicy.KEEP_LAST)
-# For realtime consumers that want the newest sample only (the controller): reliable, keep last 1.
-LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        history=HistoryPolicy.KEEP_LAST)
-# For subscribers that watch rather than control (observers, recorders): a slow reader must
-# not lose samples while it catches up, so its history holds a minute at 1 kHz.
-MONITOR_QOS = QoSProfile(depth=60000, reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST)
 
 
 def _yaml_param(text: str, name: str, default):

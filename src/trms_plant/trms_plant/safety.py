@@ -16,7 +16,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .params import ConfigError, Limits, as_float
+from trms_common.config import ConfigError, as_float
+
+from .params import Limits
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""What the plant node and the bridge node share: the two sources of the graph's samples.
+"""What the plant node and the bridge node share: the two sources of the graph's samples
+(the plant's and the bridge's base class, parameters and safety surface).
 
 Both publish ``/trms/measurement`` and ``/trms/applied_command``, obey ``/trms/command``
 through a :class:`~trms_plant.safety.SafetySupervisor`, and offer the same safety surface:
@@ -18,10 +19,33 @@ from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from .node_runtime import StartGate, missing_peers
-from .params import ConfigError, as_float
+from trms_common.config import ConfigError, as_float
+from trms_common.node_runtime import RT_PRIORITY_PARAMETER, StartGate, missing_peers
+
 from .safety import SafetyConfig
 
+START_DELAY_S = 2.0          # see start_delay below
+SUMMARY_S = 10               # a summary line at INFO every this many seconds of sample time
+# The parameters both sources declare, name: (default, description). Defaults only; the
+# lab's values live in config/plant.yaml.
+SOURCE_PARAMETERS = {
+    'rate_hz': (1000.0, 'loop rate (Hz)'),
+    'duration': (0.0, 'stop after this much plant time (s); 0 runs until stopped'),
+    'u_max': (2.5, 'input clamp (V)'),
+    'watchdog_timeout': (0.1, 'no valid command for this long (s) -> 0 V and a fault'),
+    'latch_watchdog': (True, 'watchdog fault stays until /trms/reset_faults'),
+    'pitch_envelope': ([-1.1, 1.1], 'pitch outside -> 0 V and a latched fault (rad)'),
+    'yaw_envelope': ([-2.9, 2.9], 'yaw outside -> 0 V and a latched fault (rad)'),
+    'start_peers': (1, 'measurement subscribers to wait for before sample 0'),
+    'start_command_peers': (1, 'command publishers to wait for (the controller)'),
+    'start_applied_peers': (0, 'applied_command subscribers to wait for (an estimator)'),
+    # The gate sees a reader matched from the writer's side; the reader may take longer to
+    # match the writer (Fast DDS discovery is asymmetric), and drops what comes before. On a
+    # loaded two-core machine that took over 2 s once (an observer missed 2412 samples).
+    'start_delay': (START_DELAY_S, 'wall seconds between the peers appearing and sample 0'),
+    'start_timeout': (30.0, 'wall seconds to wait for the peers (0: forever)'),
+    'rt_priority': RT_PRIORITY_PARAMETER,
+}
 # Parameters that may change while the node runs (the others need a restart).
 SAFETY_LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope')
 

@@ -66,3 +66,14 @@ def angles(msg) -> tuple:
         return p[0], p[1]
     idx = {n: i for i, n in enumerate(msg.name)}
     return tuple(p[idx[n]] if n in idx and idx[n] < len(p) else NAN for n in ANGLE_NAMES)
+
+
+def reference_from_msg(msg) -> tuple:
+    """(stamp_ns, now, next, period_s) from a ``/trms/reference`` JointTrajectory (any
+    message-shaped object: rclpy or rosbags), now/next per axis (y, y', y'')."""
+    p0, p1 = msg.points[0], msg.points[1]
+    d = p1.time_from_start
+    period = d.sec + d.nanosec * 1e-9
+    now = tuple((p0.positions[i], p0.velocities[i], p0.accelerations[i]) for i in (0, 1))
+    nxt = tuple((p1.positions[i], p1.velocities[i], p1.accelerations[i]) for i in (0, 1))
+    return stamp_to_ns(msg.header.stamp), now, nxt, period

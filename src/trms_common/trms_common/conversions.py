@@ -1,6 +1,6 @@
 """Messages <-> plain numbers for the TRMS topics (docs/architecture.md, section 2).
 
-The only core-adjacent module of trms_plant that imports message types. Stamps are integer
+The module of trms_common that imports message types, and the topic table. Stamps are integer
 nanoseconds everywhere in the project; these helpers convert at the message boundary.
 
 The layouts and their (ROS-free) readers are in ``layout.py``; the writers are here.
@@ -8,11 +8,24 @@ The layouts and their (ROS-free) readers are in ``layout.py``; the writers are h
 from __future__ import annotations
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
 
 # The readers are ROS-free (the bag reader uses them too); re-exported here for the nodes.
 from .layout import (ANGLE_NAMES, NAN, ROTOR_NAMES, STATE_JOINTS, angles,  # noqa: F401
                      efforts, state_from_msg, stamp_to_ns)
+
+# Every topic of the graph and its message type (what the recorder records from the start).
+TOPICS = {
+    '/trms/measurement': JointState, '/trms/applied_command': JointState,
+    '/trms/state/truth': JointState, '/trms/state/estimate': JointState,
+    '/trms/reference': JointTrajectory, '/trms/command': JointState,
+    '/trms/controller/state': Float64MultiArray, '/trms/estop': Bool,
+    '/diagnostics': DiagnosticArray, '/clock': Clock,
+}
 
 
 def ns_to_stamp(ns: int, out: Time | None = None) -> Time:

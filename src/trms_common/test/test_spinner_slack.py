@@ -4,8 +4,8 @@ is told the deadline of the next sample, keeps its period, and waits one period 
 no reply comes; without a sampler it stays on its own timer."""
 import pytest
 
-from trms_plant import node_runtime
-from trms_plant.node_runtime import SLACK_MARGIN_NS, Spinner, slack_task
+from trms_common import node_runtime
+from trms_common.node_runtime import SLACK_MARGIN_NS, Spinner, slack_task
 
 MS = 1_000_000
 

@@ -1,7 +1,7 @@
 """What every TRMS node's ``main()`` shares: the Jazzy entry-point pattern and diagnostics.
 
 - :func:`run_node` initialises rclpy, builds the node, spins it until it says it is done or the
-  process is told to stop (SIGINT/SIGTERM, or its launcher dying: ``trms_plant.lifetime``),
+  process is told to stop (SIGINT/SIGTERM, or its launcher dying: ``trms_common.lifetime``),
   and shuts down cleanly: a stop is never a failure exit code. A configuration error at
   start-up (bad parameter value, unreadable params file) is one line on stderr and exit code 2,
   never a traceback.
@@ -26,7 +26,7 @@ from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-from .params import ConfigError
+from .config import ConfigError
 from .lifetime import StopRequest, die_with_parent
 from .timing import raise_priority
 
@@ -35,6 +35,7 @@ EXIT_CONFIG = 2
 POLL_S = 0.05         # longest wait in the executor: how soon a stop or a finish is seen
 CHECK_NS = 5_000_000  # how often the spinner asks whether to go on
 LINGER_S = 0.3
+SETTLE_S = 0.03     # after the last acknowledgement: in-process subscribers take theirs
 SLACK_MARGIN_NS = 50_000   # a slack task is asked to end this long before the next sample
 DRAIN_IDLE_S = 0.3
 DRAIN_MAX_S = 1.0     # a graph still publishing never goes idle: stop draining after this
@@ -200,16 +201,20 @@ class Spinner:
         if self.stop:
             self.drain()
         elif self.ok():
-            # Done by itself: the last messages reach every reliable subscriber (they ack
-            # them), LINGER_S at most. In one process that is at once; a fixed wait was 0.3 s
-            # of every lockstep run.
+            # Done by itself: spin until every reliable subscriber has the last messages
+            # (acknowledged), LINGER_S at most, then a moment more for the callbacks of
+            # subscribers in this process. In one process that is at once; a fixed wait was
+            # 0.3 s of every lockstep run.
             end = time.monotonic() + LINGER_S
-            for n in self.nodes:
-                for pub in n.publishers:
-                    left = end - time.monotonic()
-                    if left <= 0 or not self.ok():
-                        return
-                    pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            pubs = [pub for n in self.nodes for pub in n.publishers]
+            now = Duration()
+            while self.ok() and time.monotonic() < end:
+                self.spin_once(0.01, sample=False)
+                if all(pub.wait_for_all_acked(now) for pub in pubs):
+                    break
+            settle = time.monotonic() + SETTLE_S
+            while self.ok() and time.monotonic() < settle:
+                self.spin_once(0.005, sample=False)
 
     def drain(self) -> None:
         """After a stop request: spin while a ``DRAIN_ON_STOP`` node (the recorder) still takes

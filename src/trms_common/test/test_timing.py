@@ -1,7 +1,7 @@
 """Loop-latency statistics against numpy's percentiles."""
 import numpy as np
 
-from trms_plant.timing import BIN_NS, LatencyStats
+from trms_common.timing import BIN_NS, LatencyStats
 
 
 def test_percentiles_on_time_share_and_max_match_the_samples():

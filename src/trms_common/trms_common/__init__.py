@@ -1,0 +1,1 @@
+"""What every TRMS node shares (see the modules' docstrings)."""
