@@ -148,8 +148,8 @@ def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
 def run_data(bag: Bag) -> RunData:
     """The run's arrays from a bag, aligned on the measurement stamps.
 
-    The messages are read with the same layout readers the nodes use (``trms_common.layout``,
-    ``trms_control.reference``), so a bag and a live run cannot disagree on what a field means.
+    The messages are read with the same layout readers the nodes use (``trms_common.layout``),
+    so a bag and a live run cannot disagree on what a field means.
     """
     meas = bag.table('/trms/measurement', angles)
     if not bag.count('/trms/measurement'):
