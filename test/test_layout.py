@@ -78,16 +78,35 @@ def test_there_are_core_modules_to_check():
     assert 'trms_plant.model' in mods and 'trms_plant.safety' in mods
 
 
-@pytest.mark.skipif(shutil.which('colcon', path=str(Path(sys.executable).parent)) is None,
-                    reason='colcon not installed in this environment')
-def test_colcon_build_produces_the_ros_layout(tmp_path):
-    colcon = shutil.which('colcon', path=str(Path(sys.executable).parent))
-    p = subprocess.run([colcon, '--log-base', str(tmp_path / 'log'), 'build', '--base-paths',
-                        str(ROOT / 'src'), '--build-base', str(tmp_path / 'build'),
-                        '--install-base', str(tmp_path / 'install')],
-                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+COLCON = shutil.which('colcon', path=str(Path(sys.executable).parent))
+needs_colcon = pytest.mark.skipif(COLCON is None, reason='colcon not installed here')
+
+
+@pytest.fixture(scope='module')
+def install(tmp_path_factory):
+    """``colcon build`` of every package into a folder of its own: the install base."""
+    tmp = tmp_path_factory.mktemp('colcon')
+    p = subprocess.run([COLCON, '--log-base', str(tmp / 'log'), 'build', '--base-paths',
+                        str(ROOT / 'src'), '--build-base', str(tmp / 'build'),
+                        '--install-base', str(tmp / 'install')],
+                       capture_output=True, text=True, timeout=300, cwd=tmp)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
-    inst = tmp_path / 'install'
+    return tmp / 'install'
+
+
+def installed_env(inst: Path, home: Path) -> dict:
+    """What ``source install/setup.bash`` sets for these packages (the packages' site folders,
+    AMENT_PREFIX_PATH), with the interpreter's own libraries but not the source tree."""
+    sites = [str(next((inst / pkg / 'lib').glob('python3*/site-packages'))) for pkg in PACKAGES]
+    return {'PYTHONPATH': os.pathsep.join(sites + [p for p in sys.path if 'site-packages' in p
+                                                   and 'trms' not in p]),
+            'AMENT_PREFIX_PATH': os.pathsep.join(str(inst / pkg) for pkg in PACKAGES),
+            'PATH': '/usr/bin:/bin', 'HOME': str(home), 'ROS_LOG_DIR': str(home / 'ros')}
+
+
+@needs_colcon
+def test_colcon_build_produces_the_ros_layout(install, tmp_path):
+    inst = install
     for pkg in PACKAGES:
         index = inst / pkg / 'share' / 'ament_index' / 'resource_index' / 'packages'
         assert (index / pkg).exists()
@@ -103,11 +122,7 @@ def test_colcon_build_produces_the_ros_layout(tmp_path):
         assert (inst / pkg / 'lib' / pkg / exe).exists()
     # Away from the source tree, with what `source install/setup.bash` sets (the packages'
     # site folders and AMENT_PREFIX_PATH), each package finds its own installed files.
-    sites = [str(next((inst / pkg / 'lib').glob('python3*/site-packages'))) for pkg in PACKAGES]
-    env = {'PYTHONPATH': os.pathsep.join(sites + [p for p in sys.path if 'site-packages' in p
-                                                  and 'trms' not in p]),
-           'AMENT_PREFIX_PATH': os.pathsep.join(str(inst / pkg) for pkg in PACKAGES),
-           'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path)}
+    env = installed_env(inst, tmp_path)
     code = (
         'import trms_plant.params as p, trms_control.params as c, trms_estimation.estimator as e\n'
         'from trms_bringup.scenario import load_scenario\n'
@@ -127,6 +142,61 @@ def test_colcon_build_produces_the_ros_layout(tmp_path):
     assert gains.startswith(share('trms_control'))
     assert estimation.startswith(share('trms_estimation'))
     assert profile.startswith(share('trms_plant')) and Path(profile).is_file()
+
+
+@needs_colcon
+@pytest.mark.graph
+def test_installed_nodes_start_with_their_installed_defaults_and_stop_on_sigint(
+        install, tmp_path, domain_id):
+    """Each node's console script from ``install/``, away from the source tree, with its
+    installed defaults (the recorder and the container told only what they must be told):
+    it reaches its first log line, and SIGINT ends it with exit code 0."""
+    import signal
+    import time
+    env = dict(installed_env(install, tmp_path), ROS_DOMAIN_ID=str(domain_id))
+    lib = lambda pkg, exe: str(install / pkg / 'lib' / pkg / exe)    # noqa: E731
+    runs = {
+        'plant_node': [lib('trms_plant', 'plant_node')],
+        'bridge_node': [lib('trms_bridge', 'bridge_node'), '--ros-args', '-p',
+                        f'port:={tmp_path / "no_port"}'],
+        'reference_node': [lib('trms_control', 'reference_node')],
+        'controller_node': [lib('trms_control', 'controller_node')],
+        'estimator_node': [lib('trms_estimation', 'estimator_node')],
+        'recorder_node': [lib('trms_analysis', 'recorder_node'), '--ros-args', '-p',
+                          f'bag:={tmp_path / "bag"}'],
+        'trms_container': [lib('trms_bringup', 'trms_container'), 'plant', 'controller'],
+    }
+    logs = {name: tmp_path / f'{name}.log' for name in runs}
+    procs = {}
+    try:
+        for name, cmd in runs.items():
+            with logs[name].open('w') as out:
+                procs[name] = subprocess.Popen(cmd, env=env, cwd=tmp_path, stdout=out,
+                                               stderr=subprocess.STDOUT,
+                                               stdin=subprocess.DEVNULL, start_new_session=True)
+        # A node's first log line says it runs: "[INFO] [...] [trms.<node>]: ..."
+        deadline = time.monotonic() + 30.0
+        waiting = set(runs)
+        while waiting and time.monotonic() < deadline:
+            for name in list(waiting):
+                assert procs[name].poll() is None, (name, logs[name].read_text()[-500:])
+                if '[INFO]' in logs[name].read_text():
+                    waiting.discard(name)
+            time.sleep(0.1)
+        assert not waiting, {n: logs[n].read_text()[-300:] for n in waiting}
+        for p in procs.values():
+            p.send_signal(signal.SIGINT)
+        codes = {name: p.wait(timeout=10) for name, p in procs.items()}
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert codes == {name: 0 for name in runs}, codes
+    assert 'trms.recorder' in logs['recorder_node'].read_text()
+    import yaml
+    meta = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    assert meta['rosbag2_bagfile_information']['custom_data']['trms_finalized'] == 'true'
 
 
 def test_documented_plant_parameters_match_the_node_defaults():

@@ -93,6 +93,9 @@ class ReferenceNode(Node):
                               f"{trigger!r}")
         subscribe_when_matched(self, self.pub, int(p['start_subscribers']), listen)
         self.count = 0
+        self.get_logger().info(
+            f'reference at {rate:g} Hz on its {trigger}'
+            + (f', for {self.duration_ns * 1e-9:g} s' if self.duration_ns else ', until stopped'))
 
     def publish_at(self, stamp_ns: int) -> None:
         if self.origin_ns is None:
