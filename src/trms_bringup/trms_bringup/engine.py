@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trms_common.sources import is_estimated
 from trms_control.laws import Controller
 from trms_control.reference import controller_reference
 from trms_estimation.estimator import Estimator
@@ -70,7 +71,7 @@ class Engine:
                            else OpenLoop(scenario))
         self.safety = SafetySupervisor(scenario.safety_config())
         self.estimator = (Estimator(scenario.estimator_config())
-                          if scenario.source in ('observer', 'ured') else None)
+                          if is_estimated(scenario.source) else None)
         self.period_ns = int(round(1e9 / scenario.rate_hz))
         self.dt = self.period_ns * 1e-9
         self._ref_cache = None

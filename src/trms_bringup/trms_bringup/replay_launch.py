@@ -16,12 +16,12 @@ from typing import Callable
 
 import numpy as np
 
+from trms_common.sources import state_topic
+
 from .graph_launch import Graph, GraphError
 from .scenario import NodeSpec, controller_node_params, estimator_node_params
 
 CLOCK = '/clock'
-STATE_TOPICS = {'truth': '/trms/state/truth', 'observer': '/trms/state/estimate',
-                'ured': '/trms/state/estimate'}
 
 
 @dataclass
@@ -69,7 +69,7 @@ def rerun_plan(rerun: str, scn, recorded: dict, source: str | None = None) -> tu
     elif rerun == 'controller':
         params = controller_node_params(scn, 'lockstep')
         params.update(use_sim_time=True, sync='exact')
-        state = STATE_TOPICS[params.get('source', 'truth')]
+        state = '/trms/' + state_topic(params.get('source', 'truth'))
         spec = NodeSpec('controller', 'trms_control', 'controller_node',
                         'trms_control.controller_node', params)
         consumed, output, per = [state, '/trms/reference'], '/trms/command', state

@@ -14,6 +14,7 @@ from typing import Any, Mapping
 
 import yaml
 
+from trms_common.sources import is_estimated
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
 from trms_plant.params import PlantConfig
 from trms_plant.safety import SafetyConfig
@@ -64,7 +65,7 @@ class Scenario:
     def estimator_config(self):
         from trms_estimation.estimator import estimator_config
         spec = dict(self.estimator)
-        if self.source in ('observer', 'ured'):
+        if is_estimated(self.source):
             spec.setdefault('source', self.source)
         return estimator_config(spec)
 
@@ -397,7 +398,7 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
     if not scn.closed_loop:
         raise ConfigError(f'{scn.name}: the graph needs a controller (open-loop scenarios run '
                           'the plant against trms run\'s own driver)')
-    estimated = scn.source in ('observer', 'ured')
+    estimated = is_estimated(scn.source)
     rec = int(bag is not None)
     nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
                       'trms_analysis.recorder_node', {'bag': str(bag)})] if bag else []

@@ -24,6 +24,7 @@ from trms_common.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_pa
                                       diagnostic_status, run_node, sync_mode)
 from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError, as_float
+from trms_common.sources import check_source, state_topic
 from trms_common.qos import LATEST_QOS, SENSOR_QOS
 
 from .conversions import StateArrayWriter, reference_from_msg
@@ -73,7 +74,7 @@ class ControllerNode(Node):
         self.switches = 0
         self.pending_switch = None
 
-        topic = 'state/truth' if p['source'] == 'truth' else 'state/estimate'
+        topic = state_topic(check_source(p['source'], 'source'))
         self.pub_cmd = self.create_publisher(JointState, 'command', SENSOR_QOS)
         self.pub_state = self.create_publisher(Float64MultiArray, 'controller/state', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
+from trms_common.sources import check_source
 from trms_common.config import ConfigError, check_keys, config_dir, load_yaml
 from trms_plant.params import load_parameter_set
 
@@ -16,7 +17,6 @@ from .laws import AXES, LAWS, ControllerConfig
 NODE = '/trms/controller'
 CONTROLLER_KEYS = ('law', 'decoupling', 'model_fidelity', 'parameter_set', 'u_max',
                    'bumpless_tau', 'source', 'gains')
-SOURCES = ('truth', 'observer', 'ured', 'estimate')
 
 
 def gain_files(folder: Path | None = None) -> list:
@@ -64,10 +64,7 @@ def controller_config(spec: Mapping[str, Any] | None, *, u_max: float = 2.5,
             if a not in AXES:
                 raise ConfigError(f'controller.gains.{law}: {a!r} is not an axis')
             gains.setdefault(law, {}).setdefault(a, {}).update(g or {})
-    source = spec.get('source', 'truth')
-    if source not in SOURCES:
-        raise ConfigError(f'controller.source: expected one of {", ".join(SOURCES)}, '
-                          f'got {source!r}')
+    check_source(spec.get('source', 'truth'), 'controller.source')
     return ControllerConfig(
         law=spec.get('law', 'ismc'), gains=gains,
         params=load_parameter_set(spec.get('parameter_set', 'seed')),

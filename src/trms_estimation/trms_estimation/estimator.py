@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
+from trms_common.sources import check_source
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
 from trms_plant.params import PlantParams, load_parameter_set
 
@@ -25,7 +26,6 @@ from trms_plant.linearization import make_output_derivatives
 from .observer import NonlinearObserver
 from .ured import Ured
 
-SOURCES = ('observer', 'ured', 'truth')
 NODE = '/trms/estimator'
 
 
@@ -60,10 +60,7 @@ def estimator_config(spec: Mapping[str, Any] | None = None, base: Mapping | None
             merged[k] = v
     check_keys(merged, ('source', 'parameter_set', 'model_fidelity', 'ured', 'observer',
                         'rate_hz', 'use_sim_time'), 'estimator')
-    source = merged.get('source', 'observer')
-    if source not in SOURCES:
-        raise ConfigError(f'estimator.source: expected one of {", ".join(SOURCES)}, '
-                          f'got {source!r}')
+    source = check_source(merged.get('source', 'observer'), 'estimator.source')
     fidelity = merged.get('model_fidelity', 'seed')
     if fidelity not in ('seed', 'full'):
         raise ConfigError(f'estimator.model_fidelity: expected seed or full, got {fidelity!r}')
