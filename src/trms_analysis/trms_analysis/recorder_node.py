@@ -28,7 +28,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_common.conversions import TOPICS
-from trms_common.node_runtime import declare_parameters, run_node, slack_task
+from trms_common.node_runtime import declare_parameters, refuse_changes, run_node, slack_task
 from trms_common.config import ConfigError, as_float
 from trms_common.qos import SENSOR_QOS
 
@@ -74,6 +74,7 @@ class RecorderNode(Node):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
+        refuse_changes(self, PARAMETERS)       # all fixed at start-up: say so on a change
         if not p['bag']:
             raise ConfigError('bag: a bag directory is required')
         path = Path(p['bag'])

@@ -12,7 +12,8 @@ import time
 
 from rclpy.node import Node
 
-from trms_common.node_runtime import StartGate, declare_parameters, missing_peers, run_node
+from trms_common.node_runtime import (StartGate, declare_parameters, missing_peers, refuse_changes,
+                                      run_node)
 from trms_common.config import ConfigError, as_float
 from trms_common.qos import SENSOR_QOS
 from trms_plant.source_base import START_DELAY_S
@@ -53,6 +54,7 @@ class ReplayNode(Node):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
+        refuse_changes(self, PARAMETERS)       # all fixed at start-up: say so on a change
         if not p['bag']:
             raise ConfigError('bag: a bag to replay is required')
         self.rate = as_float(p['rate'], 'rate', minimum=1e-3, maximum=1000.0)

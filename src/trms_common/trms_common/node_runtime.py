@@ -20,7 +20,7 @@ from typing import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
@@ -330,6 +330,34 @@ def declare_parameters(node, table: dict) -> dict:
         node.declare_parameter(name, default,
                                ParameterDescriptor(description=text, dynamic_typing=True))
     return {n: node.get_parameter(n).value for n in table}
+
+
+def fixed_at_start(names) -> str:
+    """The reason a change of start-up parameters ``names`` is refused."""
+    return f'{", ".join(names)}: fixed at start-up; restart the node to change'
+
+
+def live_values(node, params, live) -> tuple:
+    """For a parameter change: (refusal, values). A parameter outside ``live`` is refused
+    (fixed at start-up); otherwise the values of ``live`` with the change applied, for the
+    caller to validate."""
+    frozen = [q.name for q in params if q.name not in live]
+    if frozen:
+        return SetParametersResult(successful=False, reason=fixed_at_start(frozen)), {}
+    p = {n: node.get_parameter(n).value for n in live}
+    p.update({q.name: q.value for q in params})
+    return None, p
+
+
+def refuse_changes(node, table: dict) -> None:
+    """A node whose parameters in ``table`` only take effect at start-up: a change of one of
+    them is refused with the reason (instead of accepted and ignored)."""
+    def check(params):
+        frozen = [q.name for q in params if q.name in table]
+        if frozen:
+            return SetParametersResult(successful=False, reason=fixed_at_start(frozen))
+        return SetParametersResult(successful=True)
+    node.add_on_set_parameters_callback(check)
 
 
 def sync_mode(node, value: str) -> str:

@@ -21,7 +21,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from trms_common import conversions as cv
 from trms_common.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
-                                      diagnostic_status, run_node, sync_mode)
+                                      diagnostic_status, fixed_at_start, run_node, sync_mode)
 from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError, as_float
 from trms_common.sources import check_source, state_topic
@@ -117,8 +117,7 @@ class ControllerNode(Node):
         changes = {q.name: q.value for q in params}
         fixed = [n for n in changes if n in FIXED]
         if fixed:
-            return SetParametersResult(successful=False, reason=(
-                f'{", ".join(fixed)}: fixed at start-up; restart the node to change'))
+            return SetParametersResult(successful=False, reason=fixed_at_start(fixed))
         law = changes.get('law', self.core.law)
         if law not in LAWS:
             return SetParametersResult(successful=False, reason=(

@@ -27,9 +27,8 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common.conversions import stamp_to_ns
-from trms_common.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, run_node,
-                                      slack_task,
-                                      subscribe_when_matched)
+from trms_common.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, refuse_changes,
+                                      run_node, slack_task, subscribe_when_matched)
 from trms_common.config import ConfigError, as_float
 from trms_common.qos import READER_QOS, SENSOR_QOS
 
@@ -52,6 +51,7 @@ class ReferenceNode(Node):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
+        refuse_changes(self, PARAMETERS)       # all fixed at start-up: say so on a change
         try:
             spec = yaml.safe_load(p['reference']) if str(p['reference']).strip() else {}
         except yaml.YAMLError as exc:

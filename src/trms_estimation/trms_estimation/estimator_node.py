@@ -14,8 +14,8 @@ from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
 from trms_common.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
-                                      diagnostic_status, run_node, subscribe_when_matched,
-                                      sync_mode)
+                                      diagnostic_status, refuse_changes, run_node,
+                                      subscribe_when_matched, sync_mode)
 from trms_common.pairing import StampPairing
 from trms_common.config import as_float
 from trms_common.qos import READER_QOS, SENSOR_QOS
@@ -47,6 +47,7 @@ class EstimatorNode(Node):
                 for g, v in gains.items():
                     table[f'{group}.{axis}.{g}'] = (float(v), f'{group} gain {g} on {axis}')
         p = declare_parameters(self, table)
+        refuse_changes(self, table)       # all fixed at start-up: say so on a change
         spec = {'source': p['source'], 'parameter_set': p['parameter_set'],
                 'model_fidelity': p['model_fidelity'], 'ured': {}, 'observer': {}}
         for name, value in p.items():

@@ -20,7 +20,8 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from trms_common.config import ConfigError, as_float
-from trms_common.node_runtime import RT_PRIORITY_PARAMETER, StartGate, missing_peers
+from trms_common.node_runtime import (RT_PRIORITY_PARAMETER, StartGate, live_values,
+                                      missing_peers)
 
 from .safety import SafetyConfig
 
@@ -48,20 +49,6 @@ SOURCE_PARAMETERS = {
 }
 # Parameters that may change while the node runs (the others need a restart).
 SAFETY_LIVE = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope')
-
-
-def live_values(node, params, live) -> tuple:
-    """For a parameter change: (refusal, values). A parameter outside ``live`` is refused
-    (fixed at start-up); otherwise the values of ``live`` with the change applied, for the
-    caller to validate."""
-    frozen = [q.name for q in params if q.name not in live]
-    if frozen:
-        return SetParametersResult(
-            successful=False,
-            reason=f'{", ".join(frozen)}: fixed at start-up; restart the node to change'), {}
-    p = {n: node.get_parameter(n).value for n in live}
-    p.update({q.name: q.value for q in params})
-    return None, p
 
 
 def safety_config_from_params(p: dict) -> SafetyConfig:
