@@ -7,7 +7,7 @@ runs in realtime, and with ``port: emulator`` the device emulator is started too
 one ``Node`` action with a params file holding every node's section; ``isolated``: a ``Node``
 action per node). Measured on a 2-core machine (docs/performance.md): the container keeps 1 kHz
 realtime with 99.6-99.8 % of commands on time in 0.6 core and steps lockstep at 2.5-2.9x real
-time; isolated, 95-98.6 % in 1.2-1.45 cores and about 1x. The nodes and their parameters come
+time; isolated, 95-99 % in 1.2-1.45 cores and about 1x. The nodes and their parameters come
 from ``trms_bringup.scenario``'s ``graph_nodes`` and ``graph_processes``, the functions
 ``trms run`` uses, so a launch and a ``trms run`` of one scenario start the same graph,
 recorder included: ``bag`` (default ``runs/<time>-launch-<scenario>/bag``; ``none``: no
