@@ -13,7 +13,7 @@ PACKAGES = ('trms_common', 'trms_plant', 'trms_control', 'trms_estimation', 'trm
             'trms_analysis', 'trms_bringup')
 # Modules that talk to ROS by design: nodes and their bases, message conversions, QoS, process
 # glue around rclpy.
-ROS_FACING = ('_node', 'source_base', 'conversions', 'qos', 'node_runtime', 'graph_launch',
+ROS_FACING = ('_node', 'conversions', 'node_runtime', 'graph_launch',
               'launch', 'container')
 
 

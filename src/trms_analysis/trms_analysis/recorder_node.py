@@ -28,9 +28,9 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_common.conversions import TOPICS
-from trms_common.node_runtime import declare_parameters, refuse_changes, run_node, slack_task
+from trms_common.node_runtime import (SENSOR_QOS, declare_parameters, refuse_changes, run_node,
+                                      slack_task)
 from trms_common.config import ConfigError, as_float
-from trms_common.qos import SENSOR_QOS
 
 from .bagwriter import BagWriter, qos_dicts
 

@@ -12,11 +12,10 @@ import time
 
 from rclpy.node import Node
 
-from trms_common.node_runtime import (StartGate, declare_parameters, missing_peers, refuse_changes,
-                                      run_node)
+from trms_common.node_runtime import (SENSOR_QOS, StartGate, declare_parameters, missing_peers,
+                                      refuse_changes, run_node)
 from trms_common.config import ConfigError, as_float
-from trms_common.qos import SENSOR_QOS
-from trms_plant.source_base import START_DELAY_S
+from trms_plant.source_node_base import START_DELAY_S
 
 from .bag import BagError, read_bag
 from .recorder_node import message_class

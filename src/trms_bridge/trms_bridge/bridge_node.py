@@ -22,17 +22,17 @@ from __future__ import annotations
 
 import time
 
+import serial
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (ERROR, OK, WARN, declare_parameters, diagnostic_status,
-                                      run_node, summary_line)
+from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN, declare_parameters,
+                                      diagnostic_status, run_node, summary_line)
 from trms_common.config import ConfigError, as_float
-from trms_common.qos import READER_QOS, SENSOR_QOS
 from trms_common.timing import LatencyStats, raise_priority
-from trms_plant.source_base import (SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
-                                    safety_config_from_params, safety_values)
+from trms_plant.source_node_base import (SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
+                                         safety_config_from_params, safety_values)
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
@@ -144,7 +144,6 @@ class BridgeNode(SourceNode):
 
     # -- serial side ----------------------------------------------------------------------------
     def open_port(self):
-        import serial
         # Never blocks: the spinner's thread reads what is there and comes back.
         port = serial.Serial(self.port_name, self.baud, timeout=0, write_timeout=0.05)
         port.reset_input_buffer()
@@ -159,7 +158,6 @@ class BridgeNode(SourceNode):
         """A look at the port (the spinner calls it at ``next_sample_ns``): open it if it is
         closed, take the frames that have come, send a heartbeat when one is due, and say
         when to look next."""
-        import serial
         if self.scheduling is None:
             self.scheduling = raise_priority(self.rt_priority)
             if self.scheduling.startswith('normal ('):
@@ -208,7 +206,6 @@ class BridgeNode(SourceNode):
             self.next_sample_ns = now + POLL_NS
 
     def close_port(self, disable: bool = False) -> None:
-        import serial
         port, self.port = self.port, None
         if port is None:
             return

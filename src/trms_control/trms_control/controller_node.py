@@ -20,12 +20,12 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
-                                      diagnostic_status, fixed_at_start, run_node, sync_mode)
+from trms_common.node_runtime import (LATEST_QOS, OK, RT_PROCESS_PARAMETER, SENSOR_QOS, WARN,
+                                      declare_parameters, diagnostic_status, fixed_at_start,
+                                      run_node, sync_mode)
 from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError, as_float
 from trms_common.sources import check_source, state_topic
-from trms_common.qos import LATEST_QOS, SENSOR_QOS
 
 from .conversions import StateArrayWriter, reference_from_msg
 from .laws import AXES, GAINS, LAWS, Controller, make_axis

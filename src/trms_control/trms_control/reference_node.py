@@ -27,10 +27,10 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common.conversions import stamp_to_ns
-from trms_common.node_runtime import (RT_PROCESS_PARAMETER, declare_parameters, refuse_changes,
-                                      run_node, slack_task, subscribe_when_matched)
+from trms_common.node_runtime import (READER_QOS, RT_PROCESS_PARAMETER, SENSOR_QOS,
+                                      declare_parameters, refuse_changes, run_node, slack_task,
+                                      subscribe_when_matched)
 from trms_common.config import ConfigError, as_float
-from trms_common.qos import READER_QOS, SENSOR_QOS
 
 from .conversions import ReferenceWriter
 from .reference import Reference

@@ -13,12 +13,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
-                                      diagnostic_status, refuse_changes, run_node,
-                                      subscribe_when_matched, sync_mode)
+from trms_common.node_runtime import (OK, READER_QOS, RT_PROCESS_PARAMETER, SENSOR_QOS, WARN,
+                                      declare_parameters, diagnostic_status, refuse_changes,
+                                      run_node, subscribe_when_matched, sync_mode)
 from trms_common.pairing import StampPairing
 from trms_common.config import as_float
-from trms_common.qos import READER_QOS, SENSOR_QOS
 
 from .estimator import Estimator, estimator_config, load_estimation_yaml
 

@@ -31,16 +31,16 @@ from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
 from trms_common.config import ConfigError, as_float
-from trms_common.node_runtime import (ERROR, OK, RT_PROCESS_PARAMETER, WARN, declare_parameters,
-                                      diagnostic_status, run_node, summary_line)
-from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.node_runtime import (ERROR, OK, READER_QOS, RT_PROCESS_PARAMETER, SENSOR_QOS,
+                                      WARN, declare_parameters, diagnostic_status, run_node,
+                                      summary_line)
 from trms_common.timing import LatencyStats, raise_priority
 
 from .model import TrmsPlant
 from .params import PlantConfig
 from .safety import SafetySupervisor
-from .source_base import (SAFETY_LIVE, SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
-                          safety_config_from_params, safety_values)
+from .source_node_base import (SAFETY_LIVE, SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
+                               safety_config_from_params, safety_values)
 
 # name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
 PARAMETERS = {
