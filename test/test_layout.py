@@ -199,15 +199,6 @@ def test_installed_nodes_start_with_their_installed_defaults_and_stop_on_sigint(
     assert meta['rosbag2_bagfile_information']['custom_data']['trms_finalized'] == 'true'
 
 
-def test_documented_plant_parameters_match_the_node_defaults():
-    import yaml
-    from trms_plant.plant_node import PARAMETERS
-    doc = yaml.safe_load((ROOT / 'config' / 'plant.yaml').read_text())
-    values = doc['/trms/plant']['ros__parameters']
-    assert set(values) == set(PARAMETERS)
-    assert {k: v for k, (v, _) in PARAMETERS.items()} == values
-
-
 def test_readme_opens_with_the_two_commands():
     text = (ROOT / 'README.md').read_text()
     lang, *commands = text.split('```')[1].strip().splitlines()

@@ -97,7 +97,7 @@ def run_node_with(tmp_path, params=None, raw=None, domain_id=1):
 
 
 @pytest.mark.parametrize('params, match', [
-    ({'fidelity': 'exact'}, 'plant.fidelity'),
+    ({'fidelity': 'exact'}, 'fidelity: expected one of seed, full'),
     ({'mode': 'fast'}, 'mode'),
     ({'u_max': -1.0}, 'u_max'),
     ({'disturbances': '[{channel: d7, kind: step, amplitude: 1}]'}, 'channel'),

@@ -38,7 +38,7 @@ def test_a_live_safety_change_applies_or_is_refused_with_its_reason(node):
     assert not bad.successful and 'pitch_envelope' in bad.reason
     assert node.supervisor.config.pitch_envelope.low == -1.1      # unchanged
     fixed = node.set_parameters([Parameter('rate_hz', value=500.0)])[0]
-    assert not fixed.successful and 'fixed at start-up' in fixed.reason
+    assert not fixed.successful and 'read-only parameter: rate_hz' in fixed.reason
     if isinstance(node, PlantNode):
         bad = node.set_parameters([Parameter('lockstep_timeout', value=-1.0)])[0]
         assert not bad.successful and 'lockstep_timeout' in bad.reason

@@ -28,9 +28,10 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_common.conversions import TOPICS
-from trms_common.node_runtime import (SENSOR_QOS, declare_parameters, refuse_changes, run_node,
-                                      slack_task)
-from trms_common.config import ConfigError, as_float
+from trms_common.node_runtime import (SENSOR_QOS, declare_parameters, run_node, slack_task,
+                                      watch_parameters)
+from trms_common.config import ConfigError
+from trms_common.parameters import Param
 
 from .bagwriter import BagWriter, qos_dicts
 
@@ -38,14 +39,21 @@ from .bagwriter import BagWriter, qos_dicts
 # costs every publisher in the recorder's process: Fast DDS walks the reader's history on every
 # delivery (60 000: a third of a realtime container's CPU; 1000: a quarter; 10: nothing seen).
 QUEUE_DEPTH = 500
-PARAMETERS = {
-    'bag': ('', 'bag directory to create (required; never overwritten)'),
-    'flush_period': (0.5, 'seconds between forced chunk flushes'),
-    'chunk_size': (65536, 'MCAP chunk size (bytes)'),
-    'take_period': (0.005, 'seconds between takes of the queued messages'),
-    'queue_depth': (QUEUE_DEPTH, 'messages each subscription holds until taken'),
-    'discover': (True, 'also record /trms topics that appear later'),
-}
+PARAMETERS = (
+    Param('bag', '', 'bag directory to create (required; never overwritten)'),
+    Param('flush_period', 0.5, 'time between forced chunk flushes', 's', low=0.05, high=1.0),
+    Param('chunk_size', 65536, 'MCAP chunk size', 'bytes', low=1024, high=64 * 1024 * 1024),
+    Param('take_period', 0.005, 'time between takes of the queued messages', 's', low=0.001,
+          high=0.1),
+    Param('queue_depth', QUEUE_DEPTH, 'messages each subscription holds until taken', low=1),
+    Param('discover', True, 'also record /trms topics that appear later'),
+)
+
+
+def parameter_table() -> tuple:
+    """The node's parameters, one declaration each (``trms params recorder`` prints them)."""
+    return PARAMETERS
+
 
 # What ending a 64 KiB chunk takes here (a few hundred us): not begun with less time than this.
 CHUNK_END_NS = 400_000
@@ -74,20 +82,16 @@ class RecorderNode(Node):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
-        refuse_changes(self, PARAMETERS)       # all fixed at start-up: say so on a change
+        watch_parameters(self, PARAMETERS)     # all fixed at start-up: refused with the reason
         if not p['bag']:
             raise ConfigError('bag: a bag directory is required')
         path = Path(p['bag'])
         if path.exists():
             raise ConfigError(f'bag: {path} exists; choose a new directory')
-        self.writer = BagWriter(path, chunk_size=int(p['chunk_size']), chunk_ends='caller')
-        self.flush_period = as_float(p['flush_period'], 'flush_period', minimum=0.05,
-                                     maximum=1.0)
-        take_period = as_float(p['take_period'], 'take_period', minimum=0.001, maximum=0.1)
-        depth = p['queue_depth']
-        if not isinstance(depth, int) or isinstance(depth, bool) or depth < 1:
-            raise ConfigError(f'queue_depth: expected an integer >= 1, got {depth!r}')
-        self.qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+        self.writer = BagWriter(path, chunk_size=p['chunk_size'], chunk_ends='caller')
+        self.flush_period = p['flush_period']
+        take_period = p['take_period']
+        self.qos = QoSProfile(depth=p['queue_depth'], reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
         self.subs = {}
         self.activity = 0

@@ -13,24 +13,34 @@ import time
 from rclpy.node import Node
 
 from trms_common.node_runtime import (SENSOR_QOS, StartGate, declare_parameters, missing_peers,
-                                      refuse_changes, run_node)
-from trms_common.config import ConfigError, as_float
-from trms_plant.source_node_base import START_DELAY_S
+                                      run_node, watch_parameters)
+from trms_common.config import ConfigError
+from trms_common.parameters import START_DELAY_S, Param
 
 from .bag import BagError, read_bag
 from .recorder_node import message_class
 from .replay import Playlist
 
-PARAMETERS = {
-    'bag': ('', 'bag directory (or .mcap file) to replay (required)'),
-    'rate': (1.0, 'replay speed: 1 = recorded pace, 2 = twice as fast'),
-    'topics': ('', 'topics to replay, comma separated (empty: every recorded topic)'),
-    'clock': ('bag', 'bag: replay the recorded /clock or make one from the measurement stamps; '
-                     'none'),
-    'wait_for': ('', 'start gate, comma separated topic:subscribers pairs'),
-    'start_delay': (START_DELAY_S, 'seconds to wait after the gate opens (discovery settles)'),
-    'start_timeout': (30.0, 'seconds to wait for the gate before giving up (exit code 3)'),
-}
+PARAMETERS = (
+    Param('bag', '', 'bag directory (or .mcap file) to replay (required)'),
+    Param('rate', 1.0, 'replay speed: 1 = recorded pace, 2 = twice as fast', low=1e-3,
+          high=1000.0),
+    Param('topics', '', 'topics to replay, comma separated (empty: every recorded topic)'),
+    Param('clock', 'bag', 'bag: replay the recorded /clock, or make one from the measurement '
+          'stamps; none: no /clock', choices=('bag', 'none')),
+    Param('wait_for', '', 'start gate, comma separated topic:subscribers pairs'),
+    Param('start_delay', START_DELAY_S, 'wait after the gate opens (discovery settles)', 's',
+          low=0.0),
+    Param('start_timeout', 30.0, 'wait for the gate this long, then give up (exit code 3)',
+          's', low=0.0),
+)
+
+
+def parameter_table() -> tuple:
+    """The node's parameters, one declaration each (``trms params replay`` prints them)."""
+    return PARAMETERS
+
+
 TICK_S = 0.001
 
 
@@ -53,20 +63,20 @@ class ReplayNode(Node):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
-        refuse_changes(self, PARAMETERS)       # all fixed at start-up: say so on a change
+        watch_parameters(self, PARAMETERS)     # all fixed at start-up: refused with the reason
         if not p['bag']:
             raise ConfigError('bag: a bag to replay is required')
-        self.rate = as_float(p['rate'], 'rate', minimum=1e-3, maximum=1000.0)
+        self.rate = p['rate']
         topics = p['topics']
         if isinstance(topics, str):
             topics = [t.strip() for t in topics.split(',') if t.strip()]
         try:
             self.playlist = Playlist.from_bag(read_bag(p['bag']), topics or None,
-                                              clock=str(p['clock']))
+                                              clock=p['clock'])
         except (BagError, ValueError) as exc:
             raise ConfigError(str(exc)) from None
         self.gate = parse_gate(p['wait_for'])
-        self.start_timeout = as_float(p['start_timeout'], 'start_timeout', minimum=0.0)
+        self.start_timeout = p['start_timeout']
         self.pubs = {}
         for topic, type_name in self.playlist.types.items():
             qos = 10 if topic == '/diagnostics' else SENSOR_QOS
@@ -74,8 +84,7 @@ class ReplayNode(Node):
         unknown = set(self.gate) - set(self.pubs)
         if unknown:
             raise ConfigError(f'wait_for: {", ".join(sorted(unknown))} is not replayed')
-        self.start = StartGate(self.gate_missing, as_float(p['start_delay'], 'start_delay',
-                                                           minimum=0.0), self.start_timeout,
+        self.start = StartGate(self.gate_missing, p['start_delay'], self.start_timeout,
                                log=self.get_logger().info if self.gate else None)
         self.t0 = None
         self.next = 0

@@ -29,34 +29,25 @@ from sensor_msgs.msg import JointState
 from trms_common import conversions as cv
 from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN, declare_parameters,
                                       diagnostic_status, run_node, summary_line)
-from trms_common.config import ConfigError, as_float
+from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
-from trms_plant.source_node_base import (SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
-                                         safety_config_from_params, safety_values)
+from trms_plant.source_node_base import (SUMMARY_S, SourceNode, safety_config_from_params,
+                                         safety_values)
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
 from .core import BridgeCore
+from .node_parameters import BRIDGE_PARAMETERS
 
-PARAMETERS = dict(SOURCE_PARAMETERS)
-PARAMETERS.update({
-    'port': ('/dev/ttyACM0', 'serial port of the rig\'s microcontroller'),
-    'baud': (921600, 'baud rate (ignored by USB CDC devices)'),
-    'reconnect_period': (0.5, 'seconds between attempts to reopen a lost port'),
-    'pitch_counts_per_turn': (4096, 'pitch encoder counts per turn'),
-    'yaw_counts_per_turn': (4096, 'yaw encoder counts per turn'),
-    'pitch_sign': (1, 'pitch encoder direction: 1 or -1'),
-    'yaw_sign': (1, 'yaw encoder direction: 1 or -1'),
-    'pitch_offset': (0, 'pitch count at the model zero (beam hanging at rest)'),
-    'yaw_offset': (0, 'yaw count at the model zero'),
-    'zero_at_start': (False, 'on each connection, take the rest position as zero'),
-    'zero_samples': (500, 'samples at rest used for zeroing'),
-    'zero_tolerance': (2, 'largest spread (counts) accepted at rest'),
-})
 HEARTBEAT_S = 0.1
 POLL_NS = 50_000            # between two looks at the port while a frame is due
 EARLY_NS = 200_000          # the first look: this long before a period after the last frame
 IDLE_POLL_NS = 2_000_000    # no frames coming (before HELLO, a silent device)
+
+
+def parameter_table() -> tuple:
+    """The node's parameters, one declaration each (``trms params bridge`` prints them)."""
+    return BRIDGE_PARAMETERS
 
 
 def calibration_from_params(p: dict) -> Calibration:
@@ -74,23 +65,22 @@ class BridgeNode(SourceNode):
     def __init__(self, node_name: str = 'bridge', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
-        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        p = declare_parameters(self, BRIDGE_PARAMETERS)
+        rate = p['rate_hz']
         self.period_ns = int(round(1e9 / rate))
-        duration = as_float(p['duration'], 'duration', minimum=0.0)
+        duration = p['duration']
         self.max_steps = int(round(duration * rate)) if duration > 0 else 0
         self.steps_per_diag = max(1, int(round(rate)))
-        self.port_name = str(p['port'])
-        self.baud = int(p['baud'])
-        self.reconnect_period = as_float(p['reconnect_period'], 'reconnect_period',
-                                         minimum=0.01)
-        self.zero = bool(p['zero_at_start'])
-        self.zero_samples = int(p['zero_samples'])
-        self.zero_tolerance = int(p['zero_tolerance'])
+        self.port_name = p['port']
+        self.baud = p['baud']
+        self.reconnect_period = p['reconnect_period']
+        self.zero = p['zero_at_start']
+        self.zero_samples = p['zero_samples']
+        self.zero_tolerance = p['zero_tolerance']
         self.core = BridgeCore(calibration_from_params(p), safety_config_from_params(p))
         self.supervisor = self.core.safety
         self.decoder = pr.FrameDecoder()
-        self.rt_priority = int(p['rt_priority'])
+        self.rt_priority = p['rt_priority']
         self.latency = LatencyStats(self.period_ns)     # sample -> command arrival
         self.scheduling = None              # the spinner thread's, from the first poll
         self.started = False
@@ -110,7 +100,7 @@ class BridgeNode(SourceNode):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command,
                                                 READER_QOS)
-        self.init_source(p)
+        self.init_source(p, BRIDGE_PARAMETERS)
         self.w_meas = cv.measurement_writer()
         self.w_applied = cv.command_writer()
         self.create_timer(1.0, self.on_diag_timer)

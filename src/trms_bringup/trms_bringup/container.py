@@ -51,6 +51,12 @@ def node_class(name: str):
         raise ValueError(f'{name}: cannot load {target}: {exc}') from None
 
 
+def node_parameters(name: str) -> tuple:
+    """The parameter declarations of a graph node (its module's ``parameter_table()``)."""
+    module = NODES[name].partition(':')[0]
+    return importlib.import_module(module).parameter_table()
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv if argv is None else argv)
     cut = argv.index('--ros-args') if '--ros-args' in argv else len(argv)

@@ -14,8 +14,11 @@ from typing import Any, Mapping
 
 import yaml
 
-from trms_common.sources import is_estimated
+from trms_bridge.node_parameters import BRIDGE_PARAMETERS
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
+from trms_common.parameters import defaults, scenario_keys, scenario_params
+from trms_common.sources import is_estimated
+from trms_plant.node_parameters import PLANT_PARAMETERS, SAFETY_PARAMETERS
 from trms_plant.params import PlantConfig
 from trms_plant.safety import SafetyConfig
 
@@ -23,12 +26,9 @@ DEFAULT_SCENARIO = 'case41_step_disturbance'
 RT_PRIORITY = 10                 # SCHED_FIFO priority of a realtime graph's sampling thread
 EMULATOR = 'emulator'            # bridge.port: the device emulator on a pty, run with the graph
 EMULATOR_LINK = '/tmp/trms-rig-emulator'    # its port when the launch file starts it
-BRIDGE_KEYS = ('port', 'baud', 'calibration', 'zero_at_start', 'zero_samples', 'zero_tolerance',
-               'reconnect_period', 'emulator')
+BRIDGE_KEYS = ('port', 'calibration', 'emulator') + scenario_keys(BRIDGE_PARAMETERS, 'bridge')
 EMULATOR_KEYS = ('pitch_offset', 'yaw_sign', 'watchdog_ms')
-SAFETY_KEYS = ('u_max', 'watchdog_timeout', 'latch_watchdog', 'pitch_envelope', 'yaw_envelope')
-SAFETY_DEFAULTS = {'watchdog_timeout': 0.1, 'latch_watchdog': True,
-                   'pitch_envelope': [-1.1, 1.1], 'yaw_envelope': [-2.9, 2.9]}
+SAFETY_KEYS = scenario_keys(SAFETY_PARAMETERS, 'safety')
 
 
 @dataclass
@@ -85,8 +85,9 @@ class Scenario:
         return PlantConfig.from_mapping(self.plant)
 
     def safety_config(self) -> SafetyConfig:
-        s = dict(SAFETY_DEFAULTS, u_max=self.plant.get('u_max', 2.5), **self.safety)
-        return SafetyConfig.from_values(*(s[k] for k in SAFETY_KEYS))
+        s = defaults(SAFETY_PARAMETERS)
+        s.update(scenario_params(SAFETY_PARAMETERS, {'plant': self.plant, 'safety': self.safety}))
+        return SafetyConfig.from_values(*(s[p.name] for p in SAFETY_PARAMETERS))
 
     def reference_core(self):
         from trms_control.reference import Reference
@@ -192,6 +193,7 @@ def _check_bridge(scn: Scenario) -> None:
     if not isinstance(b.get('port'), str) or not b['port']:
         raise ConfigError(f'bridge.port: a serial port path or {EMULATOR!r} is required')
     Calibration.from_mapping(b.get('calibration'), 'bridge.calibration')
+    bridge_node_params(scn, b['port'])      # each value checked by its declaration
     if b.get('emulator') is not None:
         if not scn.emulated:
             raise ConfigError(f'bridge.emulator: only with port: {EMULATOR}')
@@ -201,56 +203,31 @@ def _check_bridge(scn: Scenario) -> None:
 
 
 def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
-    """Parameters of the plant node for this scenario (``ros__parameters`` content)."""
-    p = dict(scn.plant)
-    params = {'mode': mode, 'rate_hz': float(scn.rate_hz), 'duration': float(scn.duration),
-              'seed': int(scn.seed)}
-    for key in ('parameter_set', 'fidelity', 'locked'):
-        if key in p:
-            params[key] = str(p[key])
-    for key in ('u_max', 'noise_std', 'coulomb_velocity', 'perturbation_random'):
-        if key in p:
-            params[key] = float(p[key])
-    for key in ('counts_per_turn', 'substeps'):
-        if key in p:
-            params[key] = int(p[key])
-    for key in ('pitch_stops', 'yaw_stops', 'initial_state'):
-        if key in p:
-            params[key] = [float(v) for v in p[key]]
-    if p.get('perturbation'):
-        params['perturbation'] = yaml.safe_dump(dict(p['perturbation']),
-                                                default_flow_style=True).strip()
-    if p.get('disturbances'):
-        params['disturbances'] = yaml.safe_dump(list(p['disturbances']),
-                                                default_flow_style=True).strip()
-    for key, value in scn.safety.items():
-        params[key] = ([float(v) for v in value] if isinstance(value, (list, tuple))
-                       else value)
+    """Parameters of the plant node for this scenario (``ros__parameters`` content): the
+    declared plant parameters (:mod:`trms_plant.node_parameters`) the scenario gives."""
+    params = {'mode': mode}
+    params.update(scenario_params(PLANT_PARAMETERS, _sections(scn)))
     params.update(extra)
     return params
 
 
 def bridge_node_params(scn: Scenario, port: str, **extra) -> dict:
-    """Parameters of the bridge node: the port, the calibration, the safety limits."""
-    b = scn.bridge
-    params = {'port': port, 'rate_hz': float(scn.rate_hz), 'duration': float(scn.duration)}
-    if 'u_max' in scn.plant:
-        params['u_max'] = float(scn.plant['u_max'])
-    for key in ('baud', 'zero_samples', 'zero_tolerance'):
-        if key in b:
-            params[key] = int(b[key])
-    if 'zero_at_start' in b:
-        params['zero_at_start'] = bool(b['zero_at_start'])
-    if 'reconnect_period' in b:
-        params['reconnect_period'] = float(b['reconnect_period'])
-    for axis, cal in (b.get('calibration') or {}).items():
+    """Parameters of the bridge node: the port, the calibration, the safety limits (the
+    declared bridge parameters, :mod:`trms_bridge.node_parameters`, the scenario gives)."""
+    params = {'port': port}
+    params.update(scenario_params(BRIDGE_PARAMETERS, _sections(scn)))
+    declared = {p.name: p for p in BRIDGE_PARAMETERS}
+    for axis, cal in (scn.bridge.get('calibration') or {}).items():
         for key, value in (cal or {}).items():
-            params[f'{axis}_{key}'] = int(value)
-    for key, value in scn.safety.items():
-        params[key] = ([float(v) for v in value] if isinstance(value, (list, tuple))
-                       else value)
+            params[f'{axis}_{key}'] = declared[f'{axis}_{key}'].check(value)
     params.update(extra)
     return params
+
+
+def _sections(scn: Scenario) -> dict:
+    """The scenario's sections that node parameters come from (trms_common.parameters)."""
+    return {'run': {'rate_hz': scn.rate_hz, 'duration': scn.duration, 'seed': scn.seed},
+            'plant': scn.plant, 'safety': scn.safety, 'bridge': scn.bridge}
 
 
 def emulator_args(scn: Scenario, link: str) -> list:

@@ -20,7 +20,8 @@ from typing import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
@@ -65,11 +66,6 @@ LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 # not lose samples while it catches up, so its history holds a minute at 1 kHz.
 MONITOR_QOS = QoSProfile(depth=60000, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)
-
-RT_PRIORITY_PARAMETER = (0, 'SCHED_FIFO priority of the sampling thread, if the system permits '
-                            'it (0: normal scheduling)')
-RT_PROCESS_PARAMETER = (0, 'SCHED_FIFO priority of every thread of the node, if permitted '
-                           '(0: normal scheduling)')
 
 
 def make_executor(context=None, kind: str | None = None):
@@ -345,13 +341,78 @@ def run_nodes(prog: str, factories: dict, args=None) -> int:
     return code
 
 
-def declare_parameters(node, table: dict) -> dict:
-    """Declare ``{name: (default, description)}`` (types checked by the node, not rclpy);
-    return the values in force (defaults overridden by ``--params-file``)."""
-    for name, (default, text) in table.items():
-        node.declare_parameter(name, default,
-                               ParameterDescriptor(description=text, dynamic_typing=True))
-    return {n: node.get_parameter(n).value for n in table}
+def declare_parameters(node, table) -> dict:
+    """Declare the node's parameters from their one declaration (a tuple of
+    :class:`trms_common.parameters.Param`) and return the values in force (the defaults
+    overridden by ``--params-file`` or the container), each checked by its declaration.
+
+    Each descriptor carries the description and unit, the accepted values in words
+    (``additional_constraints``), the range when both bounds are finite, and ``read_only``
+    unless the parameter is live, so ``ros2 param describe`` tells a user what it takes.
+    Types stay dynamic (a YAML ``1000`` is a valid float): the declaration checks them.
+    """
+    values = {}
+    for p in table:
+        d = ParameterDescriptor(description=p.text(), additional_constraints=p.constraint(),
+                                dynamic_typing=True)
+        default = list(p.default) if p.kind is list else p.default
+        # Declared open first, so a bad start-up value is refused in the declaration's words
+        # (ConfigError naming it); then the full descriptor (range, read-only) applies.
+        values[p.name] = p.check(node.declare_parameter(p.name, default, d).value)
+        d = ParameterDescriptor(description=d.description, dynamic_typing=True,
+                                additional_constraints=d.additional_constraints)
+        if p.low is not None and p.high is not None:
+            if p.kind is float:
+                d.floating_point_range = [FloatingPointRange(
+                    from_value=float(p.low), to_value=float(p.high), step=0.0)]
+            elif p.kind is int:
+                d.integer_range = [IntegerRange(from_value=int(p.low), to_value=int(p.high),
+                                                step=1)]
+        d.read_only = not p.live
+        node.set_descriptor(p.name, d)
+    return values
+
+
+def watch_parameters(node, table, validate: Callable | None = None,
+                     apply: Callable | None = None) -> None:
+    """Live changes the same way in every node: each changed value is checked by its
+    declaration, then ``validate(values, names)`` (``values``: every live parameter with the
+    change in it; may raise :class:`ConfigError`) decides, in the on-set callback; ``apply``
+    (same arguments) puts an accepted change into effect after it is set. A refusal carries
+    the reason. A start-up parameter is read-only (its descriptor says so) and refused by
+    rclpy before these run."""
+    declared = {p.name: p for p in table}
+    live = [p.name for p in table if p.live]
+
+    def merged(params) -> tuple:
+        names = [q.name for q in params if q.name in declared]
+        values = {n: node.get_parameter(n).value for n in live}
+        values.update({q.name: q.value for q in params if q.name in declared})
+        return values, names
+
+    def on_set(params) -> SetParametersResult:
+        try:
+            for q in params:
+                p = declared.get(q.name)
+                if p is None:
+                    continue            # rclpy's own (use_sim_time)
+                if not p.live:
+                    raise ConfigError(fixed_at_start([q.name]))
+                p.check(q.value)
+            values, names = merged(params)
+            if names and validate is not None:
+                validate(values, names)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def after(params) -> None:
+        values, names = merged(params)
+        if names and apply is not None:
+            apply({n: declared[n].check(v) for n, v in values.items()}, names)
+
+    node.add_on_set_parameters_callback(on_set)
+    node.add_post_set_parameters_callback(after)
 
 
 def fixed_at_start(names) -> str:
@@ -359,27 +420,7 @@ def fixed_at_start(names) -> str:
     return f'{", ".join(names)}: fixed at start-up; restart the node to change'
 
 
-def live_values(node, params, live) -> tuple:
-    """For a parameter change: (refusal, values). A parameter outside ``live`` is refused
-    (fixed at start-up); otherwise the values of ``live`` with the change applied, for the
-    caller to validate."""
-    frozen = [q.name for q in params if q.name not in live]
-    if frozen:
-        return SetParametersResult(successful=False, reason=fixed_at_start(frozen)), {}
-    p = {n: node.get_parameter(n).value for n in live}
-    p.update({q.name: q.value for q in params})
-    return None, p
-
-
-def refuse_changes(node, table: dict) -> None:
-    """A node whose parameters in ``table`` only take effect at start-up: a change of one of
-    them is refused with the reason (instead of accepted and ignored)."""
-    def check(params):
-        frozen = [q.name for q in params if q.name in table]
-        if frozen:
-            return SetParametersResult(successful=False, reason=fixed_at_start(frozen))
-        return SetParametersResult(successful=True)
-    node.add_on_set_parameters_callback(check)
+SYNC_MODES = ('auto', 'exact', 'latest')
 
 
 def sync_mode(node, value: str) -> str:

@@ -13,58 +13,75 @@ invalid gain is refused with the reason, and nothing changes), then applied with
 from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (LATEST_QOS, OK, RT_PROCESS_PARAMETER, SENSOR_QOS, WARN,
-                                      declare_parameters, diagnostic_status, fixed_at_start,
-                                      run_node, sync_mode)
+from trms_common.node_runtime import (LATEST_QOS, OK, SENSOR_QOS, SYNC_MODES, WARN,
+                                      declare_parameters, diagnostic_status, run_node,
+                                      sync_mode, watch_parameters)
 from trms_common.pairing import StampPairing
-from trms_common.config import ConfigError, as_float
-from trms_common.sources import check_source, state_topic
+from trms_common.config import ConfigError
+from trms_common.parameters import RT_PROCESS_PRIORITY, Param
+from trms_common.sources import STATE_SOURCES, check_source, state_topic
 
 from .conversions import StateArrayWriter, reference_from_msg
-from .laws import AXES, GAINS, LAWS, Controller, make_axis
+from .laws import AXES, DECOUPLING, GAINS, LAWS, Controller, make_axis
 from .params import controller_config, load_gain_sets
 from .reference import controller_reference
 
-PARAMETERS = {
-    'law': ('ismc', 'smc, ismc, tsmc, sta or pid (live)'),
-    'decoupling': ('cancel', 'cancel the cross-coupling, or treat it as disturbance'),
-    'model_fidelity': ('seed', 'cross-reaction model used by the inversion: seed or full'),
-    'parameter_set': ('seed', 'model parameters for the inversion'),
-    'u_max': (2.5, 'output clamp (V)'),
-    'bumpless_tau': (0.5, 'decay time of the bumpless-transfer offset (s)'),
-    'source': ('truth', 'truth, or an estimator source (observer, ured): state/estimate'),
-    'rate_hz': (1000.0, 'loop rate (Hz), for the integral states'),
-    'sync': ('auto', 'exact (stamp-matched reference), latest, or auto (exact with sim time)'),
-    'rt_process_priority': RT_PROCESS_PARAMETER,
-}
-FIXED = ('decoupling', 'model_fidelity', 'parameter_set', 'u_max', 'bumpless_tau', 'source',
-         'rate_hz', 'sync', 'rt_process_priority')
+# The gains (live) follow from config/controllers/*.yaml: see parameter_table().
+PARAMETERS = (
+    Param('law', 'ismc', 'control law; a change switches bumplessly at the next sample',
+          choices=LAWS, live=True),
+    Param('decoupling', 'cancel', 'cancel the cross-coupling, or treat it as disturbance',
+          choices=DECOUPLING),
+    Param('model_fidelity', 'seed', 'cross-reaction model used by the inversion',
+          choices=('seed', 'full')),
+    Param('parameter_set', 'seed', 'model parameters of the inversion: seed, feedback_33_949 '
+          'or a YAML path'),
+    Param('u_max', 2.5, 'output clamp', 'V', low=0.0, high=24.0, above=True),
+    Param('bumpless_tau', 0.5, 'decay time of the bumpless-transfer offset', 's', low=0.0),
+    Param('source', 'truth', 'state from truth (state/truth), or an estimator (observer, ured: '
+          'state/estimate)', choices=STATE_SOURCES),
+    Param('rate_hz', 1000.0, 'loop rate, for the integral states', 'Hz', low=1.0,
+          high=20000.0),
+    Param('sync', 'auto', 'exact (stamp-matched reference), latest, or auto (exact with sim '
+          'time)', choices=SYNC_MODES),
+    RT_PROCESS_PRIORITY,
+)
+
+
+def parameter_table(gain_sets: dict | None = None) -> tuple:
+    """The node's parameters: :data:`PARAMETERS` and every gain of the loaded gain sets
+    (``law.axis.gain``, live, bounded as :data:`trms_control.laws.GAINS` says)."""
+    sets = load_gain_sets() if gain_sets is None else gain_sets
+    gains = []
+    for law, axes in sets.items():
+        for axis, values in axes.items():
+            for g, v in values.items():
+                low, strict = GAINS[law][g]
+                gains.append(Param(f'{law}.{axis}.{g}', float(v), f'{law} gain {g}, {axis}',
+                                   low=low, above=strict, live=True))
+    return PARAMETERS + tuple(gains)
 
 
 class ControllerNode(Node):
     def __init__(self, node_name: str = 'controller', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
-        declare_parameters(self, {
-            f'{law}.{axis}.{g}': (float(v), f'{law} gain {g} on {axis}')
-            for law, axes in load_gain_sets().items()
-            for axis, gains in axes.items() for g, v in gains.items()})
+        table = parameter_table()
+        p = declare_parameters(self, table)
         spec = {k: p[k] for k in ('law', 'decoupling', 'model_fidelity', 'parameter_set',
                                   'u_max', 'bumpless_tau', 'source')}
         self.core = Controller(controller_config(spec, gain_sets=self.gain_sets()))
-        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        rate = p['rate_hz']
         self.dt = int(round(1e9 / rate)) * 1e-9
         self.steps_per_diag = max(1, int(round(rate)))
         self.sync = sync_mode(self, p['sync'])
-        self.rt_process_priority = int(p['rt_process_priority'])
+        self.rt_process_priority = p['rt_process_priority']
         self.pairs = StampPairing()     # state (left) with the reference (right) of its stamp
         self.latest_ref = None
         self.last = ((0.0,) * 7, ((0.0,) * 4, (0.0,) * 4))
@@ -86,8 +103,8 @@ class ControllerNode(Node):
         qos = SENSOR_QOS if self.sync == 'exact' else LATEST_QOS
         self.create_subscription(JointState, topic, self.on_state, qos)
         self.create_subscription(JointTrajectory, 'reference', self.on_reference, qos)
-        self.add_on_set_parameters_callback(self.validate_parameters)
-        self.add_post_set_parameters_callback(self.apply_parameters)
+        watch_parameters(self, table, validate=self.validate_parameters,
+                         apply=self.apply_parameters)
         self.w_cmd = cv.command_writer()
         self.w_state = StateArrayWriter(Controller.STATE_LABELS)
         self.get_logger().info(f'law {self.core.law}, {self.core.config.decoupling} coupling, '
@@ -113,32 +130,25 @@ class ControllerNode(Node):
         return out
 
     # -- parameters: validate, then apply ---------------------------------------------------
-    def validate_parameters(self, params) -> SetParametersResult:
-        changes = {q.name: q.value for q in params}
-        fixed = [n for n in changes if n in FIXED]
-        if fixed:
-            return SetParametersResult(successful=False, reason=fixed_at_start(fixed))
-        law = changes.get('law', self.core.law)
-        if law not in LAWS:
-            return SetParametersResult(successful=False, reason=(
-                f'law: expected one of {", ".join(LAWS)}, got {law!r}'))
+    def validate_parameters(self, values: dict, names) -> None:
+        """A live change (``values``: every live parameter, the change in it) as a whole:
+        the law has gains, and every axis touched builds (ConfigError otherwise)."""
+        law = values['law']
+        gains = self.gain_sets({n: values[n] for n in names})
+        if law not in gains:
+            raise ConfigError(f'law {law}: no gains loaded')
         try:
-            gains = self.gain_sets(changes)
-            if law not in gains:
-                raise ConfigError(f'law {law}: no gains loaded')
-            for name in changes:
-                if name != 'law' and name.count('.') == 2:
+            for name in names:
+                if name.count('.') == 2:
                     l_, a_, _ = name.split('.')
                     make_axis(l_, gains[l_][a_], f'{l_}.{a_}')
             for axis in AXES:
                 make_axis(law, gains[law][axis], f'{law}.{axis}')
-        except (ConfigError, KeyError) as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
+        except KeyError as exc:
+            raise ConfigError(f'law {law}: no gains for {exc}') from None
 
-    def apply_parameters(self, params) -> None:
-        names = {q.name for q in params}
-        law = self.get_parameter('law').value
+    def apply_parameters(self, values: dict, names) -> None:
+        law = values['law']
         if 'law' in names or any(n.startswith(f'{law}.') for n in names):
             self.pending_switch = law
             self.get_logger().info(f'switching to {law} at the next sample')

@@ -20,30 +20,38 @@ one-line error and exit code 2.
 """
 from __future__ import annotations
 
-import yaml
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common.conversions import stamp_to_ns
-from trms_common.node_runtime import (READER_QOS, RT_PROCESS_PARAMETER, SENSOR_QOS,
-                                      declare_parameters, refuse_changes, run_node, slack_task,
-                                      subscribe_when_matched)
-from trms_common.config import ConfigError, as_float
+from trms_common.node_runtime import (READER_QOS, SENSOR_QOS, declare_parameters, run_node,
+                                      slack_task, subscribe_when_matched, watch_parameters)
+from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 
 from .conversions import ReferenceWriter
 from .reference import Reference
 
-PARAMETERS = {
-    'reference': ('', 'YAML mapping {pitch: [components], yaw: [components]}'),
-    'rate_hz': (1000.0, 'loop rate (Hz); the second point is one period ahead'),
-    'trigger': ('clock', 'clock (lockstep), measurement (realtime) or timer'),
-    'lead': (1, 'trigger clock: publish this many periods ahead of the clock'),
-    'start_subscribers': (0, 'reference readers to wait for before listening to the trigger'),
-    'duration': (0.0, 'scenario time (s) after which the node is done and exits; 0: never'),
-    'rt_process_priority': RT_PROCESS_PARAMETER,
-}
+PARAMETERS = (
+    Param('reference', '', 'the reference, a mapping {pitch: [components], yaw: [components]} '
+          '(docs/control.md)', yaml=True),
+    Param('rate_hz', 1000.0, 'loop rate; the second point is one period ahead', 'Hz', low=1.0,
+          high=20000.0),
+    Param('trigger', 'clock', 'what each point answers: the clock (lockstep), a measurement '
+          '(realtime) or its own timer', choices=('clock', 'measurement', 'timer')),
+    Param('lead', 1, 'trigger clock: publish this many periods ahead of the clock', low=0),
+    Param('start_subscribers', 0, 'reference readers to wait for before listening to the '
+          'trigger', low=0),
+    Param('duration', 0.0, 'scenario time after which the node is done and exits; 0: never',
+          's', low=0.0),
+    RT_PROCESS_PRIORITY,
+)
+
+
+def parameter_table() -> tuple:
+    """The node's parameters, one declaration each (``trms params reference`` prints them)."""
+    return PARAMETERS
 
 
 class ReferenceNode(Node):
@@ -51,24 +59,18 @@ class ReferenceNode(Node):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)
-        refuse_changes(self, PARAMETERS)       # all fixed at start-up: say so on a change
-        try:
-            spec = yaml.safe_load(p['reference']) if str(p['reference']).strip() else {}
-        except yaml.YAMLError as exc:
-            raise ConfigError(f'reference: not valid YAML: {str(exc).splitlines()[0]}') from None
-        self.core = Reference(spec)
-        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        watch_parameters(self, PARAMETERS)     # all fixed at start-up: refused with the reason
+        self.core = Reference(PARAMETERS[0].to_config(p['reference']) or {})
+        rate = p['rate_hz']
         self.period_ns = int(round(1e9 / rate))
         self.writer = ReferenceWriter(self.period_ns)
         self.pub = self.create_publisher(JointTrajectory, 'reference', SENSOR_QOS)
         self.origin_ns = None           # scenario time 0 (None: the clock's own zero)
-        self.duration_ns = int(round(as_float(p['duration'], 'duration', minimum=0.0) * 1e9))
+        self.duration_ns = int(round(p['duration'] * 1e9))
         self.done = False if self.duration_ns else None     # None: no end of its own
-        self.lead = int(p['lead'])
-        if self.lead < 0:
-            raise ConfigError(f'lead: expected an integer >= 0, got {p["lead"]!r}')
+        self.lead = p['lead']
         self.clocks = 0
-        self.rt_process_priority = int(p['rt_process_priority'])
+        self.rt_process_priority = p['rt_process_priority']
         trigger = p['trigger']
         self.end_margin_ns = self.period_ns    # the last sample is at duration - period
         if trigger == 'clock':
@@ -81,17 +83,14 @@ class ReferenceNode(Node):
             def listen():
                 self.create_subscription(JointState, 'measurement', self.on_measurement,
                                          READER_QOS)
-        elif trigger == 'timer':
+        else:                           # timer
             self.first = None
             self.timer_period = 1.0 / rate
 
             def listen():
                 self.first = self.create_subscription(JointState, 'measurement', self.on_first,
                                                       READER_QOS)
-        else:
-            raise ConfigError(f"trigger: expected clock, measurement or timer, got "
-                              f"{trigger!r}")
-        subscribe_when_matched(self, self.pub, int(p['start_subscribers']), listen)
+        subscribe_when_matched(self, self.pub, p['start_subscribers'], listen)
         self.count = 0
         self.get_logger().info(
             f'reference at {rate:g} Hz on its {trigger}'

@@ -14,11 +14,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
 from trms_common.sources import check_source
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
+from trms_common.parameters import Param
 from trms_plant.params import PlantParams, load_parameter_set
 
 from trms_plant.linearization import make_output_derivatives
@@ -27,6 +28,28 @@ from .observer import NonlinearObserver
 from .ured import Ured
 
 NODE = '/trms/estimator'
+AXES = ('pitch', 'yaw')
+# The gains of each group, gain: (description, unit, low, high, low excluded, default when
+# omitted: None = required). One declaration: estimator_config checks a scenario's and the
+# YAML's gains with it, and the node declares its live gain parameters from it.
+GAINS = {
+    'ured': {'k1': ('URED gain k1 (about 1.5 sqrt(k2))', '', 0.0, None, True, None),
+             'k2': ('URED gain k2 (> 2 L for |f\'\'| <= L)', '', 0.0, None, True, None),
+             'mu': ('URED weight of the terms that make convergence uniform', '', 0.0, None,
+                    False, 0.0),
+             'rotor_gain': ('URED rate-innovation correction of the rotor model (0: open loop)',
+                            '', 0.0, 1.0, False, 0.0)},
+    'observer': {'lambda': ('observer error pole', 'rad/s', 0.0, None, True, None)},
+}
+
+
+def gain_param(group: str, axis: str, gain: str, value) -> Param:
+    """The declaration of one estimator gain, live, with ``value`` as its default (checked:
+    ConfigError naming ``group.axis.gain``)."""
+    text, unit, low, high, above, _ = GAINS[group][gain]
+    name = f'{group}.{axis}.{gain}'
+    return Param(name, as_float(value, name), f'{text}, {axis}', unit, low=low, high=high,
+                 above=above, live=True)
 
 
 @dataclass
@@ -64,22 +87,18 @@ def estimator_config(spec: Mapping[str, Any] | None = None, base: Mapping | None
     fidelity = merged.get('model_fidelity', 'seed')
     if fidelity not in ('seed', 'full'):
         raise ConfigError(f'estimator.model_fidelity: expected seed or full, got {fidelity!r}')
-    ured, obs = {}, {}
-    for axis in ('pitch', 'yaw'):
-        g = dict(merged.get('ured', {}).get(axis, {}))
-        check_keys(g, ('k1', 'k2', 'mu', 'rotor_gain'), f'estimator.ured.{axis}')
-        ured[axis] = {'k1': as_float(g.get('k1'), f'ured.{axis}.k1', minimum=0, strict_min=True),
-                      'k2': as_float(g.get('k2'), f'ured.{axis}.k2', minimum=0, strict_min=True),
-                      'mu': as_float(g.get('mu', 0.0), f'ured.{axis}.mu', minimum=0),
-                      'rotor_gain': as_float(g.get('rotor_gain', 0.0), f'ured.{axis}.rotor_gain',
-                                             minimum=0, maximum=1.0)}
-        o = dict(merged.get('observer', {}).get(axis, {}))
-        check_keys(o, ('lambda',), f'estimator.observer.{axis}')
-        obs[axis] = {'lambda': as_float(o.get('lambda'), f'observer.{axis}.lambda', minimum=0,
-                                        strict_min=True)}
+    gains = {}
+    for group, table in GAINS.items():
+        gains[group] = {}
+        for axis in AXES:
+            given = dict(merged.get(group, {}).get(axis, {}))
+            check_keys(given, table, f'estimator.{group}.{axis}')
+            gains[group][axis] = {
+                g: gain_param(group, axis, g, given.get(g, spec_[-1])).default
+                for g, spec_ in table.items()}
     return EstimatorConfig(source=source, params=load_parameter_set(merged.get('parameter_set',
                                                                                'seed')),
-                           fidelity=fidelity, ured=ured, observer=obs)
+                           fidelity=fidelity, ured=gains['ured'], observer=gains['observer'])
 
 
 class Estimator:
@@ -95,6 +114,15 @@ class Estimator:
         self.rotor_gain = (c.ured['pitch']['rotor_gain'], c.ured['yaw']['rotor_gain'])
         self._derivs = None             # model terms, specialised on first use
         self.reset()
+
+    def retune(self, ured: Mapping, observer: Mapping) -> None:
+        """New gains (``axis -> {gain: value}``, as in :class:`EstimatorConfig`, checked by
+        :func:`estimator_config`) from the next update on; the estimates carry on."""
+        self.config = replace(self.config, ured=dict(ured), observer=dict(observer))
+        self.observer.retune((observer['pitch']['lambda'], observer['yaw']['lambda']))
+        for u, a in zip(self.ureds, AXES):
+            u.retune(ured[a]['k1'], ured[a]['k2'], ured[a]['mu'])
+        self.rotor_gain = (ured['pitch']['rotor_gain'], ured['yaw']['rotor_gain'])
 
     def reset(self) -> None:
         self.observer.reset()

@@ -8,57 +8,64 @@ with ``sync: latest`` (realtime) the newest applied command is used. ``source: t
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (OK, READER_QOS, RT_PROCESS_PARAMETER, SENSOR_QOS, WARN,
-                                      declare_parameters, diagnostic_status, refuse_changes,
-                                      run_node, subscribe_when_matched, sync_mode)
+from trms_common.node_runtime import (OK, READER_QOS, SENSOR_QOS, SYNC_MODES, WARN,
+                                      declare_parameters, diagnostic_status, run_node,
+                                      subscribe_when_matched, sync_mode, watch_parameters)
+from trms_common.parameters import RT_PROCESS_PRIORITY, Param
+from trms_common.sources import STATE_SOURCES
 from trms_common.pairing import StampPairing
-from trms_common.config import as_float
 
-from .estimator import Estimator, estimator_config, load_estimation_yaml
+from .estimator import GAINS, Estimator, estimator_config, gain_param, load_estimation_yaml
 
-PARAMETERS = {
-    'source': ('observer', 'observer, ured (+ rotor model) or truth (simulation only)'),
-    'parameter_set': ('seed', 'model parameters'),
-    'model_fidelity': ('seed', 'seed or full (cross-reaction lag)'),
-    'rate_hz': (1000.0, 'loop rate (Hz)'),
-    'sync': ('auto', 'exact (applied command matched by stamp), latest, or auto'),
-    'start_subscribers': (0, 'estimate readers to wait for before subscribing to the inputs'),
-    'rt_process_priority': RT_PROCESS_PARAMETER,
-}
+# The gains (GAINS, live) follow from config/estimation.yaml, which also gives the defaults of
+# source, parameter_set and model_fidelity.
+PARAMETERS = (
+    Param('source', 'observer', 'observer, ured (+ rotor model) or truth (simulation only)',
+          choices=STATE_SOURCES),
+    Param('parameter_set', 'seed', 'model parameters: seed, feedback_33_949 or a YAML path'),
+    Param('model_fidelity', 'seed', 'model: seed, or full (cross-reaction lag)',
+          choices=('seed', 'full')),
+    Param('rate_hz', 1000.0, 'loop rate', 'Hz', low=1.0, high=20000.0),
+    Param('sync', 'auto', 'exact (applied command matched by stamp), latest, or auto (exact '
+          'with sim time)', choices=SYNC_MODES),
+    Param('start_subscribers', 0, 'estimate readers to wait for before subscribing to the '
+          'inputs', low=0),
+    RT_PROCESS_PRIORITY,
+)
+
+
+def parameter_table(defaults: dict | None = None) -> tuple:
+    """The node's parameters with the defaults of ``config/estimation.yaml``."""
+    d = load_estimation_yaml() if defaults is None else defaults
+    table = tuple(replace(p, default=d[p.name]) if p.name in d else p for p in PARAMETERS)
+    return table + tuple(gain_param(group, axis, g, v)
+                         for group in GAINS for axis, gains in d.get(group, {}).items()
+                         for g, v in gains.items())
 
 
 class EstimatorNode(Node):
     def __init__(self, node_name: str = 'estimator', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
-        defaults = load_estimation_yaml()
-        table = dict(PARAMETERS)
-        for k in ('source', 'parameter_set', 'model_fidelity'):
-            if k in defaults:
-                table[k] = (defaults[k], PARAMETERS[k][1])
-        for group in ('ured', 'observer'):
-            for axis, gains in defaults.get(group, {}).items():
-                for g, v in gains.items():
-                    table[f'{group}.{axis}.{g}'] = (float(v), f'{group} gain {g} on {axis}')
+        table = parameter_table()
         p = declare_parameters(self, table)
-        refuse_changes(self, table)       # all fixed at start-up: say so on a change
-        spec = {'source': p['source'], 'parameter_set': p['parameter_set'],
-                'model_fidelity': p['model_fidelity'], 'ured': {}, 'observer': {}}
-        for name, value in p.items():
-            if name.count('.') == 2:
-                group, axis, g = name.split('.')
-                spec[group].setdefault(axis, {})[g] = value
-        self.core = Estimator(estimator_config(spec, base={}))
-        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        self.core = Estimator(estimator_config(self.spec(p), base={}))
+        # The gains are live: checked as a whole (estimator_config) before they are set, in
+        # effect from the next estimate; the rest is fixed at start-up.
+        watch_parameters(self, table, validate=lambda v, _: self.config_of(v),
+                         apply=self.retune)
+        rate = p['rate_hz']
         self.period_ns = int(round(1e9 / rate))
         self.h = self.period_ns * 1e-9
         self.sync = sync_mode(self, p['sync'])
-        self.rt_process_priority = int(p['rt_process_priority'])
+        self.rt_process_priority = p['rt_process_priority']
         # Measurement k (left) with the voltage applied over period k-1 (right, keyed k).
         self.pairs = StampPairing()
         self.latest_u = (0.0, 0.0)
@@ -80,8 +87,30 @@ class EstimatorNode(Node):
                 self.create_subscription(JointState, 'applied_command', self.on_applied, qos)
 
         # Inputs only once the estimates have their readers (the plant's gate waits for them).
-        subscribe_when_matched(self, self.pub, int(p['start_subscribers']), listen)
+        subscribe_when_matched(self, self.pub, p['start_subscribers'], listen)
         self.get_logger().info(f'source {self.core.config.source}, sync {self.sync}')
+
+    @staticmethod
+    def spec(values: dict) -> dict:
+        """Parameter values -> an ``estimator:`` mapping for :func:`estimator_config`."""
+        spec = {k: values[k] for k in ('source', 'parameter_set', 'model_fidelity')
+                if k in values}
+        for name, value in values.items():
+            if name.count('.') == 2:
+                group, axis, g = name.split('.')
+                spec.setdefault(group, {}).setdefault(axis, {})[g] = value
+        return spec
+
+    def config_of(self, gains: dict):
+        """The configuration the node would run with these (live) gain values."""
+        return estimator_config(dict(self.spec(gains), source=self.core.config.source,
+                                     parameter_set=self.core.config.params.name,
+                                     model_fidelity=self.core.config.fidelity), base={})
+
+    def retune(self, gains: dict, names) -> None:
+        c = self.config_of(gains)
+        self.core.retune(c.ured, c.observer)
+        self.get_logger().info('gains now ' + ', '.join(f'{n} = {gains[n]:g}' for n in names))
 
     def on_truth(self, msg: JointState) -> None:
         self.pub.publish(msg)

@@ -49,11 +49,17 @@ class NonlinearObserver:
                  coulomb_velocity: float = 1e-3):
         self.params = params
         self.fidelity = fidelity
-        self.lam = tuple(float(v) for v in lam)
-        if min(self.lam) <= 0:
-            raise ValueError('observer poles must be positive')
+        self.retune(lam)
         self._rhs = make_rhs(params, fidelity, 'none', coulomb_velocity)
         self.reset()
+
+    def retune(self, lam) -> None:
+        """New error poles (pitch, yaw) from the next update on; the estimate carries on."""
+        lam = tuple(float(v) for v in lam)
+        if min(lam) <= 0:
+            raise ValueError('observer poles must be positive')
+        self.lam = lam
+        self._gains_h = None        # the injection gains are computed again
 
     def reset(self) -> None:
         self.x = (0.0,) * 7

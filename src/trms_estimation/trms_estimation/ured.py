@@ -52,10 +52,14 @@ class Ured:
     """
 
     def __init__(self, k1: float, k2: float, mu: float):
+        self.retune(k1, k2, mu)
+        self.reset()
+
+    def retune(self, k1: float, k2: float, mu: float) -> None:
+        """New gains from the next update on; the estimate carries on."""
         if k1 <= 0 or k2 <= 0 or mu < 0:
             raise ValueError('URED gains: k1 > 0, k2 > 0, mu >= 0')
         self.k1, self.k2, self.mu = k1, k2, mu
-        self.reset()
 
     def reset(self, z0: float = 0.0, z1: float = 0.0) -> None:
         self.z0, self.z1 = z0, z1

@@ -22,9 +22,6 @@ PARAMETER_NAMES = (
 _POSITIVE = ('I1', 'I2', 'Mg', 'K1', 'K2', 'T11', 'T10', 'T21', 'T20', 'Tp')
 _NON_NEGATIVE = ('a1', 'b1', 'a2', 'b2', 'B1psi', 'B2psi', 'B1phi', 'B2phi', 'Kgy', 'T0', 'H')
 
-FIDELITIES = ('seed', 'full')
-LOCKS = ('none', 'pitch', 'yaw')
-
 
 @dataclass(frozen=True)
 class PlantParams:
@@ -179,59 +176,45 @@ class PlantConfig:
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | None) -> 'PlantConfig':
-        """Build from a plain mapping (a scenario's ``plant:`` block or node parameters).
+        """Build from a plain mapping (a scenario's ``plant:`` block, or the plant node's
+        parameters through :func:`trms_common.parameters.config_values`).
 
-        Keys: parameter_set, perturbation (mapping of relative changes), perturbation_random,
-        fidelity, u_max, pitch_stops, yaw_stops, counts_per_turn, noise_std, disturbances
-        (list of mappings), locked, coulomb_velocity, substeps, initial_state.
+        The keys, their defaults and their checks are the plant parameters declared in
+        :mod:`trms_plant.node_parameters` (section ``plant``); only what ties two keys
+        together (a parameter set by name, stops in order, the disturbances) is checked here.
         """
         from .disturbances import parse_disturbances  # local: avoids an import cycle
+        from .node_parameters import PLANT_PARAMETERS
 
-        data = dict(data or {})
-        allowed = ('parameter_set', 'perturbation', 'perturbation_random', 'fidelity', 'u_max',
-                   'pitch_stops', 'yaw_stops', 'counts_per_turn', 'noise_std', 'disturbances',
-                   'locked', 'coulomb_velocity', 'substeps', 'initial_state')
-        check_keys(data, allowed, 'plant')
-        params = load_parameter_set(data.get('parameter_set', 'seed'))
-        if data.get('perturbation'):
-            if not isinstance(data['perturbation'], Mapping):
+        given = dict(data or {})
+        declared = {p.name: p for p in PLANT_PARAMETERS if 'plant' in p.scenario}
+        check_keys(given, declared, 'plant')
+        v = {}
+        for name, p in declared.items():
+            if p.yaml:
+                v[name] = given.get(name)
+                continue
+            try:
+                v[name] = p.check(given.get(name, p.default))
+            except ConfigError as exc:
+                raise ConfigError(f'plant.{exc}') from None
+        params = load_parameter_set(v['parameter_set'])
+        if v['perturbation']:
+            if not isinstance(v['perturbation'], Mapping):
                 raise ConfigError('plant.perturbation: expected a mapping name: relative change')
-            params = params.perturbed(data['perturbation'])
-        fidelity = data.get('fidelity', 'seed')
-        if fidelity not in FIDELITIES:
-            raise ConfigError(f'plant.fidelity: expected one of {", ".join(FIDELITIES)}, '
-                              f'got {fidelity!r}')
-        locked = data.get('locked', 'none')
-        if locked not in LOCKS:
-            raise ConfigError(f'plant.locked: expected one of {", ".join(LOCKS)}, got {locked!r}')
-        counts = data.get('counts_per_turn', 4096)
-        if isinstance(counts, bool) or not isinstance(counts, int) or counts < 0:
-            raise ConfigError(f'plant.counts_per_turn: expected an integer >= 0, got {counts!r}')
-        substeps = data.get('substeps', 1)
-        if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 100:
-            raise ConfigError(f'plant.substeps: expected an integer in 1..100, got {substeps!r}')
-        x0 = data.get('initial_state', (0.0,) * 7)
-        if not isinstance(x0, (list, tuple)) or len(x0) not in (6, 7):
-            raise ConfigError('plant.initial_state: expected 6 or 7 numbers '
-                              '(psi, psi_rate, phi, phi_rate, tau1, tau2[, M_R])')
-        x0 = tuple(as_float(v, f'plant.initial_state[{i}]') for i, v in enumerate(x0))
-        if len(x0) == 6:
-            x0 = x0 + (0.0,)
+            params = params.perturbed(v['perturbation'])
+        x0 = tuple(v['initial_state'])
         return cls(
             params=params,
-            fidelity=fidelity,
-            u_max=as_float(data.get('u_max', 2.5), 'plant.u_max', minimum=0.0, strict_min=True),
-            pitch_stops=Limits.parse(data.get('pitch_stops', [-1.2, 1.2]), 'plant.pitch_stops'),
-            yaw_stops=Limits.parse(data.get('yaw_stops', [-3.0, 3.0]), 'plant.yaw_stops'),
-            sensor=SensorConfig(counts_per_turn=counts,
-                                noise_std=as_float(data.get('noise_std', 0.0), 'plant.noise_std',
-                                                   minimum=0.0)),
-            disturbances=parse_disturbances(data.get('disturbances') or []),
-            locked=locked,
-            coulomb_velocity=as_float(data.get('coulomb_velocity', 1e-3),
-                                      'plant.coulomb_velocity', minimum=0.0, strict_min=True),
-            substeps=substeps,
-            initial_state=x0,
-            perturbation_random=as_float(data.get('perturbation_random', 0.0),
-                                         'plant.perturbation_random', minimum=0.0, maximum=0.9),
+            fidelity=v['fidelity'],
+            u_max=v['u_max'],
+            pitch_stops=Limits.parse(v['pitch_stops'], 'plant.pitch_stops'),
+            yaw_stops=Limits.parse(v['yaw_stops'], 'plant.yaw_stops'),
+            sensor=SensorConfig(counts_per_turn=v['counts_per_turn'], noise_std=v['noise_std']),
+            disturbances=parse_disturbances(v['disturbances'] or []),
+            locked=v['locked'],
+            coulomb_velocity=v['coulomb_velocity'],
+            substeps=v['substeps'],
+            initial_state=x0 + (0.0,) * (7 - len(x0)),
+            perturbation_random=v['perturbation_random'],
         )

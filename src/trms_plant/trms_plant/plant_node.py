@@ -24,107 +24,52 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.config import ConfigError, as_float
-from trms_common.node_runtime import (ERROR, OK, READER_QOS, RT_PROCESS_PARAMETER, SENSOR_QOS,
-                                      WARN, declare_parameters, diagnostic_status, run_node,
+from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN,
+                                      declare_parameters, diagnostic_status, run_node,
                                       summary_line)
+from trms_common.parameters import config_values
 from trms_common.timing import LatencyStats, raise_priority
 
 from .model import TrmsPlant
 from .params import PlantConfig
+from .node_parameters import PLANT_PARAMETERS
 from .safety import SafetySupervisor
-from .source_node_base import (SAFETY_LIVE, SOURCE_PARAMETERS, SUMMARY_S, SourceNode,
-                               safety_config_from_params, safety_values)
-
-# name: (default, description). Defaults only; the lab's values live in config/plant.yaml.
-PARAMETERS = {
-    'mode': ('lockstep', 'lockstep (plant owns /clock) or realtime (absolute wall deadlines)'),
-    'rate_hz': SOURCE_PARAMETERS['rate_hz'],
-    'duration': SOURCE_PARAMETERS['duration'],
-    'seed': (0, 'seed of the random generator (noise, gusts, random perturbation)'),
-    'parameter_set': ('seed', 'seed, feedback_33_949, or a path to a parameter YAML'),
-    'fidelity': ('seed', 'seed or full (cross-reaction lag, Coulomb friction)'),
-    'perturbation': ('', 'YAML mapping of relative parameter changes, e.g. "{I1: 0.1}"'),
-    'perturbation_random': (0.0, 'uniform relative perturbation bound drawn at reset'),
-    'u_max': SOURCE_PARAMETERS['u_max'],
-    'pitch_stops': ([-1.2, 1.2], 'mechanical pitch stops (rad)'),
-    'yaw_stops': ([-3.0, 3.0], 'mechanical yaw stops (rad)'),
-    'counts_per_turn': (4096, 'encoder counts per turn; 0 disables quantization'),
-    'noise_std': (0.0, 'encoder noise standard deviation (rad)'),
-    'disturbances': ('', 'YAML list of disturbance schedules (see docs/plant.md)'),
-    'locked': ('none', 'none, pitch or yaw: axis held fixed'),
-    'coulomb_velocity': (1e-3, 'Coulomb friction regularisation velocity (rad/s)'),
-    'substeps': (1, 'RK4 sub-steps per period'),
-    'initial_state': ([0.0] * 7, 'psi, psi_rate, phi, phi_rate, tau1, tau2, M_R'),
-    'watchdog_timeout': SOURCE_PARAMETERS['watchdog_timeout'],
-    'latch_watchdog': SOURCE_PARAMETERS['latch_watchdog'],
-    'pitch_envelope': SOURCE_PARAMETERS['pitch_envelope'],
-    'yaw_envelope': SOURCE_PARAMETERS['yaw_envelope'],
-    'lockstep_timeout': (1.0, 'lockstep: wall seconds to wait for a command before a miss'),
-    'start_peers': SOURCE_PARAMETERS['start_peers'],
-    'start_command_peers': SOURCE_PARAMETERS['start_command_peers'],
-    'start_applied_peers': SOURCE_PARAMETERS['start_applied_peers'],
-    'start_clock_peers': (0, 'lockstep: /clock subscribers to wait for (the reference node)'),
-    'start_state_peers': (0, 'state/truth subscribers to wait for (a controller on truth)'),
-    'start_delay': SOURCE_PARAMETERS['start_delay'],
-    'start_timeout': SOURCE_PARAMETERS['start_timeout'],
-    'rt_priority': SOURCE_PARAMETERS['rt_priority'],
-    'rt_process_priority': RT_PROCESS_PARAMETER,
-}
-
-
-def _yaml_param(text: str, name: str, default):
-    if not text.strip():
-        return default
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'{name}: not valid YAML: {str(exc).splitlines()[0]}') from None
+from .source_node_base import (SUMMARY_S, SourceNode, safety_config_from_params,
+                               safety_values)
 
 
 def plant_config_from_params(p: dict) -> PlantConfig:
     """Node parameters (plain values) -> PlantConfig."""
-    keys = ('parameter_set', 'fidelity', 'perturbation_random', 'u_max', 'pitch_stops',
-            'yaw_stops', 'counts_per_turn', 'noise_std', 'locked', 'coulomb_velocity',
-            'substeps', 'initial_state')
-    data = {k: p[k] for k in keys}
-    data['pitch_stops'] = list(data['pitch_stops'])
-    data['yaw_stops'] = list(data['yaw_stops'])
-    data['initial_state'] = list(data['initial_state'])
-    data['perturbation'] = _yaml_param(p['perturbation'], 'perturbation', {})
-    data['disturbances'] = _yaml_param(p['disturbances'], 'disturbances', [])
-    return PlantConfig.from_mapping(data)
+    return PlantConfig.from_mapping(config_values(PLANT_PARAMETERS, p, 'plant'))
+
+
+def parameter_table() -> tuple:
+    """The node's parameters, one declaration each (``trms params plant`` prints them)."""
+    return PLANT_PARAMETERS
 
 
 class PlantNode(SourceNode):
     """Wiring only: parameters, publishers, subscriptions; the work is in the cores."""
 
-    # Parameters that may change while the node runs (the others need a restart).
-    LIVE = SAFETY_LIVE + ('lockstep_timeout',)
-
     def __init__(self, node_name: str = 'plant', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PLANT_PARAMETERS)
         self.mode = p['mode']
-        if self.mode not in ('lockstep', 'realtime'):
-            raise ConfigError(f"mode: expected lockstep or realtime, got {self.mode!r}")
-        rate = as_float(p['rate_hz'], 'rate_hz', minimum=1.0, maximum=20000.0)
+        rate = p['rate_hz']
         self.period_ns = int(round(1e9 / rate))
         self.dt = self.period_ns * 1e-9
         self.steps_per_diag = max(1, int(round(rate)))
-        duration = as_float(p['duration'], 'duration', minimum=0.0)
+        duration = p['duration']
         self.max_steps = int(round(duration / self.dt)) if duration > 0 else 0
-        self.lockstep_timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout',
-                                         minimum=0.0, strict_min=True)
-        self.start_clock_peers = int(p['start_clock_peers'])
-        self.start_state_peers = int(p['start_state_peers'])
+        self.lockstep_timeout = p['lockstep_timeout']
+        self.start_clock_peers = p['start_clock_peers']
+        self.start_state_peers = p['start_state_peers']
         self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
         self.safety = self.supervisor = SafetySupervisor(safety_config_from_params(p))
 
@@ -149,7 +94,7 @@ class PlantNode(SourceNode):
         self.pub_clock = (self.create_publisher(Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
         self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command, READER_QOS)
-        self.init_source(p)
+        self.init_source(p, PLANT_PARAMETERS)
 
         self.w_meas = cv.measurement_writer()
         self.w_applied = cv.command_writer()
@@ -160,8 +105,8 @@ class PlantNode(SourceNode):
         self.step_due = False               # realtime: the period opened by sample() to step
         self.u = (0.0, 0.0)                 # realtime: the voltage over that period
         self.truth_first = False
-        self.rt_priority = int(p['rt_priority'])
-        self.rt_process_priority = int(p['rt_process_priority'])
+        self.rt_priority = p['rt_priority']
+        self.rt_process_priority = p['rt_process_priority']
         self.latency = LatencyStats(self.period_ns)     # realtime: sample -> command arrival
         self.scheduling = 'normal'          # the stepping thread's, once it runs
         self.create_timer(0.005, self.tick)
@@ -188,11 +133,9 @@ class PlantNode(SourceNode):
     def reset_supervisor(self) -> tuple:
         return self.safety.reset_faults(self.y[0], self.y[1], self.k * self.period_ns * 1e-9)
 
-    def apply_live(self, p: dict) -> None:
-        timeout = as_float(p['lockstep_timeout'], 'lockstep_timeout', minimum=0.0,
-                           strict_min=True)
-        super().apply_live(p)
-        self.lockstep_timeout = timeout
+    def apply_live(self, p: dict, names) -> None:
+        super().apply_live(p, names)
+        self.lockstep_timeout = p['lockstep_timeout']
 
     # -- lockstep -------------------------------------------------------------------------------
     def tick(self) -> None:

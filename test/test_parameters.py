@@ -1,0 +1,175 @@
+"""Node parameters as a user meets them: through the parameter services (describe, set), and
+from their one declaration (the documented YAML, the node's declarations and the scenario's
+keys agree). Nodes are built in the test's process."""
+import pytest
+import rclpy
+import yaml
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.signals import SignalHandlerOptions
+
+from trms_analysis.recorder_node import RecorderNode
+from trms_bringup.container import NODES, node_class, node_parameters
+from trms_bringup.scenario import bridge_node_params, load_scenario, plant_node_params
+from trms_common.config import config_dir
+from trms_common.node_runtime import shutdown_context
+from trms_common.parameters import document, scenario_keys
+from trms_control.controller_node import ControllerNode
+from trms_control.reference_node import ReferenceNode
+from trms_estimation.estimator_node import EstimatorNode
+from trms_plant.node_parameters import PLANT_PARAMETERS, PLANT_YAML_HEADER
+from trms_plant.params import PlantConfig
+from trms_plant.plant_node import PlantNode, plant_config_from_params
+
+pytestmark = pytest.mark.graph
+
+
+@pytest.fixture
+def ctx(domain_id):
+    c = Context()
+    rclpy.init(context=c, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    nodes = []
+    yield c, nodes
+    for n in nodes:
+        if hasattr(n, 'close'):
+            n.close()
+        n.destroy_node()
+    shutdown_context(c)
+
+
+def build(ctx, cls, tmp_path, **params):
+    c, nodes = ctx
+    if cls is RecorderNode:
+        params.setdefault('bag', str(tmp_path / 'bag'))
+    node = cls(context=c, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+    nodes.append(node)
+    return node
+
+
+@pytest.mark.parametrize('cls, change', [
+    (EstimatorNode, Parameter('source', value='ured')),
+    (ControllerNode, Parameter('source', value='observer')),
+    (PlantNode, Parameter('fidelity', value='full')),
+    (ReferenceNode, Parameter('rate_hz', value=500.0)),
+    (RecorderNode, Parameter('flush_period', value=0.2)),
+])
+def test_a_start_up_parameter_is_read_only_and_refused_live_with_the_reason(cls, change, ctx,
+                                                                            tmp_path):
+    node = build(ctx, cls, tmp_path)
+    before = node.get_parameter(change.name).value
+    assert node.describe_parameter(change.name).read_only
+    result = node.set_parameters([change])[0]
+    assert not result.successful
+    assert change.name in result.reason and 'read-only' in result.reason
+    assert node.get_parameter(change.name).value == before
+
+
+RCLPY_OWN = {'use_sim_time', 'start_type_description_service'}
+
+
+def declared_by(node) -> set:
+    return {n for n in node.list_parameters([], 0).names} - RCLPY_OWN
+
+
+def call(executor, future, timeout=5.0):
+    executor.spin_until_future_complete(future, timeout_sec=timeout)
+    assert future.done(), 'no answer from the parameter service'
+    return future.result()
+
+
+def test_parameter_services_describe_a_gain_and_set_an_estimator_gain_live(ctx, tmp_path):
+    c, nodes = ctx
+    controller = build(ctx, ControllerNode, tmp_path)
+    estimator = build(ctx, EstimatorNode, tmp_path, source='observer')
+    user = rclpy.create_node('user', context=c)
+    nodes.append(user)
+    executor = SingleThreadedExecutor(context=c)
+    for n in (controller, estimator, user):
+        executor.add_node(n)
+    to_controller = AsyncParameterClient(user, '/trms/controller')
+    to_estimator = AsyncParameterClient(user, '/trms/estimator')
+    assert to_controller.wait_for_services(5.0) and to_estimator.wait_for_services(5.0)
+
+    # describe: what the gain is, its bounds, that it is live; a start-up one is read-only
+    d_eta, d_rate, d_law = call(executor, to_controller.describe_parameters(
+        ['ismc.pitch.eta', 'rate_hz', 'law'])).descriptors
+    assert 'ismc gain eta' in d_eta.description and d_eta.additional_constraints == '>= 0'
+    assert not d_eta.read_only
+    assert d_rate.read_only and d_rate.description.endswith('[Hz]')
+    assert (d_rate.floating_point_range[0].from_value,
+            d_rate.floating_point_range[0].to_value) == (1.0, 20000.0)
+    assert 'ismc' in d_law.additional_constraints and not d_law.read_only
+
+    # set an estimator gain: accepted, and the observer runs with it from the next estimate
+    assert estimator.core.observer.lam == (20.0, 20.0)
+    (ok,) = call(executor, to_estimator.set_parameters(
+        [Parameter('observer.pitch.lambda', value=35.0)])).results
+    assert ok.successful, ok.reason
+    assert estimator.core.observer.lam == (35.0, 20.0)
+    # an invalid one is refused with the reason, and nothing changes
+    (bad,) = call(executor, to_estimator.set_parameters(
+        [Parameter('observer.pitch.lambda', value=-5.0)])).results
+    assert not bad.successful
+    assert bad.reason == 'observer.pitch.lambda: expected > 0, got -5.0'
+    assert estimator.core.observer.lam == (35.0, 20.0)
+    assert estimator.get_parameter('observer.pitch.lambda').value == 35.0
+    # a gain out of its range on the controller, likewise
+    (bad,) = call(executor, to_controller.set_parameters(
+        [Parameter('ismc.yaw.eta', value=-1.0)])).results
+    assert not bad.successful and bad.reason.startswith('ismc.yaw.eta: expected >= 0')
+
+
+def test_the_documented_yaml_the_node_and_the_scenario_agree_on_the_plant(ctx, tmp_path):
+    # 1. the documented YAML is the declaration's
+    text = (config_dir('trms_plant') / 'plant.yaml').read_text()
+    assert text == document(PLANT_PARAMETERS, '/trms/plant', PLANT_YAML_HEADER), \
+        'config/plant.yaml is stale: ./trms params plant > config/plant.yaml'
+    documented = yaml.safe_load(text)['/trms/plant']['ros__parameters']
+    # 2. the node declares exactly those, with those defaults and descriptors
+    node = build(ctx, PlantNode, tmp_path)
+    assert declared_by(node) == set(documented)
+    for p in PLANT_PARAMETERS:
+        assert node.get_parameter(p.name).value == documented[p.name]
+        d = node.describe_parameter(p.name)
+        assert d.read_only == (not p.live) and d.description == p.text()
+    # 3. a scenario's plant block accepts exactly the declared plant keys, and a scenario that
+    # sets every one of them reaches the node's parameters and back to the same plant
+    assert set(scenario_keys(PLANT_PARAMETERS, 'plant')) == {
+        p.name for p in PLANT_PARAMETERS if 'plant' in p.scenario}
+    every = {'parameter_set': 'feedback_33_949', 'fidelity': 'full',
+             'perturbation': {'I1': 0.1, 'Kc': -0.2}, 'perturbation_random': 0.05,
+             'u_max': 2.0, 'pitch_stops': [-1.0, 1.0], 'yaw_stops': [-2.5, 2.5],
+             'counts_per_turn': 2048, 'noise_std': 1e-4,
+             'disturbances': [{'channel': 'd3a', 'kind': 'impulse', 'amplitude': 0.2,
+                               't0': 5.0}],
+             'locked': 'yaw', 'coulomb_velocity': 2e-3, 'substeps': 2,
+             'initial_state': [0.1, 0, 0, 0, 0, 0]}
+    assert set(every) == set(scenario_keys(PLANT_PARAMETERS, 'plant'))
+    scn = load_scenario('case43_step')
+    scn.plant = every
+    params = plant_node_params(scn)
+    assert set(params) <= set(documented)
+    assert plant_config_from_params(dict(documented, **params)) == PlantConfig.from_mapping(every)
+    with pytest.raises(Exception, match='unknown key'):
+        PlantConfig.from_mapping({'u_maxx': 2.0})
+
+
+def test_every_node_declares_what_trms_params_documents(ctx, tmp_path):
+    for name in NODES:
+        if name in ('replay', 'bridge'):
+            continue            # a replay needs a bag, a bridge a port: declared like the rest
+        node = build(ctx, node_class(name), tmp_path)
+        table = node_parameters(name)
+        assert declared_by(node) == {p.name for p in table}
+        for p in table:
+            assert node.describe_parameter(p.name).read_only == (not p.live), p.name
+
+
+def test_the_bridge_takes_the_scenario_s_bridge_keys():
+    scn = load_scenario('rig_emulated_step')
+    params = bridge_node_params(scn, '/dev/null')
+    declared = {p.name for p in node_parameters('bridge')}
+    assert set(params) <= declared
+    assert params['zero_at_start'] is True and params['zero_samples'] == 300
