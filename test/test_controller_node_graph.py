@@ -17,6 +17,9 @@ pytestmark = pytest.mark.graph
 
 
 def start_graph(g, scn, samples):
+    # The observer first: the plant sees its reader at once, and the reader has the
+    # processes' start-up to match the plant's writer (discovery is asymmetric).
+    obs = g.node(Observer, samples)
     plant = plant_node_params(scn, start_clock_peers=1, start_state_peers=1,
                               duration=samples / scn.rate_hz)
     g.add('plant', 'trms_plant.plant_node', '/trms/plant', plant)
@@ -24,7 +27,7 @@ def start_graph(g, scn, samples):
           reference_node_params(scn))
     g.add('controller', 'trms_control.controller_node', '/trms/controller',
           controller_node_params(scn))
-    return g.node(Observer, samples)
+    return obs
 
 
 def call(g, node, srv_type, name, request, timeout=10.0):

@@ -9,7 +9,7 @@ from mcap.writer import CompressionType, Writer
 
 from trms_analysis.bag import BagError, read_bag, run_data
 from trms_analysis.bagwriter import BagWriter, typestore
-from trms_analysis.cdr import decode_batch
+from trms_common.cdr import decode_batch
 from trms_analysis.mcapscan import scan_mcap
 from trms_common.layout import state_from_msg, stamp_to_ns
 

@@ -19,7 +19,7 @@ import yaml
 from trms_common.layout import angles, efforts, reference_from_msg, state_from_msg, stamp_to_ns
 
 from .bagwriter import typestore
-from .cdr import decode_batch
+from trms_common.cdr import decode_batch
 from .mcapscan import ScanError, scan_mcap
 from .rundata import RunData
 

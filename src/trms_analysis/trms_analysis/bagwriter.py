@@ -17,10 +17,13 @@ complete, at :meth:`close`.
 from __future__ import annotations
 
 import os
+import struct
 import threading
 from pathlib import Path
 
 import yaml
+from mcap.data_stream import RecordBuilder
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
 
@@ -43,6 +46,62 @@ def qos_dicts(reliability='reliable', durability='volatile', history='keep_last'
              'durability': durability, 'deadline': dict(never), 'lifespan': dict(never),
              'liveliness': 'automatic', 'liveliness_lease_duration': dict(never),
              'avoid_ros_namespace_conventions': False}]
+
+
+class _Chunk:
+    """The open chunk, in the interface of the ``mcap`` library's chunk builder, with a
+    fast path for messages: one ``struct`` pack per message record instead of a record object
+    and six writes (a message of a 1 kHz topic cost the library's path about 10 us)."""
+
+    MESSAGE = struct.Struct('<BQHIQQ')      # opcode, length, channel, sequence, two times
+    OPCODE = 0x05
+
+    def __init__(self):
+        self.buf = bytearray()
+        self.message_indices = {}
+        self.num_messages = 0
+        self.message_start_time = 0
+        self.message_end_time = 0
+
+    @property
+    def count(self) -> int:
+        return len(self.buf)
+
+    def end(self) -> bytes:
+        data, self.buf = bytes(self.buf), bytearray()
+        return data
+
+    def _record(self, record) -> None:
+        rb = RecordBuilder()
+        record.write(rb)
+        self.buf += rb.end()
+
+    add_channel = add_schema = _record
+
+    def add_message(self, m) -> None:
+        self.add(m.channel_id, m.sequence, m.log_time, m.publish_time, m.data)
+
+    def add(self, channel: int, sequence: int, log_time: int, publish_time: int,
+            data: bytes) -> None:
+        index = self.message_indices.get(channel)
+        if index is None:
+            index = self.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+        buf = self.buf
+        index.records.append((log_time, len(buf)))
+        buf += self.MESSAGE.pack(self.OPCODE, 22 + len(data), channel, sequence, log_time,
+                                 publish_time)
+        buf += data
+        if self.num_messages == 0 or log_time < self.message_start_time:
+            self.message_start_time = log_time
+        if log_time > self.message_end_time:
+            self.message_end_time = log_time
+        self.num_messages += 1
+
+    def reset(self) -> None:
+        self.buf = bytearray()
+        self.message_indices.clear()
+        self.num_messages = 0
+        self.message_start_time = self.message_end_time = 0
 
 
 class BagWriter:
@@ -78,7 +137,12 @@ class BagWriter:
         self._end_at = self.chunk_size * (1 if chunk_ends == 'auto' else self.CHUNK_HARD_LIMIT)
         self._open_bytes = 0
         self._writer = Writer(self._fh, chunk_size=1 << 62, compression=CompressionType.NONE)
-        self._finalize = getattr(self._writer, '_Writer__finalize_chunk', None)  # mcap 1.6
+        # The library writes the file's structure (header, schemas, channels, chunk records,
+        # message indexes, summary); the messages go into the open chunk by the fast path.
+        # Its chunk builder and statistics are private (mcap 1.6, pinned in constraints.txt).
+        self._finalize = self._writer._Writer__finalize_chunk
+        self._chunk = self._writer._Writer__chunk_builder = _Chunk()
+        self._stats = self._writer._Writer__statistics
         self._writer.start(profile='ros2', library='trms_analysis')
         self.topics = {}            # name -> dict(channel, type, qos, count)
         self._schemas = {}
@@ -105,10 +169,16 @@ class BagWriter:
     def write(self, topic: str, log_time_ns: int, data: bytes, publish_time_ns: int | None = None
               ) -> None:
         t = self.topics[topic]
-        self._writer.add_message(channel_id=t['channel'], log_time=log_time_ns, data=data,
-                                 publish_time=publish_time_ns or log_time_ns,
-                                 sequence=t['count'])
+        channel = t['channel']
+        self._chunk.add(channel, t['count'], log_time_ns, publish_time_ns or log_time_ns, data)
         t['count'] += 1
+        st = self._stats            # what the library's add_message keeps for the summary
+        if st.message_count == 0 or log_time_ns < st.message_start_time:
+            st.message_start_time = log_time_ns
+        if log_time_ns > st.message_end_time:
+            st.message_end_time = log_time_ns
+        st.channel_message_counts[channel] += 1
+        st.message_count += 1
         self._open_bytes += len(data) + self.MESSAGE_OVERHEAD
         if self._open_bytes >= self._end_at:
             self.end_chunk()

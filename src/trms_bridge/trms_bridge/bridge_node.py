@@ -98,8 +98,8 @@ class BridgeNode(SourceNode):
         self.pub_meas = self.create_publisher(JointState, 'measurement', SENSOR_QOS)
         self.pub_applied = self.create_publisher(JointState, 'applied_command', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command,
-                                                READER_QOS)
+        self.sub_cmd = cv.command_reader().subscribe(self, 'command', self.on_command,
+                                                     READER_QOS)
         self.init_source(p, BRIDGE_PARAMETERS)
         self.w_meas = cv.measurement_writer()
         self.w_applied = cv.command_writer()

@@ -27,7 +27,7 @@ from trms_common.config import ConfigError
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.sources import STATE_SOURCES, check_source, state_topic
 
-from .conversions import StateArrayWriter, reference_from_msg
+from .conversions import StateArrayWriter, reference_from_msg, reference_reader
 from .laws import AXES, DECOUPLING, GAINS, LAWS, Controller, make_axis
 from .params import controller_config, load_gain_sets
 from .reference import controller_reference
@@ -101,8 +101,9 @@ class ControllerNode(Node):
         # busy moment never builds a queue of stale states (and a growing delay) in front of
         # the law.
         qos = SENSOR_QOS if self.sync == 'exact' else LATEST_QOS
-        self.create_subscription(JointState, topic, self.on_state, qos)
-        self.create_subscription(JointTrajectory, 'reference', self.on_reference, qos)
+        cv.state_reader().subscribe(self, topic, self.on_state, qos)
+        reference_reader(int(round(1e9 / rate))).subscribe(self, 'reference', self.on_reference,
+                                                           qos)
         watch_parameters(self, table, validate=self.validate_parameters,
                          apply=self.apply_parameters)
         self.w_cmd = cv.command_writer()

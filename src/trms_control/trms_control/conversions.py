@@ -15,36 +15,55 @@ from builtin_interfaces.msg import Duration
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from trms_common.conversions import ANGLE_NAMES, ns_to_stamp
+from trms_common.conversions import ANGLE_NAMES, RawReader, skeleton
 
 from trms_common.layout import reference_from_msg  # noqa: F401  (ROS-free; for the nodes)
 
 
-class ReferenceWriter:
-    def __init__(self, period_ns: int):
-        self.msg = JointTrajectory()
-        self.msg.joint_names = list(ANGLE_NAMES)
-        p0, p1 = JointTrajectoryPoint(), JointTrajectoryPoint()
-        p1.time_from_start = Duration(sec=period_ns // 1_000_000_000,
-                                      nanosec=period_ns % 1_000_000_000)
-        self.msg.points = [p0, p1]
+def _reference(period_ns: int) -> JointTrajectory:
+    msg = JointTrajectory()
+    msg.joint_names = list(ANGLE_NAMES)
+    p0, p1 = JointTrajectoryPoint(), JointTrajectoryPoint()
+    p1.time_from_start = Duration(sec=period_ns // 1_000_000_000,
+                                  nanosec=period_ns % 1_000_000_000)
+    for p in (p0, p1):
+        p.positions, p.velocities, p.accelerations = [0.0] * 2, [0.0] * 2, [0.0] * 2
+    msg.points = [p0, p1]
+    return msg
 
-    def fill(self, stamp_ns: int, now: tuple, nxt: tuple) -> JointTrajectory:
+
+class ReferenceWriter:
+    """``/trms/reference`` as CDR bytes (``trms_common.conversions``: the hot path)."""
+
+    def __init__(self, period_ns: int):
+        self.prototype = _reference(period_ns)
+        self.pack = skeleton(self.prototype).packer(
+            'header.stamp', 'points.0.positions', 'points.0.velocities',
+            'points.0.accelerations', 'points.1.positions', 'points.1.velocities',
+            'points.1.accelerations')
+
+    def fill(self, stamp_ns: int, now: tuple, nxt: tuple) -> bytes:
         """``now``/``nxt``: per axis (y, y', y'', ...) at t and t + period."""
-        ns_to_stamp(stamp_ns, self.msg.header.stamp)
-        for point, sample in zip(self.msg.points, (now, nxt)):
-            point.positions = [sample[0][0], sample[1][0]]
-            point.velocities = [sample[0][1], sample[1][1]]
-            point.accelerations = [sample[0][2], sample[1][2]]
-        return self.msg
+        (a, b), (c, d) = now, nxt
+        return self.pack(divmod(stamp_ns, 1_000_000_000), (a[0], b[0]), (a[1], b[1]),
+                         (a[2], b[2]), (c[0], d[0]), (c[1], d[1]), (c[2], d[2]))
+
+
+def reference_reader(period_ns: int) -> RawReader:
+    """Reads ``/trms/reference`` from a raw subscription (``reference_from_msg`` takes it)."""
+    return RawReader(_reference(period_ns))
 
 
 class StateArrayWriter:
-    def __init__(self, labels):
-        self.msg = Float64MultiArray()
-        self.msg.layout.dim = [MultiArrayDimension(label=lb, size=1, stride=1)
-                               for lb in ('stamp_s',) + tuple(labels)]
+    """``/trms/controller/state`` as CDR bytes: the stamp in seconds, then one value per
+    label."""
 
-    def fill(self, stamp_ns: int, values) -> Float64MultiArray:
-        self.msg.data = [stamp_ns * 1e-9] + [float(v) for v in values]
-        return self.msg
+    def __init__(self, labels):
+        self.prototype = Float64MultiArray()
+        self.prototype.layout.dim = [MultiArrayDimension(label=lb, size=1, stride=1)
+                                     for lb in ('stamp_s',) + tuple(labels)]
+        self.prototype.data = [0.0] * (1 + len(labels))
+        self.pack = skeleton(self.prototype).packer('data')
+
+    def fill(self, stamp_ns: int, values) -> bytes:
+        return self.pack((stamp_ns * 1e-9, *values))

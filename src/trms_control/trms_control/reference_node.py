@@ -25,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_common.conversions import stamp_to_ns
+from trms_common.conversions import clock_reader, measurement_reader, stamp_to_ns
 from trms_common.node_runtime import (READER_QOS, SENSOR_QOS, declare_parameters, run_node,
                                       slack_task, subscribe_when_matched, watch_parameters)
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
@@ -78,18 +78,18 @@ class ReferenceNode(Node):
             self.end_margin_ns = self.period_ns * (1 - self.lead)
 
             def listen():
-                self.create_subscription(Clock, '/clock', self.on_clock, READER_QOS)
+                clock_reader().subscribe(self, '/clock', self.on_clock, READER_QOS)
         elif trigger == 'measurement':
             def listen():
-                self.create_subscription(JointState, 'measurement', self.on_measurement,
-                                         READER_QOS)
+                measurement_reader().subscribe(self, 'measurement', self.on_measurement,
+                                               READER_QOS)
         else:                           # timer
             self.first = None
             self.timer_period = 1.0 / rate
 
             def listen():
-                self.first = self.create_subscription(JointState, 'measurement', self.on_first,
-                                                      READER_QOS)
+                self.first = measurement_reader().subscribe(self, 'measurement',
+                                                            self.on_first, READER_QOS)
         subscribe_when_matched(self, self.pub, p['start_subscribers'], listen)
         self.count = 0
         self.get_logger().info(

@@ -81,10 +81,12 @@ class EstimatorNode(Node):
 
         def listen():
             if self.core.config.source == 'truth':
-                self.create_subscription(JointState, 'state/truth', self.on_truth, qos)
+                # Forwarded as they come: the bytes of the truth are the estimate's.
+                self.create_subscription(JointState, 'state/truth', self.on_truth, qos,
+                                         raw=True)
             else:
-                self.create_subscription(JointState, 'measurement', self.on_measurement, qos)
-                self.create_subscription(JointState, 'applied_command', self.on_applied, qos)
+                cv.measurement_reader().subscribe(self, 'measurement', self.on_measurement, qos)
+                cv.command_reader().subscribe(self, 'applied_command', self.on_applied, qos)
 
         # Inputs only once the estimates have their readers (the plant's gate waits for them).
         subscribe_when_matched(self, self.pub, p['start_subscribers'], listen)
@@ -112,7 +114,7 @@ class EstimatorNode(Node):
         self.core.retune(c.ured, c.observer)
         self.get_logger().info('gains now ' + ', '.join(f'{n} = {gains[n]:g}' for n in names))
 
-    def on_truth(self, msg: JointState) -> None:
+    def on_truth(self, msg: bytes) -> None:
         self.pub.publish(msg)
         self.count += 1
 

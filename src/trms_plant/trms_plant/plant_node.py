@@ -93,13 +93,13 @@ class PlantNode(SourceNode):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = (self.create_publisher(Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
-        self.sub_cmd = self.create_subscription(JointState, 'command', self.on_command, READER_QOS)
+        self.sub_cmd = cv.command_reader().subscribe(self, 'command', self.on_command, READER_QOS)
         self.init_source(p, PLANT_PARAMETERS)
 
         self.w_meas = cv.measurement_writer()
         self.w_applied = cv.command_writer()
         self.w_truth = cv.StateWriter()
-        self.clock_msg = Clock()
+        self.w_clock = cv.ClockWriter()
 
         self.next_sample_ns = None          # realtime: monotonic ns of the next sample
         self.step_due = False               # realtime: the period opened by sample() to step
@@ -267,8 +267,7 @@ class PlantNode(SourceNode):
             self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
             self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
         if self.pub_clock is not None:
-            cv.ns_to_stamp(stamp, self.clock_msg.clock)
-            self.pub_clock.publish(self.clock_msg)
+            self.pub_clock.publish(self.w_clock.fill(stamp))
 
     def advance(self, publish: bool = True):
         """Supervisor output for sample k, applied over one period; then k -> k+1. Returns
