@@ -6,8 +6,8 @@ runs in realtime, and with ``port: emulator`` the device emulator is started too
 (``container``, the default: the control nodes in one ``trms_container`` process, started by
 one ``Node`` action with a params file holding every node's section; ``isolated``: a ``Node``
 action per node). Measured on a 2-core machine (docs/performance.md): the container keeps 1 kHz
-realtime with 99.6-99.8 % of commands on time in 0.6 core and steps lockstep at 2.5-2.9x real
-time; isolated, 95-99 % in 1.2-1.45 cores and about 1x. The nodes and their parameters come
+realtime with 99.9 % of commands on time in 0.42 core and steps lockstep at 3.0-3.9x real
+time; isolated, 99.5 % in 1.06 cores and 1.3x. The nodes and their parameters come
 from ``trms_bringup.scenario``'s ``graph_nodes`` and ``graph_processes``, the functions
 ``trms run`` uses, so a launch and a ``trms run`` of one scenario start the same graph,
 recorder included: ``bag`` (default ``runs/<time>-launch-<scenario>/bag``; ``none``: no
