@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
+from sensor_msgs.msg import JointState
 
 from trms_analysis import metrics as M
 from trms_bringup.driver_node import Observer
@@ -14,19 +15,33 @@ from trms_bringup.scenario import (controller_node_params, load_scenario, plant_
 from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph
+# Plant and reference end at the scenario's end (exit 0), possibly before the observer in
+# this process has taken the last samples.
+DONE_BY_THEMSELVES = ('plant', 'reference')
 
 
 def start_graph(g, scn, samples):
-    # The observer first: the plant sees its reader at once, and the reader has the
-    # processes' start-up to match the plant's writer (discovery is asymmetric).
+    """The graph, and an observer in this process that sees every sample from sample 0.
+
+    The plant's gate sees the observer's readers from the writers' side; on a loaded machine
+    the readers' side matched the writers seconds later (discovery is asymmetric), and sample 0
+    had gone. So the gate also waits for a second command writer, which this process creates
+    only once the observer's readers have matched the plant's writers (it never publishes).
+    """
     obs = g.node(Observer, samples)
     plant = plant_node_params(scn, start_clock_peers=1, start_state_peers=1,
-                              duration=samples / scn.rate_hz)
+                              start_command_peers=2, duration=samples / scn.rate_hz)
     g.add('plant', 'trms_plant.plant_node', '/trms/plant', plant)
     g.add('reference', 'trms_control.reference_node', '/trms/reference',
           reference_node_params(scn))
     g.add('controller', 'trms_control.controller_node', '/trms/controller',
           controller_node_params(scn))
+    published = ('/trms/measurement', '/trms/applied_command', '/trms/state/truth',
+                 '/trms/command', '/trms/reference')
+    readers = [s for s in obs.subscriptions if s.topic_name in published]
+    assert len(readers) == len(published)
+    g.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in readers), 60.0)
+    obs.go = obs.create_publisher(JointState, 'command', 10)
     return obs
 
 
@@ -34,7 +49,7 @@ def call(g, node, srv_type, name, request, timeout=10.0):
     client = node.create_client(srv_type, name)
     assert client.wait_for_service(timeout_sec=timeout)
     future = client.call_async(request)
-    g.spin_until(future.done, timeout)
+    g.spin_until(future.done, timeout, allow_exit=DONE_BY_THEMSELVES)
     return future.result()
 
 
@@ -57,7 +72,7 @@ def test_controller_node_tracks_a_step_and_refuses_a_bad_law(tmp_path, domain_id
     n = scn.steps
     with Graph(tmp_path, domain_id) as g:
         obs = start_graph(g, scn, n)
-        g.spin_until(lambda: len(obs.measurements) >= 1500, 60.0, allow_exit=('plant',))
+        g.spin_until(lambda: len(obs.measurements) >= 1500, 60.0, allow_exit=DONE_BY_THEMSELVES)
         refused = set_law(g, obs, 'lqr')
         assert not refused.successful and 'lqr' in refused.reason
         assert get_law(g, obs).string_value == 'ismc'
@@ -66,7 +81,7 @@ def test_controller_node_tracks_a_step_and_refuses_a_bad_law(tmp_path, domain_id
                                                         double_value=-3.0))])
         res = call(g, obs, SetParameters, '/trms/controller/set_parameters', bad_gain)
         assert not res.results[0].successful and 'eta' in res.results[0].reason
-        g.spin_until(lambda: obs.done, 120.0, allow_exit=('plant',))
+        g.spin_until(lambda: obs.done, 120.0, allow_exit=DONE_BY_THEMSELVES)
         g.wait_exit('plant', 5.0)
         g.spin_for(0.2)
         codes = g.stop()
@@ -87,13 +102,15 @@ def test_controller_node_tracks_a_step_and_refuses_a_bad_law(tmp_path, domain_id
 
 def test_live_law_switch_through_the_parameter_service_is_bumpless(tmp_path, domain_id):
     d = copy.deepcopy(load_yaml(load_scenario('case43_step').path))
-    d['duration'] = 5.0
+    # Long enough that the switch comes mid-run although this process's observer takes the
+    # samples more slowly than the graph makes them (a loaded machine: half as fast).
+    d['duration'] = 12.0
     scn = scenario_from_mapping(d)
     with Graph(tmp_path, domain_id) as g:
         obs = start_graph(g, scn, scn.steps)
-        g.spin_until(lambda: len(obs.measurements) >= 2000, 60.0, allow_exit=('plant',))
+        g.spin_until(lambda: len(obs.measurements) >= 200, 60.0, allow_exit=DONE_BY_THEMSELVES)
         assert set_law(g, obs, 'tsmc').successful
-        g.spin_until(lambda: obs.done, 120.0, allow_exit=('plant',))
+        g.spin_until(lambda: obs.done, 120.0, allow_exit=DONE_BY_THEMSELVES)
         g.wait_exit('plant', 5.0)
         g.spin_for(0.2)
         codes = g.stop()
