@@ -18,6 +18,7 @@ from trajectory_msgs.msg import JointTrajectory
 from trms_common.layout import reference_from_msg
 from trms_common import conversions as cv
 from trms_common.node_runtime import MONITOR_QOS, SENSOR_QOS
+from trms_control.conversions import reference_reader
 
 
 class Observer(Node):
@@ -43,13 +44,16 @@ class Observer(Node):
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
         if light:
             return
-        self.create_subscription(JointState, 'measurement', self.on_measurement, q)
-        self.create_subscription(JointState, 'applied_command', self.on_applied, q)
-        self.create_subscription(JointState, 'state/truth', self.on_truth, q)
-        self.create_subscription(JointState, 'state/estimate', self.on_estimate, q)
+        # Raw subscriptions read through the topics' skeletons (trms_common.conversions): an
+        # observer that deserialized every message of six 1 kHz topics fell behind a lockstep
+        # graph by more than the writers' history, and lost samples.
+        cv.measurement_reader().subscribe(self, 'measurement', self.on_measurement, q)
+        cv.command_reader().subscribe(self, 'applied_command', self.on_applied, q)
+        cv.state_reader().subscribe(self, 'state/truth', self.on_truth, q)
+        cv.state_reader().subscribe(self, 'state/estimate', self.on_estimate, q)
         if commands:
-            self.create_subscription(JointState, 'command', self.on_command, q)
-        self.create_subscription(JointTrajectory, 'reference', self.on_reference, q)
+            cv.command_reader().subscribe(self, 'command', self.on_command, q)
+        reference_reader(1_000_000).subscribe(self, 'reference', self.on_reference, q)
 
     @property
     def done(self) -> bool:
