@@ -65,9 +65,11 @@ def test_corruption_is_detected_counted_dropped_and_the_stream_resynchronises(se
         pos += n
     seqs = [f.seq for f in got]
     good = [k for k in range(len(frames)) if k not in bad]
-    # No corrupt frame is ever accepted, and everything intact that follows is recovered,
-    # except a frame the corruption's leftovers happened to swallow.
-    assert set(seqs) <= set(good)
+    # No corrupt frame is ever accepted: a frame is accepted only where its bytes as sent
+    # stand whole in the stream (a frame cut short whose next fragment happens to be its
+    # missing tail is whole again), and everything intact that follows is recovered, except
+    # a frame the corruption's leftovers happened to swallow.
+    assert all(frames[k] in stream for k in seqs)
     assert [got[i].body for i in range(len(got))] == [sensors[k] for k in seqs]
     assert len(seqs) >= len(good) - len(bad)
     assert seqs[-1] == len(frames) - 1
