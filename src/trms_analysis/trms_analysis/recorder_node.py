@@ -27,7 +27,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from trms_common.conversions import TOPICS
+from trms_common.conversions import TOPICS, type_name
 from trms_common.node_runtime import (SENSOR_QOS, declare_parameters, run_node, slack_task,
                                       watch_parameters)
 from trms_common.config import ConfigError
@@ -70,11 +70,6 @@ def message_class(type_name: str):
         return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
     except (ValueError, ImportError, AttributeError):
         raise ConfigError(f'message type {type_name} is not installed') from None
-
-
-def type_name(cls) -> str:
-    """``sensor_msgs.msg.JointState`` -> ``sensor_msgs/msg/JointState``."""
-    return f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
 
 
 class RecorderNode(Node):

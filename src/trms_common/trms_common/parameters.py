@@ -165,10 +165,6 @@ def _flow(value: Any) -> str:
     return text[:-4].strip() if text.endswith('\n...') else text
 
 
-def by_name(table: Iterable[Param]) -> dict:
-    return {p.name: p for p in table}
-
-
 def defaults(table: Iterable[Param]) -> dict:
     return {p.name: (list(p.default) if p.kind is list else p.default) for p in table}
 
