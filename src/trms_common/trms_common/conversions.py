@@ -41,8 +41,9 @@ def ns_to_stamp(ns: int, out: Time | None = None) -> Time:
 # The 1 kHz topics are published as CDR bytes packed into their skeleton (publish() takes
 # bytes as they are) and read from raw subscriptions through a reused view: no message
 # object, no conversion from Python to C and back (about 10 us a message, a fifth of a
-# lockstep step; docs/performance.md). Every message on the wire is the same CDR that
-# publishing the message object gives (test), so every other reader sees no difference.
+# lockstep step; docs/performance.md). Every message on the wire is the message publishing
+# the object gives, field for field and of the same length (only the alignment gaps may hold
+# other bytes; tests check it with rosbags), so every other reader sees no difference.
 
 def skeleton(prototype) -> Skeleton:
     """The skeleton of ``prototype``'s topic: its names and lengths, any values."""
