@@ -135,3 +135,38 @@ def test_emulator_and_core_close_the_loop_like_the_plant():
     assert np.array_equal(dev.plant.x, ref.x)               # the same voltages, bit for bit
     psi = core.angles[0]                                    # sample 2999, one count
     assert psi > 0.05 and abs(psi - dev.plant.x[0]) < 2 * math.pi / 4096 + 1e-3
+
+
+def test_a_command_goes_out_at_once_and_each_sample_gets_one_actuator_frame():
+    """The frame for the period after sample k leaves when the command answering k comes, so
+    the device has it before sample k+1; a command that comes after sample k+1 rides on that
+    sample's frame instead. One ACTUATOR frame per SENSOR frame either way."""
+    core = make_core()
+    s0 = core.on_sensor(sensor(0), 0.0, 10**9)
+    assert wire(s0.actuator).main_mv == 0                   # no command yet: the held 0 V
+    core.command(0.0004, s0.stamp_ns, 1.0, -0.5)
+    a = wire(core.reply(0.0004, s0.stamp_ns))               # at once, for [t_1, t_2)
+    assert (a.main_mv, a.tail_mv, a.flags & pr.ACT_ENABLE) == (1000, -500, pr.ACT_ENABLE)
+    assert core.reply(0.0005, s0.stamp_ns) is None          # not twice
+    s1 = core.on_sensor(sensor(1), 0.001, 10**9 + 10**6)
+    assert s1.actuator is None                              # went out with the command
+    s2 = core.on_sensor(sensor(2), 0.002, 10**9 + 2 * 10**6)  # no answer to sample 1 yet
+    assert wire(s2.actuator).main_mv == 1000                # the last command, held
+    core.command(0.0021, s1.stamp_ns, 2.0, 0.0)             # answers sample 1: too late
+    assert core.reply(0.0021, s1.stamp_ns) is None
+    assert wire(core.on_sensor(sensor(3), 0.003, 10**9 + 3 * 10**6).actuator).main_mv == 2000
+    assert core.late_commands == 2                          # samples 1 and 2
+
+
+def test_emulator_applies_a_frame_read_after_the_sample_over_the_period_it_opens():
+    """The emulator's loop: sample k out, then the host's frames, then the period: a frame
+    that came before the period starts drives it, and SENSOR k+1 reports it applied."""
+    dev = DeviceEmulator(plant(), Calibration(), rate_hz=1000, watchdog_ms=20, u_limit=2.5)
+    dec = pr.FrameDecoder()
+    dec.feed(dev.measure())                                 # HELLO and SENSOR 0
+    dev.receive(pr.encode(pr.Actuator(1200, 300, pr.ACT_ENABLE), 1))
+    dev.advance()
+    assert dev.applied == (1.2, 0.3)
+    (s1,) = dec.feed(dev.measure())
+    assert (s1.body.applied_main_mv, s1.body.applied_tail_mv) == (1200, 300)
+    assert s1.body.last_actuator_seq == 1

@@ -9,14 +9,15 @@ rig. The device is the clock master: each SENSOR frame is one sample (see
 
 The port is read on the executor's own thread, between callbacks: the node is a sampler of its
 process's spinner (``trms_common.node_runtime.Spinner``), which calls :meth:`sample` (a look at
-the port) when a frame is due (a period after the last one, a little early) and then every
+the port) when a frame is due (a period after the last was sent, a little early) and then every
 ``POLL_NS`` until it has come. So in a container the bridge, the controller and the recorder
 share one thread, and no serial thread fights the executor for the interpreter lock. For each
-SENSOR frame (:mod:`.protocol`) :class:`~trms_bridge.core.BridgeCore` gives the measurement,
-the applied voltages and the ACTUATOR frame, which goes back at once. A lost port (cable
-pulled, device reset, emulator closed) is a fault in ``/diagnostics``, not a crash: the node
-retries every ``reconnect_period`` and carries on when the port returns; the safety
-supervisor's latched watchdog keeps the outputs at 0 V until ``/trms/reset_faults``.
+SENSOR frame (:mod:`.protocol`) :class:`~trms_bridge.core.BridgeCore` gives the measurement
+and the applied voltages; the ACTUATOR frame for the next period goes out when the command
+answering the sample comes (or with the next sample, if it has not come by then). A lost
+port (cable pulled, device reset, emulator closed) is a fault in ``/diagnostics``, not a
+crash: the node retries every ``reconnect_period`` and carries on when the port returns; the
+safety supervisor's latched watchdog keeps the outputs at 0 V until ``/trms/reset_faults``.
 """
 from __future__ import annotations
 
@@ -108,6 +109,7 @@ class BridgeNode(SourceNode):
         self.retry_ns = 0                   # monotonic ns of the next attempt to open the port
         self.last_beat = 0.0
         self.last_frame_ns = None           # monotonic ns of the last SENSOR frame
+        self.frame_due_ns = 0               # monotonic ns at which the next one is due
         # The spinner's sampler protocol: the next look at the port (None: no more), and
         # whether a measurement is out whose command has not come (slack tasks wait).
         self.next_sample_ns = time.monotonic_ns()
@@ -120,9 +122,19 @@ class BridgeNode(SourceNode):
         u1, u2 = cv.efforts(msg)
         stamp = cv.stamp_to_ns(msg.header.stamp)
         self.latency.add(self.get_clock().now().nanoseconds - stamp)
-        self.core.command(time.monotonic(), stamp, u1, u2)
+        t = time.monotonic()
+        self.core.command(t, stamp, u1, u2)
         if stamp >= self.out_stamp_ns:
             self.awaiting_reply = False
+        if self.port is not None and self.started and not self.done:
+            frame = self.core.reply(t, stamp)
+            if frame is not None:
+                self.write(frame)
+
+    def on_estop(self, msg) -> None:
+        super().on_estop(msg)
+        if msg.data and self.port is not None:
+            self.write(self.core.actuator_frame((0.0, 0.0), enable=False))   # now, not next
 
     def reset_supervisor(self) -> tuple:
         return self.core.reset_faults(time.monotonic())
@@ -180,9 +192,7 @@ class BridgeNode(SourceNode):
                 port.write(self.core.frame(pr.Heartbeat(int(now // 1_000_000) & 0xFFFFFFFF)))
                 self.last_beat = now * 1e-9
         except (serial.SerialException, OSError) as exc:
-            self.close_port()
-            self.lost(f'lost {self.port_name}: {exc}')
-            self.retry_ns = self.next_sample_ns = now + int(self.reconnect_period * 1e9)
+            self.port_lost(exc, now)
             return
         if self.done:
             self.next_sample_ns = None
@@ -190,10 +200,22 @@ class BridgeNode(SourceNode):
             return
         if self.last_frame_ns is None or now - self.last_frame_ns > 4 * self.period_ns:
             self.next_sample_ns = now + IDLE_POLL_NS         # no stream (yet)
-        elif self.last_frame_ns == now:       # a frame now: the next one is a period on
-            self.next_sample_ns = now + max(POLL_NS, self.period_ns - EARLY_NS)
+        elif self.last_frame_ns == now:       # a frame now: look again just before the next
+            self.next_sample_ns = max(now + POLL_NS, self.frame_due_ns - EARLY_NS)
         else:
             self.next_sample_ns = now + POLL_NS
+
+    def write(self, frame: bytes) -> None:
+        """A frame to the device from a callback (the port is open)."""
+        try:
+            self.port.write(frame)
+        except (serial.SerialException, OSError) as exc:
+            self.port_lost(exc, time.monotonic_ns())
+
+    def port_lost(self, exc: Exception, now: int) -> None:
+        self.close_port()
+        self.lost(f'lost {self.port_name}: {exc}')
+        self.retry_ns = self.next_sample_ns = now + int(self.reconnect_period * 1e9)
 
     def close_port(self, disable: bool = False) -> None:
         port, self.port = self.port, None
@@ -238,9 +260,14 @@ class BridgeNode(SourceNode):
                                         'exiting')
                 self.exit_code, self.done = 3, True
         active = self.started and not self.done
-        s = self.core.on_sensor(body, time.monotonic(), self.get_clock().now().nanoseconds,
-                                active=active)
-        port.write(s.actuator)
+        rx_ns, rx_mono = self.get_clock().now().nanoseconds, time.monotonic_ns()
+        s = self.core.on_sensor(body, rx_mono * 1e-9, rx_ns, active=active)
+        # The next frame is due a period after this one was sent (its stamp: the device's
+        # clock less the quickest transfer seen), not a period after it was read: a frame read
+        # late does not make the look for the next one late.
+        self.frame_due_ns = rx_mono - (rx_ns - s.stamp_ns) + self.period_ns
+        if s.actuator is not None:
+            port.write(s.actuator)
         if not active:
             return True
         self.pub_meas.publish(self.w_meas.fill(s.stamp_ns, s.angles))

@@ -7,10 +7,17 @@ Per SENSOR frame k from the device, :meth:`BridgeCore.on_sensor` gives:
 - the voltages really applied over [t_{k-1}, t_k), as the device reports them in frame k, stamped
   t_{k-1} (the plant node's convention: an applied command carries the stamp of the sample that
   starts its period);
-- the ACTUATOR frame to send back: the safety supervisor's output for sample k (the plant
-  node's supervisor: clamp, NaN/Inf, watchdog, angle envelope, e-stop), converted for the wire by
-  :func:`~trms_bridge.protocol.volts_to_mv`, which clamps again, so nothing unclamped is ever
-  written.
+- the ACTUATOR frame for the period that starts at sample k, unless it went out already: the
+  safety supervisor's output (the plant node's supervisor: clamp, NaN/Inf, watchdog, angle
+  envelope, e-stop), converted for the wire by :func:`~trms_bridge.protocol.volts_to_mv`, which
+  clamps again, so nothing unclamped is ever written.
+
+The frame for the period after sample k goes out as soon as the command answering k has come
+(:meth:`BridgeCore.reply`), so that the device has it before it takes sample k+1: one period
+from sample to voltage, as in the simulated plant. Only when that command has not come by
+sample k+1 does the frame wait for that sample (:meth:`BridgeCore.on_sensor`), carrying what
+the supervisor allows then (the last command held, or 0 V once the watchdog has expired). One
+ACTUATOR frame per SENSOR frame either way.
 
 The supervisor runs on the host's monotonic clock (seconds), on which commands are stamped as
 they arrive; so its watchdog zeroes the output at the first sample more than
@@ -68,7 +75,7 @@ class Sample:
     stamp_ns: int                       # sample k on the host clock
     angles: tuple                       # (psi, phi), rad
     applied: tuple | None               # (stamp_ns of sample k-1, u1, u2), V; None at first
-    actuator: bytes                     # frame to send now
+    actuator: bytes | None              # frame to send now (None: sent on the command)
 
 
 class BridgeCore:
@@ -93,6 +100,7 @@ class BridgeCore:
         self.samples = 0
         self.late_commands = 0
         self.answered_ns = -1
+        self.replied_ns = -1                # the sample whose command went out at once
         self.device_faults = 0
 
     # -- host side inputs ----------------------------------------------------------------------
@@ -100,6 +108,16 @@ class BridgeCore:
         """A command received at host time ``t`` (s), answering the sample ``stamp_ns``."""
         self.answered_ns = max(self.answered_ns, stamp_ns)
         return self.safety.command(t, u1, u2)
+
+    def reply(self, t: float, stamp_ns: int) -> bytes | None:
+        """After :meth:`command` (at host time ``t``, answering sample ``stamp_ns``): the
+        ACTUATOR frame for the period after that sample, if it is the latest sample and its
+        period has none yet; else None (the next sample's frame carries the command)."""
+        if stamp_ns != self.prev_stamp or self.replied_ns == stamp_ns:
+            return None
+        self.replied_ns = stamp_ns
+        u = self.safety.output(t, *self.angles)
+        return self.actuator_frame(u, enable=not self.safety.faulted)
 
     def estop(self) -> None:
         self.safety.estop()
@@ -127,7 +145,8 @@ class BridgeCore:
 
     def on_sensor(self, s: pr.Sensor, t: float, rx_ns: int, active: bool = True) -> Sample:
         """Frame ``s`` received at host time ``t`` (monotonic s) and ``rx_ns`` (ROS clock).
-        ``active`` False (graph not connected yet): outputs stay off."""
+        ``active`` False (graph not connected yet): outputs stay off. The sample's
+        ``actuator`` is None when :meth:`reply` has sent this period's frame already."""
         stamp = self.clock.host_ns(s.device_time_us, rx_ns)
         self.angles = self.calibration.angles(s.pitch_counts, s.yaw_counts)
         if s.status & pr.ST_OUTPUTS_OFF and not self.status & pr.ST_OUTPUTS_OFF:
@@ -139,8 +158,11 @@ class BridgeCore:
             if active and self.answered_ns < self.prev_stamp \
                     and self.safety.last_valid_time is not None:
                 self.late_commands += 1
-        u = self.safety.output(t, *self.angles) if active else (0.0, 0.0)
-        frame = self.actuator_frame(u, enable=active and not self.safety.faulted)
+        if active and self.prev_stamp is not None and self.replied_ns == self.prev_stamp:
+            frame = None                    # sent when the command came
+        else:
+            u = self.safety.output(t, *self.angles) if active else (0.0, 0.0)
+            frame = self.actuator_frame(u, enable=active and not self.safety.faulted)
         self.prev_stamp = stamp
         self.samples += 1
         return Sample(stamp, self.angles, applied, frame)

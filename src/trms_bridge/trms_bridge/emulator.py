@@ -35,6 +35,7 @@ from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
 
 FIRMWARE = (1, 0)
+SPIN_US = 150           # run(): the last part of the wait for a sample, on the CPU
 
 
 class DeviceEmulator:
@@ -101,10 +102,17 @@ class DeviceEmulator:
                 or self.time_us - self.last_actuator_us > self.watchdog_us)
 
     def tick(self) -> bytes:
-        """Sample k: send SENSOR k (reporting what was applied up to now), then apply the
-        allowed voltages over [t_k, t_k+1) and step the plant. Returns the bytes to send."""
+        """Sample k and the period after it (:meth:`measure`, then :meth:`advance`); returns
+        the bytes to send."""
+        out = self.measure()
+        self.advance()
+        return out
+
+    def measure(self) -> bytes:
+        """Sample k: the bytes to send now, SENSOR k (the state at t_k: what was applied up
+        to now, the watchdog) after whatever else is queued. A device sends a sample as soon
+        as it has taken it; the period's work (:meth:`advance`) comes after."""
         wd = self.watchdog()
-        u = (0.0, 0.0) if wd else self.u
         psi, phi = self.plant.measure()
         status = (pr.ST_WATCHDOG if wd else 0) | (pr.ST_RX_ERROR if self.rx_error else 0)
         if self.time_us < 1_000_000:
@@ -115,11 +123,17 @@ class DeviceEmulator:
                             self.calibration.yaw.counts(phi),
                             int(round(applied[0] * 1000)), int(round(applied[1] * 1000)),
                             status, self.last_actuator_seq))
+        out, self.out = bytes(self.out), bytearray()
+        return out
+
+    def advance(self) -> None:
+        """The period [t_k, t_k+1) that :meth:`measure` opened: the allowed voltages (those
+        of the last valid ACTUATOR frame received so far, 0 V once the watchdog has expired)
+        applied, the plant stepped, k -> k+1."""
+        u = (0.0, 0.0) if self.watchdog() else self.u
         self.plant.step(self.time_us * 1e-6, self.period_us * 1e-6, u[0], u[1])
         self.applied = u
         self.k += 1
-        out, self.out = bytes(self.out), bytearray()
-        return out
 
 
 def build_plant(plant_yaml: str, seed: int) -> TrmsPlant:
@@ -146,24 +160,40 @@ def open_pty(link: str) -> tuple:
     return master, slave
 
 
-def run(device: DeviceEmulator, link: str, duration: float = 0.0) -> dict:
+def run(device: DeviceEmulator, link: str, duration: float = 0.0,
+        spin_us: int = SPIN_US) -> dict:
     """Serve ``device`` on a pty linked at ``link`` in real time until SIGINT/SIGTERM or
-    ``duration`` seconds; returns counters."""
+    ``duration`` seconds; returns counters.
+
+    A device's timer interrupt takes each sample on time; a sleeping process here wakes
+    90-300 us late (and the host would see that lateness as latency). So the loop sleeps until
+    ``spin_us`` before the sample instant and waits the rest on the CPU: about
+    ``spin_us`` / period of a core."""
     stop = StopRequest().install()
     if not die_with_parent():
         return {'samples': 0}
     master, slave = open_pty(link)
     dropped = late = 0
-    period = device.period_us * 1000
+    period, spin = device.period_us * 1000, max(0, int(spin_us)) * 1000
+    clock = time.monotonic_ns
     try:
-        start = time.monotonic_ns()
+        start = clock()
         while not stop and (duration <= 0 or device.time_us < duration * 1e6):
             deadline = start + device.k * period
-            wait = deadline - time.monotonic_ns()
-            if wait > 0:
-                time.sleep(wait * 1e-9)
+            wait = deadline - clock()
+            if wait > spin:
+                time.sleep((wait - spin) * 1e-9)
             elif -wait > period:
                 late += 1
+            while clock() < deadline:
+                pass
+            # The sample first, then what the host sent meanwhile (a read of the pty can wait
+            # tens of microseconds for the kernel's tty worker), then the period's voltages.
+            out = device.measure()
+            try:
+                os.write(master, out)
+            except (BlockingIOError, OSError):
+                dropped += 1            # the host is not reading: the frame is lost
             try:
                 while True:
                     data = os.read(master, 4096)
@@ -174,11 +204,7 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0) -> dict:
                 pass
             except OSError:             # EIO: nobody has the slave open right now
                 pass
-            out = device.tick()
-            try:
-                os.write(master, out)
-            except (BlockingIOError, OSError):
-                dropped += 1            # the host is not reading: the frame is lost
+            device.advance()
     finally:
         try:
             if os.path.islink(link) and os.readlink(link) == os.ttyname(slave):
@@ -209,6 +235,9 @@ def main(argv=None) -> int:
     ap.add_argument('--rt-priority', type=int, default=0,
                     help='SCHED_FIFO priority, if permitted (0: normal): a device keeps its own '
                          'clock whatever the computer does')
+    ap.add_argument('--spin-us', type=int, default=SPIN_US,
+                    help='wait the last microseconds before a sample on the CPU, not asleep, so '
+                         'that samples go out on time as a device\'s would (0: sleep only)')
     args = ap.parse_args(argv)
     try:
         cal = Calibration(AxisCalibration(args.counts_per_turn, 1, args.pitch_offset),
@@ -226,7 +255,7 @@ def main(argv=None) -> int:
     sched = raise_priority(args.rt_priority)
     if args.rt_priority and sched.startswith('normal'):
         print(f'emulator: --rt-priority {args.rt_priority}: {sched}', flush=True)
-    counters = run(device, args.link, args.duration)
+    counters = run(device, args.link, args.duration, args.spin_us)
     print(f'emulator: stopped: {counters}', flush=True)
     return 0
 
