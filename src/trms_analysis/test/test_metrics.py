@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from trms_analysis import metrics as M
+from trms_analysis.bag import loop_timing
 from trms_analysis.report import axis_metrics
 
 DT = 1e-3
@@ -73,3 +74,46 @@ def test_steady_state_error_and_report_keys():
     m = axis_metrics(t, y, yd, np.zeros_like(t))
     assert m['steady_state_error'] == pytest.approx(0.01)
     assert set(m) >= {'ISE', 'IAE', 'settling_time', 'chattering_tv', 'saturation_fraction'}
+
+
+def test_regulation_from_an_initial_offset_is_a_step_from_the_initial_value():
+    """A reference at its final value from the first sample (a step at t = 0, or regulation
+    from an offset): settling, rise and overshoot from y(0) to the reference, as stepinfo."""
+    y0, r = 0.3, -0.1
+    y = r + (y0 - r) * np.exp(-t / TAU)                     # first-order decay to r
+    m = axis_metrics(t, y, np.full_like(t, r), np.zeros_like(t))
+    assert m['settling_time'] == pytest.approx(TAU * math.log(1 / 0.02), abs=2 * DT)
+    assert m['rise_time'] == pytest.approx(TAU * math.log(9), abs=2 * DT)
+    assert m['overshoot_pct'] == 0.0
+    # underdamped: overshoot beyond r, relative to |r - y0|
+    zeta, wn = 0.5, 2.0
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    s = 1 - np.exp(-zeta * wn * t) / math.sqrt(1 - zeta ** 2) * np.sin(wd * t + math.acos(zeta))
+    m = axis_metrics(t, y0 + (r - y0) * s, np.full_like(t, r), np.zeros_like(t))
+    assert m['overshoot_pct'] == pytest.approx(
+        100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2)), rel=1e-3)
+    # already at the reference: no step to measure
+    m = axis_metrics(t, np.full_like(t, r), np.full_like(t, r), np.zeros_like(t))
+    assert math.isnan(m['settling_time']) and math.isnan(m['overshoot_pct'])
+
+
+def test_loop_latency_starts_at_the_sample_instant_and_lockstep_reports_its_own_figures():
+    period, n = 1_000_000, 1000
+    stamp = 10**18 + np.arange(n, dtype=np.int64) * period  # sample instants, wall clock
+    transport = np.where(np.arange(n) % 10 == 0, 700_000, 100_000)  # to the recorder
+    m_log = stamp + transport
+    c_log = stamp + 400_000 + np.where(np.arange(n) % 10 == 0, 700_000, 0)
+    tm = loop_timing(stamp, m_log, stamp, c_log, period_ns=period)
+    assert tm['mode'] == 'realtime'                         # stamps near reception times
+    assert tm['latency_p50_us'] == pytest.approx(400.0)     # from the stamp, not m_log
+    assert tm['latency_max_us'] == pytest.approx(1100.0)
+    assert tm['on_time_fraction'] == pytest.approx(0.9)
+    # lockstep: simulated stamps from 0, 2.5 ms of wall time per 1 ms step
+    sim = np.arange(n, dtype=np.int64) * period
+    wall = 10**18 + np.arange(n, dtype=np.int64) * 2_500_000
+    tm = loop_timing(sim, wall, sim, wall + 100_000, deadline_misses=3)
+    assert tm['mode'] == 'lockstep' and 'latency_p50_us' not in tm
+    assert tm['wall_per_step_p50_us'] == pytest.approx(2500.0)
+    assert tm['real_time_factor'] == pytest.approx(0.4)
+    assert tm['deadline_misses'] == 3 and tm['gaps'] == 0
+    assert 'simulated' in tm['clock']

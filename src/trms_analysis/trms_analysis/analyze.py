@@ -106,16 +106,24 @@ def plot(data, bag: Bag, out_dir) -> list:
     return files
 
 
+TIMING_KEYS = ('mode', 'latency_p50_us', 'latency_p99_us', 'latency_max_us', 'on_time_fraction',
+               'wall_per_step_p50_us', 'wall_per_step_p99_us', 'real_time_factor',
+               'deadline_misses', 'gaps')
+
+
 def timing_table(t: dict) -> str:
-    keys = ('latency_p50_us', 'latency_p99_us', 'latency_max_us', 'on_time_fraction',
-            'deadline_misses', 'gaps')
-    return '\n'.join(f'{k:<22}{t[k]:>14.4g}' if isinstance(t[k], float)
-                     else f'{k:<22}{t[k]:>14}' for k in keys)
+    """The timing of a run (``trms_analysis.bag.loop_timing``): the figures its mode has, and
+    the clock they are on."""
+    rows = [f'{k:<22}{t[k]:>14.4g}' if isinstance(t[k], float) else f'{k:<22}{t[k]:>14}'
+            for k in TIMING_KEYS if k in t]
+    if 'clock' in t:
+        rows.append(f'({t["clock"]})')
+    return '\n'.join(rows)
 
 
 def print_report(metrics: dict, title: str) -> None:
     print(format_table({a: metrics[a] for a in AXES}, title))
-    print('\ntiming (from reception times)')
+    print('\ntiming (from the bag)')
     print(timing_table(metrics['timing']))
 
 

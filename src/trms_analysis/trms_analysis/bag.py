@@ -172,36 +172,73 @@ def run_data(bag: Bag) -> RunData:
 
 
 def timing(bag: Bag, period_ns: int | None = None) -> dict:
-    """Loop timing from reception times: measurement stamp -> command arrival, and gaps.
-
-    The latency of a sample is the recorder's reception time of the command minus that of the
-    measurement it answers (matched by stamp); on time means before the next sample was taken.
-    """
+    """Loop timing of a recorded run (:func:`loop_timing`), in the run's mode: the plant's (or
+    bridge's) diagnostics say it, with its deadline misses."""
     def stamps(topic):
         s, _ = bag.table(topic, lambda m: ())
         return s
 
-    m_stamp, m_log = stamps('/trms/measurement'), bag.log_ns('/trms/measurement')
-    c_stamp, c_log = stamps('/trms/command'), bag.log_ns('/trms/command')
-    lat = np.empty(0)
-    if m_stamp.size and c_stamp.size:
-        order = np.argsort(m_stamp, kind='stable')
-        ms, ml = m_stamp[order], m_log[order]
-        idx = np.searchsorted(ms, c_stamp, side='right') - 1
-        ok = (idx >= 0) & (ms[np.maximum(idx, 0)] == c_stamp)
-        lat = (c_log[ok] - ml[idx[ok]]).astype(float) * 1e-3
-    uniq = np.unique(m_stamp)
-    if period_ns is None and uniq.size > 1:
-        period_ns = int(np.median(np.diff(uniq)))
-    gaps = int(np.sum(np.diff(uniq) > 1.5 * period_ns)) if uniq.size > 1 else 0
-    out = {'latency_p50_us': float(np.percentile(lat, 50)) if lat.size else math.nan,
-           'latency_p99_us': float(np.percentile(lat, 99)) if lat.size else math.nan,
-           'latency_max_us': float(lat.max()) if lat.size else math.nan,
-           'on_time_fraction': float(np.mean(lat < period_ns * 1e-3)) if lat.size else math.nan,
-           'deadline_misses': 0, 'gaps': gaps}
+    mode, misses = None, 0
     for d in bag.decoded('/diagnostics'):
         for st in d.status:
             if st.name == 'trms/plant':
                 vals = {kv.key: kv.value for kv in st.values}
-                out['deadline_misses'] = int(vals.get('deadline_misses', 0))
+                mode = vals.get('mode', mode)
+                misses = int(vals.get('deadline_misses', 0))
+    return loop_timing(stamps('/trms/measurement'), bag.log_ns('/trms/measurement'),
+                       stamps('/trms/command'), bag.log_ns('/trms/command'),
+                       mode=mode, period_ns=period_ns, deadline_misses=misses)
+
+
+def loop_timing(m_stamp, m_log, c_stamp, c_log, mode: str | None = None,
+                period_ns: int | None = None, deadline_misses: int = 0) -> dict:
+    """Loop timing from the stamps (``header.stamp``, the sample instant) and reception times
+    (the recorder's, on the wall clock) of the measurements and of the commands, each command
+    stamped with the sample it answers.
+
+    - ``realtime``: stamps are on the wall clock too. Latency of a sample = reception of its
+      command minus its stamp, as the plant measures it (the recorder receives the command a
+      little after the plant does); on time = under one period. ``clock``: which clock.
+    - ``lockstep``: stamps are simulated time, so a wall-clock latency means nothing; what the
+      run has is its wall time per step (between receptions of consecutive measurements),
+      the real-time factor over the whole run, and the plant's deadline misses (commands that
+      did not come within ``lockstep_timeout``).
+
+    Both: ``gaps`` (samples missing between stamps) and ``deadline_misses``. ``mode`` None
+    (a bag without the plant's diagnostics): realtime if the stamps are within a minute of
+    the reception times, else lockstep.
+    """
+    m_stamp, m_log = np.asarray(m_stamp, np.int64), np.asarray(m_log, np.int64)
+    c_stamp, c_log = np.asarray(c_stamp, np.int64), np.asarray(c_log, np.int64)
+    if mode is None:
+        near = m_stamp.size and abs(float(np.median(m_log - m_stamp))) < 60e9
+        mode = 'realtime' if near else 'lockstep'
+    uniq = np.unique(m_stamp)
+    if period_ns is None and uniq.size > 1:
+        period_ns = int(np.median(np.diff(uniq)))
+    gaps = int(np.sum(np.diff(uniq) > 1.5 * period_ns)) if uniq.size > 1 else 0
+    out = {'mode': mode, 'deadline_misses': int(deadline_misses), 'gaps': gaps}
+    if mode == 'lockstep':
+        wall = np.diff(np.sort(m_log)).astype(float) * 1e-3
+        span = float(m_stamp.max() - m_stamp.min()) if m_stamp.size > 1 else math.nan
+        elapsed = float(m_log.max() - m_log.min()) if m_log.size > 1 else math.nan
+        out.update({'clock': 'wall clock per step (reception of consecutive measurements); '
+                             'stamps are simulated time',
+                    'wall_per_step_p50_us': float(np.percentile(wall, 50)) if wall.size
+                    else math.nan,
+                    'wall_per_step_p99_us': float(np.percentile(wall, 99)) if wall.size
+                    else math.nan,
+                    'real_time_factor': span / elapsed if elapsed > 0 else math.nan})
+        return out
+    lat = np.empty(0)
+    if m_stamp.size and c_stamp.size:
+        # only the commands that answer a recorded sample
+        known = np.isin(c_stamp, uniq)
+        lat = (c_log[known] - c_stamp[known]).astype(float) * 1e-3
+    out.update({'clock': 'wall clock: command reception minus the sample instant (stamp)',
+                'latency_p50_us': float(np.percentile(lat, 50)) if lat.size else math.nan,
+                'latency_p99_us': float(np.percentile(lat, 99)) if lat.size else math.nan,
+                'latency_max_us': float(lat.max()) if lat.size else math.nan,
+                'on_time_fraction': float(np.mean(lat < period_ns * 1e-3))
+                if lat.size and period_ns else math.nan})
     return out

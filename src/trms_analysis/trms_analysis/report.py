@@ -37,14 +37,34 @@ def _step_like(t, yd) -> tuple | None:
     return (float(t[moved[0]]), y0, yf) if moved.size else None
 
 
+def _constant(yd) -> bool:
+    ok = np.isfinite(yd)
+    return ok.sum() >= 2 and float(np.ptp(yd[ok])) <= 1e-9
+
+
+def _regulation(t, y, yd) -> tuple | None:
+    """(t0, y0, y_final) when the reference holds one value from the first sample (a step at
+    t = 0, or regulation from an initial offset): a step from the output's initial value to
+    the reference, as MATLAB's ``stepinfo`` takes it."""
+    if not _constant(yd):
+        return None
+    ok = np.isfinite(yd) & np.isfinite(y)
+    if not ok.any():
+        return None
+    first = np.flatnonzero(ok)[0]
+    y0, yf = float(y[first]), float(yd[ok][0])
+    return (float(t[first]), y0, yf) if abs(yf - y0) > 1e-9 * max(1.0, abs(yf)) else None
+
+
 def axis_metrics(t, y, yd, u, u_max: float = 2.5, band: float = 0.02) -> dict:
     """Metrics of one axis: output y, reference yd, input u, all sampled at t (s).
 
     Step-like references (one level to another, flat to 1 % of the step over the last 20 % of
-    the window) get the
-    classical step figures (settling to ``band`` of the step, 10-90 % rise, overshoot) from the
-    reference's first movement. Otherwise settling_time is the first time after which
-    |e| <= band * span(yd) for good, and rise time and overshoot are NaN.
+    the window) get the classical step figures (settling to ``band`` of the step, 10-90 %
+    rise, overshoot) from the reference's first movement. A constant reference is a step from
+    the output's initial value to it, at the first sample (none if the output starts there:
+    NaN). Otherwise settling_time is the first time after which |e| <= band * span(yd) for
+    good, and rise time and overshoot are NaN.
     """
     t, y, yd, u = (np.asarray(a, dtype=float) for a in (t, y, yd, u))
     e = y - yd
@@ -55,9 +75,12 @@ def axis_metrics(t, y, yd, u, u_max: float = 2.5, band: float = 0.02) -> dict:
            'u_mean_abs': M.u_mean_abs(t, u), 'chattering_tv': M.chattering_tv(t, u),
            'chattering_hf': M.chattering_hf(t, u),
            'saturation_fraction': M.saturation_fraction(u, u_max)}
-    step = _step_like(t, yd)
+    step = _step_like(t, yd) or _regulation(t, y, yd)
     if step is not None:
         out.update(M.step_metrics(t, y, step[0], step[1], step[2], band=band))
+    elif _constant(yd):                     # regulation with no offset to remove: no step
+        out.update({'settling_time': math.nan, 'rise_time': math.nan,
+                    'overshoot_pct': math.nan})
     else:
         span = float(np.ptp(yd)) if yd.size else 0.0
         outside = np.abs(e) > band * span if span > 0 else np.abs(e) > 0
