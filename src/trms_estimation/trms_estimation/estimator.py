@@ -13,7 +13,6 @@
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
@@ -23,6 +22,8 @@ from trms_common.parameters import Param
 from trms_plant.params import PlantParams, load_parameter_set
 
 from trms_plant.linearization import make_output_derivatives
+from trms_plant.model import (cross_reaction_rate, rotor_lag_step, rotor_rates,
+                              static_cross_reaction)
 
 from .observer import NonlinearObserver
 from .ured import Ured
@@ -151,13 +152,11 @@ class Estimator:
         previous estimate against the URED's new rate)."""
         p = self.config.params
         if self._derivs is None:
-            self._derivs = make_output_derivatives(p, self.config.fidelity, True)
-        y1dd, y2dd, *_ = self._derivs(prev)
+            self._derivs = make_output_derivatives(p, self.config.fidelity, True, partials=True)
+        y1dd, y2dd, _, _, _, _, _, _, _, d1, _, d2 = self._derivs(prev)
         tau1, tau2, mr = self.rotor
         r1 = rates[0] - (prev[1] + h * y1dd)
         r2 = rates[1] - (prev[3] + h * y2dd)
-        d1 = (2.0 * p.a1 * abs(prev[4]) + p.b1) / p.I1
-        d2 = (2.0 * p.a2 * abs(prev[5]) + p.b2) / p.I2
         return (tau1 + self.rotor_gain[0] * r1 / (h * d1),
                 tau2 + self.rotor_gain[1] * r2 / (h * d2), mr)
 
@@ -165,12 +164,10 @@ class Estimator:
         """Exact discretisation of the rotor lags; M_R through its model."""
         p = self.config.params
         tau1, tau2, mr = r
-        e1, e2 = math.exp(-h * p.T10 / p.T11), math.exp(-h * p.T20 / p.T21)
-        t1 = e1 * tau1 + (1.0 - e1) * p.K1 / p.T10 * u[0]
-        t2 = e2 * tau2 + (1.0 - e2) * p.K2 / p.T20 * u[1]
+        t1, t2 = rotor_lag_step(p, tau1, tau2, u[0], u[1], h)
         if self.config.fidelity == 'full':
-            dtau1 = (p.K1 * u[0] - p.T10 * tau1) / p.T11
-            mr = mr + h * (p.Kc * (p.T0 * dtau1 + tau1) - mr) / p.Tp
+            dtau1 = rotor_rates(p, tau1, tau2, u[0], u[1])[0]
+            mr = mr + h * cross_reaction_rate(p, tau1, dtau1, mr)
         else:
-            mr = 1.75 * p.Kc * (p.a1 * t1 * abs(t1) + p.b1 * t1)
+            mr = static_cross_reaction(p, t1)
         return (t1, t2, mr)

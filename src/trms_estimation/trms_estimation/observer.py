@@ -20,10 +20,8 @@ estimate at t_k therefore uses y_k and u_(k-1): it is causal, as the rig needs.
 """
 from __future__ import annotations
 
-import math
-
-from trms_plant.linearization import GAIN_FLOOR
-from trms_plant.model import make_rhs, rk4_step
+from trms_plant.linearization import make_output_derivatives
+from trms_plant.model import make_rhs, rk4_step, with_static_cross_reaction
 from trms_plant.params import PlantParams
 
 ZERO_D = (0.0, 0.0, 0.0, 0.0)
@@ -51,6 +49,8 @@ class NonlinearObserver:
         self.fidelity = fidelity
         self.retune(lam)
         self._rhs = make_rhs(params, fidelity, 'none', coulomb_velocity)
+        # The model's own partial derivatives of the outputs' second derivatives.
+        self._derivs = make_output_derivatives(params, fidelity, True, partials=True)
         self.reset()
 
     def retune(self, lam) -> None:
@@ -79,30 +79,18 @@ class NonlinearObserver:
             return self.x
         x = rk4_step(self._rhs, self.x, u_prev[0], u_prev[1], ZERO_D, h)
         if self.fidelity == 'seed':
-            p = self.params
-            x = x[:6] + (1.75 * p.Kc * (p.a1 * x[4] * abs(x[4]) + p.b1 * x[4]),)
+            x = with_static_cross_reaction(self.params, x)
         self.x = self._correct(x, psi_m - x[0], phi_m - x[2], h)
         return self.x
 
     def _correct(self, x, e1: float, e2: float, h: float) -> tuple:
-        p = self.params
         psi, dpsi, phi, dphi, tau1, tau2, mr = x
         if h != self._gains_h:
             self._gains_h = h
             self._gains_both = self._gains(self.lam[0], h) + self._gains(self.lam[1], h)
         l1p, l2p, l3p, l1y, l2y, l3y = self._gains_both
-        c = math.cos(psi)
-        m1 = p.a1 * tau1 * abs(tau1) + p.b1 * tau1
-        # Partial derivatives of f_psi and f_phi (as in trms_plant.linearization).
-        d1_psi = (-p.Mg * c + p.Kgy * m1 * dphi * math.sin(psi)
-                  + p.H * math.cos(2.0 * psi) * dphi * dphi) / p.I1
-        d1_dpsi = -p.B1psi / p.I1
-        gyro = 1.0 - p.Kgy * dphi * c
-        if gyro < GAIN_FLOOR:          # max() costs ten times more than the comparison
-            gyro = GAIN_FLOOR
-        d1_tau = (2.0 * p.a1 * abs(tau1) + p.b1) * gyro / p.I1
-        d2_dphi = -p.B1phi / p.I2
-        d2_tau = (2.0 * p.a2 * abs(tau2) + p.b2) / p.I2
+        # d f_psi / d(psi, psi', tau1) and d f_phi / d(phi', tau2), from the model
+        d1_psi, d1_dpsi, d1_tau, d2_dphi, d2_tau = self._derivs(x)[7:]
         # Injection in xi coordinates, mapped back through the inverse Jacobian.
         a1, a2, a3 = l1p * e1, l2p * e1, l3p * e1
         b1, b2, b3 = l1y * e2, l2y * e2, l3y * e2

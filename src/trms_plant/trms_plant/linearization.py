@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 
+from .model import CROSS_REACTION_STATIC, cross_reaction_rate
 from .params import PlantParams
 
 GAIN_FLOOR = 0.1  # lower bound on (1 - Kgy phi' cos psi)
@@ -50,16 +51,20 @@ def output_derivatives(x, p: PlantParams, fidelity: str = 'seed', coupling: bool
     return make_output_derivatives(p, fidelity, coupling)(x)
 
 
-def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bool = True):
+def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bool = True,
+                            partials: bool = False):
     """:func:`output_derivatives` specialised for ``p``: ``f(x) -> tuple``, with every
-    parameter bound once (the laws and the observer call it at 1 kHz)."""
+    parameter bound once (the laws and the observer call it at 1 kHz). With ``partials``,
+    the tuple goes on with the partial derivatives of the outputs' second derivatives that
+    the observer's injection needs: (d y1''/d psi, d y1''/d psi', d y1''/d tau1,
+    d y2''/d phi', d y2''/d tau2), the gyroscopic factor of d y1''/d tau1 floored as in g11."""
     I1, I2, a1, b1, a2, b2 = p.I1, p.I2, p.a1, p.b1, p.a2, p.b2
     Mg, B1psi, B1phi = p.Mg, p.B1psi, p.B1phi
     r1, r2 = p.T10 / p.T11, p.T20 / p.T21      # tau' = k u - r tau
     k1, k2 = p.K1 / p.T11, p.K2 / p.T21          # d tau' / du
     full = fidelity == 'full'
     Kc, T0, Tp = p.Kc, p.T0, p.Tp
-    kr = 1.75 * p.Kc
+    kr = CROSS_REACTION_STATIC * p.Kc
     kgy = p.Kgy if coupling else 0.0
     h2 = 0.5 * p.H if coupling else 0.0
     sin, cos = math.sin, math.cos
@@ -78,7 +83,7 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
             mr_eff = dmr_0 = dmr_du1 = 0.0
         elif full:
             mr_eff = mr
-            dmr_0 = (Kc * (T0 * dtau1_0 + tau1) - mr) / Tp      # M_R' with u1 = 0
+            dmr_0 = cross_reaction_rate(p, tau1, dtau1_0, mr)   # M_R' with u1 = 0
             dmr_du1 = Kc * T0 * k1 / Tp
         else:
             mr_eff = kr * m1
@@ -101,6 +106,9 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
         d2_tau2 = dm2 / I2
         F1 = d1_psi * dpsi + d1_dpsi * y1dd + d1_dphi * y2dd + d1_tau1 * dtau1_0
         F2 = d2_dphi * y2dd + d2_tau2 * dtau2_0 - dmr_0 / I2
+        if partials:
+            return (y1dd, y2dd, F1, F2, d1_tau1 * k1, -dmr_du1 / I2, d2_tau2 * k2,
+                    d1_psi, d1_dpsi, d1_tau1, d2_dphi, d2_tau2)
         return y1dd, y2dd, F1, F2, d1_tau1 * k1, -dmr_du1 / I2, d2_tau2 * k2
 
     return f

@@ -29,11 +29,43 @@ from .disturbances import DisturbanceSchedule
 from .params import PlantConfig, PlantParams
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
+CROSS_REACTION_STATIC = 1.75    # seed fidelity: M_R = 1.75 Kc M1
 
 
 def thrust(tau: float, a: float, b: float) -> float:
     """Sign-preserving rotor thrust moment a tau |tau| + b tau (N m)."""
     return a * tau * abs(tau) + b * tau
+
+
+def static_cross_reaction(p: PlantParams, tau1: float) -> float:
+    """Seed fidelity's cross-reaction moment M_R = 1.75 Kc M1(tau1) (N m)."""
+    return CROSS_REACTION_STATIC * p.Kc * thrust(tau1, p.a1, p.b1)
+
+
+def with_static_cross_reaction(p: PlantParams, x: tuple) -> tuple:
+    """``x`` with x[6] set to the seed fidelity's algebraic M_R (the state carries it for
+    reporting; the seed model's right-hand side never reads it)."""
+    return x[:6] + (static_cross_reaction(p, x[4]),)
+
+
+def rotor_rates(p: PlantParams, tau1: float, tau2: float, u1: float, u2: float) -> tuple:
+    """The rotor lags' tau1' = (K1 u1 - T10 tau1) / T11 and tau2' = (K2 u2 - T20 tau2) / T21."""
+    return (p.K1 * u1 - p.T10 * tau1) / p.T11, (p.K2 * u2 - p.T20 * tau2) / p.T21
+
+
+def cross_reaction_rate(p: PlantParams, tau1: float, dtau1: float, mr: float) -> float:
+    """Full fidelity's M_R' = (Kc (T0 tau1' + tau1) - M_R) / Tp."""
+    return (p.Kc * (p.T0 * dtau1 + tau1) - mr) / p.Tp
+
+
+def rotor_lag_step(p: PlantParams, tau1: float, tau2: float, u1: float, u2: float,
+                   h: float) -> tuple:
+    """The rotor lags tau1' = (K1 u1 - T10 tau1) / T11 and tau2' = (K2 u2 - T20 tau2) / T21
+    over ``h`` with u held: their exact solution (the estimator's prediction; the plant core
+    integrates the same equations with RK4)."""
+    e1, e2 = math.exp(-h * p.T10 / p.T11), math.exp(-h * p.T20 / p.T21)
+    return (e1 * tau1 + (1.0 - e1) * p.K1 / p.T10 * u1,
+            e2 * tau2 + (1.0 - e2) * p.K2 / p.T20 * u2)
 
 
 def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
@@ -57,8 +89,7 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     full = fidelity == 'full'
     B2psi = p.B2psi if full else 0.0
     B2phi = p.B2phi if full else 0.0
-    Kc, T0, Tp = p.Kc, p.T0, p.Tp
-    kr = 1.75 * p.Kc
+    kr = CROSS_REACTION_STATIC * p.Kc
     inv_v = 1.0 / coulomb_velocity
     pitch_free = locked != 'pitch'
     yaw_free = locked != 'yaw'
@@ -79,7 +110,7 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
         else:
             ddpsi = 0.0
         if full:
-            dmr = (Kc * (T0 * dtau1 + tau1) - mr) / Tp
+            dmr = cross_reaction_rate(p, tau1, dtau1, mr)
         else:
             dmr = 0.0
             mr = kr * m1
@@ -227,8 +258,7 @@ class TrmsPlant:
     def _report_static(self, x: tuple) -> tuple:
         """In seed fidelity M_R is algebraic; keep x[6] equal to it for reporting."""
         if self.config.fidelity == 'seed':
-            p = self.params
-            return x[:6] + (1.75 * p.Kc * thrust(x[4], p.a1, p.b1),)
+            return with_static_cross_reaction(self.params, x)
         return x
 
     # -- sensing ------------------------------------------------------------------------------
