@@ -7,8 +7,8 @@
     model_fidelity: seed      # seed or full (cross-reaction lag)
     ured:                     # k2 > 2 L (|f''| <= L), k1 ~ 1.5 sqrt(k2); mu: uniform convergence;
                               # rotor_gain: rate-innovation correction of the rotor model (0: open loop)
-      pitch: {k1: 3.35, k2: 5.0, mu: 2.0, rotor_gain: 0.0}
-      yaw: {k1: 3.35, k2: 5.0, mu: 2.0, rotor_gain: 0.005}
+      pitch: {k1: 2.37, k2: 2.5, mu: 2.0, rotor_gain: 0.0}
+      yaw: {k1: 2.37, k2: 2.5, mu: 2.0, rotor_gain: 0.0005}
     observer:                 # error poles of each subsystem (rad/s)
-      pitch: {lambda: 20.0}
-      yaw: {lambda: 20.0}
+      pitch: {lambda: 10.0}
+      yaw: {lambda: 10.0}

@@ -120,8 +120,9 @@ def test_an_abrupt_switch_would_bump():
 
     def abrupt(engine, k):
         c = engine.controller
-        c.axes = [make_axis('pid', c.config.gains['pid'][a], a) for a in ('pitch', 'yaw')]
-        c.law = 'pid'
+        # fresh super-twisting axes, their integrator at 0: no bumpless start
+        c.axes = [make_axis('sta', c.config.gains['sta'][a], a) for a in ('pitch', 'yaw')]
+        c.law = 'sta'
 
     r = eng.run(steps=4000, hooks={3000: abrupt})
     assert np.max(np.abs(r.command[3000] - r.command[2999])) > 0.1

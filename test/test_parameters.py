@@ -103,17 +103,18 @@ def test_parameter_services_describe_a_gain_and_set_an_estimator_gain_live(ctx, 
     assert 'ismc' in d_law.additional_constraints and not d_law.read_only
 
     # set an estimator gain: accepted, and the observer runs with it from the next estimate
-    assert estimator.core.observer.lam == (20.0, 20.0)
+    lam0 = estimator.core.observer.lam          # config/estimation.yaml's
+    assert lam0[0] != 35.0
     (ok,) = call(executor, to_estimator.set_parameters(
         [Parameter('observer.pitch.lambda', value=35.0)])).results
     assert ok.successful, ok.reason
-    assert estimator.core.observer.lam == (35.0, 20.0)
+    assert estimator.core.observer.lam == (35.0, lam0[1])
     # an invalid one is refused with the reason, and nothing changes
     (bad,) = call(executor, to_estimator.set_parameters(
         [Parameter('observer.pitch.lambda', value=-5.0)])).results
     assert not bad.successful
     assert bad.reason == 'observer.pitch.lambda: expected > 0, got -5.0'
-    assert estimator.core.observer.lam == (35.0, 20.0)
+    assert estimator.core.observer.lam == (35.0, lam0[1])
     assert estimator.get_parameter('observer.pitch.lambda').value == 35.0
     # a gain out of its range on the controller, likewise
     (bad,) = call(executor, to_controller.set_parameters(

@@ -4,5 +4,5 @@
 /trms/controller:
   ros__parameters:
     ismc:
-      pitch: {a0: 8.0, a1: 12.0, a2: 6.0, eta: 0.4, zeta: 5.0, boundary: 0.1}
+      pitch: {a0: 8.0, a1: 12.0, a2: 6.0, eta: 0.4, zeta: 1.5, boundary: 0.15}
       yaw: {a0: 8.0, a1: 12.0, a2: 6.0, eta: 2.0, zeta: 7.0, boundary: 0.1}

@@ -287,7 +287,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument('scenario', nargs='?', default=None,
                    help=f'scenario name under config/scenarios, or a YAML file '
                         f'(default: {DEFAULT_SCENARIO})')
-    p.add_argument('--law', default=None, help='override the law (smc, ismc, tsmc, sta, pid)')
+    p.add_argument('--law', default=None, help='override the law (smc, ismc, tsmc, sta)')
     p.add_argument('--duration', type=float, default=None, help='override the duration (s)')
     p.add_argument('--out', default=None,
                    help='output folder (default runs/<time>-<verb>-<scenario>)')

@@ -95,7 +95,7 @@ def test_smooth_reaching_inverse(phi):
 
 def test_gain_sets_load_from_config_and_every_law_builds():
     gains = load_gain_sets()
-    assert set(gains) == {'smc', 'ismc', 'tsmc', 'sta', 'pid'}
+    assert set(gains) == {'smc', 'ismc', 'tsmc', 'sta'}
     for law, axes in gains.items():
         for a, g in axes.items():
             make_axis(law, g, f'{law}.{a}')
@@ -128,7 +128,16 @@ def test_refused_switch_leaves_the_law_and_its_state_unchanged():
 
 
 def test_output_is_always_clamped():
-    for law in ('smc', 'ismc', 'pid'):
+    for law in ('smc', 'ismc', 'sta'):
         c = Controller(controller_config({'law': law}))
         u = c.update(0.0, 1e-3, (0.0,) * 7, ((5.0, 0, 0, 500.0), (-9.0, 0, 0, -500.0)))
         assert u == (2.5, -2.5)
+
+
+def test_a_refused_law_is_refused_with_its_reason():
+    with pytest.raises(ConfigError, match='pid is not offered: a model-free PID cannot meet'):
+        controller_config({'law': 'pid'})
+    c = Controller(controller_config({'law': 'ismc'}))
+    with pytest.raises(ConfigError, match='not offered'):
+        c.switch('pid', (0.0,) * 7, ((0.0,) * 4, (0.0,) * 4), gains={})
+    assert c.law == 'ismc'

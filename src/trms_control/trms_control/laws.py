@@ -26,7 +26,7 @@ Reaching laws: ``sign`` r = -k sgn s; ``smooth`` r = -eta sat(s/phi) - zeta s (p
 pure sign); ``super_twisting`` r = -alpha |s|^(1/2) sgn s + w, w' = -beta sgn s.
 
 Laws: smc = linear + sign; ismc = integral + smooth; tsmc = terminal + smooth (phi may be 0);
-sta = linear + super_twisting; pid = a PID on e straight to the voltage (baseline, no model).
+sta = linear + super_twisting. A model-free PID is refused (:data:`REFUSED` says why).
 """
 from __future__ import annotations
 
@@ -38,7 +38,14 @@ from trms_plant.linearization import make_output_derivatives
 from trms_common.config import ConfigError, as_float, check_keys
 from trms_plant.params import PlantParams
 
-LAWS = ('smc', 'ismc', 'tsmc', 'sta', 'pid')
+LAWS = ('smc', 'ismc', 'tsmc', 'sta')
+# Laws a lab may look for that the controller does not offer, and why (docs/control.md).
+REFUSED = {
+    'pid': 'a model-free PID cannot meet the control bounds on the TRMS: the pitch rotor\'s '
+           '2 s lag sits in front of an almost undamped pendulum (2.7 rad/s), where the '
+           'derivative of the error adds too little phase; none of 228 gain sets on case 4.3 '
+           'settled the pitch in under 8.7 s (docs/control.md). Use smc, ismc, tsmc or sta',
+}
 AXES = ('pitch', 'yaw')
 DECOUPLING = ('cancel', 'disturbance')
 
@@ -51,8 +58,17 @@ GAINS = {
              'eps': (0.0, True), 'k': (0.0, False), 'zeta': (0.0, False),
              'boundary': (0.0, False)},
     'sta': {'c1': (0.0, True), 'c2': (0.0, True), 'alpha': (0.0, True), 'beta': (0.0, True)},
-    'pid': {'kp': (0.0, False), 'ki': (0.0, False), 'kd': (0.0, False)},
 }
+
+
+def check_law(law: str, where: str = 'law') -> str:
+    """``law`` if the controller offers it; else ConfigError (with the reason for a refused
+    law)."""
+    if law in LAWS:
+        return law
+    if law in REFUSED:
+        raise ConfigError(f'{where}: {law} is not offered: {REFUSED[law]}')
+    raise ConfigError(f'{where}: expected one of {", ".join(LAWS)}, got {law!r}')
 
 
 def sgn(v: float) -> float:
@@ -196,8 +212,6 @@ class SuperTwisting:
 class SlidingAxis:
     """One axis of a sliding-mode law: wanted e''' from the error coordinates."""
 
-    model_based = True
-
     def __init__(self, surface, reaching):
         self.surface, self.reaching = surface, reaching
         self.z = 0.0
@@ -244,44 +258,9 @@ class SlidingAxis:
         return (self.s, self.drift, self.r, self.z)
 
 
-class PidAxis:
-    """u = -(kp e + ki z + kd e'): the model-free baseline."""
-
-    model_based = False
-
-    def __init__(self, kp: float, ki: float, kd: float):
-        self.kp, self.ki, self.kd = kp, ki, kd
-        self.z = 0.0
-        self.s = 0.0
-
-    def reset(self) -> None:
-        self.z = 0.0
-
-    def u(self, e: float, e1: float) -> float:
-        self.s = e
-        return -(self.kp * e + self.ki * self.z + self.kd * e1)
-
-    def advance(self, e: float, dt: float, saturated: bool) -> None:
-        if not saturated:
-            self.z += e * dt
-
-    def absorb_u(self, e: float, e1: float, u_target: float) -> bool:
-        if self.ki <= 0.0:
-            return False
-        self.z = -(u_target + self.kp * e + self.kd * e1) / self.ki
-        return True
-
-    def labels(self):
-        return ('s', 'drift', 'reach', 'integral')
-
-    def values(self):
-        return (self.s, 0.0, 0.0, self.z)
-
-
 def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
     """Check one axis's gains for ``law``; returns a dict of floats."""
-    if law not in GAINS:
-        raise ConfigError(f'law: expected one of {", ".join(LAWS)}, got {law!r}')
+    check_law(law)
     if not isinstance(gains, Mapping):
         raise ConfigError(f'{where}: expected a mapping of gains')
     check_keys(gains, GAINS[law], where)
@@ -302,9 +281,7 @@ def make_axis(law: str, gains: Mapping[str, Any], where: str):
     if law == 'tsmc':
         return SlidingAxis(TerminalSurface(g['c1'], g['c2'], g['beta'], g['gamma'], g['eps']),
                            SmoothReaching(g['k'], g['zeta'], g['boundary']))
-    if law == 'sta':
-        return SlidingAxis(LinearSurface(g['c1'], g['c2']), SuperTwisting(g['alpha'], g['beta']))
-    return PidAxis(g['kp'], g['ki'], g['kd'])
+    return SlidingAxis(LinearSurface(g['c1'], g['c2']), SuperTwisting(g['alpha'], g['beta']))
 
 
 @dataclass
@@ -323,8 +300,7 @@ class ControllerConfig:
     bumpless_tau: float = 0.5
 
     def __post_init__(self):
-        if self.law not in LAWS:
-            raise ConfigError(f'law: expected one of {", ".join(LAWS)}, got {self.law!r}')
+        check_law(self.law)
         if self.decoupling not in DECOUPLING:
             raise ConfigError(f'decoupling: expected one of {", ".join(DECOUPLING)}, '
                               f'got {self.decoupling!r}')
@@ -338,8 +314,7 @@ class ControllerConfig:
             raise ConfigError(f'law {self.law}: no gain set loaded (config/controllers/'
                               f'{self.law}.yaml)')
         for law, axes in self.gains.items():
-            if law not in LAWS:
-                raise ConfigError(f'gain set {law!r}: not a law ({", ".join(LAWS)})')
+            check_law(law, f'gain set {law!r}')
             check_keys(axes, AXES, law)
             for a in AXES:
                 make_axis(law, axes.get(a, {}), f'{law}.{a}')
@@ -392,30 +367,22 @@ class Controller:
         F1, F2, g11, g21, g22 = model
         a1, a2 = self.axes
         um = self.config.u_max
-        if a1.model_based:
-            v1 = a1.v(*E[0])
-            u1 = (yddd[0] + v1 - F1) / g11
-            self.u_eq[0] = (yddd[0] - a1.drift - F1) / g11
-            self.u_sw[0] = a1.r / g11
-        else:
-            u1 = a1.u(E[0][0], E[0][1])
-            self.u_eq[0], self.u_sw[0] = 0.0, u1
+        v1 = a1.v(*E[0])
+        u1 = (yddd[0] + v1 - F1) / g11
+        self.u_eq[0] = (yddd[0] - a1.drift - F1) / g11
+        self.u_sw[0] = a1.r / g11
         # Yaw cancels the cross-reaction of the continuous part of u1 only: a discontinuous
         # switching term chatters far above the yaw loop's bandwidth and averages out there,
         # while cancelling it would need more than u_max on u2 (docs/control.md).
         u1_cross = u1 + self.offset[0]
-        if a1.model_based and not a1.reaching.continuous:
+        if not a1.reaching.continuous:
             u1_cross -= self.u_sw[0]
         # Clamps as conditional expressions: min(max(...)) costs ten times more per call.
         u1_cross = um if u1_cross > um else -um if u1_cross < -um else u1_cross
-        if a2.model_based:
-            v2 = a2.v(*E[1])
-            u2 = (yddd[1] + v2 - F2 - g21 * u1_cross) / g22
-            self.u_eq[1] = (yddd[1] - a2.drift - F2 - g21 * u1_cross) / g22
-            self.u_sw[1] = a2.r / g22
-        else:
-            u2 = a2.u(E[1][0], E[1][1])
-            self.u_eq[1], self.u_sw[1] = 0.0, u2
+        v2 = a2.v(*E[1])
+        u2 = (yddd[1] + v2 - F2 - g21 * u1_cross) / g22
+        self.u_eq[1] = (yddd[1] - a2.drift - F2 - g21 * u1_cross) / g22
+        self.u_sw[1] = a2.r / g22
         return u1, u2
 
     def update(self, t: float, dt: float, x, ref) -> tuple:
@@ -441,7 +408,7 @@ class Controller:
     def switch(self, law: str, x, ref, gains: dict | None = None) -> None:
         """Change law (and/or gains) without a bump.
 
-        The new law's states (integral, super-twisting w, PID integral) are set so that its
+        The new law's states (integral, super-twisting w) are set so that its
         output at (x, ref) equals the last command; what remains (laws without such a state)
         goes into an offset that decays with ``bumpless_tau``. Raises ConfigError (and changes
         nothing) if the law or its gains are invalid.
@@ -450,8 +417,7 @@ class Controller:
         new_gains = dict(cfg.gains)
         if gains is not None:
             new_gains[law] = gains
-        if law not in LAWS:
-            raise ConfigError(f'law: expected one of {", ".join(LAWS)}, got {law!r}')
+        check_law(law)
         if law not in new_gains:
             raise ConfigError(f'law {law}: no gain set loaded')
         axes = [make_axis(law, new_gains[law].get(a, {}), f'{law}.{a}') for a in AXES]
@@ -467,10 +433,7 @@ class Controller:
             targets = (u_prev[0] * g11 - yddd[0] + F1,
                        u_prev[1] * g22 - yddd[1] + F2 + g21 * u_prev[0])
             for i, ax in enumerate(axes):
-                if ax.model_based:
-                    ax.absorb(*E[i], targets[i])
-                else:
-                    ax.absorb_u(E[i][0], E[i][1], u_prev[i])
+                ax.absorb(*E[i], targets[i])
             # Offsets in order: yaw's cross-reaction term sees pitch's offset.
             u1, _ = self._raw(E, model, yddd)
             self.offset[0] = u_prev[0] - u1

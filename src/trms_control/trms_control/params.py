@@ -12,7 +12,7 @@ from trms_common.sources import check_source
 from trms_common.config import ConfigError, check_keys, config_dir, load_yaml
 from trms_plant.params import load_parameter_set
 
-from .laws import AXES, LAWS, ControllerConfig
+from .laws import AXES, LAWS, ControllerConfig, check_law
 
 NODE = '/trms/controller'
 CONTROLLER_KEYS = ('law', 'decoupling', 'model_fidelity', 'parameter_set', 'u_max',
@@ -58,8 +58,7 @@ def controller_config(spec: Mapping[str, Any] | None, *, u_max: float = 2.5,
     gains = {law: {a: dict(g) for a, g in axes.items()}
              for law, axes in (gain_sets if gain_sets is not None else load_gain_sets()).items()}
     for law, axes in (spec.get('gains') or {}).items():
-        if law not in LAWS:
-            raise ConfigError(f'controller.gains: {law!r} is not a law ({", ".join(LAWS)})')
+        check_law(law, 'controller.gains')
         for a, g in (axes or {}).items():
             if a not in AXES:
                 raise ConfigError(f'controller.gains.{law}: {a!r} is not an axis')
