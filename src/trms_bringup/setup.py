@@ -18,7 +18,7 @@ data_files = [
     ('share/' + package_name, ['package.xml']),
     ('share/' + package_name + '/launch', ['launch/trms.launch.py']),
 ]
-for folder in ['config/scenarios']:
+for folder in ['config/scenarios', 'config/paper']:
     files = shared(os.path.join('..', '..', folder, '*.yaml'))
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))

@@ -264,6 +264,17 @@ def cmd_replay(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+    out = _run_dir(args.out, 'paper', 'reproduce')
+    bar = Progress(0, args.quiet, unit='runs')
+    t0 = time.perf_counter()
+    path = reproduce(out, quick=args.quick, progress=lambda done, total, what: bar(done, total))
+    bar.close()
+    print(f'trms reproduce: {time.perf_counter() - t0:.0f} s; report: {path}')
+    return 0
+
+
 def cmd_params(args) -> int:
     from trms_common.parameters import document
 
@@ -358,6 +369,19 @@ def build_parser() -> argparse.ArgumentParser:
                     help='ROS domain (default $ROS_DOMAIN_ID, or a leased one for --rerun)')
     rp.add_argument('--quiet', action='store_true', help='no progress bar')
     rp.set_defaults(func=cmd_replay)
+    rr = sub.add_parser('reproduce', help='the paper\'s simulation cases, in one report',
+                        description='Run the paper\'s simulation cases (4.1 with and without '
+                                    'its disturbance, 4.2, 4.3, 4.4.1) for SMC, ISMC and TSMC '
+                                    'from the true state, the observer and the URED, in '
+                                    'process, and write report.md (Tables 4 and 6 beside the '
+                                    'paper\'s printed values, the control bounds, a verdict '
+                                    'per claim) and one figure per case.')
+    rr.add_argument('--out', default=None,
+                    help='output folder (default runs/<time>-reproduce-paper)')
+    rr.add_argument('--quick', action='store_true',
+                    help='the short form: case 4.3, ISMC, true state only')
+    rr.add_argument('--quiet', action='store_true', help='no progress bar')
+    rr.set_defaults(func=cmd_reproduce)
     pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
                         description='Print a node\'s parameters with their defaults, units, '
                                     'accepted values and whether they may change live: a '
