@@ -8,6 +8,9 @@
 - ``trms compare BAG...``: recorded runs side by side (table, JSON, overlay figures).
 - ``trms replay BAG``: a bag published back with /clock; ``--rerun estimator|controller``
   re-runs that node on the recorded inputs into a new bag and compares its outputs.
+- ``trms reproduce``: the paper's simulation cases in process, into one report
+  (``trms_bringup.reproduce``).
+- ``trms params NODE``: a node's parameters as a documented YAML.
 
 run and sim write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
 ``summary.json``) and print the same metrics table. Errors are one line on stderr with a
