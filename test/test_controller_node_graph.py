@@ -75,6 +75,8 @@ def test_controller_node_tracks_a_step_and_refuses_a_bad_law(tmp_path, domain_id
         g.spin_until(lambda: len(obs.measurements) >= 1500, 60.0, allow_exit=DONE_BY_THEMSELVES)
         refused = set_law(g, obs, 'lqr')
         assert not refused.successful and 'lqr' in refused.reason
+        refused = set_law(g, obs, 'pid')        # a refused law: the reason comes with it
+        assert not refused.successful and 'pid is not offered' in refused.reason
         assert get_law(g, obs).string_value == 'ismc'
         bad_gain = SetParameters.Request(parameters=[Parameter(
             name='ismc.pitch.eta', value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,

@@ -43,11 +43,9 @@ def _constant(yd) -> bool:
 
 
 def _regulation(t, y, yd) -> tuple | None:
-    """(t0, y0, y_final) when the reference holds one value from the first sample (a step at
-    t = 0, or regulation from an initial offset): a step from the output's initial value to
-    the reference, as MATLAB's ``stepinfo`` takes it."""
-    if not _constant(yd):
-        return None
+    """(t0, y0, y_final) for a reference that holds one value from the first sample (a step
+    at t = 0, or regulation from an initial offset): a step from the output's initial value
+    to the reference, as MATLAB's ``stepinfo`` takes it; None if the output starts there."""
     ok = np.isfinite(yd) & np.isfinite(y)
     if not ok.any():
         return None
@@ -75,10 +73,11 @@ def axis_metrics(t, y, yd, u, u_max: float = 2.5, band: float = 0.02) -> dict:
            'u_mean_abs': M.u_mean_abs(t, u), 'chattering_tv': M.chattering_tv(t, u),
            'chattering_hf': M.chattering_hf(t, u),
            'saturation_fraction': M.saturation_fraction(u, u_max)}
-    step = _step_like(t, yd) or _regulation(t, y, yd)
+    constant = _constant(yd)
+    step = _regulation(t, y, yd) if constant else _step_like(t, yd)
     if step is not None:
         out.update(M.step_metrics(t, y, step[0], step[1], step[2], band=band))
-    elif _constant(yd):                     # regulation with no offset to remove: no step
+    elif constant:                          # regulation with no offset to remove: no step
         out.update({'settling_time': math.nan, 'rise_time': math.nan,
                     'overshoot_pct': math.nan})
     else:

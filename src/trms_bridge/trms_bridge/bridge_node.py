@@ -126,10 +126,15 @@ class BridgeNode(SourceNode):
         self.core.command(t, stamp, u1, u2)
         if stamp >= self.out_stamp_ns:
             self.awaiting_reply = False
-        if self.port is not None and self.started and not self.done:
+        if self.port is not None and self.active:
             frame = self.core.reply(t, stamp)
             if frame is not None:
                 self.write(frame)
+
+    @property
+    def active(self) -> bool:
+        """Samples go out and commands reach the device: the graph connected, not done."""
+        return self.started and not self.done
 
     def on_estop(self, msg) -> None:
         super().on_estop(msg)
@@ -259,7 +264,7 @@ class BridgeNode(SourceNode):
                 self.get_logger().error('the graph did not connect within start_timeout; '
                                         'exiting')
                 self.exit_code, self.done = 3, True
-        active = self.started and not self.done
+        active = self.active
         rx_ns, rx_mono = self.get_clock().now().nanoseconds, time.monotonic_ns()
         s = self.core.on_sensor(body, rx_mono * 1e-9, rx_ns, active=active)
         # The next frame is due a period after this one was sent (its stamp: the device's

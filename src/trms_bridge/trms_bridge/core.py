@@ -116,8 +116,7 @@ class BridgeCore:
         if stamp_ns != self.prev_stamp or self.replied_ns == stamp_ns:
             return None
         self.replied_ns = stamp_ns
-        u = self.safety.output(t, *self.angles)
-        return self.actuator_frame(u, enable=not self.safety.faulted)
+        return self.period_frame(t)
 
     def estop(self) -> None:
         self.safety.estop()
@@ -129,6 +128,12 @@ class BridgeCore:
         return ok, text
 
     # -- device side ---------------------------------------------------------------------------
+    def period_frame(self, t: float, active: bool = True) -> bytes:
+        """The ACTUATOR frame of what the supervisor allows at host time ``t`` (0 V and no
+        ENABLE while not ``active``)."""
+        u = self.safety.output(t, *self.angles) if active else (0.0, 0.0)
+        return self.actuator_frame(u, enable=active and not self.safety.faulted)
+
     def actuator_frame(self, u: tuple, enable: bool) -> bytes:
         um = self.safety.config.u_max
         flags = (pr.ACT_ENABLE if enable else 0) | (pr.ACT_CLEAR if self.clear_pending else 0)
@@ -161,8 +166,7 @@ class BridgeCore:
         if active and self.prev_stamp is not None and self.replied_ns == self.prev_stamp:
             frame = None                    # sent when the command came
         else:
-            u = self.safety.output(t, *self.angles) if active else (0.0, 0.0)
-            frame = self.actuator_frame(u, enable=active and not self.safety.faulted)
+            frame = self.period_frame(t, active)
         self.prev_stamp = stamp
         self.samples += 1
         return Sample(stamp, self.angles, applied, frame)

@@ -21,14 +21,13 @@ from typing import Callable
 import numpy as np
 
 from trms_analysis import metrics as M
-from trms_analysis.report import axis_metrics
+from trms_analysis.report import AXES, axis_metrics
 from trms_common.config import config_dir, load_yaml
 
 from .engine import run_scenario
 from .scenario import load_scenario, scenario_from_mapping
 
-AXES = ('pitch', 'yaw')
-LAWS = ('smc', 'ismc', 'tsmc')
+LAWS = ('smc', 'ismc', 'tsmc')     # the paper's (the controller offers STA too)
 SOURCES = ('truth', 'observer', 'ured')
 DISTURBANCE_AT = 5.0        # case 4.1's rotor impulses
 # The control bounds (docs/estimation.md): settling (2 % band) and |u| limit in s and V,
@@ -80,14 +79,13 @@ def bound_failures(r, t_step: float, amps, disturbance_at: float | None = None) 
     """What of a step run is out of the control bounds, in words (empty: all within). With
     ``disturbance_at``, the step is judged before that instant and the disturbance must be
     rejected to within ``end_error_pct`` of the step over the last second."""
-    window = r.t < disturbance_at if disturbance_at is not None else np.ones(r.t.size, bool)
     tail = r.t >= r.t[-1] - 1.0
     out = []
     for i, name in enumerate(AXES):
         y, amp, u = r.truth[:, 2 * i], amps[i], r.command[:, i]
-        m = M.step_metrics(r.t[window], y[window], t_step, 0.0, amp)
-        checks = {'settling_time': m['settling_time'], 'overshoot_pct': m['overshoot_pct'],
-                  'steady_state_error_pct': 100 * np.mean(np.abs(y[tail] - amp)) / abs(amp),
+        settling, _, overshoot, sse = transient(r, t_step, amp, i, until=disturbance_at)
+        checks = {'settling_time': settling, 'overshoot_pct': overshoot,
+                  'steady_state_error_pct': 100 * sse / abs(amp),
                   'chattering_tv': M.chattering_tv(r.t, u)}
         if disturbance_at is not None:
             checks['end_error_pct'] = 100 * np.max(np.abs(y[tail] - amp)) / abs(amp)
@@ -114,10 +112,13 @@ def run_all(cases, laws, sources, progress: Callable | None = None) -> dict:
 
 
 # -- the paper's tables, ours beside -----------------------------------------------------------
-def transient(r, t0: float, amp: float, axis: int) -> tuple:
-    """(settling s, rise s, overshoot %, steady-state error rad) of one axis, whole run."""
+def transient(r, t0: float, amp: float, axis: int, until: float | None = None) -> tuple:
+    """(settling s, rise s, overshoot %, steady-state error rad) of one axis's step: the step
+    figures over the run (or before ``until``), the error as the mean |y - step| over the run's
+    last second."""
     y = r.truth[:, 2 * axis]
-    m = M.step_metrics(r.t, y, t0, 0.0, amp)
+    w = r.t < until if until is not None else slice(None)
+    m = M.step_metrics(r.t[w], y[w], t0, 0.0, amp)
     tail = r.t >= r.t[-1] - 1.0
     return (m['settling_time'], m['rise_time'], m['overshoot_pct'],
             float(np.mean(np.abs(y[tail] - amp))))

@@ -65,3 +65,12 @@ def test_scenario_sections_translate_to_parameters_and_back():
     assert back == dict(plant, u_max=1.5, stops=[-1.0, 1.0])
     with pytest.raises(ConfigError, match='counts'):
         scenario_params(TABLE, {'plant': {'counts': -3}})
+
+
+def test_a_refused_value_is_refused_with_its_reason():
+    p = Param('law', 'a', 'law', choices=('a', 'b'), refused={'c': 'c diverges'})
+    assert p.check('b') == 'b'
+    with pytest.raises(ConfigError, match=r'^law: c is not offered: c diverges$'):
+        p.check('c')
+    with pytest.raises(ConfigError, match="expected one of a, b, got 'd'"):
+        p.check('d')

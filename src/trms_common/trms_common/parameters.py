@@ -40,6 +40,8 @@ class Param:
     unit : shown after the description (``rad``, ``V``, ``s``, ...).
     low, high : bounds (inclusive; ``above`` makes ``low`` exclusive: ``> 0``).
     choices : the allowed values of a string parameter.
+    refused : values a user may try that are not offered, each with the reason (string
+        parameters: the error gives it).
     length : the allowed lengths of a list parameter.
     live : may change while the node runs (otherwise read-only after start-up).
     scenario : the scenario sections that may hold this key (``run``: the scenario's top
@@ -56,6 +58,7 @@ class Param:
     high: float | None = None
     above: bool = False
     choices: tuple = ()
+    refused: Mapping | None = None
     length: tuple = ()
     live: bool = False
     scenario: tuple = ()
@@ -104,6 +107,8 @@ class Param:
         if kind is str:
             if not isinstance(value, str):
                 raise ConfigError(f'{name}: expected a string, got {value!r}')
+            if self.refused and value in self.refused:
+                raise ConfigError(f'{name}: {value} is not offered: {self.refused[value]}')
             if self.choices and value not in self.choices:
                 raise ConfigError(f'{name}: expected one of {", ".join(self.choices)}, '
                                   f'got {value!r}')

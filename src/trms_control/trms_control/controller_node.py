@@ -28,14 +28,14 @@ from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.sources import STATE_SOURCES, check_source, state_topic
 
 from .conversions import StateArrayWriter, reference_from_msg, reference_reader
-from .laws import AXES, DECOUPLING, GAINS, LAWS, Controller, make_axis
+from .laws import AXES, DECOUPLING, GAINS, LAWS, REFUSED, Controller, make_axis
 from .params import controller_config, load_gain_sets
 from .reference import controller_reference
 
 # The gains (live) follow from config/controllers/*.yaml: see parameter_table().
 PARAMETERS = (
     Param('law', 'ismc', 'control law; a change switches bumplessly at the next sample',
-          choices=LAWS, live=True),
+          choices=LAWS, refused=REFUSED, live=True),
     Param('decoupling', 'cancel', 'cancel the cross-coupling, or treat it as disturbance',
           choices=DECOUPLING),
     Param('model_fidelity', 'seed', 'cross-reaction model used by the inversion',

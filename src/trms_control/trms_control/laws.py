@@ -36,6 +36,7 @@ from typing import Any, Mapping
 
 from trms_plant.linearization import make_output_derivatives
 from trms_common.config import ConfigError, as_float, check_keys
+from trms_common.parameters import Param
 from trms_plant.params import PlantParams
 
 LAWS = ('smc', 'ismc', 'tsmc', 'sta')
@@ -64,11 +65,7 @@ GAINS = {
 def check_law(law: str, where: str = 'law') -> str:
     """``law`` if the controller offers it; else ConfigError (with the reason for a refused
     law)."""
-    if law in LAWS:
-        return law
-    if law in REFUSED:
-        raise ConfigError(f'{where}: {law} is not offered: {REFUSED[law]}')
-    raise ConfigError(f'{where}: expected one of {", ".join(LAWS)}, got {law!r}')
+    return Param(where, LAWS[0], 'control law', choices=LAWS, refused=REFUSED).check(law)
 
 
 def sgn(v: float) -> float:
