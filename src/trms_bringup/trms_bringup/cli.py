@@ -10,6 +10,9 @@
   re-runs that node on the recorded inputs into a new bag and compares its outputs.
 - ``trms reproduce``: the paper's simulation cases in process, into one report
   (``trms_bringup.reproduce``).
+- ``trms montecarlo SCENARIO``: the scenario on perturbed plants, many runs on the batch
+  engine: per law the metrics' distribution and the share within the bounds
+  (``trms_bringup.montecarlo``).
 - ``trms params NODE``: a node's parameters as a documented YAML.
 
 run and sim write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
@@ -19,6 +22,7 @@ non-zero exit status: 2 for a bad scenario or option, 1 for a run that failed.
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -278,6 +282,26 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_montecarlo(args) -> int:
+    from .montecarlo import Spread, montecarlo
+    spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
+                    shift=args.shift)
+    laws = args.law or None
+    out = _run_dir(args.out, Path(args.scenario).stem, 'montecarlo')
+    command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
+    bar = Progress(0, args.quiet, unit='runs')
+    result = montecarlo(args.scenario, laws, args.runs, spread, args.seed, out, args.batch,
+                        args.workers, progress=bar, command=command, duration=args.duration)
+    bar.close()
+    for law, s in result['laws'].items():
+        share = s['within_bounds']
+        print(f'{law:>5}: {"n/a" if share is None else f"{100 * share:5.1f} %"} of '
+              f'{s["runs"]} runs within the bounds; worst run {s["worst_run"]} '
+              f'({s["worst_scenario"]})')
+    print(f'trms montecarlo: {result["wall_s"]:.0f} s; report: {out / "report.md"}')
+    return 0
+
+
 def cmd_params(args) -> int:
     from trms_common.parameters import document
 
@@ -385,6 +409,38 @@ def build_parser() -> argparse.ArgumentParser:
                     help='the short form: case 4.3, ISMC, true state only')
     rr.add_argument('--quiet', action='store_true', help='no progress bar')
     rr.set_defaults(func=cmd_reproduce)
+    mc = sub.add_parser('montecarlo', help='how often each law meets the bounds on perturbed '
+                                           'plants (batch engine)',
+                        description='Run a scenario many times on the batch engine, each run '
+                                    'on a plant whose parameters are off the controller\'s '
+                                    'model, with its own encoder noise (and optionally moved '
+                                    'disturbances); per law, the distribution of every metric, '
+                                    'the share of runs within the control bounds, the worst '
+                                    'run as a scenario YAML (trms sim reproduces it), a box plot '
+                                    'per metric and the p5-p95 envelope of the angles.')
+    mc.add_argument('scenario', help='scenario name or YAML path (closed loop)')
+    mc.add_argument('--law', action='append', default=None,
+                    help='law to study; repeat for several (default: the scenario\'s)')
+    mc.add_argument('--runs', type=int, default=100, help='runs per law (default 100)')
+    mc.add_argument('--perturb', type=float, default=0.2,
+                    help='relative bound of each plant parameter\'s uniform draw (default 0.2)')
+    mc.add_argument('--noise', type=float, default=5e-4,
+                    help='encoder noise standard deviation, rad (default 5e-4)')
+    mc.add_argument('--disturbance', type=float, default=0.0,
+                    help='relative bound on each disturbance amplitude (default 0)')
+    mc.add_argument('--shift', type=float, default=0.0,
+                    help='bound on each disturbance instant\'s shift, s (default 0)')
+    mc.add_argument('--seed', type=int, default=0, help='seed of the draws (default 0)')
+    mc.add_argument('--duration', type=float, default=None,
+                    help='override the scenario\'s duration (s)')
+    mc.add_argument('--batch', type=int, default=250,
+                    help='runs advanced together per batch, the unit of work (default 250)')
+    mc.add_argument('--workers', type=int, default=1,
+                    help='worker processes, one batch each at a time (default 1)')
+    mc.add_argument('--out', default=None,
+                    help='output folder (default runs/<time>-montecarlo-..)')
+    mc.add_argument('--quiet', action='store_true', help='no progress bar')
+    mc.set_defaults(func=cmd_montecarlo)
     pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
                         description='Print a node\'s parameters with their defaults, units, '
                                     'accepted values and whether they may change live: a '
@@ -398,6 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     if not getattr(args, 'func', None):
         ap.print_help()
         return EXIT_USAGE

@@ -48,14 +48,15 @@ class StopRequest:
         self._saved.clear()
 
 
-def die_with_parent() -> bool:
+def die_with_parent(parent: int | None = None) -> bool:
     """Ask the kernel for SIGTERM when the process that started this one dies.
 
-    The launcher names itself in ``$TRMS_PARENT_PID``; without it (``ros2 run``, a shell) this
-    does nothing. Returns False when that parent is already gone (it died before the request
-    could be made): the caller should stop at once.
+    The launcher names itself in ``$TRMS_PARENT_PID`` (or the caller gives ``parent``, as a
+    worker pool's initializer does); without either (``ros2 run``, a shell) this does
+    nothing. Returns False when that parent is already gone (it died before the request could
+    be made): the caller should stop at once.
     """
-    want = os.environ.get(PARENT_PID_VAR)
+    want = str(parent) if parent is not None else os.environ.get(PARENT_PID_VAR)
     if not want or not sys.platform.startswith('linux'):
         return True
     try:

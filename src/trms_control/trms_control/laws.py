@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from trms_common.arith import clamp, select, sgn, sqrt
 from trms_plant.linearization import make_output_derivatives
 from trms_common.config import ConfigError, as_float, check_keys
 from trms_common.parameters import Param
@@ -68,16 +69,11 @@ def check_law(law: str, where: str = 'law') -> str:
     return Param(where, LAWS[0], 'control law', choices=LAWS, refused=REFUSED).check(law)
 
 
-def sgn(v: float) -> float:
-    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-
-
 def sat(v: float, width: float) -> float:
     """sat(v / width) in [-1, 1]; width 0 gives the sign."""
     if width <= 0.0:
         return sgn(v)
-    r = v / width
-    return 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
+    return clamp(v / width, 1.0)
 
 
 # -- surfaces ----------------------------------------------------------------------------------
@@ -129,9 +125,11 @@ class TerminalSurface:
     def terminal(self, e: float) -> tuple:
         """(sig^gamma(e), its derivative) with the nonsingular core."""
         ae = abs(e)
-        if ae >= self.eps:
-            return sgn(e) * ae ** self.gamma, self.gamma * ae ** (self.gamma - 1.0)
-        return self._a * e + self._b * e ** 3, self._a + 3.0 * self._b * e * e
+        outer = ae >= self.eps
+        ae = select(outer, ae, self.eps)    # each element takes its branch (no 0 ** -0.3)
+        g = self.gamma
+        return (select(outer, sgn(e) * ae ** g, self._a * e + self._b * e ** 3),
+                select(outer, g * ae ** (g - 1.0), self._a + 3.0 * self._b * e * e))
 
     def terms(self, z, e, e1, e2) -> tuple:
         sg, dsg = self.terminal(e)
@@ -199,10 +197,10 @@ class SuperTwisting:
         self.w = 0.0
 
     def value(self, s: float) -> float:
-        return -self.alpha * math.sqrt(abs(s)) * sgn(s) + self.w
+        return -self.alpha * sqrt(abs(s)) * sgn(s) + self.w
 
     def update(self, s: float, dt: float) -> None:
-        self.w -= self.beta * sgn(s) * dt
+        self.w = self.w - self.beta * sgn(s) * dt
 
 
 # -- per-axis laws -----------------------------------------------------------------------------
@@ -224,8 +222,8 @@ class SlidingAxis:
         return r - drift
 
     def advance(self, e: float, dt: float, saturated: bool) -> None:
-        if self.surface.uses_integral and not saturated:
-            self.z += e * dt
+        if self.surface.uses_integral:
+            self.z = self.z + select(saturated, 0.0, e * dt)
         self.reaching.update(self.s, dt)
 
     def absorb(self, e: float, e1: float, e2: float, v_target: float) -> bool:
@@ -374,8 +372,7 @@ class Controller:
         u1_cross = u1 + self.offset[0]
         if not a1.reaching.continuous:
             u1_cross -= self.u_sw[0]
-        # Clamps as conditional expressions: min(max(...)) costs ten times more per call.
-        u1_cross = um if u1_cross > um else -um if u1_cross < -um else u1_cross
+        u1_cross = clamp(u1_cross, um)
         v2 = a2.v(*E[1])
         u2 = (yddd[1] + v2 - F2 - g21 * u1_cross) / g22
         self.u_eq[1] = (yddd[1] - a2.drift - F2 - g21 * u1_cross) / g22
@@ -388,8 +385,7 @@ class Controller:
         um = self.config.u_max
         off = self.offset
         w1, w2 = u1 + off[0], u2 + off[1]
-        c1 = um if w1 > um else -um if w1 < -um else w1
-        c2 = um if w2 > um else -um if w2 < -um else w2
+        c1, c2 = clamp(w1, um), clamp(w2, um)
         a1, a2 = self.axes
         a1.advance(E[0][0], dt, w1 != c1)    # saturated: the integral holds (anti-windup)
         a2.advance(E[1][0], dt, w2 != c2)

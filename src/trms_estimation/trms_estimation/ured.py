@@ -25,19 +25,59 @@ explicit Euler scheme chatters with amplitude O(h k2) there. docs/estimation.md 
 """
 from __future__ import annotations
 
-import math
+import numpy as np
+
+from trms_common.arith import copysign, is_array, select, sqrt
+
+NEWTON_ITERATIONS = 50
 
 
 def phi1(s: float, mu: float) -> float:
     a = abs(s)
-    return math.copysign(math.sqrt(a) + mu * a * math.sqrt(a), s) if s else 0.0
+    return select(s != 0.0, copysign(sqrt(a) + mu * a * sqrt(a), s), 0.0)
 
 
 def phi2(s: float, mu: float, sign_value: float | None = None) -> float:
     """phi2 at s; at s = 0 the set-valued sign takes ``sign_value`` (default 0)."""
+    if is_array(s):
+        return np.where(s == 0.0, 0.5 * (0.0 if sign_value is None else sign_value),
+                        np.copysign(0.5 + 1.5 * mu * mu * s * s, s) + 2.0 * mu * s)
     if s == 0.0:
         return 0.5 * (sign_value or 0.0)
-    return math.copysign(0.5 + 1.5 * mu * mu * s * s, s) + 2.0 * mu * s
+    return copysign(0.5 + 1.5 * mu * mu * s * s, s) + 2.0 * mu * s
+
+
+def _newton_step(q, target, hk1, a, mu):
+    """g / g' for g(q) = q^2 + hk1 (q + mu q^3) + a (1/2 + 2 mu q^2 + 3/2 mu^2 q^4) - |w|:
+    increasing and convex on q >= 0 with g(0) < 0 <= g(sqrt|w|), so Newton from sqrt|w|
+    decreases monotonically to the root."""
+    q2 = q * q
+    g = (q2 + hk1 * (q + mu * q2 * q)
+         + a * (0.5 + 2.0 * mu * q2 + 1.5 * mu * mu * q2 * q2) - target)
+    dg = (2.0 * q + hk1 * (1.0 + 3.0 * mu * q2)
+          + a * (4.0 * mu * q + 6.0 * mu * mu * q2 * q))
+    return g / dg
+
+
+def _root(target, hk1, a, mu):
+    """q > 0 with g(q) = 0, Newton from sqrt(target) until a step is below 1e-15 (1 + q); for
+    an array, each element stops at its own last step, as it would alone."""
+    q = sqrt(target)
+    if not is_array(q):
+        for _ in range(NEWTON_ITERATIONS):
+            step = _newton_step(q, target, hk1, a, mu)
+            q -= step
+            if step <= 1e-15 * (1.0 + q):
+                break
+        return q
+    active = np.ones(q.shape, dtype=bool)
+    for _ in range(NEWTON_ITERATIONS):
+        step = _newton_step(q, target, hk1, a, mu)
+        q = np.where(active, q - step, q)
+        active &= ~(step <= 1e-15 * (1.0 + q))
+        if not active.any():
+            break
+    return q
 
 
 class Ured:
@@ -77,28 +117,18 @@ class Ured:
         k1, k2, mu = self.k1, self.k2, self.mu
         w = self.z0 + h * self.z1 - f
         a = h * h * k2
-        if abs(w) <= 0.5 * a:
+        if is_array(w):             # a batch: each element takes its branch
+            inside = np.abs(w) <= 0.5 * a
+            q = _root(np.abs(w), h * k1, a, mu)
+            sigma = np.where(inside, 0.0, np.copysign(q * q, w))
+            dz1 = -h * k2 * phi2(sigma, mu, 2.0 * w / a)
+        elif abs(w) <= 0.5 * a:
             sigma = 0.0
             dz1 = -h * k2 * phi2(0.0, mu, 2.0 * w / a)
         else:
-            target = abs(w)
-            hk1 = h * k1
-            # Newton on g(q) = q^2 + hk1 (q + mu q^3) + a (1/2 + 2 mu q^2 + 3/2 mu^2 q^4) - |w|:
-            # increasing and convex on q >= 0 with g(0) < 0 <= g(sqrt|w|), so Newton from
-            # sqrt|w| decreases monotonically to the root.
-            q = math.sqrt(target)
-            for _ in range(50):
-                q2 = q * q
-                g = (q2 + hk1 * (q + mu * q2 * q)
-                     + a * (0.5 + 2.0 * mu * q2 + 1.5 * mu * mu * q2 * q2) - target)
-                dg = (2.0 * q + hk1 * (1.0 + 3.0 * mu * q2)
-                      + a * (4.0 * mu * q + 6.0 * mu * mu * q2 * q))
-                step = g / dg
-                q -= step
-                if step <= 1e-15 * (1.0 + q):
-                    break
-            sigma = math.copysign(q * q, w)
+            q = _root(abs(w), h * k1, a, mu)
+            sigma = copysign(q * q, w)
             dz1 = -h * k2 * phi2(sigma, mu)
-        self.z1 += dz1
+        self.z1 = self.z1 + dz1
         self.z0 = f + sigma
         return self.z0, self.z1

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
+from trms_common.arith import anything, functions, select
 from trms_common.config import ConfigError, as_float, check_keys
 
 CHANNELS = ('d2a', 'd3a', 'd2b', 'd3b')
@@ -102,17 +103,21 @@ class DisturbanceSchedule:
         return bool(self.disturbances)
 
     def evaluate(self, t: float, dt: float, rng) -> tuple:
-        """Channel values (d2a, d3a, d2b, d3b) held over the step [t, t + dt)."""
+        """Channel values (d2a, d3a, d2b, d3b) held over the step [t, t + dt).
+
+        A batch's schedule has numpy arrays for amplitudes and instants (one element per
+        run; :mod:`trms_bringup.batch`): the same rules then give an array per channel."""
         if not self.disturbances:
             return self._zero
         out = [0.0, 0.0, 0.0, 0.0]
         eps = 1e-9 * dt
         for i, d in enumerate(self.disturbances):
             if d.kind == 'impulse':
-                if t - eps <= d.t0 < t + dt - eps:
-                    out[d.index] += d.amplitude / dt
+                hit = (t - eps <= d.t0) & (d.t0 < t + dt - eps)
+                if anything(hit):
+                    out[d.index] += select(hit, d.amplitude / dt, 0.0)
                 continue
-            active = d.t0 - eps <= t < d.t1 - eps
+            active = (d.t0 - eps <= t) & (t < d.t1 - eps)
             if d.kind == 'gust':
                 # First-order low-pass of white noise, stationary standard deviation amplitude.
                 # The filter runs only while active, so the draws do not depend on t0.
@@ -123,14 +128,17 @@ class DisturbanceSchedule:
                     self._gust[i] = g
                     out[d.index] += g
                 continue
-            if not active:
+            if not anything(active):
                 continue
             if d.kind == 'step':
-                out[d.index] += d.amplitude
+                value = d.amplitude
             elif d.kind == 'pulse':
-                if t < d.t0 + d.width - eps:
-                    out[d.index] += d.amplitude
-            elif d.kind == 'sine':
-                out[d.index] += d.amplitude * math.sin(2.0 * math.pi * d.frequency * (t - d.t0)
-                                                       + d.phase)
+                on = t < d.t0 + d.width - eps
+                if not anything(on):
+                    continue
+                value = select(on, d.amplitude, 0.0)
+            else:                           # sine
+                sin = functions(d.t0)[0]
+                value = d.amplitude * sin(2.0 * math.pi * d.frequency * (t - d.t0) + d.phase)
+            out[d.index] += select(active, value, 0.0)
         return tuple(out)

@@ -20,7 +20,7 @@ disturbance for the controller. docs/control.md derives every term; a sympy test
 """
 from __future__ import annotations
 
-import math
+from trms_common.arith import floor_at, functions
 
 from .model import CROSS_REACTION_STATIC, cross_reaction_rate
 from .params import PlantParams
@@ -67,7 +67,8 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
     kr = CROSS_REACTION_STATIC * p.Kc
     kgy = p.Kgy if coupling else 0.0
     h2 = 0.5 * p.H if coupling else 0.0
-    sin, cos = math.sin, math.cos
+    # numpy's for a batch (parameters as arrays), math's for one run
+    sin, cos, _, _ = functions(p.I1)
 
     def f(x) -> tuple:
         psi, dpsi, _phi, dphi, tau1, tau2, mr = x
@@ -98,9 +99,7 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
         d1_psi = (-Mg * c + kgy * m1 * dphi * s + 2.0 * h2 * c2 * dphi2) / I1
         d1_dpsi = -B1psi / I1
         d1_dphi = (-kgy * m1 * c + 2.0 * h2 * s2 * dphi) / I1
-        gyro = 1.0 - kgy * dphi * c
-        if gyro < GAIN_FLOOR:
-            gyro = GAIN_FLOOR
+        gyro = floor_at(1.0 - kgy * dphi * c, GAIN_FLOOR)
         d1_tau1 = dm1 * gyro / I1
         d2_dphi = -B1phi / I2
         d2_tau2 = dm2 / I2

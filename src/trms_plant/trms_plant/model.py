@@ -16,17 +16,20 @@ smooth through zero velocity (docs/plant.md explains the choice).
 
 The right-hand side is written with Python floats, not numpy: on a 7-element state a numpy
 expression costs more in call overhead than the arithmetic itself, and the 1 kHz loop pays that
-cost four times per step.
+cost four times per step. The same code runs a batch of runs when the parameters and the state
+are numpy arrays of shape (N,) (:mod:`trms_common.arith`, :mod:`trms_bringup.batch`).
 """
 from __future__ import annotations
 
-import math
 from typing import Callable, Sequence
 
 import numpy as np
 
+from trms_common.arith import (anything, ceil_at, finite_clamp, floor_at, functions, is_array,
+                               select)
+
 from .disturbances import DisturbanceSchedule
-from .params import PlantConfig, PlantParams
+from .params import PARAMETER_NAMES, PlantConfig, PlantParams
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
 CROSS_REACTION_STATIC = 1.75    # seed fidelity: M_R = 1.75 Kc M1
@@ -63,7 +66,8 @@ def rotor_lag_step(p: PlantParams, tau1: float, tau2: float, u1: float, u2: floa
     """The rotor lags tau1' = (K1 u1 - T10 tau1) / T11 and tau2' = (K2 u2 - T20 tau2) / T21
     over ``h`` with u held: their exact solution (the estimator's prediction; the plant core
     integrates the same equations with RK4)."""
-    e1, e2 = math.exp(-h * p.T10 / p.T11), math.exp(-h * p.T20 / p.T21)
+    exp = functions(p.T11)[3]
+    e1, e2 = exp(-h * p.T10 / p.T11), exp(-h * p.T20 / p.T21)
     return (e1 * tau1 + (1.0 - e1) * p.K1 / p.T10 * u1,
             e2 * tau2 + (1.0 - e2) * p.K2 / p.T20 * u2)
 
@@ -89,11 +93,13 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     full = fidelity == 'full'
     B2psi = p.B2psi if full else 0.0
     B2phi = p.B2phi if full else 0.0
+    coulomb1, coulomb2 = anything(B2psi != 0.0), anything(B2phi != 0.0)
     kr = CROSS_REACTION_STATIC * p.Kc
     inv_v = 1.0 / coulomb_velocity
     pitch_free = locked != 'pitch'
     yaw_free = locked != 'yaw'
-    sin, cos, tanh = math.sin, math.cos, math.tanh
+    # numpy's for a batch (parameters as arrays), math's for one run
+    sin, cos, tanh, _ = functions(p.I1)
 
     def rhs(x: Sequence[float], u1: float, u2: float, d: Sequence[float]) -> tuple:
         psi, dpsi, _phi, dphi, tau1, tau2, mr = x
@@ -103,7 +109,7 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
         dtau2 = K2T * u2 - T20T * tau2 + d[3]
         if pitch_free:
             fr1 = B1psi * dpsi
-            if B2psi:
+            if coulomb1:
                 fr1 += B2psi * tanh(dpsi * inv_v)
             ddpsi = (m1 - Mg * sin(psi) - fr1 - Kgy * m1 * dphi * cos(psi)
                      + H2 * sin(2.0 * psi) * dphi * dphi) / I1 + d[0]
@@ -116,7 +122,7 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
             mr = kr * m1
         if yaw_free:
             fr2 = B1phi * dphi
-            if B2phi:
+            if coulomb2:
                 fr2 += B2phi * tanh(dphi * inv_v)
             ddphi = (m2 - fr2 - mr) / I2 + d[2]
         else:
@@ -159,6 +165,15 @@ def rk4_step(rhs: Callable, x: tuple, u1: float, u2: float, d: tuple, h: float) 
             x6 + h6 * (a6 + 2.0 * (b6 + c6) + e6))
 
 
+def quantized(psi, phi, q: float) -> tuple:
+    """The encoder's reading of the angles: the nearest multiple of ``q`` (0: as they are)."""
+    if q <= 0.0:
+        return psi, phi
+    if is_array(psi):
+        return np.rint(psi / q) * q, np.rint(phi / q) * q       # half to even, as round()
+    return round(psi / q) * q, round(phi / q) * q
+
+
 class TrmsPlant:
     """The TRMS plant core: model, stops, encoder model, disturbances, seeded randomness.
 
@@ -193,7 +208,6 @@ class TrmsPlant:
         cfg = self.config
         params = cfg.params
         if cfg.perturbation_random > 0.0:
-            from .params import PARAMETER_NAMES
             r = cfg.perturbation_random
             draws = self.rng.uniform(-r, r, size=len(PARAMETER_NAMES))
             params = params.perturbed({n: float(v) for n, v in zip(PARAMETER_NAMES, draws)
@@ -224,10 +238,7 @@ class TrmsPlant:
         """
         cfg = self.config
         um = cfg.u_max
-        # Clamps as conditional expressions (min(max(...)) costs ten times more per call);
-        # u - u is 0 for a finite u only.
-        u1 = (um if u1 > um else -um if u1 < -um else u1) if u1 - u1 == 0.0 else 0.0
-        u2 = (um if u2 > um else -um if u2 < -um else u2) if u2 - u2 == 0.0 else 0.0
+        u1, u2 = finite_clamp(u1, um), finite_clamp(u2, um)
         d = self._schedule.evaluate(t, dt, self.rng) if self._schedule else self._schedule._zero
         x = self.x
         n = cfg.substeps
@@ -241,18 +252,16 @@ class TrmsPlant:
     def _apply_stops(self, x: tuple) -> tuple:
         psi, dpsi, phi, dphi = x[0], x[1], x[2], x[3]
         ps, ys = self.config.pitch_stops, self.config.yaw_stops
-        hit = False
-        if psi > ps.high:
-            psi, dpsi, hit = ps.high, min(dpsi, 0.0), True
-        elif psi < ps.low:
-            psi, dpsi, hit = ps.low, max(dpsi, 0.0), True
-        if phi > ys.high:
-            phi, dphi, hit = ys.high, min(dphi, 0.0), True
-        elif phi < ys.low:
-            phi, dphi, hit = ys.low, max(dphi, 0.0), True
-        if not hit:
+        hi1, lo1, hi2, lo2 = psi > ps.high, psi < ps.low, phi > ys.high, phi < ys.low
+        hit = hi1 | lo1 | hi2 | lo2
+        if not anything(hit):
             return x
-        self.stop_hits += 1
+        self.stop_hits = self.stop_hits + hit       # per run, in a batch
+        # At a stop the angle is held there and the rate into the stop zeroed.
+        psi, dpsi = (select(hi1, ps.high, select(lo1, ps.low, psi)),
+                     select(hi1, ceil_at(dpsi, 0.0), select(lo1, floor_at(dpsi, 0.0), dpsi)))
+        phi, dphi = (select(hi2, ys.high, select(lo2, ys.low, phi)),
+                     select(hi2, ceil_at(dphi, 0.0), select(lo2, floor_at(dphi, 0.0), dphi)))
         return (psi, dpsi, phi, dphi) + x[4:]
 
     def _report_static(self, x: tuple) -> tuple:
@@ -272,11 +281,7 @@ class TrmsPlant:
                 self._noise = (s.noise_std * self.rng.standard_normal(1024)).tolist()[::-1]
             psi += self._noise.pop()
             phi += self._noise.pop()
-        q = s.quantum
-        if q > 0.0:
-            psi = round(psi / q) * q
-            phi = round(phi / q) * q
-        return (psi, phi)
+        return quantized(psi, phi, s.quantum)
 
     @property
     def state(self) -> np.ndarray:

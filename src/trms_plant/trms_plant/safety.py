@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from trms_common.config import ConfigError, as_float
 
 from .params import Limits
@@ -137,3 +139,41 @@ class SafetySupervisor:
     def fault_text(self) -> str:
         active = [n for n in self.FAULTS if self.active(n)]
         return ', '.join(active) if active else 'none'
+
+
+class BatchSafety:
+    """:class:`SafetySupervisor`'s rules for a batch of N in-process runs at once, on arrays
+    (:mod:`trms_bringup.batch`): a rejected (non-finite) command holds the last valid one, a
+    valid one is clamped; no voltage before the first valid command; the watchdog and the
+    angle envelope latch 0 V per run. E-stops and fault resets come from a graph's topics and
+    services, which a batch has not. A test holds it to the supervisor's output, run by run."""
+
+    def __init__(self, config: SafetyConfig, runs: int):
+        self.config = config
+        self.runs = runs
+        self.reset()
+
+    def reset(self) -> None:
+        n = self.runs
+        self.u = (np.zeros(n), np.zeros(n))
+        self.last_valid_time = np.full(n, -math.inf)      # -inf: no valid command yet
+        self.watchdog = np.zeros(n, dtype=bool)
+        self.envelope = np.zeros(n, dtype=bool)
+
+    def command(self, t: float, u1, u2) -> None:
+        valid = np.isfinite(u1) & np.isfinite(u2)
+        um = self.config.u_max
+        self.u = (np.where(valid, np.clip(u1, -um, um), self.u[0]),
+                  np.where(valid, np.clip(u2, -um, um), self.u[1]))
+        self.last_valid_time = np.where(valid, t, self.last_valid_time)
+        if not self.config.latch_watchdog:
+            self.watchdog &= ~valid
+
+    def output(self, t: float, pitch, yaw) -> tuple:
+        pe, ye = self.config.pitch_envelope, self.config.yaw_envelope
+        inside = (pe.low <= pitch) & (pitch <= pe.high) & (ye.low <= yaw) & (yaw <= ye.high)
+        self.envelope |= ~inside
+        armed = self.last_valid_time > -math.inf
+        self.watchdog |= armed & (t - self.last_valid_time > self.config.watchdog_timeout + 1e-12)
+        off = self.watchdog | self.envelope | ~armed
+        return np.where(off, 0.0, self.u[0]), np.where(off, 0.0, self.u[1])
