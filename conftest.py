@@ -17,3 +17,28 @@ def domain_id():
 @pytest.fixture(autouse=True, scope='session')
 def _ros_log_dir(tmp_path_factory):
     os.environ.setdefault('ROS_LOG_DIR', str(tmp_path_factory.mktemp('ros_log')))
+
+
+def _live_processes(marker: str) -> list:
+    """PIDs of live processes whose command line holds ``marker``."""
+    out = []
+    for pid in os.listdir('/proc'):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            with open(f'/proc/{pid}/cmdline', 'rb') as fh:
+                cmd = fh.read().replace(b'\0', b' ').decode(errors='replace')
+            with open(f'/proc/{pid}/stat') as fh:
+                state = fh.read().rsplit(')', 1)[1].split()[0]
+        except OSError:
+            continue
+        if marker in cmd and state != 'Z':
+            out.append((int(pid), cmd[:160]))
+    return out
+
+
+@pytest.fixture
+def run_processes():
+    """``f(marker)``: the live processes (pid, command line) whose command line holds
+    ``marker``, for tests that check a run left nothing behind."""
+    return _live_processes

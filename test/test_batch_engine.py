@@ -63,7 +63,7 @@ def test_batch_run_k_equals_the_single_engine_run_of_its_draw(law, source):
 
 def test_batch_equals_single_on_the_full_model_with_coulomb_friction_and_stops():
     res = _assert_runs_equal(_draws('ismc', 'observer', fidelity='full', duration=1.0))
-    assert res.truth.shape[0] == 3
+    assert len(res) == 3
     # a yaw stop inside the step's reach, shared by the batch: the stop's rule per element
     m = load_yaml(load_scenario('case41_step_disturbance').path)
     stopped = [scenario_from_mapping(dict(
@@ -146,3 +146,66 @@ def test_batch_refuses_what_it_cannot_run_alike():
                                       'frequency': 1.0}]
     with pytest.raises(ConfigError, match='gust'):
         BatchEngine([scenario_from_mapping(gust)])
+
+
+def test_montecarlo_on_a_dask_cluster_gets_the_local_numbers():
+    distributed = pytest.importorskip('distributed')
+    kw = dict(laws=['tsmc'], runs=4, spread=Spread(perturb=0.2, noise_std=5e-4), seed=2,
+              duration=1.5, batch=2)
+    here = montecarlo('case41_step_disturbance', **kw)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        there = montecarlo('case41_step_disturbance', scheduler=cluster.scheduler_address,
+                           **kw)
+        assert len(client.scheduler_info()['workers']) == 2
+    assert json.dumps(here['laws'], sort_keys=True) == json.dumps(there['laws'], sort_keys=True)
+
+
+def test_batch_runs_may_have_their_own_gains():
+    scns = _draws('tsmc', 'observer', runs=3)
+    etas = (0.2, 0.4, 0.8)
+    gains = [{'tsmc': {'pitch': {'k': eta, 'boundary': 0.05 + eta / 10},
+                       'yaw': {'zeta': 2 + eta}}} for eta in etas]
+    scns = [scenario_from_mapping(dict(base_mapping(s), controller=dict(s.controller, gains=g)))
+            for s, g in zip(scns, gains)]
+    _assert_runs_equal(scns)
+    # a sign law and a boundary layer in one batch: refused, with the reason
+    mixed = [scenario_from_mapping(dict(base_mapping(s), controller=dict(
+        s.controller, gains={'tsmc': {'pitch': {'boundary': b}}}))) for s, b in
+        zip(scns[:2], (0.0, 0.1))]
+    with pytest.raises(ConfigError, match='agree on whether the reaching law is continuous'):
+        BatchEngine(mixed)
+
+
+def base_mapping(scn):
+    from trms_bringup.scenario import scenario_mapping
+    return scenario_mapping(scn)
+
+
+def test_killing_trms_montecarlo_ends_its_worker_processes(tmp_path, run_processes):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / 'mc'
+    cmd = [sys.executable, '-m', 'trms_bringup.cli', 'montecarlo', 'case41_step_disturbance',
+           '--runs', '400', '--batch', '20', '--workers', '2', '--quiet', '--out', str(out)]
+    parent = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        end = time.monotonic() + 60
+        while len(run_processes(str(out))) < 3:        # the command and its two workers
+            assert parent.poll() is None, 'trms montecarlo ended before it was killed'
+            assert time.monotonic() < end, 'the workers did not start'
+            time.sleep(0.2)
+    finally:
+        parent.kill()
+        parent.wait()
+    deadline = time.monotonic() + 3.0
+    while run_processes(str(out)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = run_processes(str(out))
+    for pid, _ in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, left

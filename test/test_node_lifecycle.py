@@ -69,25 +69,8 @@ def test_nodes_stopped_by_a_signal_exit_zero_every_time(tmp_path, domain_id):
     assert all(c == 0 for *_, c in codes), [c for c in codes if c[-1] != 0]
 
 
-def _run_processes(marker: str) -> list:
-    """PIDs of live processes whose command line holds ``marker``."""
-    out = []
-    for pid in os.listdir('/proc'):
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            with open(f'/proc/{pid}/cmdline', 'rb') as fh:
-                cmd = fh.read().replace(b'\0', b' ').decode(errors='replace')
-            with open(f'/proc/{pid}/stat') as fh:
-                state = fh.read().rsplit(')', 1)[1].split()[0]
-        except OSError:
-            continue
-        if marker in cmd and state != 'Z':
-            out.append((int(pid), cmd[:160]))
-    return out
-
-
-def test_killing_the_launcher_leaves_no_node_and_a_readable_bag(tmp_path, domain_id):
+def test_killing_the_launcher_leaves_no_node_and_a_readable_bag(
+        tmp_path, domain_id, run_processes):
     from trms_analysis.bag import read_bag
     out = tmp_path / 'run'
     cmd = [sys.executable, '-m', 'trms_bringup.cli', 'run', 'case42_sine', '--mode', 'realtime',
@@ -100,14 +83,14 @@ def test_killing_the_launcher_leaves_no_node_and_a_readable_bag(tmp_path, domain
             assert launcher.poll() is None, 'the run ended before it was killed'
             assert time.monotonic() < end, 'the run did not start recording'
             time.sleep(0.2)
-        assert _run_processes(str(out))
+        assert run_processes(str(out))
     finally:
         launcher.kill()
         launcher.wait()
     deadline = time.monotonic() + 3.0
-    while _run_processes(str(out)) and time.monotonic() < deadline:
+    while run_processes(str(out)) and time.monotonic() < deadline:
         time.sleep(0.1)
-    left = _run_processes(str(out))
+    left = run_processes(str(out))
     for pid, _ in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, left

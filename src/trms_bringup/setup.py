@@ -22,6 +22,8 @@ for folder in ['config/scenarios', 'config/paper']:
     files = shared(os.path.join('..', '..', folder, '*.yaml'))
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))
+data_files.append(('share/' + package_name + '/config',
+                   shared(os.path.join('..', '..', 'config', 'tuning.yaml'))))
 
 setup(
     name=package_name,

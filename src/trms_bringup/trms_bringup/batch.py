@@ -1,9 +1,9 @@
 """The batch engine: N in-process runs of one scenario advanced together, no ROS.
 
 The runs may differ in what a Monte Carlo draw changes: the plant's parameters, the random
-seed (encoder noise), the encoder noise level and the disturbances' amplitudes and instants.
-They share the rest: law and gains, state source, the controller's and the estimator's model,
-reference, safety limits, duration and rate.
+seed (encoder noise), the encoder noise level, the disturbances' amplitudes and instants, and
+the gains (``controller.gains``: a tuner's candidates). They share the rest: law, state source,
+the controller's and the estimator's model, reference, safety limits, duration and rate.
 
 There is no second copy of the physics, of a law or of an estimator here. The batch builds the
 single engine's own objects (:class:`~trms_plant.model.TrmsPlant`,
@@ -29,7 +29,7 @@ import numpy as np
 
 from trms_common.config import ConfigError
 from trms_common.sources import is_estimated
-from trms_control.laws import Controller
+from trms_control.laws import AXES, Controller, build_axis, validate_gains
 from trms_estimation.estimator import Estimator
 from trms_plant.disturbances import Disturbance
 from trms_plant.model import TrmsPlant, quantized
@@ -89,21 +89,22 @@ class BatchPlant(TrmsPlant):
 
 @dataclass
 class BatchResult:
-    """Arrays of a batch, one row per period and one column per run: t (n,), pitch and yaw
-    (true angles, their rates), commands and applied voltages, each (n, N) per axis."""
+    """Arrays of a batch, one row per period, the run last: t (n,), the true angles and rates,
+    the commands and the applied voltages; :meth:`run` gives run k's as views."""
 
     t: np.ndarray
-    truth: np.ndarray           # (N, n, 4): psi, psi', phi, phi'
+    truth: np.ndarray           # (n, 4, N): psi, psi', phi, phi'
     reference: np.ndarray       # (n, 2, 4), shared
-    command: np.ndarray         # (N, n, 2)
-    applied: np.ndarray         # (N, n, 2)
+    command: np.ndarray         # (n, 2, N)
+    applied: np.ndarray         # (n, 2, N)
     stop_hits: np.ndarray       # (N,)
 
     def __len__(self) -> int:
-        return self.truth.shape[0]
+        return self.truth.shape[2]
 
     def run(self, k: int) -> 'RunView':
-        return RunView(self.t, self.truth[k], self.reference, self.command[k], self.applied[k])
+        return RunView(self.t, self.truth[:, :, k], self.reference, self.command[:, :, k],
+                       self.applied[:, :, k])
 
 
 @dataclass
@@ -125,9 +126,17 @@ def _alike(scenarios: list) -> None:
     shared = ('duration', 'rate_hz', 'reference', 'controller', 'estimator', 'safety',
               'open_loop', 'bridge')
     per_run = ('perturbation', 'noise_std', 'disturbances')
+
+    def without_gains(s):
+        return {k: v for k, v in s.controller.items() if k != 'gains'}
+
     for s in scenarios[1:]:
         for f in shared:
-            if getattr(s, f) != getattr(base, f):
+            if f == 'controller':
+                differ = without_gains(s) != without_gains(base)
+            else:
+                differ = getattr(s, f) != getattr(base, f)
+            if differ:
                 raise ConfigError(f'batch: {s.name}: {f} differs from {base.name}\'s')
         a = {k: v for k, v in s.plant.items() if k not in per_run}
         b = {k: v for k, v in base.plant.items() if k not in per_run}
@@ -158,6 +167,16 @@ def _batch_disturbances(configs: list) -> tuple:
     return tuple(out)
 
 
+def _batch_axes(configs: list) -> list:
+    """The law's axes with each gain an array over the runs (each run's gains checked)."""
+    law = configs[0].law
+    axes = []
+    for a in AXES:
+        per_run = [validate_gains(law, c.gains[law][a], f'{law}.{a}') for c in configs]
+        axes.append(build_axis(law, {g: np.array([r[g] for r in per_run]) for g in per_run[0]}))
+    return axes
+
+
 class BatchEngine:
     """Runs ``scenarios`` (alike but for their draws) together; :meth:`run` returns a
     :class:`BatchResult` whose run k equals ``Engine(scenarios[k]).run()``."""
@@ -180,7 +199,8 @@ class BatchEngine:
         self.plant = BatchPlant(plant_cfg, [s.seed for s in scenarios],
                                 [c.sensor.noise_std for c in configs])
         ctrl = base.controller_config()
-        self.controller = Controller(replace(ctrl, params=repeated(ctrl.params, runs)))
+        self.controller = Controller(replace(ctrl, params=repeated(ctrl.params, runs)),
+                                     _batch_axes([s.controller_config() for s in scenarios]))
         self.safety = BatchSafety(base.safety_config(), runs)
         if is_estimated(base.source):
             est = base.estimator_config()
@@ -224,9 +244,7 @@ class BatchEngine:
             R[k] = ref
             plant.step(t, dt, a[0], a[1])
             y = plant.measure()
-        return BatchResult(T, np.ascontiguousarray(X.transpose(2, 0, 1)), R,
-                           np.ascontiguousarray(U.transpose(2, 0, 1)),
-                           np.ascontiguousarray(A.transpose(2, 0, 1)), plant.stop_hits)
+        return BatchResult(T, X, R, U, A, plant.stop_hits)
 
 
 def run_batch(scenarios: list, steps: int | None = None) -> BatchResult:

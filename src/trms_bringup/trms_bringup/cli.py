@@ -13,6 +13,9 @@
 - ``trms montecarlo SCENARIO``: the scenario on perturbed plants, many runs on the batch
   engine: per law the metrics' distribution and the share within the bounds
   (``trms_bringup.montecarlo``).
+- ``trms tune SCENARIO --law L``: the law's gains searched over a Monte Carlo set, written
+  as a gain file (``trms_bringup.tune``); ``--gains FILE`` applies one to run, sim and
+  montecarlo.
 - ``trms params NODE``: a node's parameters as a documented YAML.
 
 run and sim write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
@@ -106,7 +109,7 @@ def report(scn, data, run_dir: Path, *, verb: str, mode: str, wall: float,
 
 
 def cmd_run(args) -> int:
-    scn = load_scenario(args.scenario, law=args.law, duration=args.duration)
+    scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     if args.mode is None:
         args.mode = 'realtime' if scn.on_rig else 'lockstep'
     run_dir = _run_dir(args.out, scn.name, 'run')
@@ -148,7 +151,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_sim(args) -> int:
-    scn = load_scenario(args.scenario, law=args.law, duration=args.duration)
+    scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     run_dir = _run_dir(args.out, scn.name, 'sim')
     run_dir.mkdir(parents=True, exist_ok=True)
     from .engine import Engine
@@ -291,7 +294,8 @@ def cmd_montecarlo(args) -> int:
     command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
     bar = Progress(0, args.quiet, unit='runs')
     result = montecarlo(args.scenario, laws, args.runs, spread, args.seed, out, args.batch,
-                        args.workers, progress=bar, command=command, duration=args.duration)
+                        args.workers, progress=bar, command=command, duration=args.duration,
+                        scheduler=args.scheduler, gains=args.gains)
     bar.close()
     for law, s in result['laws'].items():
         share = s['within_bounds']
@@ -299,6 +303,40 @@ def cmd_montecarlo(args) -> int:
               f'{s["runs"]} runs within the bounds; worst run {s["worst_run"]} '
               f'({s["worst_scenario"]})')
     print(f'trms montecarlo: {result["wall_s"]:.0f} s; report: {out / "report.md"}')
+    return 0
+
+
+def cmd_tune(args) -> int:
+    from .montecarlo import Spread
+    from .tune import gain_file_text, tune
+    spread = Spread(perturb=args.perturb, noise_std=args.noise)
+    command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
+    bar = Progress(0, args.quiet, unit='candidates')
+    t0 = time.perf_counter()
+    r = tune(args.scenario, args.law, args.objective, args.budget, args.runs, spread, args.seed,
+             args.batch, args.workers, args.scheduler, args.duration, progress=bar,
+             command=command, gains=args.gains)
+    wall = time.perf_counter() - t0
+    bar.close()
+    out = Path(args.out) if args.out else _run_dir(None, r['law'], 'tune') / f'{r["law"]}.yaml'
+    out.parent.mkdir(parents=True, exist_ok=True)
+    b, a = r['score_before'], r['score_after']
+    header = [f'{r["law"]} gains tuned by `{command}`',
+              f'({r["evaluations"]} candidates x {r["runs"]} perturbed runs of {r["scenario"]}, '
+              f'{wall:.0f} s): objective {r["objective"]}',
+              f'score (objective + penalties) {b[0]:.4g} -> {a[0]:.4g}; search bounds: '
+              'config/tuning.yaml']
+    out.write_text(gain_file_text(r['law'], r['best'], header))
+    print(f'trms tune: {r["law"]} on {r["scenario"]}: {r["evaluations"]} candidates in '
+          f'{wall:.0f} s')
+    print(f'  Monte Carlo score ({r["runs"]} runs): {b[0]:.4g} (objective {b[1]:.4g} + '
+          f'penalty {b[2]:.3g}) -> {a[0]:.4g} ({a[1]:.4g} + {a[2]:.3g})')
+    from trms_analysis.report import format_table
+    for name in ('before', 'after'):
+        m = r['nominal'][name]
+        print(format_table(m['metrics'], f'nominal run (trms sim), {name}: '
+                                         f'{"; ".join(m["failures"] or []) or "within bounds"}'))
+    print(f'gain file: {out}  (apply: trms sim {r["scenario"]} --law {r["law"]} --gains {out})')
     return 0
 
 
@@ -326,6 +364,9 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help=f'scenario name under config/scenarios, or a YAML file '
                         f'(default: {DEFAULT_SCENARIO})')
     p.add_argument('--law', default=None, help='override the law (smc, ismc, tsmc, sta)')
+    p.add_argument('--gains', default=None, metavar='FILE',
+                   help='a gain file (config/controllers form, e.g. written by trms tune) over '
+                        'the default gains')
     p.add_argument('--duration', type=float, default=None, help='override the duration (s)')
     p.add_argument('--out', default=None,
                    help='output folder (default runs/<time>-<verb>-<scenario>)')
@@ -433,14 +474,52 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--seed', type=int, default=0, help='seed of the draws (default 0)')
     mc.add_argument('--duration', type=float, default=None,
                     help='override the scenario\'s duration (s)')
+    mc.add_argument('--gains', default=None, metavar='FILE',
+                    help='a gain file (config/controllers form) over the default gains')
     mc.add_argument('--batch', type=int, default=250,
                     help='runs advanced together per batch, the unit of work (default 250)')
     mc.add_argument('--workers', type=int, default=1,
                     help='worker processes, one batch each at a time (default 1)')
+    mc.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                    help='run the batches on the Dask cluster of this scheduler (e.g. '
+                         'tcp://10.0.0.5:8786); its workers need this project installed')
     mc.add_argument('--out', default=None,
                     help='output folder (default runs/<time>-montecarlo-..)')
     mc.add_argument('--quiet', action='store_true', help='no progress bar')
     mc.set_defaults(func=cmd_montecarlo)
+    tu = sub.add_parser('tune', help='search a law\'s gains over perturbed plants',
+                        description='Search a law\'s gains (bounds: config/tuning.yaml) with '
+                                    'differential evolution to minimise an objective over a '
+                                    'Monte Carlo set of perturbed plants, overshoot under 5 % '
+                                    'as a constraint; write the best as a gain file, check it '
+                                    'with one nominal run and print the metrics before and '
+                                    'after.')
+    tu.add_argument('scenario', help='scenario name or YAML path (closed loop)')
+    tu.add_argument('--law', required=True, help='law to tune (smc, ismc, tsmc, sta)')
+    tu.add_argument('--objective', default='ITAE + 0.01 * chattering_tv',
+                    help='expression over the metrics, each summed over the axes (pitch_X, '
+                         'yaw_X: one axis), averaged over the runs (default: %(default)s)')
+    tu.add_argument('--budget', type=int, default=200,
+                    help='candidate gain sets to try (default 200)')
+    tu.add_argument('--runs', type=int, default=8,
+                    help='perturbed runs each candidate meets (default 8)')
+    tu.add_argument('--perturb', type=float, default=0.2,
+                    help='relative bound of each plant parameter\'s draw (default 0.2)')
+    tu.add_argument('--noise', type=float, default=5e-4,
+                    help='encoder noise standard deviation, rad (default 5e-4)')
+    tu.add_argument('--seed', type=int, default=0, help='seed of the draws and the search')
+    tu.add_argument('--duration', type=float, default=None,
+                    help='override the scenario\'s duration (s)')
+    tu.add_argument('--gains', default=None, metavar='FILE',
+                    help='start from this gain file instead of the default gains')
+    tu.add_argument('--batch', type=int, default=500, help='runs per batch (default 500)')
+    tu.add_argument('--workers', type=int, default=1, help='worker processes (default 1)')
+    tu.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                    help='run the batches on this Dask scheduler\'s cluster')
+    tu.add_argument('--out', default=None,
+                    help='gain file to write (default runs/<time>-tune-<law>/<law>.yaml)')
+    tu.add_argument('--quiet', action='store_true', help='no progress bar')
+    tu.set_defaults(func=cmd_tune)
     pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
                         description='Print a node\'s parameters with their defaults, units, '
                                     'accepted values and whether they may change live: a '

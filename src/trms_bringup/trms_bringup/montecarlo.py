@@ -27,15 +27,15 @@ import numpy as np
 import yaml
 
 from trms_analysis.report import AXES, KEYS, run_metrics
-from trms_common.config import ConfigError, load_yaml
+from trms_common.config import ConfigError
 from trms_common.lifetime import die_with_parent
 from trms_control.laws import check_law
 from trms_plant.params import PARAMETER_NAMES, load_parameter_set
 
 from .batch import BatchEngine
 from .engine import Engine
-from .reproduce import BOUNDS, bound_failures, step_of
-from .scenario import load_scenario, scenario_from_mapping
+from .reproduce import BOUNDS, bound_checks, bound_failures, step_of
+from .scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
 ENVELOPE_DECIMATION = 10        # the p5-p95 envelope of the angles at a tenth of the rate
 STATS = ('mean', 'p5', 'p50', 'p95', 'worst')
@@ -98,14 +98,17 @@ def _first_disturbance(scn) -> float | None:
 
 
 def run_metrics_of(scn, run) -> dict:
-    """Per-axis metrics (report.KEYS) and the bound failures of one run."""
+    """Per-axis metrics (report.KEYS), the bounded figures (reproduce.bound_checks) and the
+    bound failures of one run (None for the last two unless both references are steps)."""
     u_max = scn.safety_config().u_max
     angles = run.truth[:, [0, 2]]
     m = run_metrics(run.t, angles, run.reference[:, :, 0], run.applied, u_max)
     step = step_of(scn)
-    failures = (bound_failures(run, step[0], step[1], _first_disturbance(scn))
-                if step else None)
-    return {'metrics': m, 'failures': failures}
+    if step is None:
+        return {'metrics': m, 'bounds': None, 'failures': None}
+    checks = bound_checks(run, step[0], step[1], _first_disturbance(scn))
+    return {'metrics': m, 'bounds': checks,
+            'failures': bound_failures(run, step[0], step[1], checks=checks)}
 
 
 def evaluate_batch(mappings: list, envelope: bool = True) -> list:
@@ -125,32 +128,70 @@ def evaluate_batch(mappings: list, envelope: bool = True) -> list:
 
 
 def evaluate(mappings: list, batch: int = 250, workers: int = 1,
-             progress: Callable | None = None, envelope: bool = True) -> list:
-    """Run every mapping in batches of ``batch``, here (``workers`` 1) or in ``workers``
-    processes; per run what :func:`evaluate_batch` returns, in the order of ``mappings``."""
-    chunks = [mappings[i:i + batch] for i in range(0, len(mappings), max(1, batch))]
+             progress: Callable | None = None, envelope: bool = True,
+             scheduler: str | None = None) -> list:
+    """Run every mapping in batches of ``batch``: here (``workers`` 1), in ``workers`` local
+    processes, or on the Dask cluster whose scheduler listens at ``scheduler`` (an address
+    such as ``tcp://10.0.0.5:8786``, or a ``distributed.Client``); per run what
+    :func:`evaluate_batch` returns, in the order of ``mappings``."""
+    if scheduler is None and workers > 1:     # every worker gets a share
+        batch = min(batch, -(-len(mappings) // workers))
+    batch = max(1, batch)
+    chunks = [mappings[i:i + batch] for i in range(0, len(mappings), batch)]
     results = [None] * len(chunks)
     done = 0
+
+    def finished(i, value):
+        nonlocal done
+        results[i] = value
+        done += len(chunks[i])
+        if progress:
+            progress(done, len(mappings))
+
     if progress:
         progress(0, len(mappings))
-    if workers <= 1:
+    if scheduler is not None:
+        _on_dask(scheduler, chunks, envelope, finished)
+    elif workers <= 1:
         for i, c in enumerate(chunks):
-            results[i] = evaluate_batch(c, envelope)
-            done += len(c)
-            if progress:
-                progress(done, len(mappings))
+            finished(i, evaluate_batch(c, envelope))
     else:
-        # Workers end with this process, however it ends (die_with_parent).
-        with ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent,
+        with ProcessPoolExecutor(max_workers=workers, initializer=_worker_start,
                                  initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(evaluate_batch, c, envelope): i for i, c in enumerate(chunks)}
             for f in as_completed(futures):
-                i = futures[f]
-                results[i] = f.result()
-                done += len(chunks[i])
-                if progress:
-                    progress(done, len(mappings))
+                finished(futures[f], f.result())
     return [item for r in results for item in r]
+
+
+def _worker_start(parent: int) -> None:
+    """A worker process ends with the process that started it, however that one ends: the
+    kernel's parent-death signal, or at once if the parent is already gone."""
+    if not die_with_parent(parent):
+        os._exit(0)
+
+
+def _on_dask(scheduler, chunks: list, envelope: bool, finished: Callable) -> None:
+    """The batches as tasks of a Dask cluster. Its workers need this project installed (the
+    same version: they run its batch engine)."""
+    try:
+        import distributed
+    except ImportError:
+        raise ConfigError('--scheduler needs the distributed package (pip install '
+                          'distributed)') from None
+    own = not isinstance(scheduler, distributed.Client)
+    try:
+        client = distributed.Client(scheduler, timeout=30) if own else scheduler
+    except OSError as exc:
+        raise ConfigError(f'--scheduler {scheduler}: cannot reach it ({exc})') from None
+    try:
+        futures = client.map(evaluate_batch, chunks, envelope=envelope, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        for f in distributed.as_completed(futures):
+            finished(index[f.key], f.result())
+    finally:
+        if own:
+            client.close()
 
 
 def statistics(values) -> dict:
@@ -192,13 +233,14 @@ def summarize(items: list) -> dict:
 def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
                spread: Spread = Spread(), seed: int = 0, out: Path | None = None,
                batch: int = 250, workers: int = 1, progress: Callable | None = None,
-               command: str = '', duration: float | None = None) -> dict:
+               command: str = '', duration: float | None = None,
+               scheduler: str | None = None, gains: str | None = None) -> dict:
     """The Monte Carlo study: per law, the summary (:func:`summarize`); writes ``summary.json``,
     ``report.md``, the figures and ``worst_<law>.yaml`` into ``out``."""
-    scn = load_scenario(scenario, duration=duration)
+    scn = load_scenario(scenario, duration=duration, gains=gains)
     if not scn.closed_loop:
         raise ConfigError(f'{scn.name}: a Monte Carlo study needs a closed-loop scenario')
-    base = dict(load_yaml(scn.path), duration=scn.duration)
+    base = scenario_mapping(scn)
     laws = [check_law(law) for law in (laws or [scn.controller.get('law')])]
     mappings = draws(base, runs, spread, seed)
     t0 = time.perf_counter()
@@ -207,7 +249,8 @@ def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
         def step(done, total, i=i):
             if progress:
                 progress(i * runs + done, len(laws) * runs)
-        items = evaluate([with_law(m, law) for m in mappings], batch, workers, step)
+        items = evaluate([with_law(m, law) for m in mappings], batch, workers, step,
+                         scheduler=scheduler)
         items_by_law[law] = items
         per_law[law] = summarize(items)
     wall = time.perf_counter() - t0

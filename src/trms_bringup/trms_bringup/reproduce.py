@@ -75,25 +75,41 @@ def step_of(scn) -> tuple | None:
     return steps[0][0], (steps[0][1], steps[1][1])
 
 
-def bound_failures(r, t_step: float, amps, disturbance_at: float | None = None) -> list:
-    """What of a step run is out of the control bounds, in words (empty: all within). With
-    ``disturbance_at``, the step is judged before that instant and the disturbance must be
-    rejected to within ``end_error_pct`` of the step over the last second."""
+def bound_checks(r, t_step: float, amps, disturbance_at: float | None = None) -> dict:
+    """Per axis, the value of each bounded figure of a step run (keys of :data:`BOUNDS`):
+    the step's settling, overshoot and steady-state error, the chattering and max |u|; with
+    ``disturbance_at``, the step is judged before that instant, and the end error (the
+    disturbance rejected over the last second) is checked too."""
     tail = r.t >= r.t[-1] - 1.0
-    out = []
+    out = {}
     for i, name in enumerate(AXES):
         y, amp, u = r.truth[:, 2 * i], amps[i], r.command[:, i]
         settling, _, overshoot, sse = transient(r, t_step, amp, i, until=disturbance_at)
         checks = {'settling_time': settling, 'overshoot_pct': overshoot,
                   'steady_state_error_pct': 100 * sse / abs(amp),
-                  'chattering_tv': M.chattering_tv(r.t, u)}
+                  'chattering_tv': M.chattering_tv(r.t, u),
+                  'u_max': float(np.max(np.abs(u)))}
         if disturbance_at is not None:
             checks['end_error_pct'] = 100 * np.max(np.abs(y[tail] - amp)) / abs(amp)
-        for key, value in checks.items():
-            if not value < BOUNDS[key]:                 # NaN (never settled) fails too
-                out.append(f'{name} {key} {value:.3g} (bound {BOUNDS[key]:g})')
-        if np.max(np.abs(u)) > BOUNDS['u_max']:
-            out.append(f'{name} |u| {np.max(np.abs(u)):.3g} V')
+        out[name] = checks
+    return out
+
+
+def out_of_bounds(key: str, value: float) -> bool:
+    """Whether a figure of :func:`bound_checks` breaks its bound (NaN, never settled, does)."""
+    return value > BOUNDS[key] if key == 'u_max' else not value < BOUNDS[key]
+
+
+def bound_failures(r, t_step: float, amps, disturbance_at: float | None = None,
+                   checks: dict | None = None) -> list:
+    """What of a step run is out of the control bounds, in words (empty: all within)."""
+    checks = checks or bound_checks(r, t_step, amps, disturbance_at)
+    out = []
+    for name, figures in checks.items():
+        for key, value in figures.items():
+            if out_of_bounds(key, value):
+                out.append(f'{name} |u| {value:.3g} V' if key == 'u_max' else
+                           f'{name} {key} {value:.3g} (bound {BOUNDS[key]:g})')
     return out
 
 

@@ -8,6 +8,7 @@ launcher and the ROS launch file both call it, so they cannot disagree.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -122,16 +123,49 @@ def scenario_path(name_or_path: str) -> Path:
 
 
 def load_scenario(name_or_path: str | None = None, *, law: str | None = None,
-                  **overrides) -> Scenario:
-    """Load and validate a scenario; ``overrides`` (duration, seed) replace its values and
-    ``law`` the controller's law."""
+                  gains: str | None = None, **overrides) -> Scenario:
+    """Load and validate a scenario; ``overrides`` (duration, seed) replace its values,
+    ``law`` the controller's law and ``gains`` (a gain file in ``config/controllers`` form,
+    e.g. one ``trms tune`` wrote) the gains it sets."""
     path = scenario_path(name_or_path or DEFAULT_SCENARIO)
     data = load_yaml(path)
+    for flag, value in (('--law', law), ('--gains', gains)):
+        if value is not None and (not isinstance(data, Mapping) or not data.get('controller')):
+            raise ConfigError(f'{path.name}: {flag} needs a closed-loop scenario')
     if law is not None:
-        if not isinstance(data, Mapping) or not data.get('controller'):
-            raise ConfigError(f'{path.name}: --law needs a closed-loop scenario')
         data = dict(data, controller=dict(data['controller'], law=law))
+    if gains is not None:
+        data = dict(data, controller=with_gain_file(data['controller'], gains))
     return scenario_from_mapping(data, path=path, **overrides)
+
+
+def scenario_mapping(scn: Scenario) -> dict:
+    """A scenario as the mapping its YAML would hold (with any overrides it was loaded with)."""
+    d = {'name': scn.name, 'description': scn.description, 'duration': scn.duration,
+         'rate_hz': scn.rate_hz, 'seed': scn.seed, 'plant': copy.deepcopy(scn.plant),
+         'safety': copy.deepcopy(scn.safety), 'reference': copy.deepcopy(scn.reference),
+         'controller': copy.deepcopy(scn.controller), 'estimator': copy.deepcopy(scn.estimator)}
+    if scn.open_loop:
+        d['open_loop'] = [list(r) for r in scn.open_loop]
+    if scn.bridge:
+        d['bridge'] = copy.deepcopy(scn.bridge)
+    return {k: v for k, v in d.items() if v not in ({}, '')}
+
+
+def with_gain_file(controller: Mapping, gain_file: str) -> dict:
+    """A ``controller:`` block with the gains of ``gain_file`` over its own ``gains``."""
+    from trms_control.params import read_gain_file
+    p = Path(gain_file)
+    if not p.is_file():
+        raise ConfigError(f'--gains {gain_file}: no such file')
+    out = dict(controller)
+    merged = {law: {a: dict(g) for a, g in (axes or {}).items()}
+              for law, axes in (controller.get('gains') or {}).items()}
+    for law, axes in read_gain_file(p).items():
+        for a, g in (axes or {}).items():
+            merged.setdefault(law, {}).setdefault(a, {}).update(g or {})
+    out['gains'] = merged
+    return out
 
 
 def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,

@@ -34,7 +34,9 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from trms_common.arith import clamp, select, sgn, sqrt
+import numpy as np
+
+from trms_common.arith import clamp, is_array, select, sgn, sqrt
 from trms_plant.linearization import make_output_derivatives
 from trms_common.config import ConfigError, as_float, check_keys
 from trms_common.parameters import Param
@@ -71,9 +73,22 @@ def check_law(law: str, where: str = 'law') -> str:
 
 def sat(v: float, width: float) -> float:
     """sat(v / width) in [-1, 1]; width 0 gives the sign."""
+    if is_array(width):         # a batch with a width per run
+        wide = width > 0.0
+        return np.where(wide, np.clip(v / np.where(wide, width, 1.0), -1.0, 1.0), np.sign(v))
     if width <= 0.0:
         return sgn(v)
     return clamp(v / width, 1.0)
+
+
+def uniform(flag, what: str) -> bool:
+    """A design decision taken from gains: one bool, also for a batch's gains per run (which
+    must then agree)."""
+    if not is_array(flag):
+        return bool(flag)
+    if flag.all() or not flag.any():
+        return bool(flag.all())
+    raise ConfigError(f'the runs of a batch must agree on {what}')
 
 
 # -- surfaces ----------------------------------------------------------------------------------
@@ -96,7 +111,7 @@ class IntegralSurface:
     uses_integral = True
 
     def __init__(self, a0: float, a1: float, a2: float):
-        if not a2 * a1 > a0:
+        if not np.all(a2 * a1 > a0):
             raise ConfigError(f'ismc: a2*a1 must exceed a0 for a stable surface '
                               f'(got a2*a1 = {a2 * a1:g}, a0 = {a0:g})')
         self.a0, self.a1, self.a2 = a0, a1, a2
@@ -116,7 +131,7 @@ class TerminalSurface:
     uses_integral = False
 
     def __init__(self, c1: float, c2: float, beta: float, gamma: float, eps: float):
-        if not 0.0 < gamma < 1.0:
+        if not np.all((0.0 < gamma) & (gamma < 1.0)):
             raise ConfigError(f'tsmc: gamma must lie in (0, 1), got {gamma:g}')
         self.c1, self.c2, self.beta, self.gamma, self.eps = c1, c2, beta, gamma, eps
         self._a = eps ** (gamma - 1.0) * (3.0 - gamma) / 2.0
@@ -161,7 +176,9 @@ class SmoothReaching:
 
     def __init__(self, eta: float, zeta: float, boundary: float):
         self.eta, self.zeta, self.boundary = eta, zeta, boundary
-        self.continuous = boundary > 0.0 or eta == 0.0
+        self.continuous = uniform((boundary > 0.0) | (eta == 0.0),
+                                  'whether the reaching law is continuous (boundary > 0 or '
+                                  'eta = 0)')
 
     def reset(self) -> None:
         pass
@@ -267,7 +284,12 @@ def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
 
 
 def make_axis(law: str, gains: Mapping[str, Any], where: str):
-    g = validate_gains(law, gains, where)
+    return build_axis(law, validate_gains(law, gains, where))
+
+
+def build_axis(law: str, g: Mapping[str, Any]):
+    """One axis of ``law`` from checked gains (:func:`validate_gains`); a batch gives arrays,
+    one element per run, each run's gains checked."""
     if law == 'smc':
         return SlidingAxis(LinearSurface(g['c1'], g['c2']), SignReaching(g['k']))
     if law == 'ismc':
@@ -325,10 +347,11 @@ class Controller:
     STATE_LABELS = tuple(f'{q}_{a}' for a in AXES for q in
                          ('s', 'drift', 'reach', 'integral', 'u_eq', 'u_sw', 'bumpless'))
 
-    def __init__(self, config: ControllerConfig):
+    def __init__(self, config: ControllerConfig, axes: list | None = None):
         self.config = config
         self.law = config.law
-        self.axes = self._make(config.law)
+        # ``axes``: built elsewhere from checked gains (a batch's, one element per run)
+        self.axes = axes if axes is not None else self._make(config.law)
         self._derivs_key = (None, None, None)
         self.reset()
 
