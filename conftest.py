@@ -1,5 +1,7 @@
 """Shared test fixtures: every test that starts ROS nodes gets its own domain and log folder."""
 import os
+import signal
+import time
 
 import pytest
 
@@ -37,8 +39,30 @@ def _live_processes(marker: str) -> list:
     return out
 
 
+def _left_behind(marker: str, within: float = 3.0) -> list:
+    """The processes holding ``marker`` still alive ``within`` seconds from now; they are
+    killed before this returns, so that a failing test leaves nothing either."""
+    deadline = time.monotonic() + within
+    while _live_processes(marker) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = _live_processes(marker)
+    for pid, _ in left:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    return left
+
+
 @pytest.fixture
 def run_processes():
     """``f(marker)``: the live processes (pid, command line) whose command line holds
     ``marker``, for tests that check a run left nothing behind."""
     return _live_processes
+
+
+@pytest.fixture
+def left_behind():
+    """``f(marker, within=3.0)``: what of a run is still alive after ``within`` seconds
+    (killed, and returned for the test to assert on)."""
+    return _left_behind

@@ -183,9 +183,8 @@ def base_mapping(scn):
     return scenario_mapping(scn)
 
 
-def test_killing_trms_montecarlo_ends_its_worker_processes(tmp_path, run_processes):
-    import os
-    import signal
+def test_killing_trms_montecarlo_ends_its_worker_processes(tmp_path, run_processes,
+                                                           left_behind):
     import subprocess
     import sys
     import time
@@ -202,10 +201,5 @@ def test_killing_trms_montecarlo_ends_its_worker_processes(tmp_path, run_process
     finally:
         parent.kill()
         parent.wait()
-    deadline = time.monotonic() + 3.0
-    while run_processes(str(out)) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    left = run_processes(str(out))
-    for pid, _ in left:
-        os.kill(pid, signal.SIGKILL)
+    left = left_behind(str(out), within=3.0)
     assert not left, left

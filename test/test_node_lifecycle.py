@@ -70,7 +70,7 @@ def test_nodes_stopped_by_a_signal_exit_zero_every_time(tmp_path, domain_id):
 
 
 def test_killing_the_launcher_leaves_no_node_and_a_readable_bag(
-        tmp_path, domain_id, run_processes):
+        tmp_path, domain_id, run_processes, left_behind):
     from trms_analysis.bag import read_bag
     out = tmp_path / 'run'
     cmd = [sys.executable, '-m', 'trms_bringup.cli', 'run', 'case42_sine', '--mode', 'realtime',
@@ -87,12 +87,7 @@ def test_killing_the_launcher_leaves_no_node_and_a_readable_bag(
     finally:
         launcher.kill()
         launcher.wait()
-    deadline = time.monotonic() + 3.0
-    while run_processes(str(out)) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    left = run_processes(str(out))
-    for pid, _ in left:
-        os.kill(pid, signal.SIGKILL)
+    left = left_behind(str(out), within=3.0)
     assert not left, left
     bag = read_bag(out / 'bag')
     assert bag.finalized, bag.reason     # the recorder closed the bag on its way out

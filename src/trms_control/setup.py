@@ -17,7 +17,7 @@ data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
 ]
-for folder in ['config/controllers']:
+for folder in ['config/controllers', 'config/controllers/tuned']:
     files = shared(os.path.join('..', '..', folder, '*.yaml'))
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))

@@ -223,10 +223,10 @@ class BatchEngine:
             est.reset()
         dt = self.dt
         T = np.arange(n, dtype=np.int64) * self.period_ns * 1e-9
+        refs = [single.reference_at(k) for k in range(n)]      # shared by the runs
         X = np.empty((n, 4, runs))
         U = np.empty((n, 2, runs))
         A = np.empty((n, 2, runs))
-        R = np.empty((n, 2, 4))
         y = plant.measure()
         a = (0.0, 0.0)
         # Engine._run's period, in its order (docs of trms_bringup.engine).
@@ -234,16 +234,17 @@ class BatchEngine:
             t = k * self.period_ns * 1e-9
             x = plant.x
             xs = x if est is None else est.update(y, a, dt)
-            ref = single.reference_at(k)
-            u = ctrl.update(t, dt, xs, ref)
+            u = ctrl.update(t, dt, xs, refs[k])
             safety.command(t, u[0], u[1])
             a = safety.output(t, y[0], y[1])
-            X[k] = x[:4]
-            U[k] = u
-            A[k] = a
-            R[k] = ref
+            # row by row: numpy converts a tuple of arrays element by element
+            Xk, Uk, Ak = X[k], U[k], A[k]
+            Xk[0], Xk[1], Xk[2], Xk[3] = x[0], x[1], x[2], x[3]
+            Uk[0], Uk[1] = u
+            Ak[0], Ak[1] = a
             plant.step(t, dt, a[0], a[1])
             y = plant.measure()
+        R = np.array(refs, dtype=float).reshape(n, 2, 4)
         return BatchResult(T, X, R, U, A, plant.stop_hits)
 
 

@@ -295,7 +295,7 @@ def cmd_montecarlo(args) -> int:
     bar = Progress(0, args.quiet, unit='runs')
     result = montecarlo(args.scenario, laws, args.runs, spread, args.seed, out, args.batch,
                         args.workers, progress=bar, command=command, duration=args.duration,
-                        scheduler=args.scheduler, gains=args.gains)
+                        scheduler=args.scheduler, gains=args.gains, source=args.source)
     bar.close()
     for law, s in result['laws'].items():
         share = s['within_bounds']
@@ -309,13 +309,14 @@ def cmd_montecarlo(args) -> int:
 def cmd_tune(args) -> int:
     from .montecarlo import Spread
     from .tune import gain_file_text, tune
-    spread = Spread(perturb=args.perturb, noise_std=args.noise)
+    spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
+                    shift=args.shift)
     command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
     bar = Progress(0, args.quiet, unit='candidates')
     t0 = time.perf_counter()
     r = tune(args.scenario, args.law, args.objective, args.budget, args.runs, spread, args.seed,
              args.batch, args.workers, args.scheduler, args.duration, progress=bar,
-             command=command, gains=args.gains)
+             command=command, gains=args.gains, source=args.source)
     wall = time.perf_counter() - t0
     bar.close()
     out = Path(args.out) if args.out else _run_dir(None, r['law'], 'tune') / f'{r["law"]}.yaml'
@@ -370,6 +371,38 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument('--duration', type=float, default=None, help='override the duration (s)')
     p.add_argument('--out', default=None,
                    help='output folder (default runs/<time>-<verb>-<scenario>)')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+
+def _study_options(p: argparse.ArgumentParser, verb: str, runs: int, batch: int) -> None:
+    """The options trms montecarlo and trms tune share: the scenario, the draws, the work."""
+    p.add_argument('scenario', help='scenario name or YAML path (closed loop)')
+    p.add_argument('--runs', type=int, default=runs,
+                   help=f'perturbed runs (per law, or per candidate) (default {runs})')
+    p.add_argument('--perturb', type=float, default=0.2,
+                   help='relative bound of each plant parameter\'s uniform draw (default 0.2)')
+    p.add_argument('--noise', type=float, default=5e-4,
+                   help='encoder noise standard deviation, rad (default 5e-4)')
+    p.add_argument('--disturbance', type=float, default=0.0,
+                   help='relative bound on each disturbance amplitude (default 0)')
+    p.add_argument('--shift', type=float, default=0.0,
+                   help='bound on each disturbance instant\'s shift, s (default 0)')
+    p.add_argument('--seed', type=int, default=0, help='seed of the draws (default 0)')
+    p.add_argument('--duration', type=float, default=None,
+                   help='override the scenario\'s duration (s)')
+    p.add_argument('--gains', default=None, metavar='FILE',
+                   help='a gain file (config/controllers form) over the default gains')
+    p.add_argument('--source', default=None,
+                   help='the state the controller sees: truth, observer or ured (default: the '
+                        'scenario\'s)')
+    p.add_argument('--batch', type=int, default=batch,
+                   help=f'runs advanced together per batch, the unit of work (default {batch})')
+    p.add_argument('--workers', type=int, default=1,
+                   help='local worker processes, one batch each at a time (default 1)')
+    p.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                   help='run the batches on the Dask cluster of this scheduler (e.g. '
+                        'tcp://10.0.0.5:8786); its workers need this project installed')
+    p.add_argument('--out', default=None, help=f'output (default under runs/<time>-{verb}-..)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
@@ -459,66 +492,24 @@ def build_parser() -> argparse.ArgumentParser:
                                     'the share of runs within the control bounds, the worst '
                                     'run as a scenario YAML (trms sim reproduces it), a box plot '
                                     'per metric and the p5-p95 envelope of the angles.')
-    mc.add_argument('scenario', help='scenario name or YAML path (closed loop)')
+    _study_options(mc, 'montecarlo', runs=100, batch=250)
     mc.add_argument('--law', action='append', default=None,
                     help='law to study; repeat for several (default: the scenario\'s)')
-    mc.add_argument('--runs', type=int, default=100, help='runs per law (default 100)')
-    mc.add_argument('--perturb', type=float, default=0.2,
-                    help='relative bound of each plant parameter\'s uniform draw (default 0.2)')
-    mc.add_argument('--noise', type=float, default=5e-4,
-                    help='encoder noise standard deviation, rad (default 5e-4)')
-    mc.add_argument('--disturbance', type=float, default=0.0,
-                    help='relative bound on each disturbance amplitude (default 0)')
-    mc.add_argument('--shift', type=float, default=0.0,
-                    help='bound on each disturbance instant\'s shift, s (default 0)')
-    mc.add_argument('--seed', type=int, default=0, help='seed of the draws (default 0)')
-    mc.add_argument('--duration', type=float, default=None,
-                    help='override the scenario\'s duration (s)')
-    mc.add_argument('--gains', default=None, metavar='FILE',
-                    help='a gain file (config/controllers form) over the default gains')
-    mc.add_argument('--batch', type=int, default=250,
-                    help='runs advanced together per batch, the unit of work (default 250)')
-    mc.add_argument('--workers', type=int, default=1,
-                    help='worker processes, one batch each at a time (default 1)')
-    mc.add_argument('--scheduler', default=None, metavar='ADDRESS',
-                    help='run the batches on the Dask cluster of this scheduler (e.g. '
-                         'tcp://10.0.0.5:8786); its workers need this project installed')
-    mc.add_argument('--out', default=None,
-                    help='output folder (default runs/<time>-montecarlo-..)')
-    mc.add_argument('--quiet', action='store_true', help='no progress bar')
     mc.set_defaults(func=cmd_montecarlo)
     tu = sub.add_parser('tune', help='search a law\'s gains over perturbed plants',
                         description='Search a law\'s gains (bounds: config/tuning.yaml) with '
                                     'differential evolution to minimise an objective over a '
-                                    'Monte Carlo set of perturbed plants, overshoot under 5 % '
-                                    'as a constraint; write the best as a gain file, check it '
+                                    'Monte Carlo set of perturbed plants, the control bounds as '
+                                    'constraints; write the best as a gain file, check it '
                                     'with one nominal run and print the metrics before and '
                                     'after.')
-    tu.add_argument('scenario', help='scenario name or YAML path (closed loop)')
+    _study_options(tu, 'tune', runs=8, batch=500)
     tu.add_argument('--law', required=True, help='law to tune (smc, ismc, tsmc, sta)')
     tu.add_argument('--objective', default='ITAE + 0.01 * chattering_tv',
                     help='expression over the metrics, each summed over the axes (pitch_X, '
                          'yaw_X: one axis), averaged over the runs (default: %(default)s)')
     tu.add_argument('--budget', type=int, default=200,
                     help='candidate gain sets to try (default 200)')
-    tu.add_argument('--runs', type=int, default=8,
-                    help='perturbed runs each candidate meets (default 8)')
-    tu.add_argument('--perturb', type=float, default=0.2,
-                    help='relative bound of each plant parameter\'s draw (default 0.2)')
-    tu.add_argument('--noise', type=float, default=5e-4,
-                    help='encoder noise standard deviation, rad (default 5e-4)')
-    tu.add_argument('--seed', type=int, default=0, help='seed of the draws and the search')
-    tu.add_argument('--duration', type=float, default=None,
-                    help='override the scenario\'s duration (s)')
-    tu.add_argument('--gains', default=None, metavar='FILE',
-                    help='start from this gain file instead of the default gains')
-    tu.add_argument('--batch', type=int, default=500, help='runs per batch (default 500)')
-    tu.add_argument('--workers', type=int, default=1, help='worker processes (default 1)')
-    tu.add_argument('--scheduler', default=None, metavar='ADDRESS',
-                    help='run the batches on this Dask scheduler\'s cluster')
-    tu.add_argument('--out', default=None,
-                    help='gain file to write (default runs/<time>-tune-<law>/<law>.yaml)')
-    tu.add_argument('--quiet', action='store_true', help='no progress bar')
     tu.set_defaults(func=cmd_tune)
     pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
                         description='Print a node\'s parameters with their defaults, units, '

@@ -29,6 +29,7 @@ import yaml
 from trms_analysis.report import AXES, KEYS, run_metrics
 from trms_common.config import ConfigError
 from trms_common.lifetime import die_with_parent
+from trms_common.sources import check_source
 from trms_control.laws import check_law
 from trms_plant.params import PARAMETER_NAMES, load_parameter_set
 
@@ -230,16 +231,29 @@ def summarize(items: list) -> dict:
             'worst_run': worst, 'worst_failures': items[worst]['failures'], 'stats': stats}
 
 
+def study_scenario(scenario: str, law: str | None = None, duration: float | None = None,
+                   gains: str | None = None, source: str | None = None):
+    """The scenario a study starts from, with its command line's overrides."""
+    scn = load_scenario(scenario, law=law, duration=duration, gains=gains)
+    if not scn.closed_loop:
+        raise ConfigError(f'{scn.name}: a study of perturbed plants needs a closed-loop '
+                          'scenario')
+    if source is not None:
+        base = scenario_mapping(scn)
+        base['controller']['source'] = check_source(source, '--source')
+        scn = scenario_from_mapping(base, path=scn.path)
+    return scn
+
+
 def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
                spread: Spread = Spread(), seed: int = 0, out: Path | None = None,
                batch: int = 250, workers: int = 1, progress: Callable | None = None,
                command: str = '', duration: float | None = None,
-               scheduler: str | None = None, gains: str | None = None) -> dict:
+               scheduler: str | None = None, gains: str | None = None,
+               source: str | None = None) -> dict:
     """The Monte Carlo study: per law, the summary (:func:`summarize`); writes ``summary.json``,
     ``report.md``, the figures and ``worst_<law>.yaml`` into ``out``."""
-    scn = load_scenario(scenario, duration=duration, gains=gains)
-    if not scn.closed_loop:
-        raise ConfigError(f'{scn.name}: a Monte Carlo study needs a closed-loop scenario')
+    scn = study_scenario(scenario, duration=duration, gains=gains, source=source)
     base = scenario_mapping(scn)
     laws = [check_law(law) for law in (laws or [scn.controller.get('law')])]
     mappings = draws(base, runs, spread, seed)
@@ -254,7 +268,8 @@ def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
         items_by_law[law] = items
         per_law[law] = summarize(items)
     wall = time.perf_counter() - t0
-    result = {'scenario': scn.name, 'runs': runs, 'seed': seed, 'spread': spread.__dict__,
+    result = {'scenario': scn.name, 'source': scn.source, 'runs': runs, 'seed': seed,
+              'spread': spread.__dict__,
               'bounds': BOUNDS, 'wall_s': round(wall, 2), 'laws': per_law}
     if out is not None:
         write_report(out, scn, result, items_by_law, mappings, command)
@@ -350,7 +365,8 @@ def write_report(out: Path, scn, result: dict, items_by_law: dict, mappings: lis
     figs = figures(out, scn, items_by_law)
     sp = result['spread']
     lines = [f'# Monte Carlo: {scn.name}', '',
-             f'`{command}`: {result["runs"]} runs per law in {result["wall_s"]:.0f} s. Each run '
+             f'`{command}`: {result["runs"]} runs per law in {result["wall_s"]:.0f} s, the '
+             f'controller on the {result["source"]} state. Each run '
              f'scales every non-zero plant parameter by 1 + r, r uniform in '
              f'+-{sp["perturb"]:g} (the controller and estimator keep the nominal model), '
              f'encoder noise {sp["noise_std"]:g} rad, disturbance amplitudes within '

@@ -37,9 +37,9 @@ from trms_common.config import ConfigError, config_dir, load_yaml
 from trms_control.laws import build_axis, check_law, validate_gains
 
 from .engine import Engine
-from .montecarlo import Spread, draws, evaluate, run_metrics_of, with_law
+from .montecarlo import Spread, draws, evaluate, run_metrics_of, study_scenario, with_law
 from .reproduce import BOUNDS, out_of_bounds
-from .scenario import load_scenario, scenario_from_mapping, scenario_mapping
+from .scenario import scenario_from_mapping, scenario_mapping
 
 DEFAULT_OBJECTIVE = 'ITAE + 0.01 * chattering_tv'
 PENALTY = 10.0
@@ -148,13 +148,14 @@ def gain_file_text(law: str, gains: dict, header: list) -> str:
 def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 200,
          runs: int = 8, spread: Spread = Spread(), seed: int = 0, batch: int = 500,
          workers: int = 1, scheduler: str | None = None, duration: float | None = None,
-         progress: Callable | None = None, command: str = '', gains: str | None = None) -> dict:
+         progress: Callable | None = None, command: str = '', gains: str | None = None,
+         source: str | None = None) -> dict:
     """Search ``law``'s gains; returns the best gains, the search's record and the scores of
     the starting and the best gains."""
     from scipy.optimize import differential_evolution
     law = check_law(law)
     f = objective(expr)
-    scn = load_scenario(scenario, law=law, duration=duration, gains=gains)
+    scn = study_scenario(scenario, law=law, duration=duration, gains=gains, source=source)
     base = scenario_mapping(scn)
     mc = [with_law(m, law) for m in draws(base, runs, spread, seed)]
     start = scn.controller_config().gains[law]

@@ -34,14 +34,15 @@ def select(cond, a, b):
 def clamp(v, limit: float):
     """``v`` clamped to [-limit, limit] (``limit`` a float)."""
     if v.__class__ is _ndarray:
-        return np.clip(v, -limit, limit)
+        # (np.clip gives the same and costs three times more on a few hundred elements)
+        return np.minimum(np.maximum(v, -limit), limit)
     return limit if v > limit else -limit if v < -limit else v
 
 
 def finite_clamp(v, limit: float):
     """``v`` clamped to [-limit, limit]; 0 where ``v`` is NaN or infinite."""
     if v.__class__ is _ndarray:
-        return np.where(np.isfinite(v), np.clip(v, -limit, limit), 0.0)
+        return np.where(np.isfinite(v), np.minimum(np.maximum(v, -limit), limit), 0.0)
     # v - v is 0 for a finite v only
     return (limit if v > limit else -limit if v < -limit else v) if v - v == 0.0 else 0.0
 

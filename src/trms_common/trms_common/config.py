@@ -5,6 +5,7 @@ Every loader raises :class:`ConfigError` with a one-line, human-readable reason.
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 from pathlib import Path
@@ -49,12 +50,24 @@ def config_dir(package: str = 'trms_plant') -> Path:
                           'the install\'s setup.bash) and no source checkout') from None
 
 
+_parsed: dict = {}        # path -> ((mtime_ns, size), content): a file read once per change
+
+
 def load_yaml(path: str | os.PathLike) -> Any:
-    """Read a YAML file, turning every failure into a one-line :class:`ConfigError`."""
+    """Read a YAML file, turning every failure into a one-line :class:`ConfigError`.
+
+    Each call returns a fresh copy; a file is parsed again only when its modification time or
+    size changed (a Monte Carlo study validates thousands of scenarios against the same
+    parameter and gain files)."""
     p = Path(path)
     try:
-        with p.open('r', encoding='utf-8') as fh:
-            return yaml.safe_load(fh)
+        st = p.stat()
+        key, stamp = str(p.resolve()), (st.st_mtime_ns, st.st_size)
+        hit = _parsed.get(key)
+        if hit is None or hit[0] != stamp:
+            with p.open('r', encoding='utf-8') as fh:
+                hit = _parsed[key] = (stamp, yaml.safe_load(fh))
+        return copy.deepcopy(hit[1])
     except FileNotFoundError:
         raise ConfigError(f'{p}: no such file') from None
     except yaml.YAMLError as exc:

@@ -73,12 +73,15 @@ def check_law(law: str, where: str = 'law') -> str:
 
 def sat(v: float, width: float) -> float:
     """sat(v / width) in [-1, 1]; width 0 gives the sign."""
+    if v.__class__ is float and width.__class__ is float:     # one run: inline, twice a period
+        if width <= 0.0:
+            return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        r = v / width
+        return 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
     if is_array(width):         # a batch with a width per run
         wide = width > 0.0
-        return np.where(wide, np.clip(v / np.where(wide, width, 1.0), -1.0, 1.0), np.sign(v))
-    if width <= 0.0:
-        return sgn(v)
-    return clamp(v / width, 1.0)
+        return np.where(wide, clamp(v / np.where(wide, width, 1.0), 1.0), np.sign(v))
+    return sgn(v) if width <= 0.0 else clamp(v / width, 1.0)
 
 
 def uniform(flag, what: str) -> bool:
@@ -239,7 +242,11 @@ class SlidingAxis:
         return r - drift
 
     def advance(self, e: float, dt: float, saturated: bool) -> None:
-        if self.surface.uses_integral:
+        if not self.surface.uses_integral:
+            pass
+        elif saturated is False:            # one run, not saturated
+            self.z += e * dt
+        else:
             self.z = self.z + select(saturated, 0.0, e * dt)
         self.reaching.update(self.s, dt)
 
@@ -460,9 +467,8 @@ class Controller:
             cfg.law = self.law
             raise
 
-    def state_values(self) -> list:
-        out = []
-        for i, ax in enumerate(self.axes):
-            out.extend(ax.values())
-            out.extend((self.u_eq[i], self.u_sw[i], self.offset[i]))
-        return out
+    def state_values(self) -> tuple:
+        """The values of :attr:`STATE_LABELS` (one tuple: the engine records it every period)."""
+        a1, a2 = self.axes
+        ue, us, off = self.u_eq, self.u_sw, self.offset
+        return (a1.values() + (ue[0], us[0], off[0]) + a2.values() + (ue[1], us[1], off[1]))

@@ -25,8 +25,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from trms_common.arith import (anything, ceil_at, finite_clamp, floor_at, functions, is_array,
-                               select)
+from trms_common.arith import anything, ceil_at, finite_clamp, floor_at, functions, select
 
 from .disturbances import DisturbanceSchedule
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
@@ -169,7 +168,7 @@ def quantized(psi, phi, q: float) -> tuple:
     """The encoder's reading of the angles: the nearest multiple of ``q`` (0: as they are)."""
     if q <= 0.0:
         return psi, phi
-    if is_array(psi):
+    if psi.__class__ is np.ndarray:
         return np.rint(psi / q) * q, np.rint(phi / q) * q       # half to even, as round()
     return round(psi / q) * q, round(phi / q) * q
 
@@ -254,7 +253,7 @@ class TrmsPlant:
         ps, ys = self.config.pitch_stops, self.config.yaw_stops
         hi1, lo1, hi2, lo2 = psi > ps.high, psi < ps.low, phi > ys.high, phi < ys.low
         hit = hi1 | lo1 | hi2 | lo2
-        if not anything(hit):
+        if hit is False or not anything(hit):     # (False: one run, off the stops)
             return x
         self.stop_hits = self.stop_hits + hit       # per run, in a batch
         # At a stop the angle is held there and the rate into the stop zeroed.

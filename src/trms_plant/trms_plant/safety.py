@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from trms_common.arith import clamp
+
 from trms_common.config import ConfigError, as_float
 
 from .params import Limits
@@ -163,8 +165,8 @@ class BatchSafety:
     def command(self, t: float, u1, u2) -> None:
         valid = np.isfinite(u1) & np.isfinite(u2)
         um = self.config.u_max
-        self.u = (np.where(valid, np.clip(u1, -um, um), self.u[0]),
-                  np.where(valid, np.clip(u2, -um, um), self.u[1]))
+        self.u = (np.where(valid, clamp(u1, um), self.u[0]),
+                  np.where(valid, clamp(u2, um), self.u[1]))
         self.last_valid_time = np.where(valid, t, self.last_valid_time)
         if not self.config.latch_watchdog:
             self.watchdog &= ~valid
