@@ -12,12 +12,17 @@ ismc:
   yaw: {a0: [0.5, 40.0, log], a1: [2.0, 40.0, log], a2: [1.0, 12.0, log],
         eta: [0.1, 10.0, log], zeta: [0.5, 20.0, log], boundary: [0.02, 1.0, log]}
 tsmc:
-  pitch: {c1: [0.5, 16.0, log], c2: [0.5, 12.0, log], beta: [0.0, 4.0], k: [0.05, 4.0, log],
+  pitch: {c1: [0.5, 40.0, log], c2: [0.5, 12.0, log], beta: [0.0, 4.0], k: [0.05, 4.0, log],
           zeta: [0.2, 10.0, log], boundary: [0.02, 1.0, log]}
-  yaw: {c1: [0.5, 16.0, log], c2: [0.5, 12.0, log], beta: [0.0, 4.0], k: [0.1, 10.0, log],
+  yaw: {c1: [0.5, 40.0, log], c2: [0.5, 12.0, log], beta: [0.0, 4.0], k: [0.1, 10.0, log],
         zeta: [0.5, 20.0, log], boundary: [0.02, 1.0, log]}
 sta:
   pitch: {c1: [0.5, 16.0, log], c2: [0.5, 12.0, log], alpha: [0.1, 10.0, log],
           beta: [0.05, 10.0, log]}
   yaw: {c1: [0.5, 16.0, log], c2: [0.5, 12.0, log], alpha: [0.2, 20.0, log],
         beta: [0.1, 20.0, log]}
+# The integral term c0 of SMC, TSMC and STA (trms tune --integral): searched with these bounds;
+# without --integral c0 keeps the gain file's value (0: the paper's form).
+integral:
+  pitch: {c0: [0.1, 40.0, log]}
+  yaw: {c0: [0.1, 40.0, log]}

@@ -126,3 +126,34 @@ def test_an_abrupt_switch_would_bump():
 
     r = eng.run(steps=4000, hooks={3000: abrupt})
     assert np.max(np.abs(r.command[3000] - r.command[2999])) > 0.1
+
+
+@pytest.mark.parametrize('law', ['smc', 'tsmc', 'sta'])
+def test_the_integral_variant_removes_the_offset_a_model_mismatch_leaves(law):
+    """On a plant whose gravity moment is 5 % off the controller's model, the paper's surface
+    settles where s = 0 with e = -y''_model / c1 (docs/control.md section 9); the integral term
+    c0 takes the offset away. c0 = 0 is the paper's form, bit for bit."""
+    import copy
+
+    import numpy as np
+
+    from trms_bringup.engine import run_scenario
+    from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
+
+    base = scenario_mapping(load_scenario('case43_step', law=law, duration=10.0))
+    base['plant']['perturbation'] = {'Mg': -0.05}
+
+    def pitch_offset(c0):
+        d = copy.deepcopy(base)
+        if c0 is not None:
+            d['controller']['gains'] = {law: {'pitch': {'c0': c0}, 'yaw': {'c0': c0}}}
+        r = run_scenario(scenario_from_mapping(d))
+        tail = r.t >= r.t[-1] - 1.0
+        return float(np.mean(np.abs(r.truth[tail, 0] - 0.2))), r
+
+    paper, r_paper = pitch_offset(None)
+    zero, r_zero = pitch_offset(0.0)
+    assert np.array_equal(r_paper.command, r_zero.command)     # c0 = 0: the paper's form
+    with_integral, _ = pitch_offset(3.0)
+    assert paper > 0.05 * 0.2, paper                           # the offset: over 5 % of the step
+    assert with_integral < 0.2 * paper, (paper, with_integral)

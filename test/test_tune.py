@@ -44,6 +44,9 @@ def test_a_run_out_of_the_bounds_is_penalised_by_its_excess():
     assert over[2] == pytest.approx(PENALTY * (0.1 + 1.0))
     assert never[2] == pytest.approx(PENALTY * 1.1)
     assert over[0] > good[0] and never[0] > good[0]
+    # a bound left out of the constraints costs nothing (SMC's sign law and its chattering)
+    free = score([_item(overshoot=(10.0, 1.0))], f, constraints=('settling_time',))
+    assert free[2] == 0.0
 
 
 def test_search_space_round_trips_and_stays_in_bounds():
@@ -76,3 +79,11 @@ def test_a_short_tune_never_ends_worse_than_its_start_and_trms_sim_applies_its_f
             assert gains[a][g] == pytest.approx(v, rel=1e-5)      # 6 digits in the file
     with pytest.raises(ConfigError, match='no such file'):
         load_scenario('case41_step_disturbance', gains=str(tmp_path / 'missing.yaml'))
+
+
+def test_the_command_lines_bound_list_is_the_one_of_trms_reproduce():
+    from trms_bringup.reproduce import BOUNDS
+    assert cli.ALL_BOUNDS.split(',') == list(BOUNDS)
+    from trms_bringup.montecarlo import bound_keys
+    with pytest.raises(ConfigError, match='unknown'):
+        bound_keys('settling_time,speed')

@@ -5,8 +5,10 @@
 # cancel while the main rotor ramps, and a constant-rate reaching law must then win back a
 # large s (k below about 15 lets yaw run into its envelope there). docs/control.md explains
 # these choices and how they relate to the paper's Table 3.
+# c0 > 0 adds the integral term c0 int(e) to the surface (Hurwitz: c2 c1 > c0); 0 is the
+# paper's form (docs/control.md section 9).
 /trms/controller:
   ros__parameters:
     smc:
-      pitch: {c1: 4.0, c2: 4.0, k: 0.6}
-      yaw: {c1: 4.0, c2: 4.0, k: 15.0}
+      pitch: {c1: 4.0, c2: 4.0, k: 0.6, c0: 0.0}
+      yaw: {c1: 4.0, c2: 4.0, k: 15.0, c0: 0.0}

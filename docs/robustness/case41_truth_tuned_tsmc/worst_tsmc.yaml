@@ -1,6 +1,6 @@
 name: case41_step_disturbance-mc57-tsmc
 description: 'Monte Carlo run 57 (the worst for tsmc) of `trms montecarlo case41_step_disturbance
-  --law tsmc --runs 300 --seed 1 --workers 1 --gains config/controllers/tuned/tsmc_case41_p20.yaml
+  --law tsmc --runs 300 --seed 1 --workers 2 --gains config/controllers/tuned/tsmc_case41_p20.yaml
   --out docs/robustness/case41_truth_tuned_tsmc --quiet`: the drawn plant (perturbation),
   seed, noise and disturbances. trms sim and trms run reproduce it.'
 duration: 15.0
@@ -62,20 +62,22 @@ controller:
   gains:
     tsmc:
       pitch:
-        c1: 14.1651
-        c2: 1.5311
-        beta: 3.94993
+        c1: 39.6021
+        c2: 1.12452
+        beta: 3.98267
         gamma: 0.6
         eps: 0.01
-        k: 0.0888571
-        zeta: 6.83124
-        boundary: 0.0254459
+        k: 0.400035
+        zeta: 0.26177
+        boundary: 0.063015
+        c0: 0.0
       yaw:
-        c1: 5.37241
-        c2: 1.31808
-        beta: 3.86592
+        c1: 38.8064
+        c2: 2.66008
+        beta: 2.66798
         gamma: 0.6
         eps: 0.01
-        k: 0.23856
-        zeta: 10.9042
-        boundary: 0.0349684
+        k: 4.19945
+        zeta: 10.6634
+        boundary: 0.150269
+        c0: 0.0

@@ -36,7 +36,10 @@ from .scenario import DEFAULT_SCENARIO, LAYOUTS, load_scenario, plant_node_param
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2
-LONG_BAG_BYTES = 32 * 2 ** 20         # trms analyze shows a progress bar above this size
+LONG_BAG_BYTES = 32 * 2 ** 20
+# the control bounds of trms reproduce (trms_bringup.reproduce.BOUNDS), for the options' help
+ALL_BOUNDS = ('settling_time,overshoot_pct,steady_state_error_pct,chattering_tv,end_error_pct,'
+              'u_max')         # trms analyze shows a progress bar above this size
 
 
 class Progress:
@@ -286,7 +289,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_montecarlo(args) -> int:
-    from .montecarlo import Spread, montecarlo
+    from .montecarlo import Spread, bound_keys, montecarlo
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
                     shift=args.shift)
     laws = args.law or None
@@ -295,7 +298,8 @@ def cmd_montecarlo(args) -> int:
     bar = Progress(0, args.quiet, unit='runs')
     result = montecarlo(args.scenario, laws, args.runs, spread, args.seed, out, args.batch,
                         args.workers, progress=bar, command=command, duration=args.duration,
-                        scheduler=args.scheduler, gains=args.gains, source=args.source)
+                        scheduler=args.scheduler, gains=args.gains, source=args.source,
+                        bounds=bound_keys(args.bounds))
     bar.close()
     for law, s in result['laws'].items():
         share = s['within_bounds']
@@ -307,7 +311,7 @@ def cmd_montecarlo(args) -> int:
 
 
 def cmd_tune(args) -> int:
-    from .montecarlo import Spread
+    from .montecarlo import Spread, bound_keys
     from .tune import gain_file_text, tune
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
                     shift=args.shift)
@@ -316,7 +320,8 @@ def cmd_tune(args) -> int:
     t0 = time.perf_counter()
     r = tune(args.scenario, args.law, args.objective, args.budget, args.runs, spread, args.seed,
              args.batch, args.workers, args.scheduler, args.duration, progress=bar,
-             command=command, gains=args.gains, source=args.source)
+             command=command, gains=args.gains, source=args.source, integral=args.integral,
+             constraints=bound_keys(args.constraints, '--constraints'))
     wall = time.perf_counter() - t0
     bar.close()
     out = Path(args.out) if args.out else _run_dir(None, r['law'], 'tune') / f'{r["law"]}.yaml'
@@ -495,6 +500,9 @@ def build_parser() -> argparse.ArgumentParser:
     _study_options(mc, 'montecarlo', runs=100, batch=250)
     mc.add_argument('--law', action='append', default=None,
                     help='law to study; repeat for several (default: the scenario\'s)')
+    mc.add_argument('--bounds', default=ALL_BOUNDS,
+                    help='the control bounds a run must keep to count as within, comma-'
+                         'separated (default: all of them, %(default)s)')
     mc.set_defaults(func=cmd_montecarlo)
     tu = sub.add_parser('tune', help='search a law\'s gains over perturbed plants',
                         description='Search a law\'s gains (bounds: config/tuning.yaml) with '
@@ -510,6 +518,12 @@ def build_parser() -> argparse.ArgumentParser:
                          'yaw_X: one axis), averaged over the runs (default: %(default)s)')
     tu.add_argument('--budget', type=int, default=200,
                     help='candidate gain sets to try (default 200)')
+    tu.add_argument('--constraints', default=ALL_BOUNDS,
+                    help='the control bounds a candidate is penalised for breaking, comma-'
+                         'separated (default: all of them, %(default)s)')
+    tu.add_argument('--integral', action='store_true',
+                    help='SMC, TSMC, STA: search the integral term c0 of the surface too (the '
+                         'law\'s variant; without it c0 keeps its value, 0 in the paper\'s form)')
     tu.set_defaults(func=cmd_tune)
     pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
                         description='Print a node\'s parameters with their defaults, units, '

@@ -35,7 +35,7 @@ from trms_plant.params import PARAMETER_NAMES, load_parameter_set
 
 from .batch import BatchEngine
 from .engine import Engine
-from .reproduce import BOUNDS, bound_checks, bound_failures, step_of
+from .reproduce import BOUNDS, bound_checks, bound_failures, out_of_bounds, step_of
 from .scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
 ENVELOPE_DECIMATION = 10        # the p5-p95 envelope of the angles at a tenth of the rate
@@ -215,20 +215,34 @@ def severity(item) -> tuple:
     return (len(f), itae if math.isfinite(itae) else math.inf)
 
 
-def summarize(items: list) -> dict:
-    """Per axis and metric, the statistics; the share of runs within the bounds; the worst."""
+def summarize(items: list, bounds=tuple(BOUNDS)) -> dict:
+    """Per axis and metric, the statistics; the share of runs within ``bounds`` (keys of
+    reproduce.BOUNDS; default all), the count of each failure, and the worst run."""
     stats = {a: {k: statistics([it['metrics'][a][k] for it in items]) for k in KEYS}
              for a in AXES}
-    judged = [it for it in items if it['failures'] is not None]
-    within = (sum(1 for it in judged if not it['failures']) / len(judged)) if judged else None
-    worst = max(range(len(items)), key=lambda i: severity(items[i]))
-    reasons = {}
+    judged = [it for it in items if it['bounds'] is not None]
+    reasons, ok = {}, 0
     for it in judged:
-        for f in it['failures']:
-            key = ' '.join(f.split()[:2])
-            reasons[key] = reasons.get(key, 0) + 1
-    return {'runs': len(items), 'within_bounds': within, 'failure_counts': reasons,
-            'worst_run': worst, 'worst_failures': items[worst]['failures'], 'stats': stats}
+        bad = [f'{axis} {key}' for axis, figures in it['bounds'].items()
+               for key, v in figures.items() if key in bounds and out_of_bounds(key, v)]
+        ok += not bad
+        for b in bad:
+            reasons[b] = reasons.get(b, 0) + 1
+    within = ok / len(judged) if judged else None
+    worst = max(range(len(items)), key=lambda i: severity(items[i]))
+    return {'runs': len(items), 'bounds_judged': list(bounds), 'within_bounds': within,
+            'failure_counts': reasons, 'worst_run': worst,
+            'worst_failures': items[worst]['failures'], 'stats': stats}
+
+
+def bound_keys(text: str, option: str = '--bounds') -> tuple:
+    """Comma-separated keys of reproduce.BOUNDS; ConfigError naming an unknown one."""
+    keys = tuple(k.strip() for k in text.split(',') if k.strip())
+    unknown = [k for k in keys if k not in BOUNDS]
+    if unknown or not keys:
+        raise ConfigError(f'{option}: unknown or no bound(s) {", ".join(unknown)}; from '
+                          f'{", ".join(BOUNDS)}')
+    return keys
 
 
 def study_scenario(scenario: str, law: str | None = None, duration: float | None = None,
@@ -250,7 +264,7 @@ def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
                batch: int = 250, workers: int = 1, progress: Callable | None = None,
                command: str = '', duration: float | None = None,
                scheduler: str | None = None, gains: str | None = None,
-               source: str | None = None) -> dict:
+               source: str | None = None, bounds=tuple(BOUNDS)) -> dict:
     """The Monte Carlo study: per law, the summary (:func:`summarize`); writes ``summary.json``,
     ``report.md``, the figures and ``worst_<law>.yaml`` into ``out``."""
     scn = study_scenario(scenario, duration=duration, gains=gains, source=source)
@@ -266,10 +280,10 @@ def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
         items = evaluate([with_law(m, law) for m in mappings], batch, workers, step,
                          scheduler=scheduler)
         items_by_law[law] = items
-        per_law[law] = summarize(items)
+        per_law[law] = summarize(items, bounds)
     wall = time.perf_counter() - t0
     result = {'scenario': scn.name, 'source': scn.source, 'runs': runs, 'seed': seed,
-              'spread': spread.__dict__,
+              'spread': spread.__dict__, 'bounds_judged': list(bounds),
               'bounds': BOUNDS, 'wall_s': round(wall, 2), 'laws': per_law}
     if out is not None:
         write_report(out, scn, result, items_by_law, mappings, command)
@@ -371,10 +385,11 @@ def write_report(out: Path, scn, result: dict, items_by_law: dict, mappings: lis
              f'+-{sp["perturb"]:g} (the controller and estimator keep the nominal model), '
              f'encoder noise {sp["noise_std"]:g} rad, disturbance amplitudes within '
              f'+-{sp["disturbance"]:g} and instants within +-{sp["shift"]:g} s.', '',
-             'Within bounds: settling under 6 s, overshoot under 5 %, steady-state error under '
-             '1 % of the step, |u| <= 2.5 V and chattering under 20 V/s per axis, judged on the '
-             'step before the first disturbance, and the disturbance rejected to within 2 % of '
-             'the step by the end (the bounds of trms reproduce).', '',
+             'Within bounds, per axis (the bounds of trms reproduce): settling under 6 s, '
+             'overshoot under 5 %, steady-state error under 1 % of the step, |u| <= 2.5 V, '
+             'chattering under 20 V/s, judged on the step before the first disturbance, and the '
+             'disturbance rejected to within 2 % of the step by the end. Judged here: '
+             + ', '.join(f'`{b}`' for b in result['bounds_judged']) + '.', '',
              report_table(result), '', '## Why runs failed', '']
     for law, s in result['laws'].items():
         counts = ', '.join(f'{k}: {v}' for k, v in sorted(s['failure_counts'].items(),

@@ -34,10 +34,11 @@ import yaml
 
 from trms_analysis.report import AXES, KEYS
 from trms_common.config import ConfigError, config_dir, load_yaml
-from trms_control.laws import build_axis, check_law, validate_gains
+from trms_control.laws import GAINS, build_axis, check_law, validate_gains
 
 from .engine import Engine
-from .montecarlo import Spread, draws, evaluate, run_metrics_of, study_scenario, with_law
+from .montecarlo import (Spread, bound_keys, draws, evaluate, run_metrics_of, study_scenario,
+                         with_law)
 from .reproduce import BOUNDS, out_of_bounds
 from .scenario import scenario_from_mapping, scenario_mapping
 
@@ -47,12 +48,20 @@ UNDEFINED = 1e3
 POPSIZE = 4                     # population = POPSIZE x number of searched gains
 
 
-def search_space(law: str, path: Path | None = None) -> list:
-    """[(axis, gain, low, high, log)] of ``law`` from ``config/tuning.yaml``."""
+def search_space(law: str, path: Path | None = None, integral: bool = False) -> list:
+    """[(axis, gain, low, high, log)] of ``law`` from ``config/tuning.yaml``; with
+    ``integral``, the integral term c0 too (SMC, TSMC, STA: the surface's variant)."""
     path = path or config_dir('trms_bringup') / 'tuning.yaml'
-    table = (load_yaml(path) or {}).get(law)
+    data = load_yaml(path) or {}
+    table = data.get(law)
     if not table:
         raise ConfigError(f'{path}: no search bounds for {law}')
+    if integral:
+        if 'c0' not in GAINS[law]:
+            raise ConfigError(f'--integral: {law} has no integral variant (its surface has '
+                              'one already)' if law == 'ismc' else f'--integral: not for {law}')
+        table = {a: dict(table.get(a) or {}, **(data.get('integral', {}).get(a) or {}))
+                 for a in AXES}
     out = []
     for axis in AXES:
         for gain, spec in (table.get(axis) or {}).items():
@@ -106,8 +115,9 @@ def objective(expr: str) -> Callable:
     return lambda ns: float(eval(code, {'__builtins__': {}}, dict(funcs, **ns)))
 
 
-def score(items: list, f: Callable) -> tuple:
-    """(objective + penalties, objective, penalty) over one candidate's runs."""
+def score(items: list, f: Callable, constraints=tuple(BOUNDS)) -> tuple:
+    """(objective + penalties, objective, penalty) over one candidate's runs; the bounds in
+    ``constraints`` (keys of reproduce.BOUNDS) are penalised."""
     ns = {}
     for k in KEYS:
         per_axis = []
@@ -122,7 +132,7 @@ def score(items: list, f: Callable) -> tuple:
     for it in items:
         for figures in (it['bounds'] or {}).values():
             for key, v in figures.items():
-                if out_of_bounds(key, v):
+                if key in constraints and out_of_bounds(key, v):
                     excess = (min(v / BOUNDS[key] - 1.0, 10.0) if math.isfinite(v) else 1.0)
                     penalty += PENALTY * (0.1 + excess)
     penalty /= len(items)
@@ -149,17 +159,20 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
          runs: int = 8, spread: Spread = Spread(), seed: int = 0, batch: int = 500,
          workers: int = 1, scheduler: str | None = None, duration: float | None = None,
          progress: Callable | None = None, command: str = '', gains: str | None = None,
-         source: str | None = None) -> dict:
+         source: str | None = None, integral: bool = False,
+         constraints: tuple = tuple(BOUNDS)) -> dict:
     """Search ``law``'s gains; returns the best gains, the search's record and the scores of
     the starting and the best gains."""
     from scipy.optimize import differential_evolution
     law = check_law(law)
     f = objective(expr)
+    constraints = bound_keys(','.join(constraints), '--constraints')
     scn = study_scenario(scenario, law=law, duration=duration, gains=gains, source=source)
     base = scenario_mapping(scn)
     mc = [with_law(m, law) for m in draws(base, runs, spread, seed)]
-    start = scn.controller_config().gains[law]
-    space = search_space(law)
+    start = {a: validate_gains(law, g, f'{law}.{a}')
+             for a, g in scn.controller_config().gains[law].items()}
+    space = search_space(law, integral=integral)
     history = []
 
     def evaluate_gains(cands: list) -> list:
@@ -176,7 +189,7 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
             if not _valid(law, c):
                 scores.append((math.inf, math.inf, math.inf))
                 continue
-            scores.append(score(items[i:i + runs], f))
+            scores.append(score(items[i:i + runs], f, constraints))
             i += runs
         return scores
 
@@ -197,7 +210,8 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
                                  vectorized=True, updating='deferred',
                                  x0=to_unit(start, space))
     best = to_gains(res.x, space, start)
-    before, after = evaluate_gains([start, best])
+    # (apart: with --integral the start may have no integral term, and a batch's runs agree)
+    before, after = evaluate_gains([start])[0], evaluate_gains([best])[0]
     nominal = {}
     for name, g in (('before', start), ('after', best)):
         d = copy.deepcopy(base)
@@ -205,6 +219,7 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
         one = scenario_from_mapping(d)
         nominal[name] = run_metrics_of(one, Engine(one).run())
     return {'law': law, 'scenario': scn.name, 'objective': expr, 'runs': runs,
+            'constraints': list(constraints),
             'evaluations': len(history), 'generations': generations, 'space': space,
             'start': start, 'best': best, 'score_before': before, 'score_after': after,
             'nominal': nominal, 'command': command}

@@ -106,6 +106,8 @@ def test_gain_sets_load_from_config_and_every_law_builds():
     ({'ismc': {'pitch': {'a0': 100.0}}}, 'a2\\*a1'),
     ({'tsmc': {'yaw': {'gamma': 1.5}}}, 'gamma'),
     ({'smc': {'pitch': {'kk': 1.0}}}, 'unknown key'),
+    ({'smc': {'pitch': {'c0': 40.0}}}, 'c2\\*c1 must exceed c0'),
+    ({'tsmc': {'yaw': {'c0': 17.0}}}, 'c2\\*c1 must exceed c0'),
 ])
 def test_invalid_gains_are_refused_with_a_reason(override, match):
     with pytest.raises(ConfigError, match=match):

@@ -26,7 +26,10 @@ Reaching laws: ``sign`` r = -k sgn s; ``smooth`` r = -eta sat(s/phi) - zeta s (p
 pure sign); ``super_twisting`` r = -alpha |s|^(1/2) sgn s + w, w' = -beta sgn s.
 
 Laws: smc = linear + sign; ismc = integral + smooth; tsmc = terminal + smooth (phi may be 0);
-sta = linear + super_twisting. A model-free PID is refused (:data:`REFUSED` says why).
+sta = linear + super_twisting. SMC, TSMC and STA take an optional integral term ``c0 z`` (gain
+``c0``, default 0: the paper's form): it removes the steady offset a model mismatch leaves on
+their surfaces (docs/control.md section 9); SMC's and STA's surface is then the integral one.
+A model-free PID is refused (:data:`REFUSED` says why).
 """
 from __future__ import annotations
 
@@ -55,14 +58,20 @@ DECOUPLING = ('cancel', 'disturbance')
 
 # Gain names per law, with (minimum, strict) bounds. Values come from config/controllers/.
 GAINS = {
-    'smc': {'c1': (0.0, True), 'c2': (0.0, True), 'k': (0.0, False)},
+    'smc': {'c1': (0.0, True), 'c2': (0.0, True), 'k': (0.0, False), 'c0': (0.0, False)},
     'ismc': {'a0': (0.0, True), 'a1': (0.0, True), 'a2': (0.0, True), 'eta': (0.0, False),
              'zeta': (0.0, False), 'boundary': (0.0, False)},
     'tsmc': {'c1': (0.0, True), 'c2': (0.0, True), 'beta': (0.0, False), 'gamma': (0.0, True),
              'eps': (0.0, True), 'k': (0.0, False), 'zeta': (0.0, False),
-             'boundary': (0.0, False)},
-    'sta': {'c1': (0.0, True), 'c2': (0.0, True), 'alpha': (0.0, True), 'beta': (0.0, True)},
+             'boundary': (0.0, False), 'c0': (0.0, False)},
+    'sta': {'c1': (0.0, True), 'c2': (0.0, True), 'alpha': (0.0, True), 'beta': (0.0, True),
+            'c0': (0.0, False)},
 }
+
+
+# Gains a gain file may leave out, and their value then: c0, the integral term that SMC, TSMC
+# and STA may add to their surface (0: the paper's form; docs/control.md section 9).
+OPTIONAL_GAINS = {'c0': 0.0}
 
 
 def check_law(law: str, where: str = 'law') -> str:
@@ -99,6 +108,7 @@ class LinearSurface:
     """s = e'' + c2 e' + c1 e; the polynomial l^2 + c2 l + c1 is Hurwitz for c1, c2 > 0."""
 
     uses_integral = False
+    ki = 0.0                    # the integral term's gain
 
     def __init__(self, c1: float, c2: float):
         self.c1, self.c2 = c1, c2
@@ -109,15 +119,20 @@ class LinearSurface:
 
 
 class IntegralSurface:
-    """s = e'' + a2 e' + a1 e + a0 z; Hurwitz (l^3 + a2 l^2 + a1 l + a0) iff a2 a1 > a0."""
+    """s = e'' + a2 e' + a1 e + a0 z; Hurwitz (l^3 + a2 l^2 + a1 l + a0) iff a2 a1 > a0.
+
+    ISMC's surface; also the linear surface with its integral term (SMC and STA with c0 > 0:
+    a0 = c0, a1 = c1, a2 = c2)."""
 
     uses_integral = True
 
-    def __init__(self, a0: float, a1: float, a2: float):
+    def __init__(self, a0: float, a1: float, a2: float, names=('ismc', 'a2*a1', 'a0')):
         if not np.all(a2 * a1 > a0):
-            raise ConfigError(f'ismc: a2*a1 must exceed a0 for a stable surface '
-                              f'(got a2*a1 = {a2 * a1:g}, a0 = {a0:g})')
+            law, prod, ki = names
+            raise ConfigError(f'{law}: {prod} must exceed {ki} for a stable surface '
+                              f'(got {prod} = {a2 * a1:g}, {ki} = {a0:g})')
         self.a0, self.a1, self.a2 = a0, a1, a2
+        self.ki = a0
 
     def terms(self, z, e, e1, e2) -> tuple:
         return (e2 + self.a2 * e1 + self.a1 * e + self.a0 * z,
@@ -131,12 +146,18 @@ class TerminalSurface:
     equal value and slope at eps, so its derivative stays bounded by ``beta a``.
     """
 
-    uses_integral = False
-
-    def __init__(self, c1: float, c2: float, beta: float, gamma: float, eps: float):
+    def __init__(self, c1: float, c2: float, beta: float, gamma: float, eps: float,
+                 c0: float = 0.0):
         if not np.all((0.0 < gamma) & (gamma < 1.0)):
             raise ConfigError(f'tsmc: gamma must lie in (0, 1), got {gamma:g}')
         self.c1, self.c2, self.beta, self.gamma, self.eps = c1, c2, beta, gamma, eps
+        # with c0 > 0 the integral term c0 z (its linear part l^3 + c2 l^2 + c1 l + c0 is
+        # Hurwitz iff c2 c1 > c0)
+        self.uses_integral = uniform(c0 > 0.0, 'whether the surface has an integral term')
+        if self.uses_integral and not np.all(c2 * c1 > c0):
+            raise ConfigError(f'tsmc: c2*c1 must exceed c0 for a stable surface (got c2*c1 = '
+                              f'{c2 * c1:g}, c0 = {c0:g})')
+        self.ki = c0
         self._a = eps ** (gamma - 1.0) * (3.0 - gamma) / 2.0
         self._b = (gamma - 1.0) * eps ** (gamma - 3.0) / 2.0
 
@@ -151,8 +172,11 @@ class TerminalSurface:
 
     def terms(self, z, e, e1, e2) -> tuple:
         sg, dsg = self.terminal(e)
-        return (e2 + self.c2 * e1 + self.c1 * e + self.beta * sg,
-                self.c2 * e2 + self.c1 * e1 + self.beta * dsg * e1)
+        s = e2 + self.c2 * e1 + self.c1 * e + self.beta * sg
+        drift = self.c2 * e2 + self.c1 * e1 + self.beta * dsg * e1
+        if self.uses_integral:
+            return s + self.ki * z, drift + self.ki * e
+        return s, drift
 
 
 # -- reaching laws -----------------------------------------------------------------------------
@@ -264,7 +288,7 @@ class SlidingAxis:
         if s is None:
             return False
         base = sf.terms(0.0, e, e1, e2)[0]
-        self.z = (s - base) / sf.a0
+        self.z = (s - base) / sf.ki
         return True
 
     def w_adjust(self, r_target: float, s: float) -> None:
@@ -283,10 +307,11 @@ def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
     if not isinstance(gains, Mapping):
         raise ConfigError(f'{where}: expected a mapping of gains')
     check_keys(gains, GAINS[law], where)
-    missing = [g for g in GAINS[law] if g not in gains]
+    missing = [g for g in GAINS[law] if g not in gains and g not in OPTIONAL_GAINS]
     if missing:
         raise ConfigError(f'{where}: missing gain(s) {", ".join(missing)}')
-    return {g: as_float(gains[g], f'{where}.{g}', minimum=lo, strict_min=strict)
+    return {g: as_float(gains.get(g, OPTIONAL_GAINS.get(g)), f'{where}.{g}', minimum=lo,
+                        strict_min=strict)
             for g, (lo, strict) in GAINS[law].items()}
 
 
@@ -297,15 +322,18 @@ def make_axis(law: str, gains: Mapping[str, Any], where: str):
 def build_axis(law: str, g: Mapping[str, Any]):
     """One axis of ``law`` from checked gains (:func:`validate_gains`); a batch gives arrays,
     one element per run, each run's gains checked."""
-    if law == 'smc':
-        return SlidingAxis(LinearSurface(g['c1'], g['c2']), SignReaching(g['k']))
+    if law in ('smc', 'sta'):
+        reaching = (SignReaching(g['k']) if law == 'smc' else SuperTwisting(g['alpha'], g['beta']))
+        if uniform(g['c0'] > 0.0, 'whether the surface has an integral term (c0 > 0)'):
+            return SlidingAxis(IntegralSurface(g['c0'], g['c1'], g['c2'],
+                                               (law, 'c2*c1', 'c0')), reaching)
+        return SlidingAxis(LinearSurface(g['c1'], g['c2']), reaching)
     if law == 'ismc':
         return SlidingAxis(IntegralSurface(g['a0'], g['a1'], g['a2']),
                            SmoothReaching(g['eta'], g['zeta'], g['boundary']))
-    if law == 'tsmc':
-        return SlidingAxis(TerminalSurface(g['c1'], g['c2'], g['beta'], g['gamma'], g['eps']),
-                           SmoothReaching(g['k'], g['zeta'], g['boundary']))
-    return SlidingAxis(LinearSurface(g['c1'], g['c2']), SuperTwisting(g['alpha'], g['beta']))
+    return SlidingAxis(TerminalSurface(g['c1'], g['c2'], g['beta'], g['gamma'], g['eps'],
+                                       g['c0']),
+                       SmoothReaching(g['k'], g['zeta'], g['boundary']))
 
 
 @dataclass
