@@ -87,3 +87,9 @@ def test_the_command_lines_bound_list_is_the_one_of_trms_reproduce():
     from trms_bringup.montecarlo import bound_keys
     with pytest.raises(ConfigError, match='unknown'):
         bound_keys('settling_time,speed')
+
+
+def test_montecarlo_takes_its_laws_either_way():
+    ap = cli.build_parser()
+    assert ap.parse_args(['montecarlo', 'x', '--law', 'smc', 'ismc']).law == ['smc', 'ismc']
+    assert ap.parse_args(['montecarlo', 'x', '--law', 'smc', '--law', 'sta']).law == ['smc', 'sta']

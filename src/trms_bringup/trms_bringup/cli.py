@@ -498,8 +498,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     'run as a scenario YAML (trms sim reproduces it), a box plot '
                                     'per metric and the p5-p95 envelope of the angles.')
     _study_options(mc, 'montecarlo', runs=100, batch=250)
-    mc.add_argument('--law', action='append', default=None,
-                    help='law to study; repeat for several (default: the scenario\'s)')
+    mc.add_argument('--law', action='extend', nargs='+', default=None, metavar='LAW',
+                    help='law(s) to study: --law smc ismc, or --law repeated (default: the '
+                         'scenario\'s)')
     mc.add_argument('--bounds', default=ALL_BOUNDS,
                     help='the control bounds a run must keep to count as within, comma-'
                          'separated (default: all of them, %(default)s)')
