@@ -11,7 +11,7 @@ import yaml
 from trms_bringup.batch import BatchEngine
 from trms_bringup.engine import Engine
 from trms_bringup.montecarlo import Spread, draws, evaluate, montecarlo, run_metrics_of
-from trms_bringup.scenario import load_scenario, scenario_from_mapping
+from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_common.config import ConfigError, load_yaml
 from trms_plant.params import Limits
 from trms_plant.safety import BatchSafety, SafetyConfig, SafetySupervisor
@@ -167,20 +167,16 @@ def test_batch_runs_may_have_their_own_gains():
     etas = (0.2, 0.4, 0.8)
     gains = [{'tsmc': {'pitch': {'k': eta, 'boundary': 0.05 + eta / 10},
                        'yaw': {'zeta': 2 + eta}}} for eta in etas]
-    scns = [scenario_from_mapping(dict(base_mapping(s), controller=dict(s.controller, gains=g)))
+    scns = [scenario_from_mapping(dict(scenario_mapping(s),
+                                       controller=dict(s.controller, gains=g)))
             for s, g in zip(scns, gains)]
     _assert_runs_equal(scns)
     # a sign law and a boundary layer in one batch: refused, with the reason
-    mixed = [scenario_from_mapping(dict(base_mapping(s), controller=dict(
+    mixed = [scenario_from_mapping(dict(scenario_mapping(s), controller=dict(
         s.controller, gains={'tsmc': {'pitch': {'boundary': b}}}))) for s, b in
         zip(scns[:2], (0.0, 0.1))]
     with pytest.raises(ConfigError, match='agree on whether the reaching law is continuous'):
         BatchEngine(mixed)
-
-
-def base_mapping(scn):
-    from trms_bringup.scenario import scenario_mapping
-    return scenario_mapping(scn)
 
 
 def test_killing_trms_montecarlo_ends_its_worker_processes(tmp_path, run_processes,

@@ -11,8 +11,8 @@ single engine's own objects (:class:`~trms_plant.model.TrmsPlant`,
 numpy arrays of shape (N,) where one run has floats: the plant's parameters (one element per
 run) and the models' parameters (the nominal model, repeated), so the state becomes arrays too.
 Their code is written over floats; the few decisions it takes on a value go through
-:mod:`trms_common.arith`, which does them per element. Per period the loop is
-:class:`~trms_bringup.engine.Engine`'s, in its order. So run k of a batch is the single
+:mod:`trms_common.arith`, which does them per element. Per period both engines run
+:func:`trms_bringup.engine.period`. So run k of a batch is the single
 engine's run of the same scenario, to rounding: the tests hold them to 1e-9 for every law and
 state source (numpy's tanh and exp may differ from math's in the last bit).
 
@@ -36,7 +36,7 @@ from trms_plant.model import TrmsPlant, quantized
 from trms_plant.params import PARAMETER_NAMES, PlantParams, SensorConfig
 from trms_plant.safety import BatchSafety
 
-from .engine import Engine
+from .engine import Engine, period
 from .scenario import Scenario
 
 NOISE_BLOCK = 1024      # the plant core draws its encoder noise in blocks of this many
@@ -229,21 +229,14 @@ class BatchEngine:
         A = np.empty((n, 2, runs))
         y = plant.measure()
         a = (0.0, 0.0)
-        # Engine._run's period, in its order (docs of trms_bringup.engine).
         for k in range(n):
             t = k * self.period_ns * 1e-9
-            x = plant.x
-            xs = x if est is None else est.update(y, a, dt)
-            u = ctrl.update(t, dt, xs, refs[k])
-            safety.command(t, u[0], u[1])
-            a = safety.output(t, y[0], y[1])
+            x, _, u, a, y = period(plant, est, ctrl, safety, t, dt, y, a, refs[k])
             # row by row: numpy converts a tuple of arrays element by element
             Xk, Uk, Ak = X[k], U[k], A[k]
             Xk[0], Xk[1], Xk[2], Xk[3] = x[0], x[1], x[2], x[3]
             Uk[0], Uk[1] = u
             Ak[0], Ak[1] = a
-            plant.step(t, dt, a[0], a[1])
-            y = plant.measure()
         R = np.array(refs, dtype=float).reshape(n, 2, 4)
         return BatchResult(T, X, R, U, A, plant.stop_hits)
 

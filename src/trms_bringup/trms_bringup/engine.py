@@ -129,18 +129,12 @@ class Engine:
             if k in hooks:
                 hooks[k](self, k)
             t = k * self.period_ns * 1e-9
-            x = plant.x
-            if est is None:
-                xs = x
-            else:
-                xs = est.update(y, a, dt)
-                E.extend(xs)
             ref = self.reference_at(k)
-            u = ctrl.update(t, dt, xs, ref)
-            safety.command(t, u[0], u[1])
-            a = safety.output(t, y[0], y[1])
-            T.append(t)
             Y.extend(y)
+            x, xs, u, a, y = period(plant, est, ctrl, safety, t, dt, y, a, ref)
+            if est is not None:
+                E.extend(xs)
+            T.append(t)
             X.extend(x)
             R.extend(ref[0])
             R.extend(ref[1])
@@ -150,8 +144,6 @@ class Engine:
             if ctrl.law != law:
                 law = ctrl.law
                 laws.append((k, law))
-            plant.step(t, dt, a[0], a[1])
-            y = plant.measure()
 
         def arr(flat, shape):
             return np.fromiter(flat, dtype=float, count=len(flat)).reshape((n,) + shape)
@@ -161,6 +153,21 @@ class Engine:
         S = arr(S, (nl,))
         E = arr(E, (7,)) if E is not None else None
         return RunResult(T, Y, X, R, U, A, S, ctrl.STATE_LABELS, laws, E)
+
+
+def period(plant, est, ctrl, safety, t: float, dt: float, y, a, ref) -> tuple:
+    """One period k in the graph's order (the module docstring), from the measurement ``y``
+    of x_k and the voltage ``a`` applied over the previous period: the state the controller
+    sees, its command, the supervisor's applied voltage, the plant's step. Returns (x_k, that
+    state, command, applied voltage, the measurement of x_k+1). The single engine and the
+    batch engine (:mod:`trms_bringup.batch`) both run it."""
+    x = plant.x
+    xs = x if est is None else est.update(y, a, dt)
+    u = ctrl.update(t, dt, xs, ref)
+    safety.command(t, u[0], u[1])
+    a = safety.output(t, y[0], y[1])
+    plant.step(t, dt, a[0], a[1])
+    return x, xs, u, a, plant.measure()
 
 
 class OpenLoop:

@@ -31,11 +31,11 @@ from trms_common.config import ConfigError
 from trms_common.lifetime import die_with_parent
 from trms_common.sources import check_source
 from trms_control.laws import check_law
-from trms_plant.params import PARAMETER_NAMES, load_parameter_set
+from trms_plant.params import load_parameter_set
 
 from .batch import BatchEngine
 from .engine import Engine
-from .reproduce import BOUNDS, bound_checks, bound_failures, out_of_bounds, step_of
+from .reproduce import BOUNDS, bound_checks, describe, step_of, violations
 from .scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
 ENVELOPE_DECIMATION = 10        # the p5-p95 envelope of the angles at a tenth of the rate
@@ -66,8 +66,7 @@ def draws(base: dict, runs: int, spread: Spread, seed: int = 0) -> list:
         raise ConfigError(f'runs: expected at least 1, got {runs}')
     rng = np.random.default_rng(seed)
     plant = base.get('plant') or {}
-    nominal = load_parameter_set(plant.get('parameter_set', 'seed'))
-    varied = [n for n in PARAMETER_NAMES if getattr(nominal, n) != 0.0]
+    varied = load_parameter_set(plant.get('parameter_set', 'seed')).varied()
     name = base.get('name', 'scenario')
     out = []
     for k in range(runs):
@@ -108,8 +107,7 @@ def run_metrics_of(scn, run) -> dict:
     if step is None:
         return {'metrics': m, 'bounds': None, 'failures': None}
     checks = bound_checks(run, step[0], step[1], _first_disturbance(scn))
-    return {'metrics': m, 'bounds': checks,
-            'failures': bound_failures(run, step[0], step[1], checks=checks)}
+    return {'metrics': m, 'bounds': checks, 'failures': describe(violations(checks))}
 
 
 def evaluate_batch(mappings: list, envelope: bool = True) -> list:
@@ -208,11 +206,11 @@ def statistics(values) -> dict:
                 worst=float(ok.max()))
 
 
-def severity(item) -> tuple:
-    """Sort key of a run's badness: bound failures first, then the summed ITAE."""
-    f = item['failures'] or []
+def severity(item, bounds=tuple(BOUNDS)) -> tuple:
+    """Sort key of a run's badness: the figures out of ``bounds`` first, then the summed ITAE."""
+    bad = violations(item['bounds'], bounds) if item['bounds'] is not None else []
     itae = sum(item['metrics'][a]['ITAE'] for a in AXES)
-    return (len(f), itae if math.isfinite(itae) else math.inf)
+    return (len(bad), itae if math.isfinite(itae) else math.inf)
 
 
 def summarize(items: list, bounds=tuple(BOUNDS)) -> dict:
@@ -223,21 +221,25 @@ def summarize(items: list, bounds=tuple(BOUNDS)) -> dict:
     judged = [it for it in items if it['bounds'] is not None]
     reasons, ok = {}, 0
     for it in judged:
-        bad = [f'{axis} {key}' for axis, figures in it['bounds'].items()
-               for key, v in figures.items() if key in bounds and out_of_bounds(key, v)]
+        bad = violations(it['bounds'], bounds)
         ok += not bad
-        for b in bad:
-            reasons[b] = reasons.get(b, 0) + 1
+        for axis, key, _ in bad:
+            reasons[f'{axis} {key}'] = reasons.get(f'{axis} {key}', 0) + 1
     within = ok / len(judged) if judged else None
-    worst = max(range(len(items)), key=lambda i: severity(items[i]))
+    worst = max(range(len(items)), key=lambda i: severity(items[i], bounds))
+    w = items[worst]['bounds']
     return {'runs': len(items), 'bounds_judged': list(bounds), 'within_bounds': within,
             'failure_counts': reasons, 'worst_run': worst,
-            'worst_failures': items[worst]['failures'], 'stats': stats}
+            'worst_failures': describe(violations(w, bounds)) if w is not None else None,
+            'stats': stats}
 
 
-def bound_keys(text: str, option: str = '--bounds') -> tuple:
-    """Comma-separated keys of reproduce.BOUNDS; ConfigError naming an unknown one."""
-    keys = tuple(k.strip() for k in text.split(',') if k.strip())
+def bound_keys(keys, option: str = '--bounds') -> tuple:
+    """Keys of reproduce.BOUNDS, given comma-separated or as a sequence; ConfigError naming an
+    unknown one."""
+    if isinstance(keys, str):
+        keys = keys.split(',')
+    keys = tuple(k.strip() for k in keys if k.strip())
     unknown = [k for k in keys if k not in BOUNDS]
     if unknown or not keys:
         raise ConfigError(f'{option}: unknown or no bound(s) {", ".join(unknown)}; from '

@@ -100,17 +100,22 @@ def out_of_bounds(key: str, value: float) -> bool:
     return value > BOUNDS[key] if key == 'u_max' else not value < BOUNDS[key]
 
 
-def bound_failures(r, t_step: float, amps, disturbance_at: float | None = None,
-                   checks: dict | None = None) -> list:
+def violations(checks: dict, keys=tuple(BOUNDS)) -> list:
+    """[(axis, key, value)]: the figures of :func:`bound_checks` out of their bounds, among
+    ``keys``."""
+    return [(axis, key, v) for axis, figures in checks.items() for key, v in figures.items()
+            if key in keys and out_of_bounds(key, v)]
+
+
+def describe(bad: list) -> list:
+    """:func:`violations` in words."""
+    return [f'{axis} |u| {v:.3g} V' if key == 'u_max' else
+            f'{axis} {key} {v:.3g} (bound {BOUNDS[key]:g})' for axis, key, v in bad]
+
+
+def bound_failures(r, t_step: float, amps, disturbance_at: float | None = None) -> list:
     """What of a step run is out of the control bounds, in words (empty: all within)."""
-    checks = checks or bound_checks(r, t_step, amps, disturbance_at)
-    out = []
-    for name, figures in checks.items():
-        for key, value in figures.items():
-            if out_of_bounds(key, value):
-                out.append(f'{name} |u| {value:.3g} V' if key == 'u_max' else
-                           f'{name} {key} {value:.3g} (bound {BOUNDS[key]:g})')
-    return out
+    return describe(violations(bound_checks(r, t_step, amps, disturbance_at)))
 
 
 def run_all(cases, laws, sources, progress: Callable | None = None) -> dict:

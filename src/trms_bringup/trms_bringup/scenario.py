@@ -154,18 +154,12 @@ def scenario_mapping(scn: Scenario) -> dict:
 
 def with_gain_file(controller: Mapping, gain_file: str) -> dict:
     """A ``controller:`` block with the gains of ``gain_file`` over its own ``gains``."""
-    from trms_control.params import read_gain_file
+    from trms_control.params import merge_gains, read_gain_file
     p = Path(gain_file)
     if not p.is_file():
         raise ConfigError(f'--gains {gain_file}: no such file')
-    out = dict(controller)
-    merged = {law: {a: dict(g) for a, g in (axes or {}).items()}
-              for law, axes in (controller.get('gains') or {}).items()}
-    for law, axes in read_gain_file(p).items():
-        for a, g in (axes or {}).items():
-            merged.setdefault(law, {}).setdefault(a, {}).update(g or {})
-    out['gains'] = merged
-    return out
+    return dict(controller, gains=merge_gains(controller.get('gains') or {},
+                                              read_gain_file(p), str(p)))
 
 
 def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,

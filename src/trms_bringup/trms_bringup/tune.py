@@ -39,7 +39,7 @@ from trms_control.laws import GAINS, build_axis, check_law, validate_gains
 from .engine import Engine
 from .montecarlo import (Spread, bound_keys, draws, evaluate, run_metrics_of, study_scenario,
                          with_law)
-from .reproduce import BOUNDS, out_of_bounds
+from .reproduce import BOUNDS, violations
 from .scenario import scenario_from_mapping, scenario_mapping
 
 DEFAULT_OBJECTIVE = 'ITAE + 0.01 * chattering_tv'
@@ -130,11 +130,9 @@ def score(items: list, f: Callable, constraints=tuple(BOUNDS)) -> tuple:
     value = f(ns)
     penalty = 0.0
     for it in items:
-        for figures in (it['bounds'] or {}).values():
-            for key, v in figures.items():
-                if key in constraints and out_of_bounds(key, v):
-                    excess = (min(v / BOUNDS[key] - 1.0, 10.0) if math.isfinite(v) else 1.0)
-                    penalty += PENALTY * (0.1 + excess)
+        for _, key, v in violations(it['bounds'] or {}, constraints):
+            excess = min(v / BOUNDS[key] - 1.0, 10.0) if math.isfinite(v) else 1.0
+            penalty += PENALTY * (0.1 + excess)
     penalty /= len(items)
     total = value + penalty if math.isfinite(value) else math.inf
     return total, value, penalty
@@ -166,7 +164,7 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
     from scipy.optimize import differential_evolution
     law = check_law(law)
     f = objective(expr)
-    constraints = bound_keys(','.join(constraints), '--constraints')
+    constraints = bound_keys(constraints, '--constraints')
     scn = study_scenario(scenario, law=law, duration=duration, gains=gains, source=source)
     base = scenario_mapping(scn)
     mc = [with_law(m, law) for m in draws(base, runs, spread, seed)]
@@ -176,22 +174,16 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
     history = []
 
     def evaluate_gains(cands: list) -> list:
-        valid = [c for c in cands if _valid(law, c)]
+        valid = [_valid(law, c) for c in cands]
         maps = []
-        for g in valid:
+        for g in (c for c, ok in zip(cands, valid) if ok):
             for m in mc:
                 d = copy.deepcopy(m)
                 d['controller']['gains'] = {law: g}
                 maps.append(d)
-        items = evaluate(maps, batch, workers, envelope=False, scheduler=scheduler)
-        scores, i = [], 0
-        for c in cands:
-            if not _valid(law, c):
-                scores.append((math.inf, math.inf, math.inf))
-                continue
-            scores.append(score(items[i:i + runs], f, constraints))
-            i += runs
-        return scores
+        items = iter(evaluate(maps, batch, workers, envelope=False, scheduler=scheduler))
+        return [score([next(items) for _ in range(runs)], f, constraints) if ok
+                else (math.inf, math.inf, math.inf) for ok in valid]
 
     budget = max(int(budget), 2 * POPSIZE * len(space))
     pop = POPSIZE * len(space)

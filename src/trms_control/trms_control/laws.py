@@ -82,15 +82,23 @@ def check_law(law: str, where: str = 'law') -> str:
 
 def sat(v: float, width: float) -> float:
     """sat(v / width) in [-1, 1]; width 0 gives the sign."""
-    if v.__class__ is float and width.__class__ is float:     # one run: inline, twice a period
-        if width <= 0.0:
-            return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        r = v / width
-        return 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
     if is_array(width):         # a batch with a width per run
         wide = width > 0.0
         return np.where(wide, clamp(v / np.where(wide, width, 1.0), 1.0), np.sign(v))
     return sgn(v) if width <= 0.0 else clamp(v / width, 1.0)
+
+
+def has_integral(c0) -> bool:
+    """Whether the optional integral term c0 is on (the runs of a batch must agree)."""
+    return uniform(c0 > 0.0, 'whether the surface has an integral term (c0 > 0)')
+
+
+def check_stable(law: str, c2, c1, c0, names: tuple = ('c2*c1', 'c0')) -> None:
+    """An integral surface's error polynomial l^3 + c2 l^2 + c1 l + c0 is Hurwitz iff
+    c2 c1 > c0 (for every run of a batch); ConfigError otherwise."""
+    if not np.all(c2 * c1 > c0):
+        raise ConfigError(f'{law}: {names[0]} must exceed {names[1]} for a stable surface '
+                          f'(got {names[0]} = {c2 * c1:g}, {names[1]} = {c0:g})')
 
 
 def uniform(flag, what: str) -> bool:
@@ -126,11 +134,8 @@ class IntegralSurface:
 
     uses_integral = True
 
-    def __init__(self, a0: float, a1: float, a2: float, names=('ismc', 'a2*a1', 'a0')):
-        if not np.all(a2 * a1 > a0):
-            law, prod, ki = names
-            raise ConfigError(f'{law}: {prod} must exceed {ki} for a stable surface '
-                              f'(got {prod} = {a2 * a1:g}, {ki} = {a0:g})')
+    def __init__(self, a0: float, a1: float, a2: float, law: str = 'ismc'):
+        check_stable(law, a2, a1, a0, ('a2*a1', 'a0') if law == 'ismc' else ('c2*c1', 'c0'))
         self.a0, self.a1, self.a2 = a0, a1, a2
         self.ki = a0
 
@@ -153,10 +158,9 @@ class TerminalSurface:
         self.c1, self.c2, self.beta, self.gamma, self.eps = c1, c2, beta, gamma, eps
         # with c0 > 0 the integral term c0 z (its linear part l^3 + c2 l^2 + c1 l + c0 is
         # Hurwitz iff c2 c1 > c0)
-        self.uses_integral = uniform(c0 > 0.0, 'whether the surface has an integral term')
-        if self.uses_integral and not np.all(c2 * c1 > c0):
-            raise ConfigError(f'tsmc: c2*c1 must exceed c0 for a stable surface (got c2*c1 = '
-                              f'{c2 * c1:g}, c0 = {c0:g})')
+        self.uses_integral = has_integral(c0)
+        if self.uses_integral:
+            check_stable('tsmc', c2, c1, c0)
         self.ki = c0
         self._a = eps ** (gamma - 1.0) * (3.0 - gamma) / 2.0
         self._b = (gamma - 1.0) * eps ** (gamma - 3.0) / 2.0
@@ -266,11 +270,7 @@ class SlidingAxis:
         return r - drift
 
     def advance(self, e: float, dt: float, saturated: bool) -> None:
-        if not self.surface.uses_integral:
-            pass
-        elif saturated is False:            # one run, not saturated
-            self.z += e * dt
-        else:
+        if self.surface.uses_integral:
             self.z = self.z + select(saturated, 0.0, e * dt)
         self.reaching.update(self.s, dt)
 
@@ -324,9 +324,8 @@ def build_axis(law: str, g: Mapping[str, Any]):
     one element per run, each run's gains checked."""
     if law in ('smc', 'sta'):
         reaching = (SignReaching(g['k']) if law == 'smc' else SuperTwisting(g['alpha'], g['beta']))
-        if uniform(g['c0'] > 0.0, 'whether the surface has an integral term (c0 > 0)'):
-            return SlidingAxis(IntegralSurface(g['c0'], g['c1'], g['c2'],
-                                               (law, 'c2*c1', 'c0')), reaching)
+        if has_integral(g['c0']):
+            return SlidingAxis(IntegralSurface(g['c0'], g['c1'], g['c2'], law), reaching)
         return SlidingAxis(LinearSurface(g['c1'], g['c2']), reaching)
     if law == 'ismc':
         return SlidingAxis(IntegralSurface(g['a0'], g['a1'], g['a2']),

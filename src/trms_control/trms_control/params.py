@@ -33,17 +33,25 @@ def read_gain_file(path: Path) -> dict:
     return {law: axes for law, axes in params.items() if law in LAWS}
 
 
+def merge_gains(base: Mapping, over: Mapping | None, where: str) -> dict:
+    """law -> axis -> gains: ``over``'s gains over ``base``'s, single gains at a time (a copy;
+    neither argument changes). ConfigError naming ``where`` for an unknown law or axis."""
+    out = {law: {a: dict(g or {}) for a, g in (axes or {}).items()}
+           for law, axes in base.items()}
+    for law, axes in (over or {}).items():
+        check_law(law, where)
+        for a, g in (axes or {}).items():
+            if a not in AXES:
+                raise ConfigError(f'{where}.{law}: {a!r} is not an axis ({", ".join(AXES)})')
+            out.setdefault(law, {}).setdefault(a, {}).update(g or {})
+    return out
+
+
 def load_gain_sets(files=None) -> dict:
     """All gain sets: law -> axis -> gains (later files override earlier ones)."""
     out = {}
     for f in files if files is not None else gain_files():
-        for law, axes in read_gain_file(Path(f)).items():
-            merged = {a: dict(out.get(law, {}).get(a, {})) for a in AXES}
-            for a, g in (axes or {}).items():
-                if a not in AXES:
-                    raise ConfigError(f'{f}: {law}.{a}: expected an axis ({", ".join(AXES)})')
-                merged[a].update(g or {})
-            out[law] = merged
+        out = merge_gains(out, read_gain_file(Path(f)), str(f))
     return out
 
 
@@ -55,14 +63,8 @@ def controller_config(spec: Mapping[str, Any] | None, *, u_max: float = 2.5,
     """
     spec = dict(spec or {})
     check_keys(spec, CONTROLLER_KEYS, 'controller')
-    gains = {law: {a: dict(g) for a, g in axes.items()}
-             for law, axes in (gain_sets if gain_sets is not None else load_gain_sets()).items()}
-    for law, axes in (spec.get('gains') or {}).items():
-        check_law(law, 'controller.gains')
-        for a, g in (axes or {}).items():
-            if a not in AXES:
-                raise ConfigError(f'controller.gains.{law}: {a!r} is not an axis')
-            gains.setdefault(law, {}).setdefault(a, {}).update(g or {})
+    gains = merge_gains(gain_sets if gain_sets is not None else load_gain_sets(),
+                        spec.get('gains'), 'controller.gains')
     check_source(spec.get('source', 'truth'), 'controller.source')
     return ControllerConfig(
         law=spec.get('law', 'ismc'), gains=gains,

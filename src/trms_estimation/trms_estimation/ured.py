@@ -39,12 +39,8 @@ def phi1(s: float, mu: float) -> float:
 
 def phi2(s: float, mu: float, sign_value: float | None = None) -> float:
     """phi2 at s; at s = 0 the set-valued sign takes ``sign_value`` (default 0)."""
-    if is_array(s):
-        return np.where(s == 0.0, 0.5 * (0.0 if sign_value is None else sign_value),
-                        np.copysign(0.5 + 1.5 * mu * mu * s * s, s) + 2.0 * mu * s)
-    if s == 0.0:
-        return 0.5 * (sign_value or 0.0)
-    return copysign(0.5 + 1.5 * mu * mu * s * s, s) + 2.0 * mu * s
+    at_zero = 0.5 * (0.0 if sign_value is None else sign_value)
+    return select(s == 0.0, at_zero, copysign(0.5 + 1.5 * mu * mu * s * s, s) + 2.0 * mu * s)
 
 
 def _newton_step(q, target, hk1, a, mu):
@@ -118,17 +114,15 @@ class Ured:
         w = self.z0 + h * self.z1 - f
         a = h * h * k2
         if is_array(w):             # a batch: each element takes its branch
-            inside = np.abs(w) <= 0.5 * a
             q = _root(np.abs(w), h * k1, a, mu)
-            sigma = np.where(inside, 0.0, np.copysign(q * q, w))
-            dz1 = -h * k2 * phi2(sigma, mu, 2.0 * w / a)
+            sigma = np.where(np.abs(w) <= 0.5 * a, 0.0, np.copysign(q * q, w))
         elif abs(w) <= 0.5 * a:
             sigma = 0.0
-            dz1 = -h * k2 * phi2(0.0, mu, 2.0 * w / a)
         else:
             q = _root(abs(w), h * k1, a, mu)
             sigma = copysign(q * q, w)
-            dz1 = -h * k2 * phi2(sigma, mu)
+        # (at sigma = 0 the set-valued sign takes 2 w / a)
+        dz1 = -h * k2 * phi2(sigma, mu, 2.0 * w / a)
         self.z1 = self.z1 + dz1
         self.z0 = f + sigma
         return self.z0, self.z1

@@ -114,7 +114,7 @@ class DisturbanceSchedule:
         for i, d in enumerate(self.disturbances):
             if d.kind == 'impulse':
                 hit = (t - eps <= d.t0) & (d.t0 < t + dt - eps)
-                if hit is not False and anything(hit):      # (False: one run, not now)
+                if anything(hit):
                     out[d.index] += select(hit, d.amplitude / dt, 0.0)
                 continue
             active = (d.t0 - eps <= t) & (t < d.t1 - eps)

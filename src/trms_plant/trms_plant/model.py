@@ -253,7 +253,7 @@ class TrmsPlant:
         ps, ys = self.config.pitch_stops, self.config.yaw_stops
         hi1, lo1, hi2, lo2 = psi > ps.high, psi < ps.low, phi > ys.high, phi < ys.low
         hit = hi1 | lo1 | hi2 | lo2
-        if hit is False or not anything(hit):     # (False: one run, off the stops)
+        if not anything(hit):
             return x
         self.stop_hits = self.stop_hits + hit       # per run, in a batch
         # At a stop the angle is held there and the rate into the stop zeroed.

@@ -79,6 +79,10 @@ class PlantParams:
             changes[n] = getattr(self, n) * (1.0 + r)
         return replace(self, name=f'{self.name}+perturbed', **changes)
 
+    def varied(self) -> tuple:
+        """The parameters a relative perturbation changes: the non-zero ones."""
+        return tuple(n for n in PARAMETER_NAMES if getattr(self, n) != 0.0)
+
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
