@@ -9,16 +9,15 @@
 
   <exec_depend>trms_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>trms_plant</exec_depend>
-  <exec_depend>trms_control</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-lz4-pip</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-zstandard-pip</exec_depend>
 
+  <test_depend>python3-hypothesis-pip</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -7,18 +7,24 @@
   <maintainer email="trms-stack@users.noreply.invalid">TRMS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>trms_analysis</exec_depend>
+  <exec_depend>trms_bridge</exec_depend>
   <exec_depend>trms_common</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>trms_plant</exec_depend>
   <exec_depend>trms_control</exec_depend>
   <exec_depend>trms_estimation</exec_depend>
-  <exec_depend>trms_analysis</exec_depend>
+  <exec_depend>trms_plant</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>python3-distributed-pip</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
-  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

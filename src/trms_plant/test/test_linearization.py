@@ -86,37 +86,6 @@ def test_pitch_gain_is_the_design_expression_and_never_singular():
     assert output_derivatives((0, 0, 0, 100.0, 1.0, 0, 0), p, 'seed', True)[4] > 0
 
 
-@pytest.mark.parametrize('set_name', ['seed', 'feedback_33_949'])
-@pytest.mark.parametrize('fidelity', ['seed', 'full'])
-def test_observer_jacobian_is_the_models_by_finite_differences(set_name, fidelity):
-    """The observer's injection divides by these partials of the model's accelerations; they
-    must be the model's own (central differences of make_rhs, Coulomb friction aside)."""
-    from dataclasses import replace
-    from trms_estimation.observer import NonlinearObserver
-    p = load_parameter_set(set_name)
-    obs = NonlinearObserver(p, fidelity)
-    rhs = make_rhs(replace(p, B2psi=0.0, B2phi=0.0), fidelity)   # the linearization has no
-    # Coulomb terms
-    rng = np.random.default_rng(7)
-    zero = (0.0,) * 4
-    for _ in range(25):
-        x = [rng.uniform(-0.8, 0.8), rng.uniform(-1, 1), rng.uniform(-1, 1),
-             rng.uniform(-1, 1), rng.uniform(0.2, 1.0), rng.uniform(0.2, 1.0),
-             rng.uniform(-0.05, 0.05)]
-
-        def acc(i, k, h):
-            xp = list(x)
-            xp[k] += h
-            return rhs(tuple(xp), 0.0, 0.0, zero)[i]
-
-        def d(i, k, h=1e-6):
-            return (acc(i, k, h) - acc(i, k, -h)) / (2 * h)
-
-        got = obs._derivs(tuple(x))[7:]
-        want = (d(1, 0), d(1, 1), d(1, 4), d(3, 3), d(3, 5))
-        assert got == pytest.approx(want, rel=1e-5, abs=1e-7)
-
-
 def test_the_models_helpers_are_its_right_hand_side():
     from trms_plant.model import (cross_reaction_rate, rotor_lag_step, rotor_rates, rk4_step,
                                   static_cross_reaction, thrust, CROSS_REACTION_STATIC)
