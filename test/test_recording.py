@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 import pytest
+import yaml
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
@@ -68,14 +69,36 @@ def test_rosbags_and_mcap_read_the_same_messages(recorded):
         first = next(reader.messages(connections=[js]))
         msg = reader.deserialize(first[2], js.msgtype)
         assert list(msg.name) == ['pitch', 'yaw']
+        rosbags_offers = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
     by_mcap = {}
     with open(next(bag_path.glob('*.mcap')), 'rb') as fh:
         r = make_reader(fh)
         for schema, channel, message in r.iter_messages():
             assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
-            assert 'offered_qos_profiles' in channel.metadata
             by_mcap.setdefault(channel.topic, []).append((message.log_time, message.data))
         assert r.get_header().profile == 'ros2'
+        summary = r.get_summary()
+        rosbag2 = [m for m in r.iter_metadata() if m.name == 'rosbag2']
+    assert len(rosbag2) == 1 and rosbag2[0].metadata['ROS_DISTRO'] == 'jazzy'
+    # each channel as rosbag2 writes it: the QoS its publishers offered, one profile each,
+    # and its type's hash, the same that rosbags reads from metadata.yaml
+    offers = {}
+    for ch in summary.channels.values():
+        schema = summary.schemas[ch.schema_id].name
+        assert ch.metadata['topic_type_hash'] == ts.hash_rihs01(schema)
+        offers[ch.topic] = yaml.safe_load(ch.metadata['offered_qos_profiles']) or []
+    assert {t: len(o) for t, o in offers.items()} == {
+        t: len(o) for t, o in rosbags_offers.items()}
+    # /diagnostics: the plant, estimator and controller; the 1 kHz topics, their one
+    # publisher. What discovery carries is the publisher's own (reliable, volatile, no
+    # deadline); history and depth it does not carry, and rosbag2 writes them as here.
+    assert len(offers['/diagnostics']) == 3 and len(offers['/trms/measurement']) == 1
+    for o in offers['/diagnostics'] + offers['/trms/measurement'] + offers['/trms/command']:
+        assert (o['reliability'], o['durability'], o['liveliness']) == (
+            'reliable', 'volatile', 'automatic')
+        assert o['deadline'] == o['lifespan'] == {'sec': 9223372036, 'nsec': 854775807}
+        assert (o['history'], o['depth']) == ('unknown', 0)
+    assert [o.reliability.name for o in rosbags_offers['/trms/measurement']] == ['RELIABLE']
     assert {k: len(v) for k, v in by_rosbags.items()} == {k: len(v) for k, v in by_mcap.items()}
     for topic in by_mcap:
         assert sorted(by_rosbags[topic]) == sorted(by_mcap[topic]), topic

@@ -2,13 +2,14 @@
 per-message decoder, the MCAP scan against the mcap library, and the scan of torn files."""
 import numpy as np
 import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from trms_analysis.bag import BagError, read_bag, run_data
-from trms_analysis.bagwriter import BagWriter, typestore
+from trms_analysis.bagwriter import BagWriter, qos_profile, typestore
 from trms_common.cdr import decode_batch
 from trms_analysis.mcapscan import scan_mcap
 from trms_common.layout import state_from_msg, stamp_to_ns
@@ -194,3 +195,98 @@ def test_chunks_end_at_their_size_or_when_the_caller_says(tmp_path):
         want = {'auto': [(k, k + 19) for k in range(0, 100, 20)], 'caller': [(0, 49), (50, 99)],
                 'never': [(0, 79), (80, 99)]}[ends]
         assert chunks == want, ends
+
+
+@pytest.mark.parametrize('compression', ['none', 'zstd'])
+def test_the_writers_fast_path_writes_the_file_the_mcap_library_writes(tmp_path, compression):
+    """The fast path stands in for the library's private chunk builder and statistics: if a
+    new mcap changes either, the two files differ here (and BagWriter refuses to start when
+    the private names are gone)."""
+    qos = [qos_profile(depth=7)]
+    rows = [(k, 1000 + 3 * k, 990 + 3 * k) for k in range(120)]
+    data = [bytes(TS.serialize_cdr(joint_state(0, k, ['pitch'], [k * 0.1], [], []), JS))
+            for k in range(len(rows))]
+    w = BagWriter(tmp_path / 'fast', chunk_size=1 << 20, chunk_ends='caller',
+                  compression=compression)
+    w.add_topic('/trms/measurement', JS, qos)
+    for (k, log, pub), d in zip(rows, data):
+        w.write('/trms/measurement', log, d, pub)
+        if k in (39, 99):
+            w.end_chunk()
+    w.close()
+    fast = (tmp_path / 'fast' / 'fast_0.mcap').read_bytes()
+
+    ref = tmp_path / 'ref.mcap'
+    with ref.open('wb') as fh:
+        lib = Writer(fh, chunk_size=1 << 62, compression=BagWriter.COMPRESSION[compression])
+        lib.start(profile='ros2', library='trms_analysis')
+        msgdef, _ = TS.generate_msgdef(JS, ros_version=2)
+        sid = lib.register_schema(JS, 'ros2msg', msgdef.encode())
+        meta = {'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False).strip(),
+                'topic_type_hash': TS.hash_rihs01(JS)}
+        cid = lib.register_channel('/trms/measurement', 'cdr', sid, meta)
+        for (k, log, pub), d in zip(rows, data):
+            lib.add_message(cid, log, d, pub, sequence=k)
+            if k in (39, 99):
+                lib.flush()
+        with (tmp_path / 'fast' / 'fast_0.mcap').open('rb') as f2:
+            record = [m for m in make_reader(f2).iter_metadata() if m.name == 'rosbag2'][0]
+        lib.add_metadata('rosbag2', record.metadata)
+        lib.finish()
+    assert fast == ref.read_bytes()
+    assert record.metadata['ROS_DISTRO'] == 'jazzy'
+    info = yaml.safe_load(record.metadata['serialized_metadata'])
+    assert info['message_count'] == 120
+    with ref.open('rb') as fh:
+        summary = make_reader(fh).get_summary()
+    assert len(summary.chunk_indexes) == 3
+    assert {c.compression for c in summary.chunk_indexes} == {
+        '' if compression == 'none' else compression}
+
+
+def test_topics_keep_their_offered_qos_and_type_hash(tmp_path):
+    offers = [qos_profile(depth=10, reliability='best_effort'), qos_profile(depth=1)]
+    w = BagWriter(tmp_path / 'bag')
+    w.add_topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', offers)
+    w.close()
+    with next((tmp_path / 'bag').glob('*.mcap')).open('rb') as fh:
+        ch = next(iter(make_reader(fh).get_summary().channels.values()))
+    assert yaml.safe_load(ch.metadata['offered_qos_profiles']) == offers
+    assert offers[0]['deadline'] == {'sec': 9223372036, 'nsec': 854775807}   # infinite
+    assert ch.metadata['topic_type_hash'] == TS.hash_rihs01(
+        'diagnostic_msgs/msg/DiagnosticArray')
+    assert ch.metadata['topic_type_hash'].startswith('RIHS01_')
+    meta = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    topic = meta['rosbag2_bagfile_information']['topics_with_message_count'][0]
+    assert topic['topic_metadata']['offered_qos_profiles'] == offers
+
+
+def test_a_split_bag_is_read_whole_and_a_missing_file_is_named(tmp_path):
+    """rosbag2 splits a long recording into <bag>_0.mcap, <bag>_1.mcap, ...: every file counts,
+    in order, and a listed file that is gone is an error rather than a silent loss."""
+    parts = [write_bag(tmp_path / f'part{i}', n=500) for i in range(3)]
+    bag = tmp_path / 'split'
+    bag.mkdir()
+    names = []
+    for i, part in enumerate(parts):
+        # each part's messages after the previous part's (log times 10 + k + 1000 i)
+        w = BagWriter(tmp_path / f'shift{i}', chunk_size=4096)
+        w.add_topic('/trms/measurement', JS)
+        for t, raw in scan_mcap(part).messages[1]:
+            w.write('/trms/measurement', t + 1000 * i, raw)
+        w.close()
+        names.append(f'split_{i}.mcap')
+        (tmp_path / f'shift{i}' / f'shift{i}_0.mcap').rename(bag / names[-1])
+    info = {'rosbag2_bagfile_information': {'version': 9, 'storage_identifier': 'mcap',
+                                            'relative_file_paths': names}}
+    (bag / 'metadata.yaml').write_text(yaml.safe_dump(info))
+    got = read_bag(bag)
+    assert got.count('/trms/measurement') == 1500 and got.finalized
+    assert got.log_ns('/trms/measurement').tolist() == [
+        10 + k + 1000 * i for i in range(3) for k in range(500)]
+    (bag / 'metadata.yaml').unlink()            # no metadata: every *.mcap, numbered order
+    assert read_bag(bag).count('/trms/measurement') == 1500
+    (bag / 'metadata.yaml').write_text(yaml.safe_dump(info))
+    (bag / names[1]).unlink()
+    with pytest.raises(BagError, match='split_1.mcap'):
+        read_bag(bag)

@@ -97,9 +97,11 @@ class Bag:
         return np.concatenate(stamps)[order], np.concatenate(values)[order]
 
 
-def _mcap_file(path: Path) -> Path:
+def _mcap_files(path: Path) -> list:
+    """The bag's MCAP files in recording order: those its ``metadata.yaml`` lists (a bag that
+    rosbag2 split has several), else every ``*.mcap`` of the folder; or the one file given."""
     if path.is_file() and path.suffix == '.mcap':
-        return path
+        return [path]
     if not path.exists():
         raise BagError(f'{path}: no such bag')
     meta = path / 'metadata.yaml'
@@ -112,36 +114,60 @@ def _mcap_file(path: Path) -> Path:
             raise BagError(f'{meta}: not a rosbag2 metadata file ({why})') from None
         if info.get('storage_identifier') != 'mcap':
             raise BagError(f'{path}: storage {info.get("storage_identifier")!r}, not mcap')
+        missing = [f.name for f in files if not f.is_file()]
+        if files and len(missing) == len(files):
+            raise BagError(f'{path}: no MCAP file in the bag ({", ".join(missing)} missing)')
+        if missing:
+            raise BagError(f'{path}: files of the bag are missing: {", ".join(missing)}')
     else:
-        files = sorted(path.glob('*.mcap'))
-    if not files or not files[0].is_file():
+        files = sorted(path.glob('*.mcap'), key=_split_index)
+    if not files:
         raise BagError(f'{path}: no MCAP file in the bag')
-    return files[0]
+    return files
+
+
+def _split_index(f: Path) -> tuple:
+    """``bag_10.mcap`` after ``bag_9.mcap`` (rosbag2 numbers a split bag's files)."""
+    stem, _, n = f.stem.rpartition('_')
+    return (stem, int(n)) if n.isdigit() else (f.stem, -1)
 
 
 def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
-    """Every message of the bag's MCAP file, recovering what a truncated file holds.
-    ``progress(done_bytes, total_bytes)`` is called while the file is read."""
+    """Every message of the bag's MCAP files (all of a split bag's, in order), recovering what
+    a truncated file holds. ``progress(done_bytes, total_bytes)`` is called while the files
+    are read."""
     path = Path(path)
-    file = _mcap_file(path)
+    files = _mcap_files(path)
     bag = Bag(path=path)
-    try:
-        scan = scan_mcap(file, progress)
-    except ScanError as exc:
-        raise BagError(f'{file}: not a readable MCAP file ({exc})') from None
-    except OSError as exc:
-        raise BagError(f'{file}: {exc.strerror}') from None
-    if not scan.channels:
-        raise BagError(f'{file}: no channels (empty, not a TRMS bag, or torn before any '
-                       f'data{": " + scan.torn if scan.torn else ""})')
-    for cid, (topic, sid) in scan.channels.items():
-        bag.types[topic] = scan.schemas.get(sid, '')
-        bag.messages.setdefault(topic, []).extend(scan.messages.get(cid, ()))
-    bag.finalized = scan.finalized
-    if scan.torn:
-        bag.truncated, bag.reason = True, scan.torn
-    elif not scan.finalized:
-        bag.truncated, bag.reason = True, 'no footer'
+    total = sum(f.stat().st_size for f in files)
+    done = 0
+    finalized, torn = True, []
+    for file in files:
+        report = (lambda d, _t, base=done: progress(base + d, total)) if progress else None
+        try:
+            scan = scan_mcap(file, report)
+        except ScanError as exc:
+            raise BagError(f'{file}: not a readable MCAP file ({exc})') from None
+        except OSError as exc:
+            raise BagError(f'{file}: {exc.strerror}') from None
+        done += file.stat().st_size
+        for cid, (topic, sid) in scan.channels.items():
+            bag.types[topic] = scan.schemas.get(sid, '')
+            bag.messages.setdefault(topic, []).extend(scan.messages.get(cid, ()))
+        finalized = finalized and scan.finalized
+        if scan.torn:
+            torn.append(f'{file.name}: {scan.torn}' if len(files) > 1 else scan.torn)
+        elif not scan.finalized:
+            torn.append(f'{file.name}: no footer' if len(files) > 1 else 'no footer')
+    if not bag.types:
+        raise BagError(f'{files[0]}: no channels (empty, not a TRMS bag, or torn before any '
+                       f'data{": " + "; ".join(torn) if torn else ""})')
+    if len(files) > 1:
+        for msgs in bag.messages.values():      # files in order, but a topic may straddle
+            msgs.sort(key=lambda m: m[0])
+    bag.finalized = finalized
+    if torn:
+        bag.truncated, bag.reason = True, '; '.join(torn)
     return bag
 
 

@@ -2,8 +2,10 @@
 
 Layout: ``<bag>/metadata.yaml`` (rosbag2 version 9, storage ``mcap``) and
 ``<bag>/<bag>_0.mcap`` (profile ``ros2``, ``ros2msg`` schemas, ``cdr`` channels with their
-``offered_qos_profiles`` in the channel metadata), which Jazzy's ``ros2 bag``, Foxglove, the
-``rosbags`` library and the ``mcap`` library read.
+``offered_qos_profiles`` and ``topic_type_hash`` in the channel metadata, and a ``rosbag2``
+metadata record with the distribution and the bag's metadata), as rosbag2's MCAP storage writes
+them; Jazzy's ``ros2 bag``, Foxglove, the ``rosbags`` library and the ``mcap`` library read it.
+Chunks may be compressed (``compression='zstd'`` or ``'lz4'``).
 
 Crash safety: chunks are small (``chunk_size``) and :meth:`flush` forces the open chunk out and
 flushes the file; the recorder calls it at least once a second. A chunk ends in :meth:`write`
@@ -38,14 +40,29 @@ def typestore():
     return _TYPESTORE
 
 
-def qos_dicts(reliability='reliable', durability='volatile', history='keep_last',
-              depth=100) -> list:
-    """One offered QoS profile in rosbag2's version 9 form."""
-    never = {'sec': 2147483647, 'nsec': 4294967295}
-    return [{'history': history, 'depth': depth, 'reliability': reliability,
-             'durability': durability, 'deadline': dict(never), 'lifespan': dict(never),
-             'liveliness': 'automatic', 'liveliness_lease_duration': dict(never),
-             'avoid_ros_namespace_conventions': False}]
+# rmw's RMW_DURATION_INFINITE (INT64_MAX ns), which rosbag2 writes for an unlimited duration
+INFINITE_NS = 2 ** 63 - 1
+
+
+def qos_duration(ns: int) -> dict:
+    """A QoS duration in rosbag2's form (``sec``, ``nsec``)."""
+    return {'sec': int(ns) // 1_000_000_000, 'nsec': int(ns) % 1_000_000_000}
+
+
+def qos_profile(history='keep_last', depth=10, reliability='reliable', durability='volatile',
+                deadline_ns=INFINITE_NS, lifespan_ns=INFINITE_NS, liveliness='automatic',
+                lease_ns=INFINITE_NS, avoid_ros_namespace_conventions=False) -> dict:
+    """One offered QoS profile in rosbag2's version 9 form (policies by their rmw names)."""
+    return {'history': history, 'depth': int(depth), 'reliability': reliability,
+            'durability': durability, 'deadline': qos_duration(deadline_ns),
+            'lifespan': qos_duration(lifespan_ns), 'liveliness': liveliness,
+            'liveliness_lease_duration': qos_duration(lease_ns),
+            'avoid_ros_namespace_conventions': bool(avoid_ros_namespace_conventions)}
+
+
+def qos_dicts(**policies) -> list:
+    """The offers of a topic with one publisher (see :func:`qos_profile`)."""
+    return [qos_profile(**policies)]
 
 
 class _Chunk:
@@ -122,9 +139,16 @@ class BagWriter:
     # The MCAP record of a message: opcode, length, channel, sequence, two times.
     MESSAGE_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8
 
-    def __init__(self, path, chunk_size: int = 64 * 1024, chunk_ends: str = 'auto'):
+    COMPRESSION = {'none': CompressionType.NONE, 'zstd': CompressionType.ZSTD,
+                   'lz4': CompressionType.LZ4}
+
+    def __init__(self, path, chunk_size: int = 64 * 1024, chunk_ends: str = 'auto',
+                 compression: str = 'none'):
         if chunk_ends not in ('auto', 'caller'):
             raise ValueError(f"chunk_ends: 'auto' or 'caller', got {chunk_ends!r}")
+        if compression not in self.COMPRESSION:
+            raise ValueError(f'compression: one of {", ".join(self.COMPRESSION)}, got '
+                             f'{compression!r}')
         self.path = Path(path)
         if self.path.exists():
             raise FileExistsError(f'{self.path} exists; a bag is never overwritten')
@@ -136,11 +160,22 @@ class BagWriter:
         self.chunk_size = int(chunk_size)
         self._end_at = self.chunk_size * (1 if chunk_ends == 'auto' else self.CHUNK_HARD_LIMIT)
         self._open_bytes = 0
-        self._writer = Writer(self._fh, chunk_size=1 << 62, compression=CompressionType.NONE)
+        self.compression = compression
+        self._writer = Writer(self._fh, chunk_size=1 << 62,
+                              compression=self.COMPRESSION[compression])
         # The library writes the file's structure (header, schemas, channels, chunk records,
-        # message indexes, summary); the messages go into the open chunk by the fast path.
-        # Its chunk builder and statistics are private (mcap 1.6, pinned in constraints.txt).
-        self._finalize = self._writer._Writer__finalize_chunk
+        # compression, message indexes, summary); the messages go into the open chunk by the
+        # fast path, which takes the place of the library's chunk builder and keeps its
+        # statistics. Those two are private (mcap 1.6, pinned in constraints.txt): checked
+        # here, and the fast path's file against the library's own in the tests.
+        internals = vars(self._writer)
+        for name in ('_Writer__chunk_builder', '_Writer__statistics'):
+            if name not in internals:
+                self._fh.close()
+                raise RuntimeError(
+                    f'mcap {_mcap_version()}: its Writer no longer has {name[8:]}, which the '
+                    'bag writer\'s fast path replaces; install the pinned mcap (constraints.txt) '
+                    'or update trms_analysis.bagwriter')
         self._chunk = self._writer._Writer__chunk_builder = _Chunk()
         self._stats = self._writer._Writer__statistics
         self._writer.start(profile='ros2', library='trms_analysis')
@@ -153,18 +188,21 @@ class BagWriter:
         self._write_metadata()
 
     def add_topic(self, name: str, msgtype: str, qos: list | None = None) -> None:
-        """Register a topic (``msgtype`` like ``sensor_msgs/msg/JointState``)."""
+        """Register a topic (``msgtype`` like ``sensor_msgs/msg/JointState``) with the QoS
+        profiles its publishers offered (one per publisher; none known: an empty list)."""
         if name in self.topics:
             return
         if msgtype not in self._schemas:
             msgdef, _ = typestore().generate_msgdef(msgtype, ros_version=2)
             self._schemas[msgtype] = self._writer.register_schema(
                 name=msgtype, encoding='ros2msg', data=msgdef.encode())
-        qos = qos if qos is not None else qos_dicts()
+        qos = list(qos) if qos is not None else []
+        type_hash = typestore().hash_rihs01(msgtype)
         channel = self._writer.register_channel(
             topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
-            metadata={'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False).strip()})
-        self.topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos, 'count': 0}
+            metadata={'offered_qos_profiles': _qos_yaml(qos), 'topic_type_hash': type_hash})
+        self.topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos, 'count': 0,
+                             'hash': type_hash}
 
     def write(self, topic: str, log_time_ns: int, data: bytes, publish_time_ns: int | None = None
               ) -> None:
@@ -194,9 +232,10 @@ class BagWriter:
         return self._open_bytes >= self.chunk_size
 
     def end_chunk(self) -> None:
-        """Write the open chunk (and its message indexes) to the file."""
+        """Write the open chunk (and its message indexes) to the file (compressed, if the bag
+        is)."""
         if self._open_bytes:
-            self._finalize()
+            self._writer.flush()
             self._open_bytes = 0
 
     def flush(self) -> None:
@@ -232,6 +271,10 @@ class BagWriter:
     def close(self) -> None:
         if self.closed:
             return
+        # what rosbag2's MCAP storage adds: the distribution, and (newer rosbag2) the metadata
+        self._writer.add_metadata('rosbag2', {
+            'ROS_DISTRO': 'jazzy',
+            'serialized_metadata': yaml.safe_dump(self._metadata(final=True), sort_keys=False)})
         self._writer.finish()
         self._fh.flush()
         self.closed = True
@@ -243,6 +286,13 @@ class BagWriter:
         self._write_metadata()
 
     def _write_metadata(self) -> None:
+        info = self._metadata(final=self.closed)
+        tmp = self.path / 'metadata.yaml.tmp'
+        tmp.write_text(yaml.safe_dump({'rosbag2_bagfile_information': info}, sort_keys=False))
+        tmp.replace(self.path / 'metadata.yaml')
+
+    def _metadata(self, final: bool) -> dict:
+        """The bag's rosbag2 metadata (version 9)."""
         start = self.start_ns or 0
         duration = (self.end_ns - self.start_ns) if self.start_ns is not None else 0
         count = self.message_count
@@ -254,15 +304,25 @@ class BagWriter:
             'topics_with_message_count': [
                 {'topic_metadata': {'name': name, 'type': t['type'], 'serialization_format': 'cdr',
                                     'offered_qos_profiles': t['qos'],
-                                    'type_description_hash': typestore().hash_rihs01(t['type'])},
+                                    'type_description_hash': t['hash']},
                  'message_count': t['count']}
                 for name, t in self.topics.items()],
+            # chunk compression lives inside the MCAP file; rosbag2's file or message
+            # compression (these two fields) is not used
             'compression_format': '', 'compression_mode': '',
             'files': [{'path': self.mcap_name, 'starting_time': {'nanoseconds_since_epoch': start},
                        'duration': {'nanoseconds': duration}, 'message_count': count}],
-            'custom_data': {'trms_finalized': 'true' if self.closed else 'false'},
+            'custom_data': {'trms_finalized': 'true' if final else 'false'},
             'ros_distro': 'jazzy',
         }
-        tmp = self.path / 'metadata.yaml.tmp'
-        tmp.write_text(yaml.safe_dump({'rosbag2_bagfile_information': info}, sort_keys=False))
-        tmp.replace(self.path / 'metadata.yaml')
+        return info
+
+
+def _qos_yaml(profiles: list) -> str:
+    """The offers as rosbag2 stores them: a YAML sequence in one string."""
+    return yaml.safe_dump(profiles, sort_keys=False).strip() if profiles else ''
+
+
+def _mcap_version() -> str:
+    from importlib.metadata import version
+    return version('mcap')

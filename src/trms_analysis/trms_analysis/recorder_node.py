@@ -28,12 +28,12 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_common.conversions import TOPICS, type_name
-from trms_common.node_runtime import (SENSOR_QOS, declare_parameters, run_node, slack_task,
+from trms_common.node_runtime import (declare_parameters, run_node, slack_task,
                                       watch_parameters)
 from trms_common.config import ConfigError
 from trms_common.parameters import Param
 
-from .bagwriter import BagWriter, qos_dicts
+from .bagwriter import BagWriter, qos_profile
 
 # Each subscription's history: half a second at 1 kHz, a hundred take periods. A deeper one
 # costs every publisher in the recorder's process: Fast DDS walks the reader's history on every
@@ -43,6 +43,8 @@ PARAMETERS = (
     Param('bag', '', 'bag directory to create (required; never overwritten)'),
     Param('flush_period', 0.5, 'time between forced chunk flushes', 's', low=0.05, high=1.0),
     Param('chunk_size', 65536, 'MCAP chunk size', 'bytes', low=1024, high=64 * 1024 * 1024),
+    Param('compression', 'none', 'chunk compression of the MCAP file',
+          choices=('none', 'zstd', 'lz4')),
     Param('take_period', 0.005, 'time between takes of the queued messages', 's', low=0.001,
           high=0.1),
     Param('queue_depth', QUEUE_DEPTH, 'messages each subscription holds until taken', low=1),
@@ -55,12 +57,27 @@ def parameter_table() -> tuple:
     return PARAMETERS
 
 
-# What ending a 64 KiB chunk takes here (a few hundred us): not begun with less time than this.
+# What ending a 64 KiB chunk takes here (a few hundred us): not begun with less time than this;
+# compressing it adds 0.1-0.2 ms (zstd, measured here: 0.11 ms median, 0.22 ms p99; lz4 half).
 CHUNK_END_NS = 400_000
+COMPRESS_NS = 300_000
 
 
 def _not_dispatched(_msg) -> None:
     """The taps' callback: never called (the node is not spun; ``take`` reads the queues)."""
+
+
+def offered(profile) -> dict:
+    """A publisher's offered QoS (an rclpy ``QoSProfile``) in the bag's form."""
+    def policy(p):
+        return p.name.lower() if p.name != 'UNKNOWN' else 'unknown'
+    return qos_profile(
+        history=policy(profile.history), depth=profile.depth,
+        reliability=policy(profile.reliability), durability=policy(profile.durability),
+        deadline_ns=profile.deadline.nanoseconds, lifespan_ns=profile.lifespan.nanoseconds,
+        liveliness=policy(profile.liveliness),
+        lease_ns=profile.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
 
 
 def message_class(type_name: str):
@@ -83,7 +100,9 @@ class RecorderNode(Node):
         path = Path(p['bag'])
         if path.exists():
             raise ConfigError(f'bag: {path} exists; choose a new directory')
-        self.writer = BagWriter(path, chunk_size=p['chunk_size'], chunk_ends='caller')
+        self.writer = BagWriter(path, chunk_size=p['chunk_size'], chunk_ends='caller',
+                                compression=p['compression'])
+        self.chunk_end_ns = CHUNK_END_NS + (COMPRESS_NS if p['compression'] != 'none' else 0)
         self.flush_period = p['flush_period']
         take_period = p['take_period']
         self.qos = QoSProfile(depth=p['queue_depth'], reliability=ReliabilityPolicy.RELIABLE,
@@ -107,21 +126,36 @@ class RecorderNode(Node):
     DRAIN_ON_STOP = True
 
     def record(self, topic: str, cls) -> None:
-        self.writer.add_topic(topic, type_name(cls), qos_dicts(depth=SENSOR_QOS.depth))
-        self.subs[topic] = self.taps.create_subscription(cls, topic, _not_dispatched,
-                                                         self.qos, raw=True)
+        """Subscribe to ``topic``; it enters the bag with its first message, when its
+        publishers (and so the QoS they offer, which the bag keeps) are known."""
+        sub = self.taps.create_subscription(cls, topic, _not_dispatched, self.qos, raw=True)
+        if not callable(getattr(sub.handle, 'take_message', None)):
+            raise RuntimeError('rclpy: Subscription.handle.take_message, which the recorder '
+                               'takes raw messages with, is gone; install the pinned rclpy '
+                               '(constraints.txt) or update trms_analysis.recorder_node')
+        self.subs[topic] = sub
+
+    def register(self, topic: str) -> None:
+        """``topic`` into the bag, with the QoS each of its publishers offers (as rosbag2)."""
+        offers = [offered(info.qos_profile)
+                  for info in self.get_publishers_info_by_topic(topic)]
+        self.writer.add_topic(topic, type_name(self.subs[topic].msg_type), offers)
 
     def take(self, deadline_ns: int | None = None) -> None:
         """Take every queued message, in order of reception across topics, and write what
         time allows: all of it, or (``deadline_ns``, monotonic, given by the spinner of a
         realtime process) until then; the rest waits for the next take."""
         got = []
+        topics = self.writer.topics
         for topic, sub in self.subs.items():
             # What rclpy's own wait_for_message calls: (bytes, message info) or None.
             take, cls = sub.handle.take_message, sub.msg_type
+            n = len(got)
             while (item := take(cls, True)) is not None:
                 data, info = item
                 got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
+            if len(got) > n and topic not in topics:
+                self.register(topic)
         got.sort(key=itemgetter(0))
         self.backlog.extend(got)
         self.activity += len(got)
@@ -129,23 +163,23 @@ class RecorderNode(Node):
 
     def write_backlog(self, deadline_ns: int | None = None) -> None:
         backlog, writer, write = self.backlog, self.writer, self.writer.write
-        clock = time.monotonic_ns
+        clock, end_ns = time.monotonic_ns, self.chunk_end_ns
         while backlog:
             if deadline_ns is not None:
                 left = deadline_ns - clock()
-                if left <= 0 or (writer.chunk_full and left < CHUNK_END_NS):
+                if left <= 0 or (writer.chunk_full and left < end_ns):
                     return
             if writer.chunk_full:
                 writer.end_chunk()
             received, sent, topic, data = backlog.popleft()
             write(topic, received, data, sent)
         if writer.chunk_full and (deadline_ns is None
-                                  or deadline_ns - clock() >= CHUNK_END_NS):
+                                  or deadline_ns - clock() >= end_ns):
             writer.end_chunk()
 
     def flush(self, deadline_ns: int | None = None) -> None:
         """Every ``flush_period``: the open chunk to the file (unless the time is short)."""
-        if deadline_ns is None or deadline_ns - time.monotonic_ns() >= CHUNK_END_NS:
+        if deadline_ns is None or deadline_ns - time.monotonic_ns() >= self.chunk_end_ns:
             self.writer.flush()
 
     def discover(self) -> None:
@@ -163,6 +197,9 @@ class RecorderNode(Node):
         t0 = time.monotonic()
         try:
             self.take()                 # what is still queued, and the backlog
+            for topic in self.subs:     # a topic without messages is in the bag too
+                if topic not in self.writer.topics:
+                    self.register(topic)
             self.taps.destroy_node()
         except Exception as exc:        # the context gone under us (an external shutdown)
             self.get_logger().warn(f'could not take the last messages: {exc}')

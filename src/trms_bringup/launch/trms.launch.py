@@ -51,7 +51,8 @@ def _graph(context, *args, **kwargs):
     env = {}
     use_dds_profile(env)
     env = {k: v for k, v in env.items() if k not in os.environ}
-    for proc in graph_processes(graph_nodes(scn, mode, bag=bag),
+    compression = LaunchConfiguration('compress').perform(context) or 'none'
+    for proc in graph_processes(graph_nodes(scn, mode, bag=bag, compression=compression),
                                 LaunchConfiguration('layout').perform(context)):
         if len(proc.nodes) == 1:
             spec = proc.nodes[0]
@@ -82,5 +83,7 @@ def generate_launch_description():
                               description='bag directory to record (default '
                                           'runs/<time>-launch-<scenario>/bag; none: no '
                                           'recorder)'),
+        DeclareLaunchArgument('compress', default_value='none',
+                              description="the bag's chunk compression: none, zstd or lz4"),
         OpaqueFunction(function=_graph),
     ])

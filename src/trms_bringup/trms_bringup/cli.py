@@ -126,7 +126,8 @@ def cmd_run(args) -> int:
         if scn.closed_loop:
             data, codes, wall = run_scenario_graph(scn, run_dir, mode=args.mode,
                                                    layout=args.layout,
-                                                   domain_id=args.domain_id, progress=bar)
+                                                   domain_id=args.domain_id, progress=bar,
+                                                   compression=args.compress)
         else:
             res = run_plant_with_driver(
                 plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(t),
@@ -428,6 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
                           'in it) or isolated (a process per node)')
     run.add_argument('--domain-id', type=int, default=None,
                      help='ROS domain for the run (default: a free one, leased for the run)')
+    run.add_argument('--compress', nargs='?', const='zstd', default='none',
+                     choices=['none', 'zstd', 'lz4'],
+                     help='compress the bag\'s chunks (--compress alone: zstd; default none)')
     run.set_defaults(func=cmd_run)
     sim = sub.add_parser('sim', help='run a scenario through the in-process engine',
                          description='Run a scenario through the in-process engine (the same '

@@ -188,11 +188,13 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
 def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
                        layout: str = 'container', recorder_in_container: bool = True,
                        domain_id: int | None = None, progress: Callable | None = None,
-                       timeout: float | None = None, record: bool = True):
+                       timeout: float | None = None, record: bool = True,
+                       compression: str = 'none'):
     """Run a closed-loop scenario through the graph: plant (or bridge), reference, estimator
     (when the controller's source is an estimator) and controller, in one container process
     with the recorder (``layout='container'``; ``recorder_in_container=False`` keeps the
     recorder apart) or each its own process (``'isolated'``), watched by an observer here.
+    ``compression``: the bag's chunk compression (none, zstd, lz4).
     Returns (RunData, exit codes, wall seconds)."""
     from .driver_node import Observer
     from .scenario import emulator_args, graph_nodes, graph_processes
@@ -200,7 +202,8 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     n = scn.steps
     bag = Path(run_dir) / 'bag' if record else None
     link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
-    nodes = graph_nodes(scn, mode, bag=bag, port=str(link) if link else None)
+    nodes = graph_nodes(scn, mode, bag=bag, port=str(link) if link else None,
+                        compression=compression)
     source = next(s for s in nodes if s.name in SOURCES)
     if not record:
         # The observer here subscribes to the measurement too; the gates count the graph's own

@@ -392,13 +392,14 @@ def graph_processes(nodes: list, layout: str = 'container',
 
 
 def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
-                port: str | None = None) -> list:
+                port: str | None = None, compression: str = 'none') -> list:
     """The nodes of a closed-loop scenario's graph, in start order, with their parameters.
 
     The graph launcher (``trms run``) and the ROS launch file both build the graph from this
     list, so they cannot disagree. With ``bag``, the recorder comes first (so it is stopped
-    last and loses nothing). Sample 0 waits until every subscriber of the plant's topics is
-    connected (the ``start_*peers`` gates).
+    last and loses nothing), its chunks compressed with ``compression`` (none, zstd, lz4).
+    Sample 0 waits until every subscriber of the plant's topics is connected (the
+    ``start_*peers`` gates).
     """
     if not scn.closed_loop:
         raise ConfigError(f'{scn.name}: the graph needs a controller (open-loop scenarios run '
@@ -406,7 +407,8 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
     estimated = is_estimated(scn.source)
     rec = int(bag is not None)
     nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
-                      'trms_analysis.recorder_node', {'bag': str(bag)})] if bag else []
+                      'trms_analysis.recorder_node',
+                      {'bag': str(bag), 'compression': compression})] if bag else []
     if scn.on_rig:
         if mode != 'realtime':
             raise ConfigError(f'{scn.name}: a rig runs in realtime mode only (--mode realtime)')
