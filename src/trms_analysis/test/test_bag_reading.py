@@ -97,6 +97,48 @@ def test_bulk_trajectory_decode_equals_per_message_decode():
             assert b.points[p].time_from_start.nanosec[j] == m.points[p].time_from_start.nanosec
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1)),
+                min_size=1, max_size=20))
+def test_bulk_clock_decode_equals_per_message_decode(stamps):
+    clock = 'rosgraph_msgs/msg/Clock'
+    msgs = [T[clock](clock=T['builtin_interfaces/msg/Time'](sec=s, nanosec=n))
+            for s, n in stamps]
+    raws = [bytes(TS.serialize_cdr(m, clock)) for m in msgs]
+    (idx, b), = decode_batch(clock, raws)          # one skeleton: a Clock has no lengths
+    assert idx.tolist() == list(range(len(msgs)))
+    assert b.clock.sec.tolist() == [m.clock.sec for m in msgs]
+    assert b.clock.nanosec.tolist() == [m.clock.nanosec for m in msgs]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.lists(st.tuples(st.sampled_from(['', 's', 'pitch.s', 'a_long_label']),
+                                             st.integers(0, 2**32 - 1),
+                                             st.integers(0, 2**32 - 1)), max_size=3),
+                          st.integers(0, 2**32 - 1), st.lists(floats, max_size=16)),
+                min_size=1, max_size=10))
+def test_bulk_multiarray_decode_equals_per_message_decode(rows):
+    """The controller's state (std_msgs/Float64MultiArray): labels, sizes, offset, data."""
+    fma = 'std_msgs/msg/Float64MultiArray'
+    dim = T['std_msgs/msg/MultiArrayDimension']
+    msgs = [T[fma](layout=T['std_msgs/msg/MultiArrayLayout'](
+        dim=[dim(label=lb, size=sz, stride=sd) for lb, sz, sd in dims], data_offset=off),
+        data=np.array(data, dtype=float)) for dims, off, data in rows]
+    raws = [bytes(TS.serialize_cdr(m, fma)) for m in msgs]
+    batches = decode_batch(fma, raws)
+    assert sorted(np.concatenate([i for i, _ in batches]).tolist()) == list(range(len(msgs)))
+    for idx, b in batches:
+        for j, i in enumerate(idx):
+            m = msgs[i]
+            assert [d.label for d in b.layout.dim] == [d.label for d in m.layout.dim]
+            assert [int(np.asarray(d.size)[j]) for d in b.layout.dim] == \
+                [d.size for d in m.layout.dim]
+            assert [int(np.asarray(d.stride)[j]) for d in b.layout.dim] == \
+                [d.stride for d in m.layout.dim]
+            assert int(np.asarray(b.layout.data_offset)[j]) == m.layout.data_offset
+            assert np.asarray(b.data)[:, j].tolist() == m.data.tolist()
+
+
 def test_a_type_without_bulk_schema_or_a_garbled_message_is_refused():
     assert decode_batch('std_msgs/msg/String', [b'\x00\x01\x00\x00']) is None
     with pytest.raises(ValueError):
