@@ -104,12 +104,51 @@ def test_rosbags_and_mcap_read_the_same_messages(recorded):
         assert sorted(by_rosbags[topic]) == sorted(by_mcap[topic]), topic
 
 
-def test_log_and_publish_times_are_the_middleware_stamps(recorded):
-    # log time = reception, publish time = the sender's source timestamp (both system clock),
-    # and the file is written in order of reception although the recorder takes in batches.
-    _, bag_path, _ = recorded
+def test_a_lockstep_bags_timeline_is_its_clock_and_publish_times_the_senders(recorded):
+    # Lockstep (as ros2 bag record --use-sim-time): the log time of a message is the
+    # simulated time of the last /clock received before it, so /clock's own messages are
+    # logged at their value; the publish time is the sender's source timestamp (system
+    # clock), and the file is written in order of reception although the recorder takes in
+    # batches.
+    scn, bag_path, _ = recorded
     rows = []
     with open(next(bag_path.glob('*.mcap')), 'rb') as fh:
+        for _, channel, m in make_reader(fh).iter_messages(log_time_order=False):
+            rows.append((channel.topic, m.log_time, m.publish_time, m.data))
+    log = np.array([r[1] for r in rows], dtype=np.int64)
+    pub = np.array([r[2] for r in rows], dtype=np.int64)
+    clock = [(r[1], r[3]) for r in rows if r[0] == '/clock']
+    values = [int.from_bytes(d[4:8], 'little', signed=True) * 10**9
+              + int.from_bytes(d[8:12], 'little') for _, d in clock]
+    assert [t for t, _ in clock] == values
+    assert values == [k * 1_000_000 for k in range(scn.steps)]
+    assert set(log.tolist()) <= set(values) | {0}
+    assert np.all(np.diff(log) >= 0)            # reception order is simulated-time order
+    # the bag spans the run's 3 s, not the machine's time for it
+    assert log.max() - log.min() == (scn.steps - 1) * 1_000_000
+    now = time.time_ns()
+    assert np.all((pub > now - 600 * 10**9) & (pub < now))
+    # Per topic with one publisher, reception order is publication order (/diagnostics has
+    # three, whose messages may cross on the way).
+    for topic in {r[0] for r in rows} - {'/diagnostics'}:
+        sel = np.array([r[0] == topic for r in rows])
+        assert np.all(np.diff(pub[sel]) >= 0), topic
+    # a measurement is logged at its own sample's clock or the one before (the plant sends
+    # /clock first; the recorder may receive the measurement first). As with rosbag2, the
+    # reception decides: a message the middleware had to resend is logged when it came.
+    meas = read_bag(bag_path)
+    stamps = meas.table('/trms/measurement', lambda m: ())[0]
+    lag = stamps - meas.log_ns('/trms/measurement')
+    assert np.mean((lag == 0) | (lag == 1_000_000)) > 0.99
+
+
+def test_a_realtime_recorder_logs_the_reception_times(tmp_path, domain_id):
+    """Realtime: log time = reception (system clock), publish time = the sender's stamp."""
+    scn = scenario(1.0)
+    data, codes, _ = run_scenario_graph(scn, tmp_path, mode='realtime', domain_id=domain_id)
+    assert set(codes.values()) == {0}
+    rows = []
+    with open(next((tmp_path / 'bag').glob('*.mcap')), 'rb') as fh:
         for _, channel, m in make_reader(fh).iter_messages(log_time_order=False):
             rows.append((channel.topic, m.log_time, m.publish_time))
     log = np.array([r[1] for r in rows], dtype=np.int64)
@@ -119,11 +158,6 @@ def test_log_and_publish_times_are_the_middleware_stamps(recorded):
     delay = log - pub
     assert np.all(delay >= 0) and np.all(delay < 10**9)
     assert np.any(delay > 0)          # publish time is not a copy of the log time
-    # Per topic with one publisher, reception order is publication order (/diagnostics has
-    # three, whose messages may cross on the way).
-    for topic in {r[0] for r in rows} - {'/diagnostics'}:
-        sel = np.array([r[0] == topic for r in rows])
-        assert np.all(np.diff(pub[sel]) >= 0), topic
     # Across topics, a take writes in reception order; takes follow each other, so only a
     # message taken late can step back, and never by more than a few take periods.
     back = np.maximum.accumulate(log) - log
@@ -147,11 +181,11 @@ def test_killed_recorder_leaves_a_bag_recoverable_but_for_the_last_second(tmp_pa
         g.spin_for(0.5)
     bag = read_bag(tmp_path / 'bag')
     assert bag.truncated and not bag.finalized
-    log = bag.log_ns('/trms/measurement')
+    sent = bag.publish_ns('/trms/measurement')
     stamps, _ = bag.table('/trms/measurement', lambda m: ())
-    assert log.size > 3000
+    assert sent.size > 3000
     # Nothing after the kill, at most the last second lost, and no hole before that.
-    assert killed_ns - 1_000_000_000 <= log.max() <= killed_ns
+    assert killed_ns - 1_000_000_000 <= sent.max() <= killed_ns
     assert np.array_equal(stamps, np.arange(stamps.size) * int(round(1e9 / scn.rate_hz)))
     out = subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'analyze',
                           str(tmp_path / 'bag')], capture_output=True, text=True, timeout=120)

@@ -117,3 +117,7 @@ def test_loop_latency_starts_at_the_sample_instant_and_lockstep_reports_its_own_
     assert tm['real_time_factor'] == pytest.approx(0.4)
     assert tm['deadline_misses'] == 3 and tm['gaps'] == 0
     assert 'simulated' in tm['clock']
+    # a lockstep bag as recorded: log times are /clock's simulated time, the wall clock is in
+    # the publish times; the same figures, and the mode found without the plant's word
+    tm2 = loop_timing(sim, sim, sim, sim, m_wall=wall, deadline_misses=3)
+    assert tm2 == tm

@@ -32,6 +32,7 @@ class BagError(RuntimeError):
 class Bag:
     path: Path
     messages: dict = field(default_factory=dict)     # topic -> list of (log_ns, raw bytes)
+    publish: dict = field(default_factory=dict)      # topic -> list of publish_ns, alike
     types: dict = field(default_factory=dict)        # topic -> type name
     finalized: bool = False
     truncated: bool = False
@@ -62,8 +63,14 @@ class Bag:
         return self._decoded[topic]
 
     def log_ns(self, topic: str) -> np.ndarray:
-        """Recorded (reception) times of ``topic``, int64 ns."""
+        """Log times of ``topic``, int64 ns: the recorder's reception times (system clock), or
+        in a lockstep bag the simulated time of /clock when they came."""
         return np.array([t for t, _ in self.messages.get(topic, ())], dtype=np.int64)
+
+    def publish_ns(self, topic: str) -> np.ndarray:
+        """Publish times of ``topic``, int64 ns: the senders' source timestamps (system
+        clock)."""
+        return np.array(self.publish.get(topic, ()), dtype=np.int64)
 
     def batches(self, topic: str) -> list:
         """``topic`` as [(indices, message-shaped columns)], decoded in bulk where the type
@@ -154,6 +161,7 @@ def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
         for cid, (topic, sid) in scan.channels.items():
             bag.types[topic] = scan.schemas.get(sid, '')
             bag.messages.setdefault(topic, []).extend(scan.messages.get(cid, ()))
+            bag.publish.setdefault(topic, []).extend(scan.publish.get(cid, ()))
         finalized = finalized and scan.finalized
         if scan.torn:
             torn.append(f'{file.name}: {scan.torn}' if len(files) > 1 else scan.torn)
@@ -162,9 +170,11 @@ def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
     if not bag.types:
         raise BagError(f'{files[0]}: no channels (empty, not a TRMS bag, or torn before any '
                        f'data{": " + "; ".join(torn) if torn else ""})')
-    if len(files) > 1:
-        for msgs in bag.messages.values():      # files in order, but a topic may straddle
-            msgs.sort(key=lambda m: m[0])
+    if len(files) > 1:                          # files in order, but a topic may straddle
+        for topic, msgs in bag.messages.items():
+            order = sorted(range(len(msgs)), key=lambda i: msgs[i][0])
+            bag.messages[topic] = [msgs[i] for i in order]
+            bag.publish[topic] = [bag.publish[topic][i] for i in order]
     bag.finalized = finalized
     if torn:
         bag.truncated, bag.reason = True, '; '.join(torn)
@@ -213,31 +223,38 @@ def timing(bag: Bag, period_ns: int | None = None) -> dict:
                 misses = int(vals.get('deadline_misses', 0))
     return loop_timing(stamps('/trms/measurement'), bag.log_ns('/trms/measurement'),
                        stamps('/trms/command'), bag.log_ns('/trms/command'),
-                       mode=mode, period_ns=period_ns, deadline_misses=misses)
+                       mode=mode, period_ns=period_ns, deadline_misses=misses,
+                       m_wall=bag.publish_ns('/trms/measurement'))
 
 
 def loop_timing(m_stamp, m_log, c_stamp, c_log, mode: str | None = None,
-                period_ns: int | None = None, deadline_misses: int = 0) -> dict:
+                period_ns: int | None = None, deadline_misses: int = 0,
+                m_wall=None) -> dict:
     """Loop timing from the stamps (``header.stamp``, the sample instant) and reception times
     (the recorder's, on the wall clock) of the measurements and of the commands, each command
-    stamped with the sample it answers.
+    stamped with the sample it answers; ``m_wall``: when each measurement was sent (the wall
+    clock; default its reception), which is what a lockstep bag keeps of the wall clock (its
+    log times are simulated time).
 
     - ``realtime``: stamps are on the wall clock too. Latency of a sample = reception of its
       command minus its stamp, as the plant measures it (the recorder receives the command a
       little after the plant does); on time = under one period. ``clock``: which clock.
     - ``lockstep``: stamps are simulated time, so a wall-clock latency means nothing; what the
-      run has is its wall time per step (between receptions of consecutive measurements),
+      run has is its wall time per step (between consecutive measurements as sent),
       the real-time factor over the whole run, and the plant's deadline misses (commands that
       did not come within ``lockstep_timeout``).
 
     Both: ``gaps`` (samples missing between stamps) and ``deadline_misses``. ``mode`` None
     (a bag without the plant's diagnostics): realtime if the stamps are within a minute of
-    the reception times, else lockstep.
+    the times they were sent, else lockstep.
     """
     m_stamp, m_log = np.asarray(m_stamp, np.int64), np.asarray(m_log, np.int64)
     c_stamp, c_log = np.asarray(c_stamp, np.int64), np.asarray(c_log, np.int64)
+    if m_wall is None or len(m_wall) != m_log.size:
+        m_wall = m_log
+    m_wall = np.asarray(m_wall, np.int64)
     if mode is None:
-        near = m_stamp.size and abs(float(np.median(m_log - m_stamp))) < 60e9
+        near = m_stamp.size and abs(float(np.median(m_wall - m_stamp))) < 60e9
         mode = 'realtime' if near else 'lockstep'
     uniq = np.unique(m_stamp)
     if period_ns is None and uniq.size > 1:
@@ -245,10 +262,10 @@ def loop_timing(m_stamp, m_log, c_stamp, c_log, mode: str | None = None,
     gaps = int(np.sum(np.diff(uniq) > 1.5 * period_ns)) if uniq.size > 1 else 0
     out = {'mode': mode, 'deadline_misses': int(deadline_misses), 'gaps': gaps}
     if mode == 'lockstep':
-        wall = np.diff(np.sort(m_log)).astype(float) * 1e-3
+        wall = np.diff(np.sort(m_wall)).astype(float) * 1e-3
         span = float(m_stamp.max() - m_stamp.min()) if m_stamp.size > 1 else math.nan
-        elapsed = float(m_log.max() - m_log.min()) if m_log.size > 1 else math.nan
-        out.update({'clock': 'wall clock per step (reception of consecutive measurements); '
+        elapsed = float(m_wall.max() - m_wall.min()) if m_wall.size > 1 else math.nan
+        out.update({'clock': 'wall clock per step (consecutive measurements, as sent); '
                              'stamps are simulated time',
                     'wall_per_step_p50_us': float(np.percentile(wall, 50)) if wall.size
                     else math.nan,

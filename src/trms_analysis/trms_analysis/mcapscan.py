@@ -3,7 +3,8 @@
 The ``mcap`` library's stream reader builds a Python object per record; at 1 kHz and seven
 topics, a minute of recording is 420 000 of them, and that alone took seconds. This scan reads the
 file through ``mmap`` and unpacks only what a bag reader needs: schemas (id -> name),
-channels (id -> topic, schema) and messages (channel, log time, payload), inside chunks or not.
+channels (id -> topic, schema) and messages (channel, log time, publish time, payload), inside
+chunks or not.
 
 It stops at the first record that is cut short or fails its CRC and says so, so a file whose
 writer was killed yields every complete chunk before the tear. Chunks compressed with zstd or
@@ -37,6 +38,7 @@ class Scan:
     schemas: dict = field(default_factory=dict)     # schema id -> type name
     channels: dict = field(default_factory=dict)    # channel id -> (topic, schema id)
     messages: dict = field(default_factory=dict)    # channel id -> list of (log_ns, bytes)
+    publish: dict = field(default_factory=dict)     # channel id -> list of publish_ns, alike
     finalized: bool = False                         # the footer was reached
     torn: str = ''                                  # why the scan stopped early, if it did
 
@@ -61,7 +63,7 @@ def _decompress(kind: str, data, size: int) -> bytes:
 
 def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
     """Read the records in buf[pos:end]; return the position after the last complete one."""
-    messages = scan.messages
+    messages, publish = scan.messages, scan.publish
     unpack_msg, unpack_rec = _MSG.unpack_from, _REC.unpack_from
     while pos + 9 <= end:
         op, length = unpack_rec(buf, pos)
@@ -69,11 +71,13 @@ def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
         if nxt > end:
             raise EOFError(f'record (opcode {op}) cut short at byte {pos}')
         if op == OP_MESSAGE:
-            _, _, channel, _, log_time, _ = unpack_msg(buf, pos)
+            _, _, channel, _, log_time, publish_time = unpack_msg(buf, pos)
             lst = messages.get(channel)
             if lst is None:
                 lst = messages[channel] = []
+                publish[channel] = []
             lst.append((log_time, bytes(buf[body + 22:nxt])))
+            publish[channel].append(publish_time)
         elif op == OP_CHUNK:
             _, _, size, crc = _CHUNK.unpack_from(buf, body)
             kind, p = _string(buf, body + 28)
@@ -95,6 +99,7 @@ def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
             topic, _ = _string(buf, body + 4)
             scan.channels[cid] = (topic, sid)
             messages.setdefault(cid, [])
+            publish.setdefault(cid, [])
         elif op == OP_FOOTER and top:
             scan.finalized = True
             return nxt

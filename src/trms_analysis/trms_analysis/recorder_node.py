@@ -10,14 +10,18 @@ taking in batches costs 0.21. The subscriptions live on a helper node of the sam
 
 Times come from the middleware, not from the moment the recorder looks: the log time of a
 message is its reception time and its publish time the sender's source timestamp (both system
-clock, ns), as rosbag2 records them. The open chunk is flushed every ``flush_period`` seconds (0.5
-by default: a killed recorder loses less than a second); a clean stop (SIGINT, SIGTERM) takes
-what is left, then finalizes the MCAP file and ``metadata.yaml``. Topics that appear later under
-``/trms`` are picked up by a discovery timer.
+clock, ns), as rosbag2 records them. With ``log_time: clock`` (lockstep runs), the log time is
+instead the simulated time of the last ``/clock`` message received before it, as ``ros2 bag
+record --use-sim-time`` records: the bag's timeline is then the run's, whatever the machine's
+speed (the publish times keep the wall clock). The open chunk is flushed every
+``flush_period`` seconds (0.5 by default: a killed recorder loses less than a second); a clean
+stop (SIGINT, SIGTERM) takes what is left, then finalizes the MCAP file and ``metadata.yaml``.
+Topics that appear later under ``/trms`` are picked up by a discovery timer.
 """
 from __future__ import annotations
 
 import importlib
+import struct
 import time
 from collections import deque
 from operator import itemgetter
@@ -49,6 +53,9 @@ PARAMETERS = (
           high=0.1),
     Param('queue_depth', QUEUE_DEPTH, 'messages each subscription holds until taken', low=1),
     Param('discover', True, 'also record /trms topics that appear later'),
+    Param('log_time', 'reception', 'log times: the reception time (system clock), or clock: '
+          'the simulated time of the last /clock received before (a lockstep run; as '
+          'ros2 bag record --use-sim-time)', choices=('reception', 'clock')),
 )
 
 
@@ -61,6 +68,8 @@ def parameter_table() -> tuple:
 # compressing it adds 0.1-0.2 ms (zstd, measured here: 0.11 ms median, 0.22 ms p99; lz4 half).
 CHUNK_END_NS = 400_000
 COMPRESS_NS = 300_000
+CLOCK = '/clock'
+CLOCK_CDR = struct.Struct('<iI')        # rosgraph_msgs/Clock after the CDR header: sec, nanosec
 
 
 def _not_dispatched(_msg) -> None:
@@ -102,6 +111,8 @@ class RecorderNode(Node):
             raise ConfigError(f'bag: {path} exists; choose a new directory')
         self.writer = BagWriter(path, chunk_size=p['chunk_size'], chunk_ends='caller',
                                 compression=p['compression'])
+        self.sim_clock = p['log_time'] == 'clock'
+        self.sim_ns = 0                 # the last /clock received (log_time: clock)
         self.chunk_end_ns = CHUNK_END_NS + (COMPRESS_NS if p['compression'] != 'none' else 0)
         self.flush_period = p['flush_period']
         take_period = p['take_period']
@@ -157,9 +168,23 @@ class RecorderNode(Node):
             if len(got) > n and topic not in topics:
                 self.register(topic)
         got.sort(key=itemgetter(0))
+        if self.sim_clock:
+            got = self.on_sim_clock(got)
         self.backlog.extend(got)
         self.activity += len(got)
         self.write_backlog(deadline_ns)
+
+    def on_sim_clock(self, got: list) -> list:
+        """``got`` (in reception order) with each log time replaced by the simulated time of
+        the last /clock received before it (0 before the first)."""
+        out, now = [], self.sim_ns
+        for received, sent, topic, data in got:
+            if topic == CLOCK:
+                sec, nsec = CLOCK_CDR.unpack_from(data, 4)
+                now = sec * 1_000_000_000 + nsec
+            out.append((now, sent, topic, data))
+        self.sim_ns = now
+        return out
 
     def write_backlog(self, deadline_ns: int | None = None) -> None:
         backlog, writer, write = self.backlog, self.writer, self.writer.write

@@ -408,7 +408,10 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
     rec = int(bag is not None)
     nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
                       'trms_analysis.recorder_node',
-                      {'bag': str(bag), 'compression': compression})] if bag else []
+                      {'bag': str(bag), 'compression': compression,
+                       # a lockstep bag's timeline is the run's (log times from /clock)
+                       'log_time': 'clock' if mode == 'lockstep' else 'reception'})] \
+        if bag else []
     if scn.on_rig:
         if mode != 'realtime':
             raise ConfigError(f'{scn.name}: a rig runs in realtime mode only (--mode realtime)')
