@@ -21,6 +21,7 @@ PYTHON_KEYS = {
     'scipy': 'python3-scipy',
     'serial': 'python3-serial',
     'matplotlib': 'python3-matplotlib',
+    'argcomplete': 'python3-argcomplete',
     'pytest': 'python3-pytest',
     'mcap': 'python3-mcap-pip',
     'rosbags': 'python3-rosbags-pip',

@@ -21,6 +21,9 @@
 run and sim write the same files under ``--out`` (``trajectory.csv``, ``metrics.json``,
 ``summary.json``) and print the same metrics table. Errors are one line on stderr with a
 non-zero exit status: 2 for a bad scenario or option, 1 for a run that failed.
+
+Tab completion (verbs, options, scenario names, laws, bag folders) through argcomplete:
+``eval "$(.venv/bin/register-python-argcomplete trms)"`` (README).
 """
 from __future__ import annotations
 
@@ -366,11 +369,30 @@ def cmd_params(args) -> int:
     return 0
 
 
+def _complete_scenario(prefix, **_):
+    """Tab completion of a scenario: the names under config/scenarios, and YAML files."""
+    from argcomplete.completers import FilesCompleter
+    from .scenario import scenario_names
+    return ([n for n in scenario_names() if n.startswith(prefix)]
+            + list(FilesCompleter(('yaml', 'yml'))(prefix)))
+
+
+def _complete_law(prefix, **_):
+    from trms_control.laws import LAWS
+    return [law for law in LAWS if law.startswith(prefix)]
+
+
+def _complete_bag(prefix, **_):
+    from argcomplete.completers import DirectoriesCompleter
+    return list(DirectoriesCompleter()(prefix))
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument('scenario', nargs='?', default=None,
                    help=f'scenario name under config/scenarios, or a YAML file '
-                        f'(default: {DEFAULT_SCENARIO})')
-    p.add_argument('--law', default=None, help='override the law (smc, ismc, tsmc, sta)')
+                        f'(default: {DEFAULT_SCENARIO})').completer = _complete_scenario
+    p.add_argument('--law', default=None,
+                   help='override the law (smc, ismc, tsmc, sta)').completer = _complete_law
     p.add_argument('--gains', default=None, metavar='FILE',
                    help='a gain file (config/controllers form, e.g. written by trms tune) over '
                         'the default gains')
@@ -382,7 +404,8 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def _study_options(p: argparse.ArgumentParser, verb: str, runs: int, batch: int) -> None:
     """The options trms montecarlo and trms tune share: the scenario, the draws, the work."""
-    p.add_argument('scenario', help='scenario name or YAML path (closed loop)')
+    p.add_argument('scenario', help='scenario name or YAML path (closed loop)'
+                   ).completer = _complete_scenario
     p.add_argument('--runs', type=int, default=runs,
                    help=f'perturbed runs (per law, or per candidate) (default {runs})')
     p.add_argument('--perturb', type=float, default=0.2,
@@ -442,7 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description='Per-axis metrics and loop timing of a recorded bag '
                                     '(rosbag2/MCAP directory or .mcap file); recovers what a '
                                     'truncated bag holds.')
-    an.add_argument('bag', help='bag directory (or .mcap file)')
+    an.add_argument('bag', help='bag directory (or .mcap file)').completer = _complete_bag
     an.add_argument('--window', default=None, help='T0:T1 in seconds from the first sample')
     an.add_argument('--json', default=None, help='write the metrics to this JSON file')
     an.add_argument('--plots', default=None, help='write PNG figures into this folder')
@@ -451,7 +474,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp = sub.add_parser('compare', help='recorded runs side by side',
                         description='Metrics of several bags side by side (a Markdown table '
                                     'in the shape of the paper\'s Table 4) and overlay figures.')
-    cp.add_argument('bags', nargs='+', help='bag directories')
+    cp.add_argument('bags', nargs='+', help='bag directories').completer = _complete_bag
     cp.add_argument('--window', default=None, help='T0:T1 in seconds from the first sample')
     cp.add_argument('--json', default=None, help='write the metrics of every bag to this file')
     cp.add_argument('--plots', default=None, help='write overlay PNG figures into this folder')
@@ -462,7 +485,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     'or the controller on the recorded inputs (private ROS '
                                     'domain), record its outputs into a new bag and compare '
                                     'them with the original ones.')
-    rp.add_argument('bag', help='bag directory (or .mcap file)')
+    rp.add_argument('bag', help='bag directory (or .mcap file)').completer = _complete_bag
     rp.add_argument('--rate', type=float, default=1.0, help='replay speed (default 1)')
     rp.add_argument('--topics', nargs='+', default=None, help='topics to replay (default all)')
     rp.add_argument('--rerun', choices=['estimator', 'controller'], default=None,
@@ -517,7 +540,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     'with one nominal run and print the metrics before and '
                                     'after.')
     _study_options(tu, 'tune', runs=8, batch=500)
-    tu.add_argument('--law', required=True, help='law to tune (smc, ismc, tsmc, sta)')
+    tu.add_argument('--law', required=True, help='law to tune (smc, ismc, tsmc, sta)'
+                    ).completer = _complete_law
     tu.add_argument('--objective', default='ITAE + 0.01 * chattering_tv',
                     help='expression over the metrics, each summed over the axes (pitch_X, '
                          'yaw_X: one axis), averaged over the runs (default: %(default)s)')
@@ -542,6 +566,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     ap = build_parser()
+    if argv is None:
+        import argcomplete
+        argcomplete.autocomplete(ap)    # answers a shell's completion request, and exits
     args = ap.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)
     if not getattr(args, 'func', None):

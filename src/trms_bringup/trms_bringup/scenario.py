@@ -109,6 +109,11 @@ class Scenario:
         return u
 
 
+def scenario_names() -> list:
+    """The scenarios under ``config/scenarios``, by name."""
+    return sorted(f.stem for f in (config_dir('trms_bringup') / 'scenarios').glob('*.yaml'))
+
+
 def scenario_path(name_or_path: str) -> Path:
     """A scenario file from a path, or a name under ``config/scenarios``."""
     p = Path(name_or_path)
@@ -117,8 +122,8 @@ def scenario_path(name_or_path: str) -> Path:
     folder = config_dir('trms_bringup') / 'scenarios'
     p = folder / f'{name_or_path}.yaml'
     if not p.is_file():
-        known = sorted(f.stem for f in folder.glob('*.yaml'))
-        raise ConfigError(f'unknown scenario {name_or_path!r}; known: {", ".join(known)}')
+        raise ConfigError(f'unknown scenario {name_or_path!r}; known: '
+                          f'{", ".join(scenario_names())}')
     return p
 
 
