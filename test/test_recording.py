@@ -233,4 +233,12 @@ def test_compare_puts_two_recorded_laws_side_by_side(tmp_path):
     smc, ismc = data['smc (case43_step)'], data['ismc (case43_step)']
     assert smc['pitch']['chattering_tv'] > 5 * ismc['pitch']['chattering_tv']
     pngs = {p.name for p in (tmp_path / 'p').glob('*.png')}
-    assert pngs == {'compare_angles.png', 'compare_input.png'}
+    assert pngs == {'compare_angles.png', 'compare_input.png', 'compare_metrics.png'}
+    # the bar chart draws the compared metrics, run by run and axis by axis
+    from trms_analysis.analyze import BAR_METRICS, compare, metric_bars
+    rows = compare([tmp_path / 'smc' / 'bag', tmp_path / 'ismc' / 'bag'])
+    bars = metric_bars(rows)
+    for r, m in enumerate((smc, ismc)):
+        for a, axis in enumerate(('pitch', 'yaw')):
+            want = [m[axis][k] if m[axis][k] is not None else np.nan for k in BAR_METRICS]
+            np.testing.assert_allclose(bars[r, a], np.array(want, dtype=float), rtol=1e-12)

@@ -167,11 +167,52 @@ def compare_table(rows) -> str:
     return '\n'.join(lines)
 
 
+# The metrics of the bar chart beside the overlays: how fast, how far off, how hard.
+BAR_METRICS = ('settling_time', 'overshoot_pct', 'IAE', 'ITAE', 'chattering_tv', 'u_energy')
+
+
+def metric_bars(rows, keys=BAR_METRICS) -> np.ndarray:
+    """(runs, axes, metrics) array of what the bar chart draws (NaN where undefined)."""
+    return np.array([[[float(m[axis][k]) for k in keys] for axis in AXES]
+                     for _, m, _, _ in rows])
+
+
+def compare_bars(rows, path: Path, keys=BAR_METRICS) -> Path:
+    """One panel per metric, a bar per run and axis; a log scale where the runs differ by
+    more than a hundredfold (a sign law's chattering beside a smooth one's)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    vals = metric_bars(rows, keys)
+    fig, axes = plt.subplots(2, (len(keys) + 1) // 2, figsize=(11, 5.5))
+    width = 0.8 / len(rows)
+    for j, (ax, key) in enumerate(zip(axes.flat, keys)):
+        for r, (label, _, _, _) in enumerate(rows):
+            ax.bar(np.arange(len(AXES)) + (r - (len(rows) - 1) / 2) * width, vals[r, :, j],
+                   width, label=label)
+        ax.set_xticks(range(len(AXES)), AXES)
+        ax.set_xlim(-0.5, len(AXES) - 0.5)
+        ax.set_title(key, fontsize=9)
+        finite = vals[:, :, j][np.isfinite(vals[:, :, j]) & (vals[:, :, j] > 0)]
+        if finite.size and finite.max() > 100 * finite.min():
+            ax.set_yscale('log')
+        if not np.isfinite(vals[:, :, j]).any():
+            ax.text(0.5, 0.5, 'undefined in every run', ha='center', va='center',
+                    transform=ax.transAxes, fontsize=8, color='0.4')
+            ax.set_yticks([])
+        ax.grid(True, axis='y', alpha=0.3)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(loc='best', fontsize=7)
+    return _save(plt, fig, path)
+
+
 def compare_plots(rows, out_dir) -> list:
-    """Overlay figures (the shape of the paper's Figures 5-18): angles and inputs per axis."""
+    """Overlay figures (the shape of the paper's Figures 5-18): angles and inputs per axis;
+    and a bar chart of the metrics per run (:func:`compare_bars`)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files = []
+    files = [compare_bars(rows, out / 'compare_metrics.png')]
     for name, pick, ylabel in (('compare_angles', lambda d: d.angles(), 'angle (rad)'),
                                ('compare_input', lambda d: d.applied, 'u (V)')):
         plt, fig, axes = _two_axis_figure(ylabel)
