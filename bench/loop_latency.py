@@ -4,7 +4,9 @@ Usage: .venv/bin/python bench/loop_latency.py [--duration 30] [--scenario NAME]
                                               [--layouts container,isolated]
                                               [--executor events|single]
 One run per layout, back to back (``container+recorder-apart``: the recorder in a process of
-its own); ``--scenario rig_emulated_step`` measures the rig path (bridge and device emulator).
+its own; ``+live``: with the live view, ``trms run --live``, and a Foxglove WebSocket client
+here subscribed to every topic, which reports what it received); ``--scenario
+rig_emulated_step`` measures the rig path (bridge and device emulator).
 Latency = arrival of the command at the plant (or bridge) minus the stamp of the sample it
 answers, measured by the plant itself (its diagnostics); on time = before the next sample.
 ``recorder_view`` gives the same from the recorder's reception times (what ``trms analyze``
@@ -15,7 +17,10 @@ run, in cores). Prints JSON.
 import argparse
 import json
 import os
+import socket
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 from trms_analysis.bag import read_bag, timing
@@ -35,12 +40,60 @@ def rate(bag) -> float | None:
     return round((log.size - 1) / ((log[-1] - log[0]) * 1e-9), 1) if log.size > 1 else None
 
 
+class Viewer(threading.Thread):
+    """A Foxglove WebSocket client that subscribes to every advertised channel."""
+
+    def __init__(self, port: int):
+        super().__init__(daemon=True)
+        self.port, self.count, self.stop = port, {}, threading.Event()
+
+    def run(self):
+        from websockets.exceptions import ConnectionClosed
+        from websockets.sync.client import connect
+        for _ in range(600):
+            try:
+                ws = connect(f'ws://127.0.0.1:{self.port}', subprotocols=['foxglove.sdk.v1'])
+                break
+            except OSError:
+                time.sleep(0.05)
+        else:
+            return
+        topics, sub = {}, 0
+        with ws:
+            while not self.stop.is_set():
+                try:
+                    frame = ws.recv(timeout=0.2)
+                except TimeoutError:
+                    continue
+                except ConnectionClosed:
+                    return
+                if isinstance(frame, str):
+                    msg = json.loads(frame)
+                    if msg.get('op') == 'advertise':
+                        subs = []
+                        for ch in msg['channels']:
+                            sub += 1
+                            topics[sub] = ch['topic']
+                            subs.append({'id': sub, 'channelId': ch['id']})
+                        ws.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
+                elif frame[0] == 0x01:
+                    t = topics.get(int.from_bytes(frame[1:5], 'little'))
+                    self.count[t] = self.count.get(t, 0) + 1
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=30.0)
     ap.add_argument('--scenario', default='case42_sine')
     ap.add_argument('--layouts', default='container,isolated',
-                    help='comma-separated: container, container+recorder-apart, isolated')
+                    help='comma-separated: container, container+recorder-apart, isolated, '
+                         'and any of them +live')
     ap.add_argument('--executor', choices=['events', 'single'], default='events')
     args = ap.parse_args()
     os.environ['TRMS_EXECUTOR'] = args.executor
@@ -53,12 +106,20 @@ def main():
 
 
 def run(scn, layout: str) -> dict:
+    parts = layout.split('+')
+    live = free_port() if 'live' in parts else 0
+    viewer = Viewer(live) if live else None
+    if viewer:
+        viewer.start()
     cpu_meter = NodeCpu()
     with tempfile.TemporaryDirectory() as tmp:
         data, codes, wall = graph_launch.run_scenario_graph(
-            scn, Path(tmp), mode='realtime', domain_id=None, layout=layout.split('+')[0],
-            recorder_in_container=not layout.endswith('+recorder-apart'))
+            scn, Path(tmp), mode='realtime', domain_id=None, layout=parts[0],
+            recorder_in_container='recorder-apart' not in parts, live=live)
         cpu = cpu_meter.stop()
+        if viewer:
+            viewer.stop.set()
+            viewer.join(5)
         bag = read_bag(Path(tmp) / 'bag')
         t = timing(bag)
     diag = data.info.get('plant_diagnostics', {})
@@ -79,7 +140,8 @@ def run(scn, layout: str) -> dict:
             'deadline_misses': int(diag.get('deadline_misses', -1)),
             'late_commands': int(diag.get('late_commands', -1)),
             'gaps': t['gaps'], 'cpu_cores_total': cpu.pop('total'),
-            'cpu_cores_per_process': cpu, 'exit_codes': codes}
+            'cpu_cores_per_process': cpu, 'exit_codes': codes,
+            **({'live_view_received': dict(sorted(viewer.count.items()))} if viewer else {})}
 
 
 if __name__ == '__main__':

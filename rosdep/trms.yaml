@@ -28,3 +28,6 @@ python3-hypothesis-pip:
 python3-sympy-pip:
   debian: {pip: {packages: [sympy]}}
   ubuntu: {pip: {packages: [sympy]}}
+python3-foxglove-sdk-pip:
+  debian: {pip: {packages: [foxglove-sdk]}}
+  ubuntu: {pip: {packages: [foxglove-sdk]}}

@@ -30,6 +30,7 @@ PYTHON_KEYS = {
     'lz4': 'python3-lz4-pip',
     'hypothesis': 'python3-hypothesis-pip',
     'sympy': 'python3-sympy-pip',
+    'foxglove': 'python3-foxglove-sdk-pip',
 }
 # ROS packages imported under their own name besides the interface packages (*_msgs, *_srvs,
 # *_interfaces) and this workspace's packages.
@@ -119,7 +120,7 @@ def test_every_requirement_is_used():
         (ROOT / 'bench').glob('*.py')) + sorted((ROOT / 'tools').glob('*.py')))
     # distribution -> what uses it when it is not imported under its own name
     used_otherwise = {'ros-jazzy-rclpy': 'rclpy', 'ros-jazzy-common-interfaces': 'sensor_msgs',
-                      'pyyaml': 'yaml', 'pyserial': 'serial',
+                      'pyyaml': 'yaml', 'pyserial': 'serial', 'foxglove-sdk': 'foxglove',
                       'flake8': '.ci/run', 'colcon-common-extensions': 'test_layout'}
     for name in sorted(requirement_names()):
         how = used_otherwise.get(name, name)

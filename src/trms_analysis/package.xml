@@ -9,6 +9,7 @@
 
   <exec_depend>trms_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>python3-lz4-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>

@@ -37,6 +37,7 @@ setup(
         'console_scripts': [
             'recorder_node = trms_analysis.recorder_node:main',
             'replay_node = trms_analysis.replay_node:main',
+            'live_node = trms_analysis.live_node:main',
         ],
     },
 )

@@ -53,6 +53,12 @@ PARAMETERS = (
           high=0.1),
     Param('queue_depth', QUEUE_DEPTH, 'messages each subscription holds until taken', low=1),
     Param('discover', True, 'also record /trms topics that appear later'),
+    Param('live_port', 0, 'serve what is recorded to Foxglove on this port (WebSocket); 0: '
+          'no live view', low=0, high=65535),
+    Param('live_host', '127.0.0.1', 'address the live view listens on (127.0.0.1: this '
+          'machine only)'),
+    Param('live_rate', 30.0, 'at most this many messages a second per topic to the live view',
+          'Hz', low=1.0, high=1000.0),
     Param('log_time', 'reception', 'log times: the reception time (system clock), or clock: '
           'the simulated time of the last /clock received before (a lockstep run; as '
           'ros2 bag record --use-sim-time)', choices=('reception', 'clock')),
@@ -98,6 +104,57 @@ def message_class(type_name: str):
         raise ConfigError(f'message type {type_name} is not installed') from None
 
 
+class RawTaps:
+    """Raw subscriptions on a helper node of ``owner``'s process that no executor spins: they
+    only queue, and :meth:`take` empties them (the recorder's and the live view's way of
+    reading the graph without a wake-up per message)."""
+
+    def __init__(self, owner: Node, name: str, depth: int):
+        self.qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST)
+        self.node = rclpy.create_node(name, namespace='trms', context=owner.context,
+                                      start_parameter_services=False, enable_rosout=False)
+        self.subs = {}
+
+    def add(self, topic: str, cls) -> None:
+        sub = self.node.create_subscription(cls, topic, _not_dispatched, self.qos, raw=True)
+        if not callable(getattr(sub.handle, 'take_message', None)):
+            raise RuntimeError('rclpy: Subscription.handle.take_message, which the recorder '
+                               'takes raw messages with, is gone; install the pinned rclpy '
+                               '(constraints.txt) or update trms_analysis.recorder_node')
+        self.subs[topic] = sub
+
+    def type_of(self, topic: str) -> str:
+        return type_name(self.subs[topic].msg_type)
+
+    def take(self) -> list:
+        """Every queued message as (received, sent, topic, data), in order of reception."""
+        got = []
+        for topic, sub in self.subs.items():
+            # What rclpy's own wait_for_message calls: (bytes, message info) or None.
+            take, cls = sub.handle.take_message, sub.msg_type
+            while (item := take(cls, True)) is not None:
+                data, info = item
+                got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
+        got.sort(key=itemgetter(0))
+        return got
+
+    def discover(self, graph: Node, on_new) -> None:
+        """Subscribe to the ``/trms`` topics that appeared since (``on_new(topic, type)``)."""
+        for topic, types in graph.get_topic_names_and_types():
+            if topic in self.subs or not topic.startswith('/trms/') or len(types) != 1:
+                continue
+            try:
+                cls = message_class(types[0])
+            except ConfigError:
+                continue
+            self.add(topic, cls)
+            on_new(topic, types[0])
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+
+
 class RecorderNode(Node):
     def __init__(self, node_name: str = 'recorder', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
@@ -116,14 +173,14 @@ class RecorderNode(Node):
         self.chunk_end_ns = CHUNK_END_NS + (COMPRESS_NS if p['compression'] != 'none' else 0)
         self.flush_period = p['flush_period']
         take_period = p['take_period']
-        self.qos = QoSProfile(depth=p['queue_depth'], reliability=ReliabilityPolicy.RELIABLE,
-                              history=HistoryPolicy.KEEP_LAST)
-        self.subs = {}
         self.activity = 0
         self.backlog = deque()          # taken, not yet written: (received, sent, topic, data)
-        # Never spun: its subscriptions only queue, and take() empties them.
-        self.taps = rclpy.create_node('recorder_taps', namespace='trms', context=self.context,
-                                      start_parameter_services=False, enable_rosout=False)
+        self.taps = RawTaps(self, 'recorder_taps', p['queue_depth'])
+        self.live = None
+        if p['live_port'] > 0:          # trms run --live: what the recorder takes, to Foxglove
+            from .live import LiveView
+            self.live = LiveView(p['live_port'], p['live_host'], p['live_rate'])
+            self.get_logger().info(f'live view on {self.live.url()} (Foxglove WebSocket)')
         for topic, cls in TOPICS.items():
             self.record(topic, cls)
         # Off the control path in a realtime container: between a command and the next sample.
@@ -131,7 +188,7 @@ class RecorderNode(Node):
         slack_task(self, self.flush_period, self.flush)
         if p['discover']:
             self.create_timer(1.0, self.discover)
-        self.get_logger().info(f'recording {len(self.subs)} topics to {path}')
+        self.get_logger().info(f'recording {len(self.taps.subs)} topics to {path}')
 
     # run_node: on SIGINT/SIGTERM keep taking queued messages until idle, then close().
     DRAIN_ON_STOP = True
@@ -139,35 +196,28 @@ class RecorderNode(Node):
     def record(self, topic: str, cls) -> None:
         """Subscribe to ``topic``; it enters the bag with its first message, when its
         publishers (and so the QoS they offer, which the bag keeps) are known."""
-        sub = self.taps.create_subscription(cls, topic, _not_dispatched, self.qos, raw=True)
-        if not callable(getattr(sub.handle, 'take_message', None)):
-            raise RuntimeError('rclpy: Subscription.handle.take_message, which the recorder '
-                               'takes raw messages with, is gone; install the pinned rclpy '
-                               '(constraints.txt) or update trms_analysis.recorder_node')
-        self.subs[topic] = sub
+        self.taps.add(topic, cls)
+        if self.live is not None:
+            self.live.add_topic(topic, self.taps.type_of(topic))
 
     def register(self, topic: str) -> None:
         """``topic`` into the bag, with the QoS each of its publishers offers (as rosbag2)."""
         offers = [offered(info.qos_profile)
                   for info in self.get_publishers_info_by_topic(topic)]
-        self.writer.add_topic(topic, type_name(self.subs[topic].msg_type), offers)
+        self.writer.add_topic(topic, self.taps.type_of(topic), offers)
 
     def take(self, deadline_ns: int | None = None) -> None:
         """Take every queued message, in order of reception across topics, and write what
         time allows: all of it, or (``deadline_ns``, monotonic, given by the spinner of a
         realtime process) until then; the rest waits for the next take."""
-        got = []
-        topics = self.writer.topics
-        for topic, sub in self.subs.items():
-            # What rclpy's own wait_for_message calls: (bytes, message info) or None.
-            take, cls = sub.handle.take_message, sub.msg_type
-            n = len(got)
-            while (item := take(cls, True)) is not None:
-                data, info = item
-                got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
-            if len(got) > n and topic not in topics:
-                self.register(topic)
-        got.sort(key=itemgetter(0))
+        got = self.taps.take()
+        if got:
+            topics = self.writer.topics
+            for topic in {row[2] for row in got}:
+                if topic not in topics:
+                    self.register(topic)
+            if self.live is not None:
+                self.live.offer_latest((r, topic, data) for r, _, topic, data in got)
         if self.sim_clock:
             got = self.on_sim_clock(got)
         self.backlog.extend(got)
@@ -208,28 +258,26 @@ class RecorderNode(Node):
             self.writer.flush()
 
     def discover(self) -> None:
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self.subs or not topic.startswith('/trms/') or len(types) != 1:
-                continue
-            try:
-                cls = message_class(types[0])
-            except ConfigError:
-                continue
-            self.record(topic, cls)
-            self.get_logger().info(f'recording {topic} ({types[0]}) as it appeared')
+        def appeared(topic, msgtype):
+            if self.live is not None:
+                self.live.add_topic(topic, msgtype)
+            self.get_logger().info(f'recording {topic} ({msgtype}) as it appeared')
+        self.taps.discover(self, appeared)
 
     def close(self) -> None:
         t0 = time.monotonic()
         try:
             self.take()                 # what is still queued, and the backlog
-            for topic in self.subs:     # a topic without messages is in the bag too
+            for topic in self.taps.subs:    # a topic without messages is in the bag too
                 if topic not in self.writer.topics:
                     self.register(topic)
-            self.taps.destroy_node()
+            self.taps.destroy()
         except Exception as exc:        # the context gone under us (an external shutdown)
             self.get_logger().warn(f'could not take the last messages: {exc}')
         finally:
             self.writer.close()         # the bag is finalized whatever happened
+            if self.live is not None:
+                self.live.close()
         self.get_logger().info(f'closed {self.writer.path}: {self.writer.message_count} messages '
                                f'({time.monotonic() - t0:.2f} s to finalize)')
 

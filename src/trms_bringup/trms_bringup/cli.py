@@ -124,13 +124,25 @@ def cmd_run(args) -> int:
     print(f'trms run: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz, {args.mode}'
           + (f', law {scn.controller["law"]}' if scn.closed_loop else ', open loop')
           + f'; layout {args.layout}, output in {run_dir}', file=sys.stderr)
+    if args.live:
+        import socket
+        with socket.socket() as probe:
+            try:
+                probe.bind(('127.0.0.1', args.live))
+            except OSError as exc:
+                print(f'trms run: error: --live {args.live}: {exc.strerror}; choose another '
+                      'port (--live PORT)', file=sys.stderr)
+                return EXIT_USAGE
+        print(f'trms run: live view on ws://localhost:{args.live} (Foxglove: Open connection, '
+              'Foxglove WebSocket; layout config/foxglove/trms.json)', file=sys.stderr)
     bar = Progress(scn.steps, args.quiet)
     try:
         if scn.closed_loop:
             data, codes, wall = run_scenario_graph(scn, run_dir, mode=args.mode,
                                                    layout=args.layout,
                                                    domain_id=args.domain_id, progress=bar,
-                                                   compression=args.compress)
+                                                   compression=args.compress,
+                                                   live=args.live)
         else:
             res = run_plant_with_driver(
                 plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(t),
@@ -455,6 +467,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--compress', nargs='?', const='zstd', default='none',
                      choices=['none', 'zstd', 'lz4'],
                      help='compress the bag\'s chunks (--compress alone: zstd; default none)')
+    run.add_argument('--live', nargs='?', type=int, const=8765, default=0, metavar='PORT',
+                     help='serve the run to Foxglove on ws://localhost:PORT while it runs '
+                          '(default port 8765); layout: config/foxglove/trms.json')
     run.set_defaults(func=cmd_run)
     sim = sub.add_parser('sim', help='run a scenario through the in-process engine',
                          description='Run a scenario through the in-process engine (the same '

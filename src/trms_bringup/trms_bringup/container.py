@@ -36,6 +36,7 @@ NODES = {
     'controller': 'trms_control.controller_node:ControllerNode',
     'recorder': 'trms_analysis.recorder_node:RecorderNode',
     'replay': 'trms_analysis.replay_node:ReplayNode',
+    'live': 'trms_analysis.live_node:LiveNode',
 }
 
 

@@ -189,12 +189,13 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
                        layout: str = 'container', recorder_in_container: bool = True,
                        domain_id: int | None = None, progress: Callable | None = None,
                        timeout: float | None = None, record: bool = True,
-                       compression: str = 'none'):
+                       compression: str = 'none', live: int = 0):
     """Run a closed-loop scenario through the graph: plant (or bridge), reference, estimator
     (when the controller's source is an estimator) and controller, in one container process
     with the recorder (``layout='container'``; ``recorder_in_container=False`` keeps the
     recorder apart) or each its own process (``'isolated'``), watched by an observer here.
-    ``compression``: the bag's chunk compression (none, zstd, lz4).
+    ``compression``: the bag's chunk compression (none, zstd, lz4); ``live``: a port on which
+    the recorder serves the run to Foxglove (0: none).
     Returns (RunData, exit codes, wall seconds)."""
     from .driver_node import Observer
     from .scenario import emulator_args, graph_nodes, graph_processes
@@ -202,8 +203,10 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     n = scn.steps
     bag = Path(run_dir) / 'bag' if record else None
     link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
+    if live and not record:
+        raise GraphError('the live view is served by the recorder: it needs the bag')
     nodes = graph_nodes(scn, mode, bag=bag, port=str(link) if link else None,
-                        compression=compression)
+                        compression=compression, live=live)
     source = next(s for s in nodes if s.name in SOURCES)
     if not record:
         # The observer here subscribes to the measurement too; the gates count the graph's own

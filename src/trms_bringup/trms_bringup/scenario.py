@@ -397,12 +397,13 @@ def graph_processes(nodes: list, layout: str = 'container',
 
 
 def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
-                port: str | None = None, compression: str = 'none') -> list:
+                port: str | None = None, compression: str = 'none', live: int = 0) -> list:
     """The nodes of a closed-loop scenario's graph, in start order, with their parameters.
 
     The graph launcher (``trms run``) and the ROS launch file both build the graph from this
     list, so they cannot disagree. With ``bag``, the recorder comes first (so it is stopped
-    last and loses nothing), its chunks compressed with ``compression`` (none, zstd, lz4).
+    last and loses nothing), its chunks compressed with ``compression`` (none, zstd, lz4), and
+    with ``live`` (a port) it serves what it takes to Foxglove too.
     Sample 0 waits until every subscriber of the plant's topics is connected (the
     ``start_*peers`` gates).
     """
@@ -413,7 +414,7 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
     rec = int(bag is not None)
     nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
                       'trms_analysis.recorder_node',
-                      {'bag': str(bag), 'compression': compression,
+                      {'bag': str(bag), 'compression': compression, 'live_port': int(live),
                        # a lockstep bag's timeline is the run's (log times from /clock)
                        'log_time': 'clock' if mode == 'lockstep' else 'reception'})] \
         if bag else []
