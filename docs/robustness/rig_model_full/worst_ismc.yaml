@@ -1,8 +1,8 @@
 name: rig_model_full-mc715-ismc
 description: 'Monte Carlo run 715 (the worst for ismc) of `trms montecarlo rig_model_full
   --law ismc --law tsmc --law smc --runs 1000 --seed 1 --workers 2 --bounds settling_time,overshoot_pct,steady_state_error_pct,u_max
-  --out docs/robustness/rig_model_full_issue_bounds --quiet`: the drawn plant (perturbation),
-  seed, noise and disturbances. trms sim and trms run reproduce it.'
+  --out docs/robustness/rig_model_full --quiet`: the drawn plant (perturbation), seed,
+  noise and disturbances. trms sim and trms run reproduce it.'
 duration: 15.0
 rate_hz: 1000.0
 seed: 319236539
@@ -48,12 +48,12 @@ reference:
   - kind: step
     t0: 1.0
     amplitude: 0.2
-    prefilter: 2.0
+    prefilter: 1.7
   yaw:
   - kind: step
     t0: 1.0
     amplitude: 0.5
-    prefilter: 2.0
+    prefilter: 1.7
 controller:
   law: ismc
   source: truth
@@ -63,40 +63,40 @@ controller:
   gains:
     ismc:
       pitch:
-        a0: 9.17398
-        a1: 26.163
-        a2: 3.00319
-        eta: 2.89066
-        zeta: 4.50659
-        boundary: 0.390232
+        a0: 20.4967
+        a1: 22.022
+        a2: 5.54939
+        eta: 2.16328
+        zeta: 5.17041
+        boundary: 0.170174
       yaw:
-        a0: 32.7498
-        a1: 38.4743
-        a2: 2.34961
-        eta: 0.685191
-        zeta: 12.3177
-        boundary: 0.325624
+        a0: 37.7016
+        a1: 38.7667
+        a2: 3.12109
+        eta: 3.53875
+        zeta: 16.8012
+        boundary: 0.280937
     tsmc:
       pitch:
-        c1: 19.3221
-        c2: 1.91703
-        beta: 1.16444
+        c1: 37.6054
+        c2: 2.74994
+        beta: 0.921805
         gamma: 0.6
         eps: 0.01
-        k: 2.62861
-        zeta: 1.01278
-        boundary: 0.0756787
-        c0: 8.47273
+        k: 1.99962
+        zeta: 2.65997
+        boundary: 0.398649
+        c0: 22.5048
       yaw:
-        c1: 39.5571
-        c2: 1.02084
-        beta: 3.41708
+        c1: 26.7111
+        c2: 2.86544
+        beta: 2.66529
         gamma: 0.6
         eps: 0.01
-        k: 4.10413
-        zeta: 17.9694
-        boundary: 0.0787052
-        c0: 34.355
+        k: 0.471261
+        zeta: 17.1328
+        boundary: 0.0374053
+        c0: 37.0735
     smc:
       pitch:
         c1: 15.8364
