@@ -101,7 +101,11 @@ def main():
     out = {'bench': 'loop_latency', 'executor': args.executor, 'scenario': scn.name,
            'duration_s': args.duration, 'layouts': {}}
     for layout in args.layouts.split(','):
-        out['layouts'][layout] = run(scn, layout)
+        key, n = layout, 1
+        while key in out['layouts']:        # a layout given twice: runs alternate
+            n += 1
+            key = f'{layout} #{n}'
+        out['layouts'][key] = run(scn, layout)
     print(json.dumps(out, indent=2))
 
 
