@@ -52,9 +52,10 @@ def launch_module(monkeypatch):
 
 
 def graph(opaque, scenario='case41_step_disturbance', law='', mode='lockstep',
-          layout='isolated', bag='none', compress='none'):
+          layout='isolated', bag='none', compress='none', live='0'):
     return opaque.kwargs['function']({'scenario': scenario, 'law': law, 'mode': mode,
-                                      'layout': layout, 'bag': bag, 'compress': compress})
+                                      'layout': layout, 'bag': bag, 'compress': compress,
+                                      'live': live})
 
 
 @pytest.mark.parametrize('scenario, law, mode', [('case41_step_disturbance', '', 'lockstep'),
@@ -62,7 +63,7 @@ def graph(opaque, scenario='case41_step_disturbance', law='', mode='lockstep',
 def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, mode, tmp_path):
     items = launch_module.generate_launch_description()
     args = {i.args[0]: i.kwargs['default_value'] for i in items if 'default_value' in i.kwargs}
-    assert set(args) == {'scenario', 'law', 'mode', 'layout', 'bag', 'compress'}
+    assert set(args) == {'scenario', 'law', 'mode', 'layout', 'bag', 'compress', 'live'}
     assert args['layout'] == 'container' and args['bag'] == ''
     opaque = [i for i in items if 'function' in i.kwargs][0]
     bag = tmp_path / 'bag'

@@ -52,7 +52,9 @@ def _graph(context, *args, **kwargs):
     use_dds_profile(env)
     env = {k: v for k, v in env.items() if k not in os.environ}
     compression = LaunchConfiguration('compress').perform(context) or 'none'
-    for proc in graph_processes(graph_nodes(scn, mode, bag=bag, compression=compression),
+    live = int(LaunchConfiguration('live').perform(context) or 0) if bag else 0
+    for proc in graph_processes(graph_nodes(scn, mode, bag=bag, compression=compression,
+                                            live=live),
                                 LaunchConfiguration('layout').perform(context)):
         if len(proc.nodes) == 1:
             spec = proc.nodes[0]
@@ -85,5 +87,8 @@ def generate_launch_description():
                                           'recorder)'),
         DeclareLaunchArgument('compress', default_value='none',
                               description="the bag's chunk compression: none, zstd or lz4"),
+        DeclareLaunchArgument('live', default_value='0',
+                              description='serve the run to Foxglove on this port (the '
+                                          'recorder serves it; 0: no live view)'),
         OpaqueFunction(function=_graph),
     ])
