@@ -6,7 +6,10 @@ Usage: .venv/bin/python bench/loop_latency.py [--duration 30] [--scenario NAME]
 One run per layout, back to back (``container+recorder-apart``: the recorder in a process of
 its own; ``+live``: with the live view, ``trms run --live``, and a Foxglove WebSocket client
 here subscribed to every topic, which reports what it received); ``--scenario
-rig_emulated_step`` measures the rig path (bridge and device emulator).
+rig_emulated_step`` measures the rig path (bridge and device emulator). ``--hosts 2``: the
+graph split across two hosts, the plant (or bridge) in one network namespace and the rest in
+another, joined by a veth pair, DDS over UDP (``trms run --part rig|control``; needs root); the
+CPU is then both hosts' together.
 Latency = arrival of the command at the plant (or bridge) minus the stamp of the sample it
 answers, measured by the plant itself (its diagnostics); on time = before the next sample.
 ``recorder_view`` gives the same from the recorder's reception times (what ``trms analyze``
@@ -95,17 +98,19 @@ def main():
                     help='comma-separated: container, container+recorder-apart, isolated, '
                          'and any of them +live')
     ap.add_argument('--executor', choices=['events', 'single'], default='events')
+    ap.add_argument('--hosts', type=int, choices=[1, 2], default=1,
+                    help='2: the plant on one host, the rest on the other (network namespaces)')
     args = ap.parse_args()
     os.environ['TRMS_EXECUTOR'] = args.executor
     scn = load_scenario(args.scenario, duration=args.duration)
     out = {'bench': 'loop_latency', 'executor': args.executor, 'scenario': scn.name,
-           'duration_s': args.duration, 'layouts': {}}
+           'duration_s': args.duration, 'hosts': args.hosts, 'layouts': {}}
     for layout in args.layouts.split(','):
         key, n = layout, 1
         while key in out['layouts']:        # a layout given twice: runs alternate
             n += 1
             key = f'{layout} #{n}'
-        out['layouts'][key] = run(scn, layout)
+        out['layouts'][key] = run(scn, layout) if args.hosts == 1 else run_split(scn, layout)
     print(json.dumps(out, indent=2))
 
 
@@ -146,6 +151,53 @@ def run(scn, layout: str) -> dict:
             'gaps': t['gaps'], 'cpu_cores_total': cpu.pop('total'),
             'cpu_cores_per_process': cpu, 'exit_codes': codes,
             **({'live_view_received': dict(sorted(viewer.count.items()))} if viewer else {})}
+
+
+def run_split(scn, layout: str) -> dict:
+    """The graph across two hosts: both sides as trms run processes, one per namespace."""
+    import resource
+    import subprocess
+    import sys
+    from trms_bringup.hosts import link_bytes, two_hosts
+    from trms_bringup.processes import DomainLease
+    lease = DomainLease()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    with tempfile.TemporaryDirectory() as tmp, two_hosts() as (rig, control):
+        def side(host, part, peer):
+            cmd = host.command([sys.executable, '-m', 'trms_bringup.cli', 'run', scn.path and
+                                str(scn.path) or scn.name, '--duration', str(scn.duration),
+                                '--mode', 'realtime', '--layout', layout, '--part', part,
+                                '--peer', peer.addr, '--domain-id', str(lease.domain_id),
+                                '--out', str(Path(tmp) / part), '--quiet'])
+            return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        t0 = time.monotonic()
+        procs = [side(rig, 'rig', control), side(control, 'control', rig)]
+        codes = {name: p.wait(timeout=120 + 3 * scn.duration)
+                 for name, p in zip(('rig', 'control'), procs)}
+        wall = time.monotonic() - t0
+        crossed = link_bytes(control)
+        bag = read_bag(Path(tmp) / 'control' / 'bag')
+        t = timing(bag)
+        plant = {}
+        for d in bag.decoded('/diagnostics'):
+            for st in d.status:
+                if st.name == 'trms/plant':
+                    plant = {kv.key: kv.value for kv in st.values}
+    lease.release()
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime) / wall
+    return {'samples': bag.count('/trms/measurement'),
+            'achieved_rate_hz': rate(bag),
+            'latency_p50_us': num(plant.get('loop_latency_p50_us')),
+            'latency_p99_us': num(plant.get('loop_latency_p99_us')),
+            'latency_max_us': num(plant.get('loop_latency_max_us')),
+            'on_time_fraction': num(plant.get('loop_on_time_fraction'), 4),
+            'recorder_view': {'latency_p50_us': round(t['latency_p50_us'], 1),
+                              'latency_p99_us': round(t['latency_p99_us'], 1),
+                              'on_time_fraction': round(t['on_time_fraction'], 4)},
+            'deadline_misses': int(plant.get('deadline_misses', -1)),
+            'gaps': t['gaps'], 'link_mbytes': round(crossed / 1e6, 1),
+            'cpu_cores_both_hosts': round(cpu, 3), 'exit_codes': codes}
 
 
 if __name__ == '__main__':

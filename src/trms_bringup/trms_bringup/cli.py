@@ -118,6 +118,10 @@ def cmd_run(args) -> int:
     scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     if args.mode is None:
         args.mode = 'realtime' if scn.on_rig else 'lockstep'
+    if args.part != 'all' and not scn.closed_loop:
+        print('trms run: error: --part splits a closed-loop graph; this scenario is open loop',
+              file=sys.stderr)
+        return EXIT_USAGE
     run_dir = _run_dir(args.out, scn.name, 'run')
     run_dir.mkdir(parents=True, exist_ok=True)
     from .graph_launch import GraphError, run_plant_with_driver, run_scenario_graph
@@ -142,7 +146,8 @@ def cmd_run(args) -> int:
                                                    layout=args.layout,
                                                    domain_id=args.domain_id, progress=bar,
                                                    compression=args.compress,
-                                                   live=args.live)
+                                                   live=args.live, part=args.part,
+                                                   peer=args.peer)
         else:
             res = run_plant_with_driver(
                 plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(t),
@@ -155,6 +160,11 @@ def cmd_run(args) -> int:
         return EXIT_ERROR
     bar(scn.steps)
     bar.close()
+    if data is None:                # the rig side of a split graph: the control side reports
+        bad = {k: c for k, c in codes.items() if c != 0}
+        print(f'trms run: rig side done in {wall:.1f} s; exit codes {codes} (the run\'s bag '
+              'and metrics are on the control side)', file=sys.stderr)
+        return EXIT_ERROR if bad else 0
     bag_path = data.info.get('bag')
     report(scn, data, run_dir, verb='run', mode=args.mode, wall=wall, exit_codes=codes)
     if bag_path:
@@ -467,6 +477,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--compress', nargs='?', const='zstd', default='none',
                      choices=['none', 'zstd', 'lz4'],
                      help='compress the bag\'s chunks (--compress alone: zstd; default none)')
+    run.add_argument('--part', choices=['all', 'rig', 'control'], default='all',
+                     help='one host\'s side of a graph split across two: rig (the plant or '
+                          'bridge, and the device emulator) or control (the rest, and the '
+                          'recorder); both with the same --domain-id')
+    run.add_argument('--peer', default=None, metavar='ADDR',
+                     help='the other host of a split graph (its IP address): found by '
+                          'unicast, every message over UDP (config/fastdds_udp.xml)')
     run.add_argument('--live', nargs='?', type=int, const=8765, default=0, metavar='PORT',
                      help='serve the run to Foxglove on ws://localhost:PORT while it runs '
                           '(default port 8765); layout: config/foxglove/trms.json')

@@ -20,11 +20,12 @@ from rclpy.context import Context
 
 from trms_common.node_runtime import make_executor, shutdown_context
 
-from .processes import (DomainLease, NodeProcess, ros_env, use_dds_profile, write_params,
-                        write_params_file)
+from .processes import (DDS_PROFILE_VAR, DomainLease, NodeProcess, dds_profile, ros_env,
+                        use_dds_profile, write_params, write_params_file)
 
 
 SOURCES = ('plant', 'bridge')      # the node that owns the samples: simulator or rig
+PARTS = ('all', 'rig', 'control')   # a whole graph, or one host's side of a split one
 
 
 class GraphError(RuntimeError):
@@ -37,12 +38,18 @@ class Graph:
     Use as a context manager; :meth:`stop` (also on exit) stops every process.
     """
 
-    def __init__(self, run_dir: Path, domain_id: int | None = None):
+    def __init__(self, run_dir: Path, domain_id: int | None = None, peer: str | None = None):
         self.run_dir = Path(run_dir)
         # Without an explicit domain, lease a free one (released when the graph stops).
         self.lease = DomainLease() if domain_id is None else None
         self.domain_id = self.lease.domain_id if self.lease else domain_id
         self.env = ros_env(self.domain_id, log_dir=self.run_dir / 'logs' / 'ros')
+        if peer:
+            # The other host of a split graph: discovered by unicast (as well as by the
+            # subnet's multicast), and every message over UDP (config/fastdds_udp.xml).
+            for env in (self.env, os.environ):
+                env['ROS_STATIC_PEERS'] = peer
+                env[DDS_PROFILE_VAR] = str(dds_profile().with_name('fastdds_udp.xml'))
         self.procs: list[NodeProcess] = []
         self.nodes = []
         self.exit_codes: dict = {}
@@ -189,18 +196,33 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
                        layout: str = 'container', recorder_in_container: bool = True,
                        domain_id: int | None = None, progress: Callable | None = None,
                        timeout: float | None = None, record: bool = True,
-                       compression: str = 'none', live: int = 0):
+                       compression: str = 'none', live: int = 0, part: str = 'all',
+                       peer: str | None = None):
     """Run a closed-loop scenario through the graph: plant (or bridge), reference, estimator
     (when the controller's source is an estimator) and controller, in one container process
     with the recorder (``layout='container'``; ``recorder_in_container=False`` keeps the
     recorder apart) or each its own process (``'isolated'``), watched by an observer here.
     ``compression``: the bag's chunk compression (none, zstd, lz4); ``live``: a port on which
     the recorder serves the run to Foxglove (0: none).
+
+    Split across two hosts (``part``, ``peer``: the other host's address): ``'rig'`` starts the
+    plant or bridge (and the device emulator) only, and returns (None, exit codes, wall
+    seconds) when it has finished; ``'control'`` starts the rest (reference, estimator,
+    controller, recorder), waits for the rig's samples, and returns the run from the bag as
+    usual. Both sides need the same ``domain_id``; with ``peer`` every message goes over UDP.
     Returns (RunData, exit codes, wall seconds)."""
     from .driver_node import Observer
     from .scenario import emulator_args, graph_nodes, graph_processes
 
+    if part not in PARTS:
+        raise GraphError(f'part: expected one of {", ".join(PARTS)}, got {part!r}')
+    if part != 'all' and domain_id is None:
+        raise GraphError('a graph split across hosts needs the same --domain-id on both')
+    if part != 'all' and not record:
+        raise GraphError('a graph split across hosts records on its control side')
     n = scn.steps
+    # Both sides build the whole graph's nodes (so the plant's start gates count the recorder
+    # and the controller on the other host), then start their own.
     bag = Path(run_dir) / 'bag' if record else None
     link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
     if live and not record:
@@ -208,41 +230,51 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     nodes = graph_nodes(scn, mode, bag=bag, port=str(link) if link else None,
                         compression=compression, live=live)
     source = next(s for s in nodes if s.name in SOURCES)
-    if not record:
+    if part == 'rig':
+        nodes, record = [source], False
+    elif part == 'control':
+        nodes = [s for s in nodes if s is not source]
+    if not record and part == 'all':
         # The observer here subscribes to the measurement too; the gates count the graph's own
         # subscribers, so sample 0 still waits for them. With a recorder, the observer only
         # listens to /diagnostics: every subscriber of a 1 kHz topic costs its publisher a
         # delivery per sample, which the realtime loop feels.
         source.params['start_peers'] += 1
     processes = graph_processes(nodes, layout, recorder_in_container,
-                                outside_readers=not record)
+                                outside_readers=not record or part != 'all')
     # The processes that end by themselves: the one with the plant (or bridge), and the
     # reference's (done at the scenario's end).
     ending = tuple(p.name for p in processes
                    if any(x.name in SOURCES + ('reference',) for x in p.nodes))
-    source_proc_name = next(p.name for p in processes
-                            if any(x.name == source.name for x in p.nodes))
+    source_proc_name = next((p.name for p in processes
+                             if any(x.name == source.name for x in p.nodes)), None)
     timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
-    with Graph(run_dir, domain_id) as g:
-        if link is not None:
+    with Graph(run_dir, domain_id, peer=peer) as g:
+        if link is not None and part != 'control':
             # The emulated rig first (stopped last): the bridge finds its port at start-up.
             g.add_process('emulator', 'trms_bridge.emulator', emulator_args(scn, str(link)))
             g.wait_for_path(link, 'emulator')
         for spec in processes:
             g.add_processes(spec)
-        obs = g.node(Observer, n, light=record)
+        obs = g.node(Observer, n, light=record or part != 'all')
         report = (lambda: progress(obs.samples_seen, n)) if progress else None
-        source_proc = next(p for p in g.procs if p.name == source_proc_name)
+        source_proc = next((p for p in g.procs if p.name == source_proc_name), None)
 
         def finished() -> bool:
             # With a recorder, the run is over when the plant (or bridge) has finished: the
-            # recorder is stopped last and drains what is still on its way.
-            return obs.done or (record and source_proc.poll() == 0)
+            # recorder is stopped last and drains what is still on its way. On the control
+            # side of a split graph the plant is elsewhere: its last diagnostics say it.
+            if source_proc is None:
+                return obs.samples_seen >= n
+            return obs.done or ((record or part == 'rig') and source_proc.poll() == 0)
 
         wall = g.spin_until(finished, timeout, progress=report, allow_exit=ending)
-        g.wait_exit(source_proc_name, 5.0)
-        g.spin_for(0.2)
+        if source_proc is not None:
+            g.wait_exit(source_proc_name, 5.0)
+        g.spin_for(0.2 if part == 'all' else 1.0)
         codes = g.stop()
+    if part == 'rig':
+        return None, codes, wall
     info = {'mode': mode, 'layout': layout, 'backend': source.name, 'domain_id': g.domain_id,
             'bag': str(bag) if bag else None,
             'plant_diagnostics': _values(obs.last_diagnostics('trms/plant')),
