@@ -57,6 +57,8 @@
     start_delay: 2.0
     # wall time to wait for the peers (0: forever), then exit 3 [s]; >= 0
     start_timeout: 30.0
+    # publishers of /trms/command the run expects; more: 0 V and a latched fault naming them (0: no check); >= 0
+    command_writers: 1
     # lockstep: wall time to wait for a command before counting a miss [s]; > 0; live
     lockstep_timeout: 1.0
     # lockstep: /clock subscribers to wait for (the reference node); >= 0

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from trms_bringup.processes import DDS_PROFILE_VAR, dds_profile
+from trms_bringup.processes import DDS_PROFILE_VAR, DISCOVERY_VAR, dds_profile
 from trms_bringup.scenario import (IN_PROCESS_START_DELAY_S, graph_nodes, graph_processes,
                                    load_scenario)
 
@@ -110,12 +110,16 @@ def test_launch_file_records_into_a_new_run_folder_unless_told_not_to(launch_mod
 
 
 def test_launch_file_gives_the_nodes_the_dds_profile_unless_one_is_set(launch_module, monkeypatch):
+    """The project's Fast DDS profile and discovery on this machine only, unless the shell
+    set either (the lab's own choice is left alone)."""
     opaque = [i for i in launch_module.generate_launch_description() if 'function' in i.kwargs][0]
     run = lambda: graph(opaque) + graph(opaque, layout='container')  # noqa: E731
     monkeypatch.delenv(DDS_PROFILE_VAR, raising=False)
-    assert all(n.kwargs['additional_env'] == {DDS_PROFILE_VAR: str(dds_profile())}
-               for n in run())
-    monkeypatch.setenv(DDS_PROFILE_VAR, '/lab/own.xml')      # the lab's own: left alone
+    monkeypatch.delenv(DISCOVERY_VAR, raising=False)
+    assert all(n.kwargs['additional_env'] == {DDS_PROFILE_VAR: str(dds_profile()),
+                                              DISCOVERY_VAR: 'LOCALHOST'} for n in run())
+    monkeypatch.setenv(DDS_PROFILE_VAR, '/lab/own.xml')
+    monkeypatch.setenv(DISCOVERY_VAR, 'SUBNET')
     assert all(n.kwargs['additional_env'] == {} for n in run())
 
 

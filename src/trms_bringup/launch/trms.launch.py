@@ -23,7 +23,8 @@ from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from trms_bringup.processes import use_dds_profile, write_params_file
+from trms_bringup.processes import (DISCOVERY_DEFAULT, DISCOVERY_VAR, use_dds_profile,
+                                    write_params_file)
 from trms_bringup.scenario import (DEFAULT_SCENARIO, EMULATOR_LINK, emulator_args, graph_nodes,
                                    graph_processes, load_scenario)
 
@@ -48,7 +49,7 @@ def _graph(context, *args, **kwargs):
             cmd=['ros2', 'run', 'trms_bridge', 'device_emulator']
             + emulator_args(scn, EMULATOR_LINK), output='screen'))
     # The project's Fast DDS profile (config/fastdds.xml), unless one is set already.
-    env = {}
+    env = {DISCOVERY_VAR: DISCOVERY_DEFAULT}     # this machine only, unless the shell says
     use_dds_profile(env)
     env = {k: v for k, v in env.items() if k not in os.environ}
     compression = LaunchConfiguration('compress').perform(context) or 'none'

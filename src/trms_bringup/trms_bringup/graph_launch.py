@@ -20,8 +20,9 @@ from rclpy.context import Context
 
 from trms_common.node_runtime import make_executor, shutdown_context
 
-from .processes import (DDS_PROFILE_VAR, DomainLease, NodeProcess, dds_profile, ros_env,
-                        use_dds_profile, write_params, write_params_file)
+from .processes import (DDS_PROFILE_VAR, DISCOVERY_DEFAULT, DISCOVERY_VAR, DomainLease,
+                        NodeProcess, dds_profile, ros_env, use_dds_profile, write_params,
+                        write_params_file)
 
 
 SOURCES = ('plant', 'bridge')      # the node that owns the samples: simulator or rig
@@ -56,6 +57,7 @@ class Graph:
         self.ctx = Context()
         # This process's participant too (Fast DDS reads the profile at the process's first).
         use_dds_profile(os.environ)
+        os.environ.setdefault(DISCOVERY_VAR, DISCOVERY_DEFAULT)
         rclpy.init(context=self.ctx, domain_id=self.domain_id, args=[sys.argv[0]])
         self.executor = make_executor(context=self.ctx)
         self._stopped = False

@@ -25,6 +25,10 @@ from trms_common.config import config_dir
 
 DOMAIN_RANGE = range(1, 102)      # the domain IDs safe on Linux
 DDS_PROFILE_VAR = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+# A graph is found on this machine only, unless the environment says otherwise: no process
+# elsewhere on the lab network discovers it (and may not command the rig). --peer ADDR opens
+# it to that one host (ROS_STATIC_PEERS); docs/hardware.md, "Who can reach the rig".
+DISCOVERY_VAR, DISCOVERY_DEFAULT = 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST'
 
 
 def dds_profile() -> Path:
@@ -93,9 +97,10 @@ def write_params_file(path: Path, sections: dict) -> Path:
 def ros_env(domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
             base: dict | None = None) -> dict:
     """Environment for node processes: own domain, own log folder, Fast DDS with the project's
-    profile."""
+    profile, discovery on this machine only (unless the environment chose a range)."""
     env = dict(os.environ if base is None else base)
     use_dds_profile(env)
+    env.setdefault(DISCOVERY_VAR, DISCOVERY_DEFAULT)
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
     if log_dir is not None:

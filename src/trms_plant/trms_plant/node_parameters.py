@@ -47,6 +47,8 @@ SOURCE_PARAMETERS = (
           low=0.0),
     Param('start_timeout', 30.0, 'wall time to wait for the peers (0: forever), then exit 3',
           's', low=0.0),
+    Param('command_writers', 1, 'publishers of /trms/command the run expects; more: 0 V and a '
+          'latched fault naming them (0: no check)', low=0),
     Param('rt_priority', 0, 'SCHED_FIFO priority of the sampling thread, if the system permits '
           'it (0: normal scheduling)', low=0, high=99),
 )

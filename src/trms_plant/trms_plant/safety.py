@@ -9,6 +9,8 @@ it which voltages may be applied. Rules:
   ``watchdog_timeout`` -> 0 V and a fault (latched unless ``latch_watchdog`` is false);
 - angle envelope: an angle outside its limits -> 0 V and a latched fault;
 - e-stop: 0 V and a latched fault;
+- more writers on the command topic than the run expects (a second controller started by
+  mistake, a stray node): 0 V and a latched fault that names them (:meth:`writers_fault`);
 - :meth:`reset_faults` clears latched faults, unless the angle is still outside the envelope.
 """
 from __future__ import annotations
@@ -53,7 +55,7 @@ class SafetyConfig:
 class SafetySupervisor:
     """Decides the applied voltages from the latest command and the fault state."""
 
-    FAULTS = ('watchdog', 'envelope', 'estop')
+    FAULTS = ('watchdog', 'envelope', 'estop', 'writers')
 
     def __init__(self, config: SafetyConfig):
         self.config = config
@@ -66,6 +68,9 @@ class SafetySupervisor:
         self.watchdog = False
         self.envelope = False
         self.estopped = False
+        self.writers = False            # too many command writers (latched)
+        self.writer_names = ''          # who they were, when it latched
+        self.writers_trips = 0
         self.rejected = 0
         self.clamped = 0
         self.accepted = 0
@@ -96,13 +101,20 @@ class SafetySupervisor:
         """Latch the e-stop fault."""
         self.estopped = True
 
+    def writers_fault(self, names: str) -> None:
+        """Latch the command-writers fault: ``names`` are the writers seen."""
+        if not self.writers:
+            self.writers_trips += 1
+            self.writer_names = names
+        self.writers = True
+
     def reset_faults(self, pitch: float, yaw: float, t: float) -> tuple:
         """Clear latched faults. Returns (success, message)."""
         if not self._inside(pitch, yaw):
             return False, (f'angle outside the envelope (pitch {pitch:.3f}, yaw {yaw:.3f} rad); '
                            'move the beam back inside before resetting')
         cleared = [n for n in self.FAULTS if self.active(n)]
-        self.watchdog = self.envelope = self.estopped = False
+        self.watchdog = self.envelope = self.estopped = self.writers = False
         # A fresh start: the watchdog re-arms on the next valid command.
         self.last_valid_time = None
         self.u = (0.0, 0.0)
@@ -110,11 +122,11 @@ class SafetySupervisor:
 
     def active(self, name: str) -> bool:
         return {'watchdog': self.watchdog, 'envelope': self.envelope,
-                'estop': self.estopped}[name]
+                'estop': self.estopped, 'writers': self.writers}[name]
 
     @property
     def faulted(self) -> bool:
-        return self.watchdog or self.envelope or self.estopped
+        return self.watchdog or self.envelope or self.estopped or self.writers
 
     def _inside(self, pitch: float, yaw: float) -> bool:
         pe, ye = self.config.pitch_envelope, self.config.yaw_envelope
@@ -139,7 +151,8 @@ class SafetySupervisor:
         return self.u
 
     def fault_text(self) -> str:
-        active = [n for n in self.FAULTS if self.active(n)]
+        active = [f'writers ({self.writer_names})' if n == 'writers' else n
+                  for n in self.FAULTS if self.active(n)]
         return ', '.join(active) if active else 'none'
 
 

@@ -5,6 +5,9 @@ Both publish ``/trms/measurement`` and ``/trms/applied_command``, obey ``/trms/c
 through a :class:`~trms_plant.safety.SafetySupervisor`, and offer the same safety surface:
 
 - ``/trms/estop`` (``std_msgs/Bool``, true: 0 V, latched), open to every writer;
+- one commanding writer: the publishers matched on ``/trms/command`` are looked at every
+  ``WRITER_CHECK_S``; more than ``command_writers`` -> 0 V and a latched fault naming them
+  (a second controller started by mistake stops the rig instead of fighting the first);
 - the ``/trms/reset_faults`` service (``std_srvs/Trigger``), the only way back from a latch;
 - the live safety parameters (``trms_plant.node_parameters.SAFETY_PARAMETERS``), checked
   before they apply, refused with the reason;
@@ -19,11 +22,12 @@ from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from trms_common.node_runtime import StartGate, missing_peers, watch_parameters
+from trms_common.node_runtime import StartGate, missing_peers, slack_task, watch_parameters
 
 from .safety import SafetyConfig
 
 SUMMARY_S = 10               # a summary line at INFO every this many seconds of sample time
+WRITER_CHECK_S = 0.1         # how often the command topic's writers are counted (wall time)
 
 
 def safety_config_from_params(p: dict) -> SafetyConfig:
@@ -37,7 +41,8 @@ def safety_values(s) -> dict:
     return {'accepted_commands': s.accepted, 'rejected_commands': s.rejected,
             'clamped_commands': s.clamped, 'saturated_steps': s.saturated_steps,
             'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog,
-            'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped}
+            'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped,
+            'writers': s.writers, 'command_writers': s.writer_names}
 
 
 class SourceNode(Node):
@@ -54,6 +59,10 @@ class SourceNode(Node):
                               log=self.get_logger().info)
         self.create_subscription(Bool, 'estop', self.on_estop, 10)
         self.create_service(Trigger, 'reset_faults', self.on_reset_faults)
+        self.command_writers = p['command_writers']
+        if self.command_writers > 0:
+            # off the control path in a realtime process: between a command and the next sample
+            slack_task(self, WRITER_CHECK_S, self.check_writers)
         watch_parameters(self, table, validate=self.validate_live, apply=self.apply_live)
 
     # -- the start gate ---------------------------------------------------------------------
@@ -74,6 +83,20 @@ class SourceNode(Node):
         if msg.data:
             self.supervisor.estop()
             self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
+
+    def check_writers(self, deadline_ns=None) -> None:
+        """More writers on the command topic than the run expects: 0 V, latched, named."""
+        infos = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
+        if len(infos) <= self.command_writers:
+            return
+        names = ', '.join(sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                                 for i in infos))
+        if not self.supervisor.writers:
+            self.get_logger().error(
+                f'{len(infos)} writers on {self.sub_cmd.topic_name} ({names}), '
+                f'{self.command_writers} expected: 0 V until /trms/reset_faults')
+        self.supervisor.writers_fault(f'{len(infos)} on {self.sub_cmd.topic_name}, '
+                                      f'{self.command_writers} expected: {names}')
 
     def reset_supervisor(self) -> tuple:
         """Clear the latched faults if the state allows it: (ok, text)."""
