@@ -3,7 +3,6 @@ worked example byte for byte, the CRC's check value, the decoder frame for frame
 for counter on random streams, and a fuzz of the decoder under AddressSanitizer and UBSan."""
 import subprocess
 
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
