@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from trms_bringup.hosts import available, two_hosts
+from trms_bringup.hosts import available, communicate, two_hosts
 
 pytestmark = [pytest.mark.graph,
               pytest.mark.skipif(available() is not None, reason=str(available()))]
@@ -45,17 +45,11 @@ def test_a_graph_is_found_from_another_host_only_when_opened_to_it(tmp_path, dom
         graph = subprocess.Popen(rig.command(cmd), stdout=subprocess.PIPE,
                                  stderr=subprocess.STDOUT, text=True)
         probe = subprocess.Popen(lab.command([sys.executable, '-c', PROBE, '8']),
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                  env=probe_env(domain_id, rig.addr if opened else None))
-        try:
-            seen_out, probe_err = probe.communicate(timeout=120)
-            graph_out, _ = graph.communicate(timeout=120)
-        finally:
-            for p in (graph, probe):
-                if p.poll() is None:
-                    p.kill()
+        seen_out, graph_out = communicate([probe, graph], timeout=120)
     assert graph.returncode == 0, graph_out
-    assert probe.returncode == 0, probe_err
+    assert probe.returncode == 0, seen_out
     seen = json.loads(seen_out.strip().splitlines()[-1])
     if opened:
         assert '/trms/measurement' in seen and '/trms/command' in seen

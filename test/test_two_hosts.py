@@ -10,7 +10,7 @@ import pytest
 
 from trms_analysis.bag import read_bag, run_data
 from trms_bringup.engine import run_scenario
-from trms_bringup.hosts import available, link_bytes, two_hosts
+from trms_bringup.hosts import available, communicate, link_bytes, two_hosts
 from trms_bringup.scenario import load_scenario
 
 pytestmark = [pytest.mark.graph,
@@ -28,13 +28,7 @@ def test_a_graph_split_across_two_hosts_runs_as_on_one(tmp_path, domain_id):
     with two_hosts() as (rig, control):
         rig_side = side(rig, 'rig', control, domain_id, tmp_path / 'rig')
         ctl_side = side(control, 'control', rig, domain_id, tmp_path / 'control')
-        try:
-            ctl_out, _ = ctl_side.communicate(timeout=300)
-            rig_out, _ = rig_side.communicate(timeout=60)
-        finally:
-            for p in (rig_side, ctl_side):
-                if p.poll() is None:
-                    p.kill()
+        ctl_out, rig_out = communicate([ctl_side, rig_side], timeout=300)
         crossed = link_bytes(control)
     assert rig_side.returncode == 0, rig_out
     assert ctl_side.returncode == 0, ctl_out

@@ -47,6 +47,13 @@ def columns_to_messages(batches, n, fields):
     return out
 
 
+def decoded_in_bulk(type_name, msgs) -> list:
+    """``msgs`` serialized and decoded in bulk; every message in exactly one batch."""
+    batches = decode_batch(type_name, [bytes(TS.serialize_cdr(m, type_name)) for m in msgs])
+    assert sorted(np.concatenate([i for i, _ in batches]).tolist()) == list(range(len(msgs)))
+    return batches
+
+
 names = st.lists(st.sampled_from(['pitch', 'yaw', 'main_rotor', 'tail_rotor', 'x']),
                  min_size=0, max_size=4)
 floats = st.floats(allow_nan=False, width=64)
@@ -59,9 +66,7 @@ floats = st.floats(allow_nan=False, width=64)
                 min_size=1, max_size=12))
 def test_bulk_joint_state_decode_equals_per_message_decode(rows):
     msgs = [joint_state(s, ns, nm, p, p[:1], p[::-1], frame=f) for s, ns, nm, p, _, f in rows]
-    raws = [bytes(TS.serialize_cdr(m, JS)) for m in msgs]
-    batches = decode_batch(JS, raws)
-    assert sorted(np.concatenate([i for i, _ in batches]).tolist()) == list(range(len(raws)))
+    batches = decoded_in_bulk(JS, msgs)
     for idx, b in batches:
         for j, i in enumerate(idx):
             m = msgs[i]
@@ -124,10 +129,7 @@ def test_bulk_multiarray_decode_equals_per_message_decode(rows):
     msgs = [T[fma](layout=T['std_msgs/msg/MultiArrayLayout'](
         dim=[dim(label=lb, size=sz, stride=sd) for lb, sz, sd in dims], data_offset=off),
         data=np.array(data, dtype=float)) for dims, off, data in rows]
-    raws = [bytes(TS.serialize_cdr(m, fma)) for m in msgs]
-    batches = decode_batch(fma, raws)
-    assert sorted(np.concatenate([i for i, _ in batches]).tolist()) == list(range(len(msgs)))
-    for idx, b in batches:
+    for idx, b in decoded_in_bulk(fma, msgs):
         for j, i in enumerate(idx):
             m = msgs[i]
             assert [d.label for d in b.layout.dim] == [d.label for d in m.layout.dim]

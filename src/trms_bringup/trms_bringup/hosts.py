@@ -83,3 +83,14 @@ def link_bytes(host: Host) -> int:
                            capture_output=True, text=True, timeout=10)
         total += int(p.stdout.strip() or 0)
     return total
+
+
+def communicate(procs: list, timeout: float) -> list:
+    """Each process's output once it has ended (in order, ``timeout`` each); whatever is still
+    running after that (or after an error) is killed."""
+    try:
+        return [p.communicate(timeout=timeout)[0] for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
