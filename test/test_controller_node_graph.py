@@ -26,11 +26,13 @@ def start_graph(g, scn, samples):
     The plant's gate sees the observer's readers from the writers' side; on a loaded machine
     the readers' side matched the writers seconds later (discovery is asymmetric), and sample 0
     had gone. So the gate also waits for a second command writer, which this process creates
-    only once the observer's readers have matched the plant's writers (it never publishes).
+    only once the observer's readers have matched the plant's writers (it never publishes);
+    the plant is told to expect two (``command_writers``), or it would stop on the second.
     """
     obs = g.node(Observer, samples)
     plant = plant_node_params(scn, start_clock_peers=1, start_state_peers=1,
-                              start_command_peers=2, duration=samples / scn.rate_hz)
+                              start_command_peers=2, command_writers=2,
+                              duration=samples / scn.rate_hz)
     g.add('plant', 'trms_plant.plant_node', '/trms/plant', plant)
     g.add('reference', 'trms_control.reference_node', '/trms/reference',
           reference_node_params(scn))
