@@ -76,8 +76,10 @@ def test_a_foxglove_client_sees_the_runs_measurements_as_the_bag_has_them(tmp_pa
     port = free_port()
     client = Client(port, '/trms/measurement')
     client.start()
+    # realtime: the run takes its 4 s whatever the machine's load, and the client is in well
+    # before sample 0 (the recorder, which serves the view, starts first)
     scn = load_scenario('case43_step', duration=4.0)
-    _, codes, wall = run_scenario_graph(scn, tmp_path, live=port)
+    _, codes, wall = run_scenario_graph(scn, tmp_path, mode='realtime', live=port)
     client.stop.set()
     client.join(10)
     assert client.error is None, client.error
