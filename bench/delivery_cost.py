@@ -33,7 +33,7 @@ def reader(topic: str, echo: str | None) -> int:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from trms_common.node_runtime import run_node
-    from trms_common.qos import SENSOR_QOS
+    from trms_common.node_runtime import SENSOR_QOS
 
     class Reader(Node):
         def __init__(self):
@@ -62,7 +62,7 @@ def main():
     from sensor_msgs.msg import JointState
     from trms_common import conversions as cv
     from trms_common.node_runtime import GIL_SWITCH_S, make_executor
-    from trms_common.qos import SENSOR_QOS
+    from trms_common.node_runtime import SENSOR_QOS
     sys.setswitchinterval(GIL_SWITCH_S)
     rclpy.init()
     node = rclpy.create_node('delivery_cost')

@@ -5,8 +5,8 @@
 CC ?= cc
 OUT ?= build
 WARN = -std=c99 -Wall -Wextra -Wpedantic -Wconversion -Werror
-CORE = core/trms_protocol.c
-HEADERS = core/trms_protocol.h
+CORE = core/trms_protocol.c core/trms_device.c
+HEADERS = core/trms_protocol.h core/trms_device.h
 
 host: $(OUT)/libtrms_fw.so
 fuzz: $(OUT)/fuzz_decoder

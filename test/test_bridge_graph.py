@@ -1,5 +1,7 @@
 """The bridge node against the device emulator on a pty, in realtime: tracking through the
-bridge, the watchdog when commands stop, and a port that vanishes and comes back."""
+bridge, the watchdog when commands stop, and a port that vanishes and comes back; each with
+the emulator's own device logic and with the reference firmware's C core behind the same pty
+(``--device firmware``), held to the same bounds."""
 import copy
 import json
 import time
@@ -21,8 +23,17 @@ PERIOD = 1e-3
 END_TO_END_SLACK_S = 0.020      # wall-clock slack of the end-to-end watchdog check
 
 
-def rig(**plant):
+DEVICES = ['python', 'firmware']
+
+
+def rig_mapping(device: str) -> dict:
     d = copy.deepcopy(load_yaml(load_scenario('rig_emulated_step').path))
+    d['bridge']['emulator'] = dict(d['bridge'].get('emulator') or {}, device=device)
+    return d
+
+
+def rig(device: str, **plant):
+    d = rig_mapping(device)
     d['plant'].update(plant)
     return scenario_from_mapping(d)
 
@@ -49,9 +60,10 @@ def diag_values(driver):
 RIG_TEST_RATE_HZ = 250
 
 
-def test_ismc_tracks_a_pitch_step_through_the_bridge(tmp_path, domain_id):
+@pytest.mark.parametrize('device', DEVICES)
+def test_ismc_tracks_a_pitch_step_through_the_bridge(tmp_path, domain_id, device):
     out = tmp_path / 'run'
-    d = load_yaml(load_scenario('rig_emulated_step').path)
+    d = rig_mapping(device)
     d['rate_hz'] = RIG_TEST_RATE_HZ
     path = tmp_path / 'rig_emulated_step.yaml'
     path.write_text(yaml.safe_dump(d))
@@ -71,9 +83,10 @@ def test_ismc_tracks_a_pitch_step_through_the_bridge(tmp_path, domain_id):
     assert summary['backend'] == 'bridge'
 
 
+@pytest.mark.parametrize('device', DEVICES)
 def test_watchdog_zeroes_the_rig_after_its_timeout_and_latches_until_reset(
-        tmp_path, domain_id):
-    scn = rig(locked='yaw')
+        tmp_path, domain_id, device):
+    scn = rig(device, locked='yaw')
     timeout = scn.safety_config().watchdog_timeout
     sent = []                               # (k, publish time ns)
     silent = range(1500, 2000)              # the controller is gone for 0.5 s
@@ -122,8 +135,9 @@ def test_watchdog_zeroes_the_rig_after_its_timeout_and_latches_until_reset(
     assert ('True', 2) in levels            # the fault was reported as an error
 
 
-def test_a_vanished_port_is_a_fault_and_the_bridge_reconnects(tmp_path, domain_id):
-    scn = rig(locked='yaw')
+@pytest.mark.parametrize('device', DEVICES)
+def test_a_vanished_port_is_a_fault_and_the_bridge_reconnects(tmp_path, domain_id, device):
+    scn = rig(device, locked='yaw')
     link = tmp_path / 'rig.pty'
     with Graph(tmp_path, domain_id) as g:
         driver = bridge_graph(g, scn, link, lambda k, t, y: (0.5, 0.0), 10**6)

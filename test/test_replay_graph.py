@@ -34,7 +34,7 @@ def test_rerun_on_a_recorded_run_reproduces_its_outputs(observer_run, tmp_path, 
     scn, bag = observer_run
     out = tmp_path / rerun
     assert cli.main(['replay', str(bag), '--rerun', rerun, '--scenario', str(scn),
-                     '--rate', '2', '--out', str(out), '--quiet',
+                     '--rate', '1', '--out', str(out), '--quiet',
                      '--domain-id', str(domain_id)]) == 0
     res = json.loads((out / 'replay.json').read_text())
     assert res['expected'] == res['produced'] == res['compared'] == 2000

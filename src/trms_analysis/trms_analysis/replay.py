@@ -66,24 +66,33 @@ class Playlist:
                            f'(recorded: {", ".join(recorded)})')
         if clock == 'none':
             chosen = [t for t in chosen if t != CLOCK]
-        rows = []                   # (log_ns, order, topic, payload)
+        # (log_ns, sent_ns, order, topic, payload). Messages logged at one instant (a lockstep
+        # bag logs by /clock: a sample's clock, measurement, command... at the same time) go
+        # in the order they were sent, so that a sample's /clock comes before the sample.
+        rows = []
         for rank, topic in enumerate(chosen):
-            rows += [(t, rank, topic, raw) for t, raw in bag.messages[topic]]
+            sent = bag.publish.get(topic) or [t for t, _ in bag.messages[topic]]
+            rows += [(t, s, rank, topic, raw)
+                     for (t, raw), s in zip(bag.messages[topic], sent)]
         types = {t: bag.types[t] for t in chosen}
         if clock == 'bag' and CLOCK not in chosen and MEASUREMENT in chosen:
             if bag.count(CLOCK):
-                rows += [(t, -1, CLOCK, raw) for t, raw in bag.messages[CLOCK]]
+                sent = bag.publish.get(CLOCK) or [t for t, _ in bag.messages[CLOCK]]
+                rows += [(t, s, -1, CLOCK, raw)
+                         for (t, raw), s in zip(bag.messages[CLOCK], sent)]
             else:
                 stamps, _ = bag.table(MEASUREMENT, lambda m: ())
-                rows += [(t, -1, CLOCK, clock_cdr(s))
-                         for (t, _), s in zip(bag.messages[MEASUREMENT], stamps.tolist())]
+                sent = bag.publish.get(MEASUREMENT) or [t for t, _ in bag.messages[MEASUREMENT]]
+                rows += [(t, s - 1, -1, CLOCK, clock_cdr(st))
+                         for (t, _), s, st in zip(bag.messages[MEASUREMENT], sent,
+                                                  stamps.tolist())]
             types[CLOCK] = CLOCK_TYPE
-        rows.sort(key=lambda r: (r[0], r[1]))
+        rows.sort(key=lambda r: (r[0], r[1], r[2]))
         if not rows:
             raise BagError(f'{bag.path}: nothing to replay')
         log = np.array([r[0] for r in rows], dtype=np.int64)
         pace = sim_time(bag, log)
-        return cls(pace - pace[0], [r[2] for r in rows], [r[3] for r in rows], types)
+        return cls(pace - pace[0], [r[3] for r in rows], [r[4] for r in rows], types)
 
 
 def sim_time(bag: Bag, log_ns: np.ndarray) -> np.ndarray:

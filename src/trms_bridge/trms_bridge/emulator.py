@@ -33,6 +33,7 @@ from trms_common.timing import raise_priority
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
+from .firmware import FirmwareDevice, FirmwareError
 
 FIRMWARE = (1, 0)
 SPIN_US = 150           # run(): the last part of the wait for a sample, on the CPU
@@ -235,6 +236,9 @@ def main(argv=None) -> int:
     ap.add_argument('--rt-priority', type=int, default=0,
                     help='SCHED_FIFO priority, if permitted (0: normal): a device keeps its own '
                          'clock whatever the computer does')
+    ap.add_argument('--device', choices=['python', 'firmware'], default='python',
+                    help='the device logic: this emulator\'s (python) or the reference '
+                         'firmware\'s C core (firmware: built with make on first use)')
     ap.add_argument('--spin-us', type=int, default=SPIN_US,
                     help='wait the last microseconds before a sample on the CPU, not asleep, so '
                          'that samples go out on time as a device\'s would (0: sleep only)')
@@ -242,16 +246,16 @@ def main(argv=None) -> int:
     try:
         cal = Calibration(AxisCalibration(args.counts_per_turn, 1, args.pitch_offset),
                           AxisCalibration(args.counts_per_turn, args.yaw_sign, 0))
-        device = DeviceEmulator(build_plant(args.plant, args.seed), cal, args.rate,
-                                args.watchdog_ms)
-    except ConfigError as exc:
+        make = FirmwareDevice if args.device == 'firmware' else DeviceEmulator
+        device = make(build_plant(args.plant, args.seed), cal, args.rate, args.watchdog_ms)
+    except (ConfigError, FirmwareError) as exc:
         print(f'trms_bridge.emulator: error: {exc}', file=sys.stderr)
         return 2
     if not math.isfinite(args.duration) or args.rate <= 0:
         print('trms_bridge.emulator: error: bad --rate or --duration', file=sys.stderr)
         return 2
     print(f'emulator: plant {device.plant.params.name}/{device.plant.config.fidelity} at '
-          f'{args.rate} Hz on {args.link}', flush=True)
+          f'{args.rate} Hz on {args.link}, device logic: {args.device}', flush=True)
     sched = raise_priority(args.rt_priority)
     if args.rt_priority and sched.startswith('normal'):
         print(f'emulator: --rt-priority {args.rt_priority}: {sched}', flush=True)

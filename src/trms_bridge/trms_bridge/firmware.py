@@ -1,7 +1,14 @@
 """The reference firmware's portable C core (``firmware/core``), built for this machine as a
 shared library and driven from Python (ctypes): the protocol's CRC, frame encoding and the
 device's frame decoder, so that the tests hold the C code to the protocol page and to the
-host's own decoder (:class:`trms_bridge.protocol.FrameDecoder`). No ROS.
+host's own decoder (:class:`trms_bridge.protocol.FrameDecoder`); and the device's logic
+(:class:`FirmwareDevice`: watchdog, latches, clamp, the frames it sends), which the device
+emulator runs instead of its own with ``--device firmware``: the host port. No ROS.
+
+Why this binding: the C core is what a board runs, byte for byte; what a board has besides
+(its timer, the encoders, the drivers) is here the emulator's pty, real-time loop and plant
+model, which exist and are tested, so the core goes behind them as a library rather than
+into a second emulator that would repeat them in C.
 
 :func:`build` runs ``make -C firmware host`` (a C99 compiler and make are needed; the library
 goes to ``firmware/build/``) and returns the library's path; :func:`library` loads it once.
@@ -56,6 +63,24 @@ class _Sensor(ctypes.Structure):
                 ('last_actuator_seq', ctypes.c_uint16)]
 
 
+class _DeviceConfig(ctypes.Structure):
+    _fields_ = [('rate_hz', ctypes.c_uint16), ('watchdog_ms', ctypes.c_uint16),
+                ('pitch_counts_per_turn', ctypes.c_uint16),
+                ('yaw_counts_per_turn', ctypes.c_uint16), ('limit_mv', ctypes.c_int16),
+                ('firmware_major', ctypes.c_uint8), ('firmware_minor', ctypes.c_uint8)]
+
+
+class _Device(ctypes.Structure):
+    _fields_ = [('cfg', _DeviceConfig), ('rx', _Decoder), ('seq', ctypes.c_uint16),
+                ('main_mv', ctypes.c_int16), ('tail_mv', ctypes.c_int16),
+                ('applied_main_mv', ctypes.c_int16), ('applied_tail_mv', ctypes.c_int16),
+                ('have_actuator', ctypes.c_int), ('last_actuator_us', ctypes.c_uint32),
+                ('last_actuator_seq', ctypes.c_uint16), ('latched', ctypes.c_uint16),
+                ('rx_error', ctypes.c_int), ('rx_errors_seen', ctypes.c_uint32),
+                ('actuator_frames', ctypes.c_uint32), ('out', ctypes.c_uint8 * 128),
+                ('out_n', ctypes.c_size_t)]
+
+
 @lru_cache(maxsize=None)
 def library() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(build('host')))
@@ -71,6 +96,23 @@ def library() -> ctypes.CDLL:
     lib.trms_decoder_push.argtypes = [ctypes.POINTER(_Decoder), ctypes.c_uint8,
                                       ctypes.POINTER(_Frame)]
     lib.trms_decoder_poll.argtypes = [ctypes.POINTER(_Decoder), ctypes.POINTER(_Frame)]
+    for name, struct in (('trms_device_sizeof', _Device), ('trms_decoder_sizeof', _Decoder)):
+        getattr(lib, name).restype = ctypes.c_size_t
+        if getattr(lib, name)() != ctypes.sizeof(struct):
+            raise FirmwareError(f'{name[:-7]}: the C structure and its binding differ in size; '
+                                'update trms_bridge.firmware')
+    dev = ctypes.POINTER(_Device)
+    lib.trms_device_init.argtypes = [dev, ctypes.POINTER(_DeviceConfig)]
+    lib.trms_device_receive.argtypes = [dev, ctypes.c_char_p, ctypes.c_size_t, ctypes.c_uint32]
+    lib.trms_device_watchdog.argtypes = [dev, ctypes.c_uint32]
+    lib.trms_device_watchdog.restype = ctypes.c_int
+    lib.trms_device_measure.argtypes = [dev, ctypes.c_uint32, ctypes.c_int32, ctypes.c_int32,
+                                        ctypes.c_uint16]
+    lib.trms_device_measure.restype = ctypes.c_size_t
+    lib.trms_device_outputs.argtypes = [dev, ctypes.c_uint32, ctypes.c_uint16,
+                                        ctypes.POINTER(ctypes.c_int16),
+                                        ctypes.POINTER(ctypes.c_int16)]
+    lib.trms_device_sent.argtypes = [dev]
     return lib
 
 
@@ -115,3 +157,75 @@ class Decoder:
         d = self._d
         return {'frames': d.frames, 'crc_errors': d.crc_errors, 'bad_headers': d.bad_headers,
                 'skipped_bytes': d.skipped_bytes, 'seq_gaps': d.seq_gaps}
+
+
+class _Counters:
+    """The device's receiver counters, as the emulator's decoder reports them."""
+
+    def __init__(self, device):
+        self._device = device
+
+    def counters(self) -> dict:
+        d = self._device._d.rx
+        return {'frames': d.frames, 'crc_errors': d.crc_errors, 'bad_headers': d.bad_headers,
+                'skipped_bytes': d.skipped_bytes, 'seq_gaps': d.seq_gaps}
+
+
+class FirmwareDevice:
+    """The device emulator's device (:class:`trms_bridge.emulator.DeviceEmulator`'s
+    interface: reset, measure, receive, advance) with the C core deciding everything a board
+    decides: the frames, the watchdog, the latches, the clamp. The plant, its encoders (the
+    calibration) and time stay here, as a board's hardware would stay outside its core."""
+
+    def __init__(self, plant, calibration, rate_hz: int = 1000, watchdog_ms: int = 50,
+                 u_limit: float = 2.5, firmware=(1, 0)):
+        self.plant, self.calibration = plant, calibration
+        self.rate_hz = int(rate_hz)
+        self.period_us = int(round(1e6 / rate_hz))
+        self.u_limit = u_limit
+        self._cfg = _DeviceConfig(self.rate_hz, int(watchdog_ms),
+                                  calibration.pitch.counts_per_turn,
+                                  calibration.yaw.counts_per_turn,
+                                  int(round(u_limit * 1000)), firmware[0], firmware[1])
+        self._lib = library()
+        self._d = _Device()
+        self.decoder = _Counters(self)
+        self.reset()
+
+    def reset(self) -> None:
+        """Power-up."""
+        self.plant.reset()
+        self._lib.trms_device_init(ctypes.byref(self._d), ctypes.byref(self._cfg))
+        self.k = 0
+
+    @property
+    def time_us(self) -> int:
+        return self.k * self.period_us
+
+    @property
+    def actuator_frames(self) -> int:
+        return self._d.actuator_frames
+
+    def _take(self) -> bytes:
+        out = bytes(self._d.out[:self._d.out_n])
+        self._lib.trms_device_sent(ctypes.byref(self._d))
+        return out
+
+    def measure(self) -> bytes:
+        psi, phi = self.plant.measure()
+        self._lib.trms_device_measure(ctypes.byref(self._d), self.time_us & 0xFFFFFFFF,
+                                      self.calibration.pitch.counts(psi),
+                                      self.calibration.yaw.counts(phi), 0)
+        return self._take()
+
+    def receive(self, data: bytes) -> None:
+        self._lib.trms_device_receive(ctypes.byref(self._d), data, len(data),
+                                      self.time_us & 0xFFFFFFFF)
+
+    def advance(self) -> None:
+        m, t = ctypes.c_int16(), ctypes.c_int16()
+        self._lib.trms_device_outputs(ctypes.byref(self._d), self.time_us & 0xFFFFFFFF, 0,
+                                      ctypes.byref(m), ctypes.byref(t))
+        self.plant.step(self.time_us * 1e-6, self.period_us * 1e-6, m.value * 1e-3,
+                        t.value * 1e-3)
+        self.k += 1

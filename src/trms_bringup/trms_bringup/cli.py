@@ -118,6 +118,12 @@ def cmd_run(args) -> int:
     scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     if args.mode is None:
         args.mode = 'realtime' if scn.on_rig else 'lockstep'
+    if args.device is not None:
+        if not scn.emulated:
+            print('trms run: error: --device chooses an emulated rig\'s device logic; this '
+                  'scenario has no emulated rig', file=sys.stderr)
+            return EXIT_USAGE
+        scn.bridge['emulator'] = dict(scn.bridge.get('emulator') or {}, device=args.device)
     if args.part != 'all' and not scn.closed_loop:
         print('trms run: error: --part splits a closed-loop graph; this scenario is open loop',
               file=sys.stderr)
@@ -477,6 +483,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--compress', nargs='?', const='zstd', default='none',
                      choices=['none', 'zstd', 'lz4'],
                      help='compress the bag\'s chunks (--compress alone: zstd; default none)')
+    run.add_argument('--device', choices=['python', 'firmware'], default=None,
+                     help='an emulated rig\'s device logic: the emulator\'s own (python) or '
+                          'the reference firmware\'s C core (firmware)')
     run.add_argument('--part', choices=['all', 'rig', 'control'], default='all',
                      help='one host\'s side of a graph split across two: rig (the plant or '
                           'bridge, and the device emulator) or control (the rest, and the '

@@ -131,7 +131,8 @@ class Counter(Node):
     def __init__(self, topic: str, msg_type, *, context=None, name='counter'):
         super().__init__(name, namespace='trms', context=context)
         self.count = 0
-        self.create_subscription(msg_type, topic, self.on_message, MONITOR_QOS, raw=True)
+        self.sub = self.create_subscription(msg_type, topic, self.on_message, MONITOR_QOS,
+                                            raw=True)
 
     def on_message(self, data) -> None:
         self.count += 1

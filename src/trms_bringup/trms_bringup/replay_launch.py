@@ -121,8 +121,12 @@ def replay_graph(bag_path, run_dir: Path, *, rerun: str | None = None, scn=None,
         g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
               {'bag': str(new_bag)})
         g.add(spec.name, spec.module, spec.fqn, spec.params)
-        replay = g.add('replay', 'trms_analysis.replay_node', '/trms/replay', params)
         counter = g.node(Counter, output, TOPICS[output])
+        # The replay starts once its readers are there; the counter here is not one of them,
+        # so it is matched to the re-run node first (volatile outputs: a counter matched late
+        # misses the first ones, as it did on a loaded machine).
+        g.spin_until(lambda: counter.sub.get_publisher_count() >= 1, 60.0)
+        replay = g.add('replay', 'trms_analysis.replay_node', '/trms/replay', params)
         quiet = _Quiet(lambda: counter.count, 2.0)
 
         def finished() -> bool:
