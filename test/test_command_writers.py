@@ -7,18 +7,20 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 from trms_analysis.bag import read_bag
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario
 from trms_common.layout import efforts
+from trms_common.node_runtime import MONITOR_QOS
 
 pytestmark = pytest.mark.graph
 
 
 def test_a_second_command_writer_stops_the_plant_and_is_named(tmp_path, domain_id):
-    scn = load_scenario('case42_sine', duration=6.0)
+    scn = load_scenario('case42_sine', duration=8.0)
     result = {}
     graph = threading.Thread(target=lambda: result.update(out=run_scenario_graph(
         scn, tmp_path, mode='realtime', domain_id=domain_id)))
@@ -26,12 +28,20 @@ def test_a_second_command_writer_stops_the_plant_and_is_named(tmp_path, domain_i
     ctx = Context()
     rclpy.init(context=ctx, domain_id=domain_id)
     try:
-        # wait for the run's own controller, then let it control for a while
+        # wait until the run's own controller drives the plant (half a second of applied
+        # voltages that are not 0), however long the graph took to start
         probe = rclpy.create_node('probe', context=ctx)
-        end = time.monotonic() + 60
-        while probe.count_publishers('/trms/command') < 1 and time.monotonic() < end:
-            time.sleep(0.05)
-        time.sleep(2.5)
+        driven = []
+        probe.create_subscription(
+            JointState, '/trms/applied_command',
+            lambda m: driven.append(1) if max(abs(v) for v in m.effort) > 0.05 else None,
+            MONITOR_QOS)
+        spin = SingleThreadedExecutor(context=ctx)
+        spin.add_node(probe)
+        end = time.monotonic() + 90
+        while len(driven) < 500 and time.monotonic() < end and graph.is_alive():
+            spin.spin_once(timeout_sec=0.05)
+        assert len(driven) >= 500, 'the run never drove the plant'
         rogue = rclpy.create_node('rogue', namespace='/lab', context=ctx)
         rogue.create_publisher(JointState, '/trms/command', 10)
         appeared = time.time_ns()
