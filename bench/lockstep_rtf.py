@@ -25,8 +25,9 @@ from cpu import NodeCpu
 
 
 def stepping_rtf(bag_dir: Path, rate_hz: float) -> float | None:
-    """Plant time over the wall time from sample 0 to the last one (recorder's reception)."""
-    log = read_bag(bag_dir).log_ns('/trms/measurement')
+    """Plant time over the wall time from sample 0 to the last one (as the plant sent them:
+    a lockstep bag's log times are simulated time)."""
+    log = read_bag(bag_dir).publish_ns('/trms/measurement')
     span = (log[-1] - log[0]) * 1e-9 if log.size > 1 else 0.0
     return round((log.size - 1) / rate_hz / span, 2) if span > 0 else None
 

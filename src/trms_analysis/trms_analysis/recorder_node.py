@@ -21,7 +21,6 @@ Topics that appear later under ``/trms`` are picked up by a discovery timer.
 from __future__ import annotations
 
 import importlib
-import struct
 import time
 from collections import deque
 from operator import itemgetter
@@ -38,6 +37,7 @@ from trms_common.config import ConfigError
 from trms_common.parameters import Param
 
 from .bagwriter import BagWriter, qos_profile
+from .replay import clock_ns
 
 # Each subscription's history: half a second at 1 kHz, a hundred take periods. A deeper one
 # costs every publisher in the recorder's process: Fast DDS walks the reader's history on every
@@ -75,7 +75,6 @@ def parameter_table() -> tuple:
 CHUNK_END_NS = 400_000
 COMPRESS_NS = 300_000
 CLOCK = '/clock'
-CLOCK_CDR = struct.Struct('<iI')        # rosgraph_msgs/Clock after the CDR header: sec, nanosec
 
 
 def _not_dispatched(_msg) -> None:
@@ -115,6 +114,8 @@ class RawTaps:
         self.node = rclpy.create_node(name, namespace='trms', context=owner.context,
                                       start_parameter_services=False, enable_rosout=False)
         self.subs = {}
+        self.unheard = set()        # topics no message has come on yet
+        self.first_heard = []       # those of them the last take heard first
 
     def add(self, topic: str, cls) -> None:
         sub = self.node.create_subscription(cls, topic, _not_dispatched, self.qos, raw=True)
@@ -123,19 +124,26 @@ class RawTaps:
                                'takes raw messages with, is gone; install the pinned rclpy '
                                '(constraints.txt) or update trms_analysis.recorder_node')
         self.subs[topic] = sub
+        self.unheard.add(topic)
 
     def type_of(self, topic: str) -> str:
         return type_name(self.subs[topic].msg_type)
 
     def take(self) -> list:
-        """Every queued message as (received, sent, topic, data), in order of reception."""
-        got = []
+        """Every queued message as (received, sent, topic, data), in order of reception;
+        :attr:`first_heard`: the topics this take heard for the first time."""
+        got, unheard = [], self.unheard
+        self.first_heard = []
         for topic, sub in self.subs.items():
             # What rclpy's own wait_for_message calls: (bytes, message info) or None.
             take, cls = sub.handle.take_message, sub.msg_type
+            n = len(got)
             while (item := take(cls, True)) is not None:
                 data, info = item
                 got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
+            if unheard and len(got) > n and topic in unheard:
+                unheard.discard(topic)
+                self.first_heard.append(topic)
         got.sort(key=itemgetter(0))
         return got
 
@@ -211,13 +219,10 @@ class RecorderNode(Node):
         time allows: all of it, or (``deadline_ns``, monotonic, given by the spinner of a
         realtime process) until then; the rest waits for the next take."""
         got = self.taps.take()
-        if got:
-            topics = self.writer.topics
-            for topic in {row[2] for row in got}:
-                if topic not in topics:
-                    self.register(topic)
-            if self.live is not None:
-                self.live.offer_latest((r, topic, data) for r, _, topic, data in got)
+        for topic in self.taps.first_heard:     # into the bag with its first message
+            self.register(topic)
+        if got and self.live is not None:
+            self.live.offer_latest((r, topic, data) for r, _, topic, data in got)
         if self.sim_clock:
             got = self.on_sim_clock(got)
         self.backlog.extend(got)
@@ -230,8 +235,7 @@ class RecorderNode(Node):
         out, now = [], self.sim_ns
         for received, sent, topic, data in got:
             if topic == CLOCK:
-                sec, nsec = CLOCK_CDR.unpack_from(data, 4)
-                now = sec * 1_000_000_000 + nsec
+                now = clock_ns(data)
             out.append((now, sent, topic, data))
         self.sim_ns = now
         return out

@@ -27,10 +27,19 @@ MEASUREMENT = '/trms/measurement'
 _CDR_LE = b'\x00\x01\x00\x00'
 
 
+_CLOCK = struct.Struct('<iI')       # rosgraph_msgs/Clock after the CDR header: sec, nanosec
+
+
 def clock_cdr(stamp_ns: int) -> bytes:
     """A serialized ``rosgraph_msgs/Clock`` at ``stamp_ns``."""
     sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
-    return _CDR_LE + struct.pack('<iI', sec, nsec)
+    return _CDR_LE + _CLOCK.pack(sec, nsec)
+
+
+def clock_ns(raw: bytes) -> int:
+    """The time a serialized ``rosgraph_msgs/Clock`` carries, ns (:func:`clock_cdr`'s inverse)."""
+    sec, nsec = _CLOCK.unpack_from(raw, 4)
+    return sec * 1_000_000_000 + nsec
 
 
 @dataclass
@@ -101,8 +110,6 @@ def sim_time(bag: Bag, log_ns: np.ndarray) -> np.ndarray:
     if not bag.count(CLOCK):
         return log_ns
     clock_log = np.array([t for t, _ in bag.messages[CLOCK]], dtype=np.int64)
-    stamps = np.array([sec * 1_000_000_000 + nsec for sec, nsec in
-                       (struct.unpack_from('<iI', raw, 4) for _, raw in bag.messages[CLOCK])],
-                      dtype=np.int64)
+    stamps = np.array([clock_ns(raw) for _, raw in bag.messages[CLOCK]], dtype=np.int64)
     idx = np.maximum(np.searchsorted(clock_log, log_ns, side='right') - 1, 0)
     return np.maximum.accumulate(stamps[idx])
