@@ -188,6 +188,7 @@ class SignReaching:
     """r = -k sgn(s): the chattering baseline."""
 
     continuous = False
+    stateful = False            # no state for :meth:`update` to advance
 
     def __init__(self, k: float):
         self.k = k
@@ -205,6 +206,8 @@ class SignReaching:
 class SmoothReaching:
     """r = -eta sat(s/phi) - zeta s (constant plus proportional rate; phi = 0: pure sign)."""
 
+    stateful = False
+
     def __init__(self, eta: float, zeta: float, boundary: float):
         self.eta, self.zeta, self.boundary = eta, zeta, boundary
         self.continuous = uniform((boundary > 0.0) | (eta == 0.0),
@@ -215,7 +218,11 @@ class SmoothReaching:
         pass
 
     def value(self, s: float) -> float:
-        return -self.eta * sat(s, self.boundary) - self.zeta * s
+        phi = self.boundary
+        if phi.__class__ is float and phi > 0.0:    # one run's boundary layer: sat inline
+            q = s / phi
+            return -self.eta * (1.0 if q > 1.0 else -1.0 if q < -1.0 else q) - self.zeta * s
+        return -self.eta * sat(s, phi) - self.zeta * s
 
     def inverse(self, r: float) -> float | None:
         """s with value(s) = r (the law is strictly decreasing when zeta > 0)."""
@@ -236,6 +243,7 @@ class SuperTwisting:
     """r = -alpha |s|^(1/2) sgn s + w, w' = -beta sgn s (continuous, second-order sliding)."""
 
     continuous = True
+    stateful = True
 
     def __init__(self, alpha: float, beta: float):
         self.alpha, self.beta = alpha, beta
@@ -271,8 +279,13 @@ class SlidingAxis:
 
     def advance(self, e: float, dt: float, saturated: bool) -> None:
         if self.surface.uses_integral:
-            self.z = self.z + select(saturated, 0.0, e * dt)
-        self.reaching.update(self.s, dt)
+            if saturated.__class__ is bool:
+                if not saturated:
+                    self.z = self.z + e * dt
+            else:
+                self.z = self.z + select(saturated, 0.0, e * dt)
+        if self.reaching.stateful:
+            self.reaching.update(self.s, dt)
 
     def absorb(self, e: float, e1: float, e2: float, v_target: float) -> bool:
         """Set internal states so that v(E) equals ``v_target`` (bumpless switch)."""

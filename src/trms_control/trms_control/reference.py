@@ -45,12 +45,12 @@ def filtered_step(tau: float, w: float) -> tuple:
         return (0.0, 0.0, 0.0, 0.0)
     x = w * tau
     ex = math.exp(-x)
-    y = 1.0 - ex * (1.0 + x + x * x / 2.0 + x * x * x / 6.0)
-    c = w ** 4 / 6.0 * ex
-    d1 = c * tau ** 3
-    d2 = c * (3.0 * tau ** 2 - w * tau ** 3)
-    d3 = c * (6.0 * tau - 6.0 * w * tau ** 2 + w * w * tau ** 3)
-    return (y, d1, d2, d3)
+    x2 = x * x
+    y = 1.0 - ex * (1.0 + x + x2 / 2.0 + x2 * x / 6.0)
+    # The derivatives w^4 e^-x / 6 (tau^3, 3 tau^2 - w tau^3, 6 tau - 6 w tau^2 + w^2 tau^3)
+    # in powers of x = w tau: products only, no pow (the reference is sampled every period).
+    c = w * ex / 6.0
+    return (y, c * x2 * x, w * c * x2 * (3.0 - x), w * w * c * x * (6.0 - 6.0 * x + x2))
 
 
 class Component:

@@ -210,6 +210,33 @@ def test_disturbance_kinds_on_their_channels():
     assert vals[250, 3] == pytest.approx(2.0)
 
 
+@pytest.mark.parametrize('dt', [1e-3, 4e-3])
+def test_a_schedule_skips_only_steps_where_nothing_acts(dt):
+    """The schedule answers zeros outside [first start, last end] without looking at its
+    disturbances: every step equals the disturbances' own rules, at instants on and between
+    the steps' edges, and a gust draws the same numbers (it draws only while active)."""
+    ds = parse_disturbances([
+        {'channel': 'd2a', 'kind': 'impulse', 'amplitude': 0.5, 't0': 0.5005},   # first
+        {'channel': 'd3a', 'kind': 'impulse', 'amplitude': 0.5, 't0': 2.5025},   # last
+        {'channel': 'd2b', 'kind': 'pulse', 'amplitude': -1.0, 't0': 1.5, 'width': 0.5},
+        {'channel': 'd3b', 'kind': 'gust', 'amplitude': 0.2, 'frequency': 2.0, 't0': 1.2,
+         't1': 2.2},
+        {'channel': 'd3b', 'kind': 'sine', 'amplitude': 0.3, 'frequency': 1.0, 't0': 0.7,
+         't1': 2.3},
+    ])
+    fast, full = DisturbanceSchedule(ds), DisturbanceSchedule(ds)
+    full._first, full._last = -math.inf, math.inf           # looks at every step
+    rng_fast, rng_full = np.random.default_rng(4), np.random.default_rng(4)
+    steps = int(round(3.0 / dt))
+    a = np.array([fast.evaluate(k * dt, dt, rng_fast) for k in range(steps)])
+    b = np.array([full.evaluate(k * dt, dt, rng_full) for k in range(steps)])
+    assert np.array_equal(a, b)
+    assert np.count_nonzero(a[:, 0]) == 1 and np.count_nonzero(a[:, 1]) == 1
+    assert a[:, 0].sum() * dt == pytest.approx(0.5) and a[:, 1].sum() * dt == pytest.approx(0.5)
+    assert np.all(a[: int(0.49 / dt)] == 0.0) and np.all(a[int(2.51 / dt):] == 0.0)
+    assert rng_fast.standard_normal() == rng_full.standard_normal()
+
+
 def test_gust_is_band_limited_with_the_asked_deviation():
     ds = parse_disturbances([{'channel': 'd2b', 'kind': 'gust', 'amplitude': 0.3,
                               'frequency': 1.0}])

@@ -21,6 +21,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
+import numpy as np
+
 from trms_common.arith import anything, functions, select
 from trms_common.config import ConfigError, as_float, check_keys
 
@@ -85,6 +87,15 @@ def parse_disturbances(items: Iterable[Mapping[str, Any]]) -> tuple:
     return tuple(out)
 
 
+def _end(d: Disturbance):
+    """When ``d`` stops acting (its t0 for an impulse, which acts in one step)."""
+    if d.kind == 'impulse':
+        return d.t0
+    if d.kind == 'pulse':
+        return np.minimum(d.t0 + d.width, d.t1)
+    return d.t1
+
+
 class DisturbanceSchedule:
     """Evaluates a tuple of disturbances, channel by channel, step by step.
 
@@ -95,6 +106,11 @@ class DisturbanceSchedule:
         self.disturbances = tuple(disturbances)
         self._gust = [0.0] * len(self.disturbances)
         self._zero = (0.0, 0.0, 0.0, 0.0)
+        # Outside [first start, last end] no disturbance acts and no gust filter runs: a
+        # step there is all zeros (the plant asks every period; most lie outside).
+        spans = [(np.min(d.t0), np.max(_end(d))) for d in self.disturbances]
+        self._first = float(min((s for s, _ in spans), default=math.inf))
+        self._last = float(max((e for _, e in spans), default=-math.inf))
 
     def reset(self) -> None:
         self._gust = [0.0] * len(self.disturbances)
@@ -107,7 +123,8 @@ class DisturbanceSchedule:
 
         A batch's schedule has numpy arrays for amplitudes and instants (one element per
         run; :mod:`trms_bringup.batch`): the same rules then give an array per channel."""
-        if not self.disturbances:
+        # (one period of margin either side covers an impulse's step and the eps below)
+        if t < self._first - dt or t > self._last + dt:
             return self._zero
         out = [0.0, 0.0, 0.0, 0.0]
         eps = 1e-9 * dt

@@ -50,6 +50,18 @@ def with_static_cross_reaction(p: PlantParams, x: tuple) -> tuple:
     return x[:6] + (static_cross_reaction(p, x[4]),)
 
 
+def static_reporter(p: PlantParams) -> Callable:
+    """:func:`with_static_cross_reaction` for ``p``, its constants bound once (the plant
+    reports every step)."""
+    kr, a1, b1 = CROSS_REACTION_STATIC * p.Kc, p.a1, p.b1
+
+    def report(x: tuple) -> tuple:
+        tau1 = x[4]
+        return x[:6] + (kr * (a1 * tau1 * abs(tau1) + b1 * tau1),)
+
+    return report
+
+
 def rotor_rates(p: PlantParams, tau1: float, tau2: float, u1: float, u2: float) -> tuple:
     """The rotor lags' tau1' = (K1 u1 - T10 tau1) / T11 and tau2' = (K2 u2 - T20 tau2) / T21."""
     return (p.K1 * u1 - p.T10 * tau1) / p.T11, (p.K2 * u2 - p.T20 * tau2) / p.T21
@@ -213,6 +225,7 @@ class TrmsPlant:
                                        if getattr(params, n) != 0.0})
         self.params = params
         self._rhs = make_rhs(params, cfg.fidelity, cfg.locked, cfg.coulomb_velocity)
+        self._static = static_reporter(params) if cfg.fidelity == 'seed' else None
         x = tuple(float(v) for v in (cfg.initial_state if x0 is None else x0))
         if len(x) == 6:
             x = x + (0.0,)
@@ -235,22 +248,29 @@ class TrmsPlant:
 
         Returns the new state tuple.
         """
-        cfg = self.config
-        um = cfg.u_max
+        um = self.config.u_max
         u1, u2 = finite_clamp(u1, um), finite_clamp(u2, um)
-        d = self._schedule.evaluate(t, dt, self.rng) if self._schedule else self._schedule._zero
-        x = self.x
-        n = cfg.substeps
-        h = dt / n
+        d = self._schedule.evaluate(t, dt, self.rng)
         rhs = self._rhs
-        for _ in range(n):
-            x = rk4_step(rhs, x, u1, u2, d, h)
-        self.x = self._report_static(self._apply_stops(x))
-        return self.x
+        n = self.config.substeps
+        if n == 1:
+            x = rk4_step(rhs, self.x, u1, u2, d, dt)
+        else:
+            x = self.x
+            h = dt / n
+            for _ in range(n):
+                x = rk4_step(rhs, x, u1, u2, d, h)
+        x = self._apply_stops(x)
+        if self._static is not None:
+            x = self._static(x)
+        self.x = x
+        return x
 
     def _apply_stops(self, x: tuple) -> tuple:
         psi, dpsi, phi, dphi = x[0], x[1], x[2], x[3]
         ps, ys = self.config.pitch_stops, self.config.yaw_stops
+        if psi.__class__ is float and ps.low <= psi <= ps.high and ys.low <= phi <= ys.high:
+            return x                # one run, within the stops: the usual case
         hi1, lo1, hi2, lo2 = psi > ps.high, psi < ps.low, phi > ys.high, phi < ys.low
         hit = hi1 | lo1 | hi2 | lo2
         if not anything(hit):
@@ -265,9 +285,7 @@ class TrmsPlant:
 
     def _report_static(self, x: tuple) -> tuple:
         """In seed fidelity M_R is algebraic; keep x[6] equal to it for reporting."""
-        if self.config.fidelity == 'seed':
-            return with_static_cross_reaction(self.params, x)
-        return x
+        return x if self._static is None else self._static(x)
 
     # -- sensing ------------------------------------------------------------------------------
     def measure(self) -> tuple:
