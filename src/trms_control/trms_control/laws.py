@@ -307,12 +307,6 @@ class SlidingAxis:
     def w_adjust(self, r_target: float, s: float) -> None:
         self.reaching.w = r_target + self.reaching.alpha * math.sqrt(abs(s)) * sgn(s)
 
-    def labels(self):
-        return ('s', 'drift', 'reach', 'integral')
-
-    def values(self):
-        return (self.s, self.drift, self.r, self.z)
-
 
 def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
     """Check one axis's gains for ``law``; returns a dict of floats."""
@@ -511,4 +505,6 @@ class Controller:
         """The values of :attr:`STATE_LABELS` (one tuple: the engine records it every period)."""
         a1, a2 = self.axes
         ue, us, off = self.u_eq, self.u_sw, self.offset
-        return (a1.values() + (ue[0], us[0], off[0]) + a2.values() + (ue[1], us[1], off[1]))
+        # per axis: its surface, drift, reaching term, integral; then u_eq, u_sw, offset
+        return (a1.s, a1.drift, a1.r, a1.z, ue[0], us[0], off[0],
+                a2.s, a2.drift, a2.r, a2.z, ue[1], us[1], off[1])

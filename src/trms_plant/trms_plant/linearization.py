@@ -69,16 +69,19 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
     h2 = 0.5 * p.H if coupling else 0.0
     # numpy's for a batch (parameters as arrays), math's for one run
     sin, cos, _, _ = functions(p.I1)
+    # Constant factors, bound once (each as the expressions below would group it).
+    a1x2, a2x2, n_r1, n_r2, n_mg, h2x2 = 2.0 * a1, 2.0 * a2, -r1, -r2, -Mg, 2.0 * h2
+    d1_dpsi, d2_dphi = -B1psi / I1, -B1phi / I2
 
     def f(x) -> tuple:
         psi, dpsi, _phi, dphi, tau1, tau2, mr = x
         at1, at2 = abs(tau1), abs(tau2)
         m1 = a1 * tau1 * at1 + b1 * tau1
         m2 = a2 * tau2 * at2 + b2 * tau2
-        dm1 = 2.0 * a1 * at1 + b1                # dM1/dtau1
-        dm2 = 2.0 * a2 * at2 + b2
-        dtau1_0 = -r1 * tau1                     # tau1' with u1 = 0
-        dtau2_0 = -r2 * tau2
+        dm1 = a1x2 * at1 + b1                    # dM1/dtau1
+        dm2 = a2x2 * at2 + b2
+        dtau1_0 = n_r1 * tau1                    # tau1' with u1 = 0
+        dtau2_0 = n_r2 * tau2
         s, c = sin(psi), cos(psi)
         if not coupling:
             mr_eff = dmr_0 = dmr_du1 = 0.0
@@ -96,12 +99,10 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
         y1dd = (m1 - Mg * s - B1psi * dpsi - kgy * m1 * dphi * c + h2 * s2 * dphi2) / I1
         y2dd = (m2 - B1phi * dphi - mr_eff) / I2
         # Partial derivatives of y1'' and y2''.
-        d1_psi = (-Mg * c + kgy * m1 * dphi * s + 2.0 * h2 * c2 * dphi2) / I1
-        d1_dpsi = -B1psi / I1
+        d1_psi = (n_mg * c + kgy * m1 * dphi * s + h2x2 * c2 * dphi2) / I1
         d1_dphi = (-kgy * m1 * c + 2.0 * h2 * s2 * dphi) / I1
         gyro = floor_at(1.0 - kgy * dphi * c, GAIN_FLOOR)
         d1_tau1 = dm1 * gyro / I1
-        d2_dphi = -B1phi / I2
         d2_tau2 = dm2 / I2
         F1 = d1_psi * dpsi + d1_dpsi * y1dd + d1_dphi * y2dd + d1_tau1 * dtau1_0
         F2 = d2_dphi * y2dd + d2_tau2 * dtau2_0 - dmr_0 / I2
