@@ -64,7 +64,9 @@ def main():
                   'us_per_step': round(med / scn.steps * 1e6, 2)}
     out['graph'] = {}
     for layout in args.layouts.split(','):
-        cpu_meter = NodeCpu()
+        # A container's lockstep run lasts 2-4 s: sample from half a second in (start-up
+        # done), often enough that the last sample falls within 0.1 s of its end.
+        cpu_meter = NodeCpu(settle_s=0.5, every_s=0.1)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             data, codes, wall = run_scenario_graph(

@@ -44,15 +44,11 @@ def static_cross_reaction(p: PlantParams, tau1: float) -> float:
     return CROSS_REACTION_STATIC * p.Kc * thrust(tau1, p.a1, p.b1)
 
 
-def with_static_cross_reaction(p: PlantParams, x: tuple) -> tuple:
-    """``x`` with x[6] set to the seed fidelity's algebraic M_R (the state carries it for
-    reporting; the seed model's right-hand side never reads it)."""
-    return x[:6] + (static_cross_reaction(p, x[4]),)
-
-
 def static_reporter(p: PlantParams) -> Callable:
-    """:func:`with_static_cross_reaction` for ``p``, its constants bound once (the plant
-    reports every step)."""
+    """``report(x)``: ``x`` with x[6] set to the seed fidelity's algebraic M_R,
+    :func:`static_cross_reaction` with ``p``'s constants bound once (the state carries it for
+    reporting; the seed model's right-hand side never reads it; the plant and the observer
+    report every step)."""
     kr, a1, b1 = CROSS_REACTION_STATIC * p.Kc, p.a1, p.b1
 
     def report(x: tuple) -> tuple:
