@@ -71,6 +71,7 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
     sin, cos, _, _ = functions(p.I1)
     # Constant factors, bound once (each as the expressions below would group it).
     a1x2, a2x2, n_r1, n_r2, n_mg, h2x2 = 2.0 * a1, 2.0 * a2, -r1, -r2, -Mg, 2.0 * h2
+    n_kgy = -kgy
     d1_dpsi, d2_dphi = -B1psi / I1, -B1phi / I2
 
     def f(x) -> tuple:
@@ -100,7 +101,7 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
         y2dd = (m2 - B1phi * dphi - mr_eff) / I2
         # Partial derivatives of y1'' and y2''.
         d1_psi = (n_mg * c + kgy * m1 * dphi * s + h2x2 * c2 * dphi2) / I1
-        d1_dphi = (-kgy * m1 * c + 2.0 * h2 * s2 * dphi) / I1
+        d1_dphi = (n_kgy * m1 * c + h2x2 * s2 * dphi) / I1
         gyro = floor_at(1.0 - kgy * dphi * c, GAIN_FLOOR)
         d1_tau1 = dm1 * gyro / I1
         d2_tau2 = dm2 / I2
