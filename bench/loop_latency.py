@@ -29,7 +29,7 @@ from pathlib import Path
 
 from trms_analysis.bag import read_bag, timing
 from trms_bringup import graph_launch
-from trms_bringup.scenario import load_scenario, with_device
+from trms_bringup.scenario import load_scenario, set_device
 from trms_common.config import ConfigError
 
 from cpu import NodeCpu
@@ -110,7 +110,7 @@ def main():
     scn = load_scenario(args.scenario, duration=args.duration)
     if args.device is not None:
         try:
-            with_device(scn, args.device)
+            set_device(scn, args.device)
         except ConfigError as exc:
             ap.error(f'--{exc}')
     out = {'bench': 'loop_latency', 'executor': args.executor, 'scenario': scn.name,

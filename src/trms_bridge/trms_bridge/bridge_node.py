@@ -21,7 +21,6 @@ safety supervisor's latched watchdog keeps the outputs at 0 V until ``/trms/rese
 """
 from __future__ import annotations
 
-import functools
 import time
 
 import serial
@@ -30,11 +29,10 @@ from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
 from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN, declare_parameters,
-                                      diagnostic_status, in_slack, run_node, summary_line)
+                                      diagnostic_status, run_node)
 from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
-from trms_plant.source_node_base import (SUMMARY_S, SourceNode, safety_config_from_params,
-                                         safety_values)
+from trms_plant.source_node_base import SourceNode, safety_config_from_params, safety_values
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
@@ -61,10 +59,6 @@ def calibration_from_params(p: dict) -> Calibration:
         except (ConfigError, TypeError, ValueError) as exc:
             raise ConfigError(f'{axis} calibration: {exc}') from None
     return Calibration(**axes)
-
-
-# what its diagnostics message and summary take: 0.31 ms at the median, 0.78 ms at most
-DIAG_COST_S = 0.35e-3
 
 
 class BridgeNode(SourceNode):
@@ -294,25 +288,17 @@ class BridgeNode(SourceNode):
         if s.applied is not None and self.k > 0:
             self.pub_applied.publish(self.w_applied.fill(s.applied[0], s.applied[1:]))
         self.k += 1
-        if self.k % self.steps_per_diag == 0:
-            # not between this sample and its command: in the slack after the command
-            in_slack(self, functools.partial(self.report, self.k, s.stamp_ns), DIAG_COST_S)
+        self.report(self.k, s.stamp_ns)
         if self.max_steps and self.k >= self.max_steps:
             self.publish_diagnostics(s.stamp_ns)
             self.get_logger().info(f'done after {self.k} samples')
             self.done = True
         return True
 
-    def report(self, k: int, stamp_ns: int) -> None:
-        """The diagnostics of sample k, and every SUMMARY_S a summary line in the log."""
-        self.publish_diagnostics(stamp_ns)
-        if k % (SUMMARY_S * self.steps_per_diag) == 0:
-            sf = self.core.safety
-            self.get_logger().info(summary_line(
-                k * self.period_ns * 1e-9, k,
-                {'faults': sf.fault_text(), 'device': self.core.device_flags(),
-                 'late commands': self.core.late_commands,
-                 'on time': f'{self.latency.summary()["on_time_fraction"]:.3f}'}))
+    def summary_values(self) -> dict:
+        return {'faults': self.core.safety.fault_text(), 'device': self.core.device_flags(),
+                'late commands': self.core.late_commands,
+                'on time': f'{self.latency.summary()["on_time_fraction"]:.3f}'}
 
     def collect_rest(self, body: pr.Sensor) -> None:
         self.rest.append((body.pitch_counts, body.yaw_counts))

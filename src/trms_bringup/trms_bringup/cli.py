@@ -36,7 +36,7 @@ from pathlib import Path
 from trms_common.config import ConfigError
 
 from .scenario import (DEFAULT_SCENARIO, LAYOUTS, load_scenario, plant_node_params,
-                       with_device)
+                       set_device)
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2
@@ -121,7 +121,7 @@ def cmd_run(args) -> int:
         args.mode = 'realtime' if scn.on_rig else 'lockstep'
     if args.device is not None:
         try:
-            with_device(scn, args.device)
+            set_device(scn, args.device)
         except ConfigError as exc:
             print(f'trms run: error: --{exc}', file=sys.stderr)
             return EXIT_USAGE

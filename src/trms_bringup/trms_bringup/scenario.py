@@ -263,10 +263,10 @@ def _sections(scn: Scenario) -> dict:
             'plant': scn.plant, 'safety': scn.safety, 'bridge': scn.bridge}
 
 
-def with_device(scn: Scenario, device: str) -> None:
-    """Run an emulated rig's device logic ``device`` (``python``: the emulator's own;
-    ``firmware``: the reference firmware's C core); a ConfigError for a scenario without
-    one."""
+def set_device(scn: Scenario, device: str) -> None:
+    """Set the device logic ``scn``'s emulated rig runs (``python``: the emulator's own;
+    ``firmware``: the reference firmware's C core), in place; a ConfigError for a scenario
+    without an emulated rig."""
     if not scn.emulated:
         raise ConfigError("device chooses an emulated rig's device logic; this scenario has "
                           'no emulated rig')

@@ -85,7 +85,12 @@ def sat(v: float, width: float) -> float:
     if is_array(width):         # a batch with a width per run
         wide = width > 0.0
         return np.where(wide, clamp(v / np.where(wide, width, 1.0), 1.0), np.sign(v))
-    return sgn(v) if width <= 0.0 else clamp(v / width, 1.0)
+    if width <= 0.0:
+        return sgn(v)
+    q = v / width
+    if q.__class__ is float:    # one run (the 1 kHz path): the clamp written out
+        return 1.0 if q > 1.0 else -1.0 if q < -1.0 else q
+    return clamp(q, 1.0)
 
 
 def has_integral(c0) -> bool:
@@ -218,11 +223,7 @@ class SmoothReaching:
         pass
 
     def value(self, s: float) -> float:
-        phi = self.boundary
-        if phi.__class__ is float and phi > 0.0:    # one run's boundary layer: sat inline
-            q = s / phi
-            return -self.eta * (1.0 if q > 1.0 else -1.0 if q < -1.0 else q) - self.zeta * s
-        return -self.eta * sat(s, phi) - self.zeta * s
+        return -self.eta * sat(s, self.boundary) - self.zeta * s
 
     def inverse(self, r: float) -> float | None:
         """s with value(s) = r (the law is strictly decreasing when zeta > 0)."""
@@ -279,11 +280,7 @@ class SlidingAxis:
 
     def advance(self, e: float, dt: float, saturated: bool) -> None:
         if self.surface.uses_integral:
-            if saturated.__class__ is bool:
-                if not saturated:
-                    self.z = self.z + e * dt
-            else:
-                self.z = self.z + select(saturated, 0.0, e * dt)
+            self.z = self.z + select(saturated, 0.0, e * dt)
         if self.reaching.stateful:
             self.reaching.update(self.s, dt)
 

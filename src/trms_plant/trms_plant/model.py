@@ -52,8 +52,7 @@ def static_reporter(p: PlantParams) -> Callable:
     kr, a1, b1 = CROSS_REACTION_STATIC * p.Kc, p.a1, p.b1
 
     def report(x: tuple) -> tuple:
-        tau1 = x[4]
-        return x[:6] + (kr * (a1 * tau1 * abs(tau1) + b1 * tau1),)
+        return x[:6] + (kr * thrust(x[4], a1, b1),)
 
     return report
 

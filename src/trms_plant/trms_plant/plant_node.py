@@ -30,8 +30,7 @@ from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
 from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN,
-                                      declare_parameters, diagnostic_status, run_node,
-                                      summary_line)
+                                      declare_parameters, diagnostic_status, run_node)
 from trms_common.parameters import config_values
 from trms_common.timing import LatencyStats, raise_priority
 
@@ -39,8 +38,7 @@ from .model import TrmsPlant
 from .params import PlantConfig
 from .node_parameters import PLANT_PARAMETERS
 from .safety import SafetySupervisor
-from .source_node_base import (SUMMARY_S, SourceNode, safety_config_from_params,
-                               safety_values)
+from .source_node_base import SourceNode, safety_config_from_params, safety_values
 
 
 def plant_config_from_params(p: dict) -> PlantConfig:
@@ -286,23 +284,20 @@ class PlantNode(SourceNode):
         self.plant.step(self.k * self.period_ns * 1e-9, self.dt, u[0], u[1])
         self.k += 1
         self.y = self.plant.measure()
-        if self.k % self.steps_per_diag == 0:
-            self.publish_diagnostics()
-            if self.k % (SUMMARY_S * self.steps_per_diag) == 0:
-                self.log_summary()
+        self.report(self.k, self.t0_ns + self.k * self.period_ns)
 
     def finish(self) -> None:
         if self.k % self.steps_per_diag:
-            self.publish_diagnostics()
+            self.publish_diagnostics(self.t0_ns + self.k * self.period_ns)
         self.get_logger().info(f'done after {self.k} steps ({self.k * self.dt:.3f} s)')
         self.done = True
 
-    def publish_diagnostics(self) -> None:
+    def publish_diagnostics(self, stamp_ns: int) -> None:
         s = self.safety
         level = ERROR if s.faulted else (WARN if self.deadline_misses or self.late_commands
                                          else OK)
         msg = DiagnosticArray()
-        cv.ns_to_stamp(self.t0_ns + self.k * self.period_ns, msg.header.stamp)
+        cv.ns_to_stamp(stamp_ns, msg.header.stamp)
         msg.status.append(diagnostic_status(
             'trms/plant', 'trms_plant_sim', level,
             f'faults: {s.fault_text()}',
@@ -313,13 +308,12 @@ class PlantNode(SourceNode):
              **safety_values(s), 'stop_hits': self.plant.stop_hits, **self.latency_values()}))
         self.pub_diag.publish(msg)
 
-    def log_summary(self) -> None:
-        s = self.safety
-        values = {'faults': s.fault_text(), 'deadline misses': self.deadline_misses,
+    def summary_values(self) -> dict:
+        values = {'faults': self.safety.fault_text(), 'deadline misses': self.deadline_misses,
                   'late commands': self.late_commands}
         if self.mode == 'realtime':
             values['on time'] = f'{self.latency.summary()["on_time_fraction"]:.3f}'
-        self.get_logger().info(summary_line(self.k * self.dt, self.k, values))
+        return values
 
     def latency_values(self) -> dict:
         if self.mode != 'realtime':

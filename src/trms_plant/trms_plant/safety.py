@@ -135,19 +135,17 @@ class SafetySupervisor:
     # -- output -------------------------------------------------------------------------------
     def output(self, t: float, pitch: float, yaw: float) -> tuple:
         """Voltages to apply at time ``t`` given the angles; updates faults and counters."""
-        cfg = self.config
-        pe, ye = cfg.pitch_envelope, cfg.yaw_envelope      # (_inside, written out: 1 kHz)
-        if not (pe.low <= pitch <= pe.high and ye.low <= yaw <= ye.high) and not self.envelope:
+        if not self._inside(pitch, yaw) and not self.envelope:
             self.envelope = True
             self.envelope_trips += 1
         lv = self.last_valid_time
-        if lv is not None and not self.watchdog and t - lv > cfg.watchdog_timeout + 1e-12:
+        if lv is not None and not self.watchdog and t - lv > self.config.watchdog_timeout + 1e-12:
             self.watchdog = True
             self.watchdog_trips += 1
-        if lv is None or self.watchdog or self.envelope or self.estopped or self.writers:
+        if self.faulted or lv is None:
             self.zeroed_steps += 1
             return (0.0, 0.0)
-        um = cfg.u_max
+        um = self.config.u_max
         if abs(self.u[0]) >= um or abs(self.u[1]) >= um:
             self.saturated_steps += 1
         return self.u

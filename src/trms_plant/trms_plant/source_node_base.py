@@ -13,21 +13,28 @@ through a :class:`~trms_plant.safety.SafetySupervisor`, and offer the same safet
   before they apply, refused with the reason;
 - the start gate: sample 0 waits until the peers the run expects are matched.
 
-A subclass sets ``self.supervisor`` (its SafetySupervisor) and defines
-:meth:`reset_supervisor`; it may extend :meth:`gate_checks` and :meth:`apply_live`.
+A subclass sets ``self.supervisor`` (its SafetySupervisor), ``steps_per_diag`` and
+``period_ns``, and defines :meth:`reset_supervisor`, :meth:`publish_diagnostics` and
+:meth:`summary_values`; it may extend :meth:`gate_checks` and :meth:`apply_live`.
 """
 from __future__ import annotations
+
+import functools
 
 from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from trms_common.node_runtime import StartGate, missing_peers, slack_task, watch_parameters
+from trms_common.node_runtime import (StartGate, in_slack, missing_peers, slack_task,
+                                      summary_line, watch_parameters)
 
 from .safety import SafetyConfig
 
 SUMMARY_S = 10               # a summary line at INFO every this many seconds of sample time
 WRITER_CHECK_S = 0.1         # how often the command topic's writers are counted (wall time)
+# what a source's diagnostics message and summary take (the bridge's: 0.31 ms at the median,
+# 0.78 ms at most)
+DIAG_COST_S = 0.35e-3
 
 
 def safety_config_from_params(p: dict) -> SafetyConfig:
@@ -77,6 +84,27 @@ class SourceNode(Node):
 
     def peers_missing(self) -> list:
         return missing_peers(self.gate_checks())
+
+    # -- diagnostics ------------------------------------------------------------------------
+    def report(self, k: int, stamp_ns: int) -> None:
+        """After sample k: every ``steps_per_diag`` samples the diagnostics, every SUMMARY_S
+        seconds of samples a summary line at INFO; in a realtime process in the sampler's
+        slack (``in_slack``), not between a sample and its command."""
+        if k % self.steps_per_diag == 0:
+            in_slack(self, functools.partial(self._report, k, stamp_ns), DIAG_COST_S)
+
+    def _report(self, k: int, stamp_ns: int) -> None:
+        self.publish_diagnostics(stamp_ns)
+        if k % (SUMMARY_S * self.steps_per_diag) == 0:
+            self.get_logger().info(summary_line(k * self.period_ns * 1e-9, k,
+                                                self.summary_values()))
+
+    def publish_diagnostics(self, stamp_ns: int) -> None:
+        raise NotImplementedError
+
+    def summary_values(self) -> dict:
+        """What the summary line says (label -> value)."""
+        raise NotImplementedError
 
     # -- safety -----------------------------------------------------------------------------
     def on_estop(self, msg: Bool) -> None:
