@@ -1,19 +1,25 @@
 """How a TRMS process stops (no ROS): on a signal, and when the process that started it dies.
 
 - :class:`StopRequest` turns SIGINT and SIGTERM into a flag that a loop reads, so that a stop
-  always takes the same orderly path and ends with exit code 0.
+  always takes the same orderly path and ends with exit code 0; a process still there
+  ``STOP_GRACE_S`` later writes its threads' stacks and exits 1.
 - :func:`die_with_parent` asks the kernel to send SIGTERM when the launcher dies, whatever
   killed it (``kill -9`` included), so that no node outlives its run.
 """
 from __future__ import annotations
 
 import ctypes
+import faulthandler
 import os
 import signal
 import sys
 
 PARENT_PID_VAR = 'TRMS_PARENT_PID'    # set by the launcher for the processes it starts
 PR_SET_PDEATHSIG = 1                   # from <linux/prctl.h>
+# An orderly stop takes a node 0.3-1.5 s (the recorder drains for 1 s at most). The launcher
+# kills a node sooner (trms_bringup.processes); this bounds a stop by hand (a shell's kill,
+# Ctrl-C on ros2 run).
+STOP_GRACE_S = 10.0
 
 
 class StopRequest:
@@ -35,6 +41,12 @@ class StopRequest:
         return self.signum is not None
 
     def _handle(self, signum, frame) -> None:
+        if self.signum is None:
+            # A process that has not ended STOP_GRACE_S after the request (a node caught in
+            # an event storm inside the executor was seen spinning on after SIGTERM) writes
+            # every thread's stack to its log and exits 1, from a C thread of faulthandler's
+            # that needs neither the GIL nor the main thread: nothing outlives a stop.
+            faulthandler.dump_traceback_later(STOP_GRACE_S, exit=True)
         self.signum = signum
 
     def install(self) -> 'StopRequest':
@@ -43,6 +55,9 @@ class StopRequest:
         return self
 
     def restore(self) -> None:
+        """The previous handlers back; an orderly stop has ended, so the grace no longer runs
+        (a test process that ran a node in it goes on)."""
+        faulthandler.cancel_dump_traceback_later()
         for sig, handler in self._saved.items():
             signal.signal(sig, handler)
         self._saved.clear()
