@@ -180,24 +180,36 @@ class BagWriter:
         self._stats = self._writer._Writer__statistics
         self._writer.start(profile='ros2', library='trms_analysis')
         self.topics = {}            # name -> dict(channel, type, qos, count)
-        self._schemas = {}
+        self._schemas = {}          # message type -> schema id
+        self._types = {}            # message type -> (definition, type hash): see prepare()
         self.start_ns = None
         self.end_ns = None
         self.closed = False
         self._syncer = None             # the fsync thread, started by the first flush
         self._write_metadata()
 
+    def prepare(self, msgtype: str) -> tuple:
+        """``msgtype``'s definition (bytes, as the schema stores it) and type hash, worked out
+        once. What takes the time in :meth:`add_topic` (the message store, 60 ms to load; a
+        definition and a hash, 0.1-0.3 ms each): a recorder prepares its types before the run,
+        so a topic's first message does not wait for them."""
+        known = self._types.get(msgtype)
+        if known is None:
+            store = typestore()
+            msgdef, _ = store.generate_msgdef(msgtype, ros_version=2)
+            known = self._types[msgtype] = (msgdef.encode(), store.hash_rihs01(msgtype))
+        return known
+
     def add_topic(self, name: str, msgtype: str, qos: list | None = None) -> None:
         """Register a topic (``msgtype`` like ``sensor_msgs/msg/JointState``) with the QoS
         profiles its publishers offered (one per publisher; none known: an empty list)."""
         if name in self.topics:
             return
+        msgdef, type_hash = self.prepare(msgtype)
         if msgtype not in self._schemas:
-            msgdef, _ = typestore().generate_msgdef(msgtype, ros_version=2)
             self._schemas[msgtype] = self._writer.register_schema(
-                name=msgtype, encoding='ros2msg', data=msgdef.encode())
+                name=msgtype, encoding='ros2msg', data=msgdef)
         qos = list(qos) if qos is not None else []
-        type_hash = typestore().hash_rihs01(msgtype)
         channel = self._writer.register_channel(
             topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
             metadata={'offered_qos_profiles': _qos_yaml(qos), 'topic_type_hash': type_hash})
@@ -318,9 +330,13 @@ class BagWriter:
         return info
 
 
+# libyaml's emitter when PyYAML has it: the same text, 0.1 ms a topic against 0.4
+_YAML_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+
+
 def _qos_yaml(profiles: list) -> str:
     """The offers as rosbag2 stores them: a YAML sequence in one string."""
-    return yaml.safe_dump(profiles, sort_keys=False).strip() if profiles else ''
+    return yaml.dump(profiles, Dumper=_YAML_DUMPER, sort_keys=False).strip() if profiles else ''
 
 
 def _mcap_version() -> str:

@@ -114,8 +114,6 @@ class RawTaps:
         self.node = rclpy.create_node(name, namespace='trms', context=owner.context,
                                       start_parameter_services=False, enable_rosout=False)
         self.subs = {}
-        self.unheard = set()        # topics no message has come on yet
-        self.first_heard = []       # those of them the last take heard first
 
     def add(self, topic: str, cls) -> None:
         sub = self.node.create_subscription(cls, topic, _not_dispatched, self.qos, raw=True)
@@ -124,26 +122,19 @@ class RawTaps:
                                'takes raw messages with, is gone; install the pinned rclpy '
                                '(constraints.txt) or update trms_analysis.recorder_node')
         self.subs[topic] = sub
-        self.unheard.add(topic)
 
     def type_of(self, topic: str) -> str:
         return type_name(self.subs[topic].msg_type)
 
     def take(self) -> list:
-        """Every queued message as (received, sent, topic, data), in order of reception;
-        :attr:`first_heard`: the topics this take heard for the first time."""
-        got, unheard = [], self.unheard
-        self.first_heard = []
+        """Every queued message as (received, sent, topic, data), in order of reception."""
+        got = []
         for topic, sub in self.subs.items():
             # What rclpy's own wait_for_message calls: (bytes, message info) or None.
             take, cls = sub.handle.take_message, sub.msg_type
-            n = len(got)
             while (item := take(cls, True)) is not None:
                 data, info = item
                 got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
-            if unheard and len(got) > n and topic in unheard:
-                unheard.discard(topic)
-                self.first_heard.append(topic)
         got.sort(key=itemgetter(0))
         return got
 
@@ -164,6 +155,10 @@ class RawTaps:
 
 
 DISCOVER_COST_S = 0.3e-3        # a look at the graph for new topics
+# What entering a topic into the bag takes here, its type prepared (the QoS its publishers offer,
+# from the graph: 0.05-0.25 ms, the first look 1-2 ms; the channel record with the QoS as YAML:
+# 0.1 ms): a take does not begin it with less time than this left.
+REGISTER_NS = 500_000
 
 
 class RecorderNode(Node):
@@ -206,8 +201,10 @@ class RecorderNode(Node):
 
     def record(self, topic: str, cls) -> None:
         """Subscribe to ``topic``; it enters the bag with its first message, when its
-        publishers (and so the QoS they offer, which the bag keeps) are known."""
+        publishers (and so the QoS they offer, which the bag keeps) are known. Its type's
+        definition is worked out now, before the run."""
         self.taps.add(topic, cls)
+        self.writer.prepare(self.taps.type_of(topic))
         if self.live is not None:
             self.live.add_topic(topic, self.taps.type_of(topic))
 
@@ -222,8 +219,6 @@ class RecorderNode(Node):
         time allows: all of it, or (``deadline_ns``, monotonic, given by the spinner of a
         realtime process) until then; the rest waits for the next take."""
         got = self.taps.take()
-        for topic in self.taps.first_heard:     # into the bag with its first message
-            self.register(topic)
         if got and self.live is not None:
             self.live.offer_latest((r, topic, data) for r, _, topic, data in got)
         if self.sim_clock:
@@ -244,13 +239,20 @@ class RecorderNode(Node):
         return out
 
     def write_backlog(self, deadline_ns: int | None = None) -> None:
+        """The backlog to the bag, in order, until ``deadline_ns``; a topic's first message
+        enters the topic (:meth:`register`) first."""
         backlog, writer, write = self.backlog, self.writer, self.writer.write
-        clock, end_ns = time.monotonic_ns, self.chunk_end_ns
+        clock, end_ns, known = time.monotonic_ns, self.chunk_end_ns, writer.topics
         while backlog:
+            topic = backlog[0][2]
+            new = topic not in known
             if deadline_ns is not None:
                 left = deadline_ns - clock()
-                if left <= 0 or (writer.chunk_full and left < end_ns):
+                if (left <= 0 or (writer.chunk_full and left < end_ns)
+                        or (new and left < REGISTER_NS)):
                     return
+            if new:
+                self.register(topic)
             if writer.chunk_full:
                 writer.end_chunk()
             received, sent, topic, data = backlog.popleft()

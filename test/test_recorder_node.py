@@ -1,0 +1,80 @@
+"""The recorder node in the test's own process (no spinning: its taps only queue): what a
+topic's first message costs it, and that a take keeps to its deadline when a topic is new."""
+import time
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.signals import SignalHandlerOptions
+from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import JointState
+
+from trms_analysis import bagwriter
+from trms_analysis.recorder_node import REGISTER_NS, RecorderNode
+from trms_common.node_runtime import shutdown_context
+
+pytestmark = pytest.mark.graph
+
+
+@pytest.fixture
+def context(domain_id):
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id,
+               signal_handler_options=SignalHandlerOptions.NO)
+    yield ctx
+    shutdown_context(ctx)
+
+
+def wait_queued(recorder, topic, timeout=5.0):
+    """Take until ``topic``'s message is in the backlog (without writing: a past deadline)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        recorder.take(deadline_ns=0)
+        if any(item[2] == topic for item in recorder.backlog):
+            return
+        time.sleep(0.01)
+    raise AssertionError(f'no message on {topic} reached the recorder')
+
+
+def test_a_new_topic_enters_the_bag_within_the_takes_deadline_and_without_the_message_store(
+        context, tmp_path, monkeypatch):
+    bag = tmp_path / 'bag'
+    recorder = RecorderNode(context=context, parameter_overrides=[
+        Parameter('bag', value=str(bag)), Parameter('discover', value=False)])
+
+    # The message store (60 ms to load, the definitions and hashes) is done with before the
+    # run: a first message must not need it.
+    def no_store():
+        raise AssertionError('the message store was needed on the run\'s path')
+    monkeypatch.setattr(bagwriter, 'typestore', no_store)
+    talker = rclpy.create_node('talker', namespace='trms', context=context)
+    try:
+        pub = talker.create_publisher(JointState, '/trms/measurement', QoSProfile(
+            depth=7, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        end = time.monotonic() + 5.0
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            time.sleep(0.01)
+        pub.publish(JointState(name=['pitch', 'yaw'], position=[0.1, -0.2]))
+        wait_queued(recorder, '/trms/measurement')
+        # Less time left than entering a topic takes: the take leaves it, and its message,
+        # for the next one.
+        recorder.take(deadline_ns=time.monotonic_ns() + REGISTER_NS // 2)
+        assert '/trms/measurement' not in recorder.writer.topics
+        assert recorder.writer.message_count == 0 and len(recorder.backlog) == 1
+        recorder.take(deadline_ns=time.monotonic_ns() + 50 * REGISTER_NS)
+        assert '/trms/measurement' in recorder.writer.topics
+        assert recorder.writer.message_count == 1 and not recorder.backlog
+        recorder.close()
+    finally:
+        talker.destroy_node()
+        recorder.destroy_node()
+    monkeypatch.undo()
+    with AnyReader([bag]) as reader:
+        conns = {c.topic: c for c in reader.connections}
+        got = [(c.topic, reader.deserialize(raw, c.msgtype).position.tolist())
+               for c, _, raw in reader.messages()]
+    assert got == [('/trms/measurement', [0.1, -0.2])]
+    offers = conns['/trms/measurement'].ext.offered_qos_profiles
+    assert [o.durability.name for o in offers] == ['TRANSIENT_LOCAL']   # from the graph
