@@ -3,6 +3,7 @@
 Usage: .venv/bin/python bench/plant_step.py [--seconds S] [--repeat N]
 Each configuration steps the core S simulated seconds at 1 kHz N times; the best repeat is
 reported (the least disturbed by other processes on the machine), with the median beside it.
+``TRMS_PURE_PYTHON=1``: the plant's RK4 step in Python instead of its compiled twin.
 """
 import argparse
 import json
@@ -12,7 +13,7 @@ import time
 
 import numpy as np
 
-from trms_plant.model import TrmsPlant
+from trms_plant.model import TrmsPlant, compiled_step_available
 from trms_plant.params import PlantConfig
 
 CASES = {
@@ -41,7 +42,7 @@ def main():
     dt = 1e-3
     steps = int(args.seconds / dt)
     out = {'bench': 'plant_step', 'python': platform.python_version(), 'steps': steps,
-           'dt_s': dt, 'cases': {}}
+           'dt_s': dt, 'compiled_rk4': compiled_step_available(), 'cases': {}}
     for name, cfg in CASES.items():
         times = [time_case(cfg, steps, dt) for _ in range(args.repeat)]
         best, med = min(times), statistics.median(times)

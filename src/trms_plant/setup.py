@@ -1,5 +1,5 @@
 """Package set-up for trms_plant (ament_python: colcon and pip share this file)."""
-from setuptools import setup
+from setuptools import Extension, setup
 
 from glob import glob
 import os
@@ -24,13 +24,22 @@ for folder, pattern in [('config/plant', '*.yaml'), ('config', 'plant.yaml'), ('
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))
 
+# The model's RK4 step compiled (trms_plant/_rk4.c): optional, the plant steps in Python when
+# it cannot be built. IEEE arithmetic as CPython's: no fused multiply-adds, no fast-math, the C
+# library's sin, cos and tanh called as math's are (never replaced by sincos or a builtin).
+rk4 = Extension(
+    'trms_plant._rk4', sources=['trms_plant/_rk4.c'], optional=True,
+    extra_compile_args=['-O2', '-ffp-contract=off', '-fno-fast-math', '-fno-builtin-sin',
+                        '-fno-builtin-cos', '-fno-builtin-tanh'])
+
 setup(
     name=package_name,
     version='0.1.0',
     packages=[package_name],
+    ext_modules=[rk4],
     data_files=data_files,
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='TRMS stack maintainers',
     maintainer_email='trms-stack@users.noreply.invalid',
     description=(

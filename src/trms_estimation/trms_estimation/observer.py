@@ -21,7 +21,7 @@ estimate at t_k therefore uses y_k and u_(k-1): it is causal, as the rig needs.
 from __future__ import annotations
 
 from trms_plant.linearization import make_output_derivatives
-from trms_plant.model import make_rhs, rk4_step, static_reporter
+from trms_plant.model import make_stepper, static_reporter
 from trms_plant.params import PlantParams
 
 ZERO_D = (0.0, 0.0, 0.0, 0.0)
@@ -48,7 +48,7 @@ class NonlinearObserver:
         self.params = params
         self.fidelity = fidelity
         self.retune(lam)
-        self._rhs = make_rhs(params, fidelity, 'none', coulomb_velocity)
+        self._step = make_stepper(params, fidelity, 'none', coulomb_velocity)
         self._static = static_reporter(params) if fidelity == 'seed' else None
         # The model's own partial derivatives of the outputs' second derivatives.
         self._derivs = make_output_derivatives(params, fidelity, True, partials=True)
@@ -78,7 +78,7 @@ class NonlinearObserver:
         if not self.initialized:
             self.initialize(psi_m, phi_m)
             return self.x
-        x = rk4_step(self._rhs, self.x, u_prev[0], u_prev[1], ZERO_D, h)
+        x = self._step(self.x, u_prev[0], u_prev[1], ZERO_D, h)
         if self._static is not None:
             x = self._static(x)
         self.x = self._correct(x, psi_m - x[0], phi_m - x[2], h)

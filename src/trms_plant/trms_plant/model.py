@@ -18,9 +18,15 @@ The right-hand side is written with Python floats, not numpy: on a 7-element sta
 expression costs more in call overhead than the arithmetic itself, and the 1 kHz loop pays that
 cost four times per step. The same code runs a batch of runs when the parameters and the state
 are numpy arrays of shape (N,) (:mod:`trms_common.arith`, :mod:`trms_bringup.batch`).
+
+One run's RK4 step has a compiled twin, ``trms_plant._rk4`` (``_rk4.c``, built with the package
+when a C compiler is there): the same expressions in the same order, so the same bits
+(:func:`make_stepper` picks it; ``TRMS_PURE_PYTHON=1`` keeps the Python step).
 """
 from __future__ import annotations
 
+import functools
+import os
 from typing import Callable, Sequence
 
 import numpy as np
@@ -29,6 +35,11 @@ from trms_common.arith import anything, ceil_at, finite_clamp, floor_at, functio
 
 from .disturbances import DisturbanceSchedule
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
+
+try:
+    from ._rk4 import Rk4
+except ImportError:             # not built (no C compiler where the package was built)
+    Rk4 = None
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
 CROSS_REACTION_STATIC = 1.75    # seed fidelity: M_R = 1.75 Kc M1
@@ -138,12 +149,43 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     return rhs
 
 
+def compiled_step_available() -> bool:
+    """Whether one run's RK4 step can be the compiled one (built, and not turned off by
+    ``TRMS_PURE_PYTHON=1``)."""
+    return Rk4 is not None and os.environ.get('TRMS_PURE_PYTHON', '') in ('', '0')
+
+
+def make_stepper(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
+                 coulomb_velocity: float = 1e-3, compiled: bool | None = None) -> Callable:
+    """Return ``step(x, u1, u2, d, h) -> x``: one RK4 step of :func:`make_rhs`'s model
+    (:func:`rk4_step`). For one run (float parameters) the compiled twin when it is available
+    (``compiled``: None, as :func:`compiled_step_available` says; False: Python's), the same
+    bits in a tenth of the time; for a batch (array parameters), always Python's."""
+    if compiled is None:
+        compiled = compiled_step_available()
+    if compiled and p.I1.__class__ is not np.ndarray:
+        if Rk4 is None:
+            raise RuntimeError('trms_plant._rk4 is not built (no C compiler where the package '
+                               'was installed)')
+        full = fidelity == 'full'
+        B2psi = p.B2psi if full else 0.0
+        B2phi = p.B2phi if full else 0.0
+        return Rk4(I1=p.I1, I2=p.I2, a1=p.a1, b1=p.b1, a2=p.a2, b2=p.b2, Mg=p.Mg,
+                   B1psi=p.B1psi, B1phi=p.B1phi, Kgy=p.Kgy, H2=0.5 * p.H, K1T=p.K1 / p.T11,
+                   T10T=p.T10 / p.T11, K2T=p.K2 / p.T21, T20T=p.T20 / p.T21, B2psi=B2psi,
+                   B2phi=B2phi, kr=CROSS_REACTION_STATIC * p.Kc, inv_v=1.0 / coulomb_velocity,
+                   Kc=p.Kc, T0=p.T0, Tp=p.Tp, full=full, coulomb1=B2psi != 0.0,
+                   coulomb2=B2phi != 0.0, pitch_free=locked != 'pitch',
+                   yaw_free=locked != 'yaw').step
+    return functools.partial(rk4_step, make_rhs(p, fidelity, locked, coulomb_velocity))
+
+
 def derivatives(t: float, x, u, params: PlantParams, *, fidelity: str = 'seed',
                 locked: str = 'none', coulomb_velocity: float = 1e-3, d=(0.0,) * 4) -> np.ndarray:
     """Model right-hand side as ``f(t, x, u, params) -> dx`` over numpy arrays.
 
     The convenient (slow) entry point, for ``scipy.integrate.solve_ivp`` and analysis; the plant
-    core uses :func:`make_rhs` directly.
+    core uses :func:`make_stepper`.
     """
     rhs = make_rhs(params, fidelity, locked, coulomb_velocity)
     return np.asarray(rhs(tuple(float(v) for v in x), float(u[0]), float(u[1]), d))
@@ -219,7 +261,7 @@ class TrmsPlant:
             params = params.perturbed({n: float(v) for n, v in zip(PARAMETER_NAMES, draws)
                                        if getattr(params, n) != 0.0})
         self.params = params
-        self._rhs = make_rhs(params, cfg.fidelity, cfg.locked, cfg.coulomb_velocity)
+        self._step = make_stepper(params, cfg.fidelity, cfg.locked, cfg.coulomb_velocity)
         self._static = static_reporter(params) if cfg.fidelity == 'seed' else None
         x = tuple(float(v) for v in (cfg.initial_state if x0 is None else x0))
         if len(x) == 6:
@@ -246,15 +288,15 @@ class TrmsPlant:
         um = self.config.u_max
         u1, u2 = finite_clamp(u1, um), finite_clamp(u2, um)
         d = self._schedule.evaluate(t, dt, self.rng)
-        rhs = self._rhs
+        step = self._step
         n = self.config.substeps
         if n == 1:
-            x = rk4_step(rhs, self.x, u1, u2, d, dt)
+            x = step(self.x, u1, u2, d, dt)
         else:
             x = self.x
             h = dt / n
             for _ in range(n):
-                x = rk4_step(rhs, x, u1, u2, d, h)
+                x = step(x, u1, u2, d, h)
         x = self._apply_stops(x)
         if self._static is not None:
             x = self._static(x)

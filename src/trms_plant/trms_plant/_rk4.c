@@ -1,0 +1,186 @@
+/* One RK4 step of the TRMS model for one run: the compiled twin of trms_plant.model's
+ * make_rhs() and rk4_step(), for floats (a batch of runs stays in Python, over numpy arrays).
+ *
+ * Every expression is the Python one, operand for operand and in the same order, and the
+ * module is built without contraction into fused multiply-adds (-ffp-contract=off) and
+ * without fast-math: IEEE 754 double arithmetic then gives the same bits as CPython's float
+ * operations, and sin, cos and tanh are the C library's, as math.sin, math.cos and math.tanh
+ * are. test_rk4_kernel.py checks the bits against the Python step for every model variant.
+ *
+ * Optional: when it is not built (no C compiler), the plant and the observer step in Python.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+
+typedef struct {
+    PyObject_HEAD
+    double I1, I2, a1, b1, a2, b2, Mg, B1psi, B1phi, Kgy, H2;
+    double K1T, T10T, K2T, T20T, B2psi, B2phi, kr, inv_v, Kc, T0, Tp;
+    int full, coulomb1, coulomb2, pitch_free, yaw_free;
+} Rk4;
+
+/* make_rhs()'s rhs: dx from x (7 states), the voltages and the disturbances d (4) */
+static void rhs(const Rk4 *k, const double *x, double u1, double u2, const double *d,
+                double *dx)
+{
+    double psi = x[0], dpsi = x[1], dphi = x[3], tau1 = x[4], tau2 = x[5], mr = x[6];
+    double m1 = k->a1 * tau1 * fabs(tau1) + k->b1 * tau1;
+    double m2 = k->a2 * tau2 * fabs(tau2) + k->b2 * tau2;
+    double dtau1 = k->K1T * u1 - k->T10T * tau1 + d[1];
+    double dtau2 = k->K2T * u2 - k->T20T * tau2 + d[3];
+    double ddpsi = 0.0, ddphi = 0.0, dmr = 0.0;
+    if (k->pitch_free) {
+        double fr1 = k->B1psi * dpsi;
+        if (k->coulomb1)
+            fr1 += k->B2psi * tanh(dpsi * k->inv_v);
+        ddpsi = (m1 - k->Mg * sin(psi) - fr1 - k->Kgy * m1 * dphi * cos(psi)
+                 + k->H2 * sin(2.0 * psi) * dphi * dphi) / k->I1 + d[0];
+    }
+    if (k->full)
+        dmr = (k->Kc * (k->T0 * dtau1 + tau1) - mr) / k->Tp;
+    else
+        mr = k->kr * m1;
+    if (k->yaw_free) {
+        double fr2 = k->B1phi * dphi;
+        if (k->coulomb2)
+            fr2 += k->B2phi * tanh(dphi * k->inv_v);
+        ddphi = (m2 - fr2 - mr) / k->I2 + d[2];
+    }
+    dx[0] = dpsi; dx[1] = ddpsi; dx[2] = dphi; dx[3] = ddphi;
+    dx[4] = dtau1; dx[5] = dtau2; dx[6] = dmr;
+}
+
+/* n floats out of a sequence of n numbers; -1 with an exception set otherwise */
+static int floats(PyObject *seq, double *out, Py_ssize_t n, const char *what)
+{
+    PyObject *fast = PySequence_Fast(seq, what);
+    if (fast == NULL)
+        return -1;
+    if (PySequence_Fast_GET_SIZE(fast) != n) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd values expected, got %zd", what, n,
+                     PySequence_Fast_GET_SIZE(fast));
+        Py_DECREF(fast);
+        return -1;
+    }
+    PyObject **items = PySequence_Fast_ITEMS(fast);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        out[i] = PyFloat_AsDouble(items[i]);
+        if (out[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(fast);
+            return -1;
+        }
+    }
+    Py_DECREF(fast);
+    return 0;
+}
+
+/* step(x, u1, u2, d, h) -> the state after one RK4 step of size h, inputs held */
+static PyObject *Rk4_step(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
+{
+    double x[7], d[4], a[7], b[7], c[7], e[7], y[7];
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError, "step(x, u1, u2, d, h): 5 arguments, got %zd", nargs);
+        return NULL;
+    }
+    if (floats(args[0], x, 7, "x") < 0 || floats(args[3], d, 4, "d") < 0)
+        return NULL;
+    double u1 = PyFloat_AsDouble(args[1]), u2 = PyFloat_AsDouble(args[2]);
+    double h = PyFloat_AsDouble(args[4]);
+    if (PyErr_Occurred())
+        return NULL;
+    double h2 = 0.5 * h;
+    rhs(k, x, u1, u2, d, a);
+    for (int i = 0; i < 7; i++)
+        y[i] = x[i] + h2 * a[i];
+    rhs(k, y, u1, u2, d, b);
+    for (int i = 0; i < 7; i++)
+        y[i] = x[i] + h2 * b[i];
+    rhs(k, y, u1, u2, d, c);
+    for (int i = 0; i < 7; i++)
+        y[i] = x[i] + h * c[i];
+    rhs(k, y, u1, u2, d, e);
+    double h6 = h / 6.0;
+    PyObject *out = PyTuple_New(7);
+    if (out == NULL)
+        return NULL;
+    for (int i = 0; i < 7; i++) {
+        PyObject *v = PyFloat_FromDouble(x[i] + h6 * (a[i] + 2.0 * (b[i] + c[i]) + e[i]));
+        if (v == NULL) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(out, i, v);
+    }
+    return out;
+}
+
+/* rhs(x, u1, u2, d) -> dx (for the tests: the right-hand side alone) */
+static PyObject *Rk4_rhs(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
+{
+    double x[7], d[4], dx[7];
+    if (nargs != 4) {
+        PyErr_Format(PyExc_TypeError, "rhs(x, u1, u2, d): 4 arguments, got %zd", nargs);
+        return NULL;
+    }
+    if (floats(args[0], x, 7, "x") < 0 || floats(args[3], d, 4, "d") < 0)
+        return NULL;
+    double u1 = PyFloat_AsDouble(args[1]), u2 = PyFloat_AsDouble(args[2]);
+    if (PyErr_Occurred())
+        return NULL;
+    rhs(k, x, u1, u2, d, dx);
+    return Py_BuildValue("(ddddddd)", dx[0], dx[1], dx[2], dx[3], dx[4], dx[5], dx[6]);
+}
+
+static const char *const KEYWORDS[] = {
+    "I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1psi", "B1phi", "Kgy", "H2", "K1T", "T10T",
+    "K2T", "T20T", "B2psi", "B2phi", "kr", "inv_v", "Kc", "T0", "Tp", "full", "coulomb1",
+    "coulomb2", "pitch_free", "yaw_free", NULL};
+
+static int Rk4_init(Rk4 *k, PyObject *args, PyObject *kwargs)
+{
+    return PyArg_ParseTupleAndKeywords(
+        args, kwargs, "$ddddddddddddddddddddddppppp", (char **)KEYWORDS,
+        &k->I1, &k->I2, &k->a1, &k->b1, &k->a2, &k->b2, &k->Mg, &k->B1psi, &k->B1phi,
+        &k->Kgy, &k->H2, &k->K1T, &k->T10T, &k->K2T, &k->T20T, &k->B2psi, &k->B2phi, &k->kr,
+        &k->inv_v, &k->Kc, &k->T0, &k->Tp, &k->full, &k->coulomb1, &k->coulomb2,
+        &k->pitch_free, &k->yaw_free) ? 0 : -1;
+}
+
+static PyMethodDef Rk4_methods[] = {
+    {"step", (PyCFunction)(void (*)(void))Rk4_step, METH_FASTCALL,
+     "step(x, u1, u2, d, h) -> the state after one RK4 step of size h"},
+    {"rhs", (PyCFunction)(void (*)(void))Rk4_rhs, METH_FASTCALL,
+     "rhs(x, u1, u2, d) -> the state's derivative"},
+    {NULL, NULL, 0, NULL}};
+
+static PyTypeObject Rk4Type = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "trms_plant._rk4.Rk4",
+    .tp_basicsize = sizeof(Rk4),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "The model's constants, bound once (see trms_plant.model.make_stepper).",
+    .tp_methods = Rk4_methods,
+    .tp_init = (initproc)Rk4_init,
+    .tp_new = PyType_GenericNew,
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_rk4", "The TRMS model's RK4 step for one run, compiled.", -1,
+    NULL, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__rk4(void)
+{
+    if (PyType_Ready(&Rk4Type) < 0)
+        return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL)
+        return NULL;
+    Py_INCREF(&Rk4Type);
+    if (PyModule_AddObject(m, "Rk4", (PyObject *)&Rk4Type) < 0) {
+        Py_DECREF(&Rk4Type);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
