@@ -75,21 +75,30 @@ static int floats(PyObject *seq, double *out, Py_ssize_t n, const char *what)
     return 0;
 }
 
+/* The arguments (x, u1, u2, d[, h]) of step() and rhs(); -1 with an exception set */
+static int read_args(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want,
+                     const char *usage, double *x, double *u, double *d, double *h)
+{
+    if (nargs != want) {
+        PyErr_Format(PyExc_TypeError, "%s: %zd arguments, got %zd", usage, want, nargs);
+        return -1;
+    }
+    if (floats(args[0], x, 7, "x") < 0 || floats(args[3], d, 4, "d") < 0)
+        return -1;
+    u[0] = PyFloat_AsDouble(args[1]);
+    u[1] = PyFloat_AsDouble(args[2]);
+    if (want > 4)
+        *h = PyFloat_AsDouble(args[4]);
+    return PyErr_Occurred() ? -1 : 0;
+}
+
 /* step(x, u1, u2, d, h) -> the state after one RK4 step of size h, inputs held */
 static PyObject *Rk4_step(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
 {
-    double x[7], d[4], a[7], b[7], c[7], e[7], y[7];
-    if (nargs != 5) {
-        PyErr_Format(PyExc_TypeError, "step(x, u1, u2, d, h): 5 arguments, got %zd", nargs);
+    double x[7], u[2], d[4], h, a[7], b[7], c[7], e[7], y[7];
+    if (read_args(args, nargs, 5, "step(x, u1, u2, d, h)", x, u, d, &h) < 0)
         return NULL;
-    }
-    if (floats(args[0], x, 7, "x") < 0 || floats(args[3], d, 4, "d") < 0)
-        return NULL;
-    double u1 = PyFloat_AsDouble(args[1]), u2 = PyFloat_AsDouble(args[2]);
-    double h = PyFloat_AsDouble(args[4]);
-    if (PyErr_Occurred())
-        return NULL;
-    double h2 = 0.5 * h;
+    double u1 = u[0], u2 = u[1], h2 = 0.5 * h;
     rhs(k, x, u1, u2, d, a);
     for (int i = 0; i < 7; i++)
         y[i] = x[i] + h2 * a[i];
@@ -118,17 +127,10 @@ static PyObject *Rk4_step(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
 /* rhs(x, u1, u2, d) -> dx (for the tests: the right-hand side alone) */
 static PyObject *Rk4_rhs(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
 {
-    double x[7], d[4], dx[7];
-    if (nargs != 4) {
-        PyErr_Format(PyExc_TypeError, "rhs(x, u1, u2, d): 4 arguments, got %zd", nargs);
+    double x[7], u[2], d[4], dx[7];
+    if (read_args(args, nargs, 4, "rhs(x, u1, u2, d)", x, u, d, NULL) < 0)
         return NULL;
-    }
-    if (floats(args[0], x, 7, "x") < 0 || floats(args[3], d, 4, "d") < 0)
-        return NULL;
-    double u1 = PyFloat_AsDouble(args[1]), u2 = PyFloat_AsDouble(args[2]);
-    if (PyErr_Occurred())
-        return NULL;
-    rhs(k, x, u1, u2, d, dx);
+    rhs(k, x, u[0], u[1], d, dx);
     return Py_BuildValue("(ddddddd)", dx[0], dx[1], dx[2], dx[3], dx[4], dx[5], dx[6]);
 }
 
