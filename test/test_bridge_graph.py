@@ -20,7 +20,6 @@ from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph
 PERIOD = 1e-3
-END_TO_END_SLACK_S = 0.020      # wall-clock slack of the end-to-end watchdog check
 
 
 DEVICES = ['python', 'firmware']
@@ -117,11 +116,13 @@ def test_watchdog_zeroes_the_rig_after_its_timeout_and_latches_until_reset(
     delay = (first_zero - last_ns) * 1e-9
     print(f'watchdog: 0 V applied {delay * 1e3:.2f} ms after the last command was sent '
           f'(timeout {timeout * 1e3:.0f} ms, period {PERIOD * 1e3:.0f} ms)')
-    # Not before the timeout, and zeroed soon after it. The exact bound (within the timeout
-    # plus one period) is the supervisor's logic, tested on a driven clock in
+    # Not before the timeout, and while the controller is still silent: the watchdog zeroed
+    # the rig, nothing that came later. How soon after the timeout (within one period) is the
+    # supervisor's logic, tested on a driven clock in
     # src/trms_bridge/test/test_watchdog_bounds.py; here the wall clock adds the command's
-    # transport and the wake-ups of a machine without a realtime kernel.
-    assert timeout - 2 * PERIOD < delay <= timeout + END_TO_END_SLACK_S, delay
+    # transport and the machine's stalls (48 ms once, on a noisy virtual machine).
+    assert timeout - 2 * PERIOD < delay, delay
+    assert first_zero < stamps[silent.stop], delay
     # commands are back from sample 2000 on, but the fault is latched until the reset
     back = stamps[2000]
     reset_at = stamps[reset_k]
