@@ -89,6 +89,22 @@ def rotor_lag_step(p: PlantParams, tau1: float, tau2: float, u1: float, u2: floa
             e2 * tau2 + (1.0 - e2) * p.K2 / p.T20 * u2)
 
 
+def rhs_constants(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
+                  coulomb_velocity: float = 1e-3) -> dict:
+    """What :func:`make_rhs`'s right-hand side (and its compiled twin, ``trms_plant._rk4.Rk4``,
+    which takes the same names) binds of ``p``, the model variant and the regularisation."""
+    full = fidelity == 'full'
+    B2psi = p.B2psi if full else 0.0
+    B2phi = p.B2phi if full else 0.0
+    return dict(
+        I1=p.I1, I2=p.I2, a1=p.a1, b1=p.b1, a2=p.a2, b2=p.b2, Mg=p.Mg, B1psi=p.B1psi,
+        B1phi=p.B1phi, Kgy=p.Kgy, H2=0.5 * p.H, K1T=p.K1 / p.T11, T10T=p.T10 / p.T11,
+        K2T=p.K2 / p.T21, T20T=p.T20 / p.T21, B2psi=B2psi, B2phi=B2phi,
+        kr=CROSS_REACTION_STATIC * p.Kc, inv_v=1.0 / coulomb_velocity, Kc=p.Kc, T0=p.T0,
+        Tp=p.Tp, full=full, coulomb1=anything(B2psi != 0.0), coulomb2=anything(B2phi != 0.0),
+        pitch_free=locked != 'pitch', yaw_free=locked != 'yaw')
+
+
 def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
              coulomb_velocity: float = 1e-3) -> Callable:
     """Return ``rhs(x, u1, u2, d) -> dx`` (tuples of floats) specialised for ``p``.
@@ -104,17 +120,13 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     coulomb_velocity : float
         Regularisation velocity of Coulomb friction (rad/s), full fidelity only.
     """
-    I1, I2, a1, b1, a2, b2 = p.I1, p.I2, p.a1, p.b1, p.a2, p.b2
-    Mg, B1psi, B1phi, Kgy, H2 = p.Mg, p.B1psi, p.B1phi, p.Kgy, 0.5 * p.H
-    K1T, T10T, K2T, T20T = p.K1 / p.T11, p.T10 / p.T11, p.K2 / p.T21, p.T20 / p.T21
-    full = fidelity == 'full'
-    B2psi = p.B2psi if full else 0.0
-    B2phi = p.B2phi if full else 0.0
-    coulomb1, coulomb2 = anything(B2psi != 0.0), anything(B2phi != 0.0)
-    kr = CROSS_REACTION_STATIC * p.Kc
-    inv_v = 1.0 / coulomb_velocity
-    pitch_free = locked != 'pitch'
-    yaw_free = locked != 'yaw'
+    c = rhs_constants(p, fidelity, locked, coulomb_velocity)
+    I1, I2, a1, b1, a2, b2 = c['I1'], c['I2'], c['a1'], c['b1'], c['a2'], c['b2']
+    Mg, B1psi, B1phi, Kgy, H2 = c['Mg'], c['B1psi'], c['B1phi'], c['Kgy'], c['H2']
+    K1T, T10T, K2T, T20T = c['K1T'], c['T10T'], c['K2T'], c['T20T']
+    B2psi, B2phi, kr, inv_v = c['B2psi'], c['B2phi'], c['kr'], c['inv_v']
+    full, coulomb1, coulomb2 = c['full'], c['coulomb1'], c['coulomb2']
+    pitch_free, yaw_free = c['pitch_free'], c['yaw_free']
     # numpy's for a batch (parameters as arrays), math's for one run
     sin, cos, tanh, _ = functions(p.I1)
 
@@ -167,16 +179,7 @@ def make_stepper(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
         if Rk4 is None:
             raise RuntimeError('trms_plant._rk4 is not built (no C compiler where the package '
                                'was installed)')
-        full = fidelity == 'full'
-        B2psi = p.B2psi if full else 0.0
-        B2phi = p.B2phi if full else 0.0
-        return Rk4(I1=p.I1, I2=p.I2, a1=p.a1, b1=p.b1, a2=p.a2, b2=p.b2, Mg=p.Mg,
-                   B1psi=p.B1psi, B1phi=p.B1phi, Kgy=p.Kgy, H2=0.5 * p.H, K1T=p.K1 / p.T11,
-                   T10T=p.T10 / p.T11, K2T=p.K2 / p.T21, T20T=p.T20 / p.T21, B2psi=B2psi,
-                   B2phi=B2phi, kr=CROSS_REACTION_STATIC * p.Kc, inv_v=1.0 / coulomb_velocity,
-                   Kc=p.Kc, T0=p.T0, Tp=p.Tp, full=full, coulomb1=B2psi != 0.0,
-                   coulomb2=B2phi != 0.0, pitch_free=locked != 'pitch',
-                   yaw_free=locked != 'yaw').step
+        return Rk4(**rhs_constants(p, fidelity, locked, coulomb_velocity)).step
     return functools.partial(rk4_step, make_rhs(p, fidelity, locked, coulomb_velocity))
 
 
