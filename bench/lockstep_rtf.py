@@ -18,10 +18,10 @@ from pathlib import Path
 
 from trms_analysis.bag import read_bag
 from trms_bringup.engine import Engine
-from trms_plant.model import compiled_step_available
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
+from trms_plant.model import compiled_step_available
 
 from cpu import NodeCpu
 

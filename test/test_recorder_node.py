@@ -78,3 +78,29 @@ def test_a_new_topic_enters_the_bag_within_the_takes_deadline_and_without_the_me
     assert got == [('/trms/measurement', [0.1, -0.2])]
     offers = conns['/trms/measurement'].ext.offered_qos_profiles
     assert [o.durability.name for o in offers] == ['TRANSIENT_LOCAL']   # from the graph
+
+
+def test_a_discovered_topic_is_prepared_too(context, tmp_path, monkeypatch):
+    from std_msgs.msg import Float64
+    bag = tmp_path / 'bag'
+    recorder = RecorderNode(context=context, parameter_overrides=[
+        Parameter('bag', value=str(bag)), Parameter('discover', value=False)])
+    talker = rclpy.create_node('talker', namespace='trms', context=context)
+    try:
+        pub = talker.create_publisher(Float64, '/trms/extra', 10)
+        end = time.monotonic() + 5.0
+        while '/trms/extra' not in recorder.taps.subs and time.monotonic() < end:
+            recorder.discover()             # the discovery timer's work, called here
+            time.sleep(0.05)
+        assert '/trms/extra' in recorder.taps.subs
+        monkeypatch.setattr(bagwriter, 'typestore', lambda: pytest.fail('store needed'))
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            time.sleep(0.01)
+        pub.publish(Float64(data=2.5))
+        wait_queued(recorder, '/trms/extra')
+        recorder.take()
+        assert recorder.writer.topics['/trms/extra']['count'] == 1
+        recorder.close()
+    finally:
+        talker.destroy_node()
+        recorder.destroy_node()

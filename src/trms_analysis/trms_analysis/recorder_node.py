@@ -204,9 +204,14 @@ class RecorderNode(Node):
         publishers (and so the QoS they offer, which the bag keeps) are known. Its type's
         definition is worked out now, before the run."""
         self.taps.add(topic, cls)
-        self.writer.prepare(self.taps.type_of(topic))
+        self.subscribed(topic, self.taps.type_of(topic))
+
+    def subscribed(self, topic: str, msgtype: str) -> None:
+        """A tap on ``topic`` is there (from the start, or discovered): its type prepared for
+        the bag, and the topic offered to the live view."""
+        self.writer.prepare(msgtype)
         if self.live is not None:
-            self.live.add_topic(topic, self.taps.type_of(topic))
+            self.live.add_topic(topic, msgtype)
 
     def register(self, topic: str) -> None:
         """``topic`` into the bag, with the QoS each of its publishers offers (as rosbag2)."""
@@ -268,8 +273,7 @@ class RecorderNode(Node):
 
     def discover(self, deadline_ns=None) -> None:
         def appeared(topic, msgtype):
-            if self.live is not None:
-                self.live.add_topic(topic, msgtype)
+            self.subscribed(topic, msgtype)
             self.get_logger().info(f'recording {topic} ({msgtype}) as it appeared')
         self.taps.discover(self, appeared)
 
