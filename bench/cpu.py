@@ -3,7 +3,8 @@
 ``NodeCpu`` records the pid of every process the launcher starts after it (this module wraps
 ``NodeProcess.start`` once), samples them from a thread while the graph runs, and reports each
 process's cores (a node's, or a container's) between a first sample (after start-up) and the
-last one.
+last one; and the CPU time the hypervisor took from this virtual machine over the same span
+(``steal`` in /proc/stat, in cores: what no process here could use).
 """
 import os
 import threading
@@ -32,9 +33,20 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def stolen_seconds() -> float:
+    """CPU seconds stolen from this machine (all cores) since boot; 0 where not reported."""
+    try:
+        with open('/proc/stat') as f:
+            fields = f.readline().split()
+    except OSError:
+        return 0.0
+    return int(fields[8]) / os.sysconf('SC_CLK_TCK') if len(fields) > 8 else 0.0
+
+
 class NodeCpu:
     def __init__(self, settle_s: float = 3.0, every_s: float = 0.5):
         self.samples = {'launcher': [os.getpid(), None, None]}
+        self.steal = [None, None]
         self.first = len(_started)
         self.settle_s, self.every_s = settle_s, every_s
         self._stop = threading.Event()
@@ -47,11 +59,13 @@ class NodeCpu:
             self.samples[name] = [pid, None, None]
         for v in list(self.samples.values()):
             v[1] = (time.monotonic(), cpu_seconds(v[0]))
+        self.steal[0] = (time.monotonic(), stolen_seconds())
         while not self._stop.wait(self.every_s):
             for v in list(self.samples.values()):
                 c = cpu_seconds(v[0])
                 if c:
                     v[2] = (time.monotonic(), c)
+            self.steal[1] = (time.monotonic(), stolen_seconds())
 
     def stop(self) -> dict:
         """Cores per node, and their total under 'total'."""
@@ -60,3 +74,8 @@ class NodeCpu:
                for name, v in self.samples.items() if v[1] and v[2] and v[2][0] > v[1][0]}
         cpu['total'] = round(sum(cpu.values()), 3)
         return cpu
+
+    def stolen_cores(self) -> float | None:
+        """Cores the hypervisor took over the span (after :meth:`stop`)."""
+        a, b = self.steal
+        return round((b[1] - a[1]) / (b[0] - a[0]), 3) if a and b and b[0] > a[0] else None

@@ -16,9 +16,13 @@ answers, measured by the plant itself (its diagnostics); on time = before the ne
 ``recorder_view`` gives the same from the recorder's reception times (what ``trms analyze``
 can see in a bag; the recorder runs at normal priority, so it sees later). Deadline misses:
 plant wake-ups more than a period late. CPU per node from /proc (user + system time over the
-run, in cores). Prints JSON.
+run, in cores), and ``cpu_stolen_cores``, what the hypervisor took from this machine meanwhile.
+On the rig path ``emulator`` gives the device stand-in's own counters: ``sent_late_half``
+samples left it more than half a period after their instant (a device's would not), so that
+many late commands are its lateness, not the graph's. Prints JSON.
 """
 import argparse
+import ast
 import json
 import os
 import socket
@@ -138,6 +142,7 @@ def run(scn, layout: str) -> dict:
             scn, Path(tmp), mode='realtime', domain_id=None, layout=parts[0],
             recorder_in_container='recorder-apart' not in parts, live=live)
         cpu = cpu_meter.stop()
+        device = emulator_counters(Path(tmp) / 'logs' / 'emulator.log')
         if viewer:
             viewer.stop.set()
             viewer.join(5)
@@ -161,8 +166,24 @@ def run(scn, layout: str) -> dict:
             'deadline_misses': int(diag.get('deadline_misses', -1)),
             'late_commands': int(diag.get('late_commands', -1)),
             'gaps': t['gaps'], 'cpu_cores_total': cpu.pop('total'),
-            'cpu_cores_per_process': cpu, 'exit_codes': codes,
+            'cpu_cores_per_process': cpu, 'cpu_stolen_cores': cpu_meter.stolen_cores(),
+            **({'emulator': device} if device else {}), 'exit_codes': codes,
             **({'live_view_received': dict(sorted(viewer.count.items()))} if viewer else {})}
+
+
+def emulator_counters(log: Path) -> dict:
+    """The device emulator's counters, from the line it logs when it stops (none: {})."""
+    try:
+        lines = log.read_text(errors='replace').splitlines()
+    except OSError:
+        return {}
+    for line in reversed(lines):
+        if line.startswith('emulator: stopped: '):
+            try:
+                return ast.literal_eval(line.split(': ', 2)[2])
+            except (ValueError, SyntaxError):
+                return {}
+    return {}
 
 
 def run_split(scn, layout: str) -> dict:

@@ -10,8 +10,8 @@ and instant of the last command:
   than ``watchdog_timeout`` after the last valid command arrived: within the timeout plus one
   period of that arrival, and never before the timeout.
 
-The graph test in ``test/test_bridge_graph.py`` keeps an end-to-end check on the wall clock,
-with a bound a machine without a realtime kernel can hold.
+The graph test in ``test/test_bridge_graph.py`` checks the same behaviour end to end (not
+before the timeout, zeroed while the controller is silent), without a wall-clock bound.
 """
 import math
 

@@ -162,32 +162,43 @@ def open_pty(link: str) -> tuple:
 
 
 def run(device: DeviceEmulator, link: str, duration: float = 0.0,
-        spin_us: int = SPIN_US) -> dict:
+        spin_us: int = SPIN_US, clock=time.monotonic_ns, sleep=time.sleep) -> dict:
     """Serve ``device`` on a pty linked at ``link`` in real time until SIGINT/SIGTERM or
     ``duration`` seconds; returns counters.
 
     A device's timer interrupt takes each sample on time; a sleeping process here wakes
     90-300 us late (and the host would see that lateness as latency). So the loop sleeps until
     ``spin_us`` before the sample instant and waits the rest on the CPU: about
-    ``spin_us`` / period of a core."""
+    ``spin_us`` / period of a core.
+
+    Counters: ``late_ticks``, samples taken more than a period after their instant (the loop
+    was held up that long); ``sent_late_quarter`` / ``sent_late_half``, samples sent more than
+    a quarter / half a period after their instant, and ``send_slip_max_us``, the worst: a
+    device's timer does not slip, so whatever the host sees of these is this stand-in's, not
+    the graph's."""
     stop = StopRequest().install()
     if not die_with_parent():
         return {'samples': 0}
     master, slave = open_pty(link)
-    dropped = late = 0
+    dropped = late = quarter = half = slip_max = 0
     period, spin = device.period_us * 1000, max(0, int(spin_us)) * 1000
-    clock = time.monotonic_ns
     try:
         start = clock()
         while not stop and (duration <= 0 or device.time_us < duration * 1e6):
             deadline = start + device.k * period
             wait = deadline - clock()
             if wait > spin:
-                time.sleep((wait - spin) * 1e-9)
+                sleep((wait - spin) * 1e-9)
             elif -wait > period:
                 late += 1
-            while clock() < deadline:
-                pass
+            now = clock()
+            while now < deadline:
+                now = clock()
+            slip = now - deadline
+            if slip * 4 > period:
+                quarter += 1
+                half += slip * 2 > period
+                slip_max = max(slip_max, slip)
             # The sample first, then what the host sent meanwhile (a read of the pty can wait
             # tens of microseconds for the kernel's tty worker), then the period's voltages.
             out = device.measure()
@@ -214,7 +225,10 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
             pass
         os.close(master)
         os.close(slave)
+        stop.restore()
     return {'samples': device.k, 'dropped_frames': dropped, 'late_ticks': late,
+            'sent_late_quarter': quarter, 'sent_late_half': half,
+            'send_slip_max_us': slip_max // 1000,
             'actuator_frames': device.actuator_frames, **device.decoder.counters()}
 
 
