@@ -252,9 +252,12 @@ def test_the_writers_fast_path_writes_the_file_the_mcap_library_writes(tmp_path,
             for k in range(len(rows))]
     w = BagWriter(tmp_path / 'fast', chunk_size=1 << 20, chunk_ends='caller',
                   compression=compression)
-    w.add_topic('/trms/measurement', JS, qos)
+    # Two topics, interleaved: a chunk holds a message index for each.
+    topics = ['/trms/measurement', '/trms/state/estimate']
+    for t in topics:
+        w.add_topic(t, JS, qos)
     for (k, log, pub), d in zip(rows, data):
-        w.write('/trms/measurement', log, d, pub)
+        w.write(topics[k % 3 == 2], log, d, pub)
         if k in (39, 99):
             w.end_chunk()
     w.close()
@@ -268,9 +271,12 @@ def test_the_writers_fast_path_writes_the_file_the_mcap_library_writes(tmp_path,
         sid = lib.register_schema(JS, 'ros2msg', msgdef.encode())
         meta = {'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False).strip(),
                 'topic_type_hash': TS.hash_rihs01(JS)}
-        cid = lib.register_channel('/trms/measurement', 'cdr', sid, meta)
+        cids = [lib.register_channel(t, 'cdr', sid, meta) for t in topics]
+        seq = [0, 0]
         for (k, log, pub), d in zip(rows, data):
-            lib.add_message(cid, log, d, pub, sequence=k)
+            j = int(k % 3 == 2)
+            lib.add_message(cids[j], log, d, pub, sequence=seq[j])
+            seq[j] += 1
             if k in (39, 99):
                 lib.flush()
         with (tmp_path / 'fast' / 'fast_0.mcap').open('rb') as f2:

@@ -20,12 +20,14 @@ from __future__ import annotations
 
 import os
 import struct
+import sys
 import threading
+from array import array
 from pathlib import Path
 
 import yaml
 from mcap.data_stream import RecordBuilder
-from mcap.records import MessageIndex
+from mcap.records import Opcode
 from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
 
@@ -65,6 +67,30 @@ def qos_dicts(**policies) -> list:
     return [qos_profile(**policies)]
 
 
+class _MessageIndex:
+    """One channel's message index of the open chunk, in the interface of the library's
+    ``MessageIndex`` record (``write(stream)``), its (log time, offset) pairs in one array:
+    written in one piece, where the library's record writes 16 bytes at a time (a 64 KiB chunk's
+    indexes cost 0.25 ms that way, most of ending it).
+    """
+
+    HEADER = struct.Struct('<BQHI')         # opcode, record length, channel, pairs' length
+
+    def __init__(self, channel_id: int):
+        self.channel_id = channel_id
+        self.pairs = array('Q')             # log time, offset, log time, offset, ...
+
+    def write(self, stream) -> None:
+        pairs = self.pairs
+        if sys.byteorder != 'little':       # MCAP is little-endian
+            pairs = array('Q', pairs)
+            pairs.byteswap()
+        body = pairs.tobytes()
+        stream.write(self.HEADER.pack(Opcode.MESSAGE_INDEX, 6 + len(body), self.channel_id,
+                                      len(body)))
+        stream.write(body)
+
+
 class _Chunk:
     """The open chunk, in the interface of the ``mcap`` library's chunk builder, with a
     fast path for messages: one ``struct`` pack per message record instead of a record object
@@ -102,9 +128,9 @@ class _Chunk:
             data: bytes) -> None:
         index = self.message_indices.get(channel)
         if index is None:
-            index = self.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+            index = self.message_indices[channel] = _MessageIndex(channel)
         buf = self.buf
-        index.records.append((log_time, len(buf)))
+        index.pairs.extend((log_time, len(buf)))
         buf += self.MESSAGE.pack(self.OPCODE, 22 + len(data), channel, sequence, log_time,
                                  publish_time)
         buf += data
