@@ -1,6 +1,7 @@
 """The recorder node in the test's own process (no spinning: its taps only queue): what a
 topic's first message costs it, and that a take keeps to its deadline when a topic is new."""
 import time
+from collections import deque
 
 import pytest
 import rclpy
@@ -56,16 +57,33 @@ def test_a_new_topic_enters_the_bag_within_the_takes_deadline_and_without_the_me
         end = time.monotonic() + 5.0
         while pub.get_subscription_count() == 0 and time.monotonic() < end:
             time.sleep(0.01)
+        # In a realtime container the spinner gives the recorder's takes their deadlines and
+        # runs its slack queue (node_runtime.in_slack); here the test does.
+        recorder.slack_queue = slack = deque()
         pub.publish(JointState(name=['pitch', 'yaw'], position=[0.1, -0.2]))
         wait_queued(recorder, '/trms/measurement')
         # Less time left than entering a topic takes: the take leaves it, and its message,
-        # for the next one.
+        # to the slack queue, once however many takes come before it runs.
+        recorder.take(deadline_ns=time.monotonic_ns() + REGISTER_NS // 2)
         recorder.take(deadline_ns=time.monotonic_ns() + REGISTER_NS // 2)
         assert '/trms/measurement' not in recorder.writer.topics
         assert recorder.writer.message_count == 0 and len(recorder.backlog) == 1
-        recorder.take(deadline_ns=time.monotonic_ns() + 50 * REGISTER_NS)
+        assert len(slack) == 1
+        cost_ns, _, enter = slack.popleft()
+        assert cost_ns == REGISTER_NS
+        enter()
         assert '/trms/measurement' in recorder.writer.topics
+        recorder.take(deadline_ns=time.monotonic_ns() + REGISTER_NS // 2)
         assert recorder.writer.message_count == 1 and not recorder.backlog
+        # Time enough: a take enters a topic itself.
+        pub2 = talker.create_publisher(JointState, '/trms/command', 10)
+        while pub2.get_subscription_count() == 0 and time.monotonic() < end + 5.0:
+            time.sleep(0.01)
+        pub2.publish(JointState(name=['main', 'tail'], effort=[1.0, 2.0]))
+        wait_queued(recorder, '/trms/command')
+        slack.clear()                   # wait_queued's takes queued it too
+        recorder.take(deadline_ns=time.monotonic_ns() + 50 * REGISTER_NS)
+        assert recorder.writer.message_count == 2 and not recorder.backlog
         recorder.close()
     finally:
         talker.destroy_node()
@@ -75,7 +93,8 @@ def test_a_new_topic_enters_the_bag_within_the_takes_deadline_and_without_the_me
         conns = {c.topic: c for c in reader.connections}
         got = [(c.topic, reader.deserialize(raw, c.msgtype).position.tolist())
                for c, _, raw in reader.messages()]
-    assert got == [('/trms/measurement', [0.1, -0.2])]
+    assert got[0] == ('/trms/measurement', [0.1, -0.2])
+    assert [t for t, _ in got] == ['/trms/measurement', '/trms/command']
     offers = conns['/trms/measurement'].ext.offered_qos_profiles
     assert [o.durability.name for o in offers] == ['TRANSIENT_LOCAL']   # from the graph
 
@@ -104,3 +123,47 @@ def test_a_discovered_topic_is_prepared_too(context, tmp_path, monkeypatch):
     finally:
         talker.destroy_node()
         recorder.destroy_node()
+
+
+def test_a_full_chunk_is_ended_in_the_slack_queue_when_the_takes_are_short(
+        context, tmp_path):
+    """The rig path's takes have 0.25-0.3 ms: less than ending a chunk may take. The chunk's
+    end goes to the slack queue (once), the messages on into the open chunk, and nothing
+    waits for a slack that never comes (it did: the whole run stayed in memory)."""
+    bag = tmp_path / 'bag'
+    recorder = RecorderNode(context=context, parameter_overrides=[
+        Parameter('bag', value=str(bag)), Parameter('discover', value=False),
+        Parameter('chunk_size', value=1024)])
+    recorder.slack_queue = slack = deque()
+    talker = rclpy.create_node('talker', namespace='trms', context=context)
+    mcap = bag / f'{bag.name}_0.mcap'
+    try:
+        pub = talker.create_publisher(JointState, '/trms/measurement', 100)
+        end = time.monotonic() + 5.0
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            time.sleep(0.01)
+        pub.publish(JointState(name=['pitch', 'yaw'], position=[0.0, 0.0]))
+        wait_queued(recorder, '/trms/measurement')
+        recorder.take()                 # time enough: the topic enters, the message is written
+        slack.clear()                   # wait_queued's short takes queued its entry too
+        size = mcap.stat().st_size
+        for k in range(20):             # ~2 KiB: the 1 KiB chunk fills (not its 4 KiB limit)
+            pub.publish(JointState(name=['pitch', 'yaw'], position=[0.01 * k, 0.0]))
+        while recorder.writer.message_count < 21 and time.monotonic() < end:
+            recorder.take(deadline_ns=time.monotonic_ns() + recorder.chunk_end_ns // 2)
+            time.sleep(0.005)
+        assert recorder.writer.message_count == 21 and not recorder.backlog
+        assert recorder.writer.chunk_full
+        assert len(slack) == 1          # the chunk's end, once
+        cost_ns, _, end_chunk = slack.popleft()
+        assert cost_ns == recorder.chunk_end_ns
+        end_chunk()
+        assert not recorder.writer.chunk_full
+        recorder.writer._fh.flush()
+        assert mcap.stat().st_size > size + 2000
+        recorder.close()
+    finally:
+        talker.destroy_node()
+        recorder.destroy_node()
+    with AnyReader([bag]) as reader:
+        assert sum(1 for _ in reader.messages()) == 21

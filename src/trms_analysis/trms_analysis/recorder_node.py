@@ -2,8 +2,9 @@
 
 Subscriptions are raw (the serialized CDR bytes go to the file untouched; nothing is
 deserialized) with a deep reliable history (a minute at 1 kHz), so a busy moment does not drop
-messages. They are not dispatched one by one: every ``take_period`` (5 ms) the recorder takes
-whatever each subscription holds and writes it in order of reception. A recorder woken per
+messages. They are not dispatched one by one: every ``take_period`` (5 ms; in a realtime
+container every millisecond, in the slack between a command and the next sample) the recorder
+takes whatever each subscription holds and writes it in order of reception. A recorder woken per
 message cost 0.36 of the two cores in a lockstep run (seven 1 kHz topics, a wake-up each);
 taking in batches costs 0.21. The subscriptions live on a helper node of the same process,
 ``recorder_taps``, which no executor spins, so nothing dispatches them.
@@ -31,7 +32,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_common.conversions import TOPICS, type_name
-from trms_common.node_runtime import (declare_parameters, run_node, slack_task,
+from trms_common.node_runtime import (declare_parameters, in_slack, run_node, slack_task,
                                       watch_parameters)
 from trms_common.config import ConfigError
 from trms_common.parameters import Param
@@ -70,9 +71,10 @@ def parameter_table() -> tuple:
     return PARAMETERS
 
 
-# What ending a 64 KiB chunk takes here (a few hundred us): not begun with less time than this;
-# compressing it adds 0.1-0.2 ms (zstd, measured here: 0.11 ms median, 0.22 ms p99; lz4 half).
-CHUNK_END_NS = 400_000
+# What ending a 64 KiB chunk takes here (0.1 ms median, 0.19 ms p99): not begun with less time
+# than this; compressing it adds 0.1-0.2 ms (zstd, measured here: 0.11 ms median, 0.22 ms p99;
+# lz4 half).
+CHUNK_END_NS = 250_000
 COMPRESS_NS = 300_000
 CLOCK = '/clock'
 
@@ -155,9 +157,11 @@ class RawTaps:
 
 
 DISCOVER_COST_S = 0.3e-3        # a look at the graph for new topics
+SLACK_TAKE_PERIOD_S = 1e-3      # the take's period in a realtime process (in its slack)
+TAKE_COST_S = 80e-6             # a take of 1 ms of a graph's messages (6): 35-46 us, p95 60-83
 # What entering a topic into the bag takes here, its type prepared (the QoS its publishers offer,
-# from the graph: 0.05-0.25 ms, the first look 1-2 ms; the channel record with the QoS as YAML:
-# 0.1 ms): a take does not begin it with less time than this left.
+# from the graph: 0.07-0.4 ms; the channel record with the QoS as YAML: 0.2-0.3 ms): a take
+# does not begin it with less time than this left, but leaves it to the spinner's slack queue.
 REGISTER_NS = 500_000
 
 
@@ -181,6 +185,8 @@ class RecorderNode(Node):
         take_period = p['take_period']
         self.activity = 0
         self.backlog = deque()          # taken, not yet written: (received, sent, topic, data)
+        self.entering = set()           # topics waiting in the slack queue to enter the bag
+        self.chunk_ending = False       # the full chunk's end waiting in the slack queue
         self.taps = RawTaps(self, 'recorder_taps', p['queue_depth'])
         self.live = None
         if p['live_port'] > 0:          # trms run --live: what the recorder takes, to Foxglove
@@ -190,8 +196,13 @@ class RecorderNode(Node):
         for topic, cls in TOPICS.items():
             self.record(topic, cls)
         # Off the control path in a realtime container: between a command and the next sample.
-        slack_task(self, take_period, self.take)
-        slack_task(self, self.flush_period, self.flush)
+        # In a realtime process, every millisecond, in a slack of TAKE_COST_S at least: a take
+        # of 5 ms of a rig graph's messages (30, 0.12-0.27 ms to take from the queues alone)
+        # did not fit the slack that the bridge leaves (0.13-0.4 ms), and the backlog grew for
+        # the whole run.
+        slack_task(self, take_period, self.take, cost_s=TAKE_COST_S,
+                   slack_period_s=SLACK_TAKE_PERIOD_S)
+        slack_task(self, self.flush_period, self.flush, cost_s=self.chunk_end_ns * 1e-9)
         if p['discover']:
             slack_task(self, 1.0, self.discover, cost_s=DISCOVER_COST_S)
         self.get_logger().info(f'recording {len(self.taps.subs)} topics to {path}')
@@ -230,7 +241,18 @@ class RecorderNode(Node):
             got = self.on_sim_clock(got)
         self.backlog.extend(got)
         self.activity += len(got)
+        known, entering = self.writer.topics, self.entering
+        if deadline_ns is not None and len(known) < len(self.taps.subs):
+            for topic in {item[2] for item in got}.difference(known, entering):
+                entering.add(topic)
+                in_slack(self, lambda topic=topic: self.enter(topic), REGISTER_NS * 1e-9)
         self.write_backlog(deadline_ns)
+
+    def enter(self, topic: str) -> None:
+        """``topic`` into the bag, from the slack queue (unless a take has entered it)."""
+        self.entering.discard(topic)
+        if topic not in self.writer.topics:
+            self.register(topic)
 
     def on_sim_clock(self, got: list) -> list:
         """``got`` (in reception order) with each log time replaced by the simulated time of
@@ -244,32 +266,54 @@ class RecorderNode(Node):
         return out
 
     def write_backlog(self, deadline_ns: int | None = None) -> None:
-        """The backlog to the bag, in order, until ``deadline_ns``; a topic's first message
-        enters the topic (:meth:`register`) first."""
+        """The backlog to the bag, in order, until ``deadline_ns``. A topic's first message
+        enters its topic (:meth:`register`) first, and a full chunk is ended, where the time
+        left allows it (REGISTER_NS, ``chunk_end_ns``); if not, the topic's entry waits for
+        :meth:`enter` (and the backlog behind its first message with it), the chunk's end for
+        :meth:`end_chunk`, both in the spinner's slack queue, while messages go on into the
+        open chunk. A realtime process's slack after a reply can stay shorter than either
+        (the rig path's: 0.25-0.3 ms at a take), and the spinner runs them in the slack with
+        the most time, 0.1 s later at most: the backlog does not wait for a slack that never
+        comes."""
         backlog, writer, write = self.backlog, self.writer, self.writer.write
         clock, end_ns, known = time.monotonic_ns, self.chunk_end_ns, writer.topics
         while backlog:
             topic = backlog[0][2]
-            new = topic not in known
+            new, full = topic not in known, writer.chunk_full
             if deadline_ns is not None:
                 left = deadline_ns - clock()
-                if (left <= 0 or (writer.chunk_full and left < end_ns)
-                        or (new and left < REGISTER_NS)):
-                    return
+                if left <= 0 or (new and left < REGISTER_NS):
+                    break
+                if full and left < end_ns:
+                    self.end_chunk_soon()
+                    full = False
             if new:
                 self.register(topic)
-            if writer.chunk_full:
+            if full:
                 writer.end_chunk()
             received, sent, topic, data = backlog.popleft()
             write(topic, received, data, sent)
-        if writer.chunk_full and (deadline_ns is None
-                                  or deadline_ns - clock() >= end_ns):
-            writer.end_chunk()
+        if writer.chunk_full:
+            if deadline_ns is None or deadline_ns - clock() >= end_ns:
+                writer.end_chunk()
+            else:
+                self.end_chunk_soon()
+
+    def end_chunk_soon(self) -> None:
+        if not self.chunk_ending:
+            self.chunk_ending = True
+            in_slack(self, self.end_chunk, self.chunk_end_ns * 1e-9)
+
+    def end_chunk(self) -> None:
+        """The full chunk to the file, from the slack queue (unless a take has ended it)."""
+        self.chunk_ending = False
+        if self.writer.chunk_full:
+            self.writer.end_chunk()
 
     def flush(self, deadline_ns: int | None = None) -> None:
-        """Every ``flush_period``: the open chunk to the file (unless the time is short)."""
-        if deadline_ns is None or deadline_ns - time.monotonic_ns() >= self.chunk_end_ns:
-            self.writer.flush()
+        """Every ``flush_period``: the open chunk to the file (a slack task that waits for the
+        time it takes, 0.1 s at most)."""
+        self.writer.flush()
 
     def discover(self, deadline_ns=None) -> None:
         def appeared(topic, msgtype):

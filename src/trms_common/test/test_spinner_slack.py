@@ -179,3 +179,16 @@ def test_deferred_work_runs_at_once_without_a_sampler_and_is_flushed_at_the_end(
     monkeypatch.setattr(node_runtime.rclpy, 'ok', lambda context=None: False)
     spinner.run()                                                # a dead context: dropped
     assert calls == ['now', 'queued']
+
+
+def test_a_task_with_a_slack_period_runs_that_often_under_a_sampler(clock):
+    sampler = Sampler(clock, reply_ns=300_000)
+    node = Node()
+    calls = []
+    slack_task(node, 0.005, lambda deadline_ns=None: calls.append(clock.now),
+               slack_period_s=0.001)
+    assert node.timers[0][0] == 0.005            # its own timer: the period it was given
+    spinner = Spinner(Executor(clock, sampler), [sampler, node], stop=None)
+    run(spinner, clock, 50 * MS)
+    assert 48 <= len(calls) <= 50                # once per sample, in each slack
+    assert all(t % MS >= 300_000 for t in calls)

@@ -127,11 +127,17 @@ class SlackTask:
     next sample, so that it never sits between a sample and the command that answers it.
     Deferred at most one period. ``callback(deadline_ns)``: from the spinner, the monotonic ns
     by which it should return (the next sample, less a margin); from its timer, no argument:
-    a callback takes ``deadline_ns=None``."""
+    a callback takes ``deadline_ns=None``. ``slack_period_s``: its period once the spinner
+    runs it (default: ``period_s``), for work that is cheaper in small pieces there (a slack
+    can be shorter than a large piece)."""
 
     def __init__(self, node, period_s: float, callback: Callable[[], None],
-                 cost_s: float = 0.0):
+                 cost_s: float = 0.0, slack_period_s: float | None = None):
         self.node, self.period_ns = node, max(1, int(round(period_s * 1e9)))
+        if slack_period_s is not None:
+            self.slack_period_ns = max(1, int(round(slack_period_s * 1e9)))
+        else:
+            self.slack_period_ns = self.period_ns
         self.callback = callback
         self.cost_ns = int(cost_s * 1e9)    # run only when this much slack is left
         self.timer = node.create_timer(period_s, callback)
@@ -139,12 +145,13 @@ class SlackTask:
 
 
 def slack_task(node, period_s: float, callback: Callable[[], None],
-               cost_s: float = 0.0) -> SlackTask:
+               cost_s: float = 0.0, slack_period_s: float | None = None) -> SlackTask:
     """Run ``callback`` every ``period_s`` (see :class:`SlackTask`); kept in
     ``node.slack_tasks``, where the spinner of the node's process finds it. ``cost_s``: what
     one call may take; in a realtime process it waits for a slack that long (a callback that
-    cannot stop at its deadline, such as a diagnostics message), SLACK_WAIT_NS at most."""
-    task = SlackTask(node, period_s, callback, cost_s)
+    cannot stop at its deadline, such as a diagnostics message), SLACK_WAIT_NS at most.
+    ``slack_period_s``: the period there instead of ``period_s``."""
+    task = SlackTask(node, period_s, callback, cost_s, slack_period_s)
     if not hasattr(node, 'slack_tasks'):
         node.slack_tasks = []
     node.slack_tasks.append(task)
@@ -237,6 +244,7 @@ class Spinner:
             for task in tasks:
                 if task.timer is not None:          # adopted: from now on it runs here
                     task.node.destroy_timer(task.timer)
+                    task.period_ns = task.slack_period_ns
                     task.timer, task.due_ns = None, now + task.period_ns
                 # While a sample awaits its reply, a task waits, one period at most.
                 run_at = task.due_ns + (task.period_ns if busy else 0)
