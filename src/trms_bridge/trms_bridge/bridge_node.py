@@ -41,7 +41,11 @@ from .node_parameters import BRIDGE_PARAMETERS
 
 HEARTBEAT_S = 0.1
 POLL_NS = 50_000            # between two looks at the port while a frame is due
-EARLY_NS = 200_000          # the first look: this long before a period after the last frame
+# The first look: this long before a period after the last frame. Frames were read at the due
+# instant + 51 us (median; 1st percentile -6 us) with a first look 200 us early, after three
+# looks for nothing: at 50 us the bridge takes 1.0 looks a frame instead of 3.3, the executor
+# 6.5 turns a period instead of 8.9, and the slack after a reply is 0.15 ms longer.
+EARLY_NS = 50_000
 IDLE_POLL_NS = 2_000_000    # no frames coming (before HELLO, a silent device)
 
 
