@@ -23,6 +23,18 @@ def test_the_c_encoder_writes_the_protocol_pages_worked_example():
     assert firmware.encode(0x77, 7, b'') == b''                         # unknown type
 
 
+def test_the_ctypes_mirror_has_the_cores_limits():
+    """The structures firmware.py passes to the core are sized by its header's limits."""
+    import re
+    header = (firmware.FIRMWARE / 'core' / 'trms_protocol.h').read_text()
+    value = {k: int(v) for k, v in re.findall(r'#define TRMS_(\w+) (\d+)u', header)}
+    assert value['MAX_PAYLOAD'] == firmware.CORE_MAX_PAYLOAD
+    assert value['HEADER_SIZE'] + value['MAX_PAYLOAD'] + value['CRC_SIZE'] == \
+        firmware.CORE_MAX_FRAME
+    assert (value['HEADER_SIZE'], value['CRC_SIZE']) == (protocol.HEADER_SIZE, protocol.CRC_SIZE)
+    assert firmware.CORE_MAX_PAYLOAD <= protocol.MAX_PAYLOAD
+
+
 def frames(draw_bodies, seqs):
     return b''.join(protocol.encode(b, s) for b, s in zip(draw_bodies, seqs))
 

@@ -28,7 +28,9 @@ from functools import lru_cache
 from pathlib import Path
 
 FIRMWARE = Path(__file__).resolve().parents[3] / 'firmware'
-MAX_PAYLOAD, MAX_FRAME = 20, 29
+# The core's own limits (firmware/core/trms_protocol.h: TRMS_MAX_PAYLOAD, TRMS_MAX_FRAME), which
+# the ctypes structures below mirror; the host's decoder accepts up to protocol.MAX_PAYLOAD.
+CORE_MAX_PAYLOAD, CORE_MAX_FRAME = 20, 29
 
 
 class FirmwareError(RuntimeError):
@@ -103,11 +105,11 @@ def run_m4_bench(elf: Path, timeout: float = 60.0) -> dict:
 
 class _Frame(ctypes.Structure):
     _fields_ = [('type', ctypes.c_uint8), ('seq', ctypes.c_uint16), ('length', ctypes.c_uint8),
-                ('payload', ctypes.c_uint8 * MAX_PAYLOAD)]
+                ('payload', ctypes.c_uint8 * CORE_MAX_PAYLOAD)]
 
 
 class _Decoder(ctypes.Structure):
-    _fields_ = [('buf', ctypes.c_uint8 * MAX_FRAME), ('n', ctypes.c_size_t),
+    _fields_ = [('buf', ctypes.c_uint8 * CORE_MAX_FRAME), ('n', ctypes.c_size_t),
                 ('have_seq', ctypes.c_int), ('last_seq', ctypes.c_uint16),
                 ('frames', ctypes.c_uint32), ('crc_errors', ctypes.c_uint32),
                 ('bad_headers', ctypes.c_uint32), ('skipped_bytes', ctypes.c_uint32),
@@ -276,7 +278,7 @@ def crc16(data: bytes) -> int:
 
 def encode(type_code: int, seq: int, payload: bytes) -> bytes:
     """A frame as the C encoder writes it (b'' if the type or length is wrong)."""
-    out = ctypes.create_string_buffer(MAX_FRAME)
+    out = ctypes.create_string_buffer(CORE_MAX_FRAME)
     n = library().trms_encode(type_code, seq & 0xFFFF, payload, len(payload), out)
     return out.raw[:n]
 

@@ -115,9 +115,6 @@ class DisturbanceSchedule:
     def reset(self) -> None:
         self._gust = [0.0] * len(self.disturbances)
 
-    def __bool__(self) -> bool:
-        return bool(self.disturbances)
-
     def evaluate(self, t: float, dt: float, rng) -> tuple:
         """Channel values (d2a, d3a, d2b, d3b) held over the step [t, t + dt).
 
