@@ -50,7 +50,8 @@ PARAMETERS = (
     Param('chunk_size', 65536, 'MCAP chunk size', 'bytes', low=1024, high=64 * 1024 * 1024),
     Param('compression', 'none', 'chunk compression of the MCAP file',
           choices=('none', 'zstd', 'lz4')),
-    Param('take_period', 0.005, 'time between takes of the queued messages', 's', low=0.001,
+    Param('take_period', 0.005, 'time between takes of the queued messages (in a realtime '
+          'container: every 1 ms, in the slack after a command)', 's', low=0.001,
           high=0.1),
     Param('queue_depth', QUEUE_DEPTH, 'messages each subscription holds until taken', low=1),
     Param('discover', True, 'also record /trms topics that appear later'),
