@@ -81,7 +81,7 @@ def test_a_new_topic_enters_the_bag_within_the_takes_deadline_and_without_the_me
             time.sleep(0.01)
         pub2.publish(JointState(name=['main', 'tail'], effort=[1.0, 2.0]))
         wait_queued(recorder, '/trms/command')
-        slack.clear()                   # wait_queued's takes queued it too
+        assert not slack                # a take past its deadline queues nothing
         recorder.take(deadline_ns=time.monotonic_ns() + 50 * REGISTER_NS)
         assert recorder.writer.message_count == 2 and not recorder.backlog
         recorder.close()
@@ -145,7 +145,7 @@ def test_a_full_chunk_is_ended_in_the_slack_queue_when_the_takes_are_short(
         pub.publish(JointState(name=['pitch', 'yaw'], position=[0.0, 0.0]))
         wait_queued(recorder, '/trms/measurement')
         recorder.take()                 # time enough: the topic enters, the message is written
-        slack.clear()                   # wait_queued's short takes queued its entry too
+        assert not slack                # time enough: nothing was left to the queue
         size = mcap.stat().st_size
         for k in range(20):             # ~2 KiB: the 1 KiB chunk fills (not its 4 KiB limit)
             pub.publish(JointState(name=['pitch', 'yaw'], position=[0.01 * k, 0.0]))

@@ -24,6 +24,7 @@ from __future__ import annotations
 import importlib
 import time
 from collections import deque
+from collections.abc import Callable
 from operator import itemgetter
 from pathlib import Path
 
@@ -186,8 +187,7 @@ class RecorderNode(Node):
         take_period = p['take_period']
         self.activity = 0
         self.backlog = deque()          # taken, not yet written: (received, sent, topic, data)
-        self.entering = set()           # topics waiting in the slack queue to enter the bag
-        self.chunk_ending = False       # the full chunk's end waiting in the slack queue
+        self.pending = set()            # work waiting in the slack queue (soon())
         self.taps = RawTaps(self, 'recorder_taps', p['queue_depth'])
         self.live = None
         if p['live_port'] > 0:          # trms run --live: what the recorder takes, to Foxglove
@@ -242,18 +242,35 @@ class RecorderNode(Node):
             got = self.on_sim_clock(got)
         self.backlog.extend(got)
         self.activity += len(got)
-        known, entering = self.writer.topics, self.entering
-        if deadline_ns is not None and len(known) < len(self.taps.subs):
-            for topic in {item[2] for item in got}.difference(known, entering):
-                entering.add(topic)
-                in_slack(self, lambda topic=topic: self.enter(topic), REGISTER_NS * 1e-9)
         self.write_backlog(deadline_ns)
 
+    def soon(self, key, work: Callable[[], None], cost_ns: int) -> None:
+        """``work`` in the spinner's slack queue, once until it has run (``key`` names it)."""
+        if key in self.pending:
+            return
+        self.pending.add(key)
+
+        def run():
+            self.pending.discard(key)
+            work()
+        in_slack(self, run, cost_ns * 1e-9)
+
+    def enter_soon(self) -> None:
+        """Every topic of the backlog not yet in the bag, entered from the slack queue (all of
+        them at once: one after the other, each would wait for its own long slack)."""
+        for topic in {item[2] for item in self.backlog}.difference(self.writer.topics):
+            self.soon(('enter', topic), lambda topic=topic: self.enter(topic), REGISTER_NS)
+
     def enter(self, topic: str) -> None:
-        """``topic`` into the bag, from the slack queue (unless a take has entered it)."""
-        self.entering.discard(topic)
-        if topic not in self.writer.topics:
+        if topic not in self.writer.topics:         # a take may have entered it meanwhile
             self.register(topic)
+
+    def end_chunk_soon(self) -> None:
+        self.soon('end chunk', self.end_chunk, self.chunk_end_ns)
+
+    def end_chunk(self) -> None:
+        if self.writer.chunk_full:                  # a take may have ended it meanwhile
+            self.writer.end_chunk()
 
     def on_sim_clock(self, got: list) -> list:
         """``got`` (in reception order) with each log time replaced by the simulated time of
@@ -270,8 +287,8 @@ class RecorderNode(Node):
         """The backlog to the bag, in order, until ``deadline_ns``. A topic's first message
         enters its topic (:meth:`register`) first, and a full chunk is ended, where the time
         left allows it (REGISTER_NS, ``chunk_end_ns``); if not, the topic's entry waits for
-        :meth:`enter` (and the backlog behind its first message with it), the chunk's end for
-        :meth:`end_chunk`, both in the spinner's slack queue, while messages go on into the
+        :meth:`enter_soon` (and the backlog behind its first message with it), the chunk's end for
+        :meth:`end_chunk_soon`, both in the spinner's slack queue, while messages go on into the
         open chunk. A realtime process's slack after a reply can stay shorter than either
         (the rig path's: 0.25-0.3 ms at a take), and the spinner runs them in the slack with
         the most time, 0.1 s later at most: the backlog does not wait for a slack that never
@@ -283,7 +300,11 @@ class RecorderNode(Node):
             new, full = topic not in known, writer.chunk_full
             if deadline_ns is not None:
                 left = deadline_ns - clock()
-                if left <= 0 or (new and left < REGISTER_NS):
+                if left <= 0:
+                    break
+                if new and left < REGISTER_NS:
+                    if ('enter', topic) not in self.pending:
+                        self.enter_soon()
                     break
                 if full and left < end_ns:
                     self.end_chunk_soon()
@@ -299,17 +320,6 @@ class RecorderNode(Node):
                 writer.end_chunk()
             else:
                 self.end_chunk_soon()
-
-    def end_chunk_soon(self) -> None:
-        if not self.chunk_ending:
-            self.chunk_ending = True
-            in_slack(self, self.end_chunk, self.chunk_end_ns * 1e-9)
-
-    def end_chunk(self) -> None:
-        """The full chunk to the file, from the slack queue (unless a take has ended it)."""
-        self.chunk_ending = False
-        if self.writer.chunk_full:
-            self.writer.end_chunk()
 
     def flush(self, deadline_ns: int | None = None) -> None:
         """Every ``flush_period``: the open chunk to the file (a slack task that waits for the

@@ -51,3 +51,4 @@ def test_an_emulator_on_time_counts_no_lateness(tmp_path):
                  sleep=clock.sleep)
     assert out['samples'] == 10
     assert (out['sent_late_quarter'], out['sent_late_half'], out['late_ticks']) == (0, 0, 0)
+    assert 1 <= out['send_slip_max_us'] < 250      # the worst slip, however small (1 us a look)

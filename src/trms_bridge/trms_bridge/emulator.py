@@ -198,7 +198,8 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
             if slip * 4 > period:
                 quarter += 1
                 half += slip * 2 > period
-                slip_max = max(slip_max, slip)
+            if slip > slip_max:
+                slip_max = slip
             # The sample first, then what the host sent meanwhile (a read of the pty can wait
             # tens of microseconds for the kernel's tty worker), then the period's voltages.
             out = device.measure()
