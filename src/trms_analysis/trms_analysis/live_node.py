@@ -43,6 +43,7 @@ class LiveNode(Node):
         watch_parameters(self, PARAMETERS)
         self.view = LiveView(p['port'], p['host'], p['rate'])
         self.taps = RawTaps(self, 'live_taps', p['queue_depth'])
+        self.local_readers = self.taps.local_readers     # the taps, for the process's bus
         for topic, cls in TOPICS.items():
             self.taps.add(topic, cls)
             self.view.add_topic(topic, self.taps.type_of(topic))

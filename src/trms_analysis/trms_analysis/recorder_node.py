@@ -110,7 +110,9 @@ def message_class(type_name: str):
 class RawTaps:
     """Raw subscriptions on a helper node of ``owner``'s process that no executor spins: they
     only queue, and :meth:`take` empties them (the recorder's and the live view's way of
-    reading the graph without a wake-up per message)."""
+    reading the graph without a wake-up per message). What a publisher of the same process
+    hands over through the process's bus (``trms_common.local_bus``: :meth:`local_readers`)
+    waits in a list of its own, taken with the rest."""
 
     def __init__(self, owner: Node, name: str, depth: int):
         self.qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
@@ -118,6 +120,15 @@ class RawTaps:
         self.node = rclpy.create_node(name, namespace='trms', context=owner.context,
                                       start_parameter_services=False, enable_rosout=False)
         self.subs = {}
+        self.local = []         # from the bus: (received, sent, topic, data)
+
+    def local_readers(self) -> list:
+        """``(topic, fn(data, sent_ns))`` for the process's bus: one reader per tap, as in the
+        middleware; the bus's time of delivery is the reception time."""
+        append = self.local.append
+        return [(sub.topic_name,
+                 lambda data, sent, topic=topic: append((sent, sent, topic, data)))
+                for topic, sub in self.subs.items()]
 
     def add(self, topic: str, cls) -> None:
         sub = self.node.create_subscription(cls, topic, _not_dispatched, self.qos, raw=True)
@@ -132,7 +143,8 @@ class RawTaps:
 
     def take(self) -> list:
         """Every queued message as (received, sent, topic, data), in order of reception."""
-        got = []
+        got = self.local.copy()
+        self.local.clear()
         for topic, sub in self.subs.items():
             # What rclpy's own wait_for_message calls: (bytes, message info) or None.
             take, cls = sub.handle.take_message, sub.msg_type
@@ -189,6 +201,7 @@ class RecorderNode(Node):
         self.backlog = deque()          # taken, not yet written: (received, sent, topic, data)
         self.pending = set()            # work waiting in the slack queue (soon())
         self.taps = RawTaps(self, 'recorder_taps', p['queue_depth'])
+        self.local_readers = self.taps.local_readers     # the taps, for the process's bus
         self.live = None
         if p['live_port'] > 0:          # trms run --live: what the recorder takes, to Foxglove
             from .live import LiveView

@@ -16,6 +16,7 @@ from trms_common.node_runtime import (SENSOR_QOS, StartGate, declare_parameters,
                                       run_node, watch_parameters)
 from trms_common.config import ConfigError
 from trms_common.parameters import START_DELAY_S, Param
+from trms_common.local_bus import LocalPublisher
 
 from .bag import BagError, read_bag
 from .recorder_node import message_class
@@ -80,7 +81,7 @@ class ReplayNode(Node):
         self.pubs = {}
         for topic, type_name in self.playlist.types.items():
             qos = 10 if topic == '/diagnostics' else SENSOR_QOS
-            self.pubs[topic] = self.create_publisher(message_class(type_name), topic, qos)
+            self.pubs[topic] = LocalPublisher(self, message_class(type_name), topic, qos)
         unknown = set(self.gate) - set(self.pubs)
         if unknown:
             raise ConfigError(f'wait_for: {", ".join(sorted(unknown))} is not replayed')

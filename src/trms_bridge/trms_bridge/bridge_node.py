@@ -32,6 +32,7 @@ from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN, d
                                       diagnostic_status, run_node)
 from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
+from trms_common.local_bus import LocalPublisher
 from trms_plant.source_node_base import SourceNode, safety_config_from_params, safety_values
 
 from . import protocol as pr
@@ -99,8 +100,8 @@ class BridgeNode(SourceNode):
         self.rest = []                      # counts collected for zeroing
         self.zeroed = not self.zero
 
-        self.pub_meas = self.create_publisher(JointState, 'measurement', SENSOR_QOS)
-        self.pub_applied = self.create_publisher(JointState, 'applied_command', SENSOR_QOS)
+        self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS)
+        self.pub_applied = LocalPublisher(self, JointState, 'applied_command', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sub_cmd = cv.command_reader().subscribe(self, 'command', self.on_command,
                                                      READER_QOS)

@@ -34,6 +34,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .config import ConfigError
 from .lifetime import StopRequest, die_with_parent
+from .local_bus import LocalBus
 from .timing import raise_priority
 
 EXIT_FAILED = 1
@@ -47,6 +48,9 @@ DEFERRED_COST_S = 200e-6   # what in_slack's work may take (a node's diagnostics
 SLACK_WAIT_NS = 100_000_000  # work waiting for slack that long runs at the next reply anyway
 DRAIN_IDLE_S = 0.3
 DRAIN_MAX_S = 1.0     # a graph still publishing never goes idle: stop draining after this
+# While the process's bus has deliveries queued (a lockstep chain never stops), the executor
+# still gets a turn this often: its timers, services and messages from other processes.
+BUS_POLL_NS = 500_000
 # Another Python thread of a node process (the recorder's disk sync) hands the GIL over within
 # a tenth of a period, not CPython's default 5 ms, or a callback could wait that long for it.
 GIL_SWITCH_S = 1e-4
@@ -208,6 +212,16 @@ class Spinner:
         # a node without an end of its own (a reference without a duration), which does not
         # keep the process alive. No such node at all: the process runs until stopped.
         self.finishing = [n for n in self.nodes if getattr(n, 'done', None) is not None]
+        # The process's bus (trms_common.local_bus): the nodes' messages to one another
+        # without the middleware, unless TRMS_LOCAL_BUS=0.
+        self.local_publishers = [p for n in self.nodes
+                                 for p in n.__dict__.get('local_publishers', ())]
+        self.bus = None
+        if self.local_publishers and os.environ.get('TRMS_LOCAL_BUS', '1') != '0':
+            self.bus = LocalBus(self.nodes)
+            for p in self.local_publishers:
+                p.bus = self.bus
+        self.poll_at = 0
 
     def ok(self) -> bool:
         return rclpy.ok(context=self.context) and not self.stop
@@ -232,6 +246,12 @@ class Spinner:
                     timeout = min(timeout, (due - now) * 1e-9)
                     busy = busy or s.awaiting_reply
                     deadline = due if deadline is None else min(deadline, due)
+        bus = self.bus
+        if bus is not None and bus.queue:
+            if now < self.poll_at:
+                bus.drain()
+                return
+            timeout = 0.0               # the executor's turn, then the bus again
         left = math.inf if deadline is None else deadline - SLACK_MARGIN_NS - now
         # The first look after a reply has the most slack this period will have: work that
         # has waited SLACK_WAIT_NS for enough of it runs then anyway.
@@ -258,8 +278,16 @@ class Spinner:
                     return
                 timeout = min(timeout, (run_at - now) * 1e-9)
         self.executor.spin_once(timeout_sec=timeout)
+        self.poll_at = time.monotonic_ns() + BUS_POLL_NS
 
     def run(self) -> None:
+        try:
+            self._run()
+        finally:
+            for p in self.local_publishers:     # after the spinner: through the middleware
+                p.bus = None
+
+    def _run(self) -> None:
         # Whether to go on is asked every CHECK_NS, not at every event: a lockstep step is a
         # dozen events, and the question costs a few microseconds.
         check_at = 0
@@ -270,6 +298,8 @@ class Spinner:
                     break
                 check_at = now + CHECK_NS
             self.spin_once(POLL_S)
+        if self.bus is not None:
+            self.bus.drain_all()
         while self.queue and rclpy.ok(context=self.context):   # in_slack's, still waiting
             self.queue.popleft()[2]()
         if self.stop:
@@ -284,7 +314,8 @@ class Spinner:
             now = Duration()
             while self.ok() and time.monotonic() < end:
                 self.spin_once(0.01, sample=False)
-                if all(pub.wait_for_all_acked(now) for pub in pubs):
+                if (all(pub.wait_for_all_acked(now) for pub in pubs)
+                        and not (self.bus is not None and self.bus.queue)):
                     break
             settle = time.monotonic() + SETTLE_S
             while self.ok() and time.monotonic() < settle:

@@ -26,6 +26,7 @@ from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.sources import STATE_SOURCES, check_source, state_topic
+from trms_common.local_bus import LocalPublisher
 
 from .conversions import StateArrayWriter, reference_from_msg, reference_reader
 from .laws import AXES, DECOUPLING, GAINS, LAWS, REFUSED, Controller, make_axis
@@ -92,8 +93,9 @@ class ControllerNode(Node):
         self.pending_switch = None
 
         topic = state_topic(check_source(p['source'], 'source'))
-        self.pub_cmd = self.create_publisher(JointState, 'command', SENSOR_QOS)
-        self.pub_state = self.create_publisher(Float64MultiArray, 'controller/state', SENSOR_QOS)
+        self.pub_cmd = LocalPublisher(self, JointState, 'command', SENSOR_QOS)
+        self.pub_state = LocalPublisher(self, Float64MultiArray, 'controller/state',
+                                        SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Lockstep and replay answer every sample, so their readers hold as much as the writers
         # do (a replay at twice real time once left a reader of 100 behind); realtime answers

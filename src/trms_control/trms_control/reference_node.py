@@ -29,6 +29,7 @@ from trms_common.conversions import clock_reader, measurement_reader, stamp_to_n
 from trms_common.node_runtime import (READER_QOS, SENSOR_QOS, declare_parameters, run_node,
                                       slack_task, subscribe_when_matched, watch_parameters)
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
+from trms_common.local_bus import LocalPublisher
 
 from .conversions import ReferenceWriter
 from .reference import Reference
@@ -64,7 +65,7 @@ class ReferenceNode(Node):
         rate = p['rate_hz']
         self.period_ns = int(round(1e9 / rate))
         self.writer = ReferenceWriter(self.period_ns)
-        self.pub = self.create_publisher(JointTrajectory, 'reference', SENSOR_QOS)
+        self.pub = LocalPublisher(self, JointTrajectory, 'reference', SENSOR_QOS)
         self.origin_ns = None           # scenario time 0 (None: the clock's own zero)
         self.duration_ns = int(round(p['duration'] * 1e9))
         self.done = False if self.duration_ns else None     # None: no end of its own

@@ -22,6 +22,7 @@ from trms_common.node_runtime import (OK, READER_QOS, SENSOR_QOS, SYNC_MODES, WA
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.sources import STATE_SOURCES
 from trms_common.pairing import StampPairing
+from trms_common.local_bus import LocalPublisher
 
 from .estimator import GAINS, Estimator, estimator_config, gain_param, load_estimation_yaml
 
@@ -73,7 +74,7 @@ class EstimatorNode(Node):
         self.latest_u = (0.0, 0.0)
         self.first_ns = None
         self.count = 0
-        self.pub = self.create_publisher(JointState, 'state/estimate', SENSOR_QOS)
+        self.pub = LocalPublisher(self, JointState, 'state/estimate', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.writer = cv.StateWriter()
 

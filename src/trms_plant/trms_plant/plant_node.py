@@ -33,6 +33,7 @@ from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN,
                                       declare_parameters, diagnostic_status, run_node)
 from trms_common.parameters import config_values
 from trms_common.timing import LatencyStats, raise_priority
+from trms_common.local_bus import LocalPublisher
 
 from .model import TrmsPlant
 from .params import PlantConfig
@@ -85,11 +86,11 @@ class PlantNode(SourceNode):
         self.pending = None                 # realtime: (stamp_ns, u1, u2) from the callback
         self.answered_ns = -1               # realtime: stamp of the newest command received
 
-        self.pub_meas = self.create_publisher(JointState, 'measurement', SENSOR_QOS)
-        self.pub_applied = self.create_publisher(JointState, 'applied_command', SENSOR_QOS)
-        self.pub_truth = self.create_publisher(JointState, 'state/truth', SENSOR_QOS)
+        self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS)
+        self.pub_applied = LocalPublisher(self, JointState, 'applied_command', SENSOR_QOS)
+        self.pub_truth = LocalPublisher(self, JointState, 'state/truth', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.pub_clock = (self.create_publisher(Clock, '/clock', SENSOR_QOS)
+        self.pub_clock = (LocalPublisher(self, Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
         self.sub_cmd = cv.command_reader().subscribe(self, 'command', self.on_command, READER_QOS)
         self.init_source(p, PLANT_PARAMETERS)

@@ -1,0 +1,108 @@
+"""The bus's rule for one publisher, on stand-ins for rclpy's objects: through the bus while
+the middleware matches no reader the bus does not know; through the middleware for good once
+it does, the first message behind what the bus still holds."""
+from trms_common.local_bus import RECOUNT, LocalBus, LocalPublisher
+
+
+class FakePublisher:
+    def __init__(self, log):
+        self.topic_name, self.matched, self.log = '/t', 0, log
+
+    def get_subscription_count(self):
+        return self.matched
+
+    def publish(self, data):
+        self.log.append(('dds', data))
+
+
+class Sub:
+    raw, msg_type = True, None
+
+    def __init__(self, log, name):
+        self.topic_name = '/t'
+        self.callback = lambda data: log.append((name, data))
+
+
+class FakeNode:
+    def __init__(self, log):
+        self.log, self.subscriptions = log, []
+
+    def create_publisher(self, msg_type, topic, qos):
+        self.pub = FakePublisher(self.log)
+        return self.pub
+
+
+def setup():
+    log = []
+    node = FakeNode(log)
+    pub = LocalPublisher(node, None, '/t', None)
+    node.subscriptions = [Sub(log, 'a'), Sub(log, 'b')]
+    bus = LocalBus([node])
+    pub.bus = bus
+    return log, node, pub, bus
+
+
+def test_readers_of_the_process_get_it_through_the_bus_in_order():
+    log, node, pub, bus = setup()
+    node.pub.matched = 2
+    for k in range(3):
+        pub.publish(k)
+    assert log == []                                # queued until drained
+    assert bus.drain() == 3
+    assert log == [('a', 0), ('b', 0), ('a', 1), ('b', 1), ('a', 2), ('b', 2)]
+
+
+def test_a_reader_the_bus_does_not_know_sends_the_topic_through_the_middleware_in_turn():
+    log, node, pub, bus = setup()
+    node.pub.matched = 2
+    pub.publish(0)
+    node.pub.matched = 3                            # a reader in another process
+    for k in range(1, RECOUNT + 3):
+        pub.publish(k)
+    bus.drain()
+    switched = RECOUNT                              # the next look at the count
+    bus_part = [x for x in log if x[0] != 'dds']
+    assert bus_part == [(n, k) for k in range(switched) for n in 'ab']
+    # the first message through the middleware came after the bus had delivered the rest
+    assert log[len(bus_part):] == [('dds', k) for k in range(switched, RECOUNT + 3)]
+    node.pub.matched = 2                            # it left: the middleware stays
+    pub.publish(99)
+    assert log[-1] == ('dds', 99) and pub.via_dds
+
+
+def test_a_new_reader_of_the_process_is_served_from_the_next_look():
+    log, node, pub, bus = setup()
+    node.pub.matched = 2
+    pub.publish(0)
+    node.subscriptions.append(Sub(log, 'c'))
+    node.pub.matched = 3
+    for k in range(1, RECOUNT + 1):
+        pub.publish(k)
+    bus.drain()
+    assert ('c', RECOUNT) in log and not pub.via_dds
+    assert [x for x in log if x[0] == 'dds'] == []
+
+
+def test_a_publisher_without_a_spinner_uses_the_middleware():
+    log = []
+    node = FakeNode(log)
+    pub = LocalPublisher(node, None, '/t', None)
+    pub.publish(1)
+    assert log == [('dds', 1)]
+
+
+def test_a_topic_without_readers_in_the_process_goes_through_the_middleware_until_one_comes():
+    log = []
+    node = FakeNode(log)
+    pub = LocalPublisher(node, None, '/t', None)
+    pub.bus = LocalBus([node])
+    pub.publish(0)                                  # nobody matched yet
+    assert log == [('dds', 0)] and not pub.via_dds
+    node.subscriptions = [Sub(log, 'a')]
+    node.pub.matched = 1
+    for k in range(1, RECOUNT + 2):
+        pub.publish(k)
+    pub.bus.drain()
+    # the next look at the count, RECOUNT messages after the first, finds the reader
+    assert log[1:RECOUNT] == [('dds', k) for k in range(1, RECOUNT)]
+    assert log[RECOUNT:] == [('a', RECOUNT), ('a', RECOUNT + 1)]

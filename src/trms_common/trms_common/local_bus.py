@@ -1,0 +1,153 @@
+"""Delivery between the nodes of one process without the middleware: the rclpy counterpart of
+rclcpp's intra-process communication, for the container.
+
+A message from one node of the container to another otherwise goes through Fast DDS inside
+the process (the writer's history, the reader's history, the executor's event queue, a take):
+in a lockstep container that was half of the thread's time (docs/performance.md). With the
+bus, a :class:`LocalPublisher` whose every matched reader is a subscription of the same
+process hands its CDR bytes to those readers' callbacks itself, in order, on the spinner's
+thread, and the middleware carries nothing. The nodes, their subscriptions and the topics are
+unchanged: every subscription still exists in the middleware (so start gates, ``ros2 topic
+info`` and a publisher's matched count see it, and a publisher in another process still
+reaches it), and the bytes are those the middleware would have carried.
+
+The rule, per publisher: it counts its matched readers (the middleware's figure, looked at
+again every ``RECOUNT`` messages) and the readers the bus knows on its topic in the process
+(every subscription of the spinner's nodes, rescanned when the count changes, and the taps a
+node offers through ``local_readers()``, the recorder's). As long as the middleware matches no
+reader the bus does not know, the message goes through the bus. Once it does (a reader in
+another process: a recorder of its own, ``ros2 topic echo``, the other host), the publisher
+publishes through the middleware from then on, as without the bus, and the readers in the
+process get it from there: a reader outside is never left out, and there is one way at a
+time, so no reader gets a message twice. That switch is for good (switching back could let a
+message through the bus overtake one still in the middleware's queues) and keeps the order:
+the first message through the middleware waits behind what the bus still holds.
+
+The bus runs only under a :class:`~trms_common.node_runtime.Spinner` (``trms_container``,
+``run_node``): a node spun any other way publishes through the middleware, as any rclpy node.
+A subscription with message info in its callback is not the bus's (it needs the middleware's
+times): a reader the bus does not know.
+"""
+from __future__ import annotations
+
+import time
+from collections import deque
+
+from rclpy.serialization import deserialize_message
+from rclpy.subscription import Subscription
+
+# How often a publisher on the bus asks the middleware for its matched readers (a call of
+# 2 us): every this many messages. A reader in another process that joins a running graph
+# starts up to this many messages later than it would without the bus; a reader there
+# before the first message (every reader a start gate waits for) misses nothing.
+RECOUNT = 16
+_DEFERRED = object()        # a queue entry: a publication through the middleware, in turn
+
+
+def _callback_reader(sub):
+    """What the bus calls for a subscription: ``fn(data, sent_ns)``, or None for a callback
+    that takes message info (the middleware's)."""
+    if getattr(sub, '_callback_type', None) is Subscription.CallbackType.WithMessageInfo:
+        return None
+    callback = sub.callback
+    if sub.raw:
+        return lambda data, _sent, cb=callback: cb(data)
+    cls = sub.msg_type
+    return lambda data, _sent, cb=callback: cb(deserialize_message(data, cls))
+
+
+class LocalBus:
+    """The in-process readers of a spinner's nodes, by topic, and the queue of deliveries to
+    them (see the module docstring). :meth:`drain` delivers what is queued; the spinner calls
+    it between the executor's events."""
+
+    def __init__(self, nodes=()):
+        self.nodes = list(nodes)
+        self.queue = deque()
+        self.readers: dict = {}
+        self.generation = 0
+        self.rescan()
+
+    def rescan(self) -> None:
+        """Every reader the bus can serve: the nodes' subscriptions (created since, too:
+        a node may subscribe once its outputs are matched) and their ``local_readers()``."""
+        readers: dict = {}
+        for n in self.nodes:
+            subs = getattr(n, 'subscriptions', None)
+            for sub in (subs if subs is not None else ()):
+                fn = _callback_reader(sub)
+                if fn is not None:
+                    readers.setdefault(sub.topic_name, []).append(fn)
+            extra = getattr(n, 'local_readers', None)
+            for topic, fn in (extra() if extra is not None else ()):
+                readers.setdefault(topic, []).append(fn)
+        self.readers = readers
+        self.generation += 1        # publishers take their topic's new list
+
+    def drain(self) -> int:
+        """Deliver what was queued before this call (what the callbacks publish meanwhile
+        waits for the next call: a lockstep chain never ends, and the executor needs its
+        turns); return how many entries."""
+        queue = self.queue
+        n = len(queue)
+        for _ in range(n):
+            fns, data, sent = queue.popleft()
+            if fns is _DEFERRED:
+                sent.publish(data)
+                continue
+            for fn in fns:
+                fn(data, sent)
+        return n
+
+    def drain_all(self, limit: int = 100_000) -> None:
+        """Deliver until nothing is queued (at the end of a run; ``limit`` rounds at most)."""
+        for _ in range(limit):
+            if not self.drain():
+                return
+
+
+class LocalPublisher:
+    """A publisher of CDR bytes that goes through the process's :class:`LocalBus` while every
+    reader its topic has is in the process (see the module docstring), and through rclpy's
+    publisher otherwise. ``get_subscription_count()``, ``topic_name`` and ``publisher`` (the
+    rclpy publisher) are there for what looks at the graph."""
+
+    def __init__(self, node, msg_type, topic: str, qos):
+        self.publisher = node.create_publisher(msg_type, topic, qos)
+        self.topic_name = self.publisher.topic_name
+        self.bus: LocalBus | None = None      # set by the spinner of the process
+        self.via_dds = False                  # for good, once a reader outside was matched
+        self.readers, self.generation, self.seen, self.countdown = None, -1, -1, 0
+        node.__dict__.setdefault('local_publishers', []).append(self)
+
+    def get_subscription_count(self) -> int:
+        return self.publisher.get_subscription_count()
+
+    def publish(self, data: bytes) -> None:
+        bus = self.bus
+        if bus is None:
+            self.publisher.publish(data)
+            return
+        if not self.via_dds and (self.countdown <= 0 or self.generation != bus.generation):
+            self.check(bus)
+        self.countdown -= 1
+        if self.via_dds or not self.readers:
+            if bus.queue:                   # in turn, behind what the bus still holds
+                bus.queue.append((_DEFERRED, data, self.publisher))
+            else:
+                self.publisher.publish(data)
+            return
+        bus.queue.append((self.readers, data, time.time_ns()))
+
+    def check(self, bus: LocalBus) -> None:
+        """The matched readers looked at again: through the middleware for good once it
+        matches a reader the bus does not know (and while the process has no reader of the
+        topic, which the middleware serves as before)."""
+        self.countdown = RECOUNT
+        matched = self.publisher.get_subscription_count()
+        if matched != self.seen:            # a reader came or went: which, the bus looks
+            self.seen = matched
+            bus.rescan()
+        self.generation = bus.generation
+        self.readers = bus.readers.get(self.topic_name)
+        self.via_dds = matched > len(self.readers or ())
