@@ -30,11 +30,14 @@ times): a reader the bus does not know.
 """
 from __future__ import annotations
 
+import struct
 import time
 from collections import deque
 
 from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
+from rclpy.time_source import TimeSource
+from rosgraph_msgs.msg import Clock
 
 # How often a publisher on the bus asks the middleware for its matched readers (a call of
 # 2 us): every this many messages. A reader in another process that joins a running graph
@@ -42,6 +45,25 @@ from rclpy.subscription import Subscription
 # before the first message (every reader a start gate waits for) misses nothing.
 RECOUNT = 16
 _DEFERRED = object()        # a queue entry: a publication through the middleware, in turn
+
+
+_CLOCK_STAMP = struct.Struct('<iI')     # /clock's CDR: the header, then sec and nanosec
+
+
+def _clock_reader(callback):
+    """A node's sim-time clock (rclpy's TimeSource) from ``/clock``'s bytes: the stamp read
+    into a message the bus keeps (the callback keeps the time, not the message), where
+    deserializing one cost 10-18 us, two per lockstep step."""
+    msg = Clock()
+    unpack, stamp = _CLOCK_STAMP.unpack_from, msg.clock
+
+    def read(data, _sent):
+        if data[:2] != b'\x00\x01':           # not little-endian CDR: the general way
+            callback(deserialize_message(data, Clock))
+            return
+        stamp.sec, stamp.nanosec = unpack(data, 4)
+        callback(msg)
+    return read
 
 
 def _callback_reader(sub):
@@ -52,6 +74,8 @@ def _callback_reader(sub):
     callback = sub.callback
     if sub.raw:
         return lambda data, _sent, cb=callback: cb(data)
+    if sub.msg_type is Clock and isinstance(getattr(callback, '__self__', None), TimeSource):
+        return _clock_reader(callback)
     cls = sub.msg_type
     return lambda data, _sent, cb=callback: cb(deserialize_message(data, cls))
 
@@ -98,6 +122,13 @@ class LocalBus:
             for fn in fns:
                 fn(data, sent)
         return n
+
+    def drain_until(self, end_ns: int) -> None:
+        """Deliver, round after round (see :meth:`drain`), until nothing is queued or the
+        monotonic clock reaches ``end_ns``."""
+        clock = time.monotonic_ns
+        while self.drain() and clock() < end_ns:
+            pass
 
     def drain_all(self, limit: int = 100_000) -> None:
         """Deliver until nothing is queued (at the end of a run; ``limit`` rounds at most)."""

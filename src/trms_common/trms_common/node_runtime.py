@@ -248,8 +248,9 @@ class Spinner:
                     deadline = due if deadline is None else min(deadline, due)
         bus = self.bus
         if bus is not None and bus.queue:
-            if now < self.poll_at:
-                bus.drain()
+            if now < self.poll_at:      # until the executor's turn, or a sample is due
+                bus.drain_until(self.poll_at if deadline is None
+                                else min(self.poll_at, deadline))
                 return
             timeout = 0.0               # the executor's turn, then the bus again
         left = math.inf if deadline is None else deadline - SLACK_MARGIN_NS - now
