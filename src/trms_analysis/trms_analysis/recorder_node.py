@@ -143,15 +143,17 @@ class RawTaps:
 
     def take(self) -> list:
         """Every queued message as (received, sent, topic, data), in order of reception."""
-        got = self.local.copy()
+        got = self.local.copy()         # in the order of delivery already
         self.local.clear()
+        local = len(got)
         for topic, sub in self.subs.items():
             # What rclpy's own wait_for_message calls: (bytes, message info) or None.
             take, cls = sub.handle.take_message, sub.msg_type
             while (item := take(cls, True)) is not None:
                 data, info = item
                 got.append((info['received_timestamp'], info['source_timestamp'], topic, data))
-        got.sort(key=itemgetter(0))
+        if len(got) > local:
+            got.sort(key=itemgetter(0))
         return got
 
     def discover(self, graph: Node, on_new) -> None:
