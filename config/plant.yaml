@@ -61,7 +61,7 @@
     command_writers: 1
     # lockstep: wall time to wait for a command before counting a miss [s]; > 0; live
     lockstep_timeout: 1.0
-    # lockstep: /clock subscribers to wait for (the reference node); >= 0
+    # lockstep: /clock subscribers to wait for (the reference node's trigger, the recorder, and the clock of each node on sim time); >= 0
     start_clock_peers: 0
     # state/truth subscribers to wait for (a controller on truth); >= 0
     start_state_peers: 0

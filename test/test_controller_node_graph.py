@@ -30,7 +30,8 @@ def start_graph(g, scn, samples):
     the plant is told to expect two (``command_writers``), or it would stop on the second.
     """
     obs = g.node(Observer, samples)
-    plant = plant_node_params(scn, start_clock_peers=1, start_state_peers=1,
+    # /clock: the reference's trigger and the sim-time clocks of reference and controller
+    plant = plant_node_params(scn, start_clock_peers=3, start_state_peers=1,
                               start_command_peers=2, command_writers=2,
                               duration=samples / scn.rate_hz)
     g.add('plant', 'trms_plant.plant_node', '/trms/plant', plant)

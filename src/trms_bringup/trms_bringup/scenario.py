@@ -440,12 +440,18 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
         # The plant's default start_delay (2 s) lets discovery settle on the links the gate
         # cannot see (with 0.25 s, one bag in a full test run lacked the first /clock and the
         # first reference; with 1 s, one run still lost its first samples under load).
+        # /clock's readers in lockstep: the reference's trigger, the recorder, and the sim-time
+        # clock of every node on sim time (reference, estimator, controller). Counting fewer
+        # let the clocks stand in for the trigger: in a loaded CI run the gate opened before
+        # the reference's trigger was matched, the first /clock went unanswered and the run
+        # took the plant's lockstep timeout.
+        sim_clocks = 2 + int(estimated)
         plant = plant_node_params(
             scn, mode=mode,
             start_peers=int(estimated) + int(mode != 'lockstep') + rec,
             start_applied_peers=int(estimated) + rec,
             start_state_peers=(0 if estimated else 1) + rec,
-            start_clock_peers=(1 + rec) if mode == 'lockstep' else 0)
+            start_clock_peers=(1 + rec + sim_clocks) if mode == 'lockstep' else 0)
         nodes.append(NodeSpec('plant', 'trms_plant', 'plant_node', 'trms_plant.plant_node',
                               plant))
     # Realtime, where the system permits (docs/plant.md): the sampling thread of the plant or

@@ -88,7 +88,7 @@ PLANT_PARAMETERS = (
     Param('lockstep_timeout', 1.0, 'lockstep: wall time to wait for a command before counting '
           'a miss', 's', low=0.0, above=True, live=True),
     Param('start_clock_peers', 0, 'lockstep: /clock subscribers to wait for (the reference '
-          'node)', low=0),
+          'node\'s trigger, the recorder, and the clock of each node on sim time)', low=0),
     Param('start_state_peers', 0, 'state/truth subscribers to wait for (a controller on '
           'truth)', low=0),
     SOURCE_PARAMETERS[-1],
