@@ -30,7 +30,6 @@ times): a reader the bus does not know.
 """
 from __future__ import annotations
 
-import struct
 import time
 from collections import deque
 
@@ -38,6 +37,8 @@ from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
+
+from .conversions import clock_reader
 
 # How often a publisher on the bus asks the middleware for its matched readers (a call of
 # 2 us): every this many messages. A reader in another process that joins a running graph
@@ -47,23 +48,18 @@ RECOUNT = 16
 _DEFERRED = object()        # a queue entry: a publication through the middleware, in turn
 
 
-_CLOCK_STAMP = struct.Struct('<iI')     # /clock's CDR: the header, then sec and nanosec
-
-
 def _clock_reader(callback):
-    """A node's sim-time clock (rclpy's TimeSource) from ``/clock``'s bytes: the stamp read
-    into a message the bus keeps (the callback keeps the time, not the message), where
-    deserializing one cost 10-18 us, two per lockstep step."""
-    msg = Clock()
-    unpack, stamp = _CLOCK_STAMP.unpack_from, msg.clock
+    """A node's sim-time clock (rclpy's TimeSource) from ``/clock``'s bytes: the stamp, read
+    through the topic's skeleton, into a message the bus keeps (the callback keeps the time,
+    not the message), where deserializing one cost 10-18 us, two per lockstep step."""
+    msg, read = Clock(), clock_reader()
+    stamp = msg.clock
 
-    def read(data, _sent):
-        if data[:2] != b'\x00\x01':           # not little-endian CDR: the general way
-            callback(deserialize_message(data, Clock))
-            return
-        stamp.sec, stamp.nanosec = unpack(data, 4)
+    def deliver(data, _sent):
+        got = read(data).clock
+        stamp.sec, stamp.nanosec = got.sec, got.nanosec
         callback(msg)
-    return read
+    return deliver
 
 
 def _callback_reader(sub):
