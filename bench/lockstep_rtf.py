@@ -6,8 +6,9 @@ Prints JSON. The graph figures include the recorder (inside the container, or it
 process for ``container+recorder-apart``), one run per layout, back to back. ``wall_s`` counts
 from the launcher's first spin to the end of the run, so it includes the start gate's 2 s
 delay; ``stepping_real_time_factor`` leaves that out (sample 0 to the last sample, from the
-bag's reception times). ``TRMS_PURE_PYTHON=1``: the plant's and the observer's RK4 step in
-Python instead of its compiled twin (``compiled_rk4`` in the output says which ran).
+bag's reception times). ``TRMS_PURE_PYTHON=1``: the model's kernels (the RK4 step, the output
+derivatives) in Python instead of their compiled twins (``compiled_kernels`` in the output says
+which ran).
 """
 import argparse
 import json
@@ -49,7 +50,7 @@ def main():
         d['controller']['source'] = args.source
     scn = scenario_from_mapping(d)
     out = {'bench': 'lockstep_rtf', 'scenario': scn.name, 'source': scn.source,
-           'plant_time_s': scn.duration, 'compiled_rk4': compiled_step_available()}
+           'plant_time_s': scn.duration, 'compiled_kernels': compiled_step_available()}
     # The engine runs several times (this machine's speed drifts by 20 % over seconds): the
     # median is the figure, the first run (cold caches, interpreter specialisation) is shown.
     eng = Engine(scn)

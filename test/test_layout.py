@@ -113,9 +113,9 @@ def test_colcon_build_produces_the_ros_layout(install, tmp_path):
         assert (inst / pkg / 'share' / pkg / 'package.xml').exists()
     exe = inst / 'trms_plant' / 'lib' / 'trms_plant' / 'plant_node'
     assert exe.exists() and exe.stat().st_mode & 0o111
-    if shutil.which('cc') or shutil.which('gcc'):   # the compiled RK4 step, built by colcon
+    if shutil.which('cc') or shutil.which('gcc'):   # the compiled kernels, built by colcon
         site = next((inst / 'trms_plant' / 'lib').glob('python3*/site-packages'))
-        assert list((site / 'trms_plant').glob('_rk4*.so'))
+        assert list((site / 'trms_plant').glob('_kernels*.so'))
     share = inst / 'trms_plant' / 'share' / 'trms_plant'
     assert (share / 'config' / 'plant' / 'seed.yaml').exists()
     assert (inst / 'trms_bringup' / 'share' / 'trms_bringup' / 'launch'

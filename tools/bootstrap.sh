@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Create or refresh the project's virtual environment (.venv) from the project's own files.
-# Idempotent: does nothing when requirements, constraints and package set-up are unchanged.
+# Idempotent: does nothing when requirements, constraints, package set-up and C sources are
+# unchanged.
 # Usage: tools/bootstrap.sh            (sourced or run; prints only when it installs)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="${TRMS_VENV:-$root/.venv}"
 stamp="$venv/.trms-stamp"
 
+# The packages' C sources count too: the editable install compiles them in place, once.
 want=$(cd "$root" && cat requirements.txt constraints.txt src/*/setup.py src/*/setup.cfg \
-       src/*/package.xml | sha256sum | cut -d' ' -f1)
+       src/*/package.xml src/*/*/*.c | sha256sum | cut -d' ' -f1)
 if [ -x "$venv/bin/python" ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   exit 0
 fi

@@ -24,11 +24,12 @@ for folder, pattern in [('config/plant', '*.yaml'), ('config', 'plant.yaml'), ('
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))
 
-# The model's RK4 step compiled (trms_plant/_rk4.c): optional, the plant steps in Python when
-# it cannot be built. IEEE arithmetic as CPython's: no fused multiply-adds, no fast-math, the C
-# library's sin, cos and tanh called as math's are (never replaced by sincos or a builtin).
-rk4 = Extension(
-    'trms_plant._rk4', sources=['trms_plant/_rk4.c'], optional=True,
+# The model's kernels compiled (trms_plant/_kernels.c: one run's RK4 step and the outputs'
+# derivatives the laws and the observer invert): optional, both run in Python when they cannot be
+# built. IEEE arithmetic as CPython's: no fused multiply-adds, no fast-math, the C library's sin,
+# cos and tanh called as math's are (never replaced by sincos or a builtin).
+kernels = Extension(
+    'trms_plant._kernels', sources=['trms_plant/_kernels.c'], optional=True,
     extra_compile_args=['-O2', '-ffp-contract=off', '-fno-fast-math', '-fno-builtin-sin',
                         '-fno-builtin-cos', '-fno-builtin-tanh'])
 
@@ -36,7 +37,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=[package_name],
-    ext_modules=[rk4],
+    ext_modules=[kernels],
     data_files=data_files,
     install_requires=['setuptools'],
     zip_safe=False,

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from trms_common.arith import floor_at, functions
 
-from .model import CROSS_REACTION_STATIC, cross_reaction_rate
+from . import model
+from .model import CROSS_REACTION_STATIC, compiled_step_available, cross_reaction_rate
 from .params import PlantParams
 
 GAIN_FLOOR = 0.1  # lower bound on (1 - Kgy phi' cos psi)
@@ -52,12 +53,16 @@ def output_derivatives(x, p: PlantParams, fidelity: str = 'seed', coupling: bool
 
 
 def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bool = True,
-                            partials: bool = False):
+                            partials: bool = False, compiled: bool | None = None):
     """:func:`output_derivatives` specialised for ``p``: ``f(x) -> tuple``, with every
     parameter bound once (the laws and the observer call it at 1 kHz). With ``partials``,
     the tuple goes on with the partial derivatives of the outputs' second derivatives that
     the observer's injection needs: (d y1''/d psi, d y1''/d psi', d y1''/d tau1,
-    d y2''/d phi', d y2''/d tau2), the gyroscopic factor of d y1''/d tau1 floored as in g11."""
+    d y2''/d phi', d y2''/d tau2), the gyroscopic factor of d y1''/d tau1 floored as in g11.
+
+    For one run (float parameters) ``f`` is the compiled twin when it is available, as the
+    plant's RK4 step (``compiled`` as in :func:`trms_plant.model.make_stepper`): the same
+    expressions in the same order, the same bits; for a batch, always the Python below."""
     I1, I2, a1, b1, a2, b2 = p.I1, p.I2, p.a1, p.b1, p.a2, p.b2
     Mg, B1psi, B1phi = p.Mg, p.B1psi, p.B1phi
     r1, r2 = p.T10 / p.T11, p.T20 / p.T21      # tau' = k u - r tau
@@ -73,6 +78,18 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
     a1x2, a2x2, n_r1, n_r2, n_mg, h2x2 = 2.0 * a1, 2.0 * a2, -r1, -r2, -Mg, 2.0 * h2
     n_kgy = -kgy
     d1_dpsi, d2_dphi = -B1psi / I1, -B1phi / I2
+    if compiled is None:
+        compiled = compiled_step_available()
+    if compiled and isinstance(I1, float):
+        if model.OutputDerivatives is None:
+            raise RuntimeError('trms_plant._kernels is not built (no C compiler where the package '
+                               'was installed)')
+        return model.OutputDerivatives(
+            I1=I1, I2=I2, a1=a1, b1=b1, a2=a2, b2=b2, Mg=Mg, B1psi=B1psi, B1phi=B1phi, k1=k1,
+            k2=k2, n_r1=n_r1, n_r2=n_r2, Kc=Kc, T0=T0, Tp=Tp, kr=kr, kgy=kgy, h2=h2,
+            a1x2=a1x2, a2x2=a2x2, n_mg=n_mg, h2x2=h2x2, n_kgy=n_kgy, d1_dpsi=d1_dpsi,
+            d2_dphi=d2_dphi, dmr_du1_full=Kc * T0 * k1 / Tp, floor=GAIN_FLOOR, full=full,
+            coupling=bool(coupling), partials=partials).terms
 
     def f(x) -> tuple:
         psi, dpsi, _phi, dphi, tau1, tau2, mr = x

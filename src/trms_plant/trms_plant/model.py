@@ -19,9 +19,10 @@ expression costs more in call overhead than the arithmetic itself, and the 1 kHz
 cost four times per step. The same code runs a batch of runs when the parameters and the state
 are numpy arrays of shape (N,) (:mod:`trms_common.arith`, :mod:`trms_bringup.batch`).
 
-One run's RK4 step has a compiled twin, ``trms_plant._rk4`` (``_rk4.c``, built with the package
-when a C compiler is there): the same expressions in the same order, so the same bits
-(:func:`make_stepper` picks it; ``TRMS_PURE_PYTHON=1`` keeps the Python step).
+One run's RK4 step has a compiled twin in ``trms_plant._kernels`` (``_kernels.c``, built with
+the package when a C compiler is there), as the linearization's output derivatives do: the same
+expressions in the same order, so the same bits (:func:`make_stepper` picks it;
+``TRMS_PURE_PYTHON=1`` keeps the Python functions).
 """
 from __future__ import annotations
 
@@ -37,9 +38,9 @@ from .disturbances import DisturbanceSchedule
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
 
 try:
-    from ._rk4 import Rk4
+    from ._kernels import OutputDerivatives, Rk4
 except ImportError:             # not built (no C compiler where the package was built)
-    Rk4 = None
+    OutputDerivatives = Rk4 = None
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
 CROSS_REACTION_STATIC = 1.75    # seed fidelity: M_R = 1.75 Kc M1
@@ -91,7 +92,7 @@ def rotor_lag_step(p: PlantParams, tau1: float, tau2: float, u1: float, u2: floa
 
 def rhs_constants(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
                   coulomb_velocity: float = 1e-3) -> dict:
-    """What :func:`make_rhs`'s right-hand side (and its compiled twin, ``trms_plant._rk4.Rk4``,
+    """What :func:`make_rhs`'s right-hand side (and its compiled twin, ``trms_plant._kernels.Rk4``,
     which takes the same names) binds of ``p``, the model variant and the regularisation."""
     full = fidelity == 'full'
     B2psi = p.B2psi if full else 0.0
@@ -162,8 +163,8 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
 
 
 def compiled_step_available() -> bool:
-    """Whether one run's RK4 step can be the compiled one (built, and not turned off by
-    ``TRMS_PURE_PYTHON=1``)."""
+    """Whether one run's kernels (the RK4 step, the linearization's output derivatives) can be
+    the compiled ones (built, and not turned off by ``TRMS_PURE_PYTHON=1``)."""
     return Rk4 is not None and os.environ.get('TRMS_PURE_PYTHON', '') in ('', '0')
 
 
@@ -177,7 +178,7 @@ def make_stepper(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
         compiled = compiled_step_available()
     if compiled and p.I1.__class__ is not np.ndarray:
         if Rk4 is None:
-            raise RuntimeError('trms_plant._rk4 is not built (no C compiler where the package '
+            raise RuntimeError('trms_plant._kernels is not built (no C compiler where the package '
                                'was installed)')
         return Rk4(**rhs_constants(p, fidelity, locked, coulomb_velocity)).step
     return functools.partial(rk4_step, make_rhs(p, fidelity, locked, coulomb_velocity))

@@ -1,13 +1,19 @@
-/* One RK4 step of the TRMS model for one run: the compiled twin of trms_plant.model's
- * make_rhs() and rk4_step(), for floats (a batch of runs stays in Python, over numpy arrays).
+/* The TRMS model's kernels for one run, compiled twins of Python functions, for floats (a
+ * batch of runs stays in Python, over numpy arrays):
+ *
+ * - Rk4: one RK4 step, trms_plant.model's make_rhs() and rk4_step();
+ * - OutputDerivatives: the outputs' derivatives that the laws and the observer invert,
+ *   trms_plant.linearization's make_output_derivatives().
  *
  * Every expression is the Python one, operand for operand and in the same order, and the
  * module is built without contraction into fused multiply-adds (-ffp-contract=off) and
  * without fast-math: IEEE 754 double arithmetic then gives the same bits as CPython's float
  * operations, and sin, cos and tanh are the C library's, as math.sin, math.cos and math.tanh
- * are. test_rk4_kernel.py checks the bits against the Python step for every model variant.
+ * are. test_compiled_kernels.py checks the bits against the Python functions for every
+ * variant of the model.
  *
- * Optional: when it is not built (no C compiler), the plant and the observer step in Python.
+ * Optional: when it is not built (no C compiler), the plant, the laws and the observer run the
+ * Python functions.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -158,7 +164,7 @@ static PyMethodDef Rk4_methods[] = {
 
 static PyTypeObject Rk4Type = {
     PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "trms_plant._rk4.Rk4",
+    .tp_name = "trms_plant._kernels.Rk4",
     .tp_basicsize = sizeof(Rk4),
     .tp_flags = Py_TPFLAGS_DEFAULT,
     .tp_doc = "The model's constants, bound once (see trms_plant.model.make_stepper).",
@@ -167,13 +173,129 @@ static PyTypeObject Rk4Type = {
     .tp_new = PyType_GenericNew,
 };
 
+/* -- the outputs' derivatives (trms_plant.linearization.make_output_derivatives' f) -------- */
+
+typedef struct {
+    PyObject_HEAD
+    double I1, I2, a1, b1, a2, b2, Mg, B1psi, B1phi, k1, k2, n_r1, n_r2, Kc, T0, Tp, kr;
+    double kgy, h2, a1x2, a2x2, n_mg, h2x2, n_kgy, d1_dpsi, d2_dphi, dmr_du1_full, floor;
+    int full, coupling, partials;
+} Terms;
+
+/* math.sin's and math.cos's refusal of an infinite argument (a NaN passes through) */
+static int domain(double v)
+{
+    if (isinf(v)) {
+        PyErr_SetString(PyExc_ValueError, "math domain error");
+        return -1;
+    }
+    return 0;
+}
+
+/* terms(x) -> (y1'', y2'', F1, F2, g11, g21, g22[, the partials]), f's tuple */
+static PyObject *Terms_call(Terms *k, PyObject *const *args, Py_ssize_t nargs)
+{
+    double x[7];
+    if (nargs != 1) {
+        PyErr_Format(PyExc_TypeError, "terms(x): 1 argument, got %zd", nargs);
+        return NULL;
+    }
+    if (floats(args[0], x, 7, "x") < 0)
+        return NULL;
+    double psi = x[0], dpsi = x[1], dphi = x[3], tau1 = x[4], tau2 = x[5], mr = x[6];
+    double at1 = fabs(tau1), at2 = fabs(tau2);
+    double m1 = k->a1 * tau1 * at1 + k->b1 * tau1;
+    double m2 = k->a2 * tau2 * at2 + k->b2 * tau2;
+    double dm1 = k->a1x2 * at1 + k->b1;
+    double dm2 = k->a2x2 * at2 + k->b2;
+    double dtau1_0 = k->n_r1 * tau1;
+    double dtau2_0 = k->n_r2 * tau2;
+    if (domain(psi) < 0)
+        return NULL;
+    double s = sin(psi), c = cos(psi);
+    double mr_eff, dmr_0, dmr_du1;
+    if (!k->coupling) {
+        mr_eff = dmr_0 = dmr_du1 = 0.0;
+    } else if (k->full) {
+        mr_eff = mr;
+        dmr_0 = (k->Kc * (k->T0 * dtau1_0 + tau1) - mr) / k->Tp;
+        dmr_du1 = k->dmr_du1_full;
+    } else {
+        mr_eff = k->kr * m1;
+        dmr_0 = k->kr * dm1 * dtau1_0;
+        dmr_du1 = k->kr * dm1 * k->k1;
+    }
+    if (domain(2.0 * psi) < 0)
+        return NULL;
+    double s2 = sin(2.0 * psi), c2 = cos(2.0 * psi);
+    double dphi2 = dphi * dphi;
+    double y1dd = (m1 - k->Mg * s - k->B1psi * dpsi - k->kgy * m1 * dphi * c
+                   + k->h2 * s2 * dphi2) / k->I1;
+    double y2dd = (m2 - k->B1phi * dphi - mr_eff) / k->I2;
+    double d1_psi = (k->n_mg * c + k->kgy * m1 * dphi * s + k->h2x2 * c2 * dphi2) / k->I1;
+    double d1_dphi = (k->n_kgy * m1 * c + k->h2x2 * s2 * dphi) / k->I1;
+    double gyro = 1.0 - k->kgy * dphi * c;
+    if (gyro < k->floor)
+        gyro = k->floor;
+    double d1_tau1 = dm1 * gyro / k->I1;
+    double d2_tau2 = dm2 / k->I2;
+    double F1 = d1_psi * dpsi + k->d1_dpsi * y1dd + d1_dphi * y2dd + d1_tau1 * dtau1_0;
+    double F2 = k->d2_dphi * y2dd + d2_tau2 * dtau2_0 - dmr_0 / k->I2;
+    double out[12] = {y1dd, y2dd, F1, F2, d1_tau1 * k->k1, -dmr_du1 / k->I2, d2_tau2 * k->k2,
+                      d1_psi, k->d1_dpsi, d1_tau1, k->d2_dphi, d2_tau2};
+    Py_ssize_t n = k->partials ? 12 : 7;
+    PyObject *t = PyTuple_New(n);
+    if (t == NULL)
+        return NULL;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *v = PyFloat_FromDouble(out[i]);
+        if (v == NULL) {
+            Py_DECREF(t);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(t, i, v);
+    }
+    return t;
+}
+
+static const char *const TERMS_KEYWORDS[] = {
+    "I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1psi", "B1phi", "k1", "k2", "n_r1", "n_r2",
+    "Kc", "T0", "Tp", "kr", "kgy", "h2", "a1x2", "a2x2", "n_mg", "h2x2", "n_kgy", "d1_dpsi",
+    "d2_dphi", "dmr_du1_full", "floor", "full", "coupling", "partials", NULL};
+
+static int Terms_init(Terms *k, PyObject *args, PyObject *kwargs)
+{
+    return PyArg_ParseTupleAndKeywords(
+        args, kwargs, "$ddddddddddddddddddddddddddddppp", (char **)TERMS_KEYWORDS,
+        &k->I1, &k->I2, &k->a1, &k->b1, &k->a2, &k->b2, &k->Mg, &k->B1psi, &k->B1phi,
+        &k->k1, &k->k2, &k->n_r1, &k->n_r2, &k->Kc, &k->T0, &k->Tp, &k->kr, &k->kgy, &k->h2,
+        &k->a1x2, &k->a2x2, &k->n_mg, &k->h2x2, &k->n_kgy, &k->d1_dpsi, &k->d2_dphi,
+        &k->dmr_du1_full, &k->floor, &k->full, &k->coupling, &k->partials) ? 0 : -1;
+}
+
+static PyMethodDef Terms_methods[] = {
+    {"terms", (PyCFunction)(void (*)(void))Terms_call, METH_FASTCALL,
+     "terms(x) -> (y1'', y2'', F1, F2, g11, g21, g22[, partials])"},
+    {NULL, NULL, 0, NULL}};
+
+static PyTypeObject TermsType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "trms_plant._kernels.OutputDerivatives",
+    .tp_basicsize = sizeof(Terms),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "The linearization's constants, bound once (trms_plant.linearization).",
+    .tp_methods = Terms_methods,
+    .tp_init = (initproc)Terms_init,
+    .tp_new = PyType_GenericNew,
+};
+
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_rk4", "The TRMS model's RK4 step for one run, compiled.", -1,
+    PyModuleDef_HEAD_INIT, "_kernels", "The TRMS model's kernels for one run, compiled.", -1,
     NULL, NULL, NULL, NULL, NULL};
 
-PyMODINIT_FUNC PyInit__rk4(void)
+PyMODINIT_FUNC PyInit__kernels(void)
 {
-    if (PyType_Ready(&Rk4Type) < 0)
+    if (PyType_Ready(&Rk4Type) < 0 || PyType_Ready(&TermsType) < 0)
         return NULL;
     PyObject *m = PyModule_Create(&module);
     if (m == NULL)
@@ -181,6 +303,12 @@ PyMODINIT_FUNC PyInit__rk4(void)
     Py_INCREF(&Rk4Type);
     if (PyModule_AddObject(m, "Rk4", (PyObject *)&Rk4Type) < 0) {
         Py_DECREF(&Rk4Type);
+        Py_DECREF(m);
+        return NULL;
+    }
+    Py_INCREF(&TermsType);
+    if (PyModule_AddObject(m, "OutputDerivatives", (PyObject *)&TermsType) < 0) {
+        Py_DECREF(&TermsType);
         Py_DECREF(m);
         return NULL;
     }
