@@ -15,6 +15,8 @@ Time is ``t_k = (k * period_ns) * 1e-9``, exactly as the nodes compute it from s
 from __future__ import annotations
 
 import gc
+import math
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,8 +99,8 @@ class Engine:
         return controller_reference(now, nxt, self.dt)
 
     def run(self, steps: int | None = None, hooks: dict | None = None) -> RunResult:
-        # The loop builds no reference cycles; the cyclic collector would only walk the
-        # growing row lists again and again (about a tenth of the time per step).
+        # The loop builds no reference cycles: the cyclic collector's passes over the tuples
+        # it allocates would find nothing to free.
         was_enabled = gc.isenabled()
         gc.disable()
         try:
@@ -113,15 +115,20 @@ class Engine:
         self.reset()
         plant, ctrl, safety = self.plant, self.controller, self.safety
         dt = self.dt
-        nl = len(ctrl.STATE_LABELS)
-        # Rows go flat into Python lists and become arrays once at the end: a numpy row
-        # assignment per signal per step cost more than the plant's RK4 step, a list of row
-        # tuples a fifth of the step (the tuples stay alive and numpy converts them one by
-        # one), array.array.extend from a tuple as much.
-        T, Y, X, R, U, A, S = [], [], [], [], [], [], []
-        laws = []
         est = self.estimator
-        E = [] if est is not None else None
+        # One row of doubles per period, packed by one call into a buffer the arrays are
+        # then cut from. Python lists of floats (one extend per signal) cost less in the loop
+        # but their conversion afterwards, a pointer chase through 30-odd scattered float
+        # objects per row, took a sixth of the run; numpy row assignments and
+        # array.array.extend cost more than the lists did.
+        shapes = [(), (2,), (7,), (2, 4), (2,), (2,), (len(ctrl.STATE_LABELS),)]
+        if est is not None:
+            shapes.append((7,))
+        widths = [math.prod(s) for s in shapes]
+        row = struct.Struct(f'{sum(widths)}d')
+        size, pack = row.size, row.pack_into
+        buf = bytearray(size * n)
+        laws = []
         y = plant.measure()
         a = (0.0, 0.0)
         law = None
@@ -130,28 +137,22 @@ class Engine:
                 hooks[k](self, k)
             t = k * self.period_ns * 1e-9
             ref = self.reference_at(k)
-            Y.extend(y)
+            y_k = y
             x, xs, u, a, y = period(plant, est, ctrl, safety, t, dt, y, a, ref)
-            if est is not None:
-                E.extend(xs)
-            T.append(t)
-            X.extend(x)
-            R.extend(ref[0])
-            R.extend(ref[1])
-            U.extend(u)
-            A.extend(a)
-            S.extend(ctrl.state_values())
+            if est is None:
+                pack(buf, k * size, t, *y_k, *x, *ref[0], *ref[1], *u, *a,
+                     *ctrl.state_values())
+            else:
+                pack(buf, k * size, t, *y_k, *x, *ref[0], *ref[1], *u, *a,
+                     *ctrl.state_values(), *xs)
             if ctrl.law != law:
                 law = ctrl.law
                 laws.append((k, law))
-
-        def arr(flat, shape):
-            return np.fromiter(flat, dtype=float, count=len(flat)).reshape((n,) + shape)
-
-        T, Y, X, R, U, A = (arr(T, ()), arr(Y, (2,)), arr(X, (7,)), arr(R, (2, 4)),
-                            arr(U, (2,)), arr(A, (2,)))
-        S = arr(S, (nl,))
-        E = arr(E, (7,)) if E is not None else None
+        rows = np.frombuffer(buf, dtype=float).reshape(n, sum(widths))
+        cols = np.split(rows, np.cumsum(widths)[:-1], axis=1)
+        T, Y, X, R, U, A, S, *E = (np.ascontiguousarray(c).reshape((n,) + s)
+                                   for c, s in zip(cols, shapes))
+        E = E[0] if E else None
         return RunResult(T, Y, X, R, U, A, S, ctrl.STATE_LABELS, laws, E)
 
 
