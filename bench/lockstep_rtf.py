@@ -22,7 +22,7 @@ from trms_bringup.engine import Engine
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
-from trms_plant.model import compiled_step_available
+from trms_plant.model import compiled_kernels_available
 
 from cpu import NodeCpu
 
@@ -50,7 +50,7 @@ def main():
         d['controller']['source'] = args.source
     scn = scenario_from_mapping(d)
     out = {'bench': 'lockstep_rtf', 'scenario': scn.name, 'source': scn.source,
-           'plant_time_s': scn.duration, 'compiled_kernels': compiled_step_available()}
+           'plant_time_s': scn.duration, 'compiled_kernels': compiled_kernels_available()}
     # The engine runs several times (this machine's speed drifts by 20 % over seconds): the
     # median is the figure, the first run (cold caches, interpreter specialisation) is shown.
     eng = Engine(scn)

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from trms_plant.model import TrmsPlant, compiled_step_available
+from trms_plant.model import TrmsPlant, compiled_kernels_available
 from trms_plant.params import PlantConfig
 
 CASES = {
@@ -42,7 +42,7 @@ def main():
     dt = 1e-3
     steps = int(args.seconds / dt)
     out = {'bench': 'plant_step', 'python': platform.python_version(), 'steps': steps,
-           'dt_s': dt, 'compiled_rk4': compiled_step_available(), 'cases': {}}
+           'dt_s': dt, 'compiled_rk4': compiled_kernels_available(), 'cases': {}}
     for name, cfg in CASES.items():
         times = [time_case(cfg, steps, dt) for _ in range(args.repeat)]
         best, med = min(times), statistics.median(times)

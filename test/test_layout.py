@@ -114,8 +114,9 @@ def test_colcon_build_produces_the_ros_layout(install, tmp_path):
     exe = inst / 'trms_plant' / 'lib' / 'trms_plant' / 'plant_node'
     assert exe.exists() and exe.stat().st_mode & 0o111
     if shutil.which('cc') or shutil.which('gcc'):   # the compiled kernels, built by colcon
-        site = next((inst / 'trms_plant' / 'lib').glob('python3*/site-packages'))
-        assert list((site / 'trms_plant').glob('_kernels*.so'))
+        for pkg in ('trms_plant', 'trms_control'):
+            site = next((inst / pkg / 'lib').glob('python3*/site-packages'))
+            assert list((site / pkg).glob('_kernels*.so')), pkg
     share = inst / 'trms_plant' / 'share' / 'trms_plant'
     assert (share / 'config' / 'plant' / 'seed.yaml').exists()
     assert (inst / 'trms_bringup' / 'share' / 'trms_bringup' / 'launch'

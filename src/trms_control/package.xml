@@ -7,6 +7,8 @@
   <maintainer email="trms-stack@users.noreply.invalid">TRMS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <build_depend>python3-dev</build_depend>
+
   <exec_depend>trms_common</exec_depend>
   <exec_depend>trms_plant</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

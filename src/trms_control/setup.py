@@ -1,5 +1,5 @@
 """Package set-up for trms_control (ament_python: colcon and pip share this file)."""
-from setuptools import setup
+from setuptools import Extension, setup
 
 from glob import glob
 import os
@@ -22,13 +22,22 @@ for folder in ['config/controllers', 'config/controllers/tuned']:
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))
 
+# The controller's period compiled (trms_control/_kernels.c): optional, the laws run in Python
+# when it cannot be built. IEEE arithmetic as CPython's: no fused multiply-adds, no fast-math,
+# the C library's exp, pow and sqrt called as Python's are (never replaced by a builtin).
+kernels = Extension(
+    'trms_control._kernels', sources=['trms_control/_kernels.c'], optional=True,
+    extra_compile_args=['-O2', '-ffp-contract=off', '-fno-fast-math', '-fno-builtin-exp',
+                        '-fno-builtin-pow', '-fno-builtin-sqrt'])
+
 setup(
     name=package_name,
     version='0.1.0',
     packages=[package_name],
+    ext_modules=[kernels],
     data_files=data_files,
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='TRMS stack maintainers',
     maintainer_email='trms-stack@users.noreply.invalid',
     description=(

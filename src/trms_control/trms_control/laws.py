@@ -43,7 +43,13 @@ from trms_common.arith import clamp, is_array, select, sgn, sqrt
 from trms_plant.linearization import make_output_derivatives
 from trms_common.config import ConfigError, as_float, check_keys
 from trms_common.parameters import Param
+from trms_plant.model import compiled_kernels_available
 from trms_plant.params import PlantParams
+
+try:
+    from ._kernels import SlidingModeLaw
+except ImportError:             # not built (no C compiler where the package was built)
+    SlidingModeLaw = None
 
 LAWS = ('smc', 'ismc', 'tsmc', 'sta')
 # Laws a lab may look for that the controller does not offer, and why (docs/control.md).
@@ -305,6 +311,11 @@ class SlidingAxis:
         self.reaching.w = r_target + self.reaching.alpha * math.sqrt(abs(s)) * sgn(s)
 
 
+# The compiled law's names for the classes above (trms_control/_kernels.c).
+_SURFACES = {LinearSurface: 'linear', IntegralSurface: 'integral', TerminalSurface: 'terminal'}
+_REACHING = {SignReaching: 'sign', SmoothReaching: 'smooth', SuperTwisting: 'super_twisting'}
+
+
 def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
     """Check one axis's gains for ``law``; returns a dict of floats."""
     check_law(law)
@@ -391,6 +402,12 @@ class Controller:
         # ``axes``: built elsewhere from checked gains (a batch's, one element per run)
         self.axes = axes if axes is not None else self._make(config.law)
         self._derivs_key = (None, None, None)
+        # One run's period has a compiled twin (trms_control/_kernels.c): the same bits, the
+        # same state in these objects; built for the axes and limits in force (a switch gives
+        # new axes, so a new one), never for a batch (arrays), not with TRMS_PURE_PYTHON=1.
+        self._compiled = (SlidingModeLaw is not None and compiled_kernels_available()
+                          and isinstance(config.params.I1, float))
+        self._law_key = None
         self.reset()
 
     def _make(self, law: str) -> list:
@@ -405,15 +422,18 @@ class Controller:
         self.u_sw = [0.0, 0.0]
 
     # -- the 1 kHz step --------------------------------------------------------------------------
-    def _terms(self, x, ref):
+    def _model(self):
+        """The model terms' function, specialised once per parameter set and design choice."""
         cfg = self.config
         key = self._derivs_key
         if key[0] is not cfg.params or key[1] != cfg.model_fidelity or key[2] != cfg.decoupling:
-            # the model terms, specialised once per parameter set and design choice
             self._derivs = make_output_derivatives(cfg.params, cfg.model_fidelity,
                                                    cfg.decoupling == 'cancel')
             self._derivs_key = (cfg.params, cfg.model_fidelity, cfg.decoupling)
-        y1dd, y2dd, F1, F2, g11, g21, g22 = self._derivs(x)
+        return self._derivs
+
+    def _terms(self, x, ref):
+        y1dd, y2dd, F1, F2, g11, g21, g22 = self._model()(x)
         (r1, r1d, r1dd, r1ddd), (r2, r2d, r2dd, r2ddd) = ref
         E = ((x[0] - r1, x[1] - r1d, y1dd - r1dd), (x[2] - r2, x[3] - r2d, y2dd - r2dd))
         return E, (F1, F2, g11, g21, g22), (r1ddd, r2ddd)
@@ -441,6 +461,10 @@ class Controller:
         return u1, u2
 
     def update(self, t: float, dt: float, x, ref) -> tuple:
+        if self._compiled:
+            law = self._compiled_law()
+            if law is not None:
+                return law.update(self, dt, x, ref)
         E, model, yddd = self._terms(x, ref)
         u1, u2 = self._raw(E, model, yddd)
         um = self.config.u_max
@@ -457,6 +481,23 @@ class Controller:
                 self.offset = [0.0, 0.0]
         self.u = (c1, c2)
         return self.u
+
+    def _compiled_law(self):
+        """The compiled twin of :meth:`update` for the axes, model and limits in force (None
+        where it does not apply: axes of other classes than this module's)."""
+        derivs = self._model()
+        a1, a2 = self.axes
+        cfg = self.config
+        key = self._law_key
+        if (key is None or key[0] is not a1 or key[1] is not a2 or key[2] is not derivs
+                or key[3] != cfg.u_max or key[4] != cfg.bumpless_tau):
+            kinds = tuple(k for ax in (a1, a2) for k in (_SURFACES.get(ax.surface.__class__),
+                                                        _REACHING.get(ax.reaching.__class__)))
+            self._law = (SlidingModeLaw(terms=derivs, axes=(a1, a2), kinds=kinds,
+                                        u_max=cfg.u_max, bumpless_tau=cfg.bumpless_tau)
+                         if None not in kinds else None)
+            self._law_key = (a1, a2, derivs, cfg.u_max, cfg.bumpless_tau)
+        return self._law
 
     # -- switching ------------------------------------------------------------------------------
     def switch(self, law: str, x, ref, gains: dict | None = None) -> None:

@@ -122,7 +122,7 @@ if sys.argv[3] != 'truth':
 d = Engine(scn).run()
 rows = [d.measurement, d.truth, d.command, d.applied]
 np.save(sys.argv[2], np.hstack(rows + ([d.estimate] if d.estimate is not None else [])))
-print(model.compiled_step_available())
+print(model.compiled_kernels_available())
 """
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 from trms_common.arith import floor_at, functions
 
 from . import model
-from .model import CROSS_REACTION_STATIC, compiled_step_available, cross_reaction_rate
+from .model import CROSS_REACTION_STATIC, compiled_kernels_available, cross_reaction_rate
 from .params import PlantParams
 
 GAIN_FLOOR = 0.1  # lower bound on (1 - Kgy phi' cos psi)
@@ -79,7 +79,7 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
     n_kgy = -kgy
     d1_dpsi, d2_dphi = -B1psi / I1, -B1phi / I2
     if compiled is None:
-        compiled = compiled_step_available()
+        compiled = compiled_kernels_available()
     if compiled and isinstance(I1, float):
         if model.OutputDerivatives is None:
             raise RuntimeError('trms_plant._kernels is not built (no C compiler where the package '

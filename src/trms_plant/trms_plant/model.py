@@ -162,9 +162,10 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     return rhs
 
 
-def compiled_step_available() -> bool:
-    """Whether one run's kernels (the RK4 step, the linearization's output derivatives) can be
-    the compiled ones (built, and not turned off by ``TRMS_PURE_PYTHON=1``)."""
+def compiled_kernels_available() -> bool:
+    """Whether one run's kernels can be the compiled ones: this package's RK4 step and output
+    derivatives, the controller's period (``trms_control._kernels``), where they are built and
+    not turned off by ``TRMS_PURE_PYTHON=1``."""
     return Rk4 is not None and os.environ.get('TRMS_PURE_PYTHON', '') in ('', '0')
 
 
@@ -172,10 +173,10 @@ def make_stepper(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
                  coulomb_velocity: float = 1e-3, compiled: bool | None = None) -> Callable:
     """Return ``step(x, u1, u2, d, h) -> x``: one RK4 step of :func:`make_rhs`'s model
     (:func:`rk4_step`). For one run (float parameters) the compiled twin when it is available
-    (``compiled``: None, as :func:`compiled_step_available` says; False: Python's), the same
+    (``compiled``: None, as :func:`compiled_kernels_available` says; False: Python's), the same
     bits in a tenth of the time; for a batch (array parameters), always Python's."""
     if compiled is None:
-        compiled = compiled_step_available()
+        compiled = compiled_kernels_available()
     if compiled and p.I1.__class__ is not np.ndarray:
         if Rk4 is None:
             raise RuntimeError('trms_plant._kernels is not built (no C compiler where the package '

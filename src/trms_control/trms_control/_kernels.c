@@ -1,0 +1,516 @@
+/* The sliding-mode controller's period for one run, compiled: the twin of
+ * trms_control.laws.Controller.update() for floats (a batch of runs stays in Python).
+ *
+ * A SlidingModeLaw is built for a controller's two axes (surface and reaching law, their gains
+ * read once) and its model terms (the callable the Python path calls). Its update(controller,
+ * dt, x, ref) does what Controller.update does, in the same order: the error coordinates, each
+ * axis's surface, drift and reaching term, the model inversion, the clamp, the integrals with
+ * their anti-windup, the bumpless offset's decay. The laws' state stays where the Python path
+ * keeps it, in the Python objects (the axes' z, s, drift and r, the super-twisting w, the
+ * controller's u, u_eq, u_sw and offset), read and written here: a switch, a reset or a look
+ * at the state between two periods sees what the Python path would have left.
+ *
+ * Every expression is the Python one, operand for operand and in the same order; built without
+ * fused multiply-adds or fast-math, with the C library's exp, pow and sqrt as math's and
+ * float's are: the same bits. What Python raises, this raises: a division by a zero model gain
+ * (ZeroDivisionError), a power out of range (OverflowError), whatever the model terms raise.
+ * test_compiled_law.py holds it to the Python law for every law and variant.
+ *
+ * Optional: when it is not built (no C compiler), the controller runs the Python law.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <errno.h>
+#include <math.h>
+
+enum { LINEAR, INTEGRAL, TERMINAL };
+enum { SIGN, SMOOTH, SUPER_TWISTING };
+
+typedef struct {
+    PyObject *axis, *reaching;      /* the Python objects whose state this reads and writes */
+    int surface, law, uses_integral, continuous;
+    double c1, c2, ki;              /* the linear part (an integral surface's a1, a2) and z's */
+    double beta, gamma, eps, ta, tb;    /* terminal: sig^gamma and its cubic core a e + b e^3 */
+    double k, zeta, boundary;       /* sign: k; smooth: eta (as k), zeta, the boundary layer */
+    double alpha, w_beta;           /* super-twisting */
+} Axis;
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *terms;                /* the model terms' callable, f(x) -> (y1'', ..., g22) */
+    Axis axes[2];
+    double u_max, tau;
+} Law;
+
+static PyObject *S_Z, *S_S, *S_DRIFT, *S_R, *S_W, *S_U, *S_UEQ, *S_USW, *S_OFFSET;
+
+/* -- the arithmetic of trms_common.arith and float, as Python does it ---------------------- */
+
+static double sgn(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); }
+
+static double clamp(double v, double limit)
+{
+    return v > limit ? limit : (v < -limit ? -limit : v);
+}
+
+/* a / b, refused as float division refuses it */
+static int divide(double a, double b, double *out)
+{
+    if (b == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return -1;
+    }
+    *out = a / b;
+    return 0;
+}
+
+/* iv ** iw as CPython's float power: the ordinary case here, the rest through Python itself */
+static int power(double iv, double iw, double *out)
+{
+    int negate = 0;
+    if (iw == 0.0) {
+        *out = 1.0;
+        return 0;
+    }
+    if (isnan(iv)) {
+        *out = iv;
+        return 0;
+    }
+    if (!isfinite(iw) || !isfinite(iv) || iv == 0.0 || (iv < 0.0 && iw != floor(iw))) {
+        PyObject *a = PyFloat_FromDouble(iv), *b = PyFloat_FromDouble(iw), *r = NULL;
+        if (a != NULL && b != NULL)
+            r = PyNumber_Power(a, b, Py_None);
+        Py_XDECREF(a);
+        Py_XDECREF(b);
+        if (r == NULL)
+            return -1;
+        *out = PyFloat_AsDouble(r);
+        Py_DECREF(r);
+        return PyErr_Occurred() ? -1 : 0;
+    }
+    if (iv < 0.0) {                 /* an integer exponent: |iv| ** iw, negated if it is odd */
+        iv = -iv;
+        negate = fmod(fabs(iw), 2.0) == 1.0;
+    }
+    if (iv == 1.0) {
+        *out = negate ? -1.0 : 1.0;
+        return 0;
+    }
+    errno = 0;
+    double r = pow(iv, iw);
+    if (isinf(r)) {
+        errno = ERANGE;
+        PyErr_SetFromErrno(PyExc_OverflowError);
+        return -1;
+    }
+    *out = negate ? -r : r;
+    return 0;
+}
+
+/* -- reading and writing the Python objects' state ---------------------------------------- */
+
+static int get_float(PyObject *obj, PyObject *name, double *out)
+{
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(v);
+    Py_DECREF(v);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int set_float(PyObject *obj, PyObject *name, double v)
+{
+    PyObject *f = PyFloat_FromDouble(v);
+    if (f == NULL)
+        return -1;
+    int rc = PyObject_SetAttr(obj, name, f);
+    Py_DECREF(f);
+    return rc;
+}
+
+/* obj.name[i] = v (the controller's u_eq and u_sw lists, set item by item as Python does) */
+static int set_item(PyObject *obj, PyObject *name, Py_ssize_t i, double v)
+{
+    PyObject *seq = PyObject_GetAttr(obj, name);
+    if (seq == NULL)
+        return -1;
+    PyObject *f = PyFloat_FromDouble(v);
+    int rc = f == NULL ? -1 : PySequence_SetItem(seq, i, f);
+    Py_XDECREF(f);
+    Py_DECREF(seq);
+    return rc;
+}
+
+/* n floats out of a sequence of n numbers; -1 with an exception set otherwise */
+static int floats(PyObject *seq, double *out, Py_ssize_t n, const char *what)
+{
+    PyObject *fast = PySequence_Fast(seq, what);
+    if (fast == NULL)
+        return -1;
+    if (PySequence_Fast_GET_SIZE(fast) != n) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd values expected, got %zd", what, n,
+                     PySequence_Fast_GET_SIZE(fast));
+        Py_DECREF(fast);
+        return -1;
+    }
+    PyObject **items = PySequence_Fast_ITEMS(fast);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        out[i] = PyFloat_AsDouble(items[i]);
+        if (out[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(fast);
+            return -1;
+        }
+    }
+    Py_DECREF(fast);
+    return 0;
+}
+
+/* -- one axis: SlidingAxis.v and .advance ------------------------------------------------- */
+
+/* the wanted e''' from the error coordinates; sets the axis's s, drift and r */
+static int axis_v(const Axis *a, double e, double e1, double e2, double *v, double *drift_out,
+                  double *r_out, double *s_out)
+{
+    double z, s, drift;
+    if (get_float(a->axis, S_Z, &z) < 0)
+        return -1;
+    s = e2 + a->c2 * e1 + a->c1 * e;
+    drift = a->c2 * e2 + a->c1 * e1;
+    if (a->surface == TERMINAL) {
+        /* TerminalSurface.terminal: both branches evaluated, as select() gets both */
+        double ae = fabs(e), g = a->gamma, p_g, p_g1, e3;
+        int outer = ae >= a->eps;
+        ae = outer ? ae : a->eps;
+        if (power(ae, g, &p_g) < 0 || power(e, 3.0, &e3) < 0 || power(ae, g - 1.0, &p_g1) < 0)
+            return -1;
+        double sg = outer ? sgn(e) * p_g : a->ta * e + a->tb * e3;
+        double dsg = outer ? g * p_g1 : a->ta + 3.0 * a->tb * e * e;
+        s = s + a->beta * sg;
+        drift = drift + a->beta * dsg * e1;
+    }
+    if (a->uses_integral) {
+        s = s + a->ki * z;
+        drift = drift + a->ki * e;
+    }
+    double r;
+    if (a->law == SIGN) {
+        r = -a->k * sgn(s);
+    } else if (a->law == SMOOTH) {
+        double sat;
+        if (a->boundary <= 0.0) {
+            sat = sgn(s);
+        } else {
+            double q = s / a->boundary;
+            sat = q > 1.0 ? 1.0 : (q < -1.0 ? -1.0 : q);
+        }
+        r = -a->k * sat - a->zeta * s;
+    } else {
+        double w;
+        if (get_float(a->reaching, S_W, &w) < 0)
+            return -1;
+        r = -a->alpha * sqrt(fabs(s)) * sgn(s) + w;
+    }
+    if (set_float(a->axis, S_S, s) < 0 || set_float(a->axis, S_DRIFT, drift) < 0 ||
+        set_float(a->axis, S_R, r) < 0)
+        return -1;
+    *v = r - drift;
+    *drift_out = drift;
+    *r_out = r;
+    *s_out = s;
+    return 0;
+}
+
+static int axis_advance(const Axis *a, double e, double s, double dt, int saturated)
+{
+    if (a->uses_integral) {
+        double z;
+        if (get_float(a->axis, S_Z, &z) < 0 ||
+            set_float(a->axis, S_Z, z + (saturated ? 0.0 : e * dt)) < 0)
+            return -1;
+    }
+    if (a->law == SUPER_TWISTING) {
+        double w;
+        if (get_float(a->reaching, S_W, &w) < 0 ||
+            set_float(a->reaching, S_W, w - a->w_beta * sgn(s) * dt) < 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* -- Controller.update ------------------------------------------------------------------ */
+
+/* update(controller, dt, x, ref); the controller is passed, not held: no reference cycle */
+static PyObject *Law_update(Law *k, PyObject *const *args, Py_ssize_t nargs)
+{
+    double dt, x[4], m[7], ref[2][4], off[2];
+    if (nargs != 4) {
+        PyErr_Format(PyExc_TypeError, "update(controller, dt, x, ref): 4 arguments, got %zd",
+                     nargs);
+        return NULL;
+    }
+    PyObject *ctrl = args[0];
+    args++;
+    dt = PyFloat_AsDouble(args[0]);
+    if (dt == -1.0 && PyErr_Occurred())
+        return NULL;
+    /* Controller._terms: the model terms at x, the error coordinates */
+    PyObject *terms = PyObject_Vectorcall(k->terms, &args[1], 1, NULL);
+    if (terms == NULL)
+        return NULL;
+    int bad = floats(terms, m, 7, "model terms");
+    Py_DECREF(terms);
+    if (bad < 0)
+        return NULL;
+    PyObject *xs = PySequence_Fast(args[1], "x");
+    if (xs == NULL)
+        return NULL;
+    if (PySequence_Fast_GET_SIZE(xs) < 4) {
+        Py_DECREF(xs);
+        PyErr_SetString(PyExc_ValueError, "x: 7 values expected");
+        return NULL;
+    }
+    for (int i = 0; i < 4; i++) {
+        x[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(xs, i));
+        if (x[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(xs);
+            return NULL;
+        }
+    }
+    Py_DECREF(xs);
+    PyObject *rs = PySequence_Fast(args[2], "ref");
+    if (rs == NULL)
+        return NULL;
+    if (PySequence_Fast_GET_SIZE(rs) != 2) {
+        Py_DECREF(rs);
+        PyErr_SetString(PyExc_ValueError, "ref: 2 axes expected");
+        return NULL;
+    }
+    for (int i = 0; i < 2; i++) {
+        if (floats(PySequence_Fast_GET_ITEM(rs, i), ref[i], 4, "ref axis") < 0) {
+            Py_DECREF(rs);
+            return NULL;
+        }
+    }
+    Py_DECREF(rs);
+    double y1dd = m[0], y2dd = m[1], F1 = m[2], F2 = m[3], g11 = m[4], g21 = m[5], g22 = m[6];
+    double E[2][3] = {{x[0] - ref[0][0], x[1] - ref[0][1], y1dd - ref[0][2]},
+                      {x[2] - ref[1][0], x[3] - ref[1][1], y2dd - ref[1][2]}};
+    double yddd[2] = {ref[0][3], ref[1][3]};
+    const Axis *a1 = &k->axes[0], *a2 = &k->axes[1];
+    double um = k->u_max;
+    PyObject *offset = PyObject_GetAttr(ctrl, S_OFFSET);
+    if (offset == NULL || floats(offset, off, 2, "offset") < 0) {
+        Py_XDECREF(offset);
+        return NULL;
+    }
+    Py_DECREF(offset);
+
+    /* Controller._raw */
+    double v1, v2, d1, d2, r1, r2, s1, s2, u1 = 0.0, u2 = 0.0, q = 0.0;
+    if (axis_v(a1, E[0][0], E[0][1], E[0][2], &v1, &d1, &r1, &s1) < 0 ||
+        divide(yddd[0] + v1 - F1, g11, &u1) < 0 ||
+        divide(yddd[0] - d1 - F1, g11, &q) < 0 || set_item(ctrl, S_UEQ, 0, q) < 0 ||
+        divide(r1, g11, &q) < 0 || set_item(ctrl, S_USW, 0, q) < 0)
+        return NULL;
+    double u1_cross = u1 + off[0];
+    if (!a1->continuous)
+        u1_cross -= q;
+    u1_cross = clamp(u1_cross, um);
+    if (axis_v(a2, E[1][0], E[1][1], E[1][2], &v2, &d2, &r2, &s2) < 0 ||
+        divide(yddd[1] + v2 - F2 - g21 * u1_cross, g22, &u2) < 0 ||
+        divide(yddd[1] - d2 - F2 - g21 * u1_cross, g22, &q) < 0 ||
+        set_item(ctrl, S_UEQ, 1, q) < 0 ||
+        divide(r2, g22, &q) < 0 || set_item(ctrl, S_USW, 1, q) < 0)
+        return NULL;
+
+    /* the clamp, the axes' integrals and states, the offset's decay */
+    double w1 = u1 + off[0], w2 = u2 + off[1];
+    double c1 = clamp(w1, um), c2 = clamp(w2, um);
+    if (axis_advance(a1, E[0][0], s1, dt, w1 != c1) < 0 ||
+        axis_advance(a2, E[1][0], s2, dt, w2 != c2) < 0)
+        return NULL;
+    if (off[0] != 0.0 || off[1] != 0.0) {
+        double decay = exp(-dt / k->tau);
+        double o1 = off[0] * decay, o2 = off[1] * decay;
+        if (fabs(o1) < 1e-12 && fabs(o2) < 1e-12)
+            o1 = o2 = 0.0;
+        PyObject *list = Py_BuildValue("[dd]", o1, o2);
+        if (list == NULL)
+            return NULL;
+        int rc = PyObject_SetAttr(ctrl, S_OFFSET, list);
+        Py_DECREF(list);
+        if (rc < 0)
+            return NULL;
+    }
+    PyObject *u = Py_BuildValue("(dd)", c1, c2);
+    if (u == NULL || PyObject_SetAttr(ctrl, S_U, u) < 0) {
+        Py_XDECREF(u);
+        return NULL;
+    }
+    return u;
+}
+
+/* -- construction -------------------------------------------------------------------------- */
+
+static int gain(PyObject *obj, const char *name, double *out)
+{
+    PyObject *v = PyObject_GetAttrString(obj, name);
+    if (v == NULL)
+        return -1;
+    if (!PyFloat_Check(v)) {            /* a batch's gains (arrays) stay in Python */
+        PyErr_Format(PyExc_TypeError, "%s: a float gain expected", name);
+        Py_DECREF(v);
+        return -1;
+    }
+    *out = PyFloat_AS_DOUBLE(v);
+    Py_DECREF(v);
+    return 0;
+}
+
+static int flag(PyObject *obj, const char *name, int *out)
+{
+    PyObject *v = PyObject_GetAttrString(obj, name);
+    if (v == NULL)
+        return -1;
+    *out = PyObject_IsTrue(v);
+    Py_DECREF(v);
+    return *out < 0 ? -1 : 0;
+}
+
+/* an axis from its surface and reaching kinds (named by the Python side) and their gains */
+static int read_axis(Axis *a, PyObject *axis, const char *surface, const char *law)
+{
+    PyObject *sf = PyObject_GetAttrString(axis, "surface");
+    PyObject *rc = PyObject_GetAttrString(axis, "reaching");
+    int bad = sf == NULL || rc == NULL;
+    a->ki = a->beta = a->gamma = a->eps = a->ta = a->tb = 0.0;
+    a->k = a->zeta = a->boundary = a->alpha = a->w_beta = 0.0;
+    if (!bad && strcmp(surface, "linear") == 0) {
+        a->surface = LINEAR;
+        bad = gain(sf, "c1", &a->c1) < 0 || gain(sf, "c2", &a->c2) < 0;
+    } else if (!bad && strcmp(surface, "integral") == 0) {
+        a->surface = INTEGRAL;
+        bad = gain(sf, "a1", &a->c1) < 0 || gain(sf, "a2", &a->c2) < 0 ||
+              gain(sf, "a0", &a->ki) < 0;
+    } else if (!bad && strcmp(surface, "terminal") == 0) {
+        a->surface = TERMINAL;
+        bad = gain(sf, "c1", &a->c1) < 0 || gain(sf, "c2", &a->c2) < 0 ||
+              gain(sf, "beta", &a->beta) < 0 || gain(sf, "gamma", &a->gamma) < 0 ||
+              gain(sf, "eps", &a->eps) < 0 || gain(sf, "_a", &a->ta) < 0 ||
+              gain(sf, "_b", &a->tb) < 0 || gain(sf, "ki", &a->ki) < 0;
+    } else if (!bad) {
+        PyErr_Format(PyExc_ValueError, "unknown surface %s", surface);
+        bad = 1;
+    }
+    if (!bad)
+        bad = flag(sf, "uses_integral", &a->uses_integral) < 0 ||
+              flag(rc, "continuous", &a->continuous) < 0;
+    if (!bad && strcmp(law, "sign") == 0) {
+        a->law = SIGN;
+        bad = gain(rc, "k", &a->k) < 0;
+    } else if (!bad && strcmp(law, "smooth") == 0) {
+        a->law = SMOOTH;
+        bad = gain(rc, "eta", &a->k) < 0 || gain(rc, "zeta", &a->zeta) < 0 ||
+              gain(rc, "boundary", &a->boundary) < 0;
+    } else if (!bad && strcmp(law, "super_twisting") == 0) {
+        a->law = SUPER_TWISTING;
+        bad = gain(rc, "alpha", &a->alpha) < 0 || gain(rc, "beta", &a->w_beta) < 0;
+    } else if (!bad) {
+        PyErr_Format(PyExc_ValueError, "unknown reaching law %s", law);
+        bad = 1;
+    }
+    Py_XDECREF(sf);
+    if (bad) {
+        Py_XDECREF(rc);
+        return -1;
+    }
+    Py_INCREF(axis);
+    a->axis = axis;
+    a->reaching = rc;
+    return 0;
+}
+
+static void Law_clear(Law *k)
+{
+    Py_CLEAR(k->terms);
+    for (int i = 0; i < 2; i++) {
+        Py_CLEAR(k->axes[i].axis);
+        Py_CLEAR(k->axes[i].reaching);
+    }
+}
+
+static const char *const KEYWORDS[] = {"terms", "axes", "kinds", "u_max", "bumpless_tau", NULL};
+
+static int Law_init(Law *k, PyObject *args, PyObject *kwargs)
+{
+    PyObject *terms, *ax1, *ax2;
+    const char *s1, *l1, *s2, *l2;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "$O(OO)(ssss)dd", (char **)KEYWORDS, &terms,
+                                     &ax1, &ax2, &s1, &l1, &s2, &l2, &k->u_max, &k->tau))
+        return -1;
+    if (!PyCallable_Check(terms)) {
+        PyErr_SetString(PyExc_TypeError, "terms: a callable expected");
+        return -1;
+    }
+    Law_clear(k);
+    if (read_axis(&k->axes[0], ax1, s1, l1) < 0 || read_axis(&k->axes[1], ax2, s2, l2) < 0) {
+        Law_clear(k);
+        return -1;
+    }
+    Py_INCREF(terms);
+    k->terms = terms;
+    return 0;
+}
+
+static void Law_dealloc(Law *k)
+{
+    Law_clear(k);
+    Py_TYPE(k)->tp_free((PyObject *)k);
+}
+
+static PyMethodDef Law_methods[] = {
+    {"update", (PyCFunction)(void (*)(void))Law_update, METH_FASTCALL,
+     "update(controller, dt, x, ref) -> (u1, u2), as Controller.update; the state is the "
+     "controller's"},
+    {NULL, NULL, 0, NULL}};
+
+static PyTypeObject LawType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "trms_control._kernels.SlidingModeLaw",
+    .tp_basicsize = sizeof(Law),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "Two axes' surfaces and reaching laws, their gains read once "
+              "(trms_control.laws.Controller builds it).",
+    .tp_methods = Law_methods,
+    .tp_init = (initproc)Law_init,
+    .tp_dealloc = (destructor)Law_dealloc,
+    .tp_new = PyType_GenericNew,
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_kernels", "The sliding-mode controller's period, compiled.", -1,
+    NULL, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__kernels(void)
+{
+    const char *names[] = {"z", "s", "drift", "r", "w", "u", "u_eq", "u_sw", "offset"};
+    PyObject **slots[] = {&S_Z, &S_S, &S_DRIFT, &S_R, &S_W, &S_U, &S_UEQ, &S_USW, &S_OFFSET};
+    for (int i = 0; i < 9; i++) {
+        *slots[i] = PyUnicode_InternFromString(names[i]);
+        if (*slots[i] == NULL)
+            return NULL;
+    }
+    if (PyType_Ready(&LawType) < 0)
+        return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL)
+        return NULL;
+    Py_INCREF(&LawType);
+    if (PyModule_AddObject(m, "SlidingModeLaw", (PyObject *)&LawType) < 0) {
+        Py_DECREF(&LawType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
