@@ -22,6 +22,7 @@
 #include <Python.h>
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 
 enum { LINEAR, INTEGRAL, TERMINAL };
 enum { SIGN, SMOOTH, SUPER_TWISTING };
@@ -142,28 +143,18 @@ static int set_item(PyObject *obj, PyObject *name, Py_ssize_t i, double v)
     return rc;
 }
 
-/* n floats out of a sequence of n numbers; -1 with an exception set otherwise */
-static int floats(PyObject *seq, double *out, Py_ssize_t n, const char *what)
+/* a sequence's numbers, as Python unpacks it: PyArg_ParseTuple's format over its items */
+static int unpack(PyObject *seq, const char *format, ...)
 {
-    PyObject *fast = PySequence_Fast(seq, what);
-    if (fast == NULL)
+    PyObject *t = PySequence_Tuple(seq);
+    if (t == NULL)
         return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != n) {
-        PyErr_Format(PyExc_ValueError, "%s: %zd values expected, got %zd", what, n,
-                     PySequence_Fast_GET_SIZE(fast));
-        Py_DECREF(fast);
-        return -1;
-    }
-    PyObject **items = PySequence_Fast_ITEMS(fast);
-    for (Py_ssize_t i = 0; i < n; i++) {
-        out[i] = PyFloat_AsDouble(items[i]);
-        if (out[i] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(fast);
-            return -1;
-        }
-    }
-    Py_DECREF(fast);
-    return 0;
+    va_list va;
+    va_start(va, format);
+    int ok = PyArg_VaParse(t, format, va);
+    va_end(va);
+    Py_DECREF(t);
+    return ok ? 0 : -1;
 }
 
 /* -- one axis: SlidingAxis.v and .advance ------------------------------------------------- */
@@ -243,7 +234,7 @@ static int axis_advance(const Axis *a, double e, double s, double dt, int satura
 /* update(controller, dt, x, ref); the controller is passed, not held: no reference cycle */
 static PyObject *Law_update(Law *k, PyObject *const *args, Py_ssize_t nargs)
 {
-    double dt, x[4], m[7], ref[2][4], off[2];
+    double dt, x[7], m[7], ref[2][4], off[2];
     if (nargs != 4) {
         PyErr_Format(PyExc_TypeError, "update(controller, dt, x, ref): 4 arguments, got %zd",
                      nargs);
@@ -258,41 +249,14 @@ static PyObject *Law_update(Law *k, PyObject *const *args, Py_ssize_t nargs)
     PyObject *terms = PyObject_Vectorcall(k->terms, &args[1], 1, NULL);
     if (terms == NULL)
         return NULL;
-    int bad = floats(terms, m, 7, "model terms");
+    int bad = unpack(terms, "ddddddd:model terms", &m[0], &m[1], &m[2], &m[3], &m[4], &m[5],
+                     &m[6]);
     Py_DECREF(terms);
-    if (bad < 0)
+    if (bad < 0 ||
+        unpack(args[1], "ddddddd:x", &x[0], &x[1], &x[2], &x[3], &x[4], &x[5], &x[6]) < 0 ||
+        unpack(args[2], "(dddd)(dddd):ref", &ref[0][0], &ref[0][1], &ref[0][2], &ref[0][3],
+               &ref[1][0], &ref[1][1], &ref[1][2], &ref[1][3]) < 0)
         return NULL;
-    PyObject *xs = PySequence_Fast(args[1], "x");
-    if (xs == NULL)
-        return NULL;
-    if (PySequence_Fast_GET_SIZE(xs) < 4) {
-        Py_DECREF(xs);
-        PyErr_SetString(PyExc_ValueError, "x: 7 values expected");
-        return NULL;
-    }
-    for (int i = 0; i < 4; i++) {
-        x[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(xs, i));
-        if (x[i] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(xs);
-            return NULL;
-        }
-    }
-    Py_DECREF(xs);
-    PyObject *rs = PySequence_Fast(args[2], "ref");
-    if (rs == NULL)
-        return NULL;
-    if (PySequence_Fast_GET_SIZE(rs) != 2) {
-        Py_DECREF(rs);
-        PyErr_SetString(PyExc_ValueError, "ref: 2 axes expected");
-        return NULL;
-    }
-    for (int i = 0; i < 2; i++) {
-        if (floats(PySequence_Fast_GET_ITEM(rs, i), ref[i], 4, "ref axis") < 0) {
-            Py_DECREF(rs);
-            return NULL;
-        }
-    }
-    Py_DECREF(rs);
     double y1dd = m[0], y2dd = m[1], F1 = m[2], F2 = m[3], g11 = m[4], g21 = m[5], g22 = m[6];
     double E[2][3] = {{x[0] - ref[0][0], x[1] - ref[0][1], y1dd - ref[0][2]},
                       {x[2] - ref[1][0], x[3] - ref[1][1], y2dd - ref[1][2]}};
@@ -300,11 +264,12 @@ static PyObject *Law_update(Law *k, PyObject *const *args, Py_ssize_t nargs)
     const Axis *a1 = &k->axes[0], *a2 = &k->axes[1];
     double um = k->u_max;
     PyObject *offset = PyObject_GetAttr(ctrl, S_OFFSET);
-    if (offset == NULL || floats(offset, off, 2, "offset") < 0) {
-        Py_XDECREF(offset);
+    if (offset == NULL)
         return NULL;
-    }
+    bad = unpack(offset, "dd:offset", &off[0], &off[1]);
     Py_DECREF(offset);
+    if (bad < 0)
+        return NULL;
 
     /* Controller._raw */
     double v1, v2, d1, d2, r1, r2, s1, s2, u1 = 0.0, u2 = 0.0, q = 0.0;
