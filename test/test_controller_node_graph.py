@@ -20,7 +20,7 @@ pytestmark = pytest.mark.graph
 DONE_BY_THEMSELVES = ('plant', 'reference')
 
 
-def start_graph(g, scn, samples):
+def start_graph(g, scn, samples, topics=None):
     """The graph, and an observer in this process that sees every sample from sample 0.
 
     The plant's gate sees the observer's readers from the writers' side; on a loaded machine
@@ -29,7 +29,7 @@ def start_graph(g, scn, samples):
     only once the observer's readers have matched the plant's writers (it never publishes);
     the plant is told to expect two (``command_writers``), or it would stop on the second.
     """
-    obs = g.node(Observer, samples)
+    obs = g.node(Observer, samples, topics=topics)
     # /clock: the reference's trigger and the sim-time clocks of reference and controller
     plant = plant_node_params(scn, start_clock_peers=3, start_state_peers=1,
                               start_command_peers=2, command_writers=2,
@@ -39,8 +39,7 @@ def start_graph(g, scn, samples):
           reference_node_params(scn))
     g.add('controller', 'trms_control.controller_node', '/trms/controller',
           controller_node_params(scn))
-    published = ('/trms/measurement', '/trms/applied_command', '/trms/state/truth',
-                 '/trms/command', '/trms/reference')
+    published = [f'/trms/{t}' for t in topics or Observer.TOPICS if t != 'state/estimate']
     readers = [s for s in obs.subscriptions if s.topic_name in published]
     assert len(readers) == len(published)
     g.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in readers), 60.0)
@@ -74,7 +73,8 @@ def test_controller_node_tracks_a_step_and_refuses_a_bad_law(tmp_path, domain_id
     scn = scenario_from_mapping(d)
     n = scn.steps
     with Graph(tmp_path, domain_id) as g:
-        obs = start_graph(g, scn, n)
+        # what the test looks at only: a loaded machine's observer lost samples of five topics
+        obs = start_graph(g, scn, n, topics=('measurement', 'state/truth', 'command'))
         g.spin_until(lambda: len(obs.measurements) >= 1500, 60.0, allow_exit=DONE_BY_THEMSELVES)
         refused = set_law(g, obs, 'lqr')
         assert not refused.successful and 'lqr' in refused.reason
@@ -99,8 +99,7 @@ def test_controller_node_tracks_a_step_and_refuses_a_bad_law(tmp_path, domain_id
     for axis, amp in ((0, 0.2), (1, 0.5)):
         m = M.step_metrics(t, truth[:, 1 + 2 * axis], 1.0, 0.0, amp)
         assert m['settling_time'] <= 6.0 and m['overshoot_pct'] < 5.0, (axis, m)
-    applied = np.array(obs.applied)
-    assert np.max(np.abs(applied[:, 1:])) <= 2.5
+    assert np.max(np.abs(np.array(obs.commands)[:, 1:])) <= 2.5      # the law's clamp
     diags = obs.diagnostics.get('trms/controller')
     assert diags and {kv.key: kv.value for kv in diags[-1].values}['law'] == 'ismc'
 
@@ -112,7 +111,8 @@ def test_live_law_switch_through_the_parameter_service_is_bumpless(tmp_path, dom
     d['duration'] = 12.0
     scn = scenario_from_mapping(d)
     with Graph(tmp_path, domain_id) as g:
-        obs = start_graph(g, scn, scn.steps)
+        # what the test looks at only: a loaded machine's observer lost samples of six topics
+        obs = start_graph(g, scn, scn.steps, topics=('measurement', 'command'))
         g.spin_until(lambda: len(obs.measurements) >= 200, 60.0, allow_exit=DONE_BY_THEMSELVES)
         assert set_law(g, obs, 'tsmc').successful
         g.spin_until(lambda: obs.done, 120.0, allow_exit=DONE_BY_THEMSELVES)

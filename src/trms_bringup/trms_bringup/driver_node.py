@@ -26,11 +26,16 @@ class Observer(Node):
 
     ``light``: only the diagnostics (progress from the plant's step count), for runs whose
     data comes from the recorder's bag; every extra subscriber of a 1 kHz topic costs its
-    publisher one more delivery per sample.
+    publisher one more delivery per sample. ``topics``: only these of :data:`TOPICS` (and the
+    diagnostics): a reader in a process of its own keeps up with a lockstep graph faster than
+    real time only while it reads no more than it needs (a writer keeps 1000 samples for it).
     """
 
+    TOPICS = ('measurement', 'applied_command', 'state/truth', 'state/estimate', 'command',
+              'reference')
+
     def __init__(self, samples: int, *, context=None, name='observer', commands=True,
-                 light=False):
+                 light=False, topics: tuple | None = None):
         super().__init__(name, namespace='trms', context=context)
         self.samples = samples
         self.measurements = []      # (stamp_ns, psi, phi)
@@ -47,13 +52,19 @@ class Observer(Node):
         # Raw subscriptions read through the topics' skeletons (trms_common.conversions): an
         # observer that deserialized every message of six 1 kHz topics fell behind a lockstep
         # graph by more than the writers' history, and lost samples.
-        cv.measurement_reader().subscribe(self, 'measurement', self.on_measurement, q)
-        cv.command_reader().subscribe(self, 'applied_command', self.on_applied, q)
-        cv.state_reader().subscribe(self, 'state/truth', self.on_truth, q)
-        cv.state_reader().subscribe(self, 'state/estimate', self.on_estimate, q)
-        if commands:
-            cv.command_reader().subscribe(self, 'command', self.on_command, q)
-        reference_reader(1_000_000).subscribe(self, 'reference', self.on_reference, q)
+        readers = {'measurement': (cv.measurement_reader(), self.on_measurement),
+                   'applied_command': (cv.command_reader(), self.on_applied),
+                   'state/truth': (cv.state_reader(), self.on_truth),
+                   'state/estimate': (cv.state_reader(), self.on_estimate),
+                   'command': (cv.command_reader(), self.on_command),
+                   'reference': (reference_reader(1_000_000), self.on_reference)}
+        unknown = set(topics or ()) - set(readers)
+        if unknown:
+            raise ValueError(f'Observer: no reader for {", ".join(sorted(unknown))}')
+        for topic in self.TOPICS:
+            if (topics is None or topic in topics) and (commands or topic != 'command'):
+                reader, callback = readers[topic]
+                reader.subscribe(self, topic, callback, q)
 
     @property
     def done(self) -> bool:

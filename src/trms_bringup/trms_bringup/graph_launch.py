@@ -114,12 +114,15 @@ class Graph:
                    progress: Callable | None = None, allow_exit: tuple = ()) -> float:
         """Spin until ``done()``; raise GraphError on a dead node or the timeout."""
         start = time.monotonic()
-        last = start
+        last = checked = start
         while not done():
             self.executor.spin_once(timeout_sec=0.05)
-            self.check(allow_exit)
             now = time.monotonic()
+            if now - checked >= 0.02:   # not per message: a 1 kHz reader here must keep up
+                self.check(allow_exit)
+                checked = now
             if now - start > timeout:
+                self.check(allow_exit)
                 raise GraphError(f'timed out after {timeout:.0f} s')
             if progress is not None and now - last >= 1.0:
                 progress()
