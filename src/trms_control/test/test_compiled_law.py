@@ -123,9 +123,10 @@ def test_what_the_compiled_period_does_not_take_stays_in_python(monkeypatch):
     batch = replace(cfg.params, **{n: np.full(3, getattr(cfg.params, n))
                                    for n in PARAMETER_NAMES})
     assert not Controller(replace(cfg, params=batch))._compiled
-    # an axis of a class of its own
-    class Surface(IntegralSurface):
+
+    class Surface(IntegralSurface):     # an axis of a class of its own
         pass
+
     c = Controller(controller_config({'law': 'ismc'}))
     old = c.axes[0]
     c.axes = [SlidingAxis(Surface(old.surface.a0, old.surface.a1, old.surface.a2),

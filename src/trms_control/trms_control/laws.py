@@ -491,8 +491,9 @@ class Controller:
         key = self._law_key
         if (key is None or key[0] is not a1 or key[1] is not a2 or key[2] is not derivs
                 or key[3] != cfg.u_max or key[4] != cfg.bumpless_tau):
-            kinds = tuple(k for ax in (a1, a2) for k in (_SURFACES.get(ax.surface.__class__),
-                                                        _REACHING.get(ax.reaching.__class__)))
+            kinds = tuple(k for ax in (a1, a2)
+                          for k in (_SURFACES.get(ax.surface.__class__),
+                                    _REACHING.get(ax.reaching.__class__)))
             self._law = (SlidingModeLaw(terms=derivs, axes=(a1, a2), kinds=kinds,
                                         u_max=cfg.u_max, bumpless_tau=cfg.bumpless_tau)
                          if None not in kinds else None)
