@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from trms_control import laws
-from trms_control.laws import Controller, IntegralSurface, SlidingAxis
+from trms_control.laws import (Controller, IntegralSurface, LinearSurface, SignReaching,
+                               SlidingAxis)
 from trms_control.params import controller_config
 from trms_plant.params import PARAMETER_NAMES
 
@@ -133,6 +134,10 @@ def test_what_the_compiled_period_does_not_take_stays_in_python(monkeypatch):
                           old.reaching), c.axes[1]]
     assert c._compiled_law() is None
     ref = ((0.1, 0.0, 0.0, 0.0), (0.2, 0.0, 0.0, 0.0))
+    assert c.update(0.0, 1e-3, (0.0,) * 7, ref) == c.u
+    # axes built by hand with integer gains: the Python law takes them, so the twin leaves them
+    c.axes = [SlidingAxis(LinearSurface(2, 3), SignReaching(1)), c.axes[1]]
+    assert c._compiled_law() is None
     assert c.update(0.0, 1e-3, (0.0,) * 7, ref) == c.u
     # the switch that turns every compiled kernel off
     monkeypatch.setenv('TRMS_PURE_PYTHON', '1')

@@ -484,7 +484,8 @@ class Controller:
 
     def _compiled_law(self):
         """The compiled twin of :meth:`update` for the axes, model and limits in force (None
-        where it does not apply: axes of other classes than this module's)."""
+        where it does not apply: axes of other classes than this module's, gains that are not
+        floats)."""
         derivs = self._model()
         a1, a2 = self.axes
         cfg = self.config
@@ -494,9 +495,13 @@ class Controller:
             kinds = tuple(k for ax in (a1, a2)
                           for k in (_SURFACES.get(ax.surface.__class__),
                                     _REACHING.get(ax.reaching.__class__)))
-            self._law = (SlidingModeLaw(terms=derivs, axes=(a1, a2), kinds=kinds,
-                                        u_max=cfg.u_max, bumpless_tau=cfg.bumpless_tau)
-                         if None not in kinds else None)
+            self._law = None
+            if None not in kinds:
+                try:
+                    self._law = SlidingModeLaw(terms=derivs, axes=(a1, a2), kinds=kinds,
+                                               u_max=cfg.u_max, bumpless_tau=cfg.bumpless_tau)
+                except TypeError:       # a gain that is not a float (axes built by hand)
+                    pass
             self._law_key = (a1, a2, derivs, cfg.u_max, cfg.bumpless_tau)
         return self._law
 
