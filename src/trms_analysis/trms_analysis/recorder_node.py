@@ -111,7 +111,7 @@ class RawTaps:
     """Raw subscriptions on a helper node of ``owner``'s process that no executor spins: they
     only queue, and :meth:`take` empties them (the recorder's and the live view's way of
     reading the graph without a wake-up per message). What a publisher of the same process
-    hands over through the process's bus (``trms_common.container_bus``: :meth:`local_readers`)
+    hands over through the process's bus (``trms_common.node_bus``: :meth:`local_readers`)
     waits in a list of its own, taken with the rest."""
 
     def __init__(self, owner: Node, name: str, depth: int):

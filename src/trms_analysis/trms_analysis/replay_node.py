@@ -16,7 +16,7 @@ from trms_common.node_runtime import (SENSOR_QOS, StartGate, declare_parameters,
                                       run_node, watch_parameters)
 from trms_common.config import ConfigError
 from trms_common.parameters import START_DELAY_S, Param
-from trms_common.container_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher
 
 from .bag import BagError, read_bag
 from .recorder_node import message_class

@@ -32,7 +32,7 @@ from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN, d
                                       diagnostic_status, run_node)
 from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
-from trms_common.container_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher
 from trms_plant.source_node_base import SourceNode, safety_config_from_params, safety_values
 
 from . import protocol as pr

@@ -10,7 +10,7 @@ Each name is a node of the graph (``plant``, ``bridge``, ``reference``, ``estima
 ``controller``, ``recorder``, ``replay``) or a ``module:Class`` of your own. The nodes stay
 separate nodes, with their own names (``/trms/<name>``), parameters and topics; they only
 share the process, so a message between them goes to its readers' callbacks on the
-process's bus (``trms_common.container_bus``: no middleware, no second process woken up) while
+process's bus (``trms_common.node_bus``: no middleware, no second process woken up) while
 no reader outside the process is matched. One params file
 holds every node's section (``/trms/plant: ros__parameters: ...``), as ``ros2 launch`` passes
 it; rcl gives each node its own.

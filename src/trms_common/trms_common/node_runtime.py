@@ -34,7 +34,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .config import ConfigError
 from .lifetime import StopRequest, die_with_parent
-from .container_bus import LocalBus
+from .node_bus import LocalBus
 from .timing import raise_priority
 
 EXIT_FAILED = 1
@@ -212,7 +212,7 @@ class Spinner:
         # a node without an end of its own (a reference without a duration), which does not
         # keep the process alive. No such node at all: the process runs until stopped.
         self.finishing = [n for n in self.nodes if getattr(n, 'done', None) is not None]
-        # The process's bus (trms_common.container_bus): the nodes' messages to one another
+        # The process's bus (trms_common.node_bus): the nodes' messages to one another
         # without the middleware, unless TRMS_LOCAL_BUS=0.
         self.local_publishers = [p for n in self.nodes
                                  for p in n.__dict__.get('local_publishers', ())]

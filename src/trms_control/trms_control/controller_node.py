@@ -26,7 +26,7 @@ from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.sources import STATE_SOURCES, check_source, state_topic
-from trms_common.container_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher
 
 from .conversions import StateArrayWriter, reference_from_msg, reference_reader
 from .laws import AXES, DECOUPLING, GAINS, LAWS, REFUSED, Controller, make_axis

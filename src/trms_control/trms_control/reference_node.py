@@ -29,7 +29,7 @@ from trms_common.conversions import clock_reader, measurement_reader, stamp_to_n
 from trms_common.node_runtime import (READER_QOS, SENSOR_QOS, declare_parameters, run_node,
                                       slack_task, subscribe_when_matched, watch_parameters)
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
-from trms_common.container_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher
 
 from .conversions import ReferenceWriter
 from .reference import Reference

@@ -22,7 +22,7 @@ from trms_common.node_runtime import (OK, READER_QOS, SENSOR_QOS, SYNC_MODES, WA
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.sources import STATE_SOURCES
 from trms_common.pairing import StampPairing
-from trms_common.container_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher
 
 from .estimator import GAINS, Estimator, estimator_config, gain_param, load_estimation_yaml
 

@@ -33,7 +33,7 @@ from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN,
                                       declare_parameters, diagnostic_status, run_node)
 from trms_common.parameters import config_values
 from trms_common.timing import LatencyStats, raise_priority
-from trms_common.container_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher
 
 from .model import TrmsPlant
 from .params import PlantConfig

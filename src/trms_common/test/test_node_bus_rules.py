@@ -1,7 +1,7 @@
 """The bus's rule for one publisher, on stand-ins for rclpy's objects: through the bus while
 the middleware matches no reader the bus does not know; through the middleware for good once
 it does, the first message behind what the bus still holds."""
-from trms_common.container_bus import RECOUNT, LocalBus, LocalPublisher
+from trms_common.node_bus import RECOUNT, LocalBus, LocalPublisher
 
 
 class FakePublisher:

@@ -1,4 +1,4 @@
-"""The process's bus (trms_common.container_bus): between the nodes of one process a message goes
+"""The process's bus (trms_common.node_bus): between the nodes of one process a message goes
 through the bus and not the middleware; a reader the bus does not know (another process, here
 another context: a participant of its own) gets every message through the middleware, and no
 reader of the process gets one twice or out of order; the executor keeps its turns while the
@@ -14,7 +14,7 @@ from rosgraph_msgs.msg import Clock
 
 from trms_common import conversions as cv
 from trms_common.lifetime import StopRequest
-from trms_common.container_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher
 from trms_common.node_runtime import SENSOR_QOS, Spinner, make_executor, shutdown_context
 
 pytestmark = pytest.mark.graph
