@@ -35,6 +35,8 @@ def test_a_burst_of_new_nodes_does_not_stall_a_1khz_publisher(domain_id, tmp_pat
     out = subprocess.run([sys.executable, str(PROBE), '6'], env=ros_env(domain_id, tmp_path),
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr[-2000:]
-    worst, at = (float(v) for v in out.stdout.split()[-2:])
-    print(f'longest publish {worst * 1e3:.1f} ms at {at:.2f} s')
+    worst, at, killed = (float(v) for v in out.stdout.split()[-3:])
+    # A joining process that outlives its time is the helper's exit, not the publisher's
+    # stall (the probe kills it and counts it); said, not judged.
+    print(f'longest publish {worst * 1e3:.1f} ms at {at:.2f} s; joins killed: {killed:.0f}')
     assert worst < 0.1
