@@ -21,7 +21,9 @@ seen, end = set(), time.monotonic() + float(sys.argv[1])
 while time.monotonic() < end:
     seen |= {t for t, _ in node.get_topic_names_and_types() if t.startswith('/trms/')}
     time.sleep(0.1)
-print(json.dumps(sorted(seen)))
+print(json.dumps(sorted(seen)), flush=True)
+node.destroy_node()             # explicitly: Fast DDS's teardown at exit once hung 30 s
+rclpy.shutdown()
 '''
 
 
