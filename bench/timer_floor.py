@@ -6,8 +6,10 @@ of the graph can answer on time in them either (a command must arrive before the
 so run it beside the realtime benches to tell the graph's misses from the machine's. The
 thread runs at SCHED_FIFO (``--priority``, 0 for normal scheduling) where permitted, as the
 plant's sampling does; the CPU time the hypervisor took over the run (``steal``) is reported.
+``--wait executor`` waits as the container's spinner does, in an EventsExecutor's
+``spin_once(timeout)`` (a node with nothing to do on it), instead of ``time.sleep``.
 
-    .venv/bin/python bench/timer_floor.py --duration 30
+    .venv/bin/python bench/timer_floor.py --duration 30 [--wait executor]
 """
 import argparse
 import json
@@ -22,7 +24,27 @@ def percentile(sorted_us, q: float) -> float:
     return sorted_us[min(len(sorted_us) - 1, max(0, math.ceil(q / 100 * len(sorted_us)) - 1))]
 
 
-def measure(duration_s: float, period_s: float, priority: int, late_us: float) -> dict:
+def sleeper(wait: str):
+    """``sleep(seconds)`` by ``time.sleep`` or in an EventsExecutor, and its teardown."""
+    if wait == 'sleep':
+        return time.sleep, lambda: None
+    import rclpy
+    from trms_common.node_runtime import make_executor
+    rclpy.init()
+    node = rclpy.create_node('timer_floor')
+    executor = make_executor()
+    executor.add_node(node)
+
+    def close():
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return (lambda s: executor.spin_once(timeout_sec=s)), close
+
+
+def measure(duration_s: float, period_s: float, priority: int, late_us: float,
+            wait: str = 'sleep') -> dict:
+    sleep, close = sleeper(wait)
     scheduling = raise_priority(priority)
     period_ns = round(period_s * 1e9)
     n = round(duration_s / period_s)
@@ -31,15 +53,17 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float) -
     start = time.monotonic_ns() + period_ns
     for k in range(n):
         deadline = start + k * period_ns
-        wait = deadline - time.monotonic_ns()
-        if wait > 0:
-            time.sleep(wait * 1e-9)
+        left = deadline - time.monotonic_ns()
+        while left > 0:             # an executor may return early (an event)
+            sleep(left * 1e-9)
+            left = deadline - time.monotonic_ns()
         late[k] = (time.monotonic_ns() - deadline) * 1e-3
     wall = time.monotonic() - wall0
+    close()
     stolen = (stolen_seconds() - steal0) / wall
     s = sorted(late)
     return {'bench': 'timer_floor', 'duration_s': duration_s, 'period_us': period_s * 1e6,
-            'scheduling': scheduling, 'periods': n,
+            'wait': wait, 'scheduling': scheduling, 'periods': n,
             'late_p50_us': round(percentile(s, 50), 1), 'late_p99_us': round(percentile(s, 99), 1),
             'late_p99_5_us': round(percentile(s, 99.5), 1), 'late_max_us': round(s[-1], 1),
             f'fraction_later_than_{late_us:g}_us': round(sum(v > late_us for v in late) / n, 5),
@@ -54,8 +78,9 @@ def main() -> None:
     ap.add_argument('--priority', type=int, default=10, help='SCHED_FIFO priority; 0: normal')
     ap.add_argument('--late-us', type=float, default=800.0,
                     help='a wake-up this late leaves a loop less than the rest of the period')
+    ap.add_argument('--wait', choices=['sleep', 'executor'], default='sleep')
     a = ap.parse_args()
-    print(json.dumps(measure(a.duration, a.period, a.priority, a.late_us), indent=1))
+    print(json.dumps(measure(a.duration, a.period, a.priority, a.late_us, a.wait), indent=1))
 
 
 if __name__ == '__main__':

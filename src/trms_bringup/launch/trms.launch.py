@@ -6,8 +6,9 @@ runs in realtime, and with ``port: emulator`` the device emulator is started too
 (``container``, the default: the control nodes in one ``trms_container`` process, started by
 one ``Node`` action with a params file holding every node's section; ``isolated``: a ``Node``
 action per node). Measured on a 2-core machine (docs/performance.md): the container keeps 1 kHz
-realtime with 99.9 % of commands on time in 0.42 core and steps lockstep at 3.0-3.9x real
-time; isolated, 99.5 % in 1.06 cores and 1.3x. The nodes and their parameters come
+realtime with 99.9 % of commands on time (p99 0.2 ms) in 0.44-0.46 core, and the rig path
+99.7-99.9 %, and steps lockstep at 3.7-4.8x real time; isolated, 99.7 % in 0.9-1.1 cores, the
+rig path 51-93 %, and 1.2x. The nodes and their parameters come
 from ``trms_bringup.scenario``'s ``graph_nodes`` and ``graph_processes``, the functions
 ``trms run`` uses, so a launch and a ``trms run`` of one scenario start the same graph,
 recorder included: ``bag`` (default ``runs/<time>-launch-<scenario>/bag``; ``none``: no
