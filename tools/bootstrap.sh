@@ -4,7 +4,9 @@
 # unchanged.
 # Usage: tools/bootstrap.sh            (sourced or run; prints only when it installs)
 set -euo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# The repository's own path, through any symlink to it (a copy of the tree made of links, as the
+# docs test makes): the venv's scripts name their interpreter by the path pip is run with.
+root="$(cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/.." && pwd)"
 venv="${TRMS_VENV:-$root/.venv}"
 stamp="$venv/.trms-stamp"
 
