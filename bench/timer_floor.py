@@ -6,6 +6,7 @@ of the graph can answer on time in them either (a command must arrive before the
 so run it beside the realtime benches to tell the graph's misses from the machine's. The
 thread runs at SCHED_FIFO (``--priority``, 0 for normal scheduling) where permitted, as the
 plant's sampling does; the CPU time the hypervisor took over the run (``steal``) is reported.
+Percentiles are the plant's own (``trms_common.timing.LatencyStats``: to the 10 us bin).
 ``--wait executor`` waits as the container's spinner does, in an EventsExecutor's
 ``spin_once(timeout)`` (a node with nothing to do on it), instead of ``time.sleep``.
 
@@ -13,15 +14,10 @@ plant's sampling does; the CPU time the hypervisor took over the run (``steal``)
 """
 import argparse
 import json
-import math
 import time
 
 from cpu import stolen_seconds
-from trms_common.timing import raise_priority
-
-
-def percentile(sorted_us, q: float) -> float:
-    return sorted_us[min(len(sorted_us) - 1, max(0, math.ceil(q / 100 * len(sorted_us)) - 1))]
+from trms_common.timing import LatencyStats, raise_priority
 
 
 def sleeper(wait: str):
@@ -47,8 +43,10 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
     sleep, close = sleeper(wait)
     scheduling = raise_priority(priority)
     period_ns = round(period_s * 1e9)
+    late_ns = round(late_us * 1e3)
     n = round(duration_s / period_s)
-    late = [0.0] * n
+    stats = LatencyStats(period_ns)     # the plant's own statistics: "on time" = within a period
+    later = 0
     steal0, wall0 = stolen_seconds(), time.monotonic()
     start = time.monotonic_ns() + period_ns
     for k in range(n):
@@ -57,17 +55,19 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
         while left > 0:             # an executor may return early (an event)
             sleep(left * 1e-9)
             left = deadline - time.monotonic_ns()
-        late[k] = (time.monotonic_ns() - deadline) * 1e-3
+        late = time.monotonic_ns() - deadline
+        stats.add(late)
+        later += late > late_ns
     wall = time.monotonic() - wall0
     close()
     stolen = (stolen_seconds() - steal0) / wall
-    s = sorted(late)
     return {'bench': 'timer_floor', 'duration_s': duration_s, 'period_us': period_s * 1e6,
             'wait': wait, 'scheduling': scheduling, 'periods': n,
-            'late_p50_us': round(percentile(s, 50), 1), 'late_p99_us': round(percentile(s, 99), 1),
-            'late_p99_5_us': round(percentile(s, 99.5), 1), 'late_max_us': round(s[-1], 1),
-            f'fraction_later_than_{late_us:g}_us': round(sum(v > late_us for v in late) / n, 5),
-            'fraction_later_than_a_period': round(sum(v > period_s * 1e6 for v in late) / n, 5),
+            'late_p50_us': stats.percentile_us(50), 'late_p99_us': stats.percentile_us(99),
+            'late_p99_5_us': stats.percentile_us(99.5),
+            'late_max_us': round(stats.max_ns * 1e-3, 1),
+            f'fraction_later_than_{late_us:g}_us': round(later / n, 5),
+            'fraction_later_than_a_period': round(1 - stats.on_time / n, 5),
             'cpu_stolen_cores': round(stolen, 3)}
 
 

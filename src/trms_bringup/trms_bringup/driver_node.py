@@ -24,18 +24,19 @@ from trms_control.conversions import reference_reader
 class Observer(Node):
     """Records the graph's topics; ``done`` once ``samples`` measurements were seen.
 
-    ``light``: only the diagnostics (progress from the plant's step count), for runs whose
-    data comes from the recorder's bag; every extra subscriber of a 1 kHz topic costs its
-    publisher one more delivery per sample. ``topics``: only these of :data:`TOPICS` (and the
-    diagnostics): a reader in a process of its own keeps up with a lockstep graph faster than
-    real time only while it reads no more than it needs (a writer keeps 1000 samples for it).
+    ``topics``: which of :data:`TOPICS` to read (default: all); the diagnostics are always
+    read. Read no more than is needed: every extra subscriber of a 1 kHz topic costs its
+    publisher one more delivery per sample, and a reader in a process of its own keeps up with a
+    lockstep graph faster than real time only while it reads little (a writer keeps 1000
+    samples for it). ``topics=()``: only the diagnostics (progress from the plant's step
+    count), for runs whose data comes from the recorder's bag.
     """
 
     TOPICS = ('measurement', 'applied_command', 'state/truth', 'state/estimate', 'command',
               'reference')
 
-    def __init__(self, samples: int, *, context=None, name='observer', commands=True,
-                 light=False, topics: tuple | None = None):
+    def __init__(self, samples: int, *, context=None, name='observer',
+                 topics: tuple | None = None):
         super().__init__(name, namespace='trms', context=context)
         self.samples = samples
         self.measurements = []      # (stamp_ns, psi, phi)
@@ -47,8 +48,6 @@ class Observer(Node):
         self.diagnostics = {}       # status name -> list of DiagnosticStatus
         q = MONITOR_QOS
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
-        if light:
-            return
         # Raw subscriptions read through the topics' skeletons (trms_common.conversions): an
         # observer that deserialized every message of six 1 kHz topics fell behind a lockstep
         # graph by more than the writers' history, and lost samples.
@@ -61,10 +60,9 @@ class Observer(Node):
         unknown = set(topics or ()) - set(readers)
         if unknown:
             raise ValueError(f'Observer: no reader for {", ".join(sorted(unknown))}')
-        for topic in self.TOPICS:
-            if (topics is None or topic in topics) and (commands or topic != 'command'):
-                reader, callback = readers[topic]
-                reader.subscribe(self, topic, callback, q)
+        for topic in self.TOPICS if topics is None else topics:
+            reader, callback = readers[topic]
+            reader.subscribe(self, topic, callback, q)
 
     @property
     def done(self) -> bool:
@@ -118,7 +116,8 @@ class LockstepDriver(Observer):
     leaves the sample unanswered (a controller gone silent)."""
 
     def __init__(self, policy: Callable, samples: int, *, context=None, name='driver'):
-        super().__init__(samples, context=context, name=name, commands=False)
+        super().__init__(samples, context=context, name=name,
+                         topics=tuple(t for t in self.TOPICS if t != 'command'))
         self.policy = policy
         self.pub = self.create_publisher(JointState, 'command', SENSOR_QOS)
         self.writer = cv.command_writer()

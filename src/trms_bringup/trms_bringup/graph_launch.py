@@ -261,7 +261,7 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
             g.wait_for_path(link, 'emulator')
         for spec in processes:
             g.add_processes(spec)
-        obs = g.node(Observer, n, light=record or part != 'all')
+        obs = g.node(Observer, n, topics=() if record or part != 'all' else None)
         report = (lambda: progress(obs.samples_seen, n)) if progress else None
         source_proc = next((p for p in g.procs if p.name == source_proc_name), None)
 

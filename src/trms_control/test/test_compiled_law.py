@@ -139,6 +139,20 @@ def test_what_the_compiled_period_does_not_take_stays_in_python(monkeypatch):
     c.axes = [SlidingAxis(LinearSurface(2, 3), SignReaching(1)), c.axes[1]]
     assert c._compiled_law() is None
     assert c.update(0.0, 1e-3, (0.0,) * 7, ref) == c.u
+    # only that refusal falls back (its own exception); any other error of the twin's
+    # construction is the Python's to see
+
+    def kinds(axes):
+        return tuple(k for ax in axes for k in (laws._SURFACES[type(ax.surface)],
+                                                laws._REACHING[type(ax.reaching)]))
+    hand, floats = tuple(c.axes), (old, c.axes[1])
+    with pytest.raises(laws.GainNotFloat, match='a float gain expected'):
+        laws.SlidingModeLaw(terms=c._model(), axes=hand, kinds=kinds(hand), u_max=2.5,
+                            bumpless_tau=0.0)
+    with pytest.raises(TypeError, match='a callable expected') as err:
+        laws.SlidingModeLaw(terms=None, axes=floats, kinds=kinds(floats), u_max=2.5,
+                            bumpless_tau=0.0)
+    assert not isinstance(err.value, laws.GainNotFloat)
     # the switch that turns every compiled kernel off
     monkeypatch.setenv('TRMS_PURE_PYTHON', '1')
     assert not Controller(controller_config({'law': 'ismc'}))._compiled

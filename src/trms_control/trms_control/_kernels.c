@@ -44,6 +44,9 @@ typedef struct {
 } Law;
 
 static PyObject *S_Z, *S_S, *S_DRIFT, *S_R, *S_W, *S_U, *S_UEQ, *S_USW, *S_OFFSET;
+/* Raised for a gain that is not a float (axes built by hand, a batch's arrays): the caller
+ * runs the Python law for such axes. A TypeError, so that it reads as one elsewhere. */
+static PyObject *GainNotFloat;
 
 /* -- the arithmetic of trms_common.arith and float, as Python does it ---------------------- */
 
@@ -323,8 +326,8 @@ static int gain(PyObject *obj, const char *name, double *out)
     PyObject *v = PyObject_GetAttrString(obj, name);
     if (v == NULL)
         return -1;
-    if (!PyFloat_Check(v)) {            /* a batch's gains (arrays) stay in Python */
-        PyErr_Format(PyExc_TypeError, "%s: a float gain expected", name);
+    if (!PyFloat_Check(v)) {
+        PyErr_Format(GainNotFloat, "%s: a float gain expected", name);
         Py_DECREF(v);
         return -1;
     }
@@ -471,6 +474,12 @@ PyMODINIT_FUNC PyInit__kernels(void)
     PyObject *m = PyModule_Create(&module);
     if (m == NULL)
         return NULL;
+    GainNotFloat = PyErr_NewException("trms_control._kernels.GainNotFloat", PyExc_TypeError,
+                                      NULL);
+    if (GainNotFloat == NULL || PyModule_AddObjectRef(m, "GainNotFloat", GainNotFloat) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
     Py_INCREF(&LawType);
     if (PyModule_AddObject(m, "SlidingModeLaw", (PyObject *)&LawType) < 0) {
         Py_DECREF(&LawType);

@@ -47,9 +47,9 @@ from trms_plant.model import compiled_kernels_available
 from trms_plant.params import PlantParams
 
 try:
-    from ._kernels import SlidingModeLaw
+    from ._kernels import GainNotFloat, SlidingModeLaw
 except ImportError:             # not built (no C compiler where the package was built)
-    SlidingModeLaw = None
+    GainNotFloat, SlidingModeLaw = TypeError, None
 
 LAWS = ('smc', 'ismc', 'tsmc', 'sta')
 # Laws a lab may look for that the controller does not offer, and why (docs/control.md).
@@ -500,7 +500,7 @@ class Controller:
                 try:
                     self._law = SlidingModeLaw(terms=derivs, axes=(a1, a2), kinds=kinds,
                                                u_max=cfg.u_max, bumpless_tau=cfg.bumpless_tau)
-                except TypeError:       # a gain that is not a float (axes built by hand)
+                except GainNotFloat:    # axes built by hand (integer gains): Python's
                     pass
             self._law_key = (a1, a2, derivs, cfg.u_max, cfg.bumpless_tau)
         return self._law
