@@ -61,7 +61,7 @@ def main():
     import rclpy
     from sensor_msgs.msg import JointState
     from trms_common import conversions as cv
-    from trms_common.node_runtime import GIL_SWITCH_S, make_executor
+    from trms_common.node_runtime import GIL_SWITCH_S, make_executor, teardown
     from trms_common.node_runtime import SENSOR_QOS
     sys.setswitchinterval(GIL_SWITCH_S)
     rclpy.init()
@@ -151,8 +151,7 @@ def main():
     out['lockstep_cpu_us_per_step_deliveries_only'] = round(step, 1)
     out['lockstep_rtf_bound_two_cores'] = round(2.0 * 1000.0 / step, 2)
     print(json.dumps(out, indent=2))
-    node.destroy_node()
-    rclpy.shutdown()
+    teardown(ex, [node])
     lease.release()
 
 

@@ -25,17 +25,12 @@ def sleeper(wait: str):
     if wait == 'sleep':
         return time.sleep, lambda: None
     import rclpy
-    from trms_common.node_runtime import make_executor
+    from trms_common.node_runtime import make_executor, teardown
     rclpy.init()
     node = rclpy.create_node('timer_floor')
     executor = make_executor()
     executor.add_node(node)
-
-    def close():
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return (lambda s: executor.spin_once(timeout_sec=s)), close
+    return (lambda s: executor.spin_once(timeout_sec=s)), (lambda: teardown(executor, [node]))
 
 
 def measure(duration_s: float, period_s: float, priority: int, late_us: float,

@@ -14,7 +14,7 @@ from trms_bringup.driver_node import Observer
 from trms_bringup.engine import run_scenario
 from trms_bringup.scenario import graph_nodes, load_scenario
 from trms_common.lifetime import StopRequest
-from trms_common.node_runtime import Spinner, make_executor, shutdown_context
+from trms_common.node_runtime import Spinner, make_executor, teardown
 
 pytestmark = pytest.mark.graph
 
@@ -29,6 +29,7 @@ def test_composed_graph_steps_like_the_engine_in_one_process(domain_id):
     rclpy.init(context=ctx, domain_id=domain_id,
                signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
+    executor = make_executor(context=ctx)
     try:
         for spec in graph_nodes(scn, 'lockstep'):
             params = dict(spec.params)
@@ -37,19 +38,18 @@ def test_composed_graph_steps_like_the_engine_in_one_process(domain_id):
             nodes.append(node_class(spec.name)(context=ctx,
                                                parameter_overrides=overrides(params)))
         obs = Observer(scn.steps, context=ctx)
-        executor = make_executor(context=ctx)
-        for n in nodes + [obs]:
+        nodes.append(obs)
+        for n in nodes:
             executor.add_node(n)
-        assert [n.get_fully_qualified_name() for n in nodes] == [
+        assert [n.get_fully_qualified_name() for n in nodes[:3]] == [
             '/trms/plant', '/trms/reference', '/trms/controller']
         assert nodes[2].get_parameter('law').value == scn.controller['law']
-        Spinner(executor, nodes + [obs], StopRequest(), context=ctx).run()
+        Spinner(executor, nodes, StopRequest(), context=ctx).run()
         data = obs.run_data({})
     finally:
         for n in nodes:
             n.close() if hasattr(n, 'close') else None
-            n.destroy_node()
-        shutdown_context(ctx)
+        teardown(executor, nodes, ctx)
     ref = run_scenario(scn)
     assert len(data) == scn.steps
     for field in ('measurement', 'truth', 'command', 'applied'):

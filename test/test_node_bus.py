@@ -15,7 +15,7 @@ from rosgraph_msgs.msg import Clock
 from trms_common import conversions as cv
 from trms_common.lifetime import StopRequest
 from trms_common.node_bus import LocalPublisher
-from trms_common.node_runtime import SENSOR_QOS, Spinner, make_executor, shutdown_context
+from trms_common.node_runtime import SENSOR_QOS, Spinner, make_executor, teardown
 
 pytestmark = pytest.mark.graph
 
@@ -83,12 +83,13 @@ def wait_matched(pub, n, spin, timeout=5.0):
 def test_readers_in_the_process_get_each_message_once_and_the_middleware_carries_none(
         domain_id):
     ctx = context(domain_id)
+    ex, nodes = make_executor(context=ctx), []
     try:
         talker = Talker(ctx, 200)
         a, b = Listener(ctx, 'raw_reader', raw=True), Listener(ctx, 'msg_reader', raw=False)
         talker.readers = [a, b]
-        ex = make_executor(context=ctx)
         for n in (talker, a, b):
+            nodes.append(n)
             ex.add_node(n)
         wait_matched(talker.pub, 2, lambda: ex.spin_once(timeout_sec=0.01))
         talker.go = True
@@ -97,33 +98,35 @@ def test_readers_in_the_process_get_each_message_once_and_the_middleware_carries
         assert talker.dds_calls == 0 and not talker.pub.via_dds
         assert talker.pub.bus is None           # after the spinner: the middleware again
     finally:
-        shutdown_context(ctx)
+        teardown(ex, nodes, ctx)
 
 
 def test_a_reader_outside_the_process_switches_the_topic_to_the_middleware_without_a_gap(
         domain_id):
     ctx, other = context(domain_id), context(domain_id)
+    ex, nodes = make_executor(context=ctx), []
+    outside_ex, outside_nodes = make_executor(context=other), []
     try:
         talker = Talker(ctx, 10 ** 6)
         local = Listener(ctx, 'local_reader', raw=True)
         talker.readers = [local]
-        ex = make_executor(context=ctx)
         for n in (talker, local):
+            nodes.append(n)
             ex.add_node(n)
         wait_matched(talker.pub, 1, lambda: ex.spin_once(timeout_sec=0.01))
         # Fifty messages through the bus, then a reader in another participant appears: the
         # topic moves to the middleware once the talker sees it matched.
-        outside_ex = None
+        outside = None
         talker.go = True
         spinner = Spinner(ex, [talker, local], StopRequest(), context=ctx)
         end = time.monotonic() + 20.0
         while not talker.done and time.monotonic() < end:
             spinner.spin_once(0.01)
-            if outside_ex is None and talker.sent >= 50:
+            if outside is None and talker.sent >= 50:
                 outside = Listener(other, 'outside_reader', raw=False)
-                outside_ex = make_executor(context=other)
+                outside_nodes.append(outside)
                 outside_ex.add_node(outside)
-            if outside_ex is not None:
+            if outside is not None:
                 outside_ex.spin_once(timeout_sec=0)
             if talker.pub.via_dds and talker.count > talker.sent + 100:
                 talker.count = talker.sent + 100        # a hundred more after the switch
@@ -136,8 +139,8 @@ def test_a_reader_outside_the_process_switches_the_topic_to_the_middleware_witho
         # the outside reader: every message from the switch on
         assert outside.got == list(range(sent - talker.dds_calls + 1, sent + 1))
     finally:
-        shutdown_context(other)
-        shutdown_context(ctx)
+        teardown(outside_ex, outside_nodes, other)
+        teardown(ex, nodes, ctx)
 
 
 class PingPong(Node):
@@ -165,11 +168,12 @@ class PingPong(Node):
 
 def test_the_executor_keeps_its_turns_while_the_bus_is_never_empty(domain_id):
     ctx = context(domain_id)
+    ex, nodes = make_executor(context=ctx), []
     try:
         ping = PingPong(ctx, 'ping', '/ping', '/pong', first=True)
         pong = PingPong(ctx, 'pong', '/pong', '/ping')
-        ex = make_executor(context=ctx)
         for n in (ping, pong):
+            nodes.append(n)
             ex.add_node(n)
         wait_matched(ping.pub, 1, lambda: ex.spin_once(timeout_sec=0.01))
         wait_matched(pong.pub, 1, lambda: ex.spin_once(timeout_sec=0.01))
@@ -181,4 +185,4 @@ def test_the_executor_keeps_its_turns_while_the_bus_is_never_empty(domain_id):
         assert ping.ticks >= 10 and pong.ticks >= 10    # ... and the timers with it
         assert spinner.bus.queue                    # it never stopped by itself
     finally:
-        shutdown_context(ctx)
+        teardown(ex, nodes, ctx)

@@ -18,7 +18,7 @@ from typing import Callable
 import rclpy
 from rclpy.context import Context
 
-from trms_common.node_runtime import make_executor, shutdown_context
+from trms_common.node_runtime import make_executor, teardown
 
 from .processes import (DDS_PROFILE_VAR, DISCOVERY_DEFAULT, DISCOVERY_VAR, DomainLease,
                         NodeProcess, dds_profile, ros_env, use_dds_profile, write_params,
@@ -150,9 +150,7 @@ class Graph:
         try:
             self.exit_codes = stop_all(self.procs)
         finally:
-            for n in self.nodes:
-                n.destroy_node()
-            shutdown_context(self.ctx)
+            teardown(self.executor, self.nodes, self.ctx)
             if self.lease is not None:
                 self.lease.release()
         return self.exit_codes

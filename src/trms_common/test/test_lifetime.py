@@ -43,3 +43,37 @@ def test_a_process_still_running_after_the_grace_writes_its_stacks_and_ends():
     assert code == 1
     assert 1.0 <= took < 5.0
     assert 'most recent call first' in err and '<string>' in err     # where it was stuck
+
+
+# A teardown that never returns, as Fast DDS's destruction of an entity was seen not to: the
+# main thread blocked in C while it holds the GIL (ctypes.PyDLL keeps it), so no Python thread
+# could end the process; the bound ends it with the run's code. ``cancel`` first: it goes on.
+BOUND = textwrap.dedent('''
+    import ctypes, sys, time
+    from trms_common.lifetime import ExitBound
+    bound = ExitBound(0.5, int(sys.argv[1]))
+    if '--cancel' in sys.argv:
+        bound.cancel()
+        time.sleep(1.0)
+        sys.exit(9)
+    ctypes.PyDLL(None).sleep(20)
+''')
+
+
+def bounded(*args):
+    t0 = time.monotonic()
+    p = subprocess.run([sys.executable, '-c', BOUND, *args], capture_output=True, text=True,
+                       timeout=30)
+    return p.returncode, time.monotonic() - t0, p.stderr
+
+
+def test_a_teardown_blocked_with_the_gil_held_ends_with_the_runs_exit_code_at_the_bound():
+    for code in (0, 3):
+        got, took, err = bounded(str(code))
+        assert got == code and 0.5 <= took < 5.0
+        assert 'most recent call first' in err          # its stacks, for the log
+
+
+def test_a_cancelled_bound_leaves_the_process_alone():
+    got, took, _ = bounded('0', '--cancel')
+    assert got == 9 and took >= 1.0

@@ -5,6 +5,9 @@
   ``STOP_GRACE_S`` later writes its threads' stacks and exits 1.
 - :func:`die_with_parent` asks the kernel to send SIGTERM when the launcher dies, whatever
   killed it (``kill -9`` included), so that no node outlives its run.
+- :class:`ExitBound` ends the process with a given exit code if it is still there some time
+  later, from a thread that needs neither the GIL nor the main thread: the bound on a
+  middleware teardown that does not return, once the process's work is done.
 """
 from __future__ import annotations
 
@@ -20,6 +23,8 @@ PR_SET_PDEATHSIG = 1                   # from <linux/prctl.h>
 # kills a node sooner (trms_bringup.processes); this bounds a stop by hand (a shell's kill,
 # Ctrl-C on ros2 run).
 STOP_GRACE_S = 10.0
+SIGEV_THREAD = 2                       # from <signal.h>
+CLOCK_MONOTONIC = 1                    # from <time.h>
 
 
 class StopRequest:
@@ -80,3 +85,67 @@ def die_with_parent(parent: int | None = None) -> bool:
     except (OSError, AttributeError):
         pass
     return str(os.getppid()) == want
+
+
+class _Sigval(ctypes.Union):
+    _fields_ = [('sival_int', ctypes.c_int), ('sival_ptr', ctypes.c_void_p)]
+
+
+class _Sigevent(ctypes.Structure):
+    """glibc's ``struct sigevent`` (64 bytes) with its SIGEV_THREAD members."""
+    _fields_ = [('sigev_value', _Sigval), ('sigev_signo', ctypes.c_int),
+                ('sigev_notify', ctypes.c_int), ('sigev_notify_function', ctypes.c_void_p),
+                ('sigev_notify_attributes', ctypes.c_void_p), ('_pad', ctypes.c_int * 8)]
+
+
+class _Timespec(ctypes.Structure):
+    _fields_ = [('tv_sec', ctypes.c_long), ('tv_nsec', ctypes.c_long)]
+
+
+class _Itimerspec(ctypes.Structure):
+    _fields_ = [('it_interval', _Timespec), ('it_value', _Timespec)]
+
+
+class ExitBound:
+    """``_exit(code)`` in ``seconds`` unless cancelled, with every thread's Python stack
+    written to stderr just before.
+
+    A POSIX timer whose expiry starts a thread that calls the C library's ``_exit`` with the
+    code as its argument (SIGEV_THREAD): no Python runs at expiry, so a main thread blocked in
+    C++ while holding the GIL (a Fast DDS entity's destruction that never returns) cannot hold
+    it up, which a Python thread could not promise. Without POSIX timers (not Linux), the
+    bound is faulthandler's, which exits with code 1.
+    """
+
+    def __init__(self, seconds: float, code: int):
+        self._timer = None
+        self._libc = None
+        faulthandler.dump_traceback_later(seconds, exit=False)
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.timer_create.argtypes = [ctypes.c_int, ctypes.POINTER(_Sigevent),
+                                          ctypes.POINTER(ctypes.c_void_p)]
+            libc.timer_settime.argtypes = [ctypes.c_void_p, ctypes.c_int,
+                                           ctypes.POINTER(_Itimerspec), ctypes.c_void_p]
+            libc.timer_delete.argtypes = [ctypes.c_void_p]
+            ev = _Sigevent(sigev_notify=SIGEV_THREAD,
+                           sigev_notify_function=ctypes.cast(libc._exit, ctypes.c_void_p))
+            ev.sigev_value.sival_int = int(code) & 0xff
+            timer = ctypes.c_void_p()
+            if libc.timer_create(CLOCK_MONOTONIC, ctypes.byref(ev), ctypes.byref(timer)):
+                raise OSError(ctypes.get_errno(), 'timer_create')
+            # A moment after the stacks, so that faulthandler has written them.
+            at = seconds + 0.05
+            spec = _Itimerspec(it_value=_Timespec(int(at), int((at % 1.0) * 1e9)))
+            if libc.timer_settime(timer, 0, ctypes.byref(spec), None):
+                libc.timer_delete(timer)
+                raise OSError(ctypes.get_errno(), 'timer_settime')
+            self._timer, self._libc = timer, libc
+        except (OSError, AttributeError):
+            faulthandler.dump_traceback_later(seconds, exit=True)
+
+    def cancel(self) -> None:
+        faulthandler.cancel_dump_traceback_later()
+        if self._timer is not None:
+            self._libc.timer_delete(self._timer)
+            self._timer = None

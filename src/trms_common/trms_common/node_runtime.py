@@ -33,7 +33,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .config import ConfigError
-from .lifetime import StopRequest, die_with_parent
+from .lifetime import ExitBound, StopRequest, die_with_parent
 from .node_bus import LocalBus
 from .timing import raise_priority
 
@@ -48,6 +48,10 @@ DEFERRED_COST_S = 200e-6   # what in_slack's work may take (a node's diagnostics
 SLACK_WAIT_NS = 100_000_000  # work waiting for slack that long runs at the next reply anyway
 DRAIN_IDLE_S = 0.3
 DRAIN_MAX_S = 1.0     # a graph still publishing never goes idle: stop draining after this
+# Destroying the nodes and shutting rclpy down takes some 30 ms (three nodes); a process still
+# in it this long after has met a middleware that does not return, and ends anyway
+# (lifetime.ExitBound).
+TEARDOWN_GRACE_S = 2.0
 # While the process's bus has deliveries queued (a lockstep chain never stops), the executor
 # still gets a turn this often: its timers, services and messages from other processes.
 BUS_POLL_NS = 500_000
@@ -96,6 +100,28 @@ def make_executor(context=None, kind: str | None = None):
         return EventsExecutor(context=context)
     finally:
         sys.stderr = saved
+
+
+def teardown(executor, nodes, context=None) -> None:
+    """Take ``nodes`` off ``executor`` (None: none was made), destroy them, then shut
+    ``context`` down: in this order.
+
+    An executor holds a node's subscriptions and the event handlers of its publishers and
+    subscriptions while it has the node, and ``destroy_node`` only marks what is held: those
+    were destroyed afterwards by the executor's own destruction, after the context's shutdown,
+    in no order, and Fast DDS was seen never to return from such a destruction (in CI, and
+    here once in some 550 stops of seven node processes at once). Off the executor first,
+    every entity is destroyed by ``destroy_node`` while the context is up.
+    """
+    try:
+        if executor is not None:
+            executor.shutdown()
+    finally:
+        try:
+            for n in reversed(nodes):
+                n.destroy_node()
+        finally:
+            shutdown_context(context)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -372,6 +398,7 @@ def run_nodes(prog: str, factories: dict, args=None) -> int:
         return EXIT_CONFIG
     nodes = []
     code = 0
+    executor = None
     where = lambda n: f'{n}: ' if len(factories) > 1 else ''   # noqa: E731
     try:
         for label, factory in factories.items():
@@ -425,10 +452,22 @@ def run_nodes(prog: str, factories: dict, args=None) -> int:
                 close = getattr(n, 'close', None)
                 if close is not None:
                     close()
-                n.destroy_node()
         finally:
-            shutdown_context()
-            stop.restore()
+            # The nodes' own work is done (a bag finalized, a device told 0 V): what is left
+            # is the middleware's, and the process ends within TEARDOWN_GRACE_S whatever it
+            # does, with the run's exit code (1 if an exception is on its way out).
+            failing = sys.exc_info()[0] is not None
+            for stream in (sys.stdout, sys.stderr):     # an exit at the bound flushes nothing
+                try:
+                    stream.flush()
+                except (AttributeError, OSError, ValueError):
+                    pass
+            bound = ExitBound(TEARDOWN_GRACE_S, EXIT_FAILED if failing else code)
+            try:
+                teardown(executor, nodes)
+            finally:
+                bound.cancel()
+                stop.restore()
     return code
 
 
