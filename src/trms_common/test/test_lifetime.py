@@ -77,3 +77,12 @@ def test_a_teardown_blocked_with_the_gil_held_ends_with_the_runs_exit_code_at_th
 def test_a_cancelled_bound_leaves_the_process_alone():
     got, took, _ = bounded('0', '--cancel')
     assert got == 9 and took >= 1.0
+
+
+def test_a_bound_under_a_captured_stderr_still_ends_the_process():
+    script = BOUND.replace('from trms_common.lifetime import ExitBound',
+                           'import io\nsys.stderr = io.StringIO()\n'
+                           'from trms_common.lifetime import ExitBound')
+    t0 = time.monotonic()
+    p = subprocess.run([sys.executable, '-c', script, '4'], capture_output=True, timeout=30)
+    assert p.returncode == 4 and time.monotonic() - t0 < 5.0

@@ -120,7 +120,10 @@ class ExitBound:
     def __init__(self, seconds: float, code: int):
         self._timer = None
         self._libc = None
-        faulthandler.dump_traceback_later(seconds, exit=False)
+        try:
+            faulthandler.dump_traceback_later(seconds, exit=False)
+        except (AttributeError, OSError, ValueError):
+            pass        # a stderr without a file descriptor (captured): the exit still comes
         try:
             libc = ctypes.CDLL(None, use_errno=True)
             libc.timer_create.argtypes = [ctypes.c_int, ctypes.POINTER(_Sigevent),
@@ -142,7 +145,10 @@ class ExitBound:
                 raise OSError(ctypes.get_errno(), 'timer_settime')
             self._timer, self._libc = timer, libc
         except (OSError, AttributeError):
-            faulthandler.dump_traceback_later(seconds, exit=True)
+            try:
+                faulthandler.dump_traceback_later(seconds, exit=True)
+            except (AttributeError, OSError, ValueError):
+                pass
 
     def cancel(self) -> None:
         faulthandler.cancel_dump_traceback_later()
