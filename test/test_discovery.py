@@ -15,6 +15,7 @@ pytestmark = [pytest.mark.graph,
 
 PROBE = '''
 import json, sys, time, rclpy
+from trms_common.node_runtime import teardown
 rclpy.init()
 node = rclpy.create_node('probe')
 seen, end = set(), time.monotonic() + float(sys.argv[1])
@@ -22,8 +23,7 @@ while time.monotonic() < end:
     seen |= {t for t, _ in node.get_topic_names_and_types() if t.startswith('/trms/')}
     time.sleep(0.1)
 print(json.dumps(sorted(seen)), flush=True)
-node.destroy_node()             # explicitly: Fast DDS's teardown at exit once hung 30 s
-rclpy.shutdown()
+teardown(None, [node])          # explicitly: Fast DDS's teardown at exit once hung 30 s
 '''
 
 

@@ -14,7 +14,7 @@ from trms_analysis.recorder_node import RecorderNode
 from trms_bringup.container import NODES, node_class, node_parameters
 from trms_bringup.scenario import bridge_node_params, load_scenario, plant_node_params
 from trms_common.config import config_dir
-from trms_common.node_runtime import shutdown_context
+from trms_common.node_runtime import teardown
 from trms_common.parameters import document, scenario_keys
 from trms_control.controller_node import ControllerNode
 from trms_control.reference_node import ReferenceNode
@@ -35,8 +35,7 @@ def ctx(domain_id):
     for n in nodes:
         if hasattr(n, 'close'):
             n.close()
-        n.destroy_node()
-    shutdown_context(c)
+    teardown(None, nodes, c)
 
 
 def build(ctx, cls, tmp_path, **params):

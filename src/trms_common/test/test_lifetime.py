@@ -60,9 +60,9 @@ BOUND = textwrap.dedent('''
 ''')
 
 
-def bounded(*args):
+def bounded(*args, script=BOUND):
     t0 = time.monotonic()
-    p = subprocess.run([sys.executable, '-c', BOUND, *args], capture_output=True, text=True,
+    p = subprocess.run([sys.executable, '-c', script, *args], capture_output=True, text=True,
                        timeout=30)
     return p.returncode, time.monotonic() - t0, p.stderr
 
@@ -83,6 +83,5 @@ def test_a_bound_under_a_captured_stderr_still_ends_the_process():
     script = BOUND.replace('from trms_common.lifetime import ExitBound',
                            'import io\nsys.stderr = io.StringIO()\n'
                            'from trms_common.lifetime import ExitBound')
-    t0 = time.monotonic()
-    p = subprocess.run([sys.executable, '-c', script, '4'], capture_output=True, timeout=30)
-    assert p.returncode == 4 and time.monotonic() - t0 < 5.0
+    got, took, _ = bounded('4', script=script)
+    assert got == 4 and took < 5.0

@@ -6,8 +6,9 @@
 - :func:`die_with_parent` asks the kernel to send SIGTERM when the launcher dies, whatever
   killed it (``kill -9`` included), so that no node outlives its run.
 - :class:`ExitBound` ends the process with a given exit code if it is still there some time
-  later, from a thread that needs neither the GIL nor the main thread: the bound on a
-  middleware teardown that does not return, once the process's work is done.
+  later, from a thread that needs neither the GIL nor the main thread: the bound on a stop
+  (the grace above) and on a middleware teardown that does not return, once the process's
+  work is done (``trms_common.node_runtime``).
 """
 from __future__ import annotations
 
@@ -41,6 +42,7 @@ class StopRequest:
     def __init__(self):
         self.signum = None
         self._saved = {}
+        self._grace = None
 
     def __bool__(self) -> bool:
         return self.signum is not None
@@ -49,9 +51,9 @@ class StopRequest:
         if self.signum is None:
             # A process that has not ended STOP_GRACE_S after the request (a node caught in
             # an event storm inside the executor was seen spinning on after SIGTERM) writes
-            # every thread's stack to its log and exits 1, from a C thread of faulthandler's
-            # that needs neither the GIL nor the main thread: nothing outlives a stop.
-            faulthandler.dump_traceback_later(STOP_GRACE_S, exit=True)
+            # every thread's stack to its log and exits 1, from a thread that needs neither
+            # the GIL nor the main thread: nothing outlives a stop.
+            self._grace = ExitBound(STOP_GRACE_S, 1)
         self.signum = signum
 
     def install(self) -> 'StopRequest':
@@ -62,7 +64,9 @@ class StopRequest:
     def restore(self) -> None:
         """The previous handlers back; an orderly stop has ended, so the grace no longer runs
         (a test process that ran a node in it goes on)."""
-        faulthandler.cancel_dump_traceback_later()
+        if self._grace is not None:
+            self._grace.cancel()
+            self._grace = None
         for sig, handler in self._saved.items():
             signal.signal(sig, handler)
         self._saved.clear()
@@ -108,7 +112,8 @@ class _Itimerspec(ctypes.Structure):
 
 class ExitBound:
     """``_exit(code)`` in ``seconds`` unless cancelled, with every thread's Python stack
-    written to stderr just before.
+    written to stderr just before. The stacks come from faulthandler's one timer: a bound
+    armed while another runs takes it over, and the other then exits without them.
 
     A POSIX timer whose expiry starts a thread that calls the C library's ``_exit`` with the
     code as its argument (SIGEV_THREAD): no Python runs at expiry, so a main thread blocked in
