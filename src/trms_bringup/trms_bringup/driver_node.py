@@ -70,7 +70,7 @@ class Observer(Node):
 
     @property
     def samples_seen(self) -> int:
-        """Measurements seen here, or (light) the steps the plant last reported."""
+        """Measurements seen here, or (``topics=()``) the steps the plant last reported."""
         if self.measurements:
             return len(self.measurements)
         st = self.last_diagnostics('trms/plant')
