@@ -37,6 +37,14 @@
     substeps: 1
     # x0 = psi, psi_rate, phi, phi_rate, tau1, tau2[, M_R]; 6 or 7 numbers
     initial_state: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    # actuator dead zone of the main and tail rotor: a motor voltage within +-dead_zone drives nothing, outside it the excess does [V]; 2 numbers, >= 0
+    dead_zone: [0.0, 0.0]
+    # voltage offset of the main and tail rotor's amplifier, added to the applied voltage before the dead zone [V]; 2 numbers
+    voltage_offset: [0.0, 0.0]
+    # zero offset of the pitch and yaw encoder: the measured angle is the true one plus this [rad]; 2 numbers
+    encoder_offset: [0.0, 0.0]
+    # transport delay of both voltages, whole periods; in [0, 100]
+    input_delay: 0
     # input clamp [V]; > 0, <= 24; live
     u_max: 2.5
     # no valid command for this long -> 0 V and a fault [s]; > 0, <= 10; live

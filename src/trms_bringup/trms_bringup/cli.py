@@ -131,7 +131,8 @@ def cmd_run(args) -> int:
         return EXIT_USAGE
     run_dir = _run_dir(args.out, scn.name, 'run')
     run_dir.mkdir(parents=True, exist_ok=True)
-    from .graph_launch import GraphError, run_plant_with_driver, run_scenario_graph
+    from .graph_launch import (GraphError, bag_run_data, run_plant_with_driver,
+                               run_scenario_graph)
     print(f'trms run: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz, {args.mode}'
           + (f', law {scn.controller["law"]}' if scn.closed_loop else ', open loop')
           + f'; layout {args.layout}, output in {run_dir}', file=sys.stderr)
@@ -156,11 +157,16 @@ def cmd_run(args) -> int:
                                                    live=args.live, part=args.part,
                                                    peer=args.peer)
         else:
+            if scn.on_rig:
+                print('trms run: error: an open-loop experiment on a rig is not supported yet '
+                      '(run it on the simulator)', file=sys.stderr)
+                return EXIT_USAGE
             res = run_plant_with_driver(
-                plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(t),
-                scn.steps, run_dir, domain_id=args.domain_id, progress=bar)
-            data, codes, wall = res.driver.run_data({'mode': args.mode}), res.exit_codes, \
-                res.wall_s
+                plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(t, y),
+                scn.steps, run_dir, domain_id=args.domain_id, progress=bar, record=True,
+                compression=args.compress)
+            data, codes, wall = (bag_run_data(res.bag, {'mode': args.mode, 'bag': str(res.bag)}),
+                                 res.exit_codes, res.wall_s)
     except GraphError as exc:
         bar.close()
         print(f'trms run: error: {exc} (logs in {run_dir / "logs"})', file=sys.stderr)

@@ -116,6 +116,7 @@ class Engine:
         plant, ctrl, safety = self.plant, self.controller, self.safety
         dt = self.dt
         est = self.estimator
+        open_loop = isinstance(ctrl, OpenLoop)
         # One row of doubles per period, packed by one call into a buffer the arrays are
         # then cut from. Python lists of floats (one extend per signal) cost less in the loop
         # but their conversion afterwards, a pointer chase through 30-odd scattered float
@@ -138,6 +139,8 @@ class Engine:
             t = k * self.period_ns * 1e-9
             ref = self.reference_at(k)
             y_k = y
+            if open_loop:
+                ctrl.y = y
             x, xs, u, a, y = period(plant, est, ctrl, safety, t, dt, y, a, ref)
             if est is None:
                 pack(buf, k * size, t, *y_k, *x, *ref[0], *ref[1], *u, *a,
@@ -181,11 +184,14 @@ class OpenLoop:
         self.scenario = scenario
         self.u = (0.0, 0.0)
 
+        self.y = None           # the measured angles of the period (the engine sets them)
+
     def reset(self) -> None:
         self.u = (0.0, 0.0)
+        self.scenario.excitation.reset()
 
     def update(self, t, dt, x, ref) -> tuple:
-        self.u = self.scenario.voltage(t)
+        self.u = self.scenario.voltage(t, self.y)
         return self.u
 
     def state_values(self) -> list:

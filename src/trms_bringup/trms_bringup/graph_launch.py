@@ -168,31 +168,59 @@ class LockstepResult:
     exit_codes: dict
     wall_s: float
     run_dir: Path
+    bag: Path | None = None
 
 
 def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, run_dir: Path, *,
                           domain_id: int | None = None, timeout: float = 120.0,
-                          progress: Callable | None = None) -> LockstepResult:
+                          progress: Callable | None = None, record: bool = False,
+                          compression: str = 'none') -> LockstepResult:
     """Run the plant node (own process) against a driver in this process.
 
     ``plant_params`` are the plant node's ``ros__parameters`` (``mode`` defaults to lockstep);
-    its ``duration`` is set to ``samples`` periods.
+    its ``duration`` is set to ``samples`` periods. With ``record``, a recorder (its own
+    process, started first and stopped last) writes the run to ``run_dir/bag``, and the
+    plant's start gates wait for it as for the driver; :attr:`LockstepResult.bag` names it.
     """
     from .driver_node import LockstepDriver
 
     params = dict(plant_params)
     params.setdefault('mode', 'lockstep')
     params['duration'] = samples / float(params.get('rate_hz', 1000.0))
+    bag = Path(run_dir) / 'bag' if record else None
+    if record:
+        # the recorder reads every topic of the plant's: one more reader behind each gate
+        for gate in ('start_peers', 'start_applied_peers', 'start_state_peers'):
+            params[gate] = int(params.get(gate, 1 if gate == 'start_peers' else 0)) + 1
+        if params['mode'] == 'lockstep':
+            params['start_clock_peers'] = int(params.get('start_clock_peers', 0)) + 1
     with Graph(run_dir, domain_id) as g:
+        if record:
+            g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
+                  {'bag': str(bag), 'compression': compression, 'live_port': 0,
+                   'log_time': 'clock' if params['mode'] == 'lockstep' else 'reception'})
         g.add('plant', 'trms_plant.plant_node', '/trms/plant', params)
         driver = g.node(LockstepDriver, policy, samples)
         report = (lambda: progress(len(driver.measurements), samples)) if progress else None
         wall = g.spin_until(lambda: driver.done, timeout, progress=report, allow_exit=('plant',))
         # The plant publishes its last applied command and diagnostics after the last sample.
         g.wait_exit('plant', 5.0)
-        g.spin_for(0.1)
+        g.spin_for(0.2 if record else 0.1)
         codes = g.stop()
-    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir))
+    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir),
+                          bag=bag)
+
+
+def bag_run_data(bag: Path, info: dict):
+    """The run's data as its bag holds it (RunData, with ``info`` and the bag's timing)."""
+    from trms_analysis.bag import BagError, read_bag, run_data, timing
+    try:
+        recorded = read_bag(bag)
+        data = run_data(recorded)
+    except BagError as exc:
+        raise GraphError(f'the run\'s bag: {exc}') from None
+    data.info = dict(info, timing=timing(recorded))
+    return data
 
 
 def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
@@ -286,13 +314,7 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
         return obs.run_data(info), codes, wall
     # The recorder is gated into the start of the run, the observer here is not: the run's
     # data is what the bag holds.
-    from trms_analysis.bag import BagError, read_bag, run_data, timing
-    try:
-        recorded = read_bag(bag)
-        data = run_data(recorded)
-    except BagError as exc:
-        raise GraphError(f'the run\'s bag: {exc}') from None
-    data.info = dict(info, samples_reported_live=obs.samples_seen, timing=timing(recorded))
+    data = bag_run_data(bag, dict(info, samples_reported_live=obs.samples_seen))
     return data, codes, wall
 
 

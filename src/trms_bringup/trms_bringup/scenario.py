@@ -43,7 +43,7 @@ class Scenario:
     seed: int
     plant: dict
     safety: dict
-    open_loop: list = field(default_factory=list)
+    open_loop: list | dict = field(default_factory=list)
     description: str = ''
     reference: dict = field(default_factory=dict)
     controller: dict = field(default_factory=dict)
@@ -98,15 +98,19 @@ class Scenario:
         from trms_control.params import controller_config
         return controller_config(self.controller, u_max=self.plant.get('u_max', 2.5))
 
-    def voltage(self, t: float) -> tuple:
-        """Open-loop voltages at ``t``: the last breakpoint at or before ``t``."""
-        u = (0.0, 0.0)
-        for t0, u1, u2 in self.open_loop:
-            if t + 1e-12 >= t0:
-                u = (u1, u2)
-            else:
-                break
-        return u
+    @property
+    def excitation(self):
+        """The open-loop voltage profile (:class:`trms_control.excitation.Excitation`), built
+        once; ``reset()`` it before a run."""
+        if getattr(self, '_excitation', None) is None:
+            from trms_control.excitation import Excitation
+            self._excitation = Excitation(self.open_loop)
+        return self._excitation
+
+    def voltage(self, t: float, y=None) -> tuple:
+        """Open-loop voltages at ``t`` for the measured angles ``y``
+        (:meth:`trms_control.excitation.Excitation.voltage`)."""
+        return self.excitation.voltage(t, y)
 
 
 def scenario_names() -> list:
@@ -151,7 +155,8 @@ def scenario_mapping(scn: Scenario) -> dict:
          'safety': copy.deepcopy(scn.safety), 'reference': copy.deepcopy(scn.reference),
          'controller': copy.deepcopy(scn.controller), 'estimator': copy.deepcopy(scn.estimator)}
     if scn.open_loop:
-        d['open_loop'] = [list(r) for r in scn.open_loop]
+        d['open_loop'] = (copy.deepcopy(scn.open_loop) if isinstance(scn.open_loop, Mapping)
+                          else [list(r) for r in scn.open_loop])
     if scn.bridge:
         d['bridge'] = copy.deepcopy(scn.bridge)
     return {k: v for k, v in d.items() if v not in ({}, '')}
@@ -182,13 +187,11 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
     plant = dict(data.get('plant') or {})
     safety = dict(data.get('safety') or {})
     check_keys(safety, SAFETY_KEYS, f'{where}: safety')
-    open_loop = []
-    for i, row in enumerate(data.get('open_loop') or []):
-        if not isinstance(row, (list, tuple)) or len(row) != 3:
-            raise ConfigError(f'{where}: open_loop[{i}]: expected [t, u1, u2]')
-        open_loop.append(tuple(as_float(v, f'{where}: open_loop[{i}]') for v in row))
-    if any(b[0] < a[0] for a, b in zip(open_loop, open_loop[1:])):
-        raise ConfigError(f'{where}: open_loop: times must not decrease')
+    from trms_control.excitation import Excitation
+    open_loop = data.get('open_loop') or []
+    excitation = Excitation(open_loop, f'{where}: open_loop')      # checked here
+    if not isinstance(open_loop, Mapping):
+        open_loop = excitation.rows
     scn = Scenario(
         name=str(data.get('name', path.stem if path else 'scenario')),
         path=path,

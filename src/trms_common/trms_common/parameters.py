@@ -135,11 +135,10 @@ class Param:
             value = float(value)
             if not math.isfinite(value):
                 raise ConfigError(f'{name}: must be finite, got {value}')
-        if self.kind is not list:
-            low_ok = self.low is None or value > self.low or (value == self.low
-                                                              and not self.above)
-            if not low_ok or (self.high is not None and value > self.high):
-                raise ConfigError(f'{name}: expected {self.constraint()}, got {value!r}')
+        # the bounds hold for a number and for each number of a list
+        low_ok = self.low is None or value > self.low or (value == self.low and not self.above)
+        if not low_ok or (self.high is not None and value > self.high):
+            raise ConfigError(f'{name}: expected {self.constraint()}, got {value!r}')
         return value
 
     def from_scenario(self, value: Any) -> Any:

@@ -26,13 +26,15 @@ expressions in the same order, so the same bits (:func:`make_stepper` picks it;
 """
 from __future__ import annotations
 
+import collections
 import functools
 import os
 from typing import Callable, Sequence
 
 import numpy as np
 
-from trms_common.arith import anything, ceil_at, finite_clamp, floor_at, functions, select
+from trms_common.arith import (anything, ceil_at, clamp, finite_clamp, floor_at, functions,
+                               select)
 
 from .disturbances import DisturbanceSchedule
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
@@ -88,6 +90,18 @@ def rotor_lag_step(p: PlantParams, tau1: float, tau2: float, u1: float, u2: floa
     e1, e2 = exp(-h * p.T10 / p.T11), exp(-h * p.T20 / p.T21)
     return (e1 * tau1 + (1.0 - e1) * p.K1 / p.T10 * u1,
             e2 * tau2 + (1.0 - e2) * p.K2 / p.T20 * u2)
+
+
+def actuator(u, offset: float, dead_zone: float):
+    """The voltage that drives a rotor's motor (V) when ``u`` is applied: ``u + offset``
+    through a dead zone of half-width ``dead_zone`` (nothing within it, the excess outside).
+
+    A physical rig's imperfection that the model's equations lack: the plant core applies it
+    to every applied voltage (:class:`TrmsPlant`) and identification fits it
+    (:mod:`trms_analysis.identification`). Works on floats and on numpy arrays alike.
+    """
+    v = u + offset
+    return v - clamp(v, dead_zone) if dead_zone > 0.0 else v
 
 
 def rhs_constants(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
@@ -279,6 +293,8 @@ class TrmsPlant:
         self._schedule.reset()
         self._noise = []
         self.stop_hits = 0
+        # the voltages on their way to the motors: input_delay periods of them, 0 V at first
+        self._pipe = collections.deque([(0.0, 0.0)] * cfg.input_delay)
         return self.x
 
     # -- stepping -----------------------------------------------------------------------------
@@ -290,8 +306,11 @@ class TrmsPlant:
 
         Returns the new state tuple.
         """
-        um = self.config.u_max
+        cfg = self.config
+        um = cfg.u_max
         u1, u2 = finite_clamp(u1, um), finite_clamp(u2, um)
+        if cfg.imperfect_actuator:
+            u1, u2 = self._motor_voltages(u1, u2)
         d = self._schedule.evaluate(t, dt, self.rng)
         step = self._step
         n = self.config.substeps
@@ -307,6 +326,16 @@ class TrmsPlant:
             x = self._static(x)
         self.x = x
         return x
+
+    def _motor_voltages(self, u1, u2) -> tuple:
+        """The applied voltages as the motors get them: ``input_delay`` periods late, then
+        through :func:`actuator` (offset and dead zone)."""
+        cfg = self.config
+        if cfg.input_delay:
+            self._pipe.append((u1, u2))
+            u1, u2 = self._pipe.popleft()
+        (o1, o2), (z1, z2) = cfg.voltage_offset, cfg.dead_zone
+        return actuator(u1, o1, z1), actuator(u2, o2, z2)
 
     def _apply_stops(self, x: tuple) -> tuple:
         psi, dpsi, phi, dphi = x[0], x[1], x[2], x[3]
@@ -331,9 +360,13 @@ class TrmsPlant:
 
     # -- sensing ------------------------------------------------------------------------------
     def measure(self) -> tuple:
-        """Encoder reading (psi, phi) of the current state: noise (if any), then quantization."""
+        """Encoder reading (psi, phi) of the current state: the encoders' zero offsets and
+        noise (if any) added, then quantization."""
         s = self.config.sensor
         psi, phi = self.x[0], self.x[2]
+        off = self.config.encoder_offset
+        if off[0] or off[1]:
+            psi, phi = psi + off[0], phi + off[1]
         if s.noise_std > 0.0:
             if not self._noise:
                 # Drawn in blocks: one generator call per 512 samples instead of one per sample.

@@ -84,6 +84,18 @@ PLANT_PARAMETERS = (
     Param('substeps', 1, 'RK4 sub-steps per period', low=1, high=100, scenario=PLANT),
     Param('initial_state', [0.0] * 7, 'x0 = psi, psi_rate, phi, phi_rate, tau1, tau2[, M_R]',
           length=(6, 7), scenario=PLANT),
+    # A physical rig's imperfections, which the model lacks (docs/plant.md): the plant core
+    # applies them around the model, and identification estimates them.
+    Param('dead_zone', [0.0, 0.0], 'actuator dead zone of the main and tail rotor: a motor '
+          'voltage within +-dead_zone drives nothing, outside it the excess does', 'V',
+          length=(2,), low=0.0, scenario=PLANT),
+    Param('voltage_offset', [0.0, 0.0], 'voltage offset of the main and tail rotor\'s '
+          'amplifier, added to the applied voltage before the dead zone', 'V', length=(2,),
+          scenario=PLANT),
+    Param('encoder_offset', [0.0, 0.0], 'zero offset of the pitch and yaw encoder: the '
+          'measured angle is the true one plus this', 'rad', length=(2,), scenario=PLANT),
+    Param('input_delay', 0, 'transport delay of both voltages, whole periods', low=0, high=100,
+          scenario=PLANT),
 ) + SOURCE_PARAMETERS[2:-1] + (
     Param('lockstep_timeout', 1.0, 'lockstep: wall time to wait for a command before counting '
           'a miss', 's', low=0.0, above=True, live=True),

@@ -163,6 +163,13 @@ class PlantConfig:
         x0 = (psi, psi', phi, phi', tau1, tau2, M_R).
     perturbation_random : float
         Bound of a uniform relative perturbation drawn per parameter at each reset.
+    dead_zone, voltage_offset : tuple of 2 floats
+        The rotors' actuator imperfections (V): a motor voltage
+        ``actuator(u + voltage_offset, dead_zone)`` (:func:`trms_plant.model.actuator`).
+    encoder_offset : tuple of 2 floats
+        Zero offsets of the pitch and yaw encoders (rad), added to the true angles.
+    input_delay : int
+        Transport delay of the voltages in whole periods.
     """
 
     params: PlantParams
@@ -177,6 +184,15 @@ class PlantConfig:
     substeps: int = 1
     initial_state: tuple = (0.0,) * 7
     perturbation_random: float = 0.0
+    dead_zone: tuple = (0.0, 0.0)
+    voltage_offset: tuple = (0.0, 0.0)
+    encoder_offset: tuple = (0.0, 0.0)
+    input_delay: int = 0
+
+    @property
+    def imperfect_actuator(self) -> bool:
+        """Whether the voltages pass through a dead zone, an offset or a delay."""
+        return (any(self.dead_zone) or any(self.voltage_offset)) or self.input_delay > 0
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | None) -> 'PlantConfig':
@@ -221,4 +237,8 @@ class PlantConfig:
             substeps=v['substeps'],
             initial_state=x0 + (0.0,) * (7 - len(x0)),
             perturbation_random=v['perturbation_random'],
+            dead_zone=tuple(v['dead_zone']),
+            voltage_offset=tuple(v['voltage_offset']),
+            encoder_offset=tuple(v['encoder_offset']),
+            input_delay=v['input_delay'],
         )
