@@ -385,6 +385,50 @@ def cmd_tune(args) -> int:
     return 0
 
 
+def cmd_identify(args) -> int:
+    from trms_analysis.idrecords import IdentificationError
+    from .identify import identify, write_plan
+    if args.plan:
+        if args.bags:
+            print('trms identify: error: --plan writes the experiments; give no bags with it',
+                  file=sys.stderr)
+            return EXIT_USAGE
+        out = Path(args.out or 'identification-plan')
+        paths = write_plan(out, parameter_set=args.start, fidelity=args.fidelity)
+        print(f'trms identify: {len(paths)} experiments in {out}/ (plan: {out / "plan.md"})')
+        return 0
+    if not args.bags:
+        print('trms identify: error: give the bags to fit (or --plan)', file=sys.stderr)
+        return EXIT_USAGE
+    out = Path(args.out) if args.out else _run_dir(None, 'rig', 'identify')
+    command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
+
+    def progress(it, cost):
+        if not args.quiet:
+            print(f'  iteration {it}: cost {cost:.6g}', file=sys.stderr)
+    try:
+        rep = identify(args.bags, out, fidelity=args.fidelity, start=args.start,
+                       fix=tuple(args.fix or ()), validate=tuple(args.validate or ()),
+                       segment_s=args.segment, decimate=args.decimate, progress=progress,
+                       command=command)
+    except IdentificationError as exc:
+        print(f'trms identify: error: {exc}', file=sys.stderr)
+        return EXIT_ERROR
+    for use, key in (('fit', 'fit_pct'), ('validation', 'validation_fit_pct')):
+        for bag, f in rep[key].items():
+            print(f'{use:>10} {bag}: ' + ', '.join(f'{a} {v:.2f} %' for a, v in f.items()
+                                                   if v is not None))
+    held = [n for n, p in rep['parameters'].items() if not p['identifiable']]
+    print(f'held (not separable or fixed): {", ".join(held) or "none"}')
+    print(f'trms identify: {rep["wall_s"]:.1f} s; parameter set {out / "params.yaml"}, '
+          f'plant block {out / "rig.yaml"}, report {out / "report.md"}')
+    if not rep['converged']:
+        print('trms identify: error: the fit did not converge; the report holds the best '
+              'iterate, marked as such', file=sys.stderr)
+        return EXIT_ERROR
+    return 0
+
+
 def cmd_params(args) -> int:
     from trms_common.parameters import document
 
@@ -602,6 +646,34 @@ def build_parser() -> argparse.ArgumentParser:
                     help='SMC, TSMC, STA: search the integral term c0 of the surface too (the '
                          'law\'s variant; without it c0 keeps its value, 0 in the paper\'s form)')
     tu.set_defaults(func=cmd_tune)
+    idp = sub.add_parser('identify', help='learn a rig\'s parameters from recorded bags',
+                         description='Fit the model\'s physical parameters and the rig\'s '
+                                     'imperfections (dead zones, voltage offsets, encoder zero, '
+                                     'input delay) to the measured angles and applied voltages '
+                                     'of recorded bags; write params.yaml (a parameter set), '
+                                     'rig.yaml (a plant block), report.md / report.json and '
+                                     'figures. --plan writes the experiments to record first.')
+    idp.add_argument('bags', nargs='*', help='bags to fit (directories or .mcap files)'
+                     ).completer = _complete_bag
+    idp.add_argument('--plan', action='store_true',
+                     help='write the excitation scenarios (and plan.md) into --out instead')
+    idp.add_argument('--fidelity', choices=['seed', 'full'], default='full',
+                     help='the model to fit (default full)')
+    idp.add_argument('--start', default='feedback_33_949',
+                     help='parameter set to start from and to hold what the data cannot tell '
+                          '(default feedback_33_949)')
+    idp.add_argument('--fix', nargs='+', default=None, metavar='NAME',
+                     help='parameters held at --start\'s values')
+    idp.add_argument('--validate', nargs='+', default=None, metavar='BAG',
+                     help='bags not fitted, for the validation fit')
+    idp.add_argument('--segment', type=float, default=1.0,
+                     help='multiple shooting: seconds per segment (default 1)')
+    idp.add_argument('--decimate', type=int, default=2,
+                     help='samples per integration step of the fit (default 2)')
+    idp.add_argument('--out', default=None,
+                     help='output folder (default runs/<time>-identify-rig)')
+    idp.add_argument('--quiet', action='store_true', help='no iteration log')
+    idp.set_defaults(func=cmd_identify)
     pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
                         description='Print a node\'s parameters with their defaults, units, '
                                     'accepted values and whether they may change live: a '

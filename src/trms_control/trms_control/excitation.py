@@ -61,7 +61,7 @@ class Signal:
         f = lambda k, d=None, **kw: as_float(spec.get(k, d), f'{where}.{k}', **kw)  # noqa: E731
         self.kind = kind
         self.t0 = f('t0', 0.0, minimum=0.0)
-        self.t1 = f('t1', math.inf, minimum=self.t0, strict_min=True)
+        self.t1 = (f('t1', minimum=self.t0, strict_min=True) if 't1' in spec else math.inf)
         if kind == 'hold':
             self.level = f('value')
         elif kind == 'steps':

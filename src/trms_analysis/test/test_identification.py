@@ -1,0 +1,131 @@
+"""Identification: the model's symmetries, the fit on short synthetic records with a known
+truth, and the one-line refusals of data that cannot be identified from."""
+import numpy as np
+import pytest
+
+from trms_analysis import identification as idf
+from trms_analysis.idfit import fit
+from trms_analysis.idrecords import IdentificationError, make_record
+from trms_plant.model import TrmsPlant
+from trms_plant.params import PARAMETER_NAMES, PlantConfig, load_parameter_set
+
+YAW_PARAMETERS = ('I2', 'a2', 'b2', 'B1phi', 'B2phi', 'K2', 'T20', 'T21', 'Kc', 'Tp', 'T0',
+                  'Kgy', 'H', 'dead_zone_tail', 'voltage_offset_tail')
+
+
+def pitch_record(seconds=12.0, fidelity='seed', **plant):
+    """A yaw-locked pitch experiment on a plant off the Feedback set, with imperfections:
+    (record, the true values of every unknown)."""
+    spec = dict(parameter_set='feedback_33_949', fidelity=fidelity, locked='yaw',
+                noise_std=5e-4, perturbation={'I1': 0.1, 'b1': -0.12, 'Mg': 0.07, 'T10': -0.1},
+                dead_zone=[0.12, 0.0], voltage_offset=[0.03, 0.0], encoder_offset=[0.02, 0.0])
+    spec.update(plant)
+    plant_ = TrmsPlant(PlantConfig.from_mapping(spec), np.random.default_rng(3))
+    n = int(seconds * 1000)
+    t = np.arange(n) * 1e-3
+    u1 = np.where(t < 1, 0.0, np.select([t < 4, t < 7, t < 9], [0.8, 1.4, -0.9], 0.4))
+    u1 = u1 + np.where(t > 1, 0.3 * np.sin(2.1 * t) + 0.2 * np.sin(5.3 * t), 0.0)
+    y = np.empty((n, 2))
+    for k in range(n):
+        y[k] = plant_.measure()
+        plant_.step(t[k], 1e-3, u1[k], 0.0)
+    u = np.column_stack([u1, np.zeros(n)])
+    truth = {p: getattr(plant_.params, p) for p in PARAMETER_NAMES}
+    truth.update(dead_zone_main=0.12, dead_zone_tail=0.0, voltage_offset_main=0.03,
+                 voltage_offset_tail=0.0, encoder_offset_pitch=0.02, input_delay=0.0)
+    return make_record('pitch', (np.arange(n) * 1_000_000).astype(np.int64), y, u), truth
+
+
+@pytest.fixture(scope='module')
+def pitch_fit():
+    rec, truth = pitch_record()
+    start = load_parameter_set('feedback_33_949')
+    unk = idf.unknowns(start, [rec], 'seed', fix=YAW_PARAMETERS)
+    res = fit([idf.Shooting.of(rec, 1.0, 2)], unk, 'seed')
+    return rec, truth, res
+
+
+@pytest.mark.parametrize('fidelity', ['seed', 'full'])
+def test_a_symmetry_leaves_the_angles_as_they_were_and_a_change_off_it_does_not(fidelity):
+    rec, truth = pitch_record(4.0, fidelity)
+    rec.locked = 'none'             # both equations evaluated: every symmetry's terms
+    rec.y = rec.y + np.column_stack([np.zeros(len(rec.y)), 0.2 * np.sin(rec.t)])
+    sh = idf.Shooting.of(rec, 1.0, 2)
+    truth.update({'tau1_0@0': 0.3, 'tau2_0@0': 0.2, 'MR_0@0': 0.01})
+    locs = [np.tile([0.1, 0.2, 0.3, 0.4], (len(sh.starts), 1))]
+    base = idf.simulate_segments([sh], [truth], [locs], fidelity, 1e-3)[0]
+    for name, sym in idf.symmetries(fidelity).items():
+        # each unknown times 1.3 ** its exponent (a record's rotor start by its name)
+        scaled = {n: v * 1.3 ** sym.get(n.split('@')[0], 0) for n, v in truth.items()}
+        got = idf.simulate_segments([sh], [scaled], [locs], fidelity, 1e-3)[0]
+        assert np.abs(got - base).max() < 1e-9, name
+    off = dict(truth, b1=truth['b1'] * 1.3)
+    got = idf.simulate_segments([sh], [off], [locs], fidelity, 1e-3)[0]
+    assert np.abs(got - base).max() > 1e-3
+
+
+def test_the_fit_recovers_the_identifiable_combinations_and_the_imperfections(pitch_fit):
+    rec, truth, res = pitch_fit
+    assert res.converged
+    assert res.sigma < 1e-3                         # the noise floor (0.5 mrad + quantization)
+    held = [g for g in idf.GAUGE if g in res.held or g in YAW_PARAMETERS]
+    combos = idf.combinations([n for n in res.unknowns.free if '@' not in n], held, 'seed')
+    std = res.std()
+    for n, combo in combos.items():
+        if n == 'input_delay':          # periods; little of it in 12 s of one axis
+            assert abs(res.values[n] - truth[n]) < max(0.5, 4 * std[n]), (res.values[n], std[n])
+            continue
+        if n in idf.IMPERFECTIONS:
+            assert abs(res.values[n] - truth[n]) < 0.01, n      # V, rad
+            continue
+        est = idf.combination_value(combo, res.values)
+        true = idf.combination_value(combo, truth)
+        # within 1 %, or within four of its own standard deviations where the data say
+        # less (the pitch's damping, from 12 s of a pendulum that takes 10 s to decay)
+        rel = std[n] / abs(res.values[n])
+        what = (idf.combination_text(combo), est, true, rel)
+        assert abs(est / true - 1) < max(0.01, 4 * rel), what
+        assert rel < 0.05, n
+    assert {'I1', 'K1', 'T11'} <= set(res.held)
+
+
+def test_a_free_run_with_the_estimate_follows_the_record(pitch_fit):
+    rec, truth, res = pitch_fit
+    x0 = [rec.y[0, 0] - res.values['encoder_offset_pitch'], 0, 0, 0, 0, 0, 0]
+    yhat = idf.simulate(rec, res.values, x0, 'seed')
+    assert idf.nrmse_fit(rec.y[:, 0], yhat[:, 0]) > 97.0
+    nominal = dict(res.values, **{n: getattr(load_parameter_set('feedback_33_949'), n)
+                                  for n in PARAMETER_NAMES})
+    worse = idf.simulate(rec, nominal, x0, 'seed')
+    assert idf.nrmse_fit(rec.y[:, 0], worse[:, 0]) < 90.0
+
+
+def test_combinations_are_named_as_the_products_the_data_fix():
+    c = idf.combinations(['b1', 'T10', 'Mg'], ['I1', 'I2', 'K1', 'K2', 'T11', 'T21'], 'seed')
+    assert c['b1'] == {'b1': 1, 'I1': -1, 'K1': 1, 'T11': -1}
+    assert idf.combination_text(c['T10']) == 'T10 / T11'
+    assert idf.combination_text(c['Mg']) == 'Mg / I1'
+
+
+def test_unexcited_parameters_are_named_in_a_one_line_error():
+    rec, _ = pitch_record(6.0)
+    unk = idf.unknowns(load_parameter_set('feedback_33_949'), [rec], 'seed')
+    with pytest.raises(IdentificationError, match=r'do not excite a2, b2, B1phi.*--fix them'):
+        fit([idf.Shooting.of(rec, 1.0, 2)], unk, 'seed')
+
+
+def test_records_that_cannot_be_identified_from_are_refused():
+    n = 1500
+    stamps = (np.arange(n) * 1_000_000).astype(np.int64)
+    with pytest.raises(IdentificationError, match='at least 2 s'):
+        make_record('short', stamps, np.zeros((n, 2)), np.zeros((n, 2)))
+    n = 3000
+    stamps = (np.arange(n) * 1_000_000).astype(np.int64)
+    with pytest.raises(IdentificationError, match='neither angle moved'):
+        make_record('still', stamps, np.zeros((n, 2)), np.ones((n, 2)))
+    y = np.column_stack([np.linspace(0, 0.3, n), np.zeros(n)])
+    u = np.full((n, 2), np.nan)
+    with pytest.raises(IdentificationError, match='no span'):
+        make_record('no volts', stamps, y, u)
+    rec = make_record('pitch', stamps, y, np.zeros((n, 2)))
+    assert rec.locked == 'yaw' and rec.spans == [(0, n)]

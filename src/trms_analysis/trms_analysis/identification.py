@@ -1,0 +1,327 @@
+"""Grey-box identification of the TRMS: the model's own parameters fitted to recorded runs.
+
+The model is the plant's (:func:`trms_plant.model.make_rhs`, its batch form, and
+:func:`trms_plant.model.actuator` for the rig's dead zone and offset): no second copy of the
+equations. What is fitted, to the measured angles of one or several records
+(:mod:`trms_analysis.idrecords`):
+
+- the physical parameters of :data:`trms_plant.params.PARAMETER_NAMES` the fidelity uses,
+- the rig's imperfections: each rotor's dead zone and voltage offset, the pitch encoder's zero
+  offset (the yaw's is the yaw's initial angle: yaw has no restoring force), and the input
+  delay (fitted as a fraction of periods, the voltages interpolated between two whole
+  delays, and reported rounded to the whole periods a rig has),
+- each record's initial rotor states, and each segment's initial angles and rates.
+
+The fit is multiple shooting: every record is cut into segments of ``segment_s`` seconds,
+each simulated from its own initial angles and rates (fitted, per segment) and from the
+rotor states that the record's voltages give at its start (the rotor lags and the
+cross-reaction lag are linear: filtered over the whole record, so the segments stay one
+record). Every segment of every parameter perturbation is one column of a batch that the
+model's array form advances in one pass. Levenberg-Marquardt on the normal equations, with
+the segments' initial states eliminated (a Schur complement per segment).
+
+Not every parameter can be told from the angles: scaling a rotor's state against its motor
+gain and thrust coefficients, an inertia with every moment of its axis, or a rotor's time
+constants together leaves the angles as they were (:func:`symmetries`). Those are fixed at
+their start values (``GAUGE``) and the others are then identified as combinations with them
+(:func:`combinations`); any further direction the data leave flat is found from the
+Jacobian (pivoted QR of the scaled normal matrix) and held too, and reported as such.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import lfilter
+
+from trms_plant.model import actuator, make_rhs, rk4_step
+from trms_plant.params import PARAMETER_NAMES, PlantParams
+
+from .idrecords import IdentificationError, Record
+
+IMPERFECTIONS = ('dead_zone_main', 'dead_zone_tail', 'voltage_offset_main',
+                 'voltage_offset_tail', 'encoder_offset_pitch', 'input_delay')
+ROTOR_STARTS = ('tau1_0', 'tau2_0', 'MR_0')
+UNUSED_BY_SEED = ('B2psi', 'B2phi', 'Tp', 'T0')
+# fixed where the angles cannot tell them from the others (one per symmetry below)
+GAUGE = ('I1', 'I2', 'K1', 'K2', 'T11', 'T21')
+# scales of the absolute (not relative) unknowns: V, rad, rad/s, rotor state
+_SCALE = {'dead_zone': 0.1, 'voltage_offset': 0.1, 'encoder_offset': 0.01, 'tau': 0.1,
+          'MR': 0.01, 'input': 1.0}
+RANK_TOL = 1e-6                 # |R_ii| / |R_00| below this: a direction the data leave flat
+FD_STEP = 1e-6
+
+
+def symmetries(fidelity: str) -> dict:
+    """The model's scalings that leave the angles unchanged: name -> {parameter: exponent}
+    (each parameter times c**exponent, for any c > 0). Tested against the model."""
+    seed = fidelity == 'seed'
+    return {
+        'pitch inertia': dict(I1=1, a1=1, b1=1, Mg=1, B1psi=1, B2psi=1, H=1,
+                              **({'Kc': -1} if seed else {})),
+        'yaw inertia': dict(I2=1, a2=1, b2=1, B1phi=1, B2phi=1, Kc=1, MR_0=1),
+        'main rotor state': dict(K1=1, a1=-2, b1=-1, tau1_0=1,
+                                 **({} if seed else {'Kc': -1})),
+        'tail rotor state': dict(K2=1, a2=-2, b2=-1, tau2_0=1),
+        'main rotor time': dict(K1=1, T10=1, T11=1),
+        'tail rotor time': dict(K2=1, T20=1, T21=1),
+    }
+
+
+def combinations(names, fixed, fidelity: str) -> dict:
+    """For each free parameter, the product with the ``fixed`` ones that no symmetry changes:
+    name -> {parameter: exponent} (its own exponent 1). The free estimate, with the fixed
+    parameters at their start values, is that product's value."""
+    sym = list(symmetries(fidelity).values())
+    fixed = [f for f in fixed if any(f in s for s in sym)]
+    E = np.array([[s.get(f, 0) for s in sym] for f in fixed], dtype=float)     # (F, S)
+    out = {}
+    for n in names:
+        e = np.array([s.get(n, 0) for s in sym], dtype=float)
+        if not e.any() or not fixed:
+            out[n] = {n: 1}
+            continue
+        beta, *_ = np.linalg.lstsq(E.T, -e, rcond=None)
+        combo = {n: 1}
+        combo.update({f: round(float(b) * 2) / 2 for f, b in zip(fixed, beta)
+                      if abs(b) > 1e-9})
+        out[n] = combo
+    return out
+
+
+def combination_text(combo: dict) -> str:
+    """``b1 K1 / (I1 T11)`` from {b1: 1, K1: 1, I1: -1, T11: -1}."""
+    def part(items):
+        return ' '.join(n if e == 1 else f'{n}^{e:g}' for n, e in items)
+    num = [(n, e) for n, e in combo.items() if e > 0]
+    den = [(n, -e) for n, e in combo.items() if e < 0]
+    if not den:
+        return part(num)
+    d = part(den)
+    return f'{part(num)} / ({d})' if len(den) > 1 else f'{part(num)} / {d}'
+
+
+def combination_value(combo: dict, values: dict) -> float:
+    """The product's value for the parameter values ``values``."""
+    out = 1.0
+    for n, e in combo.items():
+        out *= values[n] ** e
+    return out
+
+
+@dataclass
+class Unknowns:
+    """The unknowns' names, start values and scales; the free ones are fitted."""
+
+    start: dict
+    free: list
+    scale: dict = field(default_factory=dict)
+
+    def values(self, delta: np.ndarray) -> dict:
+        """Every unknown's value for the free ones' steps ``delta`` (in scale units)."""
+        v = dict(self.start)
+        for n, d in zip(self.free, delta):
+            v[n] = self.start[n] + self.scale[n] * d
+        return v
+
+
+def unknowns(start: PlantParams, records, fidelity: str, fix=()) -> Unknowns:
+    """The fit's unknowns: every parameter the fidelity uses, the imperfections, each record's
+    initial rotor states; ``fix`` (names) held at ``start``'s values."""
+    unused = UNUSED_BY_SEED if fidelity == 'seed' else ()
+    v = {n: getattr(start, n) for n in PARAMETER_NAMES}
+    v.update({n: 0.0 for n in IMPERFECTIONS})
+    scale = {n: abs(v[n]) or 0.01 for n in PARAMETER_NAMES}
+    scale.update({n: _SCALE[n.rsplit('_', 1)[0]] for n in IMPERFECTIONS})
+    for i in range(len(records)):
+        for n in ROTOR_STARTS:
+            v[f'{n}@{i}'] = 0.0
+            scale[f'{n}@{i}'] = _SCALE['MR' if n == 'MR_0' else 'tau']
+    free = [n for n in v if n not in unused and n not in fix
+            and not (fidelity == 'seed' and n.startswith('MR_0'))]
+    return Unknowns(v, free, scale)
+
+
+def params_of(values: dict, name: str = 'identified') -> PlantParams:
+    """The physical parameters of ``values`` as a :class:`PlantParams`."""
+    return PlantParams(name=name, **{n: values[n] for n in PARAMETER_NAMES})
+
+
+# -- the model over a batch of columns -----------------------------------------------------
+
+
+@dataclass
+class Shooting:
+    """One record cut into segments of equal length: segment starts (sample indices), the
+    number of samples per segment, the decimation (samples per integration step)."""
+
+    record: Record
+    starts: np.ndarray
+    length: int
+    decimate: int
+
+    @classmethod
+    def of(cls, record: Record, segment_s: float, decimate: int) -> 'Shooting':
+        L = max(decimate, int(round(segment_s / record.dt)) // decimate * decimate)
+        starts = [a for s0, s1 in record.spans for a in range(s0, s1 - L, L)]
+        if not starts:
+            raise IdentificationError(f'{record.name}: no span as long as a segment '
+                                      f'({segment_s:g} s)')
+        return cls(record, np.array(starts), L, decimate)
+
+    @property
+    def local_names(self) -> tuple:
+        names = []
+        if 0 in self.record.free_axes:
+            names += ['psi0', 'dpsi0']
+        if 1 in self.record.free_axes:
+            names += ['phi0', 'dphi0']
+        return tuple(names)
+
+    def local_start(self, enc_pitch: float) -> np.ndarray:
+        """Initial angles and rates per segment from the angles (a quadratic over 40 ms)."""
+        y, dt = self.record.y, self.record.dt
+        k = np.arange(40)
+        out = []
+        for a in self.starts:
+            row = []
+            for axis in self.record.free_axes:
+                c = np.polyfit(k * dt, y[a:a + 40, axis], 2)
+                row += [c[2] - (enc_pitch if axis == 0 else 0.0), c[1]]
+            out.append(row)
+        return np.array(out)
+
+    def measured(self) -> np.ndarray:
+        """The angles the segments predict: (S, J, axes) at every ``decimate``-th sample."""
+        idx = self.starts[:, None] + np.arange(self.decimate, self.length + 1, self.decimate)
+        return self.record.y[idx][:, :, list(self.record.free_axes)]
+
+
+def delayed(u: np.ndarray, delay: float) -> np.ndarray:
+    """``u`` (n, 2) ``delay`` samples late, 0 before it; a fractional delay interpolates
+    between the two whole ones around it (so that the fit can move it smoothly)."""
+    delay = max(float(delay), 0.0)
+    whole = int(math.floor(delay))
+    frac = delay - whole
+    out = np.concatenate([np.zeros((whole, 2)), u[:len(u) - whole]]) if whole else u
+    if frac > 0.0:
+        later = np.concatenate([np.zeros((1, 2)), out[:-1]])
+        out = (1.0 - frac) * out + frac * later
+    return out
+
+
+def motor_voltages(u: np.ndarray, values: dict, delay: float | None = None) -> np.ndarray:
+    """(2, n) voltages at the motors: ``u`` (n, 2) ``delay`` samples late (default
+    ``values['input_delay']``), then the plant's own :func:`trms_plant.model.actuator`."""
+    u = delayed(u, values.get('input_delay', 0.0) if delay is None else delay)
+    return np.stack([actuator(u[:, i], float(values[f'voltage_offset_{rotor}']),
+                              max(float(values[f'dead_zone_{rotor}']), 0.0))
+                     for i, rotor in enumerate(('main', 'tail'))])
+
+
+def rotor_states(v: np.ndarray, values: dict, index: int, dt: float, fidelity: str):
+    """tau1, tau2, M_R at every sample (each (n,)) for one column's scalar ``values``: the
+    rotor lags' exact discretisation and the cross-reaction lag, from record ``index``'s
+    initial rotor states."""
+    n = v.shape[-1]
+    out = []
+    for i, (K, T0_, T1) in enumerate((('K1', 'T10', 'T11'), ('K2', 'T20', 'T21'))):
+        e = math.exp(-dt * values[T0_] / values[T1])
+        g = (1.0 - e) * values[K] / values[T0_]
+        forced = lfilter([0.0, g], [1.0, -e], v[i])
+        out.append(forced + values[f'tau{i + 1}_0@{index}'] * e ** np.arange(n))
+    if fidelity == 'full':
+        tau1 = out[0]
+        f = math.exp(-dt / values['Tp'])
+        drive = values['Kc'] * (0.5 * (tau1[:-1] + tau1[1:])
+                                + values['T0'] * np.diff(tau1) / dt)
+        mr = np.concatenate([[0.0], lfilter([1.0 - f], [1.0, -f], drive)])
+        out.append(mr + values[f'MR_0@{index}'] * f ** np.arange(n))
+    else:
+        out.append(np.zeros(n))
+    return out
+
+
+LOCKED_INERTIA = 1e12           # a locked axis, in a batch of records: its inertia this large
+
+
+def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
+                      coulomb_velocity: float) -> list:
+    """Predicted angles for C columns of every record's segments in one batch: ``cols[c]``
+    the unknowns' values, ``locals_[c][r]`` (S_r, q_r) record r's segments' initial angles
+    and rates. A locked axis is held by an inertia of :data:`LOCKED_INERTIA` (so that
+    records locked differently share one pass). Returns per record (C, S_r, J, axes_r)."""
+    m = shots[0].decimate
+    J = shots[0].length // m
+    C = len(cols)
+    sizes = [len(sh.starts) for sh in shots]
+    S = sum(sizes)
+    base = {n: np.repeat([c[n] for c in cols], S) for n in PARAMETER_NAMES}
+    x = [np.zeros(C * S) for _ in range(7)]
+    V = np.empty((2, C, S, J))
+    enc = np.repeat([c['encoder_offset_pitch'] for c in cols], S)
+    off = 0
+    for r, sh in enumerate(shots):
+        rec = sh.record
+        blocks = sh.starts[:, None] + np.arange(0, sh.length)      # (S_r, L)
+        sl = np.concatenate([np.arange(c * S + off, c * S + off + sizes[r]) for c in range(C)])
+        for c, val in enumerate(cols):
+            v = motor_voltages(rec.u, val)
+            rs = rotor_states(v, val, r, rec.dt, fidelity)
+            for i in range(3):
+                x[4 + i][c * S + off:c * S + off + sizes[r]] = rs[i][sh.starts]
+            V[:, c, off:off + sizes[r]] = v[:, blocks].reshape(2, sizes[r], J, m).mean(axis=-1)
+        loc = np.concatenate([lc[r] for lc in locals_])             # (C S_r, q)
+        q = 0
+        for axis in rec.free_axes:
+            x[2 * axis][sl] = loc[:, q]
+            x[2 * axis + 1][sl] = loc[:, q + 1]
+            q += 2
+        if rec.locked != 'none':
+            base['I1' if rec.locked == 'pitch' else 'I2'][sl] = LOCKED_INERTIA
+        off += sizes[r]
+    p = PlantParams(name='batch', **base)
+    rhs = make_rhs(p, fidelity, 'none', coulomb_velocity)
+    x = tuple(x)
+    h = m * shots[0].record.dt
+    d = (0.0, 0.0, 0.0, 0.0)
+    out = np.empty((J, 2, C * S))
+    V1, V2 = V[0].reshape(C * S, J), V[1].reshape(C * S, J)
+    for j in range(J):
+        x = rk4_step(rhs, x, V1[:, j], V2[:, j], d, h)
+        out[j, 0] = x[0]
+        out[j, 1] = x[2]
+    out[:, 0] += enc
+    out = out.reshape(J, 2, C, S).transpose(2, 3, 0, 1)          # (C, S, J, 2)
+    res, off = [], 0
+    for r, sh in enumerate(shots):
+        res.append(out[:, off:off + sizes[r]][..., list(sh.record.free_axes)])
+        off += sizes[r]
+    return res
+
+
+def simulate(record: Record, values: dict, x0, fidelity: str,
+             coulomb_velocity: float = 1e-3, start: int = 0) -> np.ndarray:
+    """A free run of the record from sample ``start`` in state ``x0`` (7 states: the pitch
+    physical, the yaw as its encoder reads it, rates, rotor states), the recorded voltages
+    applied: the angles as the encoders read them (n - start, 2)."""
+    from trms_plant.model import make_stepper
+    step = make_stepper(params_of(values), fidelity, record.locked, coulomb_velocity)
+    v = motor_voltages(record.u, values)
+    x = tuple(float(s) for s in x0)
+    d = (0.0, 0.0, 0.0, 0.0)
+    out = np.empty((len(record.y) - start, 2))
+    v1, v2 = v[0, start:].tolist(), v[1, start:].tolist()
+    dt = record.dt
+    for k in range(len(out)):
+        out[k, 0], out[k, 1] = x[0], x[2]
+        x = step(x, v1[k], v2[k], d, dt)
+    out[:, 0] += values['encoder_offset_pitch']
+    return out
+
+
+def nrmse_fit(y: np.ndarray, yhat: np.ndarray) -> float:
+    """MATLAB ``compare``'s fit (%): 100 (1 - |y - yhat| / |y - mean(y)|)."""
+    den = np.linalg.norm(y - y.mean())
+    return float(100.0 * (1.0 - np.linalg.norm(y - yhat) / den)) if den > 0 else math.nan

@@ -1,0 +1,115 @@
+"""What identification reads of a run: the measured angles and the applied voltages.
+
+A record is one bag's ``/trms/measurement`` and ``/trms/applied_command`` aligned by stamp,
+nothing else: identification never reads the true state a simulated bag also holds, nor the
+run folder's parameter files, so that a study judged against a known truth cannot see it.
+Which axis was locked is read from the angles themselves (a locked axis does not move), and
+the record is cut into the spans the model can follow: samples without an applied voltage,
+and stretches at a mechanical stop, are left out.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from trms_common.layout import angles, efforts
+
+from .bag import BagError, read_bag
+
+LOCK_RANGE_RAD = 5e-3           # an axis whose measured angle spans less did not move
+MIN_SECONDS = 2.0               # a shorter record identifies nothing
+STOP_MARGIN_RAD = 0.05          # samples this near the default stops are left out
+
+
+class IdentificationError(RuntimeError):
+    """Data that cannot be identified from, or a fit that cannot be made; one line."""
+
+
+@dataclass
+class Record:
+    """One experiment: angles ``y`` (n, 2) rad, applied voltages ``u`` (n, 2) V over the
+    period after each sample, the period ``dt`` (s), the locked axis (``none``, ``pitch``,
+    ``yaw``) and the spans ``(start, stop)`` of sample indices the fit may use."""
+
+    name: str
+    y: np.ndarray
+    u: np.ndarray
+    dt: float
+    locked: str
+    spans: list
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times from the first sample (s)."""
+        return np.arange(len(self.y)) * self.dt
+
+    @property
+    def free_axes(self) -> tuple:
+        """Indices of the axes that moved (0 pitch, 1 yaw)."""
+        return tuple(i for i, a in enumerate(('pitch', 'yaw')) if a != self.locked)
+
+
+def read_record(path, name: str | None = None) -> Record:
+    """A :class:`Record` from a bag directory (or .mcap file); IdentificationError, one line,
+    for a bag without angles or applied voltages or too short to identify from."""
+    path = Path(path)
+    try:
+        bag = read_bag(path)
+    except BagError as exc:
+        raise IdentificationError(str(exc)) from None
+    ms, meas = bag.table('/trms/measurement', angles)
+    as_, applied = bag.table('/trms/applied_command', efforts)
+    if meas is None or not len(ms):
+        raise IdentificationError(f'{path}: no measured angles (/trms/measurement)')
+    if applied is None or not len(as_):
+        raise IdentificationError(f'{path}: no applied voltages (/trms/applied_command)')
+    order = np.argsort(ms, kind='stable')
+    ms, meas = np.asarray(ms)[order], np.asarray(meas, dtype=float)[order]
+    order = np.argsort(as_, kind='stable')
+    as_, applied = np.asarray(as_)[order], np.asarray(applied, dtype=float)[order]
+    u = np.full(meas.shape, math.nan)
+    idx = np.minimum(np.searchsorted(as_, ms), len(as_) - 1)
+    hit = as_[idx] == ms
+    u[hit] = applied[idx[hit]]
+    return make_record(name or path.name, ms, meas, u)
+
+
+def make_record(name: str, stamps_ns: np.ndarray, y: np.ndarray, u: np.ndarray) -> Record:
+    """A record from stamps (ns), angles and applied voltages (one row per sample)."""
+    if len(stamps_ns) < 3:
+        raise IdentificationError(f'{name}: {len(stamps_ns)} samples; too short to identify')
+    steps = np.diff(stamps_ns)
+    period_ns = float(np.median(steps))
+    if period_ns <= 0:
+        raise IdentificationError(f'{name}: the samples\' stamps do not increase')
+    dt = period_ns * 1e-9
+    if len(y) * dt < MIN_SECONDS:
+        raise IdentificationError(f'{name}: {len(y) * dt:.2f} s of samples; identification '
+                                  f'needs at least {MIN_SECONDS:g} s')
+    moved = [float(np.nanmax(y[:, i]) - np.nanmin(y[:, i])) > LOCK_RANGE_RAD for i in (0, 1)]
+    if not any(moved):
+        raise IdentificationError(f'{name}: neither angle moved (by more than '
+                                  f'{LOCK_RANGE_RAD:g} rad): nothing was excited')
+    locked = 'none' if all(moved) else ('pitch' if not moved[0] else 'yaw')
+    usable = np.isfinite(y).all(1) & np.isfinite(u).all(1)
+    usable &= np.abs(y[:, 0]) < 1.2 - STOP_MARGIN_RAD
+    usable &= np.abs(y[:, 1]) < 3.0 - STOP_MARGIN_RAD
+    # a gap in the stamps (a lost sample) ends a span too
+    gap = np.concatenate([[False], steps > 1.5 * period_ns])
+    spans, start = [], None
+    for k in range(len(y)):
+        if usable[k] and not gap[k] and start is None:
+            start = k
+        elif start is not None and (not usable[k] or gap[k]):
+            spans.append((start, k))
+            start = k if usable[k] else None
+    if start is not None:
+        spans.append((start, len(y)))
+    spans = [s for s in spans if (s[1] - s[0]) * dt >= 1.0]
+    if not spans:
+        raise IdentificationError(f'{name}: no span of a second with angles and applied '
+                                  'voltages within the stops')
+    return Record(name, np.asarray(y, float), np.asarray(u, float), dt, locked, spans)

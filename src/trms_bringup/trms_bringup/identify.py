@@ -1,0 +1,340 @@
+"""``trms identify``: learn a rig's parameters from bags the graph recorded.
+
+- :func:`write_plan`: the experiments, as scenarios ``trms run`` runs on the simulator, the
+  emulated rig or a physical one (``PLAN``), and ``plan.md``, what each excites.
+- :func:`identify`: the grey-box fit (:mod:`trms_analysis.idfit`) of the model's own
+  parameters to the bags' measured angles and applied voltages, then a free run of every bag
+  from its first state (the fit in percent, MATLAB ``compare``'s), and the outputs:
+  ``params.yaml`` (a parameter set as ``config/plant/*.yaml``), ``rig.yaml`` (a scenario's
+  ``plant:`` block with the imperfections), ``report.json``, ``report.md`` and figures.
+
+Bad input is an :class:`~trms_analysis.idrecords.IdentificationError` before anything is
+written; a fit that does not converge writes its report, marked as such.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Shooting, Unknowns,
+                                          combination_text, combinations, nrmse_fit,
+                                          params_of, simulate, unknowns)
+from trms_analysis.idfit import fit
+from trms_analysis.idrecords import IdentificationError, read_record
+from trms_plant.params import PARAMETER_NAMES, load_parameter_set
+
+# The plan: (name, locked axis, seconds, open_loop, what it excites). 180 s in all.
+_PITCH = {'main': [{'kind': 'steps', 't0': 2.0, 'dwell': 4.0,
+                    'levels': [0.6, 1.2, 1.6, 0.9, -0.7, -1.3, 0.3]},
+                   {'kind': 'multisine', 't0': 30.0, 't1': 45.0, 'amplitude': 0.6,
+                    'f_min': 0.08, 'f_max': 1.5, 'components': 10}]}
+_YAW = {'main': [{'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.35, 'bit': 1.5,
+                  'seed': 5}],
+        'tail': [{'kind': 'multisine', 't0': 2.0, 't1': 45.0, 'amplitude': 0.9,
+                  'f_min': 0.1, 'f_max': 2.0, 'components': 10},
+                 {'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.3, 'bit': 0.3,
+                  'seed': 3}],
+        'guard': {'yaw': {'kp': 0.8, 'limit': 0.8}}}
+_COUPLED = {'main': [{'kind': 'hold', 'value': 0.5, 't0': 1.0, 't1': 40.0},
+                     {'kind': 'multisine', 't0': 3.0, 't1': 40.0, 'amplitude': 0.4,
+                      'f_min': 0.08, 'f_max': 1.2, 'components': 8}],
+            'tail': [{'kind': 'multisine', 't0': 3.0, 't1': 40.0, 'amplitude': 0.6,
+                      'f_min': 0.1, 'f_max': 1.5, 'components': 8}],
+            'guard': {'yaw': {'kp': 1.5, 'limit': 1.5}}}
+_VAL_PITCH = {'main': [{'kind': 'chirp', 't0': 1.0, 't1': 15.0, 'amplitude': 0.5,
+                        'f0': 0.05, 'f1': 1.0},
+                       {'kind': 'hold', 'value': 0.8, 't0': 1.0, 't1': 15.0}]}
+_VAL_YAW = {'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 15.0, 'amplitude': 0.8, 'bit': 0.6,
+                      'seed': 11}], 'guard': {'yaw': {'kp': 0.8, 'limit': 0.8}}}
+_VAL_COUPLED = {'main': [{'kind': 'steps', 't0': 1.0, 'dwell': 5.0,
+                          'levels': [0.5, 0.3, 0.6, 0.4]}],
+                'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 20.0, 'amplitude': 0.3, 'bit': 0.8,
+                          'seed': 13}], 'guard': {'yaw': {'kp': 1.5, 'limit': 1.5}}}
+PLAN = (
+    ('id_pitch', 'yaw', 45.0, _PITCH, 'pitch with the yaw locked: a voltage staircase of both '
+     'signs (the static thrust curve against gravity, the dead zone and offset of the main '
+     'rotor, the encoder zero) then a multisine (the pendulum and the rotor lag)'),
+    ('id_yaw', 'pitch', 45.0, _YAW, 'yaw with the pitch locked: a multisine and a PRBS on the '
+     'tail rotor (its thrust, lag, dead zone and offset, the yaw friction), a small PRBS on '
+     'the main rotor (its reaction on the yaw); the measured yaw held loosely (guard)'),
+    ('id_coupled', 'none', 40.0, _COUPLED, 'both axes free: the main rotor raising the beam '
+     'while both rotors swing it (the gyroscopic and centrifugal couplings)'),
+    ('val_pitch', 'yaw', 15.0, _VAL_PITCH, 'validation, pitch: a chirp about 0.8 V (not fitted)'),
+    ('val_yaw', 'pitch', 15.0, _VAL_YAW, 'validation, yaw: another PRBS (not fitted)'),
+    ('val_coupled', 'none', 20.0, _VAL_COUPLED, 'validation, both axes: steps and a PRBS '
+     '(not fitted)'),
+)
+
+
+def plan_scenarios(parameter_set: str = 'feedback_33_949', fidelity: str = 'full',
+                   plant: dict | None = None) -> dict:
+    """The plan's scenarios as mappings: name -> scenario. ``plant`` adds keys to each
+    ``plant:`` block (the simulated rig: a perturbation, imperfections, noise)."""
+    out = {}
+    for name, locked, seconds, profile, what in PLAN:
+        block = {'parameter_set': parameter_set, 'fidelity': fidelity, 'locked': locked,
+                 'counts_per_turn': 4096, 'noise_std': 0.0005}
+        block.update(plant or {})
+        out[name] = {'name': name, 'description': what, 'duration': seconds, 'rate_hz': 1000,
+                     'seed': 0, 'plant': block, 'safety': {'watchdog_timeout': 0.1},
+                     'open_loop': profile}
+    return out
+
+
+def write_plan(out: Path, parameter_set: str = 'feedback_33_949', fidelity: str = 'full',
+               plant: dict | None = None) -> list:
+    """Write the plan's scenarios and ``plan.md`` into ``out``; returns the scenario paths."""
+    from .scenario import scenario_from_mapping
+    out = Path(out)
+    scenarios = plan_scenarios(parameter_set, fidelity, plant)
+    for name, data in scenarios.items():
+        scenario_from_mapping(data)                   # each one loads, or nothing is written
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    lines = ['# Identification plan', '',
+             f'{sum(p[2] for p in PLAN):g} s of rig time in {len(PLAN)} experiments, each a '
+             'scenario for `trms run` (the simulator as written; for a rig add its `bridge:` '
+             'block and lock the axis named by hand). Fit with the `id_*` bags, validate with '
+             'the `val_*` ones:', '',
+             '| experiment | lock | s | what it excites |', '| --- | --- | --- | --- |']
+    for name, locked, seconds, _, what in PLAN:
+        p = out / f'{name}.yaml'
+        p.write_text(yaml.safe_dump(scenarios[name], sort_keys=False))
+        paths.append(p)
+        lines.append(f'| `{name}` | {locked} | {seconds:g} | {what} |')
+    lines += ['', 'Record each (the bag goes to `<out>/bag`):', '', '```bash']
+    lines += [f'trms run {out / n}.yaml --out runs/{n}' for n, *_ in PLAN]
+    lines += ['trms identify ' + ' '.join(f'runs/{n}/bag' for n, *_ in PLAN if n[:3] == 'id_')
+              + ' --validate ' + ' '.join(f'runs/{n}/bag' for n, *_ in PLAN if n[:3] == 'val')
+              + ' --out runs/identified', '```', '']
+    (out / 'plan.md').write_text('\n'.join(lines))
+    return paths
+
+
+def initial_state(record, values: dict, fidelity: str, segment_s: float, decimate: int):
+    """A record's first state for the identified model (its initial angles, rates and rotor
+    states fitted with the parameters held): (sample index, x0)."""
+    sh = Shooting.of(record, segment_s, decimate)
+    start = {n: v for n, v in values.items() if '@' not in n}
+    names = [f'{n}@0' for n in ROTOR_STARTS if not (fidelity == 'seed' and n == 'MR_0')]
+    start.update({n: 0.0 for n in names})
+    scale = {n: 0.1 for n in names}
+    res = fit([sh], Unknowns(start, names, scale), fidelity, gauge=False,
+              check_excited=False, max_iter=15)
+    v, loc = res.values, res.locals[0][0]
+    from trms_analysis.identification import motor_voltages, rotor_states
+    rs = rotor_states(motor_voltages(record.u, v), v, 0, record.dt, fidelity)
+    a = int(sh.starts[0])
+    x = [float(np.mean(record.y[:, 0]) - v['encoder_offset_pitch']), 0.0,
+         float(np.mean(record.y[:, 1])), 0.0]
+    q = 0
+    for axis in record.free_axes:
+        x[2 * axis], x[2 * axis + 1] = float(loc[q]), float(loc[q + 1])
+        q += 2
+    return a, x + [float(rs[i][a]) for i in range(3)]
+
+
+def free_run_fit(record, values, fidelity, segment_s, decimate) -> tuple:
+    """(fit % per axis name, measured, simulated, first sample) of a free run of ``record``."""
+    a, x0 = initial_state(record, values, fidelity, segment_s, decimate)
+    yhat = simulate(record, values, x0, fidelity, start=a)
+    y = record.y[a:]
+    fits = {name: (nrmse_fit(y[:, i], yhat[:, i]) if i in record.free_axes else None)
+            for i, name in enumerate(('pitch', 'yaw'))}
+    return fits, y, yhat, a
+
+
+def _whiteness(residuals, record, lags: int = 20, every: int = 10) -> dict:
+    """The largest autocorrelation of the fit's residuals at lags 1..``lags`` (every
+    ``every``-th residual), against the 99 % bound 2.58 / sqrt(N)."""
+    out = {}
+    per_axis = residuals.reshape(residuals.shape[0], -1, len(record.free_axes))
+    for a, axis in enumerate(record.free_axes):
+        e = per_axis[:, ::every, a].ravel()
+        e = e - e.mean()
+        den = float(e @ e)
+        rho = [float(e[:-k] @ e[k:]) / den for k in range(1, lags + 1)] if den > 0 else [0.0]
+        bound = 2.58 / math.sqrt(e.size)
+        out[('pitch', 'yaw')[axis]] = {'max_autocorrelation': max(abs(r) for r in rho),
+                                       'bound_99pct': bound,
+                                       'white': max(abs(r) for r in rho) <= bound}
+    return out
+
+
+def _noise_floor(record) -> float:
+    """The angles' measurement noise (rad): the second differences' spread / sqrt(6)."""
+    d2 = np.diff(record.y[:, list(record.free_axes)], n=2, axis=0)
+    return float(np.median(np.abs(d2)) / 0.6745 / math.sqrt(6.0))
+
+
+def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_33_949',
+             fix=(), validate=(), segment_s: float = 1.0, decimate: int = 2,
+             progress=None, command: str = '') -> dict:
+    """Fit the model to ``bags``, check it on ``validate``, write the outputs into ``out``.
+    Returns the report; raises IdentificationError (nothing written) for bad input."""
+    t0 = time.perf_counter()
+    known = set(PARAMETER_NAMES) | set(IMPERFECTIONS)
+    bad = [n for n in fix if n not in known]
+    if bad:
+        raise IdentificationError(f'--fix: unknown parameter(s) {", ".join(bad)}; known: '
+                                  f'{", ".join(sorted(known))}')
+    if fidelity not in ('seed', 'full'):
+        raise IdentificationError(f'--fidelity: expected seed or full, got {fidelity!r}')
+    params0 = load_parameter_set(start)
+    records = [read_record(b, _label(b)) for b in bags]
+    vrecords = [read_record(b, _label(b)) for b in validate]
+    dts = {round(r.dt, 9) for r in records + vrecords}
+    if len(dts) > 1:
+        raise IdentificationError(f'the bags are sampled at different rates ({sorted(dts)} s)')
+    unk = unknowns(params0, records, fidelity, fix)
+    shots = [Shooting.of(r, segment_s, decimate) for r in records]
+    res = fit(shots, unk, fidelity, progress=progress)
+    if 'input_delay' in res.unknowns.free:       # a rig's delay is whole periods
+        res.values['input_delay'] = float(round(res.values['input_delay']))
+    v = res.values
+    report = _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
+    report.update(wall_s=round(time.perf_counter() - t0, 2), command=command,
+                  bags=[str(b) for b in bags], validation_bags=[str(b) for b in validate])
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ident = params_of(v, name=f'identified from {", ".join(r.name for r in records)}')
+    (out / 'params.yaml').write_text(
+        '# Identified by trms identify (report.md); usable as a parameter_set.\n'
+        + yaml.safe_dump({'name': ident.name,
+                          **{n: float(getattr(ident, n)) for n in PARAMETER_NAMES}},
+                         sort_keys=False))
+    rig = {'parameter_set': str((out / 'params.yaml').resolve()), 'fidelity': fidelity,
+           'dead_zone': [_r(max(v['dead_zone_main'], 0.0)),
+                         _r(max(v['dead_zone_tail'], 0.0))],
+           'voltage_offset': [_r(v['voltage_offset_main']), _r(v['voltage_offset_tail'])],
+           'encoder_offset': [_r(v['encoder_offset_pitch']), 0.0],
+           'input_delay': int(v['input_delay'])}
+    (out / 'rig.yaml').write_text('# The identified rig as a scenario\'s plant block '
+                                  '(the yaw\'s zero is arbitrary: 0)\n'
+                                  + yaml.safe_dump({'plant': rig}, sort_keys=False))
+    curves = report.pop('_curves')
+    (out / 'report.json').write_text(json.dumps(report, indent=1))
+    (out / 'report.md').write_text(report_markdown(report))
+    _figures(curves, out)
+    return report
+
+
+def _r(x) -> float:
+    return round(float(x), 6)
+
+
+def _label(bag) -> str:
+    p = Path(bag)
+    return p.parent.name if p.name == 'bag' else p.stem
+
+
+def _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix) -> dict:
+    v, std = res.values, res.std()
+    physical = [n for n in res.unknowns.free if '@' not in n and n not in IMPERFECTIONS]
+    combos = combinations(physical, [g for g in GAUGE if g in res.held or g in fix], fidelity)
+    params = {}
+    start = params0.as_dict()
+    for n in list(PARAMETER_NAMES) + list(IMPERFECTIONS):
+        s = float(start.get(n, 0.0))
+        if n in std:
+            e, sd = float(v[n]), std[n]
+            combo = combos.get(n, {n: 1})
+            params[n] = {'estimate': e, 'ci95': [e - 1.96 * sd, e + 1.96 * sd], 'start': s,
+                         'identifiable': True, 'combination': combination_text(combo),
+                         'exponents': combo}
+        else:
+            why = res.held.get(n) or ('fixed (--fix)' if n in fix else
+                                      'not in the ' + fidelity + ' model')
+            params[n] = {'estimate': float(v.get(n, s)), 'ci95': None, 'start': s,
+                         'identifiable': False, 'held_because': why}
+    fits, vfits, curves = {}, {}, {}
+    for target, recs in ((fits, records), (vfits, vrecords)):
+        for r in recs:
+            f, y, yhat, a = free_run_fit(r, v, fidelity, segment_s, decimate)
+            target[r.name] = f
+            every = max(1, len(y) // 2000)
+            curves[r.name] = {'t': (r.t[a:][::every]).tolist(), 'y': y[::every].tolist(),
+                              'yhat': yhat[::every].tolist(), 'free': list(r.free_axes)}
+    noise = float(np.median([_noise_floor(r) for r in records]))
+    whiteness = {r.name: _whiteness(rr, r) for r, rr in zip(records, res.residuals)}
+    mismatch = res.sigma > 1.5 * noise
+    return {'fidelity': fidelity, 'start': params0.name, 'converged': bool(res.converged),
+            'iterations': res.iterations, 'model_evaluations': res.evaluations,
+            'parameters': params, 'fit_pct': fits, 'validation_fit_pct': vfits,
+            'residual_rms_rad': res.sigma, 'noise_floor_rad': noise,
+            'structural_mismatch': bool(mismatch), 'whiteness': whiteness,
+            'locked': {r.name: r.locked for r in records + vrecords}, '_curves': curves}
+
+
+def report_markdown(rep: dict) -> str:
+    """The report as Markdown."""
+    lines = ['# Identification report', '',
+             f'Fidelity `{rep["fidelity"]}`, start set `{rep["start"]}`; '
+             + ('converged' if rep['converged'] else '**the fit did not converge: this is the '
+                'best iterate**') + f' in {rep["iterations"]} iterations '
+             f'({rep["model_evaluations"]} model runs, {rep.get("wall_s", 0):.1f} s).', '',
+             f'Residual rms {1e3 * rep["residual_rms_rad"]:.3f} mrad against a measurement '
+             f'noise of {1e3 * rep["noise_floor_rad"]:.3f} mrad'
+             + ('; **the residuals exceed the noise: the model does not explain these data '
+                '(a structural mismatch, or a parameter held at a wrong value)**.'
+                if rep['structural_mismatch'] else '.'), '',
+             '## Parameters', '',
+             '| parameter | identified as | start | estimate | 95 % interval |',
+             '| --- | --- | --- | --- | --- |']
+    for n, p in rep['parameters'].items():
+        if p['identifiable']:
+            lo, hi = p['ci95']
+            lines.append(f'| {n} | {p["combination"]} | {p["start"]:.6g} | '
+                         f'{p["estimate"]:.6g} | [{lo:.6g}, {hi:.6g}] |')
+    lines += ['', 'Held at the start value (the data cannot tell them):', '']
+    lines += [f'- {n} = {p["estimate"]:.6g}: {p["held_because"]}'
+              for n, p in rep['parameters'].items() if not p['identifiable']]
+    lines += ['', 'An identified combination is the product named: its value is what the data '
+              'fix; the parameter\'s estimate is that product with the held parameters at '
+              'their start values (so the set reproduces the angles as it stands).', '',
+              '## Fit (free run from the bag\'s first state, NRMSE %)', '',
+              '| bag | use | pitch | yaw | residuals white (pitch / yaw) |',
+              '| --- | --- | --- | --- | --- |']
+
+    def pct(v):
+        return 'locked' if v is None else f'{v:.2f}'
+
+    for use, key in (('fit', 'fit_pct'), ('validation', 'validation_fit_pct')):
+        for bag, f in rep[key].items():
+            w = rep['whiteness'].get(bag, {})
+            white = ' / '.join(('yes' if w[a]['white'] else
+                                f'no ({w[a]["max_autocorrelation"]:.2f})') if a in w else '-'
+                               for a in ('pitch', 'yaw')) if w else ''
+            lines.append(f'| {bag} | {use} | {pct(f["pitch"])} | {pct(f["yaw"])} | {white} |')
+    lines += ['', 'Figures: `fit_<bag>.png` (measured and simulated angles).', '']
+    return '\n'.join(lines)
+
+
+def _figures(curves: dict, out: Path) -> list:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    files = []
+    for bag, c in curves.items():
+        fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+        y, yhat = np.array(c['y']), np.array(c['yhat'])
+        for i, (ax, name) in enumerate(zip(axes, ('pitch', 'yaw'))):
+            ax.plot(c['t'], y[:, i], label='measured', lw=1)
+            if i in c['free']:
+                ax.plot(c['t'], yhat[:, i], '--', label='identified model (free run)', lw=1)
+            ax.set_ylabel(f'{name} (rad)')
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(loc='best', fontsize=8)
+        axes[0].set_title(bag)
+        axes[1].set_xlabel('t (s)')
+        f = out / f'fit_{bag}.png'
+        fig.tight_layout()
+        fig.savefig(f, dpi=90)
+        plt.close(fig)
+        files.append(f)
+    return files

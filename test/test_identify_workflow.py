@@ -1,0 +1,74 @@
+"""trms identify end to end: the plan's scenarios, an experiment recorded through the ROS
+graph, the fit from its bag alone, and the refusals of bad input."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+from trms_bringup.cli import main
+from trms_bringup.identify import PLAN, write_plan
+from trms_bringup.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_plan_writes_loadable_experiments_within_180_s_of_rig_time(tmp_path):
+    paths = write_plan(tmp_path)
+    assert [p.stem for p in paths] == [p[0] for p in PLAN]
+    total = 0.0
+    for p in paths:
+        scn = load_scenario(str(p))
+        assert not scn.closed_loop and scn.excitation
+        total += scn.duration
+    assert total <= 180.0
+    assert 'trms identify runs/id_pitch/bag' in (tmp_path / 'plan.md').read_text()
+
+
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / 'out'
+    assert main(['identify', str(tmp_path / 'nothing'), '--out', str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('trms identify: error:')
+    assert not out.exists()
+    assert main(['identify', '--out', str(out)]) == 2
+    assert main(['identify', str(tmp_path), '--fix', 'nonsense', '--out', str(out)]) == 1
+    assert 'unknown parameter' in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_an_experiment_recorded_through_the_graph_identifies_its_rig(tmp_path):
+    """The plan's pitch experiment, shortened, on a rig off the Feedback set with a dead zone
+    and an encoder offset, recorded by `trms run`; `trms identify` on the bag alone."""
+    write_plan(tmp_path / 'plan', plant={'perturbation': {'b1': -0.1, 'Mg': 0.08},
+                                         'dead_zone': [0.1, 0.0],
+                                         'encoder_offset': [0.02, 0.0]})
+    env = dict(os.environ, ROS_DOMAIN_ID='77')
+    trms = [sys.executable, '-m', 'trms_bringup.cli']
+    run = subprocess.run(trms + ['run', str(tmp_path / 'plan' / 'id_pitch.yaml'), '--duration',
+                                 '14', '--out', str(tmp_path / 'run'), '--quiet'],
+                         capture_output=True, text=True, timeout=180, env=env, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr[-2000:]
+    fix = ['I2', 'a2', 'b2', 'B1phi', 'B2phi', 'K2', 'T20', 'T21', 'Kc', 'Tp', 'T0', 'Kgy', 'H',
+           'dead_zone_tail', 'voltage_offset_tail', 'input_delay', 'B2psi']
+    ident = subprocess.run(trms + ['identify', str(tmp_path / 'run' / 'bag'), '--fidelity',
+                                   'full', '--fix', *fix, '--out', str(tmp_path / 'id'),
+                                   '--quiet'],
+                           capture_output=True, text=True, timeout=300, env=env)
+    assert ident.returncode == 0, ident.stderr[-2000:]
+    rep = json.loads((tmp_path / 'id' / 'report.json').read_text())
+    assert rep['fit_pct']['run']['pitch'] > 97.0
+    assert abs(rep['parameters']['dead_zone_main']['estimate'] - 0.1) < 0.01
+    assert abs(rep['parameters']['encoder_offset_pitch']['estimate'] - 0.02) < 0.002
+    mg = rep['parameters']['Mg']
+    assert mg['combination'] == 'Mg / I1'
+    assert abs(mg['estimate'] / (0.32 * 1.08) - 1) < 0.01
+    params = yaml.safe_load((tmp_path / 'id' / 'params.yaml').read_text())
+    scn = load_scenario(str(tmp_path / 'plan' / 'val_pitch.yaml'))
+    assert params['name'].startswith('identified')
+    rig = yaml.safe_load((tmp_path / 'id' / 'rig.yaml').read_text())['plant']
+    assert rig['parameter_set'].endswith('params.yaml') and scn.plant['locked'] == 'yaw'
+    assert (tmp_path / 'id' / 'fit_run.png').is_file()
+    assert 'Mg / I1' in (tmp_path / 'id' / 'report.md').read_text()
