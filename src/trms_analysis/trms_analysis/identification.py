@@ -8,8 +8,8 @@ equations. What is fitted, to the measured angles of one or several records
 - the physical parameters of :data:`trms_plant.params.PARAMETER_NAMES` the fidelity uses,
 - the rig's imperfections: each rotor's dead zone and voltage offset, the pitch encoder's zero
   offset (the yaw's is the yaw's initial angle: yaw has no restoring force), and the input
-  delay (fitted as a fraction of periods, the voltages interpolated between two whole
-  delays, and reported rounded to the whole periods a rig has),
+  delay (fitted in fractions of a period, the voltages interpolated between whole delays, and
+  reported rounded to the whole periods a rig has),
 - each record's initial rotor states, and each segment's initial angles and rates.
 
 The fit is multiple shooting: every record is cut into segments of ``segment_s`` seconds,
@@ -199,16 +199,27 @@ class Shooting:
 
 
 def delayed(u: np.ndarray, delay: float) -> np.ndarray:
-    """``u`` (n, 2) ``delay`` samples late, 0 before it; a fractional delay interpolates
-    between the two whole ones around it (so that the fit can move it smoothly)."""
+    """``u`` (n, 2) ``delay`` samples late, 0 before it. A fractional delay interpolates with
+    Catmull-Rom's cubic (four samples; exact at whole delays, and smooth in the delay across
+    them, so that the fit's steps in it converge as they do in the other unknowns)."""
     delay = max(float(delay), 0.0)
     whole = int(math.floor(delay))
-    frac = delay - whole
-    out = np.concatenate([np.zeros((whole, 2)), u[:len(u) - whole]]) if whole else u
-    if frac > 0.0:
-        later = np.concatenate([np.zeros((1, 2)), out[:-1]])
-        out = (1.0 - frac) * out + frac * later
-    return out
+    f = delay - whole
+    if f == 0.0:
+        return _shift(u, whole)
+    f2, f3 = f * f, f * f * f
+    weights = ((-f3 + 2 * f2 - f) / 2, (3 * f3 - 5 * f2 + 2) / 2, (-3 * f3 + 4 * f2 + f) / 2,
+               (f3 - f2) / 2)
+    return sum(w * _shift(u, whole + k) for w, k in zip(weights, (-1, 0, 1, 2)))
+
+
+def _shift(u: np.ndarray, k: int) -> np.ndarray:
+    """``u`` k samples late (0 before the first), or -k early (the last held after it)."""
+    if k == 0:
+        return u
+    if k > 0:
+        return np.concatenate([np.zeros((k,) + u.shape[1:]), u[:len(u) - k]])
+    return np.concatenate([u[-k:], np.repeat(u[-1:], -k, axis=0)])
 
 
 def motor_voltages(u: np.ndarray, values: dict, delay: float | None = None) -> np.ndarray:
@@ -243,6 +254,9 @@ def rotor_states(v: np.ndarray, values: dict, index: int, dt: float, fidelity: s
     return out
 
 
+# what the motor voltages and the rotor states depend on
+_ROTOR_KEYS = ('K1', 'T10', 'T11', 'K2', 'T20', 'T21', 'Kc', 'Tp', 'T0') + tuple(
+    n for n in IMPERFECTIONS if n != 'encoder_offset_pitch')
 LOCKED_INERTIA = 1e12           # a locked axis, in a batch of records: its inertia this large
 
 
@@ -266,12 +280,19 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
         rec = sh.record
         blocks = sh.starts[:, None] + np.arange(0, sh.length)      # (S_r, L)
         sl = np.concatenate([np.arange(c * S + off, c * S + off + sizes[r]) for c in range(C)])
+        done = {}               # the columns that differ only in the mechanics share these
         for c, val in enumerate(cols):
-            v = motor_voltages(rec.u, val)
-            rs = rotor_states(v, val, r, rec.dt, fidelity)
+            key = tuple(val[n] for n in _ROTOR_KEYS) + tuple(
+                val[f'{n}@{r}'] for n in ROTOR_STARTS if f'{n}@{r}' in val)
+            if key not in done:
+                v = motor_voltages(rec.u, val)
+                rs = rotor_states(v, val, r, rec.dt, fidelity)
+                done[key] = ([rs[i][sh.starts] for i in range(3)],
+                             v[:, blocks].reshape(2, sizes[r], J, m).mean(axis=-1))
+            starts, means = done[key]
             for i in range(3):
-                x[4 + i][c * S + off:c * S + off + sizes[r]] = rs[i][sh.starts]
-            V[:, c, off:off + sizes[r]] = v[:, blocks].reshape(2, sizes[r], J, m).mean(axis=-1)
+                x[4 + i][c * S + off:c * S + off + sizes[r]] = starts[i]
+            V[:, c, off:off + sizes[r]] = means
         loc = np.concatenate([lc[r] for lc in locals_])             # (C S_r, q)
         q = 0
         for axis in rec.free_axes:
@@ -287,9 +308,9 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
     h = m * shots[0].record.dt
     d = (0.0, 0.0, 0.0, 0.0)
     out = np.empty((J, 2, C * S))
-    V1, V2 = V[0].reshape(C * S, J), V[1].reshape(C * S, J)
+    V1, V2 = V[0].reshape(C * S, J).T.copy(), V[1].reshape(C * S, J).T.copy()
     for j in range(J):
-        x = rk4_step(rhs, x, V1[:, j], V2[:, j], d, h)
+        x = rk4_step(rhs, x, V1[j], V2[j], d, h)
         out[j, 0] = x[0]
         out[j, 1] = x[2]
     out[:, 0] += enc

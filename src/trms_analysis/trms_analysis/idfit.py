@@ -24,6 +24,8 @@ from .identification import (FD_STEP, GAUGE, RANK_TOL, Unknowns, simulate_segmen
 from .idrecords import IdentificationError
 
 LOCAL_STEP = 1e-7               # forward-difference step of an initial angle or rate
+POOR = 0.5                      # a 95 % half-width above this share of the scale: held
+LOWER = {'dead_zone_main': 0.0, 'dead_zone_tail': 0.0, 'input_delay': 0.0}
 CHI2_STEP = 0.1                 # a step that lowers chi-square by less: converged
 EXCITED_RAD = 1e-5              # rms angle change per unit of a parameter below this: unexcited
 
@@ -101,12 +103,15 @@ def _normal(lin, P):
     blocks needed to back-substitute the local steps."""
     A, g, blocks = np.zeros((P, P)), np.zeros(P), []
     for r, G, L in lin:
-        A += np.einsum('snp,snq->pq', G, G)
-        g += np.einsum('snp,sn->p', G, r)
-        B = np.einsum('snp,snq->spq', G, L)          # (S, P, q)
-        D = np.einsum('snp,snq->spq', L, L)          # (S, q, q)
-        lv = np.einsum('snq,sn->sq', L, r)
-        blocks.append((B, D, lv, np.einsum('snp,sn->sp', G, r)))
+        Gt, Lt = G.transpose(0, 2, 1), L.transpose(0, 2, 1)
+        flat = G.reshape(-1, P)
+        A += flat.T @ flat
+        gs = (Gt @ r[:, :, None])[:, :, 0]             # (S, P)
+        g += gs.sum(axis=0)
+        B = Gt @ L                                     # (S, P, q)
+        D = Lt @ L                                     # (S, q, q)
+        lv = (Lt @ r[:, :, None])[:, :, 0]             # (S, q)
+        blocks.append((B, D, lv, gs))
     return A, g, blocks
 
 
@@ -124,7 +129,10 @@ def _reduced(A, g, blocks, lam):
 
 def _steps(A, g, blocks, lam):
     Ar, gr, solved = _reduced(A, g, blocks, lam)
-    dg = -np.linalg.solve(Ar, gr)
+    try:
+        dg = -np.linalg.solve(Ar, gr)
+    except np.linalg.LinAlgError:          # a column without effect (an unknown at a bound)
+        dg = -np.linalg.lstsq(Ar, gr, rcond=None)[0]
     dl = [-np.einsum('sqk,sk->sq', Dinv, lv + np.einsum('spk,p->sk', B, dg))
           for (B, _, lv, _), (_, Dinv) in zip(blocks, solved)]
     return dg, dl
@@ -150,7 +158,32 @@ def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
         progress=None) -> FitResult:
     """Fit ``unk``'s free unknowns to the records of ``shots``. ``gauge``: hold
     :data:`GAUGE`'s parameters (the symmetries' scales) at their start.
-    ``progress(iteration, cost)`` after each iteration."""
+    ``progress(iteration, cost)`` after each iteration.
+
+    An unknown whose 95 % interval comes out wider than :data:`POOR` of its scale (its start
+    value, or the typical size of an imperfection) is held at its start too, and the rest
+    fitted again from where they are: the data do not tell it."""
+    res = _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
+               progress)
+    std = res.std()
+    poor = {n: 1.96 * sd for n, sd in std.items()
+            if '@' not in n and 1.96 * sd > POOR * unk.scale[n]}
+    if not poor:
+        return res
+    start = dict(unk.start)
+    start.update({n: v for n, v in res.values.items() if n not in poor})
+    again = Unknowns(start, [n for n in res.unknowns.free if n not in poor], unk.scale)
+    out = _fit(shots, again, fidelity, max_iter, coulomb_velocity, False, False, progress)
+    out.held = dict(res.held, **out.held, **{
+        n: f'poorly determined by these data (95 % half-width {w:.3g}); held at the start'
+        for n, w in poor.items()})
+    out.iterations += res.iterations
+    out.evaluations += res.evaluations
+    return out
+
+
+def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
+         progress) -> FitResult:
     held = {}
     if gauge:
         for name, sym in symmetries(fidelity).items():
@@ -185,10 +218,13 @@ def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
         A, g, blocks = _normal(lin, P)
     cost = _cost([r for r, _, _ in lin])
     lam, converged, it = 1e-3, False, 0
+    # the unknowns that cannot go below 0 (a dead zone, the delay): their steps stop there
+    floor = np.array([(LOWER[n] - unk.start[n]) / unk.scale[n] if n in LOWER else -np.inf
+                      for n in unk.free])
     for it in range(1, max_iter + 1):
         while True:
             dg, dl = _steps(A, g, blocks, lam)
-            nd, nl = delta + dg, [lc + d for lc, d in zip(locs, dl)]
+            nd, nl = np.maximum(delta + dg, floor), [lc + d for lc, d in zip(locs, dl)]
             new = _cost(prob.residuals(nd, nl))
             if new < cost:
                 break

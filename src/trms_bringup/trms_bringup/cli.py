@@ -132,7 +132,7 @@ def cmd_run(args) -> int:
     run_dir = _run_dir(args.out, scn.name, 'run')
     run_dir.mkdir(parents=True, exist_ok=True)
     from .graph_launch import (GraphError, bag_run_data, run_plant_with_driver,
-                               run_scenario_graph)
+                               run_rig_with_driver, run_scenario_graph)
     print(f'trms run: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz, {args.mode}'
           + (f', law {scn.controller["law"]}' if scn.closed_loop else ', open loop')
           + f'; layout {args.layout}, output in {run_dir}', file=sys.stderr)
@@ -157,14 +157,20 @@ def cmd_run(args) -> int:
                                                    live=args.live, part=args.part,
                                                    peer=args.peer)
         else:
+            # the profile's time is the sample's index times the period, as the in-process
+            # engine's, in both modes (a realtime stamp is the wall clock's)
+            period_ns = int(round(1e9 / scn.rate_hz))
+
+            def policy(k, t, y):
+                return scn.voltage(k * period_ns * 1e-9, y)
             if scn.on_rig:
-                print('trms run: error: an open-loop experiment on a rig is not supported yet '
-                      '(run it on the simulator)', file=sys.stderr)
-                return EXIT_USAGE
-            res = run_plant_with_driver(
-                plant_node_params(scn, mode=args.mode), lambda k, t, y: scn.voltage(t, y),
-                scn.steps, run_dir, domain_id=args.domain_id, progress=bar, record=True,
-                compression=args.compress)
+                res = run_rig_with_driver(scn, policy, run_dir, domain_id=args.domain_id,
+                                          progress=bar, compression=args.compress)
+            else:
+                res = run_plant_with_driver(
+                    plant_node_params(scn, mode=args.mode), policy, scn.steps, run_dir,
+                    domain_id=args.domain_id, progress=bar, record=True,
+                    compression=args.compress)
             data, codes, wall = (bag_run_data(res.bag, {'mode': args.mode, 'bag': str(res.bag)}),
                                  res.exit_codes, res.wall_s)
     except GraphError as exc:

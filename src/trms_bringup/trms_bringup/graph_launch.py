@@ -211,6 +211,42 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
                           bag=bag)
 
 
+def run_rig_with_driver(scn, policy: Callable, run_dir: Path, *,
+                        domain_id: int | None = None, progress: Callable | None = None,
+                        compression: str = 'none',
+                        timeout: float | None = None) -> LockstepResult:
+    """An open-loop experiment on the rig path: the bridge (and, for an emulated rig, the
+    device emulator) in realtime, answered sample by sample by a driver in this process
+    (``policy(k, t, y)``), recorded to ``run_dir/bag`` by a recorder of its own."""
+    from .driver_node import LockstepDriver
+    from .scenario import EMULATOR_LINK, RT_PRIORITY, bridge_node_params, emulator_args
+
+    link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
+    port = str(link) if link else (scn.bridge['port'] if not scn.emulated else EMULATOR_LINK)
+    bag = Path(run_dir) / 'bag'
+    # the driver and the recorder read the measurement and the applied voltages
+    params = bridge_node_params(scn, port, start_peers=2, start_applied_peers=2,
+                                rt_priority=RT_PRIORITY)
+    timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
+    with Graph(run_dir, domain_id) as g:
+        if link is not None:
+            g.add_process('emulator', 'trms_bridge.emulator', emulator_args(scn, str(link)))
+            g.wait_for_path(link, 'emulator')
+        g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
+              {'bag': str(bag), 'compression': compression, 'live_port': 0,
+               'log_time': 'reception'})
+        g.add('bridge', 'trms_bridge.bridge_node', '/trms/bridge', params)
+        driver = g.node(LockstepDriver, policy, scn.steps)
+        report = (lambda: progress(len(driver.measurements), scn.steps)) if progress else None
+        wall = g.spin_until(lambda: driver.done, timeout, progress=report,
+                            allow_exit=('bridge',))
+        g.wait_exit('bridge', 5.0)
+        g.spin_for(0.2)
+        codes = g.stop()
+    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir),
+                          bag=bag)
+
+
 def bag_run_data(bag: Path, info: dict):
     """The run's data as its bag holds it (RunData, with ``info`` and the bag's timing)."""
     from trms_analysis.bag import BagError, read_bag, run_data, timing

@@ -166,10 +166,14 @@ def _whiteness(residuals, record, lags: int = 20, every: int = 10) -> dict:
     return out
 
 
-def _noise_floor(record) -> float:
-    """The angles' measurement noise (rad): the second differences' spread / sqrt(6)."""
-    d2 = np.diff(record.y[:, list(record.free_axes)], n=2, axis=0)
-    return float(np.median(np.abs(d2)) / 0.6745 / math.sqrt(6.0))
+def _noise_floor(record, window: int = 31) -> float:
+    """The angles' measurement noise (rad), quantization included: their spread about a
+    local cubic over ``window`` samples (the beam moves too slowly to leave anything else
+    there), corrected for the cubic's four degrees of freedom."""
+    from scipy.signal import savgol_filter
+    y = record.y[:, list(record.free_axes)]
+    e = y - savgol_filter(y, window, 3, axis=0)
+    return float(np.sqrt(np.mean(e * e) * window / (window - 4)))
 
 
 def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_33_949',
@@ -177,7 +181,6 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
              progress=None, command: str = '') -> dict:
     """Fit the model to ``bags``, check it on ``validate``, write the outputs into ``out``.
     Returns the report; raises IdentificationError (nothing written) for bad input."""
-    t0 = time.perf_counter()
     known = set(PARAMETER_NAMES) | set(IMPERFECTIONS)
     bad = [n for n in fix if n not in known]
     if bad:
@@ -185,9 +188,24 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
                                   f'{", ".join(sorted(known))}')
     if fidelity not in ('seed', 'full'):
         raise IdentificationError(f'--fidelity: expected seed or full, got {fidelity!r}')
-    params0 = load_parameter_set(start)
     records = [read_record(b, _label(b)) for b in bags]
     vrecords = [read_record(b, _label(b)) for b in validate]
+    rep = identify_records(records, out, fidelity=fidelity, start=start, fix=fix,
+                           validate=vrecords, segment_s=segment_s, decimate=decimate,
+                           progress=progress, command=command)
+    rep.update(bags=[str(b) for b in bags], validation_bags=[str(b) for b in validate])
+    (Path(out) / 'report.json').write_text(json.dumps(rep, indent=1))
+    return rep
+
+
+def identify_records(records, out: Path, *, fidelity: str = 'full',
+                     start: str = 'feedback_33_949', fix=(), validate=(),
+                     segment_s: float = 1.0, decimate: int = 2, progress=None,
+                     command: str = '') -> dict:
+    """:func:`identify` on records already read (:mod:`trms_analysis.idrecords`)."""
+    t0 = time.perf_counter()
+    params0 = load_parameter_set(start)
+    vrecords = list(validate)
     dts = {round(r.dt, 9) for r in records + vrecords}
     if len(dts) > 1:
         raise IdentificationError(f'the bags are sampled at different rates ({sorted(dts)} s)')
@@ -198,8 +216,7 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
         res.values['input_delay'] = float(round(res.values['input_delay']))
     v = res.values
     report = _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
-    report.update(wall_s=round(time.perf_counter() - t0, 2), command=command,
-                  bags=[str(b) for b in bags], validation_bags=[str(b) for b in validate])
+    report.update(wall_s=round(time.perf_counter() - t0, 2), command=command)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ident = params_of(v, name=f'identified from {", ".join(r.name for r in records)}')

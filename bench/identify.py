@@ -1,0 +1,246 @@
+"""Identification against a known truth: seeded rigs that are not the model, learnt from the
+plan's bags, judged afterwards.
+
+Usage: .venv/bin/python bench/identify.py [--rigs 10] [--seed 0] [--in-process] [--control]
+       [--tune-budget N] [--out DIR]
+
+Each rig: the full-fidelity plant on the Feedback 33-949 set with every parameter multiplied
+by a seeded factor in [0.8, 1.2], the plan's noise and 4096-count encoders, a dead zone up to
+0.2 V and a voltage offset up to +-0.05 V per rotor, an encoder zero offset up to +-0.05 rad
+per axis, an input delay of 0-2 periods. The plan's six experiments are recorded through the
+ROS graph (``trms run``, lockstep; ``--in-process``: the in-process engine, no bags, for a
+quick look), ``trms identify`` fits the three ``id_*`` bags and validates on the three
+``val_*``, and only then is the estimate compared with the rig's truth: each identified
+combination's error and whether its 95 % interval holds the truth, the imperfections' errors,
+and the free-run fit of two further open-loop experiments of random shape (in process).
+``--control``: case 4.3 on the rig, the controller and the observer on the identified set,
+ISMC with the shipped gains (and the same with the nominal Feedback set beside it), and, with
+``--tune-budget N``, TSMC with its integral term and the gains ``trms tune`` finds on the
+identified model. Prints JSON: per rig and a summary.
+"""
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from trms_analysis import identification as idf
+from trms_analysis.idrecords import make_record
+from trms_bringup.engine import Engine
+from trms_bringup.identify import PLAN, free_run_fit, identify, plan_scenarios, write_plan
+from trms_bringup.reproduce import bound_failures
+from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
+from trms_plant.params import PARAMETER_NAMES
+
+
+def draw_rig(seed: int) -> tuple:
+    """(plant keys of the rig, the truth of every unknown)."""
+    g = np.random.default_rng(1000 + seed)
+    pert = {n: float(g.uniform(-0.2, 0.2)) for n in PARAMETER_NAMES}
+    imp = {'dead_zone': [float(g.uniform(0.0, 0.2)) for _ in range(2)],
+           'voltage_offset': [float(g.uniform(-0.05, 0.05)) for _ in range(2)],
+           'encoder_offset': [float(g.uniform(-0.05, 0.05)) for _ in range(2)],
+           'input_delay': int(g.integers(0, 3))}
+    plant = dict(perturbation=pert, **imp)
+    base = load_scenario('rig_model_full').plant_config().params      # the Feedback set
+    truth = {n: getattr(base, n) * (1.0 + pert[n]) for n in PARAMETER_NAMES}
+    truth.update(dead_zone_main=imp['dead_zone'][0], dead_zone_tail=imp['dead_zone'][1],
+                 voltage_offset_main=imp['voltage_offset'][0],
+                 voltage_offset_tail=imp['voltage_offset'][1],
+                 encoder_offset_pitch=imp['encoder_offset'][0],
+                 input_delay=float(imp['input_delay']))
+    return plant, truth
+
+
+def record_in_process(data: dict):
+    scn = scenario_from_mapping(data)
+    e = Engine(scn)
+    r = e.run()
+    stamps = np.arange(len(r.t), dtype=np.int64) * e.period_ns
+    return make_record(scn.name, stamps, r.measurement, r.applied)
+
+
+def random_shapes(plant: dict, seed: int) -> list:
+    """Two open-loop experiments of random shape (pitch with yaw locked, yaw with pitch
+    locked), 20 s each, within the envelope."""
+    g = np.random.default_rng(5000 + seed)
+    base = plan_scenarios(plant=plant)
+    out = []
+    for name, locked, rotor in (('shape_pitch', 'yaw', 'main'), ('shape_yaw', 'pitch', 'tail')):
+        comps = []
+        if rotor == 'main':         # a staircase of random levels under the multisine
+            comps.append({'kind': 'steps', 't0': 1.0, 'dwell': float(g.uniform(1.5, 4.0)),
+                          'levels': [float(v) for v in g.uniform(-1.3, 1.5, 5)]})
+        comps.append({'kind': 'multisine', 't0': 1.0, 'amplitude': float(g.uniform(0.3, 0.8)),
+                      'f_min': float(g.uniform(0.05, 0.2)), 'f_max': float(g.uniform(0.8, 2.5)),
+                      'components': int(g.integers(3, 12))})
+        profile = {rotor: comps}
+        if rotor == 'tail':
+            profile['guard'] = {'yaw': {'kp': 0.8, 'limit': 0.8}}
+        data = dict(base['val_pitch' if rotor == 'main' else 'val_yaw'], name=name,
+                    duration=20.0, open_loop=profile)
+        data['plant'] = dict(data['plant'], locked=locked)
+        out.append(record_in_process(data))
+    return out
+
+
+def judge(rep: dict, truth: dict) -> dict:
+    """Errors of what the report calls identifiable, and whether the interval holds it."""
+    out = {}
+    for n, p in rep['parameters'].items():
+        if not p['identifiable']:
+            continue
+        if n in idf.IMPERFECTIONS:
+            t, e = truth[n], p['estimate']
+            err = round(e) - t if n == 'input_delay' else e - t
+            out[n] = {'error': err, 'inside_ci95': p['ci95'][0] <= t <= p['ci95'][1]}
+            continue
+        combo = {k: int(v) if float(v).is_integer() else v for k, v in p['exponents'].items()}
+        t = idf.combination_value(combo, truth)
+        est_values = {k: rep['parameters'][k]['estimate'] for k in combo}
+        e = idf.combination_value(combo, est_values)
+        # the interval of the combination: the parameter's, times the held factors
+        lo, hi = sorted(c * e / p['estimate'] for c in p['ci95'])
+        out[n] = {'combination': p['combination'], 'error_pct': 100.0 * (e / t - 1.0),
+                  'inside_ci95': lo <= t <= hi}
+    return out
+
+
+def control(rig_plant: dict, ident_dir: Path | None, law: str, gains: str | None = None,
+            integral: bool = False) -> dict:
+    """Case 4.3 on the rig, controller and observer on the identified set (None: the
+    nominal Feedback set): the bounds' failures."""
+    scn = load_scenario('case43_step', law=law, gains=gains)
+    d = scenario_mapping(scn)
+    d['plant'] = dict(parameter_set='feedback_33_949', fidelity='full', counts_per_turn=4096,
+                      noise_std=0.0005, **rig_plant)
+    pset = str(ident_dir / 'params.yaml') if ident_dir else 'feedback_33_949'
+    d['controller'] = dict(d['controller'], source='observer', model_fidelity='full',
+                           parameter_set=pset)
+    d['estimator'] = {'model_fidelity': 'full', 'parameter_set': pset}
+    r = Engine(scenario_from_mapping(d)).run()
+    fails = bound_failures(r, 1.0, (0.2, 0.5))
+    return {'within_bounds': not fails, 'failures': fails}
+
+
+def tuned_tsmc(ident_dir: Path, budget: int, work: Path) -> str:
+    """The gain file ``trms tune`` writes for TSMC with its integral term on the identified
+    model (the identified set and imperfections as the plant)."""
+    rig = yaml.safe_load((ident_dir / 'rig.yaml').read_text())['plant']
+    scn = load_scenario('rig_model_full', law='tsmc')
+    d = scenario_mapping(scn)
+    d['plant'] = dict(d['plant'], **rig)
+    d['controller'] = dict(d['controller'], parameter_set=rig['parameter_set'])
+    d['estimator'] = dict(d.get('estimator') or {}, parameter_set=rig['parameter_set'])
+    path = work / 'tune_scenario.yaml'
+    path.write_text(yaml.safe_dump(d, sort_keys=False))
+    out = work / 'tsmc.yaml'
+    subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'tune', str(path), '--law', 'tsmc',
+                    '--integral', '--budget', str(budget), '--runs', '8', '--out', str(out),
+                    '--quiet'], check=True, capture_output=True)
+    return str(out)
+
+
+def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget: int) -> dict:
+    plant, truth = draw_rig(seed)
+    rig = work / f'rig{seed}'
+    t0 = time.perf_counter()
+    if graph:
+        paths = write_plan(rig / 'plan', plant=plant)
+        bags = {}
+        for p in paths:
+            subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'run', str(p), '--out',
+                            str(rig / p.stem), '--quiet'], check=True, capture_output=True)
+            bags[p.stem] = rig / p.stem / 'bag'
+        record_s = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        rep = identify([bags[n] for n, *_ in PLAN if n.startswith('id_')], rig / 'identified',
+                       validate=[bags[n] for n, *_ in PLAN if n.startswith('val')])
+    else:
+        from trms_bringup import identify as ident_mod
+        scns = plan_scenarios(plant=plant)
+        recs = {n: record_in_process(d) for n, d in scns.items()}
+        record_s = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        rep = ident_mod.identify_records([recs[n] for n in recs if n.startswith('id_')],
+                                         rig / 'identified',
+                                         validate=[recs[n] for n in recs if n.startswith('val')])
+    ident_s = time.perf_counter() - t1
+    values = {n: p['estimate'] for n, p in rep['parameters'].items()}
+    shapes = {}
+    for r in random_shapes(plant, seed):
+        fits, *_ = free_run_fit(r, values, 'full', 1.0, 2)
+        shapes[r.name] = fits
+    out = {'seed': seed, 'rig': plant, 'record_s': round(record_s, 1),
+           'identify_wall_s': round(ident_s, 2), 'model_evaluations': rep['model_evaluations'],
+           'converged': rep['converged'], 'fit_pct': rep['fit_pct'],
+           'validation_fit_pct': rep['validation_fit_pct'], 'random_shape_fit_pct': shapes,
+           'residual_rms_rad': rep['residual_rms_rad'], 'noise_floor_rad': rep['noise_floor_rad'],
+           'held': [n for n, p in rep['parameters'].items() if not p['identifiable']],
+           'errors': judge(rep, truth)}
+    if with_control:
+        ident = rig / 'identified'
+        out['control'] = {'ismc_identified': control(plant, ident, 'ismc'),
+                          'ismc_nominal': control(plant, None, 'ismc')}
+        if tune_budget:
+            gains = tuned_tsmc(ident, tune_budget, rig)
+            out['control']['tsmc_tuned_identified'] = control(plant, ident, 'tsmc', gains)
+            out['control']['tsmc_shipped_nominal'] = control(plant, None, 'tsmc')
+    return out
+
+
+def summary(rigs: list) -> dict:
+    def worst(key, axis_filter=None):
+        vals = [v for r in rigs for f in r[key].values() for a, v in f.items()
+                if v is not None and (axis_filter is None or axis_filter(a, f))]
+        return round(min(vals), 3) if vals else None
+    errs = [e for r in rigs for e in r['errors'].values()]
+    pct = [abs(e['error_pct']) for e in errs if 'error_pct' in e]
+    inside = {}
+    for r in rigs:
+        for n, e in r['errors'].items():
+            inside.setdefault(n, []).append(e['inside_ci95'])
+    out = {'rigs': len(rigs),
+           'validation_fit_min_pct_one_axis_locked': worst(
+               'validation_fit_pct', lambda a, f: None in f.values()),
+           'validation_fit_min_pct_both_free': worst(
+               'validation_fit_pct', lambda a, f: None not in f.values()),
+           'random_shape_fit_min_pct': worst('random_shape_fit_pct'),
+           'combination_error_max_pct': round(max(pct), 4) if pct else None,
+           'rigs_with_every_combination_within_1pct': sum(
+               all(abs(e.get('error_pct', 0.0)) < 1.0 for e in r['errors'].values())
+               for r in rigs),
+           'inside_ci95_rigs_per_parameter': {n: sum(v) for n, v in inside.items()},
+           'identify_wall_s_max': max(r['identify_wall_s'] for r in rigs)}
+    if all('control' in r for r in rigs):
+        for key in rigs[0]['control']:
+            out[f'control_{key}_within'] = sum(r['control'][key]['within_bounds'] for r in rigs)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--rigs', type=int, default=10)
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--in-process', action='store_true')
+    ap.add_argument('--control', action='store_true')
+    ap.add_argument('--tune-budget', type=int, default=0)
+    ap.add_argument('--out', default=None)
+    args = ap.parse_args()
+    work = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix='trms-identify-'))
+    rigs = []
+    for s in range(args.seed, args.seed + args.rigs):
+        rigs.append(one_rig(s, work, not args.in_process, args.control, args.tune_budget))
+        print(json.dumps({'rig': s, 'errors_max_pct': max(
+            (abs(e.get('error_pct', 0.0)) for e in rigs[-1]['errors'].values()), default=0.0),
+            'validation': rigs[-1]['validation_fit_pct']}), file=sys.stderr)
+    print(json.dumps({'summary': summary(rigs), 'rigs': rigs, 'work': str(work)}, indent=1))
+
+
+if __name__ == '__main__':
+    main()
