@@ -174,7 +174,7 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
     values = {n: p['estimate'] for n, p in rep['parameters'].items()}
     shapes = {}
     for r in random_shapes(plant, seed):
-        fits, *_ = free_run_fit(r, values, 'full', 1.0, 2)
+        fits, *_ = free_run_fit(r, values, 'full', 1.0, 1)
         shapes[r.name] = fits
     out = {'seed': seed, 'rig': plant, 'record_s': round(record_s, 1),
            'identify_wall_s': round(ident_s, 2), 'model_evaluations': rep['model_evaluations'],

@@ -261,64 +261,66 @@ LOCKED_INERTIA = 1e12           # a locked axis, in a batch of records: its iner
 
 
 def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
-                      coulomb_velocity: float) -> list:
+                      coulomb_velocity: float, skip=None) -> list:
     """Predicted angles for C columns of every record's segments in one batch: ``cols[c]``
     the unknowns' values, ``locals_[c][r]`` (S_r, q_r) record r's segments' initial angles
-    and rates. A locked axis is held by an inertia of :data:`LOCKED_INERTIA` (so that
-    records locked differently share one pass). Returns per record (C, S_r, J, axes_r)."""
+    and rates. ``skip[c]``: records that column c does not change (its prediction there is
+    column 0's, and is not computed again). A locked axis is held by an inertia of
+    :data:`LOCKED_INERTIA` (so that records locked differently share one pass). Returns per
+    record (C, S_r, J, axes_r)."""
     m = shots[0].decimate
     J = shots[0].length // m
     C = len(cols)
-    sizes = [len(sh.starts) for sh in shots]
-    S = sum(sizes)
-    base = {n: np.repeat([c[n] for c in cols], S) for n in PARAMETER_NAMES}
-    x = [np.zeros(C * S) for _ in range(7)]
-    V = np.empty((2, C, S, J))
-    enc = np.repeat([c['encoder_offset_pitch'] for c in cols], S)
-    off = 0
-    for r, sh in enumerate(shots):
+    skip = skip or [()] * C
+    pairs = [(c, r) for c in range(C) for r in range(len(shots)) if c == 0 or r not in skip[c]]
+    sizes = [len(shots[r].starts) for _, r in pairs]
+    first = np.concatenate([[0], np.cumsum(sizes)])
+    B = int(first[-1])
+    base = {n: np.repeat([cols[c][n] for c, _ in pairs], sizes) for n in PARAMETER_NAMES}
+    enc = np.repeat([cols[c]['encoder_offset_pitch'] for c, _ in pairs], sizes)
+    x = [np.zeros(B) for _ in range(7)]
+    V = np.empty((2, B, J))
+    done = {}               # the columns that differ only in the mechanics share these
+    for (c, r), a, S in zip(pairs, first, sizes):
+        sh, val, sl = shots[r], cols[c], slice(a, a + S)
         rec = sh.record
-        blocks = sh.starts[:, None] + np.arange(0, sh.length)      # (S_r, L)
-        sl = np.concatenate([np.arange(c * S + off, c * S + off + sizes[r]) for c in range(C)])
-        done = {}               # the columns that differ only in the mechanics share these
-        for c, val in enumerate(cols):
-            key = tuple(val[n] for n in _ROTOR_KEYS) + tuple(
-                val[f'{n}@{r}'] for n in ROTOR_STARTS if f'{n}@{r}' in val)
-            if key not in done:
-                v = motor_voltages(rec.u, val)
-                rs = rotor_states(v, val, r, rec.dt, fidelity)
-                done[key] = ([rs[i][sh.starts] for i in range(3)],
-                             v[:, blocks].reshape(2, sizes[r], J, m).mean(axis=-1))
-            starts, means = done[key]
-            for i in range(3):
-                x[4 + i][c * S + off:c * S + off + sizes[r]] = starts[i]
-            V[:, c, off:off + sizes[r]] = means
-        loc = np.concatenate([lc[r] for lc in locals_])             # (C S_r, q)
+        key = (r,) + tuple(val[n] for n in _ROTOR_KEYS) + tuple(
+            val[f'{n}@{r}'] for n in ROTOR_STARTS if f'{n}@{r}' in val)
+        if key not in done:
+            v = motor_voltages(rec.u, val)
+            rs = rotor_states(v, val, r, rec.dt, fidelity)
+            blocks = sh.starts[:, None] + np.arange(0, sh.length)
+            done[key] = ([rs[i][sh.starts] for i in range(3)],
+                         v[:, blocks].reshape(2, S, J, m).mean(axis=-1))
+        starts, means = done[key]
+        for i in range(3):
+            x[4 + i][sl] = starts[i]
+        V[:, sl] = means
         q = 0
         for axis in rec.free_axes:
-            x[2 * axis][sl] = loc[:, q]
-            x[2 * axis + 1][sl] = loc[:, q + 1]
+            x[2 * axis][sl] = locals_[c][r][:, q]
+            x[2 * axis + 1][sl] = locals_[c][r][:, q + 1]
             q += 2
         if rec.locked != 'none':
             base['I1' if rec.locked == 'pitch' else 'I2'][sl] = LOCKED_INERTIA
-        off += sizes[r]
-    p = PlantParams(name='batch', **base)
-    rhs = make_rhs(p, fidelity, 'none', coulomb_velocity)
+    rhs = make_rhs(PlantParams(name='batch', **base), fidelity, 'none', coulomb_velocity)
     x = tuple(x)
     h = m * shots[0].record.dt
     d = (0.0, 0.0, 0.0, 0.0)
-    out = np.empty((J, 2, C * S))
-    V1, V2 = V[0].reshape(C * S, J).T.copy(), V[1].reshape(C * S, J).T.copy()
+    out = np.empty((J, 2, B))
+    V1, V2 = V[0].T.copy(), V[1].T.copy()
     for j in range(J):
         x = rk4_step(rhs, x, V1[j], V2[j], d, h)
         out[j, 0] = x[0]
         out[j, 1] = x[2]
     out[:, 0] += enc
-    out = out.reshape(J, 2, C, S).transpose(2, 3, 0, 1)          # (C, S, J, 2)
-    res, off = [], 0
-    for r, sh in enumerate(shots):
-        res.append(out[:, off:off + sizes[r]][..., list(sh.record.free_axes)])
-        off += sizes[r]
+    out = out.transpose(2, 0, 1)                                 # (B, J, 2)
+    res = [np.empty((C, len(sh.starts), J, len(sh.record.free_axes))) for sh in shots]
+    for (c, r), a, S in zip(pairs, first, sizes):
+        res[r][c] = out[a:a + S][..., list(shots[r].record.free_axes)]
+    for c in range(1, C):
+        for r in skip[c]:
+            res[r][c] = res[r][0]
     return res
 
 

@@ -23,9 +23,11 @@ from .identification import (FD_STEP, GAUGE, RANK_TOL, Unknowns, simulate_segmen
                              symmetries)
 from .idrecords import IdentificationError
 
+UNCHANGED_RAD = 1e-13           # a column's effect below this on a record: none
 LOCAL_STEP = 1e-7               # forward-difference step of an initial angle or rate
 POOR = 0.5                      # a 95 % half-width above this share of the scale: held
 LOWER = {'dead_zone_main': 0.0, 'dead_zone_tail': 0.0, 'input_delay': 0.0}
+STEP_OF_STD = 0.05              # a step below this share of every standard deviation: converged
 CHI2_STEP = 0.1                 # a step that lowers chi-square by less: converged
 EXCITED_RAD = 1e-5              # rms angle change per unit of a parameter below this: unexcited
 
@@ -63,6 +65,7 @@ class _Problem:
         self.cv = coulomb_velocity
         self.meas = [sh.measured() for sh in shots]
         self.evaluations = 0
+        self.skip = None        # per Jacobian column, the records it does not change
 
     def predict(self, delta, locs, jacobian: bool):
         unk = self.unk
@@ -78,16 +81,33 @@ class _Problem:
                 cols.append(v0)
                 lcols.append([lc + LOCAL_STEP * (np.arange(lc.shape[1]) == q) for lc in locs])
         self.evaluations += len(cols)
-        return simulate_segments(self.shots, cols, lcols, self.fidelity, self.cv)
+        skip = self.skip if jacobian and self.skip is not None else None
+        return simulate_segments(self.shots, cols, lcols, self.fidelity, self.cv, skip)
 
     def residuals(self, delta, locs) -> list:
-        pred = self.predict(delta, locs, False)
-        return [(p[0] - m).reshape(len(m), -1) for p, m in zip(pred, self.meas)]
+        return self.costs([(delta, locs)])[1][0]
+
+    def costs(self, points) -> tuple:
+        """The cost at each (delta, locals) of ``points``, all in one pass of the model
+        (a pass over a few columns costs about what one does), and each one's residuals."""
+        cols = [self.unk.values(d) for d, _ in points]
+        self.evaluations += len(cols)
+        pred = simulate_segments(self.shots, cols, [lc for _, lc in points], self.fidelity,
+                                 self.cv)
+        res = [[(p[c] - m).reshape(len(m), -1) for p, m in zip(pred, self.meas)]
+               for c in range(len(points))]
+        return [_cost(r) for r in res], res
 
     def linearize(self, delta, locs):
         """Residuals per record (S, n), global Jacobians (S, n, P), local ones (S, n, q)."""
         pred = self.predict(delta, locs, True)
         P = len(self.unk.free)
+        if self.skip is None:
+            # a column whose predictions no record's differ by more than round-off from the
+            # nominal's is not computed again there (a yaw parameter on a yaw-locked record)
+            self.skip = [[r for r, p in enumerate(pred) if c and
+                          np.abs(p[c] - p[0]).max() < UNCHANGED_RAD]
+                         for c in range(len(pred[0]))]
         out = []
         for p, m, lc in zip(pred, self.meas, locs):
             S, q = len(m), lc.shape[1]
@@ -138,6 +158,13 @@ def _steps(A, g, blocks, lam):
     return dg, dl
 
 
+def _inverse(M: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.inv(M)
+    except np.linalg.LinAlgError:
+        return np.linalg.pinv(M)
+
+
 def _cost(res) -> float:
     return 0.5 * float(sum((r * r).sum() for r in res))
 
@@ -173,7 +200,8 @@ def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
     start = dict(unk.start)
     start.update({n: v for n, v in res.values.items() if n not in poor})
     again = Unknowns(start, [n for n in res.unknowns.free if n not in poor], unk.scale)
-    out = _fit(shots, again, fidelity, max_iter, coulomb_velocity, False, False, progress)
+    out = _fit(shots, again, fidelity, max_iter, coulomb_velocity, False, False, progress,
+               res.locals)
     out.held = dict(res.held, **out.held, **{
         n: f'poorly determined by these data (95 % half-width {w:.3g}); held at the start'
         for n, w in poor.items()})
@@ -183,7 +211,7 @@ def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
 
 
 def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
-         progress) -> FitResult:
+         progress, locs=None) -> FitResult:
     held = {}
     if gauge:
         for name, sym in symmetries(fidelity).items():
@@ -194,7 +222,8 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         unk = Unknowns(unk.start, [n for n in unk.free if n not in held], unk.scale)
     prob = _Problem(shots, unk, fidelity, coulomb_velocity)
     delta = np.zeros(len(unk.free))
-    locs = [sh.local_start(unk.start['encoder_offset_pitch']) for sh in shots]
+    if locs is None:
+        locs = [sh.local_start(unk.start['encoder_offset_pitch']) for sh in shots]
     lin = prob.linearize(delta, locs)
     P = len(unk.free)
     A, g, blocks = _normal(lin, P)
@@ -212,7 +241,7 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
             held[n] = 'not separable from the others by these data (a flat direction of the fit)'
         keep = [i for i, n in enumerate(unk.free) if n not in flat]
         unk = Unknowns(unk.start, [unk.free[i] for i in keep], unk.scale)
-        prob.unk, delta = unk, delta[keep]
+        prob.unk, prob.skip, delta = unk, None, delta[keep]
         lin = prob.linearize(delta, locs)
         P = len(unk.free)
         A, g, blocks = _normal(lin, P)
@@ -236,8 +265,13 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         if new >= cost:
             converged = bool(np.abs(dg).max() < 1e-6)
             break
-        # converged once a step lowers chi-square (2 cost / sigma^2) by less than CHI2_STEP
-        small = 2.0 * (cost - new) / (2.0 * new / n_res) < CHI2_STEP
+        # converged once a step lowers chi-square (2 cost / sigma^2) by less than CHI2_STEP,
+        # or moves no unknown by more than STEP_OF_STD of its standard deviation
+        sigma2 = 2.0 * new / n_res
+        std = np.sqrt(np.maximum(sigma2 * np.diag(_inverse(_reduced(A, g, blocks, 0.0)[0])),
+                                 1e-300))
+        small = (2.0 * (cost - new) / sigma2 < CHI2_STEP
+                 or float(np.max(np.abs(dg) / std)) < STEP_OF_STD)
         delta, locs, cost, lam = nd, nl, new, max(lam / 10.0, 1e-9)
         lin = prob.linearize(delta, locs)
         A, g, blocks = _normal(lin, P)
@@ -247,10 +281,7 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
     n_loc = sum(lc.size for lc in locs)
     sigma2 = 2.0 * cost / max(n_res - P - n_loc, 1)
     Ar, _, solved = _reduced(A, g, blocks, 0.0)
-    try:
-        Ainv = np.linalg.inv(Ar)
-    except np.linalg.LinAlgError:
-        Ainv = np.linalg.pinv(Ar)
+    Ainv = _inverse(Ar)
     scores = np.concatenate([gs - np.einsum('spk,sk->sp', BD, lv)
                              for (_, _, lv, gs), (BD, _) in zip(blocks, solved)])
     robust = Ainv @ (scores.T @ scores) @ Ainv

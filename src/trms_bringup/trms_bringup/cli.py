@@ -674,8 +674,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help='bags not fitted, for the validation fit')
     idp.add_argument('--segment', type=float, default=1.0,
                      help='multiple shooting: seconds per segment (default 1)')
-    idp.add_argument('--decimate', type=int, default=2,
-                     help='samples per integration step of the fit (default 2)')
+    idp.add_argument('--decimate', type=int, default=1,
+                     help='samples per integration step of the fit (default 1: the plant\'s '
+                          'own step; 2 halves the time and biases the estimate a little)')
     idp.add_argument('--out', default=None,
                      help='output folder (default runs/<time>-identify-rig)')
     idp.add_argument('--quiet', action='store_true', help='no iteration log')

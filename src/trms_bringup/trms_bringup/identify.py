@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -28,33 +29,36 @@ from trms_analysis.idfit import fit
 from trms_analysis.idrecords import IdentificationError, read_record
 from trms_plant.params import PARAMETER_NAMES, load_parameter_set
 
+X0_SEGMENTS = 3                 # a free run's first state: fitted on this many segments
+COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
+
 # The plan: (name, locked axis, seconds, open_loop, what it excites). 180 s in all.
 _PITCH = {'main': [{'kind': 'steps', 't0': 2.0, 'dwell': 4.0,
-                    'levels': [0.6, 1.2, 1.6, 0.9, -0.7, -1.3, 0.3]},
+                    'levels': [0.6, 1.1, 1.4, 0.9, -0.7, -1.2, 0.3]},
                    {'kind': 'multisine', 't0': 30.0, 't1': 45.0, 'amplitude': 0.6,
                     'f_min': 0.08, 'f_max': 1.5, 'components': 10}]}
+_GUARD = {'yaw': {'kp': 1.5, 'kd': 1.0, 'limit': 1.2}}
 _YAW = {'main': [{'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.35, 'bit': 1.5,
                   'seed': 5}],
         'tail': [{'kind': 'multisine', 't0': 2.0, 't1': 45.0, 'amplitude': 0.9,
                   'f_min': 0.1, 'f_max': 2.0, 'components': 10},
                  {'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.3, 'bit': 0.3,
                   'seed': 3}],
-        'guard': {'yaw': {'kp': 0.8, 'limit': 0.8}}}
-_COUPLED = {'main': [{'kind': 'hold', 'value': 0.5, 't0': 1.0, 't1': 40.0},
-                     {'kind': 'multisine', 't0': 3.0, 't1': 40.0, 'amplitude': 0.4,
-                      'f_min': 0.08, 'f_max': 1.2, 'components': 8}],
-            'tail': [{'kind': 'multisine', 't0': 3.0, 't1': 40.0, 'amplitude': 0.6,
+        'guard': _GUARD}
+_COUPLED = {'main': [{'kind': 'multisine', 't0': 1.0, 't1': 40.0, 'amplitude': 0.9,
+                      'f_min': 0.08, 'f_max': 1.0, 'components': 8}],
+            'tail': [{'kind': 'multisine', 't0': 1.0, 't1': 40.0, 'amplitude': 0.8,
                       'f_min': 0.1, 'f_max': 1.5, 'components': 8}],
-            'guard': {'yaw': {'kp': 1.5, 'limit': 1.5}}}
+            'guard': _GUARD}
 _VAL_PITCH = {'main': [{'kind': 'chirp', 't0': 1.0, 't1': 15.0, 'amplitude': 0.5,
                         'f0': 0.05, 'f1': 1.0},
                        {'kind': 'hold', 'value': 0.8, 't0': 1.0, 't1': 15.0}]}
 _VAL_YAW = {'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 15.0, 'amplitude': 0.8, 'bit': 0.6,
-                      'seed': 11}], 'guard': {'yaw': {'kp': 0.8, 'limit': 0.8}}}
-_VAL_COUPLED = {'main': [{'kind': 'steps', 't0': 1.0, 'dwell': 5.0,
-                          'levels': [0.5, 0.3, 0.6, 0.4]}],
-                'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 20.0, 'amplitude': 0.3, 'bit': 0.8,
-                          'seed': 13}], 'guard': {'yaw': {'kp': 1.5, 'limit': 1.5}}}
+                      'seed': 11}], 'guard': _GUARD}
+_VAL_COUPLED = {'main': [{'kind': 'multisine', 't0': 1.0, 't1': 20.0, 'amplitude': 0.8,
+                          'f_min': 0.12, 'f_max': 1.2, 'components': 6}],
+                'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 20.0, 'amplitude': 0.5, 'bit': 1.0,
+                          'seed': 13}], 'guard': _GUARD}
 PLAN = (
     ('id_pitch', 'yaw', 45.0, _PITCH, 'pitch with the yaw locked: a voltage staircase of both '
      'signs (the static thrust curve against gravity, the dead zone and offset of the main '
@@ -62,12 +66,12 @@ PLAN = (
     ('id_yaw', 'pitch', 45.0, _YAW, 'yaw with the pitch locked: a multisine and a PRBS on the '
      'tail rotor (its thrust, lag, dead zone and offset, the yaw friction), a small PRBS on '
      'the main rotor (its reaction on the yaw); the measured yaw held loosely (guard)'),
-    ('id_coupled', 'none', 40.0, _COUPLED, 'both axes free: the main rotor raising the beam '
-     'while both rotors swing it (the gyroscopic and centrifugal couplings)'),
+    ('id_coupled', 'none', 40.0, _COUPLED, 'both axes free: multisines on both rotors swing '
+     'the beam in pitch and yaw together (the gyroscopic and centrifugal couplings)'),
     ('val_pitch', 'yaw', 15.0, _VAL_PITCH, 'validation, pitch: a chirp about 0.8 V (not fitted)'),
     ('val_yaw', 'pitch', 15.0, _VAL_YAW, 'validation, yaw: another PRBS (not fitted)'),
-    ('val_coupled', 'none', 20.0, _VAL_COUPLED, 'validation, both axes: steps and a PRBS '
-     '(not fitted)'),
+    ('val_coupled', 'none', 20.0, _VAL_COUPLED, 'validation, both axes: another multisine '
+     'and a PRBS (not fitted)'),
 )
 
 
@@ -120,12 +124,13 @@ def initial_state(record, values: dict, fidelity: str, segment_s: float, decimat
     """A record's first state for the identified model (its initial angles, rates and rotor
     states fitted with the parameters held): (sample index, x0)."""
     sh = Shooting.of(record, segment_s, decimate)
+    sh = replace(sh, starts=sh.starts[:X0_SEGMENTS])      # the record's first seconds
     start = {n: v for n, v in values.items() if '@' not in n}
     names = [f'{n}@0' for n in ROTOR_STARTS if not (fidelity == 'seed' and n == 'MR_0')]
     start.update({n: 0.0 for n in names})
     scale = {n: 0.1 for n in names}
     res = fit([sh], Unknowns(start, names, scale), fidelity, gauge=False,
-              check_excited=False, max_iter=15)
+              check_excited=False, max_iter=10)
     v, loc = res.values, res.locals[0][0]
     from trms_analysis.identification import motor_voltages, rotor_states
     rs = rotor_states(motor_voltages(record.u, v), v, 0, record.dt, fidelity)
@@ -177,7 +182,7 @@ def _noise_floor(record, window: int = 31) -> float:
 
 
 def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_33_949',
-             fix=(), validate=(), segment_s: float = 1.0, decimate: int = 2,
+             fix=(), validate=(), segment_s: float = 1.0, decimate: int = 1,
              progress=None, command: str = '') -> dict:
     """Fit the model to ``bags``, check it on ``validate``, write the outputs into ``out``.
     Returns the report; raises IdentificationError (nothing written) for bad input."""
@@ -200,7 +205,7 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
 
 def identify_records(records, out: Path, *, fidelity: str = 'full',
                      start: str = 'feedback_33_949', fix=(), validate=(),
-                     segment_s: float = 1.0, decimate: int = 2, progress=None,
+                     segment_s: float = 1.0, decimate: int = 1, progress=None,
                      command: str = '') -> dict:
     """:func:`identify` on records already read (:mod:`trms_analysis.idrecords`)."""
     t0 = time.perf_counter()
@@ -211,6 +216,13 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         raise IdentificationError(f'the bags are sampled at different rates ({sorted(dts)} s)')
     unk = unknowns(params0, records, fidelity, fix)
     shots = [Shooting.of(r, segment_s, decimate) for r in records]
+    if sum(len(sh.starts) for sh in shots) * segment_s > COARSE_ABOVE_S:
+        # First on every third segment, integrated at 2 ms at least, from the start set:
+        # most of the way at a sixth of the cost; then on all of them from there.
+        coarse = [replace(c, starts=c.starts[::3])
+                  for c in (Shooting.of(r, segment_s, max(decimate, 2)) for r in records)]
+        first = fit(coarse, unk, fidelity, progress=progress, max_iter=25)
+        unk = Unknowns(dict(unk.start, **first.values), unk.free, unk.scale)
     res = fit(shots, unk, fidelity, progress=progress)
     if 'input_delay' in res.unknowns.free:       # a rig's delay is whole periods
         res.values['input_delay'] = float(round(res.values['input_delay']))

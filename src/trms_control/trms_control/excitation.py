@@ -11,7 +11,7 @@ the next row) or a mapping::
     open_loop:
       main: [{kind: steps, t0: 2, dwell: 4, levels: [0.5, 1.0, 1.5]}, ...]   # u1, summed
       tail: [{kind: multisine, t0: 2, t1: 40, amplitude: 1.0, f_min: 0.05, f_max: 1.5}]
-      guard: {yaw: {kp: 0.5, limit: 0.5}}
+      guard: {yaw: {kp: 1.5, kd: 1.0, limit: 1.2}}
 
 Components (each on from ``t0`` until ``t1``, when given; 0 outside):
 
@@ -23,10 +23,12 @@ Components (each on from ``t0`` until ``t1``, when given; 0 outside):
   (``seed``).
 - ``chirp``: ``amplitude`` sin of a linear sweep from ``f0`` to ``f1`` Hz over [t0, t1].
 
-``guard`` adds a proportional hold of the yaw on the *measured* angle, ``-kp (phi - phi_0)``
-clamped to +-``limit`` V, with phi_0 the first measured yaw: yaw has no restoring force, and
-a small hold keeps a long tail-rotor experiment away from the stops. The voltage applied is
-what identification reads (the applied command), so the hold does not bias the fit.
+``guard`` adds a hold of the yaw on the *measured* angle, ``-kp (phi - phi_0) - kd phi'``
+clamped to +-``limit`` V, with phi_0 the first measured yaw and phi' its rate (the measured
+angle's difference quotient through a first-order filter of ``RATE_FILTER_S``): yaw has no
+restoring force, and a small hold keeps a long tail-rotor experiment away from the stops.
+The voltage applied is what identification reads (the applied command), so the hold does not
+bias the fit.
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ import numpy as np
 from trms_common.config import ConfigError, as_float, check_keys
 
 ROTORS = ('main', 'tail')
+RATE_FILTER_S = 0.05            # the guard's yaw rate: a first-order filter of this constant
 KINDS = ('hold', 'steps', 'multisine', 'prbs', 'chirp')
 _KEYS = {
     'hold': ('value',),
@@ -138,10 +141,9 @@ class Excitation:
             if guard:
                 check_keys(guard, ('yaw',), f'{where}.guard')
                 g = guard['yaw'] or {}
-                check_keys(g, ('kp', 'limit'), f'{where}.guard.yaw')
-                self.guard = (as_float(g.get('kp', 0.5), f'{where}.guard.yaw.kp', minimum=0.0),
-                              as_float(g.get('limit', 0.5), f'{where}.guard.yaw.limit',
-                                       minimum=0.0))
+                check_keys(g, ('kp', 'kd', 'limit'), f'{where}.guard.yaw')
+                self.guard = tuple(as_float(g.get(k, d), f'{where}.guard.yaw.{k}', minimum=0.0)
+                                   for k, d in (('kp', 0.5), ('kd', 0.0), ('limit', 0.5)))
         else:
             for i, row in enumerate(spec or []):
                 if not isinstance(row, (list, tuple)) or len(row) != 3:
@@ -156,6 +158,8 @@ class Excitation:
 
     def reset(self) -> None:
         self._yaw0 = None
+        self._last = None           # (t, yaw) of the previous sample
+        self._rate = 0.0            # the measured yaw's rate, filtered (RATE_FILTER_S)
 
     def end(self) -> float:
         """When the last component ends (s): the shortest run that applies all of it."""
@@ -178,8 +182,13 @@ class Excitation:
         if self.guard is not None and y is not None:
             if self._yaw0 is None:
                 self._yaw0 = y[1]
-            kp, limit = self.guard
-            hold = -kp * (y[1] - self._yaw0)
+            kp, kd, limit = self.guard
+            if kd > 0.0 and self._last is not None and t > self._last[0]:
+                h = t - self._last[0]
+                raw = (y[1] - self._last[1]) / h
+                self._rate += h / (RATE_FILTER_S + h) * (raw - self._rate)
+            self._last = (t, y[1])
+            hold = -kp * (y[1] - self._yaw0) - kd * self._rate
             u2 += limit if hold > limit else -limit if hold < -limit else hold
         return (u1, u2)
 
