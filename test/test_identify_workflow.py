@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 from trms_bringup.cli import main
@@ -72,3 +73,21 @@ def test_an_experiment_recorded_through_the_graph_identifies_its_rig(tmp_path):
     assert rig['parameter_set'].endswith('params.yaml') and scn.plant['locked'] == 'yaw'
     assert (tmp_path / 'id' / 'fit_run.png').is_file()
     assert 'Mg / I1' in (tmp_path / 'id' / 'report.md').read_text()
+
+
+def test_a_monte_carlo_around_an_identification_draws_within_its_intervals(tmp_path):
+    from trms_bringup.montecarlo import Spread, bounds_around, draws
+    rep = {'parameters': {
+        'b1': {'identifiable': True, 'estimate': 0.1, 'ci95': [0.099, 0.101]},
+        'I1': {'identifiable': False, 'estimate': 0.068, 'ci95': None,
+               'held_because': 'not separable from the angles (pitch inertia ...)'},
+        'H': {'identifiable': False, 'estimate': 0.03, 'ci95': None,
+              'held_because': 'poorly determined by these data'}}}
+    (tmp_path / 'report.json').write_text(json.dumps(rep))
+    around = bounds_around(tmp_path / 'report.json')
+    assert dict(around) == {'b1': pytest.approx(0.01), 'I1': 0.0}
+    base = {'name': 'x', 'plant': {'parameter_set': 'feedback_33_949'}}
+    got = draws(base, 50, Spread(perturb=0.2, around=around), seed=1)
+    r = {n: [d['plant']['perturbation'][n] for d in got] for n in ('b1', 'I1', 'H')}
+    assert max(map(abs, r['b1'])) <= 0.01 + 1e-12 and set(r['I1']) == {0.0}
+    assert max(map(abs, r['H'])) > 0.05

@@ -334,9 +334,10 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_montecarlo(args) -> int:
-    from .montecarlo import Spread, bound_keys, montecarlo
+    from .montecarlo import Spread, bound_keys, bounds_around, montecarlo
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
-                    shift=args.shift)
+                    shift=args.shift,
+                    around=bounds_around(args.around) if args.around else ())
     laws = args.law or None
     out = _run_dir(args.out, Path(args.scenario).stem, 'montecarlo')
     command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
@@ -626,6 +627,9 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--law', action='extend', nargs='+', default=None, metavar='LAW',
                     help='law(s) to study: --law smc ismc, or --law repeated (default: the '
                          'scenario\'s)')
+    mc.add_argument('--around', default=None, metavar='REPORT',
+                    help='an identification\'s report.json: each identified parameter drawn '
+                         'within its 95 %% interval instead of --perturb (trms identify)')
     mc.add_argument('--bounds', default=ALL_BOUNDS,
                     help='the control bounds a run must keep to count as within, comma-'
                          'separated (default: all of them, %(default)s)')

@@ -50,6 +50,9 @@ class Spread:
     noise_std: float = 5e-4         # encoder noise standard deviation (rad)
     disturbance: float = 0.0        # relative bound on each disturbance amplitude
     shift: float = 0.0              # bound on each disturbance instant's shift (s)
+    # per parameter, its own relative bound instead of ``perturb`` (an identification's
+    # intervals: :func:`bounds_around`), as (name, bound) pairs
+    around: tuple = ()
 
     def __post_init__(self):
         for name in ('perturb', 'noise_std', 'disturbance', 'shift'):
@@ -58,6 +61,29 @@ class Spread:
                 raise ConfigError(f'{name}: expected a number >= 0, got {v!r}')
         if self.perturb > 0.9 or self.disturbance > 0.9:
             raise ConfigError('perturb and disturbance: at most 0.9 (a parameter keeps its sign)')
+
+
+def bounds_around(report_path) -> tuple:
+    """Per parameter, the relative bound of a Monte Carlo around an identified set: an
+    identified one within its 95 % interval (its half-width over its estimate), one held for
+    a scaling of the model the angles cannot see not at all (the identified combinations
+    carry the rig), the others (held as poorly determined, or fixed) within ``perturb``."""
+    import json
+    from pathlib import Path as _Path
+    try:
+        rep = json.loads(_Path(report_path).read_text())
+        params = rep['parameters']
+    except (OSError, ValueError, KeyError) as exc:
+        raise ConfigError(f'--around {report_path}: not an identification report ({exc})') \
+            from None
+    out = []
+    for name, p in params.items():
+        if p.get('identifiable') and p.get('ci95') and p['estimate']:
+            lo, hi = p['ci95']
+            out.append((name, min(0.9, abs(hi - lo) / 2.0 / abs(p['estimate']))))
+        elif 'not separable from the angles' in (p.get('held_because') or ''):
+            out.append((name, 0.0))
+    return tuple(out)
 
 
 def draws(base: dict, runs: int, spread: Spread, seed: int = 0) -> list:
@@ -74,7 +100,9 @@ def draws(base: dict, runs: int, spread: Spread, seed: int = 0) -> list:
         d['name'] = f'{name}-mc{k}'
         d['seed'] = int(rng.integers(2 ** 31))
         p = d.setdefault('plant', {})
-        r = rng.uniform(-spread.perturb, spread.perturb, len(varied))
+        own = dict(spread.around)
+        w = np.array([own.get(n, spread.perturb) for n in varied])
+        r = rng.uniform(-w, w)
         p['perturbation'] = {n: float(v) for n, v in zip(varied, r)}
         p['noise_std'] = float(spread.noise_std)
         for dist in p.get('disturbances') or []:
@@ -384,7 +412,10 @@ def write_report(out: Path, scn, result: dict, items_by_law: dict, mappings: lis
              f'`{command}`: {result["runs"]} runs per law in {result["wall_s"]:.0f} s, the '
              f'controller on the {result["source"]} state. Each run '
              f'scales every non-zero plant parameter by 1 + r, r uniform in '
-             f'+-{sp["perturb"]:g} (the controller and estimator keep the nominal model), '
+             + (f'+-{sp["perturb"]:g}' if not sp.get('around') else
+                'its identified 95 % interval (held parameters: not varied where the model '
+                f'cannot see them, else +-{sp["perturb"]:g})')
+             + ' (the controller and estimator keep the nominal model), '
              f'encoder noise {sp["noise_std"]:g} rad, disturbance amplitudes within '
              f'+-{sp["disturbance"]:g} and instants within +-{sp["shift"]:g} s.', '',
              'Within bounds, per axis (the bounds of trms reproduce): settling under 6 s, '
