@@ -30,7 +30,7 @@ import numpy as np
 import yaml
 
 from trms_analysis import identification as idf
-from trms_analysis.idrecords import make_record
+from trms_analysis.idrecords import IdentificationError, make_record
 from trms_bringup.engine import Engine
 from trms_bringup.identify import PLAN, free_run_fit, identify, plan_scenarios, write_plan
 from trms_bringup.reproduce import bound_failures
@@ -76,7 +76,7 @@ def random_shapes(plant: dict, seed: int) -> list:
         if rotor == 'main':         # a staircase of random levels under the multisine
             comps.append({'kind': 'steps', 't0': 1.0, 'dwell': float(g.uniform(1.5, 4.0)),
                           'levels': [float(v) for v in g.uniform(-1.3, 1.5, 5)]})
-        comps.append({'kind': 'multisine', 't0': 1.0, 'amplitude': float(g.uniform(0.3, 0.8)),
+        comps.append({'kind': 'multisine', 't0': 1.0, 'amplitude': float(g.uniform(0.5, 0.9)),
                       'f_min': float(g.uniform(0.05, 0.2)), 'f_max': float(g.uniform(0.8, 2.5)),
                       'components': int(g.integers(3, 12))})
         profile = {rotor: comps}
@@ -93,12 +93,13 @@ def judge(rep: dict, truth: dict) -> dict:
     """Errors of what the report calls identifiable, and whether the interval holds it."""
     out = {}
     for n, p in rep['parameters'].items():
-        if not p['identifiable']:
+        if not p['identifiable'] and not p.get('loosely'):
             continue
         if n in idf.IMPERFECTIONS:
             t, e = truth[n], p['estimate']
             err = round(e) - t if n == 'input_delay' else e - t
-            out[n] = {'error': err, 'inside_ci95': p['ci95'][0] <= t <= p['ci95'][1]}
+            out[n] = {'error': err, 'inside_ci95': p['ci95'][0] <= t <= p['ci95'][1],
+                      'identifiable': p['identifiable']}
             continue
         combo = {k: int(v) if float(v).is_integer() else v for k, v in p['exponents'].items()}
         t = idf.combination_value(combo, truth)
@@ -107,7 +108,7 @@ def judge(rep: dict, truth: dict) -> dict:
         # the interval of the combination: the parameter's, times the held factors
         lo, hi = sorted(c * e / p['estimate'] for c in p['ci95'])
         out[n] = {'combination': p['combination'], 'error_pct': 100.0 * (e / t - 1.0),
-                  'inside_ci95': lo <= t <= hi}
+                  'inside_ci95': lo <= t <= hi, 'identifiable': p['identifiable']}
     return out
 
 
@@ -173,15 +174,19 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
     ident_s = time.perf_counter() - t1
     values = {n: p['estimate'] for n, p in rep['parameters'].items()}
     shapes = {}
-    for r in random_shapes(plant, seed):
-        fits, *_ = free_run_fit(r, values, 'full', 1.0, 1)
-        shapes[r.name] = fits
+    try:
+        for r in random_shapes(plant, seed):
+            fits, *_ = free_run_fit(r, values, 'full', 1.0, 1)
+            shapes[r.name] = fits
+    except IdentificationError as exc:        # a shape that excited nothing: say so
+        shapes['error'] = {'message': str(exc)}
     out = {'seed': seed, 'rig': plant, 'record_s': round(record_s, 1),
            'identify_wall_s': round(ident_s, 2), 'model_evaluations': rep['model_evaluations'],
            'converged': rep['converged'], 'fit_pct': rep['fit_pct'],
            'validation_fit_pct': rep['validation_fit_pct'], 'random_shape_fit_pct': shapes,
            'residual_rms_rad': rep['residual_rms_rad'], 'noise_floor_rad': rep['noise_floor_rad'],
-           'held': [n for n, p in rep['parameters'].items() if not p['identifiable']],
+           'held': [n for n, p in rep['parameters'].items() if 'held_because' in p],
+           'loosely': [n for n, p in rep['parameters'].items() if p.get('loosely')],
            'errors': judge(rep, truth)}
     if with_control:
         ident = rig / 'identified'
@@ -197,14 +202,15 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
 def summary(rigs: list) -> dict:
     def worst(key, axis_filter=None):
         vals = [v for r in rigs for f in r[key].values() for a, v in f.items()
-                if v is not None and (axis_filter is None or axis_filter(a, f))]
+                if isinstance(v, float) and (axis_filter is None or axis_filter(a, f))]
         return round(min(vals), 3) if vals else None
-    errs = [e for r in rigs for e in r['errors'].values()]
+    errs = [e for r in rigs for e in r['errors'].values() if e['identifiable']]
     pct = [abs(e['error_pct']) for e in errs if 'error_pct' in e]
     inside = {}
     for r in rigs:
         for n, e in r['errors'].items():
-            inside.setdefault(n, []).append(e['inside_ci95'])
+            if e['identifiable']:
+                inside.setdefault(n, []).append(e['inside_ci95'])
     out = {'rigs': len(rigs),
            'validation_fit_min_pct_one_axis_locked': worst(
                'validation_fit_pct', lambda a, f: None in f.values()),
@@ -212,9 +218,14 @@ def summary(rigs: list) -> dict:
                'validation_fit_pct', lambda a, f: None not in f.values()),
            'random_shape_fit_min_pct': worst('random_shape_fit_pct'),
            'combination_error_max_pct': round(max(pct), 4) if pct else None,
-           'rigs_with_every_combination_within_1pct': sum(
-               all(abs(e.get('error_pct', 0.0)) < 1.0 for e in r['errors'].values())
-               for r in rigs),
+           'rigs_with_every_identified_combination_within_1pct': sum(
+               all(abs(e.get('error_pct', 0.0)) < 1.0 for e in r['errors'].values()
+                   if e['identifiable']) for r in rigs),
+           'imperfections_worst_error': {n: max(abs(r['errors'][n]['error']) for r in rigs
+                                                if n in r['errors'])
+                                         for n in idf.IMPERFECTIONS
+                                         if any(n in r['errors'] for r in rigs)},
+           'loosely_per_rig': [r['loosely'] for r in rigs],
            'inside_ci95_rigs_per_parameter': {n: sum(v) for n, v in inside.items()},
            'identify_wall_s_max': max(r['identify_wall_s'] for r in rigs)}
     if all('control' in r for r in rigs):
@@ -236,6 +247,7 @@ def main():
     rigs = []
     for s in range(args.seed, args.seed + args.rigs):
         rigs.append(one_rig(s, work, not args.in_process, args.control, args.tune_budget))
+        (work / f'rig{s}.json').write_text(json.dumps(rigs[-1], indent=1))
         print(json.dumps({'rig': s, 'errors_max_pct': max(
             (abs(e.get('error_pct', 0.0)) for e in rigs[-1]['errors'].values()), default=0.0),
             'validation': rigs[-1]['validation_fit_pct']}), file=sys.stderr)

@@ -41,15 +41,16 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):
 
 
 def test_an_experiment_recorded_through_the_graph_identifies_its_rig(tmp_path):
-    """The plan's pitch experiment, shortened, on a rig off the Feedback set with a dead zone
-    and an encoder offset, recorded by `trms run`; `trms identify` on the bag alone."""
+    """The plan's pitch experiment, shortened to its first negative steps, on a rig off the
+    Feedback set with a dead zone and an encoder offset, recorded by `trms run`; `trms
+    identify` on the bag alone."""
     write_plan(tmp_path / 'plan', plant={'perturbation': {'b1': -0.1, 'Mg': 0.08},
                                          'dead_zone': [0.1, 0.0],
                                          'encoder_offset': [0.02, 0.0]})
     env = dict(os.environ, ROS_DOMAIN_ID='77')
     trms = [sys.executable, '-m', 'trms_bringup.cli']
     run = subprocess.run(trms + ['run', str(tmp_path / 'plan' / 'id_pitch.yaml'), '--duration',
-                                 '14', '--out', str(tmp_path / 'run'), '--quiet'],
+                                 '27', '--out', str(tmp_path / 'run'), '--quiet'],
                          capture_output=True, text=True, timeout=180, env=env, cwd=tmp_path)
     assert run.returncode == 0, run.stderr[-2000:]
     fix = ['I2', 'a2', 'b2', 'B1phi', 'B2phi', 'K2', 'T20', 'T21', 'Kc', 'Tp', 'T0', 'Kgy', 'H',

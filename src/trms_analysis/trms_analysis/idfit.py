@@ -49,12 +49,16 @@ class FitResult:
     shots: list
     locals: list
     residuals: list = field(default_factory=list)
+    earlier_std: dict = field(default_factory=dict)
 
     def std(self) -> dict:
-        """Each free unknown's standard deviation, in its own units."""
+        """Each free unknown's standard deviation, in its own units (and those of the
+        unknowns an earlier fit estimated and this one held, :attr:`earlier_std`)."""
         u = self.unknowns
-        return {n: float(math.sqrt(max(self.cov[i, i], 0.0)) * u.scale[n])
-                for i, n in enumerate(u.free)}
+        out = dict(self.earlier_std)
+        out.update({n: float(math.sqrt(max(self.cov[i, i], 0.0)) * u.scale[n])
+                    for i, n in enumerate(u.free)})
+        return out
 
 
 class _Problem:
@@ -182,16 +186,17 @@ def flat_directions(A: np.ndarray, names: list, tol: float = RANK_TOL) -> list:
 
 def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
         coulomb_velocity: float = 1e-3, gauge: bool = True, check_excited: bool = True,
-        progress=None) -> FitResult:
+        progress=None, locs=None) -> FitResult:
     """Fit ``unk``'s free unknowns to the records of ``shots``. ``gauge``: hold
     :data:`GAUGE`'s parameters (the symmetries' scales) at their start.
-    ``progress(iteration, cost)`` after each iteration.
+    ``progress(iteration, cost)`` after each iteration; ``locs``: the segments' initial
+    states to start from (per record, (S, q); default: from the angles).
 
     An unknown whose 95 % interval comes out wider than :data:`POOR` of its scale (its start
     value, or the typical size of an imperfection) is held at its start too, and the rest
     fitted again from where they are: the data do not tell it."""
     res = _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
-               progress)
+               progress, locs)
     std = res.std()
     poor = {n: 1.96 * sd for n, sd in std.items()
             if '@' not in n and 1.96 * sd > POOR * unk.scale[n]}

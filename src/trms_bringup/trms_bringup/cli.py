@@ -425,8 +425,11 @@ def cmd_identify(args) -> int:
         for bag, f in rep[key].items():
             print(f'{use:>10} {bag}: ' + ', '.join(f'{a} {v:.2f} %' for a, v in f.items()
                                                    if v is not None))
-    held = [n for n, p in rep['parameters'].items() if not p['identifiable']]
-    print(f'held (not separable or fixed): {", ".join(held) or "none"}')
+    held = [n for n, p in rep['parameters'].items() if 'held_because' in p]
+    loose = [n for n, p in rep['parameters'].items() if p.get('loosely')]
+    print(f'held (not separable, poorly determined or fixed): {", ".join(held) or "none"}')
+    if loose:
+        print(f'estimated loosely (95 % interval wider than 1 %): {", ".join(loose)}')
     print(f'trms identify: {rep["wall_s"]:.1f} s; parameter set {out / "params.yaml"}, '
           f'plant block {out / "rig.yaml"}, report {out / "report.md"}')
     if not rep['converged']:

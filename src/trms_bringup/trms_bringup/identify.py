@@ -29,6 +29,7 @@ from trms_analysis.idfit import fit
 from trms_analysis.idrecords import IdentificationError, read_record
 from trms_plant.params import PARAMETER_NAMES, load_parameter_set
 
+TIGHT_PCT = 1.0                 # a 95 % half-width within this (%): identified, not loosely
 X0_SEGMENTS = 3                 # a free run's first state: fitted on this many segments
 COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
 
@@ -224,8 +225,18 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         first = fit(coarse, unk, fidelity, progress=progress, max_iter=25)
         unk = Unknowns(dict(unk.start, **first.values), unk.free, unk.scale)
     res = fit(shots, unk, fidelity, progress=progress)
-    if 'input_delay' in res.unknowns.free:       # a rig's delay is whole periods
-        res.values['input_delay'] = float(round(res.values['input_delay']))
+    if 'input_delay' in res.unknowns.free:
+        # a rig's delay is whole periods: the rest fitted again with it rounded (a fraction
+        # of a period would otherwise linger in the rotor lags), its interval the fit's
+        sd = res.std()['input_delay']
+        start2 = dict(res.values, input_delay=float(round(res.values['input_delay'])))
+        again = Unknowns(start2, [n for n in res.unknowns.free if n != 'input_delay'],
+                         unk.scale)
+        held = res.held
+        res = fit(shots, again, fidelity, progress=progress, gauge=False,
+                  check_excited=False, locs=res.locals)
+        res.held = dict(held, **res.held)
+        res.earlier_std['input_delay'] = sd
     v = res.values
     report = _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
     report.update(wall_s=round(time.perf_counter() - t0, 2), command=command)
@@ -253,6 +264,19 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
     return report
 
 
+def _tight(name: str, estimate: float) -> float:
+    """The largest 95 % half-width of an unknown the report calls identified: 1 % of a
+    physical parameter (of its combination), 0.01 V of a dead zone or offset, 0.002 rad of
+    an encoder's zero, half a period of the delay."""
+    if name == 'input_delay':
+        return 0.5
+    if name.startswith('encoder_offset'):
+        return 0.002
+    if name in IMPERFECTIONS:
+        return 0.01
+    return TIGHT_PCT / 100.0 * abs(estimate)
+
+
 def _r(x) -> float:
     return round(float(x), 6)
 
@@ -273,9 +297,15 @@ def _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
         if n in std:
             e, sd = float(v[n]), std[n]
             combo = combos.get(n, {n: 1})
+            tight = 1.96 * sd <= _tight(n, e)
             params[n] = {'estimate': e, 'ci95': [e - 1.96 * sd, e + 1.96 * sd], 'start': s,
-                         'identifiable': True, 'combination': combination_text(combo),
+                         'identifiable': tight, 'combination': combination_text(combo),
                          'exponents': combo}
+            if not tight:
+                params[n]['loosely'] = ('estimated, but the data pin it only to +-'
+                                        + (f'{100 * 1.96 * sd / abs(e):.2g} %' if n not in
+                                           IMPERFECTIONS else f'{1.96 * sd:.2g}')
+                                        + ' (95 %)')
         else:
             why = res.held.get(n) or ('fixed (--fix)' if n in fix else
                                       'not in the ' + fidelity + ' model')
@@ -320,9 +350,16 @@ def report_markdown(rep: dict) -> str:
             lo, hi = p['ci95']
             lines.append(f'| {n} | {p["combination"]} | {p["start"]:.6g} | '
                          f'{p["estimate"]:.6g} | [{lo:.6g}, {hi:.6g}] |')
+    loose = [(n, p) for n, p in rep['parameters'].items() if p.get('loosely')]
+    if loose:
+        lines += ['', 'Estimated loosely (in the set, but the data do not pin them to 1 %):', '',
+                  '| parameter | identified as | start | estimate | 95 % interval |',
+                  '| --- | --- | --- | --- | --- |']
+        lines += [f'| {n} | {p["combination"]} | {p["start"]:.6g} | {p["estimate"]:.6g} | '
+                  f'[{p["ci95"][0]:.6g}, {p["ci95"][1]:.6g}] |' for n, p in loose]
     lines += ['', 'Held at the start value (the data cannot tell them):', '']
     lines += [f'- {n} = {p["estimate"]:.6g}: {p["held_because"]}'
-              for n, p in rep['parameters'].items() if not p['identifiable']]
+              for n, p in rep['parameters'].items() if 'held_because' in p]
     lines += ['', 'An identified combination is the product named: its value is what the data '
               'fix; the parameter\'s estimate is that product with the held parameters at '
               'their start values (so the set reproduces the angles as it stands).', '',

@@ -78,7 +78,7 @@ def bounds_around(report_path) -> tuple:
             from None
     out = []
     for name, p in params.items():
-        if p.get('identifiable') and p.get('ci95') and p['estimate']:
+        if p.get('ci95') and p['estimate']:           # identified, or loosely
             lo, hi = p['ci95']
             out.append((name, min(0.9, abs(hi - lo) / 2.0 / abs(p['estimate']))))
         elif 'not separable from the angles' in (p.get('held_because') or ''):
