@@ -145,7 +145,8 @@ def test_the_documented_yaml_the_node_and_the_scenario_agree_on_the_plant(ctx, t
              'disturbances': [{'channel': 'd3a', 'kind': 'impulse', 'amplitude': 0.2,
                                't0': 5.0}],
              'locked': 'yaw', 'coulomb_velocity': 2e-3, 'substeps': 2,
-             'initial_state': [0.1, 0, 0, 0, 0, 0]}
+             'initial_state': [0.1, 0, 0, 0, 0, 0], 'dead_zone': [0.1, 0.05],
+             'voltage_offset': [0.02, -0.01], 'encoder_offset': [0.01, 0.0], 'input_delay': 2}
     assert set(every) == set(scenario_keys(PLANT_PARAMETERS, 'plant'))
     scn = load_scenario('case43_step')
     scn.plant = every

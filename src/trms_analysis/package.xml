@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>trms_common</exec_depend>
+  <exec_depend>trms_plant</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>python3-lz4-pip</exec_depend>
@@ -15,6 +16,7 @@
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-zstandard-pip</exec_depend>
 
