@@ -130,20 +130,21 @@ def control(rig_plant: dict, ident_dir: Path | None, law: str, gains: str | None
 
 
 def tuned_tsmc(ident_dir: Path, budget: int, work: Path) -> str:
-    """The gain file ``trms tune`` writes for TSMC with its integral term on the identified
-    model (the identified set and imperfections as the plant)."""
+    """The gain file ``trms tune`` writes for TSMC with its integral term on case 4.3 with
+    the identified model as the plant (its set and imperfections, ``rig.yaml``), the
+    controller and the observer on the identified set, perturbed by +-5 %."""
     rig = yaml.safe_load((ident_dir / 'rig.yaml').read_text())['plant']
-    scn = load_scenario('rig_model_full', law='tsmc')
-    d = scenario_mapping(scn)
-    d['plant'] = dict(d['plant'], **rig)
-    d['controller'] = dict(d['controller'], parameter_set=rig['parameter_set'])
-    d['estimator'] = dict(d.get('estimator') or {}, parameter_set=rig['parameter_set'])
-    path = work / 'tune_scenario.yaml'
+    d = scenario_mapping(load_scenario('case43_step', law='tsmc'))
+    d['plant'] = dict(rig, counts_per_turn=4096, noise_std=0.0005)
+    d['controller'] = dict(d['controller'], source='observer', model_fidelity='full',
+                           parameter_set=rig['parameter_set'])
+    d['estimator'] = {'model_fidelity': 'full', 'parameter_set': rig['parameter_set']}
+    path = work / 'tune_case43.yaml'
     path.write_text(yaml.safe_dump(d, sort_keys=False))
     out = work / 'tsmc.yaml'
     subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'tune', str(path), '--law', 'tsmc',
-                    '--integral', '--budget', str(budget), '--runs', '8', '--out', str(out),
-                    '--quiet'], check=True, capture_output=True)
+                    '--integral', '--budget', str(budget), '--runs', '8', '--perturb', '0.05',
+                    '--out', str(out), '--quiet'], check=True, capture_output=True)
     return str(out)
 
 

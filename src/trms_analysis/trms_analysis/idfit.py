@@ -162,6 +162,21 @@ def _steps(A, g, blocks, lam):
     return dg, dl
 
 
+def _covariance(A, g, blocks, cost: float, dof: int) -> tuple:
+    """(covariance of the global unknowns, sigma^2): per unknown the larger of the
+    classical ``sigma^2 (J'J)^-1`` and the cluster-robust one, the segments the clusters."""
+    sigma2 = 2.0 * cost / dof
+    Ar, _, solved = _reduced(A, g, blocks, 0.0)
+    Ainv = _inverse(Ar)
+    scores = np.concatenate([gs - np.einsum('spk,sk->sp', BD, lv)
+                             for (_, _, lv, gs), (BD, _) in zip(blocks, solved)])
+    robust = Ainv @ (scores.T @ scores) @ Ainv
+    cov = sigma2 * Ainv
+    classical = np.maximum(np.diag(cov), 1e-300)
+    scale = np.sqrt(np.maximum(np.diag(robust), classical) / classical)
+    return cov * np.outer(scale, scale), sigma2
+
+
 def _inverse(M: np.ndarray) -> np.ndarray:
     try:
         return np.linalg.inv(M)
@@ -283,17 +298,8 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         if small:
             converged = True
             break
-    n_loc = sum(lc.size for lc in locs)
-    sigma2 = 2.0 * cost / max(n_res - P - n_loc, 1)
-    Ar, _, solved = _reduced(A, g, blocks, 0.0)
-    Ainv = _inverse(Ar)
-    scores = np.concatenate([gs - np.einsum('spk,sk->sp', BD, lv)
-                             for (_, _, lv, gs), (BD, _) in zip(blocks, solved)])
-    robust = Ainv @ (scores.T @ scores) @ Ainv
-    cov = sigma2 * Ainv
-    classical = np.maximum(np.diag(cov), 1e-300)
-    scale = np.sqrt(np.maximum(np.diag(robust), classical) / classical)
-    cov = cov * np.outer(scale, scale)
+    dof = max(n_res - P - sum(lc.size for lc in locs), 1)
+    cov, sigma2 = _covariance(A, g, blocks, cost, dof)
     return FitResult(unk.values(delta), unk, cov, held, converged, it,
                      prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
                      [r for r, _, _ in lin])
