@@ -92,3 +92,55 @@ def test_a_monte_carlo_around_an_identification_draws_within_its_intervals(tmp_p
     r = {n: [d['plant']['perturbation'][n] for d in got] for n in ('b1', 'I1', 'H')}
     assert max(map(abs, r['b1'])) <= 0.01 + 1e-12 and set(r['I1']) == {0.0}
     assert max(map(abs, r['H'])) > 0.05
+
+
+def test_the_rig_workflow_on_the_emulated_rig(tmp_path):
+    """The workflow's short version through the rig path: an open-loop experiment on the
+    bridge and the device emulator (realtime), identified from its bag, then trms tune on a
+    scenario whose plant is the identified rig, trms montecarlo around it, and trms sim."""
+    rig = load_scenario('rig_emulated_step')
+    exp = {'name': 'rig_pitch', 'duration': 12.0, 'rate_hz': 1000, 'seed': 0,
+           'plant': {'parameter_set': 'feedback_33_949', 'fidelity': 'full', 'locked': 'yaw',
+                     'counts_per_turn': 4096, 'noise_std': 0.0005,
+                     'perturbation': {'Mg': 0.1}},
+           'safety': {'watchdog_timeout': 0.1},
+           'open_loop': {'main': [{'kind': 'steps', 't0': 1.0, 'dwell': 2.5,
+                                   'levels': [0.6, 1.1, -0.7, -1.1]},
+                                  {'kind': 'multisine', 't0': 1.0, 't1': 11.0,
+                                   'amplitude': 0.3, 'f_min': 0.2, 'f_max': 1.5}]},
+           'bridge': rig.bridge}
+    (tmp_path / 'rig_pitch.yaml').write_text(yaml.safe_dump(exp))
+    env = dict(os.environ, ROS_DOMAIN_ID='78')
+    trms = [sys.executable, '-m', 'trms_bringup.cli']
+
+    def run(*args, timeout=240):
+        p = subprocess.run(trms + [str(a) for a in args], capture_output=True, text=True,
+                           timeout=timeout, env=env, cwd=tmp_path)
+        assert p.returncode == 0, (args, p.stderr[-2000:])
+        return p
+    run('run', tmp_path / 'rig_pitch.yaml', '--out', tmp_path / 'rec', '--quiet')
+    yaw = ['I2', 'a2', 'b2', 'B1phi', 'B2phi', 'K2', 'T20', 'T21', 'Kc', 'Tp', 'T0', 'Kgy', 'H',
+           'dead_zone_tail', 'voltage_offset_tail']
+    run('identify', tmp_path / 'rec' / 'bag', '--fix', *yaw, '--out', tmp_path / 'id', '--quiet')
+    rep = json.loads((tmp_path / 'id' / 'report.json').read_text())
+    assert rep['fit_pct']['rec']['pitch'] > 95.0
+    mg = rep['parameters']['Mg']
+    assert mg['combination'] == 'Mg / I1' and abs(mg['estimate'] / (0.32 * 1.1) - 1) < 0.02
+    plant = yaml.safe_load((tmp_path / 'id' / 'rig.yaml').read_text())['plant']
+    scn = yaml.safe_load((ROOT / 'config' / 'scenarios' / 'case43_step.yaml').read_text())
+    ident = plant['parameter_set']
+    scn.update(plant=dict(plant, counts_per_turn=4096),
+               controller=dict(scn['controller'], source='observer', model_fidelity='full',
+                               parameter_set=ident),
+               estimator={'model_fidelity': 'full', 'parameter_set': ident})
+    (tmp_path / 'on_rig.yaml').write_text(yaml.safe_dump(scn))
+    run('tune', tmp_path / 'on_rig.yaml', '--law', 'ismc', '--budget', 6, '--runs', 2,
+        '--duration', 3, '--out', tmp_path / 'ismc.yaml', '--quiet')
+    run('montecarlo', tmp_path / 'on_rig.yaml', '--runs', 4, '--duration', 3, '--around',
+        tmp_path / 'id' / 'report.json', '--gains', tmp_path / 'ismc.yaml', '--out',
+        tmp_path / 'mc', '--quiet')
+    mc = json.loads((tmp_path / 'mc' / 'summary.json').read_text())
+    assert mc['runs'] == 4 and dict(map(tuple, mc['spread']['around']))['Mg'] < 0.05
+    run('sim', tmp_path / 'on_rig.yaml', '--gains', tmp_path / 'ismc.yaml', '--duration', 3,
+        '--out', tmp_path / 'sim', '--quiet')
+    assert (tmp_path / 'sim' / 'metrics.json').is_file()
