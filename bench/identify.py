@@ -32,7 +32,8 @@ import yaml
 from trms_analysis import identification as idf
 from trms_analysis.idrecords import IdentificationError, make_record
 from trms_bringup.engine import Engine
-from trms_bringup.identify import PLAN, free_run_fit, identify, plan_scenarios, write_plan
+from trms_bringup.identify import (_GUARD as GUARD, PLAN, free_run_fit, identify,
+                                   plan_scenarios, write_plan)
 from trms_bringup.reproduce import bound_failures
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_plant.params import PARAMETER_NAMES
@@ -81,7 +82,7 @@ def random_shapes(plant: dict, seed: int) -> list:
                       'components': int(g.integers(3, 12))})
         profile = {rotor: comps}
         if rotor == 'tail':
-            profile['guard'] = {'yaw': {'kp': 0.8, 'limit': 0.8}}
+            profile['guard'] = GUARD
         data = dict(base['val_pitch' if rotor == 'main' else 'val_yaw'], name=name,
                     duration=20.0, open_loop=profile)
         data['plant'] = dict(data['plant'], locked=locked)
@@ -118,8 +119,16 @@ def control(rig_plant: dict, ident_dir: Path | None, law: str, gains: str | None
     nominal Feedback set): the bounds' failures."""
     scn = load_scenario('case43_step', law=law, gains=gains)
     d = scenario_mapping(scn)
+    plant = dict(rig_plant)
+    if ident_dir:
+        # the identified pitch zero entered into the rig's calibration (the bridge's
+        # pitch offset), as a lab does: what is left is the identification's error
+        found = yaml.safe_load((ident_dir / 'rig.yaml').read_text())['plant']['encoder_offset']
+        plant['encoder_offset'] = [rig_plant['encoder_offset'][0] - found[0], 0.0]
+    else:
+        plant['encoder_offset'] = [0.0, 0.0]     # a rig calibrated at rest otherwise
     d['plant'] = dict(parameter_set='feedback_33_949', fidelity='full', counts_per_turn=4096,
-                      noise_std=0.0005, **rig_plant)
+                      noise_std=0.0005, **plant)
     pset = str(ident_dir / 'params.yaml') if ident_dir else 'feedback_33_949'
     d['controller'] = dict(d['controller'], source='observer', model_fidelity='full',
                            parameter_set=pset)
@@ -148,11 +157,17 @@ def tuned_tsmc(ident_dir: Path, budget: int, work: Path) -> str:
     return str(out)
 
 
-def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget: int) -> dict:
+def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget: int,
+            reuse: bool = False) -> dict:
     plant, truth = draw_rig(seed)
     rig = work / f'rig{seed}'
     t0 = time.perf_counter()
-    if graph:
+    done = rig / 'identified' / 'report.json'
+    reused = reuse and done.is_file()        # recorded and identified by an earlier call
+    record_s = t1 = 0.0
+    if reused:
+        rep = json.loads(done.read_text())
+    elif graph:
         paths = write_plan(rig / 'plan', plant=plant)
         bags = {}
         for p in paths:
@@ -172,7 +187,7 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         rep = ident_mod.identify_records([recs[n] for n in recs if n.startswith('id_')],
                                          rig / 'identified',
                                          validate=[recs[n] for n in recs if n.startswith('val')])
-    ident_s = time.perf_counter() - t1
+    ident_s = 0.0 if reused else time.perf_counter() - t1
     values = {n: p['estimate'] for n, p in rep['parameters'].items()}
     shapes = {}
     try:
@@ -243,11 +258,14 @@ def main():
     ap.add_argument('--control', action='store_true')
     ap.add_argument('--tune-budget', type=int, default=0)
     ap.add_argument('--out', default=None)
+    ap.add_argument('--reuse', action='store_true',
+                    help='take the identification of a rig already in --out (its report.json)')
     args = ap.parse_args()
     work = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix='trms-identify-'))
     rigs = []
     for s in range(args.seed, args.seed + args.rigs):
-        rigs.append(one_rig(s, work, not args.in_process, args.control, args.tune_budget))
+        rigs.append(one_rig(s, work, not args.in_process, args.control, args.tune_budget,
+                            args.reuse))
         (work / f'rig{s}.json').write_text(json.dumps(rigs[-1], indent=1))
         print(json.dumps({'rig': s, 'errors_max_pct': max(
             (abs(e.get('error_pct', 0.0)) for e in rigs[-1]['errors'].values()), default=0.0),
