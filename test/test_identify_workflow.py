@@ -74,6 +74,14 @@ def test_an_experiment_recorded_through_the_graph_identifies_its_rig(tmp_path):
     assert rig['parameter_set'].endswith('params.yaml') and scn.plant['locked'] == 'yaw'
     assert (tmp_path / 'id' / 'fit_run.png').is_file()
     assert 'Mg / I1' in (tmp_path / 'id' / 'report.md').read_text()
+    # a fit cut short says so, keeps its report marked as such, and exits 1
+    short = subprocess.run(trms + ['identify', str(tmp_path / 'run' / 'bag'), '--fix', *fix,
+                                   '--max-iter', '1', '--out', str(tmp_path / 'short'),
+                                   '--quiet'], capture_output=True, text=True, timeout=300,
+                           env=env)
+    assert short.returncode == 1 and 'did not converge' in short.stderr
+    assert json.loads((tmp_path / 'short' / 'report.json').read_text())['converged'] is False
+    assert 'did not converge' in (tmp_path / 'short' / 'report.md').read_text()
 
 
 def test_a_monte_carlo_around_an_identification_draws_within_its_intervals(tmp_path):

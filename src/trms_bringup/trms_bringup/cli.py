@@ -416,8 +416,8 @@ def cmd_identify(args) -> int:
     try:
         rep = identify(args.bags, out, fidelity=args.fidelity, start=args.start,
                        fix=tuple(args.fix or ()), validate=tuple(args.validate or ()),
-                       segment_s=args.segment, decimate=args.decimate, progress=progress,
-                       command=command)
+                       segment_s=args.segment, decimate=args.decimate,
+                       max_iter=args.max_iter, progress=progress, command=command)
     except IdentificationError as exc:
         print(f'trms identify: error: {exc}', file=sys.stderr)
         return EXIT_ERROR
@@ -684,6 +684,8 @@ def build_parser() -> argparse.ArgumentParser:
     idp.add_argument('--decimate', type=int, default=1,
                      help='samples per integration step of the fit (default 1: the plant\'s '
                           'own step; 2 halves the time and biases the estimate a little)')
+    idp.add_argument('--max-iter', type=int, default=40,
+                     help='Levenberg-Marquardt iterations at most (default 40)')
     idp.add_argument('--out', default=None,
                      help='output folder (default runs/<time>-identify-rig)')
     idp.add_argument('--quiet', action='store_true', help='no iteration log')

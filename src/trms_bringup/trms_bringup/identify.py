@@ -184,7 +184,7 @@ def _noise_floor(record, window: int = 31) -> float:
 
 def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_33_949',
              fix=(), validate=(), segment_s: float = 1.0, decimate: int = 1,
-             progress=None, command: str = '') -> dict:
+             max_iter: int = 40, progress=None, command: str = '') -> dict:
     """Fit the model to ``bags``, check it on ``validate``, write the outputs into ``out``.
     Returns the report; raises IdentificationError (nothing written) for bad input."""
     known = set(PARAMETER_NAMES) | set(IMPERFECTIONS)
@@ -198,7 +198,7 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
     vrecords = [read_record(b, _label(b)) for b in validate]
     rep = identify_records(records, out, fidelity=fidelity, start=start, fix=fix,
                            validate=vrecords, segment_s=segment_s, decimate=decimate,
-                           progress=progress, command=command)
+                           max_iter=max_iter, progress=progress, command=command)
     rep.update(bags=[str(b) for b in bags], validation_bags=[str(b) for b in validate])
     (Path(out) / 'report.json').write_text(json.dumps(rep, indent=1))
     return rep
@@ -206,8 +206,8 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
 
 def identify_records(records, out: Path, *, fidelity: str = 'full',
                      start: str = 'feedback_33_949', fix=(), validate=(),
-                     segment_s: float = 1.0, decimate: int = 1, progress=None,
-                     command: str = '') -> dict:
+                     segment_s: float = 1.0, decimate: int = 1, max_iter: int = 40,
+                     progress=None, command: str = '') -> dict:
     """:func:`identify` on records already read (:mod:`trms_analysis.idrecords`)."""
     t0 = time.perf_counter()
     params0 = load_parameter_set(start)
@@ -222,9 +222,9 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         # most of the way at a sixth of the cost; then on all of them from there.
         coarse = [replace(c, starts=c.starts[::3])
                   for c in (Shooting.of(r, segment_s, max(decimate, 2)) for r in records)]
-        first = fit(coarse, unk, fidelity, progress=progress, max_iter=25)
+        first = fit(coarse, unk, fidelity, progress=progress, max_iter=min(max_iter, 25))
         unk = Unknowns(dict(unk.start, **first.values), unk.free, unk.scale)
-    res = fit(shots, unk, fidelity, progress=progress)
+    res = fit(shots, unk, fidelity, progress=progress, max_iter=max_iter)
     if 'input_delay' in res.unknowns.free:
         # a rig's delay is whole periods: the rest fitted again with it rounded (a fraction
         # of a period would otherwise linger in the rotor lags), its interval the fit's
@@ -233,8 +233,10 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         again = Unknowns(start2, [n for n in res.unknowns.free if n != 'input_delay'],
                          unk.scale)
         held = res.held
+        converged = res.converged
         res = fit(shots, again, fidelity, progress=progress, gauge=False,
-                  check_excited=False, locs=res.locals)
+                  check_excited=False, locs=res.locals, max_iter=max_iter)
+        res.converged = res.converged and converged
         res.held = dict(held, **res.held)
         res.earlier_std['input_delay'] = sd
     v = res.values
