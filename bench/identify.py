@@ -144,7 +144,8 @@ def tuned_tsmc(ident_dir: Path, budget: int, work: Path) -> str:
     controller and the observer on the identified set, perturbed by +-5 %."""
     rig = yaml.safe_load((ident_dir / 'rig.yaml').read_text())['plant']
     d = scenario_mapping(load_scenario('case43_step', law='tsmc'))
-    d['plant'] = dict(rig, counts_per_turn=4096, noise_std=0.0005)
+    # the identified rig, calibrated (its pitch zero in the bridge's calibration)
+    d['plant'] = dict(rig, counts_per_turn=4096, noise_std=0.0005, encoder_offset=[0.0, 0.0])
     d['controller'] = dict(d['controller'], source='observer', model_fidelity='full',
                            parameter_set=rig['parameter_set'])
     d['estimator'] = {'model_fidelity': 'full', 'parameter_set': rig['parameter_set']}
