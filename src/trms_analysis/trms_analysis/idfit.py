@@ -234,11 +234,15 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
          progress, locs=None) -> FitResult:
     held = {}
     if gauge:
+        scalings = {}
         for name, sym in symmetries(fidelity).items():
             for g in GAUGE:
                 if g in sym and g in unk.free:
-                    held[g] = f'not separable from the angles ({name} scales it with ' \
-                              + ', '.join(n for n in sym if n != g and '@' not in n) + ')'
+                    scalings.setdefault(g, []).append(
+                        f'{name} scales it with '
+                        + ', '.join(n for n in sym if n != g and '@' not in n))
+        held = {g: f'not separable from the angles ({"; ".join(why)})'
+                for g, why in scalings.items()}
         unk = Unknowns(unk.start, [n for n in unk.free if n not in held], unk.scale)
     prob = _Problem(shots, unk, fidelity, coulomb_velocity)
     delta = np.zeros(len(unk.free))
