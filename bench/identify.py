@@ -80,6 +80,10 @@ def random_shapes(plant: dict, seed: int) -> list:
         comps.append({'kind': 'multisine', 't0': 1.0, 'amplitude': float(g.uniform(0.5, 0.9)),
                       'f_min': float(g.uniform(0.05, 0.2)), 'f_max': float(g.uniform(0.8, 2.5)),
                       'components': int(g.integers(3, 12))})
+        if rotor == 'tail':         # a PRBS of random level and bit under it: the yaw moves
+            comps.append({'kind': 'prbs', 't0': 1.0, 'amplitude': float(g.uniform(0.6, 1.0)),
+                          'bit': float(g.uniform(0.4, 1.2)), 'seed': int(g.integers(1000)),
+                          't1': 20.0})
         profile = {rotor: comps}
         if rotor == 'tail':
             profile['guard'] = GUARD
