@@ -75,9 +75,8 @@ class BatchPlant(TrmsPlant):
 
     def measure(self) -> tuple:
         psi, phi = self.x[0], self.x[2]
-        off = self.config.encoder_offset
-        if off[0] or off[1]:
-            psi, phi = psi + off[0], phi + off[1]
+        if self._zero is not None:
+            psi, phi = psi + self._zero[0], phi + self._zero[1]
         if self.noise_std.any():
             if self._used == NOISE_BLOCK:
                 # as TrmsPlant.measure: noise_std times a block of standard normals, per run

@@ -295,6 +295,9 @@ class TrmsPlant:
         self.stop_hits = 0
         # the voltages on their way to the motors: input_delay periods of them, 0 V at first
         self._pipe = collections.deque([(0.0, 0.0)] * cfg.input_delay)
+        # decided once: the step and the sampling are the 1 kHz path
+        self._imperfect = cfg.imperfect_actuator
+        self._zero = cfg.encoder_offset if any(cfg.encoder_offset) else None
         return self.x
 
     # -- stepping -----------------------------------------------------------------------------
@@ -306,10 +309,9 @@ class TrmsPlant:
 
         Returns the new state tuple.
         """
-        cfg = self.config
-        um = cfg.u_max
+        um = self.config.u_max
         u1, u2 = finite_clamp(u1, um), finite_clamp(u2, um)
-        if cfg.imperfect_actuator:
+        if self._imperfect:
             u1, u2 = self._motor_voltages(u1, u2)
         d = self._schedule.evaluate(t, dt, self.rng)
         step = self._step
@@ -364,9 +366,8 @@ class TrmsPlant:
         noise (if any) added, then quantization."""
         s = self.config.sensor
         psi, phi = self.x[0], self.x[2]
-        off = self.config.encoder_offset
-        if off[0] or off[1]:
-            psi, phi = psi + off[0], phi + off[1]
+        if self._zero is not None:
+            psi, phi = psi + self._zero[0], phi + self._zero[1]
         if s.noise_std > 0.0:
             if not self._noise:
                 # Drawn in blocks: one generator call per 512 samples instead of one per sample.
