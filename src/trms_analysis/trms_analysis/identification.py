@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import lfilter
 
-from trms_plant.model import actuator, make_rhs, rk4_step
+from trms_plant.model import (actuator, cross_reaction_rate, make_rhs, make_stepper, rk4_step,
+                              rotor_lag_step)
 from trms_plant.params import PARAMETER_NAMES, PlantParams
 
 from .idrecords import IdentificationError, Record
@@ -170,15 +171,6 @@ class Shooting:
                                       f'({segment_s:g} s)')
         return cls(record, np.array(starts), L, decimate)
 
-    @property
-    def local_names(self) -> tuple:
-        names = []
-        if 0 in self.record.free_axes:
-            names += ['psi0', 'dpsi0']
-        if 1 in self.record.free_axes:
-            names += ['phi0', 'dphi0']
-        return tuple(names)
-
     def local_start(self, enc_pitch: float) -> np.ndarray:
         """Initial angles and rates per segment from the angles (a quadratic over 40 ms)."""
         y, dt = self.record.y, self.record.dt
@@ -232,22 +224,26 @@ def motor_voltages(u: np.ndarray, values: dict, delay: float | None = None) -> n
 
 
 def rotor_states(v: np.ndarray, values: dict, index: int, dt: float, fidelity: str):
-    """tau1, tau2, M_R at every sample (each (n,)) for one column's scalar ``values``: the
-    rotor lags' exact discretisation and the cross-reaction lag, from record ``index``'s
-    initial rotor states."""
+    """tau1, tau2, M_R at every sample (each (n,)) for one column's scalar ``values``, from
+    record ``index``'s initial rotor states. The lags are linear, so each is a filter over
+    the whole record whose coefficients are read off the model's own functions: the rotor
+    lags' exact one-step solution (:func:`trms_plant.model.rotor_lag_step`) and the
+    cross-reaction lag's rate (:func:`trms_plant.model.cross_reaction_rate`, its input
+    averaged over the period)."""
+    p = params_of(values)
     n = v.shape[-1]
-    out = []
-    for i, (K, T0_, T1) in enumerate((('K1', 'T10', 'T11'), ('K2', 'T20', 'T21'))):
-        e = math.exp(-dt * values[T0_] / values[T1])
-        g = (1.0 - e) * values[K] / values[T0_]
-        forced = lfilter([0.0, g], [1.0, -e], v[i])
-        out.append(forced + values[f'tau{i + 1}_0@{index}'] * e ** np.arange(n))
+    decay = rotor_lag_step(p, 1.0, 1.0, 0.0, 0.0, dt)          # tau(k+1) from tau(k) alone
+    gain = rotor_lag_step(p, 0.0, 0.0, 1.0, 1.0, dt)           # ... from the voltage alone
+    out = [lfilter([0.0, gain[i]], [1.0, -decay[i]], v[i])
+           + values[f'tau{i + 1}_0@{index}'] * decay[i] ** np.arange(n) for i in (0, 1)]
     if fidelity == 'full':
+        # M_R' = a tau1 + b tau1' + c M_R, the coefficients the model's rate gives
+        a, b, c = (cross_reaction_rate(p, *e) for e in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                                                        (0.0, 0.0, 1.0)))
         tau1 = out[0]
-        f = math.exp(-dt / values['Tp'])
-        drive = values['Kc'] * (0.5 * (tau1[:-1] + tau1[1:])
-                                + values['T0'] * np.diff(tau1) / dt)
-        mr = np.concatenate([[0.0], lfilter([1.0 - f], [1.0, -f], drive)])
+        f = math.exp(c * dt)
+        drive = a * 0.5 * (tau1[:-1] + tau1[1:]) + b * np.diff(tau1) / dt
+        mr = np.concatenate([[0.0], lfilter([(f - 1.0) / c], [1.0, -f], drive)])
         out.append(mr + values[f'MR_0@{index}'] * f ** np.arange(n))
     else:
         out.append(np.zeros(n))
@@ -329,7 +325,6 @@ def simulate(record: Record, values: dict, x0, fidelity: str,
     """A free run of the record from sample ``start`` in state ``x0`` (7 states: the pitch
     physical, the yaw as its encoder reads it, rates, rotor states), the recorded voltages
     applied: the angles as the encoders read them (n - start, 2)."""
-    from trms_plant.model import make_stepper
     step = make_stepper(params_of(values), fidelity, record.locked, coulomb_velocity)
     v = motor_voltages(record.u, values)
     x = tuple(float(s) for s in x0)

@@ -89,18 +89,9 @@ class _Problem:
         return simulate_segments(self.shots, cols, lcols, self.fidelity, self.cv, skip)
 
     def residuals(self, delta, locs) -> list:
-        return self.costs([(delta, locs)])[1][0]
-
-    def costs(self, points) -> tuple:
-        """The cost at each (delta, locals) of ``points``, all in one pass of the model
-        (a pass over a few columns costs about what one does), and each one's residuals."""
-        cols = [self.unk.values(d) for d, _ in points]
-        self.evaluations += len(cols)
-        pred = simulate_segments(self.shots, cols, [lc for _, lc in points], self.fidelity,
-                                 self.cv)
-        res = [[(p[c] - m).reshape(len(m), -1) for p, m in zip(pred, self.meas)]
-               for c in range(len(points))]
-        return [_cost(r) for r in res], res
+        """Residuals per record (S, n) at ``delta`` and the segments' states ``locs``."""
+        pred = self.predict(delta, locs, False)
+        return [(p[0] - m).reshape(len(m), -1) for p, m in zip(pred, self.meas)]
 
     def linearize(self, delta, locs):
         """Residuals per record (S, n), global Jacobians (S, n, P), local ones (S, n, q)."""

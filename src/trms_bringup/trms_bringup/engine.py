@@ -183,7 +183,6 @@ class OpenLoop:
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
         self.u = (0.0, 0.0)
-
         self.y = None           # the measured angles of the period (the engine sets them)
 
     def reset(self) -> None:

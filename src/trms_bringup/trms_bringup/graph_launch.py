@@ -182,7 +182,7 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
     process, started first and stopped last) writes the run to ``run_dir/bag``, and the
     plant's start gates wait for it as for the driver; :attr:`LockstepResult.bag` names it.
     """
-    from .driver_node import LockstepDriver
+    from .scenario import recorder_node_params
 
     params = dict(plant_params)
     params.setdefault('mode', 'lockstep')
@@ -197,18 +197,9 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
     with Graph(run_dir, domain_id) as g:
         if record:
             g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
-                  {'bag': str(bag), 'compression': compression, 'live_port': 0,
-                   'log_time': 'clock' if params['mode'] == 'lockstep' else 'reception'})
+                  recorder_node_params(bag, params['mode'], compression))
         g.add('plant', 'trms_plant.plant_node', '/trms/plant', params)
-        driver = g.node(LockstepDriver, policy, samples)
-        report = (lambda: progress(len(driver.measurements), samples)) if progress else None
-        wall = g.spin_until(lambda: driver.done, timeout, progress=report, allow_exit=('plant',))
-        # The plant publishes its last applied command and diagnostics after the last sample.
-        g.wait_exit('plant', 5.0)
-        g.spin_for(0.2 if record else 0.1)
-        codes = g.stop()
-    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir),
-                          bag=bag)
+        return _drive(g, 'plant', policy, samples, timeout, progress, bag)
 
 
 def run_rig_with_driver(scn, policy: Callable, run_dir: Path, *,
@@ -218,32 +209,38 @@ def run_rig_with_driver(scn, policy: Callable, run_dir: Path, *,
     """An open-loop experiment on the rig path: the bridge (and, for an emulated rig, the
     device emulator) in realtime, answered sample by sample by a driver in this process
     (``policy(k, t, y)``), recorded to ``run_dir/bag`` by a recorder of its own."""
-    from .driver_node import LockstepDriver
-    from .scenario import EMULATOR_LINK, RT_PRIORITY, bridge_node_params, emulator_args
+    from .scenario import RT_PRIORITY, bridge_node_params, emulator_args, recorder_node_params
 
     link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
-    port = str(link) if link else (scn.bridge['port'] if not scn.emulated else EMULATOR_LINK)
     bag = Path(run_dir) / 'bag'
     # the driver and the recorder read the measurement and the applied voltages
-    params = bridge_node_params(scn, port, start_peers=2, start_applied_peers=2,
-                                rt_priority=RT_PRIORITY)
-    timeout = timeout if timeout is not None else 60.0 + 10.0 * scn.duration
+    params = bridge_node_params(scn, str(link) if link else scn.bridge['port'], start_peers=2,
+                                start_applied_peers=2, rt_priority=RT_PRIORITY)
     with Graph(run_dir, domain_id) as g:
         if link is not None:
             g.add_process('emulator', 'trms_bridge.emulator', emulator_args(scn, str(link)))
             g.wait_for_path(link, 'emulator')
         g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
-              {'bag': str(bag), 'compression': compression, 'live_port': 0,
-               'log_time': 'reception'})
+              recorder_node_params(bag, 'realtime', compression))
         g.add('bridge', 'trms_bridge.bridge_node', '/trms/bridge', params)
-        driver = g.node(LockstepDriver, policy, scn.steps)
-        report = (lambda: progress(len(driver.measurements), scn.steps)) if progress else None
-        wall = g.spin_until(lambda: driver.done, timeout, progress=report,
-                            allow_exit=('bridge',))
-        g.wait_exit('bridge', 5.0)
-        g.spin_for(0.2)
-        codes = g.stop()
-    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=Path(run_dir),
+        return _drive(g, 'bridge', policy, scn.steps,
+                      timeout if timeout is not None else 60.0 + 10.0 * scn.duration,
+                      progress, bag)
+
+
+def _drive(g: Graph, source: str, policy: Callable, samples: int, timeout: float,
+           progress: Callable | None, bag: Path | None) -> LockstepResult:
+    """Answer ``source``'s samples with ``policy`` from a driver node here until ``samples``
+    were seen, let the source finish (its last applied command and diagnostics come after the
+    last sample) and stop the graph."""
+    from .driver_node import LockstepDriver
+    driver = g.node(LockstepDriver, policy, samples)
+    report = (lambda: progress(len(driver.measurements), samples)) if progress else None
+    wall = g.spin_until(lambda: driver.done, timeout, progress=report, allow_exit=(source,))
+    g.wait_exit(source, 5.0)
+    g.spin_for(0.2 if bag is not None else 0.1)
+    codes = g.stop()
+    return LockstepResult(driver=driver, exit_codes=codes, wall_s=wall, run_dir=g.run_dir,
                           bag=bag)
 
 

@@ -23,8 +23,9 @@ import numpy as np
 import yaml
 
 from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Shooting, Unknowns,
-                                          combination_text, combinations, nrmse_fit,
-                                          params_of, simulate, unknowns)
+                                          combination_text, combinations, motor_voltages,
+                                          nrmse_fit, params_of, rotor_states, simulate,
+                                          unknowns)
 from trms_analysis.idfit import fit
 from trms_analysis.idrecords import IdentificationError, read_record
 from trms_plant.params import PARAMETER_NAMES, load_parameter_set
@@ -133,7 +134,6 @@ def initial_state(record, values: dict, fidelity: str, segment_s: float, decimat
     res = fit([sh], Unknowns(start, names, scale), fidelity, gauge=False,
               check_excited=False, max_iter=10)
     v, loc = res.values, res.locals[0][0]
-    from trms_analysis.identification import motor_voltages, rotor_states
     rs = rotor_states(motor_voltages(record.u, v), v, 0, record.dt, fidelity)
     a = int(sh.starts[0])
     x = [float(np.mean(record.y[:, 0]) - v['encoder_offset_pitch']), 0.0,
@@ -196,19 +196,19 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
         raise IdentificationError(f'--fidelity: expected seed or full, got {fidelity!r}')
     records = [read_record(b, _label(b)) for b in bags]
     vrecords = [read_record(b, _label(b)) for b in validate]
-    rep = identify_records(records, out, fidelity=fidelity, start=start, fix=fix,
-                           validate=vrecords, segment_s=segment_s, decimate=decimate,
-                           max_iter=max_iter, progress=progress, command=command)
-    rep.update(bags=[str(b) for b in bags], validation_bags=[str(b) for b in validate])
-    (Path(out) / 'report.json').write_text(json.dumps(rep, indent=1))
-    return rep
+    return identify_records(records, out, fidelity=fidelity, start=start, fix=fix,
+                            validate=vrecords, segment_s=segment_s, decimate=decimate,
+                            max_iter=max_iter, progress=progress, command=command,
+                            sources={'bags': [str(b) for b in bags],
+                                     'validation_bags': [str(b) for b in validate]})
 
 
 def identify_records(records, out: Path, *, fidelity: str = 'full',
                      start: str = 'feedback_33_949', fix=(), validate=(),
                      segment_s: float = 1.0, decimate: int = 1, max_iter: int = 40,
-                     progress=None, command: str = '') -> dict:
-    """:func:`identify` on records already read (:mod:`trms_analysis.idrecords`)."""
+                     progress=None, command: str = '', sources: dict | None = None) -> dict:
+    """:func:`identify` on records already read (:mod:`trms_analysis.idrecords`);
+    ``sources`` (where the records came from) goes into the report as it stands."""
     t0 = time.perf_counter()
     params0 = load_parameter_set(start)
     vrecords = list(validate)
@@ -241,7 +241,7 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         res.earlier_std['input_delay'] = sd
     v = res.values
     report = _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
-    report.update(wall_s=round(time.perf_counter() - t0, 2), command=command)
+    report.update(wall_s=round(time.perf_counter() - t0, 2), command=command, **(sources or {}))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ident = params_of(v, name=f'identified from {", ".join(r.name for r in records)}')
@@ -251,8 +251,7 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
                           **{n: float(getattr(ident, n)) for n in PARAMETER_NAMES}},
                          sort_keys=False))
     rig = {'parameter_set': str((out / 'params.yaml').resolve()), 'fidelity': fidelity,
-           'dead_zone': [_r(max(v['dead_zone_main'], 0.0)),
-                         _r(max(v['dead_zone_tail'], 0.0))],
+           'dead_zone': [_r(v['dead_zone_main']), _r(v['dead_zone_tail'])],
            'voltage_offset': [_r(v['voltage_offset_main']), _r(v['voltage_offset_tail'])],
            'encoder_offset': [_r(v['encoder_offset_pitch']), 0.0],
            'input_delay': int(v['input_delay'])}

@@ -15,6 +15,7 @@ worker processes; the numbers do not depend on how the runs were split.
 from __future__ import annotations
 
 import copy
+import json
 import math
 import os
 import time
@@ -68,10 +69,8 @@ def bounds_around(report_path) -> tuple:
     identified one within its 95 % interval (its half-width over its estimate), one held for
     a scaling of the model the angles cannot see not at all (the identified combinations
     carry the rig), the others (held as poorly determined, or fixed) within ``perturb``."""
-    import json
-    from pathlib import Path as _Path
     try:
-        rep = json.loads(_Path(report_path).read_text())
+        rep = json.loads(Path(report_path).read_text())
         params = rep['parameters']
     except (OSError, ValueError, KeyError) as exc:
         raise ConfigError(f'--around {report_path}: not an identification report ({exc})') \

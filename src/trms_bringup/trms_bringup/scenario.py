@@ -292,6 +292,14 @@ def emulator_args(scn: Scenario, link: str) -> list:
     return args
 
 
+def recorder_node_params(bag, mode: str = 'lockstep', compression: str = 'none',
+                         live: int = 0) -> dict:
+    """Parameters of the recorder node writing ``bag`` (every graph's, open loop too)."""
+    return {'bag': str(bag), 'compression': compression, 'live_port': int(live),
+            # a lockstep bag's timeline is the run's (log times from /clock)
+            'log_time': 'clock' if mode == 'lockstep' else 'reception'}
+
+
 def reference_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
     """Parameters of the reference node for this scenario."""
     return {'reference': yaml.safe_dump(scn.reference, default_flow_style=True).strip(),
@@ -427,10 +435,7 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
     rec = int(bag is not None)
     nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
                       'trms_analysis.recorder_node',
-                      {'bag': str(bag), 'compression': compression, 'live_port': int(live),
-                       # a lockstep bag's timeline is the run's (log times from /clock)
-                       'log_time': 'clock' if mode == 'lockstep' else 'reception'})] \
-        if bag else []
+                      recorder_node_params(bag, mode, compression, live))] if bag else []
     if scn.on_rig:
         if mode != 'realtime':
             raise ConfigError(f'{scn.name}: a rig runs in realtime mode only (--mode realtime)')
