@@ -2,7 +2,7 @@
 plan's bags, judged afterwards.
 
 Usage: .venv/bin/python bench/identify.py [--rigs 10] [--seed 0] [--in-process] [--control]
-       [--tune-budget N] [--out DIR]
+       [--tune-budget N] [--rig-path] [--reuse] [--out DIR]
 
 Each rig: the full-fidelity plant on the Feedback 33-949 set with every parameter multiplied
 by a seeded factor in [0.8, 1.2], the plan's noise and 4096-count encoders, a dead zone up to
@@ -16,7 +16,9 @@ and the free-run fit of two further open-loop experiments of random shape (in pr
 ``--control``: case 4.3 on the rig, the controller and the observer on the identified set,
 ISMC with the shipped gains (and the same with the nominal Feedback set beside it), and, with
 ``--tune-budget N``, TSMC with its integral term and the gains ``trms tune`` finds on the
-identified model. Prints JSON: per rig and a summary.
+identified model. ``--rig-path``: the plan recorded through the bridge and the device emulator
+(realtime, the emulator simulating the rig), and with ``--control`` case 4.3 run that way too,
+judged on the measured angles. Prints JSON: per rig and a summary.
 """
 import argparse
 import json
@@ -125,34 +127,75 @@ def control(rig_plant: dict, ident_dir: Path | None, law: str, gains: str | None
     d = scenario_mapping(scn)
     plant = dict(rig_plant)
     if ident_dir:
-        # the identified pitch zero entered into the rig's calibration (the bridge's
-        # pitch offset), as a lab does: what is left is the identification's error
-        found = yaml.safe_load((ident_dir / 'rig.yaml').read_text())['plant']['encoder_offset']
-        plant['encoder_offset'] = [rig_plant['encoder_offset'][0] - found[0], 0.0]
+        # the loop as the workflow closes it: rig.yaml's controller and estimator blocks
+        # (the identified set, its actuator compensated and modelled), and the identified
+        # pitch zero entered into the rig's calibration (the bridge's pitch offset), as a
+        # lab does: what is left is the identification's error
+        found = yaml.safe_load((ident_dir / 'rig.yaml').read_text())
+        plant['encoder_offset'] = [rig_plant['encoder_offset'][0]
+                                   - found['plant']['encoder_offset'][0], 0.0]
+        d['controller'] = dict(d['controller'], **found['controller'])
+        d['estimator'] = found['estimator']
     else:
         plant['encoder_offset'] = [0.0, 0.0]     # a rig calibrated at rest otherwise
+        d['controller'] = dict(d['controller'], source='observer', model_fidelity='full',
+                               parameter_set='feedback_33_949')
+        d['estimator'] = {'model_fidelity': 'full', 'parameter_set': 'feedback_33_949'}
     d['plant'] = dict(parameter_set='feedback_33_949', fidelity='full', counts_per_turn=4096,
                       noise_std=0.0005, **plant)
-    pset = str(ident_dir / 'params.yaml') if ident_dir else 'feedback_33_949'
-    d['controller'] = dict(d['controller'], source='observer', model_fidelity='full',
-                           parameter_set=pset)
-    d['estimator'] = {'model_fidelity': 'full', 'parameter_set': pset}
     r = Engine(scenario_from_mapping(d)).run()
     fails = bound_failures(r, 1.0, (0.2, 0.5))
+    return {'within_bounds': not fails, 'failures': fails}
+
+
+def on_rig_path(d: dict) -> dict:
+    """A scenario mapping moved onto the rig path: the bridge and the device emulator (which
+    simulates the scenario's plant block), realtime, the encoders zeroed at rest as a lab's
+    bridge does (``rig_emulated_step``'s bridge block)."""
+    return dict(d, bridge=load_scenario('rig_emulated_step').bridge)
+
+
+def control_on_rig_path(rig_plant: dict, ident_dir: Path, law: str, work: Path) -> dict:
+    """Case 4.3 through the bridge and the emulator simulating the rig, the loop as
+    rig.yaml closes it: the bounds' failures, judged on the measured angles (a rig's bag
+    has no true state)."""
+    from types import SimpleNamespace
+    from trms_analysis.bag import read_bag, run_data
+    found = yaml.safe_load((ident_dir / 'rig.yaml').read_text())
+    d = scenario_mapping(load_scenario('case43_step', law=law))
+    d['plant'] = dict(parameter_set='feedback_33_949', fidelity='full', counts_per_turn=4096,
+                      noise_std=0.0005, **rig_plant)
+    d['controller'] = dict(d['controller'], **found['controller'])
+    d['estimator'] = found['estimator']
+    path = work / f'case43_{law}_rig_path.yaml'
+    path.write_text(yaml.safe_dump(on_rig_path(d), sort_keys=False))
+    run = work / path.stem
+    subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'run', str(path), '--out',
+                    str(run), '--quiet'], check=True, capture_output=True)
+    data = run_data(read_bag(run / 'bag'))
+    y = data.measurement
+    truth = np.zeros((len(data), 7))
+    truth[:, 0], truth[:, 2] = y[:, 0], y[:, 1]
+    fails = bound_failures(SimpleNamespace(t=data.t, truth=truth, command=data.command), 1.0,
+                           (0.2, 0.5))
     return {'within_bounds': not fails, 'failures': fails}
 
 
 def tuned_tsmc(ident_dir: Path, budget: int, work: Path) -> str:
     """The gain file ``trms tune`` writes for TSMC with its integral term on case 4.3 with
     the identified model as the plant (its set and imperfections, ``rig.yaml``), the
-    controller and the observer on the identified set, perturbed by +-5 %."""
-    rig = yaml.safe_load((ident_dir / 'rig.yaml').read_text())['plant']
+    controller and the observer on the identified set, perturbed by +-5 %; the search
+    starts from the gains shipped for the full Feedback model (``rig_model_full``)."""
+    found = yaml.safe_load((ident_dir / 'rig.yaml').read_text())
     d = scenario_mapping(load_scenario('case43_step', law='tsmc'))
-    # the identified rig, calibrated (its pitch zero in the bridge's calibration)
-    d['plant'] = dict(rig, counts_per_turn=4096, noise_std=0.0005, encoder_offset=[0.0, 0.0])
-    d['controller'] = dict(d['controller'], source='observer', model_fidelity='full',
-                           parameter_set=rig['parameter_set'])
-    d['estimator'] = {'model_fidelity': 'full', 'parameter_set': rig['parameter_set']}
+    start = load_scenario('rig_model_full').controller['gains']['tsmc']
+    d['controller']['gains'] = dict(d['controller'].get('gains') or {}, tsmc=start)
+    # the identified rig, calibrated (its pitch zero in the bridge's calibration), and the
+    # loop on it as rig.yaml closes it
+    d['plant'] = dict(found['plant'], counts_per_turn=4096, noise_std=0.0005,
+                      encoder_offset=[0.0, 0.0])
+    d['controller'] = dict(d['controller'], **found['controller'])
+    d['estimator'] = found['estimator']
     path = work / 'tune_case43.yaml'
     path.write_text(yaml.safe_dump(d, sort_keys=False))
     out = work / 'tsmc.yaml'
@@ -163,7 +206,7 @@ def tuned_tsmc(ident_dir: Path, budget: int, work: Path) -> str:
 
 
 def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget: int,
-            reuse: bool = False) -> dict:
+            reuse: bool = False, rig_path: bool = False) -> dict:
     plant, truth = draw_rig(seed)
     rig = work / f'rig{seed}'
     t0 = time.perf_counter()
@@ -174,6 +217,10 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         rep = json.loads(done.read_text())
     elif graph:
         paths = write_plan(rig / 'plan', plant=plant)
+        if rig_path:
+            for p in paths:
+                p.write_text(yaml.safe_dump(on_rig_path(yaml.safe_load(p.read_text())),
+                                            sort_keys=False))
         bags = {}
         for p in paths:
             subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'run', str(p), '--out',
@@ -213,6 +260,9 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         ident = rig / 'identified'
         out['control'] = {'ismc_identified': control(plant, ident, 'ismc'),
                           'ismc_nominal': control(plant, None, 'ismc')}
+        if rig_path:
+            out['control']['ismc_identified_rig_path'] = control_on_rig_path(plant, ident,
+                                                                             'ismc', rig)
         if tune_budget:
             gains = tuned_tsmc(ident, tune_budget, rig)
             out['control']['tsmc_tuned_identified'] = control(plant, ident, 'tsmc', gains)
@@ -263,6 +313,9 @@ def main():
     ap.add_argument('--control', action='store_true')
     ap.add_argument('--tune-budget', type=int, default=0)
     ap.add_argument('--out', default=None)
+    ap.add_argument('--rig-path', action='store_true',
+                    help='record the plan through the bridge and the device emulator (realtime), '
+                         'and with --control run case 4.3 that way too')
     ap.add_argument('--reuse', action='store_true',
                     help='take the identification of a rig already in --out (its report.json)')
     args = ap.parse_args()
@@ -270,7 +323,7 @@ def main():
     rigs = []
     for s in range(args.seed, args.seed + args.rigs):
         rigs.append(one_rig(s, work, not args.in_process, args.control, args.tune_budget,
-                            args.reuse))
+                            args.reuse, args.rig_path))
         (work / f'rig{s}.json').write_text(json.dumps(rigs[-1], indent=1))
         print(json.dumps({'rig': s, 'errors_max_pct': max(
             (abs(e.get('error_pct', 0.0)) for e in rigs[-1]['errors'].values()), default=0.0),

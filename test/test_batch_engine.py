@@ -199,3 +199,15 @@ def test_killing_trms_montecarlo_ends_its_worker_processes(tmp_path, run_process
         parent.wait()
     left = left_behind(str(out), within=3.0)
     assert not left, left
+
+
+def test_a_rig_s_imperfect_actuator_compensated_runs_alike_in_a_batch():
+    """Dead zones, offsets and a delay in the plant, the controller compensating and the
+    observer modelling the actuator (rig.yaml's loop): run k of a batch is its single run."""
+    act = {'dead_zone': [0.12, 0.08], 'voltage_offset': [0.03, -0.02]}
+    scns = _draws('ismc', 'observer', runs=2, fidelity='full')
+    for s in scns:
+        s.plant.update(act, input_delay=1)
+        s.controller.update(act)
+        s.estimator.update(act)
+    _assert_runs_equal([scenario_from_mapping(scenario_mapping(s)) for s in scns])

@@ -64,7 +64,9 @@ def test_a_second_command_writer_stops_the_plant_and_is_named(tmp_path, domain_i
             if st.name == 'trms/plant' and vals.get('writers') == 'True':
                 named.append((t, vals['command_writers'], st.message))
     assert named, 'no diagnostics with the writers fault'
-    t, writers, message = named[0]
-    assert t <= appeared + 2_000_000_000
-    assert '/lab/rogue' in writers and '/trms/controller' in writers
-    assert 'writers' in message
+    assert named[0][0] <= appeared + 2_000_000_000
+    # by name once the middleware knows the rogue's node (on a loaded machine its endpoint
+    # can come a diagnostics period before its name)
+    t, writers, message = next((n for n in named if '/lab/rogue' in n[1]), (None, '', ''))
+    assert t is not None and t <= appeared + 3_000_000_000, named[:3]
+    assert '/trms/controller' in writers and 'writers' in message

@@ -134,13 +134,14 @@ def test_the_rig_workflow_on_the_emulated_rig(tmp_path):
     assert rep['fit_pct']['rec']['pitch'] > 95.0
     mg = rep['parameters']['Mg']
     assert mg['combination'] == 'Mg / I1' and abs(mg['estimate'] / (0.32 * 1.1) - 1) < 0.02
-    plant = yaml.safe_load((tmp_path / 'id' / 'rig.yaml').read_text())['plant']
+    found = yaml.safe_load((tmp_path / 'id' / 'rig.yaml').read_text())
+    # the loop as rig.yaml closes it: its model in the controller and the observer
+    assert found['controller']['parameter_set'] == found['plant']['parameter_set'] == \
+        found['estimator']['parameter_set'] == str((tmp_path / 'id' / 'params.yaml').resolve())
     scn = yaml.safe_load((ROOT / 'config' / 'scenarios' / 'case43_step.yaml').read_text())
-    ident = plant['parameter_set']
-    scn.update(plant=dict(plant, counts_per_turn=4096),
-               controller=dict(scn['controller'], source='observer', model_fidelity='full',
-                               parameter_set=ident),
-               estimator={'model_fidelity': 'full', 'parameter_set': ident})
+    scn.update(plant=dict(found['plant'], counts_per_turn=4096),
+               controller=dict(scn['controller'], **found['controller']),
+               estimator=found['estimator'])
     (tmp_path / 'on_rig.yaml').write_text(yaml.safe_dump(scn))
     run('tune', tmp_path / 'on_rig.yaml', '--law', 'ismc', '--budget', 6, '--runs', 2,
         '--duration', 3, '--out', tmp_path / 'ismc.yaml', '--quiet')

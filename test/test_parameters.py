@@ -12,13 +12,17 @@ from rclpy.signals import SignalHandlerOptions
 
 from trms_analysis.recorder_node import RecorderNode
 from trms_bringup.container import NODES, node_class, node_parameters
-from trms_bringup.scenario import bridge_node_params, load_scenario, plant_node_params
-from trms_common.config import config_dir
+from trms_bringup.scenario import (bridge_node_params, controller_node_params,
+                                   estimator_node_params, load_scenario, plant_node_params)
+from trms_common.config import ConfigError, config_dir
 from trms_common.node_runtime import teardown
 from trms_common.parameters import document, scenario_keys
 from trms_control.controller_node import ControllerNode
+from trms_control.node_parameters import SCENARIO_KEYS as CONTROLLER_KEYS
+from trms_control.params import controller_config
 from trms_control.reference_node import ReferenceNode
 from trms_estimation.estimator_node import EstimatorNode
+from trms_estimation.node_parameters import SCENARIO_KEYS as ESTIMATOR_KEYS
 from trms_plant.node_parameters import PLANT_PARAMETERS, PLANT_YAML_HEADER
 from trms_plant.params import PlantConfig
 from trms_plant.plant_node import PlantNode, plant_config_from_params
@@ -174,3 +178,32 @@ def test_the_bridge_takes_the_scenario_s_bridge_keys():
     declared = {p.name for p in node_parameters('bridge')}
     assert set(params) <= declared
     assert params['zero_at_start'] is True and params['zero_samples'] == 300
+
+
+def test_a_scenario_s_controller_and_estimator_blocks_reach_their_nodes_as_in_process(
+        ctx, tmp_path):
+    """Every key of the two blocks, given by a scenario, makes the node's core the in-process
+    run's (one declaration each: trms_control / trms_estimation node_parameters)."""
+    every_c = {'law': 'tsmc', 'decoupling': 'disturbance', 'model_fidelity': 'full',
+               'parameter_set': 'feedback_33_949', 'u_max': 2.2, 'bumpless_tau': 0.3,
+               'dead_zone': [0.1, 0.05], 'voltage_offset': [0.02, -0.01], 'source': 'observer',
+               'gains': {'ismc': {'yaw': {'eta': 2.5}}}}
+    every_e = {'source': 'observer', 'parameter_set': 'feedback_33_949',
+               'model_fidelity': 'full', 'dead_zone': [0.1, 0.05],
+               'voltage_offset': [0.02, -0.01], 'observer': {'yaw': {'lambda': 6.0}},
+               'ured': {'pitch': {'k2': 3.0}}}
+    assert set(every_c) == set(CONTROLLER_KEYS) and set(every_e) == set(ESTIMATOR_KEYS)
+    scn = load_scenario('case43_step')
+    scn.controller, scn.estimator = every_c, every_e
+    for cls, params, config in ((ControllerNode, controller_node_params(scn),
+                                 scn.controller_config()),
+                                (EstimatorNode, estimator_node_params(scn),
+                                 scn.estimator_config())):
+        node = build(ctx, cls, tmp_path, **params)
+        assert node.core.config == config, cls.__name__
+    # the plant's clamp is the controller's unless its block says otherwise
+    scn.plant = {'u_max': 1.5}
+    scn.controller = {'law': 'ismc'}
+    assert controller_node_params(scn)['u_max'] == 1.5 == scn.controller_config().u_max
+    with pytest.raises(ConfigError, match=r'controller.dead_zone\[1\]: .* got -0.1'):
+        controller_config({'dead_zone': [0.1, -0.1]})

@@ -23,7 +23,8 @@ for folder in ['config/scenarios', 'config/paper']:
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))
 data_files.append(('share/' + package_name + '/config',
-                   shared(os.path.join('..', '..', 'config', 'tuning.yaml'))))
+                   shared(os.path.join('..', '..', 'config', 'tuning.yaml'))
+                   + shared(os.path.join('..', '..', 'config', 'identification.yaml'))))
 
 setup(
     name=package_name,

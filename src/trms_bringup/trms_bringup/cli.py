@@ -431,7 +431,7 @@ def cmd_identify(args) -> int:
     if loose:
         print(f'estimated loosely (95 % interval wider than 1 %): {", ".join(loose)}')
     print(f'trms identify: {rep["wall_s"]:.1f} s; parameter set {out / "params.yaml"}, '
-          f'plant block {out / "rig.yaml"}, report {out / "report.md"}')
+          f'rig blocks {out / "rig.yaml"}, report {out / "report.md"}')
     if not rep['converged']:
         print('trms identify: error: the fit did not converge; the report holds the best '
               'iterate, marked as such', file=sys.stderr)
@@ -664,7 +664,9 @@ def build_parser() -> argparse.ArgumentParser:
                                      'imperfections (dead zones, voltage offsets, encoder zero, '
                                      'input delay) to the measured angles and applied voltages '
                                      'of recorded bags; write params.yaml (a parameter set), '
-                                     'rig.yaml (a plant block), report.md / report.json and '
+                                     'rig.yaml (the rig as a plant block, the loop on it as '
+                                     'controller and estimator blocks), report.md / '
+                                     'report.json and '
                                      'figures. --plan writes the experiments to record first.')
     idp.add_argument('bags', nargs='*', help='bags to fit (directories or .mcap files)'
                      ).completer = _complete_bag

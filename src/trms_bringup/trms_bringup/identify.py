@@ -5,8 +5,10 @@
 - :func:`identify`: the grey-box fit (:mod:`trms_analysis.idfit`) of the model's own
   parameters to the bags' measured angles and applied voltages, then a free run of every bag
   from its first state (the fit in percent, MATLAB ``compare``'s), and the outputs:
-  ``params.yaml`` (a parameter set as ``config/plant/*.yaml``), ``rig.yaml`` (a scenario's
-  ``plant:`` block with the imperfections), ``report.json``, ``report.md`` and figures.
+  ``params.yaml`` (a parameter set as ``config/plant/*.yaml``), ``rig.yaml`` (scenario
+  blocks: ``plant:``, the identified rig with its imperfections; ``controller:`` and
+  ``estimator:``, the loop on the identified model), ``report.json``, ``report.md`` and
+  figures.
 
 Bad input is an :class:`~trms_analysis.idrecords.IdentificationError` before anything is
 written; a fit that does not converge writes its report, marked as such.
@@ -28,7 +30,8 @@ from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Sh
                                           unknowns)
 from trms_analysis.idfit import fit
 from trms_analysis.idrecords import IdentificationError, read_record
-from trms_plant.params import PARAMETER_NAMES, load_parameter_set
+from trms_common.config import config_dir, load_yaml
+from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
 
 TIGHT_PCT = 1.0                 # a 95 % half-width within this (%): identified, not loosely
 X0_SEGMENTS = 3                 # a free run's first state: fitted on this many segments
@@ -192,7 +195,7 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
     if bad:
         raise IdentificationError(f'--fix: unknown parameter(s) {", ".join(bad)}; known: '
                                   f'{", ".join(sorted(known))}')
-    if fidelity not in ('seed', 'full'):
+    if fidelity not in FIDELITIES:
         raise IdentificationError(f'--fidelity: expected seed or full, got {fidelity!r}')
     records = [read_record(b, _label(b)) for b in bags]
     vrecords = [read_record(b, _label(b)) for b in validate]
@@ -250,19 +253,37 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         + yaml.safe_dump({'name': ident.name,
                           **{n: float(getattr(ident, n)) for n in PARAMETER_NAMES}},
                          sort_keys=False))
-    rig = {'parameter_set': str((out / 'params.yaml').resolve()), 'fidelity': fidelity,
-           'dead_zone': [_r(v['dead_zone_main']), _r(v['dead_zone_tail'])],
-           'voltage_offset': [_r(v['voltage_offset_main']), _r(v['voltage_offset_tail'])],
-           'encoder_offset': [_r(v['encoder_offset_pitch']), 0.0],
-           'input_delay': int(v['input_delay'])}
-    (out / 'rig.yaml').write_text('# The identified rig as a scenario\'s plant block '
-                                  '(the yaw\'s zero is arbitrary: 0)\n'
-                                  + yaml.safe_dump({'plant': rig}, sort_keys=False))
+    (out / 'rig.yaml').write_text(RIG_YAML_HEADER + yaml.safe_dump(
+        rig_blocks(str((out / 'params.yaml').resolve()), fidelity, v), sort_keys=False))
     curves = report.pop('_curves')
     (out / 'report.json').write_text(json.dumps(report, indent=1))
     (out / 'report.md').write_text(report_markdown(report))
     _figures(curves, out)
     return report
+
+
+RIG_YAML_HEADER = '''\
+# The identified rig as scenario blocks (trms identify):
+# - plant: the rig itself, to simulate it (trms run, trms tune, trms montecarlo); the yaw's
+#   zero is arbitrary (0);
+# - controller, estimator: the loop on the identified model, its actuator compensated by the
+#   controller and modelled by the observer; copy them into a scenario that runs the rig
+#   (settings from config/identification.yaml).
+'''
+
+
+def rig_blocks(parameter_set: str, fidelity: str, v: dict) -> dict:
+    """rig.yaml's scenario blocks from the identified values ``v``."""
+    def actuator() -> dict:         # one copy per block (a YAML file without anchors)
+        return {'dead_zone': [_r(v['dead_zone_main']), _r(v['dead_zone_tail'])],
+                'voltage_offset': [_r(v['voltage_offset_main']), _r(v['voltage_offset_tail'])]}
+    model = {'parameter_set': parameter_set, 'model_fidelity': fidelity}
+    loop = load_yaml(config_dir('trms_bringup') / 'identification.yaml') or {}
+    return {'plant': {'parameter_set': parameter_set, 'fidelity': fidelity, **actuator(),
+                      'encoder_offset': [_r(v['encoder_offset_pitch']), 0.0],
+                      'input_delay': int(v['input_delay'])},
+            'controller': {'source': 'observer', **model, **actuator()},
+            'estimator': {**(loop.get('estimator') or {}), **model, **actuator()}}
 
 
 def _tight(name: str, estimate: float) -> float:

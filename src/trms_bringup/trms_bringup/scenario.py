@@ -19,6 +19,8 @@ from trms_bridge.node_parameters import BRIDGE_PARAMETERS
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
 from trms_common.parameters import defaults, scenario_keys, scenario_params
 from trms_common.sources import is_estimated
+from trms_control.node_parameters import CONTROLLER_PARAMETERS
+from trms_estimation.node_parameters import ESTIMATOR_PARAMETERS
 from trms_plant.node_parameters import PLANT_PARAMETERS, SAFETY_PARAMETERS
 from trms_plant.params import PlantConfig
 from trms_plant.safety import SafetyConfig
@@ -96,7 +98,7 @@ class Scenario:
 
     def controller_config(self):
         from trms_control.params import controller_config
-        return controller_config(self.controller, u_max=self.plant.get('u_max', 2.5))
+        return controller_config(self.controller, plant=self.plant)
 
     @property
     def excitation(self):
@@ -314,16 +316,9 @@ def controller_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
     The gain sets themselves come from ``config/controllers/*.yaml``, which the node loads.
     """
     c = scn.controller
-    params = {'rate_hz': float(scn.rate_hz), 'use_sim_time': mode == 'lockstep',
+    params = {'use_sim_time': mode == 'lockstep',
               'sync': 'exact' if mode == 'lockstep' else 'latest'}
-    for key in ('law', 'decoupling', 'model_fidelity', 'parameter_set', 'source'):
-        if key in c:
-            params[key] = str(c[key])
-    for key in ('u_max', 'bumpless_tau'):
-        if key in c:
-            params[key] = float(c[key])
-    if 'u_max' not in c and 'u_max' in scn.plant:
-        params['u_max'] = float(scn.plant['u_max'])
+    params.update(scenario_params(CONTROLLER_PARAMETERS, dict(_sections(scn), controller=c)))
     for law, axes in (c.get('gains') or {}).items():
         for axis, gains in (axes or {}).items():
             for g, v in (gains or {}).items():
@@ -337,12 +332,10 @@ def estimator_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
     The gains themselves come from ``config/estimation.yaml``, which the node loads.
     """
     e = dict(scn.estimator)
-    params = {'rate_hz': float(scn.rate_hz), 'use_sim_time': mode == 'lockstep',
-              'sync': 'exact' if mode == 'lockstep' else 'latest',
-              'source': str(e.get('source', scn.source))}
-    for key in ('parameter_set', 'model_fidelity'):
-        if key in e:
-            params[key] = str(e[key])
+    e.setdefault('source', scn.source)
+    params = {'use_sim_time': mode == 'lockstep',
+              'sync': 'exact' if mode == 'lockstep' else 'latest'}
+    params.update(scenario_params(ESTIMATOR_PARAMETERS, dict(_sections(scn), estimator=e)))
     for group in ('ured', 'observer'):
         for axis, gains in (e.get(group) or {}).items():
             for g, v in (gains or {}).items():

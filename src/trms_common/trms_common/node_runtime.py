@@ -550,9 +550,6 @@ def fixed_at_start(names) -> str:
     return f'{", ".join(names)}: fixed at start-up; restart the node to change'
 
 
-SYNC_MODES = ('auto', 'exact', 'latest')
-
-
 def sync_mode(node, value: str) -> str:
     """``exact`` (pair inputs by stamp: lockstep), ``latest`` (newest input: realtime), or
     ``auto``: exact when the node runs on sim time."""

@@ -26,7 +26,8 @@ import yaml
 
 from .config import ConfigError
 
-SECTIONS = ('run', 'plant', 'safety', 'bridge')     # where a scenario keeps a parameter
+# where a scenario keeps a parameter: its top level, and its blocks of those names
+SECTIONS = ('run', 'plant', 'safety', 'bridge', 'controller', 'estimator')
 
 
 @dataclass(frozen=True)
@@ -45,8 +46,8 @@ class Param:
     length : the allowed lengths of a list parameter.
     live : may change while the node runs (otherwise read-only after start-up).
     scenario : the scenario sections that may hold this key (``run``: the scenario's top
-        level, ``plant``, ``safety``, ``bridge``; where two do, the later one wins), or ()
-        for a parameter the launcher sets.
+        level, ``plant``, ``safety``, ``bridge``, ``controller``, ``estimator``; where two
+        do, the later one wins), or () for a parameter the launcher sets.
     yaml : the parameter holds the YAML text (flow style) of the scenario's value.
     """
 
@@ -106,7 +107,8 @@ class Param:
             return value
         if kind is str:
             if not isinstance(value, str):
-                raise ConfigError(f'{name}: expected a string, got {value!r}')
+                wanted = f'one of {", ".join(self.choices)}' if self.choices else 'a string'
+                raise ConfigError(f'{name}: expected {wanted}, got {value!r}')
             if self.refused and value in self.refused:
                 raise ConfigError(f'{name}: {value} is not offered: {self.refused[value]}')
             if self.choices and value not in self.choices:
@@ -217,6 +219,7 @@ def document(table: Iterable[Param], node: str, header: Iterable[str] = ()) -> s
 
 
 # Declared by several nodes.
+SYNC_MODES = ('auto', 'exact', 'latest')     # how a node pairs its inputs (node_runtime.sync_mode)
 START_DELAY_S = 2.0     # wall seconds between a start gate opening and the first message
 RT_PROCESS_PRIORITY = Param('rt_process_priority', 0, 'SCHED_FIFO priority of every thread of '
                             'the node, if the system permits it (0: normal scheduling)',

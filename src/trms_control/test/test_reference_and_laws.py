@@ -9,6 +9,7 @@ from trms_control.laws import (Controller, ControllerConfig, SmoothReaching, Ter
 from trms_control.params import controller_config, load_gain_sets
 from trms_control.reference import Reference, controller_reference, filtered_step
 from trms_common.config import ConfigError
+from trms_plant.model import actuator
 
 SPECS = {
     'step': [{'kind': 'step', 't0': 0.5, 'amplitude': 0.3, 'prefilter': 2.5}],
@@ -143,3 +144,28 @@ def test_a_refused_law_is_refused_with_its_reason():
     with pytest.raises(ConfigError, match='not offered'):
         c.switch('pid', (0.0,) * 7, ((0.0,) * 4, (0.0,) * 4), gains={})
     assert c.law == 'ismc'
+
+
+@pytest.mark.parametrize('pure', [False, True])
+def test_the_output_compensates_the_rig_s_actuator_and_the_law_works_on_the_motor_voltage(
+        pure, monkeypatch):
+    """With a dead zone and an offset configured, the command is the applied voltage that
+    gives the motors what the uncompensated law gives (compiled period and Python alike)."""
+    if pure:
+        monkeypatch.setattr(Controller, '_compiled_law', lambda self: None)
+    # near case 4.3's settled state (seed model): neither rotor at its clamp
+    x = (0.1979, 0.003, 0.4948, 0.0076, 1.0896, -0.7511, -0.0858)
+    ref = ((0.1979, 0.003, -0.0042, 0.0056), (0.4948, 0.0076, -0.0106, 0.0139))
+    act = {'dead_zone': [0.15, 0.1], 'voltage_offset': [0.04, -0.03]}
+    plain = Controller(controller_config({'law': 'ismc'}))
+    comp = Controller(controller_config({'law': 'ismc', **act}))
+    for k in range(50):
+        u = plain.update(k * 1e-3, 1e-3, x, ref)
+        c = comp.update(k * 1e-3, 1e-3, x, ref)
+        assert comp.u == u                       # the law's own output, states alike
+        for i in (0, 1):
+            assert actuator(c[i], act['voltage_offset'][i], act['dead_zone'][i]) == \
+                pytest.approx(u[i], abs=1e-12)
+    assert c != u
+    comp.config.u_max = 1.0                     # and the command stays within the clamp
+    assert max(map(abs, comp.update(0.05, 1e-3, x, ref))) == 1.0

@@ -19,45 +19,26 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (LATEST_QOS, OK, SENSOR_QOS, SYNC_MODES, WARN,
-                                      declare_parameters, diagnostic_status, in_slack,
-                                      run_node, sync_mode, watch_parameters)
+from trms_common.node_runtime import (LATEST_QOS, OK, SENSOR_QOS, WARN, declare_parameters,
+                                      diagnostic_status, in_slack, run_node, sync_mode,
+                                      watch_parameters)
 from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError
-from trms_common.parameters import RT_PROCESS_PRIORITY, Param
-from trms_common.sources import STATE_SOURCES, check_source, state_topic
+from trms_common.parameters import Param, config_values
+from trms_common.sources import check_source, state_topic
 from trms_common.node_bus import LocalPublisher
 
 from .conversions import StateArrayWriter, reference_from_msg, reference_reader
-from .laws import AXES, DECOUPLING, GAINS, LAWS, REFUSED, Controller, make_axis
+from .laws import AXES, GAINS, Controller, make_axis
+from .node_parameters import CONTROLLER_PARAMETERS
 from .params import controller_config, load_gain_sets
 from .reference import controller_reference
 
-# The gains (live) follow from config/controllers/*.yaml: see parameter_table().
-PARAMETERS = (
-    Param('law', 'ismc', 'control law; a change switches bumplessly at the next sample',
-          choices=LAWS, refused=REFUSED, live=True),
-    Param('decoupling', 'cancel', 'cancel the cross-coupling, or treat it as disturbance',
-          choices=DECOUPLING),
-    Param('model_fidelity', 'seed', 'cross-reaction model used by the inversion',
-          choices=('seed', 'full')),
-    Param('parameter_set', 'seed', 'model parameters of the inversion: seed, feedback_33_949 '
-          'or a YAML path'),
-    Param('u_max', 2.5, 'output clamp', 'V', low=0.0, high=24.0, above=True),
-    Param('bumpless_tau', 0.5, 'decay time of the bumpless-transfer offset', 's', low=0.0),
-    Param('source', 'truth', 'state from truth (state/truth), or an estimator (observer, ured: '
-          'state/estimate)', choices=STATE_SOURCES),
-    Param('rate_hz', 1000.0, 'loop rate, for the integral states', 'Hz', low=1.0,
-          high=20000.0),
-    Param('sync', 'auto', 'exact (stamp-matched reference), latest, or auto (exact with sim '
-          'time)', choices=SYNC_MODES),
-    RT_PROCESS_PRIORITY,
-)
-
 
 def parameter_table(gain_sets: dict | None = None) -> tuple:
-    """The node's parameters: :data:`PARAMETERS` and every gain of the loaded gain sets
-    (``law.axis.gain``, live, bounded as :data:`trms_control.laws.GAINS` says)."""
+    """The node's parameters: :data:`~trms_control.node_parameters.CONTROLLER_PARAMETERS`
+    and every gain of the loaded gain sets (``law.axis.gain``, live, bounded as
+    :data:`trms_control.laws.GAINS` says)."""
     sets = load_gain_sets() if gain_sets is None else gain_sets
     gains = []
     for law, axes in sets.items():
@@ -66,7 +47,7 @@ def parameter_table(gain_sets: dict | None = None) -> tuple:
                 low, strict = GAINS[law][g]
                 gains.append(Param(f'{law}.{axis}.{g}', float(v), f'{law} gain {g}, {axis}',
                                    low=low, above=strict, live=True))
-    return PARAMETERS + tuple(gains)
+    return CONTROLLER_PARAMETERS + tuple(gains)
 
 
 class ControllerNode(Node):
@@ -75,8 +56,7 @@ class ControllerNode(Node):
         super().__init__(node_name, namespace=namespace, **kwargs)
         table = parameter_table()
         p = declare_parameters(self, table)
-        spec = {k: p[k] for k in ('law', 'decoupling', 'model_fidelity', 'parameter_set',
-                                  'u_max', 'bumpless_tau', 'source')}
+        spec = config_values(CONTROLLER_PARAMETERS, p, 'controller')
         self.core = Controller(controller_config(spec, gain_sets=self.gain_sets()))
         rate = p['rate_hz']
         self.dt = int(round(1e9 / rate)) * 1e-9

@@ -43,7 +43,7 @@ from trms_common.arith import clamp, is_array, select, sgn, sqrt
 from trms_plant.linearization import make_output_derivatives
 from trms_common.config import ConfigError, as_float, check_keys
 from trms_common.parameters import Param
-from trms_plant.model import compiled_kernels_available
+from trms_plant.model import actuator_inverse, compiled_kernels_available
 from trms_plant.params import PlantParams
 
 try:
@@ -355,27 +355,24 @@ class ControllerConfig:
     """What the controller needs: law, gain sets, model, limits.
 
     ``gains`` maps law -> axis -> gain -> value (the ``config/controllers/*.yaml`` content).
+    Built by :func:`trms_control.params.controller_config`, which fills what a scenario
+    omits from the node's declarations (:mod:`trms_control.node_parameters`).
+    ``dead_zone`` and ``voltage_offset`` (V, main and tail rotor) are the rig's actuator
+    that the output compensates (zeros: none).
     """
 
     law: str
     gains: dict
     params: PlantParams
-    model_fidelity: str = 'seed'
-    decoupling: str = 'cancel'
-    u_max: float = 2.5
-    bumpless_tau: float = 0.5
+    model_fidelity: str
+    decoupling: str
+    u_max: float
+    bumpless_tau: float
+    dead_zone: tuple
+    voltage_offset: tuple
 
     def __post_init__(self):
-        check_law(self.law)
-        if self.decoupling not in DECOUPLING:
-            raise ConfigError(f'decoupling: expected one of {", ".join(DECOUPLING)}, '
-                              f'got {self.decoupling!r}')
-        if self.model_fidelity not in ('seed', 'full'):
-            raise ConfigError(f'model_fidelity: expected seed or full, got '
-                              f'{self.model_fidelity!r}')
-        self.u_max = as_float(self.u_max, 'u_max', minimum=0.0, strict_min=True)
-        self.bumpless_tau = as_float(self.bumpless_tau, 'bumpless_tau', minimum=0.0,
-                                     strict_min=True)
+        # the scalar settings are checked by their declarations; the gain sets here
         if self.law not in self.gains:
             raise ConfigError(f'law {self.law}: no gain set loaded (config/controllers/'
                               f'{self.law}.yaml)')
@@ -391,6 +388,12 @@ class Controller:
 
     ``update(t, dt, x, ref)`` returns (u1, u2) for the state estimate ``x`` (7 values, as the
     plant's) and ``ref`` = ((psi_d, d1, d2, d3), (phi_d, d1, d2, d3)).
+
+    The law's output is the voltage each motor should see; where the configuration gives a
+    dead zone or a voltage offset of the rig's actuator, the command returned (and sent) is
+    the voltage that makes the motor see it (:func:`trms_plant.model.actuator_inverse`),
+    clamped again to ``u_max``; the law's own states, its anti-windup and a bumpless switch
+    work on the motor voltage (:attr:`u`).
     """
 
     STATE_LABELS = tuple(f'{q}_{a}' for a in AXES for q in
@@ -408,6 +411,7 @@ class Controller:
         self._compiled = (SlidingModeLaw is not None and compiled_kernels_available()
                           and isinstance(config.params.I1, float))
         self._law_key = None
+        self._compensate = any(config.dead_zone) or any(config.voltage_offset)
         self.reset()
 
     def _make(self, law: str) -> list:
@@ -461,6 +465,16 @@ class Controller:
         return u1, u2
 
     def update(self, t: float, dt: float, x, ref) -> tuple:
+        u = self._update(dt, x, ref)
+        return self._command(u) if self._compensate else u
+
+    def _command(self, u) -> tuple:
+        """The command that makes the rig's actuator give the motors ``u``, clamped."""
+        cfg, um = self.config, self.config.u_max
+        return tuple(clamp(actuator_inverse(u[i], cfg.voltage_offset[i], cfg.dead_zone[i]), um)
+                     for i in (0, 1))
+
+    def _update(self, dt: float, x, ref) -> tuple:
         if self._compiled:
             law = self._compiled_law()
             if law is not None:

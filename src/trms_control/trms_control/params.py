@@ -8,15 +8,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from trms_common.sources import check_source
 from trms_common.config import ConfigError, check_keys, config_dir, load_yaml
+from trms_common.parameters import defaults, scenario_params
 from trms_plant.params import load_parameter_set
 
 from .laws import AXES, LAWS, ControllerConfig, check_law
+from .node_parameters import CONTROLLER_PARAMETERS, SCENARIO_KEYS
 
 NODE = '/trms/controller'
-CONTROLLER_KEYS = ('law', 'decoupling', 'model_fidelity', 'parameter_set', 'u_max',
-                   'bumpless_tau', 'source', 'gains')
 
 
 def gain_files(folder: Path | None = None) -> list:
@@ -55,20 +54,34 @@ def load_gain_sets(files=None) -> dict:
     return out
 
 
-def controller_config(spec: Mapping[str, Any] | None, *, u_max: float = 2.5,
+def controller_values(spec: Mapping[str, Any] | None, plant: Mapping | None = None) -> dict:
+    """The controller's parameters (:data:`~trms_control.node_parameters.CONTROLLER_PARAMETERS`)
+    from a scenario's ``controller:`` block and its ``plant:`` block (the clamp), checked, each
+    one the block omits at its declared default. ConfigError for an unknown key or a bad
+    value, naming it."""
+    spec = dict(spec or {})
+    check_keys(spec, SCENARIO_KEYS, 'controller')
+    values = defaults(CONTROLLER_PARAMETERS)
+    try:
+        values.update(scenario_params(CONTROLLER_PARAMETERS,
+                                      {'plant': plant or {}, 'controller': spec}))
+    except ConfigError as exc:
+        raise ConfigError(f'controller.{exc}') from None
+    return values
+
+
+def controller_config(spec: Mapping[str, Any] | None, *, plant: Mapping | None = None,
                       gain_sets: dict | None = None) -> ControllerConfig:
-    """A scenario's ``controller:`` block -> ControllerConfig.
+    """A scenario's ``controller:`` block (and its ``plant:`` block, for the clamp) ->
+    ControllerConfig.
 
     ``gains`` in the block overrides single gains: ``{ismc: {pitch: {eta: 0.5}}}``.
     """
-    spec = dict(spec or {})
-    check_keys(spec, CONTROLLER_KEYS, 'controller')
+    v = controller_values(spec, plant)
     gains = merge_gains(gain_sets if gain_sets is not None else load_gain_sets(),
-                        spec.get('gains'), 'controller.gains')
-    check_source(spec.get('source', 'truth'), 'controller.source')
+                        (spec or {}).get('gains'), 'controller.gains')
     return ControllerConfig(
-        law=spec.get('law', 'ismc'), gains=gains,
-        params=load_parameter_set(spec.get('parameter_set', 'seed')),
-        model_fidelity=spec.get('model_fidelity', 'seed'),
-        decoupling=spec.get('decoupling', 'cancel'),
-        u_max=spec.get('u_max', u_max), bumpless_tau=spec.get('bumpless_tau', 0.5))
+        law=v['law'], gains=gains, params=load_parameter_set(v['parameter_set']),
+        model_fidelity=v['model_fidelity'], decoupling=v['decoupling'], u_max=v['u_max'],
+        bumpless_tau=v['bumpless_tau'], dead_zone=tuple(v['dead_zone']),
+        voltage_offset=tuple(v['voltage_offset']))

@@ -13,63 +13,42 @@
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, Mapping
 
-from trms_common.sources import check_source
-from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
-from trms_common.parameters import Param
+from trms_common.config import ConfigError, check_keys
+from trms_plant.linearization import make_output_derivatives
+from trms_plant.model import (actuator, cross_reaction_rate, rotor_lag_step, rotor_rates,
+                              static_cross_reaction)
 from trms_plant.params import PlantParams, load_parameter_set
 
-from trms_plant.linearization import make_output_derivatives
-from trms_plant.model import (cross_reaction_rate, rotor_lag_step, rotor_rates,
-                              static_cross_reaction)
-
+from .node_parameters import (ESTIMATOR_PARAMETERS, GAINS, SCENARIO_KEYS, gain_param,
+                              load_estimation_yaml)
 from .observer import NonlinearObserver
 from .ured import Ured
 
-NODE = '/trms/estimator'
 AXES = ('pitch', 'yaw')
-# The gains of each group, gain: (description, unit, low, high, low excluded, default when
-# omitted: None = required). One declaration: estimator_config checks a scenario's and the
-# YAML's gains with it, and the node declares its live gain parameters from it.
-GAINS = {
-    'ured': {'k1': ('URED gain k1 (about 1.5 sqrt(k2))', '', 0.0, None, True, None),
-             'k2': ('URED gain k2 (> 2 L for |f\'\'| <= L)', '', 0.0, None, True, None),
-             'mu': ('URED weight of the terms that make convergence uniform', '', 0.0, None,
-                    False, 0.0),
-             'rotor_gain': ('URED rate-innovation correction of the rotor model (0: open loop)',
-                            '', 0.0, 1.0, False, 0.0)},
-    'observer': {'lambda': ('observer error pole', 'rad/s', 0.0, None, True, None)},
-}
-
-
-def gain_param(group: str, axis: str, gain: str, value) -> Param:
-    """The declaration of one estimator gain, live, with ``value`` as its default (checked:
-    ConfigError naming ``group.axis.gain``)."""
-    text, unit, low, high, above, _ = GAINS[group][gain]
-    name = f'{group}.{axis}.{gain}'
-    return Param(name, as_float(value, name), f'{text}, {axis}', unit, low=low, high=high,
-                 above=above, live=True)
+# What the node's file (config/estimation.yaml) may hold besides a scenario's keys.
+FILE_KEYS = SCENARIO_KEYS + ('rate_hz', 'use_sim_time')
 
 
 @dataclass
 class EstimatorConfig:
+    """What the estimator needs (built by :func:`estimator_config`): the source, the model
+    (parameters, fidelity), the gains per group and axis, and the rig's actuator (V, main and
+    tail rotor) between the applied voltages and the model's input."""
+
     source: str
     params: PlantParams
-    fidelity: str = 'seed'
-    ured: dict = field(default_factory=dict)       # axis -> {k1, k2, mu, rotor_gain}
-    observer: dict = field(default_factory=dict)   # axis -> {lambda}
+    fidelity: str
+    ured: dict                      # axis -> {k1, k2, mu, rotor_gain}
+    observer: dict                  # axis -> {lambda}
+    dead_zone: tuple
+    voltage_offset: tuple
 
-
-def load_estimation_yaml(path=None) -> dict:
-    """The ``ros__parameters`` of ``config/estimation.yaml`` (the estimator node's file)."""
-    p = path or config_dir('trms_estimation') / 'estimation.yaml'
-    data = load_yaml(p)
-    try:
-        return dict(data[NODE]['ros__parameters'])
-    except (TypeError, KeyError):
-        raise ConfigError(f'{p}: expected "{NODE}: ros__parameters:" at the top') from None
+    @property
+    def imperfect_actuator(self) -> bool:
+        return any(self.dead_zone) or any(self.voltage_offset)
 
 
 def estimator_config(spec: Mapping[str, Any] | None = None, base: Mapping | None = None
@@ -82,12 +61,14 @@ def estimator_config(spec: Mapping[str, Any] | None = None, base: Mapping | None
                          {**merged.get(k, {}), **v}.items()}
         else:
             merged[k] = v
-    check_keys(merged, ('source', 'parameter_set', 'model_fidelity', 'ured', 'observer',
-                        'rate_hz', 'use_sim_time'), 'estimator')
-    source = check_source(merged.get('source', 'observer'), 'estimator.source')
-    fidelity = merged.get('model_fidelity', 'seed')
-    if fidelity not in ('seed', 'full'):
-        raise ConfigError(f'estimator.model_fidelity: expected seed or full, got {fidelity!r}')
+    check_keys(merged, FILE_KEYS, 'estimator')
+    v = {}
+    for p in ESTIMATOR_PARAMETERS:
+        if 'estimator' in p.scenario:
+            try:
+                v[p.name] = p.check(merged[p.name]) if p.name in merged else p.default
+            except ConfigError as exc:
+                raise ConfigError(f'estimator.{exc}') from None
     gains = {}
     for group, table in GAINS.items():
         gains[group] = {}
@@ -97,9 +78,10 @@ def estimator_config(spec: Mapping[str, Any] | None = None, base: Mapping | None
             gains[group][axis] = {
                 g: gain_param(group, axis, g, given.get(g, spec_[-1])).default
                 for g, spec_ in table.items()}
-    return EstimatorConfig(source=source, params=load_parameter_set(merged.get('parameter_set',
-                                                                               'seed')),
-                           fidelity=fidelity, ured=gains['ured'], observer=gains['observer'])
+    return EstimatorConfig(source=v['source'], params=load_parameter_set(v['parameter_set']),
+                           fidelity=v['model_fidelity'], ured=gains['ured'],
+                           observer=gains['observer'], dead_zone=tuple(v['dead_zone']),
+                           voltage_offset=tuple(v['voltage_offset']))
 
 
 class Estimator:
@@ -134,6 +116,12 @@ class Estimator:
         self.started = False
 
     def update(self, y, u_prev, h: float) -> tuple:
+        """The estimate at the new angles ``y`` (rad), ``u_prev`` the voltages (V) applied
+        over the period of ``h`` seconds before them."""
+        c = self.config
+        if c.imperfect_actuator:
+            u_prev = (actuator(u_prev[0], c.voltage_offset[0], c.dead_zone[0]),
+                      actuator(u_prev[1], c.voltage_offset[1], c.dead_zone[1]))
         if self.config.source == 'observer':
             self.x = self.observer.update(y[0], y[1], u_prev, h)
             return self.x

@@ -8,48 +8,20 @@ with ``sync: latest`` (realtime) the newest applied command is used. ``source: t
 """
 from __future__ import annotations
 
-from dataclasses import replace
-
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (OK, READER_QOS, SENSOR_QOS, SYNC_MODES, WARN,
-                                      declare_parameters, diagnostic_status, in_slack,
-                                      run_node, subscribe_when_matched, sync_mode,
-                                      watch_parameters)
-from trms_common.parameters import RT_PROCESS_PRIORITY, Param
-from trms_common.sources import STATE_SOURCES
+from trms_common.node_runtime import (OK, READER_QOS, SENSOR_QOS, WARN, declare_parameters,
+                                      diagnostic_status, in_slack, run_node,
+                                      subscribe_when_matched, sync_mode, watch_parameters)
+from trms_common.parameters import config_values
 from trms_common.pairing import StampPairing
 from trms_common.node_bus import LocalPublisher
 
-from .estimator import GAINS, Estimator, estimator_config, gain_param, load_estimation_yaml
-
-# The gains (GAINS, live) follow from config/estimation.yaml, which also gives the defaults of
-# source, parameter_set and model_fidelity.
-PARAMETERS = (
-    Param('source', 'observer', 'observer, ured (+ rotor model) or truth (simulation only)',
-          choices=STATE_SOURCES),
-    Param('parameter_set', 'seed', 'model parameters: seed, feedback_33_949 or a YAML path'),
-    Param('model_fidelity', 'seed', 'model: seed, or full (cross-reaction lag)',
-          choices=('seed', 'full')),
-    Param('rate_hz', 1000.0, 'loop rate', 'Hz', low=1.0, high=20000.0),
-    Param('sync', 'auto', 'exact (applied command matched by stamp), latest, or auto (exact '
-          'with sim time)', choices=SYNC_MODES),
-    Param('start_subscribers', 0, 'estimate readers to wait for before subscribing to the '
-          'inputs', low=0),
-    RT_PROCESS_PRIORITY,
-)
-
-
-def parameter_table(defaults: dict | None = None) -> tuple:
-    """The node's parameters with the defaults of ``config/estimation.yaml``."""
-    d = load_estimation_yaml() if defaults is None else defaults
-    table = tuple(replace(p, default=d[p.name]) if p.name in d else p for p in PARAMETERS)
-    return table + tuple(gain_param(group, axis, g, v)
-                         for group in GAINS for axis, gains in d.get(group, {}).items()
-                         for g, v in gains.items())
+from .estimator import Estimator, estimator_config
+from .node_parameters import ESTIMATOR_PARAMETERS, parameter_table
 
 
 class EstimatorNode(Node):
@@ -58,6 +30,7 @@ class EstimatorNode(Node):
         super().__init__(node_name, namespace=namespace, **kwargs)
         table = parameter_table()
         p = declare_parameters(self, table)
+        self.start_spec = config_values(ESTIMATOR_PARAMETERS, p, 'estimator')
         self.core = Estimator(estimator_config(self.spec(p), base={}))
         # The gains are live: checked as a whole (estimator_config) before they are set, in
         # effect from the next estimate; the rest is fixed at start-up.
@@ -98,8 +71,8 @@ class EstimatorNode(Node):
     @staticmethod
     def spec(values: dict) -> dict:
         """Parameter values -> an ``estimator:`` mapping for :func:`estimator_config`."""
-        spec = {k: values[k] for k in ('source', 'parameter_set', 'model_fidelity')
-                if k in values}
+        spec = config_values([p for p in ESTIMATOR_PARAMETERS if p.name in values], values,
+                             'estimator')
         for name, value in values.items():
             if name.count('.') == 2:
                 group, axis, g = name.split('.')
@@ -108,9 +81,7 @@ class EstimatorNode(Node):
 
     def config_of(self, gains: dict):
         """The configuration the node would run with these (live) gain values."""
-        return estimator_config(dict(self.spec(gains), source=self.core.config.source,
-                                     parameter_set=self.core.config.params.name,
-                                     model_fidelity=self.core.config.fidelity), base={})
+        return estimator_config(dict(self.spec(gains), **self.start_spec), base={})
 
     def retune(self, gains: dict, names) -> None:
         c = self.config_of(gains)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from trms_common.config import ConfigError
-from trms_plant.model import TrmsPlant, actuator
+from trms_plant.model import TrmsPlant, actuator, actuator_inverse
 from trms_plant.params import PlantConfig
 
 
@@ -26,6 +26,16 @@ def test_the_actuator_drives_only_the_excess_over_the_dead_zone_after_the_offset
     assert actuator(0.5, -0.1, 0.2) == pytest.approx(0.2)
     assert actuator(0.5, 0.05, 0.0) == pytest.approx(0.55)
     assert np.allclose(actuator(np.array([0.1, 1.0]), 0.0, 0.2), [0.0, 0.8])
+
+
+def test_the_inverse_gives_the_motor_exactly_the_voltage_asked_for():
+    v = np.linspace(-2.0, 2.0, 401)
+    for offset, dz in ((0.0, 0.0), (0.05, 0.0), (-0.04, 0.15), (0.03, 0.2)):
+        u = actuator_inverse(v, offset, dz)
+        assert np.allclose(actuator(u, offset, dz), v, atol=1e-15)
+        assert all(actuator(actuator_inverse(float(x), offset, dz), offset, dz)
+                   == pytest.approx(float(x), abs=1e-15) for x in v[::40])
+    assert actuator_inverse(0.0, 0.05, 0.2) == -0.05     # at 0: the offset cancelled
 
 
 def test_a_voltage_inside_the_dead_zone_moves_nothing_and_the_offset_shifts_it():

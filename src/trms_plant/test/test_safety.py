@@ -79,6 +79,18 @@ def test_envelope_and_estop_latch_until_reset_inside_the_envelope():
     assert s.reset_faults(0.0, 0.0, 0.004)[0]
 
 
+def test_a_writers_fault_names_a_writer_once_the_middleware_knows_its_node():
+    s = sup()
+    s.writers_fault('2 on /trms/command, 1 expected: /trms/controller, '
+                    '_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_')
+    s.writers_fault('2 on /trms/command, 1 expected: /lab/rogue, /trms/controller')
+    assert s.writers and s.writers_trips == 1 and '/lab/rogue' in s.writer_names
+    s.writers_fault('1 on /trms/command, 1 expected: /trms/controller')   # the rogue left
+    assert '/lab/rogue' in s.writer_names
+    s.command(0.0, 1.0, 1.0)
+    assert s.output(0.0, 0.0, 0.0) == (0.0, 0.0)         # latched: 0 V
+
+
 def test_config_validation():
     with pytest.raises(ConfigError, match='watchdog_timeout'):
         SafetyConfig.from_values(2.5, 0.0, True, [-1, 1], [-2, 2])

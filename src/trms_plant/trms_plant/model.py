@@ -34,7 +34,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from trms_common.arith import (anything, ceil_at, clamp, finite_clamp, floor_at, functions,
-                               select)
+                               select, sgn)
 
 from .disturbances import DisturbanceSchedule
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
@@ -102,6 +102,14 @@ def actuator(u, offset: float, dead_zone: float):
     """
     v = u + offset
     return v - clamp(v, dead_zone) if dead_zone > 0.0 else v
+
+
+def actuator_inverse(v, offset: float, dead_zone: float):
+    """The applied voltage that makes :func:`actuator` give the motor ``v`` (V): ``v`` moved out
+    of the dead zone on its own side, less the offset (exact: ``actuator(actuator_inverse(v))
+    == v``; at ``v == 0`` the voltage that cancels the offset). A controller compensates a
+    rig's identified actuator with it (:class:`trms_control.laws.Controller`)."""
+    return v + dead_zone * sgn(v) - offset if dead_zone > 0.0 else v - offset
 
 
 def rhs_constants(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from trms_common.parameters import RT_PROCESS_PRIORITY, START_DELAY_S, Param
 
+from .params import FIDELITIES
+
 RUN = ('run',)
 PLANT = ('plant',)
 SAFETY = ('safety',)
@@ -30,12 +32,14 @@ SAFETY_PARAMETERS = (
           'rad', length=(2,), live=True, scenario=SAFETY),
 )
 
-# What both sources of samples declare (besides the safety limits).
-SOURCE_PARAMETERS = (
+# What both sources of samples declare: the run's rate and length, the safety limits, the
+# start gate and its checks, and the sampling thread's priority.
+RUN_PARAMETERS = (
     Param('rate_hz', 1000.0, 'loop rate', 'Hz', low=1.0, high=20000.0, scenario=RUN),
     Param('duration', 0.0, 'stop after this much sample time; 0 runs until stopped', 's',
           low=0.0, scenario=RUN),
-) + SAFETY_PARAMETERS + (
+)
+GATE_PARAMETERS = (
     Param('start_peers', 1, 'measurement subscribers to wait for before sample 0', low=0),
     Param('start_command_peers', 1, 'command publishers to wait for (the controller)', low=0),
     Param('start_applied_peers', 0, 'applied_command subscribers to wait for (an estimator)',
@@ -49,20 +53,21 @@ SOURCE_PARAMETERS = (
           's', low=0.0),
     Param('command_writers', 1, 'publishers of /trms/command the run expects; more: 0 V and a '
           'latched fault naming them (0: no check)', low=0),
-    Param('rt_priority', 0, 'SCHED_FIFO priority of the sampling thread, if the system permits '
-          'it (0: normal scheduling)', low=0, high=99),
 )
+RT_PRIORITY = Param('rt_priority', 0, 'SCHED_FIFO priority of the sampling thread, if the '
+                    'system permits it (0: normal scheduling)', low=0, high=99)
+SOURCE_PARAMETERS = RUN_PARAMETERS + SAFETY_PARAMETERS + GATE_PARAMETERS + (RT_PRIORITY,)
 
 PLANT_PARAMETERS = (
     Param('mode', 'lockstep', 'lockstep (the plant owns /clock) or realtime (absolute wall '
           'deadlines)', choices=('lockstep', 'realtime')),
-    SOURCE_PARAMETERS[0], SOURCE_PARAMETERS[1],
+) + RUN_PARAMETERS + (
     Param('seed', 0, 'seed of the random generator (noise, gusts, random perturbation)', low=0,
           scenario=RUN),
     Param('parameter_set', 'seed', 'physical parameters: seed, feedback_33_949, or a path to a '
           'parameter YAML', scenario=PLANT),
     Param('fidelity', 'seed', 'seed (static cross reaction) or full (cross-reaction lag, '
-          'Coulomb friction)', choices=('seed', 'full'), scenario=PLANT),
+          'Coulomb friction)', choices=FIDELITIES, scenario=PLANT),
     Param('perturbation', '', 'relative parameter changes, a mapping, e.g. "{I1: 0.1, Kc: -0.2}"',
           yaml=True, scenario=PLANT),
     Param('perturbation_random', 0.0, 'bound of a uniform relative perturbation drawn per '
@@ -96,14 +101,14 @@ PLANT_PARAMETERS = (
           'measured angle is the true one plus this', 'rad', length=(2,), scenario=PLANT),
     Param('input_delay', 0, 'transport delay of both voltages, whole periods', low=0, high=100,
           scenario=PLANT),
-) + SOURCE_PARAMETERS[2:-1] + (
+) + SAFETY_PARAMETERS + GATE_PARAMETERS + (
     Param('lockstep_timeout', 1.0, 'lockstep: wall time to wait for a command before counting '
           'a miss', 's', low=0.0, above=True, live=True),
     Param('start_clock_peers', 0, 'lockstep: /clock subscribers to wait for (the reference '
           'node\'s trigger, the recorder, and the clock of each node on sim time)', low=0),
     Param('start_state_peers', 0, 'state/truth subscribers to wait for (a controller on '
           'truth)', low=0),
-    SOURCE_PARAMETERS[-1],
+    RT_PRIORITY,
     RT_PROCESS_PRIORITY,
 )
 

@@ -13,6 +13,8 @@ from typing import Any, Mapping
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
 
 
+# the model without / with Coulomb friction and the cross-reaction lag (docs/plant.md)
+FIDELITIES = ('seed', 'full')
 PARAMETER_NAMES = (
     'I1', 'I2', 'a1', 'b1', 'a2', 'b2', 'Mg', 'B1psi', 'B2psi', 'B1phi', 'B2phi', 'Kgy',
     'K1', 'K2', 'T11', 'T10', 'T21', 'T20', 'Tp', 'T0', 'Kc', 'H')

@@ -27,6 +27,10 @@ from trms_common.config import ConfigError, as_float
 from .params import Limits
 
 
+# What the middleware calls a node whose name it has not learnt yet (rmw's placeholders).
+UNKNOWN_NAME = '_UNKNOWN_'
+
+
 @dataclass(frozen=True)
 class SafetyConfig:
     """Limits of the supervisor; units V, s and rad."""
@@ -102,9 +106,14 @@ class SafetySupervisor:
         self.estopped = True
 
     def writers_fault(self, names: str) -> None:
-        """Latch the command-writers fault: ``names`` are the writers seen."""
+        """Latch the command-writers fault: ``names`` are the writers seen. While it is
+        latched, a later view that names a writer the first could not (the middleware learns a
+        new participant's endpoints before its node names: ``_NODE_NAME_UNKNOWN_``) replaces
+        it; one that names fewer does not (a writer that left stays named)."""
         if not self.writers:
             self.writers_trips += 1
+            self.writer_names = names
+        elif names.count(UNKNOWN_NAME) < self.writer_names.count(UNKNOWN_NAME):
             self.writer_names = names
         self.writers = True
 
