@@ -32,8 +32,8 @@ def reader(topic: str, echo: str | None) -> int:
     """A reader process (echoing back when asked), run like the graph's nodes until SIGINT."""
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
-    from trms_common.node_runtime import run_node
-    from trms_common.node_runtime import SENSOR_QOS
+    from trms_common.entry import run_node
+    from trms_common.qos import SENSOR_QOS
 
     class Reader(Node):
         def __init__(self):
@@ -61,8 +61,9 @@ def main():
     import rclpy
     from sensor_msgs.msg import JointState
     from trms_common import conversions as cv
-    from trms_common.node_runtime import GIL_SWITCH_S, make_executor, teardown
-    from trms_common.node_runtime import SENSOR_QOS
+    from trms_common.entry import GIL_SWITCH_S
+    from trms_common.executor import make_executor, teardown_nodes
+    from trms_common.qos import SENSOR_QOS
     sys.setswitchinterval(GIL_SWITCH_S)
     rclpy.init()
     node = rclpy.create_node('delivery_cost')
@@ -151,7 +152,7 @@ def main():
     out['lockstep_cpu_us_per_step_deliveries_only'] = round(step, 1)
     out['lockstep_rtf_bound_two_cores'] = round(2.0 * 1000.0 / step, 2)
     print(json.dumps(out, indent=2))
-    teardown(ex, [node])
+    teardown_nodes(ex, [node])
     lease.release()
 
 

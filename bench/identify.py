@@ -258,11 +258,14 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
            'errors': judge(rep, truth)}
     if with_control:
         ident = rig / 'identified'
-        out['control'] = {'ismc_identified': control(plant, ident, 'ismc'),
-                          'ismc_nominal': control(plant, None, 'ismc')}
+        out['control'] = {'ismc_nominal': control(plant, None, 'ismc')}
         if rig_path:
+            # the bags' pitch zero is the bridge's (zeroed at rest), not the encoder's: the
+            # loop runs on the same path, calibrated the same way
             out['control']['ismc_identified_rig_path'] = control_on_rig_path(plant, ident,
                                                                              'ismc', rig)
+        else:
+            out['control']['ismc_identified'] = control(plant, ident, 'ismc')
         if tune_budget:
             gains = tuned_tsmc(ident, tune_budget, rig)
             out['control']['tsmc_tuned_identified'] = control(plant, ident, 'tsmc', gains)

@@ -25,12 +25,13 @@ def sleeper(wait: str):
     if wait == 'sleep':
         return time.sleep, lambda: None
     import rclpy
-    from trms_common.node_runtime import make_executor, teardown
+    from trms_common.executor import make_executor, teardown_nodes
     rclpy.init()
     node = rclpy.create_node('timer_floor')
     executor = make_executor()
     executor.add_node(node)
-    return (lambda s: executor.spin_once(timeout_sec=s)), (lambda: teardown(executor, [node]))
+    return ((lambda s: executor.spin_once(timeout_sec=s)),
+            (lambda: teardown_nodes(executor, [node])))
 
 
 def measure(duration_s: float, period_s: float, priority: int, late_us: float,

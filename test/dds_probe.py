@@ -20,7 +20,7 @@ import rclpy
 from std_msgs.msg import String
 
 from trms_common.lifetime import PARENT_PID_VAR, die_with_parent
-from trms_common.node_runtime import teardown
+from trms_common.executor import teardown_nodes
 
 JOIN_GRACE_S = 10.0
 
@@ -36,7 +36,7 @@ def join(topic: str, seconds: float) -> None:
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
     finally:
-        teardown(None, [node])
+        teardown_nodes(None, [node])
 
 
 def probe(seconds: float) -> None:
@@ -71,7 +71,7 @@ def probe(seconds: float) -> None:
                 p.kill()
                 p.wait()
                 killed += 1
-        teardown(None, [node])
+        teardown_nodes(None, [node])
     print(f'{worst:.6f} {at:.3f} {killed}')
 
 

@@ -14,7 +14,8 @@ from trms_bringup.driver_node import Observer
 from trms_bringup.engine import run_scenario
 from trms_bringup.scenario import graph_nodes, load_scenario
 from trms_common.lifetime import StopRequest
-from trms_common.node_runtime import Spinner, make_executor, teardown
+from trms_common.executor import make_executor, teardown_nodes
+from trms_common.spinner import Spinner
 
 pytestmark = pytest.mark.graph
 
@@ -49,7 +50,7 @@ def test_composed_graph_steps_like_the_engine_in_one_process(domain_id):
     finally:
         for n in nodes:
             n.close() if hasattr(n, 'close') else None
-        teardown(executor, nodes, ctx)
+        teardown_nodes(executor, nodes, ctx)
     ref = run_scenario(scn)
     assert len(data) == scn.steps
     for field in ('measurement', 'truth', 'command', 'applied'):

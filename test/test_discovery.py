@@ -15,7 +15,7 @@ pytestmark = [pytest.mark.graph,
 
 PROBE = '''
 import json, sys, time, rclpy
-from trms_common.node_runtime import teardown
+from trms_common.executor import teardown_nodes
 rclpy.init()
 node = rclpy.create_node('probe')
 seen, end = set(), time.monotonic() + float(sys.argv[1])
@@ -23,7 +23,7 @@ while time.monotonic() < end:
     seen |= {t for t, _ in node.get_topic_names_and_types() if t.startswith('/trms/')}
     time.sleep(0.1)
 print(json.dumps(sorted(seen)), flush=True)
-teardown(None, [node])          # explicitly: Fast DDS's teardown at exit once hung 30 s
+teardown_nodes(None, [node])          # explicitly: Fast DDS's teardown at exit once hung 30 s
 '''
 
 

@@ -15,7 +15,9 @@ from rosgraph_msgs.msg import Clock
 from trms_common import conversions as cv
 from trms_common.lifetime import StopRequest
 from trms_common.node_bus import LocalPublisher
-from trms_common.node_runtime import SENSOR_QOS, Spinner, make_executor, teardown
+from trms_common.executor import make_executor, teardown_nodes
+from trms_common.qos import SENSOR_QOS
+from trms_common.spinner import Spinner
 
 pytestmark = pytest.mark.graph
 
@@ -98,7 +100,7 @@ def test_readers_in_the_process_get_each_message_once_and_the_middleware_carries
         assert talker.dds_calls == 0 and not talker.pub.via_dds
         assert talker.pub.bus is None           # after the spinner: the middleware again
     finally:
-        teardown(ex, nodes, ctx)
+        teardown_nodes(ex, nodes, ctx)
 
 
 def test_a_reader_outside_the_process_switches_the_topic_to_the_middleware_without_a_gap(
@@ -139,8 +141,8 @@ def test_a_reader_outside_the_process_switches_the_topic_to_the_middleware_witho
         # the outside reader: every message from the switch on
         assert outside.got == list(range(sent - talker.dds_calls + 1, sent + 1))
     finally:
-        teardown(outside_ex, outside_nodes, other)
-        teardown(ex, nodes, ctx)
+        teardown_nodes(outside_ex, outside_nodes, other)
+        teardown_nodes(ex, nodes, ctx)
 
 
 class PingPong(Node):
@@ -185,4 +187,4 @@ def test_the_executor_keeps_its_turns_while_the_bus_is_never_empty(domain_id):
         assert ping.ticks >= 10 and pong.ticks >= 10    # ... and the timers with it
         assert spinner.bus.queue                    # it never stopped by itself
     finally:
-        teardown(ex, nodes, ctx)
+        teardown_nodes(ex, nodes, ctx)

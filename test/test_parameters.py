@@ -15,7 +15,7 @@ from trms_bringup.container import NODES, node_class, node_parameters
 from trms_bringup.scenario import (bridge_node_params, controller_node_params,
                                    estimator_node_params, load_scenario, plant_node_params)
 from trms_common.config import ConfigError, config_dir
-from trms_common.node_runtime import teardown
+from trms_common.executor import teardown_nodes
 from trms_common.parameters import document, scenario_keys
 from trms_control.controller_node import ControllerNode
 from trms_control.node_parameters import SCENARIO_KEYS as CONTROLLER_KEYS
@@ -39,7 +39,7 @@ def ctx(domain_id):
     for n in nodes:
         if hasattr(n, 'close'):
             n.close()
-    teardown(None, nodes, c)
+    teardown_nodes(None, nodes, c)
 
 
 def build(ctx, cls, tmp_path, **params):

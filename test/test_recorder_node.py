@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from trms_analysis import bagwriter
 from trms_analysis.recorder_node import REGISTER_NS, RecorderNode
-from trms_common.node_runtime import shutdown_context
+from trms_common.executor import shutdown_context
 
 pytestmark = pytest.mark.graph
 
@@ -58,7 +58,7 @@ def test_a_new_topic_enters_the_bag_within_the_takes_deadline_and_without_the_me
         while pub.get_subscription_count() == 0 and time.monotonic() < end:
             time.sleep(0.01)
         # In a realtime container the spinner gives the recorder's takes their deadlines and
-        # runs its slack queue (node_runtime.in_slack); here the test does.
+        # runs its slack queue (slack.in_slack); here the test does.
         recorder.slack_queue = slack = deque()
         pub.publish(JointState(name=['pitch', 'yaw'], position=[0.1, -0.2]))
         wait_queued(recorder, '/trms/measurement')

@@ -1,4 +1,4 @@
-"""A node process's teardown (trms_common.node_runtime.teardown): every entity of its nodes is
+"""A node process's teardown (trms_common.executor.teardown_nodes): every entity of its nodes is
 destroyed by ``destroy_node`` while the context is up, not later by the executor's own
 destruction after the context's shutdown, where Fast DDS was seen never to return."""
 import pytest
@@ -7,7 +7,8 @@ from rclpy.context import Context
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 
-from trms_common.node_runtime import SENSOR_QOS, make_executor, teardown
+from trms_common.executor import make_executor, teardown_nodes
+from trms_common.qos import SENSOR_QOS
 
 pytestmark = pytest.mark.graph
 
@@ -44,6 +45,6 @@ def test_teardown_destroys_what_the_executor_held_before_the_context_shuts_down(
     executor.spin_once(timeout_sec=0.2)     # the executor now holds the subscription
     probe = AtShutdown(sub)
     ctx.on_shutdown(probe.look)
-    teardown(executor, [node], ctx)
+    teardown_nodes(executor, [node], ctx)
     assert probe.seen == [False]        # gone before the shutdown, not after it
     assert not ctx.ok()

@@ -17,7 +17,8 @@ from __future__ import annotations
 from rclpy.node import Node
 
 from trms_common.conversions import TOPICS
-from trms_common.node_runtime import declare_parameters, run_node, watch_parameters
+from trms_common.entry import run_node
+from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.parameters import Param
 
 from .live import LiveView

@@ -33,8 +33,9 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_common.conversions import TOPICS, type_name
-from trms_common.node_runtime import (declare_parameters, in_slack, run_node, slack_task,
-                                      watch_parameters)
+from trms_common.entry import run_node
+from trms_common.ros_parameters import declare_parameters, watch_parameters
+from trms_common.slack import in_slack, slack_task
 from trms_common.config import ConfigError
 from trms_common.parameters import Param
 

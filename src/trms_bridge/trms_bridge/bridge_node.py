@@ -8,7 +8,7 @@ rig. The device is the clock master: each SENSOR frame is one sample (see
 ``docs/bridge-protocol.md``).
 
 The port is read on the executor's own thread, between callbacks: the node is a sampler of its
-process's spinner (``trms_common.node_runtime.Spinner``), which calls :meth:`sample` (a look at
+process's spinner (``trms_common.spinner.Spinner``), which calls :meth:`sample` (a look at
 the port) when a frame is due (a period after the last was sent, a little early) and then every
 ``POLL_NS`` until it has come. So in a container the bridge, the controller and the recorder
 share one thread, and no serial thread fights the executor for the interpreter lock. For each
@@ -28,8 +28,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN, declare_parameters,
-                                      diagnostic_status, run_node)
+from trms_common.diagnostics import ERROR, OK, WARN, diagnostic_status
+from trms_common.entry import run_node
+from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.ros_parameters import declare_parameters
 from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
 from trms_common.node_bus import LocalPublisher

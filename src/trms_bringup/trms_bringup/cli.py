@@ -524,9 +524,8 @@ def _study_options(p: argparse.ArgumentParser, verb: str, runs: int, batch: int)
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog='trms', description='TRMS ROS 2 control stack.')
-    sub = ap.add_subparsers(dest='verb', metavar='VERB')
+def _add_run(sub) -> None:
+    """``trms run``: a scenario through the ROS graph."""
     run = sub.add_parser('run', help='run a scenario through the ROS graph',
                          description='Run a scenario through the ROS graph: plant, reference and '
                                      'controller nodes (in one container process, or each its '
@@ -558,11 +557,19 @@ def build_parser() -> argparse.ArgumentParser:
                      help='serve the run to Foxglove on ws://localhost:PORT while it runs '
                           '(default port 8765); layout: config/foxglove/trms.json')
     run.set_defaults(func=cmd_run)
+
+
+def _add_sim(sub) -> None:
+    """``trms sim``: a scenario in process."""
     sim = sub.add_parser('sim', help='run a scenario through the in-process engine',
                          description='Run a scenario through the in-process engine (the same '
                                      'core objects, one loop, no ROS); same outputs as run.')
     _common(sim)
     sim.set_defaults(func=cmd_sim)
+
+
+def _add_analyze(sub) -> None:
+    """``trms analyze``: a recorded bag's metrics and figures."""
     an = sub.add_parser('analyze', help='metrics and figures of a recorded bag',
                         description='Per-axis metrics and loop timing of a recorded bag '
                                     '(rosbag2/MCAP directory or .mcap file); recovers what a '
@@ -573,6 +580,10 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument('--plots', default=None, help='write PNG figures into this folder')
     an.add_argument('--quiet', action='store_true', help='no progress bar on long bags')
     an.set_defaults(func=cmd_analyze)
+
+
+def _add_compare(sub) -> None:
+    """``trms compare``: recorded runs side by side."""
     cp = sub.add_parser('compare', help='recorded runs side by side',
                         description='Metrics of several bags side by side (a Markdown table '
                                     'in the shape of the paper\'s Table 4) and overlay figures.')
@@ -581,6 +592,10 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument('--json', default=None, help='write the metrics of every bag to this file')
     cp.add_argument('--plots', default=None, help='write overlay PNG figures into this folder')
     cp.set_defaults(func=cmd_compare)
+
+
+def _add_replay(sub) -> None:
+    """``trms replay``: a bag published back, or a node re-run on it."""
     rp = sub.add_parser('replay', help='publish a bag back, or re-run a node on it',
                         description='Publish a recorded bag back at the recorded pace (times '
                                     '--rate) with /clock. With --rerun, re-run the estimator '
@@ -604,6 +619,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help='ROS domain (default $ROS_DOMAIN_ID, or a leased one for --rerun)')
     rp.add_argument('--quiet', action='store_true', help='no progress bar')
     rp.set_defaults(func=cmd_replay)
+
+
+def _add_reproduce(sub) -> None:
+    """``trms reproduce``: the paper's cases."""
     rr = sub.add_parser('reproduce', help='the paper\'s simulation cases, in one report',
                         description='Run the paper\'s simulation cases (4.1 with and without '
                                     'its disturbance, 4.2, 4.3, 4.4.1) for SMC, ISMC and TSMC '
@@ -617,6 +636,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help='the short form: case 4.3, ISMC, true state only')
     rr.add_argument('--quiet', action='store_true', help='no progress bar')
     rr.set_defaults(func=cmd_reproduce)
+
+
+def _add_montecarlo(sub) -> None:
+    """``trms montecarlo``: a scenario on perturbed plants."""
     mc = sub.add_parser('montecarlo', help='how often each law meets the bounds on perturbed '
                                            'plants (batch engine)',
                         description='Run a scenario many times on the batch engine, each run '
@@ -637,6 +660,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help='the control bounds a run must keep to count as within, comma-'
                          'separated (default: all of them, %(default)s)')
     mc.set_defaults(func=cmd_montecarlo)
+
+
+def _add_tune(sub) -> None:
+    """``trms tune``: a law's gains searched."""
     tu = sub.add_parser('tune', help='search a law\'s gains over perturbed plants',
                         description='Search a law\'s gains (bounds: config/tuning.yaml) with '
                                     'differential evolution to minimise an objective over a '
@@ -659,6 +686,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help='SMC, TSMC, STA: search the integral term c0 of the surface too (the '
                          'law\'s variant; without it c0 keeps its value, 0 in the paper\'s form)')
     tu.set_defaults(func=cmd_tune)
+
+
+def _add_identify(sub) -> None:
+    """``trms identify``: a rig learnt from its bags."""
     idp = sub.add_parser('identify', help='learn a rig\'s parameters from recorded bags',
                          description='Fit the model\'s physical parameters and the rig\'s '
                                      'imperfections (dead zones, voltage offsets, encoder zero, '
@@ -692,6 +723,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help='output folder (default runs/<time>-identify-rig)')
     idp.add_argument('--quiet', action='store_true', help='no iteration log')
     idp.set_defaults(func=cmd_identify)
+
+
+def _add_params(sub) -> None:
+    """``trms params``: a node's parameters."""
     pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
                         description='Print a node\'s parameters with their defaults, units, '
                                     'accepted values and whether they may change live: a '
@@ -699,6 +734,18 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument('node', help='plant, bridge, reference, estimator, controller, recorder or '
                                  'replay')
     pa.set_defaults(func=cmd_params)
+
+
+# One function per verb, in the order ``trms --help`` lists them.
+VERBS = (_add_run, _add_sim, _add_analyze, _add_compare, _add_replay, _add_reproduce,
+         _add_montecarlo, _add_tune, _add_identify, _add_params)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog='trms', description='TRMS ROS 2 control stack.')
+    sub = ap.add_subparsers(dest='verb', metavar='VERB')
+    for add in VERBS:
+        add(sub)
     return ap
 
 

@@ -17,7 +17,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from trms_common.layout import reference_from_msg
 from trms_common import conversions as cv
-from trms_common.node_runtime import MONITOR_QOS, SENSOR_QOS
+from trms_common.qos import MONITOR_QOS, SENSOR_QOS
 from trms_control.conversions import reference_reader
 
 

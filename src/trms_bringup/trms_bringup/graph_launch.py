@@ -18,7 +18,7 @@ from typing import Callable
 import rclpy
 from rclpy.context import Context
 
-from trms_common.node_runtime import make_executor, teardown
+from trms_common.executor import make_executor, teardown_nodes
 
 from .processes import (DDS_PROFILE_VAR, DISCOVERY_DEFAULT, DISCOVERY_VAR, DomainLease,
                         NodeProcess, dds_profile, ros_env, use_dds_profile, write_params,
@@ -150,7 +150,7 @@ class Graph:
         try:
             self.exit_codes = stop_all(self.procs)
         finally:
-            teardown(self.executor, self.nodes, self.ctx)
+            teardown_nodes(self.executor, self.nodes, self.ctx)
             if self.lease is not None:
                 self.lease.release()
         return self.exit_codes

@@ -4,8 +4,9 @@ is told the deadline of the next sample, keeps its period, and waits one period 
 no reply comes; without a sampler it stays on its own timer."""
 import pytest
 
-from trms_common import node_runtime
-from trms_common.node_runtime import SLACK_MARGIN_NS, Spinner, slack_task
+from trms_common import slack, spinner as spinning
+from trms_common.slack import SLACK_MARGIN_NS, slack_task
+from trms_common.spinner import Spinner
 
 MS = 1_000_000
 
@@ -67,7 +68,7 @@ class Executor:
 @pytest.fixture
 def clock(monkeypatch):
     c = Clock()
-    monkeypatch.setattr(node_runtime.time, 'monotonic_ns', c)
+    monkeypatch.setattr(spinning.time, 'monotonic_ns', c)     # the time module: slack's too
     return c
 
 
@@ -129,7 +130,7 @@ def test_a_costly_slack_task_waits_for_a_slack_long_enough_then_runs_at_a_reply(
     clock.now = 0
     late = Sampler(clock, reply_ns=500_000)
     run(Spinner(Executor(clock, late), [late, node2], stop=None), clock, 3500 * MS)
-    wait = node_runtime.SLACK_WAIT_NS
+    wait = slack.SLACK_WAIT_NS
     assert len(calls) == 3
     for k, t in enumerate(calls, start=1):
         assert t % MS == 500_000 and k * 1000 * MS + wait <= t <= k * 1000 * MS + wait + MS
@@ -146,8 +147,8 @@ class DeferringSampler(Sampler):
     def sample(self):
         super().sample()
         k = len(self.samples) - 1
-        node_runtime.in_slack(self.node, lambda: self.done_at.append((k, self.clock.now,
-                                                                      self.awaiting_reply)))
+        slack.in_slack(self.node, lambda: self.done_at.append((k, self.clock.now,
+                                                               self.awaiting_reply)))
 
 
 def test_deferred_work_runs_after_the_reply_in_a_process_with_a_sampler(clock):
@@ -162,21 +163,21 @@ def test_deferred_work_runs_after_the_reply_in_a_process_with_a_sampler(clock):
 
 def test_deferred_work_runs_at_once_without_a_sampler_and_is_flushed_at_the_end(clock,
                                                                                 monkeypatch):
-    monkeypatch.setattr(node_runtime.rclpy, 'ok', lambda context=None: True)   # a live context
+    monkeypatch.setattr(spinning.rclpy, 'ok', lambda context=None: True)   # a live context
     calls = []
     node = Node()
-    node_runtime.in_slack(node, lambda: calls.append('now'))    # no spinner: at once
+    slack.in_slack(node, lambda: calls.append('now'))    # no spinner: at once
     assert calls == ['now']
     sampler = Sampler(clock, reply_ns=None)                      # never replies
     spinner = Spinner(Executor(clock, sampler), [sampler, node], stop=None)
-    node_runtime.in_slack(node, lambda: calls.append('queued'))
+    slack.in_slack(node, lambda: calls.append('queued'))
     run(spinner, clock, 5 * MS)
     assert calls == ['now']                                      # busy all along: waits
     spinner.stop = True                                          # run() ends, and flushes
     spinner.run()
     assert calls == ['now', 'queued']
-    node_runtime.in_slack(node, lambda: calls.append('after shutdown'))
-    monkeypatch.setattr(node_runtime.rclpy, 'ok', lambda context=None: False)
+    slack.in_slack(node, lambda: calls.append('after shutdown'))
+    monkeypatch.setattr(spinning.rclpy, 'ok', lambda context=None: False)
     spinner.run()                                                # a dead context: dropped
     assert calls == ['now', 'queued']
 

@@ -1,7 +1,7 @@
 """The start gate on a driven clock: it opens only after the graph has been complete for the
 whole delay, starts the delay again when a peer goes, gives up after the timeout, and says
 which peers it waits for."""
-from trms_common.node_runtime import StartGate, missing_peers
+from trms_common.gate import missing_peers, StartGate
 
 
 def test_gate_opens_after_the_delay_of_a_complete_graph_and_says_who_is_missing():

@@ -7,6 +7,8 @@ up to ``limit`` of them (the oldest is dropped beyond that).
 """
 from __future__ import annotations
 
+from .config import ConfigError
+
 
 class StampPairing:
     def __init__(self, limit: int = 1000):
@@ -34,3 +36,13 @@ class StampPairing:
     @property
     def waiting_left(self) -> int:
         return len(self._waiting[0])
+
+
+def sync_mode(node, value: str) -> str:
+    """``exact`` (pair inputs by stamp: lockstep), ``latest`` (newest input: realtime), or
+    ``auto``: exact when the node runs on sim time."""
+    if value == 'auto':
+        return 'exact' if node.get_parameter('use_sim_time').value else 'latest'
+    if value not in ('exact', 'latest'):
+        raise ConfigError(f'sync: expected exact, latest or auto, got {value!r}')
+    return value

@@ -4,12 +4,12 @@ A node's parameters are a tuple of :class:`Param`: name, default (which also giv
 description, unit, range or choices, and whether it may change while the node runs. From
 that one tuple come
 
-- the node's declarations (:func:`trms_common.node_runtime.declare_parameters`): a
+- the node's declarations (:func:`trms_common.ros_parameters.declare_parameters`): a
   ``ParameterDescriptor`` with the description and unit, ``FloatingPointRange`` /
   ``IntegerRange``, the constraint in words and ``read_only`` for the start-up parameters,
   so that ``ros2 param describe`` tells a user what a parameter is and what it takes;
 - the checks of a start-up value and of a live change (:meth:`Param.check`), one wording for
-  both (:func:`trms_common.node_runtime.watch_parameters`);
+  both (:func:`trms_common.ros_parameters.watch_parameters`);
 - the documented YAML of the node (:func:`document`; ``trms params NODE`` prints it, and
   ``config/plant.yaml`` is that output);
 - for the parameters a scenario may set (``scenario``: the section of the scenario that holds
@@ -219,7 +219,7 @@ def document(table: Iterable[Param], node: str, header: Iterable[str] = ()) -> s
 
 
 # Declared by several nodes.
-SYNC_MODES = ('auto', 'exact', 'latest')     # how a node pairs its inputs (node_runtime.sync_mode)
+SYNC_MODES = ('auto', 'exact', 'latest')     # how a node pairs its inputs (pairing.sync_mode)
 START_DELAY_S = 2.0     # wall seconds between a start gate opening and the first message
 RT_PROCESS_PRIORITY = Param('rt_process_priority', 0, 'SCHED_FIFO priority of every thread of '
                             'the node, if the system permits it (0: normal scheduling)',

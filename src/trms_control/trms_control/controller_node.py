@@ -19,9 +19,12 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (LATEST_QOS, OK, SENSOR_QOS, WARN, declare_parameters,
-                                      diagnostic_status, in_slack, run_node, sync_mode,
-                                      watch_parameters)
+from trms_common.diagnostics import OK, WARN, diagnostic_status
+from trms_common.entry import run_node
+from trms_common.pairing import sync_mode
+from trms_common.qos import LATEST_QOS, SENSOR_QOS
+from trms_common.ros_parameters import declare_parameters, watch_parameters
+from trms_common.slack import in_slack
 from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError
 from trms_common.parameters import Param, config_values

@@ -13,9 +13,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (OK, READER_QOS, SENSOR_QOS, WARN, declare_parameters,
-                                      diagnostic_status, in_slack, run_node,
-                                      subscribe_when_matched, sync_mode, watch_parameters)
+from trms_common.diagnostics import OK, WARN, diagnostic_status
+from trms_common.entry import run_node
+from trms_common.gate import subscribe_when_matched
+from trms_common.pairing import sync_mode
+from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.ros_parameters import declare_parameters, watch_parameters
+from trms_common.slack import in_slack
 from trms_common.parameters import config_values
 from trms_common.pairing import StampPairing
 from trms_common.node_bus import LocalPublisher

@@ -9,7 +9,7 @@ Timing modes (parameter ``mode``):
 - ``realtime``: the node steps on absolute wall-clock deadlines (no drift); each period it
   publishes the measurement and applies the latest valid command (zero-order hold). A command
   answering sample k-1 that has not arrived by deadline k counts as late. The samples are
-  taken by the process's spinner (``node_runtime.Spinner``) on the executor's thread, between
+  taken by the process's spinner (``spinner.Spinner``) on the executor's thread, between
   callbacks: no second Python thread, so nothing waits for the GIL.
 
 Both modes start when the graph is connected (the ``start_*peers`` counts of subscribers and
@@ -29,8 +29,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from trms_common import conversions as cv
-from trms_common.node_runtime import (ERROR, OK, READER_QOS, SENSOR_QOS, WARN,
-                                      declare_parameters, diagnostic_status, run_node)
+from trms_common.diagnostics import ERROR, OK, WARN, diagnostic_status
+from trms_common.entry import run_node
+from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.ros_parameters import declare_parameters
 from trms_common.parameters import config_values
 from trms_common.timing import LatencyStats, raise_priority
 from trms_common.node_bus import LocalPublisher
@@ -180,7 +182,7 @@ class PlantNode(SourceNode):
             return
         # Sample k is taken at start + k periods (monotonic) and stamped t0 + k periods (ROS
         # time): both read here, together, so that a stamp is the instant of its sample. The
-        # spinner of the process (node_runtime.Spinner) calls sample() at each deadline, on the
+        # spinner of the process (spinner.Spinner) calls sample() at each deadline, on the
         # executor's own thread.
         self.scheduling = raise_priority(self.rt_priority)
         if self.scheduling.startswith('normal ('):
@@ -238,7 +240,7 @@ class PlantNode(SourceNode):
 
     @property
     def awaiting_reply(self) -> bool:
-        """Realtime: sample k is out and its command has not come (node_runtime.Spinner)."""
+        """Realtime: sample k is out and its command has not come (spinner.Spinner)."""
         return self.step_due
 
     def step_period(self) -> None:

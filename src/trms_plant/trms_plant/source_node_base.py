@@ -25,8 +25,10 @@ from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from trms_common.node_runtime import (StartGate, in_slack, missing_peers, slack_task,
-                                      summary_line, watch_parameters)
+from trms_common.diagnostics import summary_line
+from trms_common.gate import missing_peers, StartGate
+from trms_common.ros_parameters import watch_parameters
+from trms_common.slack import in_slack, slack_task
 
 from .safety import SafetyConfig
 

@@ -1,0 +1,78 @@
+"""Waiting for the graph: the realtime and lockstep sources' start gate, and a node in the
+middle of the chain that subscribes to its inputs only once its outputs have readers.
+"""
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from rclpy.clock import Clock, ClockType
+
+
+class StartGate:
+    """Sample 0 waits until the graph is connected: ``missing()`` (the peers still missing, as
+    words) must stay empty for ``delay`` seconds; after ``timeout`` seconds (0: never)
+    without that, the gate gives up.
+
+    :meth:`poll` returns ``'open'`` (go), ``'wait'`` or ``'timeout'``. With a ``log``
+    (``node.get_logger().info``), what the gate waits for is said when it changes and every
+    ``REPORT_S`` seconds while it lasts, so a graph started by hand says what it lacks.
+    """
+
+    REPORT_S = 5.0
+
+    def __init__(self, missing: Callable[[], list], delay: float, timeout: float,
+                 log: Callable[[str], None] | None = None):
+        self.missing, self.delay, self.timeout, self.log = missing, delay, timeout, log
+        self.created = time.monotonic()
+        self.since = None
+        self.said, self.said_at = None, 0.0
+
+    def poll(self, now: float | None = None) -> str:
+        now = time.monotonic() if now is None else now
+        missing = self.missing()
+        if self.log is not None and (missing != self.said or now - self.said_at >= self.REPORT_S):
+            if missing:
+                self.log('waiting for ' + ', '.join(missing))
+            elif self.said:
+                self.log(f'graph connected; sample 0 in {self.delay:g} s')
+            self.said, self.said_at = missing, now
+        if not missing:
+            if self.since is None:
+                self.since = now
+            if now - self.since >= self.delay:
+                return 'open'
+            return 'wait'
+        self.since = None
+        if self.timeout > 0 and now - self.created > self.timeout:
+            return 'timeout'
+        return 'wait'
+
+
+def missing_peers(checks) -> list:
+    """``[(what, have, want), ...]`` -> the words for those with ``have < want``, e.g.
+    ``'/trms/command writers 0/1'``."""
+    return [f'{what} {have}/{want}' for what, have, want in checks if have < want]
+
+
+def subscribe_when_matched(node, publisher, subscribers: int, subscribe: Callable) -> None:
+    """Call ``subscribe()`` once ``publisher`` has ``subscribers`` matched readers.
+
+    A node in the middle of the chain (reference, estimator) takes its inputs only when its
+    outputs have their readers: the plant's start gate waits for those inputs' subscriptions,
+    so sample 0 cannot go out before the node's first output would be heard downstream.
+    """
+    if subscribers <= 0:
+        subscribe()
+        return
+    state = {}
+
+    def check():
+        if publisher.get_subscription_count() >= subscribers:
+            state['timer'].cancel()
+            node.destroy_timer(state['timer'])
+            subscribe()
+
+    # A steady clock: on sim time the node's own clock stands still until /clock runs, and
+    # /clock waits for this very subscription.
+    state['timer'] = node.create_timer(0.05, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
