@@ -117,7 +117,7 @@ def run_long_block(b, cwd: Path, env: dict, log_dir: Path) -> None:
 
 
 # What a document's blocks must have produced beyond exiting 0.
-def check_readme(cwd: Path) -> None:
+def check_graph_by_hand(cwd: Path) -> None:
     for run in ('by-hand', 'by-hand-rt', 'by-hand-container'):
         m = json.loads((cwd / 'runs' / run / 'metrics.json').read_text())
         assert m['bag']['samples'] == 6000 and m['bag']['finalized'], (run, m['bag'])
@@ -130,7 +130,7 @@ def check_readme(cwd: Path) -> None:
         assert pitch['overshoot_pct'] < 5.0, (run, pitch)
 
 
-CHECKS = {'README.md': check_readme}
+CHECKS = {'docs/running.md': check_graph_by_hand}
 
 
 RUNNABLE = sorted({b.doc for b in blocks() if b.mode != 'skip'})

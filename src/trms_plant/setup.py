@@ -25,11 +25,13 @@ for folder, pattern in [('config/plant', '*.yaml'), ('config', 'plant.yaml'), ('
         data_files.append(('share/' + package_name + '/' + folder, files))
 
 # The model's kernels compiled (trms_plant/_kernels.c: one run's RK4 step and the outputs'
-# derivatives the laws and the observer invert): optional, both run in Python when they cannot be
+# derivatives the laws and the observer invert, their terms generated from dynamics.py into
+# _dynamics.h): optional, both run in Python when they cannot be
 # built. IEEE arithmetic as CPython's: no fused multiply-adds, no fast-math, the C library's sin,
 # cos and tanh called as math's are (never replaced by sincos or a builtin).
 kernels = Extension(
     'trms_plant._kernels', sources=['trms_plant/_kernels.c'], optional=True,
+    depends=['trms_plant/_dynamics.h'],     # generated from dynamics.py (trms_plant.codegen)
     extra_compile_args=['-O2', '-ffp-contract=off', '-fno-fast-math', '-fno-builtin-sin',
                         '-fno-builtin-cos', '-fno-builtin-tanh'])
 

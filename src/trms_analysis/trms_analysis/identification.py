@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import lfilter
 
-from trms_plant.model import (actuator, cross_reaction_rate, make_rhs, make_stepper, rk4_step,
-                              rotor_lag_step)
+from trms_plant.dynamics import cross_reaction_rate, rotor_lag_step
+from trms_plant.model import actuator, make_rhs, make_stepper, rk4_step
 from trms_plant.params import PARAMETER_NAMES, PlantParams
 
 from .idrecords import IdentificationError, Record
@@ -227,8 +227,8 @@ def rotor_states(v: np.ndarray, values: dict, index: int, dt: float, fidelity: s
     """tau1, tau2, M_R at every sample (each (n,)) for one column's scalar ``values``, from
     record ``index``'s initial rotor states. The lags are linear, so each is a filter over
     the whole record whose coefficients are read off the model's own functions: the rotor
-    lags' exact one-step solution (:func:`trms_plant.model.rotor_lag_step`) and the
-    cross-reaction lag's rate (:func:`trms_plant.model.cross_reaction_rate`, its input
+    lags' exact one-step solution (:func:`trms_plant.dynamics.rotor_lag_step`) and the
+    cross-reaction lag's rate (:func:`trms_plant.dynamics.cross_reaction_rate`, its input
     averaged over the period)."""
     p = params_of(values)
     n = v.shape[-1]

@@ -38,6 +38,10 @@ def parameter_table() -> tuple:
 
 
 class LiveNode(Node):
+    """The live view for a graph started otherwise (``ros2 run``, ``ros2 launch``), as a node:
+    subscribes the ``/trms`` topics and ``/diagnostics`` and serves them to Foxglove on
+    ``port``. Parameters: :data:`PARAMETERS`.
+    """
     def __init__(self, node_name: str = 'live', *, namespace: str = 'trms', **kwargs):
         super().__init__(node_name, namespace=namespace, **kwargs)
         p = declare_parameters(self, PARAMETERS)

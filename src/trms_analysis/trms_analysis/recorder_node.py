@@ -183,6 +183,12 @@ REGISTER_NS = 500_000
 
 
 class RecorderNode(Node):
+    """The recorder, as a node (``/trms/recorder``): every ``/trms`` topic, ``/diagnostics``
+    and ``/clock`` (those there at the start and, with ``discover``, later) into a rosbag2/MCAP
+    bag, finalized on stop. Parameters: :data:`PARAMETERS` (``bag``, ``log_time``,
+    ``compression``, ``live_port``: the Foxglove view's, ...; ``trms params recorder``).
+    """
+
     def __init__(self, node_name: str = 'recorder', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)

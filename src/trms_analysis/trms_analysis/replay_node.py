@@ -62,6 +62,10 @@ def parse_gate(text) -> dict:
 
 
 class ReplayNode(Node):
+    """A bag published back, as a node (``/trms/replay``): each recorded topic at the recorded
+    pace times ``rate``, with ``/clock`` (``clock``). Parameters: :data:`PARAMETERS` (``bag``,
+    ``rate``, ``topics``, the start gate ``wait_for``; ``trms params replay``).
+    """
     def __init__(self, node_name: str = 'replay', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)

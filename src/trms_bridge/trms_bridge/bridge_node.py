@@ -69,6 +69,15 @@ def calibration_from_params(p: dict) -> Calibration:
 
 
 class BridgeNode(SourceNode):
+    """The rig's microcontroller behind a serial port, as a node (``/trms/plant``, hardware id
+    ``trms_bridge``).
+
+    Subscribes ``/trms/command``, ``/trms/estop`` and serves ``/trms/reset_faults``; publishes
+    ``/trms/measurement`` (calibrated encoder angles), ``/trms/applied_command`` (what the
+    device applied) and ``/diagnostics``. Parameters:
+    :data:`~trms_bridge.node_parameters.BRIDGE_PARAMETERS` (the port, the calibration, the
+    safety limits, which are live, and the start gate).
+    """
     def __init__(self, node_name: str = 'bridge', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)

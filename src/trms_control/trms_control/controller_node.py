@@ -54,6 +54,15 @@ def parameter_table(gain_sets: dict | None = None) -> tuple:
 
 
 class ControllerNode(Node):
+    """The control law in force, as a node (``/trms/controller``).
+
+    Subscribes ``/trms/state/truth`` (``source: truth``) or ``/trms/state/estimate`` (an
+    estimator), and ``/trms/reference``; publishes ``/trms/command`` (u1, u2 in V, stamped with
+    the state it answers), ``/trms/controller/state`` (sliding variables, equivalent and
+    switching parts) and ``/diagnostics``. Parameters:
+    :data:`~trms_control.node_parameters.CONTROLLER_PARAMETERS` and the gains
+    ``<law>.<axis>.<gain>`` of ``config/controllers/*.yaml``; ``law`` and the gains are live.
+    """
     def __init__(self, node_name: str = 'controller', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)

@@ -59,6 +59,14 @@ def parameter_table() -> tuple:
 
 
 class ReferenceNode(Node):
+    """The reference generators, as a node (``/trms/reference``).
+
+    Publishes ``/trms/reference`` (y_d and its derivatives now and one period later, per axis);
+    triggered by ``/clock`` (lockstep, ``trigger: clock``) or by its own timer from the first
+    ``/trms/measurement`` (realtime, ``trigger: timer``). Parameters: ``reference`` (the
+    scenario's block as YAML text), ``rate_hz``, ``duration``, ``trigger``,
+    ``start_subscribers`` (``trms params reference`` lists them).
+    """
     def __init__(self, node_name: str = 'reference', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)

@@ -18,8 +18,9 @@ from typing import Any, Mapping
 
 from trms_common.config import ConfigError, check_keys
 from trms_plant.linearization import make_output_derivatives
-from trms_plant.model import (actuator, cross_reaction_rate, rotor_lag_step, rotor_rates,
-                              static_cross_reaction)
+from trms_plant.dynamics import (cross_reaction_rate, rotor_lag_step, rotor_rates,
+                                 static_cross_reaction)
+from trms_plant.model import actuator
 from trms_plant.params import PlantParams, load_parameter_set
 
 from .node_parameters import (ESTIMATOR_PARAMETERS, GAINS, SCENARIO_KEYS, gain_param,

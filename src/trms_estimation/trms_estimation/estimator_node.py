@@ -29,6 +29,15 @@ from .node_parameters import ESTIMATOR_PARAMETERS, parameter_table
 
 
 class EstimatorNode(Node):
+    """The state estimate, as a node (``/trms/estimator``).
+
+    Subscribes ``/trms/measurement`` and ``/trms/applied_command`` (``source: truth``:
+    ``/trms/state/truth``, forwarded); publishes ``/trms/state/estimate`` (the truth's layout)
+    and ``/diagnostics``. Parameters:
+    :data:`~trms_estimation.node_parameters.ESTIMATOR_PARAMETERS` with the defaults of
+    ``config/estimation.yaml``, and the live gains ``ured.<axis>.<gain>`` and
+    ``observer.<axis>.lambda``.
+    """
     def __init__(self, node_name: str = 'estimator', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)

@@ -87,8 +87,9 @@ def test_pitch_gain_is_the_design_expression_and_never_singular():
 
 
 def test_the_models_helpers_are_its_right_hand_side():
-    from trms_plant.model import (cross_reaction_rate, rotor_lag_step, rotor_rates, rk4_step,
-                                  static_cross_reaction, thrust, CROSS_REACTION_STATIC)
+    from trms_plant.dynamics import (CROSS_REACTION_STATIC, cross_reaction_rate, rotor_lag_step,
+                                     rotor_rates, static_cross_reaction, thrust)
+    from trms_plant.model import rk4_step
     p = load_parameter_set('seed')
     x = (0.1, 0.2, -0.3, 0.4, 0.6, -0.5, 0.01)
     full = make_rhs(p, 'full')(x, 1.2, -0.7, (0.0,) * 4)

@@ -1,16 +1,18 @@
 /* The TRMS model's kernels for one run, compiled twins of Python functions, for floats (a
  * batch of runs stays in Python, over numpy arrays):
  *
- * - Rk4: one RK4 step, trms_plant.model's make_rhs() and rk4_step();
+ * - Rk4: one RK4 step of trms_plant.dynamics' rhs() (trms_plant.model's make_stepper());
  * - OutputDerivatives: the outputs' derivatives that the laws and the observer invert,
- *   trms_plant.linearization's make_output_derivatives().
+ *   trms_plant.dynamics' output_terms() (trms_plant.linearization).
  *
- * Every expression is the Python one, operand for operand and in the same order, and the
- * module is built without contraction into fused multiply-adds (-ffp-contract=off) and
- * without fast-math: IEEE 754 double arithmetic then gives the same bits as CPython's float
+ * The model's terms are not written here: _dynamics.h is generated from trms_plant/dynamics.py
+ * (trms_plant.codegen), one C function per variant of the model, every operation in Python's
+ * order. The module is built without contraction into fused multiply-adds (-ffp-contract=off)
+ * and without fast-math: IEEE 754 double arithmetic then gives the same bits as CPython's float
  * operations, and sin, cos and tanh are the C library's, as math.sin, math.cos and math.tanh
- * are. test_compiled_kernels.py checks the bits against the Python functions for every
- * variant of the model.
+ * are. test_compiled_kernels.py checks the bits against the Python functions for every variant
+ * of the model. What is written here is the integrator (RK4), the Python bindings and the
+ * constants' fields.
  *
  * Optional: when it is not built (no C compiler), the plant, the laws and the observer run the
  * Python functions.
@@ -24,37 +26,24 @@ typedef struct {
     double I1, I2, a1, b1, a2, b2, Mg, B1psi, B1phi, Kgy, H2;
     double K1T, T10T, K2T, T20T, B2psi, B2phi, kr, inv_v, Kc, T0, Tp;
     int full, coulomb1, coulomb2, pitch_free, yaw_free;
+    int variant;                    /* RHS_INDEX: which generated rhs */
 } Rk4;
 
-/* make_rhs()'s rhs: dx from x (7 states), the voltages and the disturbances d (4) */
-static void rhs(const Rk4 *k, const double *x, double u1, double u2, const double *d,
-                double *dx)
+typedef struct {
+    PyObject_HEAD
+    double I1, I2, a1, b1, a2, b2, Mg, B1psi, B1phi, k1, k2, n_r1, n_r2, Kc, T0, Tp, kr;
+    double kgy, h2, a1x2, a2x2, n_mg, h2x2, n_kgy, d1_dpsi, d2_dphi, dmr_du1_full, floor;
+    int full, coupling, partials;
+    int variant;                    /* TERMS_INDEX: which generated output_terms */
+} Terms;
+
+#include "_dynamics.h"
+
+/* math.sin's and math.cos's refusal of an infinite argument, as Python raises it */
+static PyObject *domain_error(void)
 {
-    double psi = x[0], dpsi = x[1], dphi = x[3], tau1 = x[4], tau2 = x[5], mr = x[6];
-    double m1 = k->a1 * tau1 * fabs(tau1) + k->b1 * tau1;
-    double m2 = k->a2 * tau2 * fabs(tau2) + k->b2 * tau2;
-    double dtau1 = k->K1T * u1 - k->T10T * tau1 + d[1];
-    double dtau2 = k->K2T * u2 - k->T20T * tau2 + d[3];
-    double ddpsi = 0.0, ddphi = 0.0, dmr = 0.0;
-    if (k->pitch_free) {
-        double fr1 = k->B1psi * dpsi;
-        if (k->coulomb1)
-            fr1 += k->B2psi * tanh(dpsi * k->inv_v);
-        ddpsi = (m1 - k->Mg * sin(psi) - fr1 - k->Kgy * m1 * dphi * cos(psi)
-                 + k->H2 * sin(2.0 * psi) * dphi * dphi) / k->I1 + d[0];
-    }
-    if (k->full)
-        dmr = (k->Kc * (k->T0 * dtau1 + tau1) - mr) / k->Tp;
-    else
-        mr = k->kr * m1;
-    if (k->yaw_free) {
-        double fr2 = k->B1phi * dphi;
-        if (k->coulomb2)
-            fr2 += k->B2phi * tanh(dphi * k->inv_v);
-        ddphi = (m2 - fr2 - mr) / k->I2 + d[2];
-    }
-    dx[0] = dpsi; dx[1] = ddpsi; dx[2] = dphi; dx[3] = ddphi;
-    dx[4] = dtau1; dx[5] = dtau2; dx[6] = dmr;
+    PyErr_SetString(PyExc_ValueError, "math domain error");
+    return NULL;
 }
 
 /* n floats out of a sequence of n numbers; -1 with an exception set otherwise */
@@ -105,16 +94,21 @@ static PyObject *Rk4_step(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
     if (read_args(args, nargs, 5, "step(x, u1, u2, d, h)", x, u, d, &h) < 0)
         return NULL;
     double u1 = u[0], u2 = u[1], h2 = 0.5 * h;
-    rhs(k, x, u1, u2, d, a);
+    RhsFn rhs = RHS[k->variant];
+    if (rhs(k, x, u1, u2, d, a) < 0)
+        return domain_error();
     for (int i = 0; i < 7; i++)
         y[i] = x[i] + h2 * a[i];
-    rhs(k, y, u1, u2, d, b);
+    if (rhs(k, y, u1, u2, d, b) < 0)
+        return domain_error();
     for (int i = 0; i < 7; i++)
         y[i] = x[i] + h2 * b[i];
-    rhs(k, y, u1, u2, d, c);
+    if (rhs(k, y, u1, u2, d, c) < 0)
+        return domain_error();
     for (int i = 0; i < 7; i++)
         y[i] = x[i] + h * c[i];
-    rhs(k, y, u1, u2, d, e);
+    if (rhs(k, y, u1, u2, d, e) < 0)
+        return domain_error();
     double h6 = h / 6.0;
     PyObject *out = PyTuple_New(7);
     if (out == NULL)
@@ -136,7 +130,8 @@ static PyObject *Rk4_rhs(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
     double x[7], u[2], d[4], dx[7];
     if (read_args(args, nargs, 4, "rhs(x, u1, u2, d)", x, u, d, NULL) < 0)
         return NULL;
-    rhs(k, x, u[0], u[1], d, dx);
+    if (RHS[k->variant](k, x, u[0], u[1], d, dx) < 0)
+        return domain_error();
     return Py_BuildValue("(ddddddd)", dx[0], dx[1], dx[2], dx[3], dx[4], dx[5], dx[6]);
 }
 
@@ -147,12 +142,14 @@ static const char *const KEYWORDS[] = {
 
 static int Rk4_init(Rk4 *k, PyObject *args, PyObject *kwargs)
 {
-    return PyArg_ParseTupleAndKeywords(
+    int ok = PyArg_ParseTupleAndKeywords(
         args, kwargs, "$ddddddddddddddddddddddppppp", (char **)KEYWORDS,
         &k->I1, &k->I2, &k->a1, &k->b1, &k->a2, &k->b2, &k->Mg, &k->B1psi, &k->B1phi,
         &k->Kgy, &k->H2, &k->K1T, &k->T10T, &k->K2T, &k->T20T, &k->B2psi, &k->B2phi, &k->kr,
         &k->inv_v, &k->Kc, &k->T0, &k->Tp, &k->full, &k->coulomb1, &k->coulomb2,
-        &k->pitch_free, &k->yaw_free) ? 0 : -1;
+        &k->pitch_free, &k->yaw_free);
+    k->variant = RHS_INDEX(k);
+    return ok ? 0 : -1;
 }
 
 static PyMethodDef Rk4_methods[] = {
@@ -175,23 +172,6 @@ static PyTypeObject Rk4Type = {
 
 /* -- the outputs' derivatives (trms_plant.linearization.make_output_derivatives' f) -------- */
 
-typedef struct {
-    PyObject_HEAD
-    double I1, I2, a1, b1, a2, b2, Mg, B1psi, B1phi, k1, k2, n_r1, n_r2, Kc, T0, Tp, kr;
-    double kgy, h2, a1x2, a2x2, n_mg, h2x2, n_kgy, d1_dpsi, d2_dphi, dmr_du1_full, floor;
-    int full, coupling, partials;
-} Terms;
-
-/* math.sin's and math.cos's refusal of an infinite argument (a NaN passes through) */
-static int domain(double v)
-{
-    if (isinf(v)) {
-        PyErr_SetString(PyExc_ValueError, "math domain error");
-        return -1;
-    }
-    return 0;
-}
-
 /* terms(x) -> (y1'', y2'', F1, F2, g11, g21, g22[, the partials]), f's tuple */
 static PyObject *Terms_call(Terms *k, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -202,47 +182,9 @@ static PyObject *Terms_call(Terms *k, PyObject *const *args, Py_ssize_t nargs)
     }
     if (floats(args[0], x, 7, "x") < 0)
         return NULL;
-    double psi = x[0], dpsi = x[1], dphi = x[3], tau1 = x[4], tau2 = x[5], mr = x[6];
-    double at1 = fabs(tau1), at2 = fabs(tau2);
-    double m1 = k->a1 * tau1 * at1 + k->b1 * tau1;
-    double m2 = k->a2 * tau2 * at2 + k->b2 * tau2;
-    double dm1 = k->a1x2 * at1 + k->b1;
-    double dm2 = k->a2x2 * at2 + k->b2;
-    double dtau1_0 = k->n_r1 * tau1;
-    double dtau2_0 = k->n_r2 * tau2;
-    if (domain(psi) < 0)
-        return NULL;
-    double s = sin(psi), c = cos(psi);
-    double mr_eff, dmr_0, dmr_du1;
-    if (!k->coupling) {
-        mr_eff = dmr_0 = dmr_du1 = 0.0;
-    } else if (k->full) {
-        mr_eff = mr;
-        dmr_0 = (k->Kc * (k->T0 * dtau1_0 + tau1) - mr) / k->Tp;
-        dmr_du1 = k->dmr_du1_full;
-    } else {
-        mr_eff = k->kr * m1;
-        dmr_0 = k->kr * dm1 * dtau1_0;
-        dmr_du1 = k->kr * dm1 * k->k1;
-    }
-    if (domain(2.0 * psi) < 0)
-        return NULL;
-    double s2 = sin(2.0 * psi), c2 = cos(2.0 * psi);
-    double dphi2 = dphi * dphi;
-    double y1dd = (m1 - k->Mg * s - k->B1psi * dpsi - k->kgy * m1 * dphi * c
-                   + k->h2 * s2 * dphi2) / k->I1;
-    double y2dd = (m2 - k->B1phi * dphi - mr_eff) / k->I2;
-    double d1_psi = (k->n_mg * c + k->kgy * m1 * dphi * s + k->h2x2 * c2 * dphi2) / k->I1;
-    double d1_dphi = (k->n_kgy * m1 * c + k->h2x2 * s2 * dphi) / k->I1;
-    double gyro = 1.0 - k->kgy * dphi * c;
-    if (gyro < k->floor)
-        gyro = k->floor;
-    double d1_tau1 = dm1 * gyro / k->I1;
-    double d2_tau2 = dm2 / k->I2;
-    double F1 = d1_psi * dpsi + k->d1_dpsi * y1dd + d1_dphi * y2dd + d1_tau1 * dtau1_0;
-    double F2 = k->d2_dphi * y2dd + d2_tau2 * dtau2_0 - dmr_0 / k->I2;
-    double out[12] = {y1dd, y2dd, F1, F2, d1_tau1 * k->k1, -dmr_du1 / k->I2, d2_tau2 * k->k2,
-                      d1_psi, k->d1_dpsi, d1_tau1, k->d2_dphi, d2_tau2};
+    double out[12];
+    if (TERMS[k->variant](k, x, out) < 0)
+        return domain_error();
     Py_ssize_t n = k->partials ? 12 : 7;
     PyObject *t = PyTuple_New(n);
     if (t == NULL)
@@ -265,12 +207,14 @@ static const char *const TERMS_KEYWORDS[] = {
 
 static int Terms_init(Terms *k, PyObject *args, PyObject *kwargs)
 {
-    return PyArg_ParseTupleAndKeywords(
+    int ok = PyArg_ParseTupleAndKeywords(
         args, kwargs, "$ddddddddddddddddddddddddddddppp", (char **)TERMS_KEYWORDS,
         &k->I1, &k->I2, &k->a1, &k->b1, &k->a2, &k->b2, &k->Mg, &k->B1psi, &k->B1phi,
         &k->k1, &k->k2, &k->n_r1, &k->n_r2, &k->Kc, &k->T0, &k->Tp, &k->kr, &k->kgy, &k->h2,
         &k->a1x2, &k->a2x2, &k->n_mg, &k->h2x2, &k->n_kgy, &k->d1_dpsi, &k->d2_dphi,
-        &k->dmr_du1_full, &k->floor, &k->full, &k->coupling, &k->partials) ? 0 : -1;
+        &k->dmr_du1_full, &k->floor, &k->full, &k->coupling, &k->partials);
+    k->variant = TERMS_INDEX(k);
+    return ok ? 0 : -1;
 }
 
 static PyMethodDef Terms_methods[] = {

@@ -1,42 +1,32 @@
-"""The corrected TRMS model (docs/plant.md) and the plant core that integrates it.
+"""The corrected TRMS model's forms for running it, and the plant core that integrates it.
 
-State x = (psi, psi', phi, phi', tau1, tau2, M_R):
+The equations themselves are :mod:`trms_plant.dynamics` (written once there): this module
+specialises them for a parameter set (:func:`make_rhs`, :func:`make_stepper`: one run's RK4 step
+compiled from the same definition, ``_kernels.c`` with the generated ``_dynamics.h``; a batch's
+over numpy arrays), integrates them with RK4, and wraps them in the plant core
+(:class:`TrmsPlant`: stops, encoders, noise, disturbances, a rig's imperfections).
 
-    M1 = a1 tau1 |tau1| + b1 tau1              M2 = a2 tau2 |tau2| + b2 tau2
-    I1 psi'' = M1 - Mg sin psi - B1psi psi' [- B2psi sgn psi'] - Kgy M1 phi' cos psi
-               + (H/2) sin(2 psi) phi'^2 (+ I1 d2a)
-    I2 phi'' = M2 - B1phi phi' [- B2phi sgn phi'] - M_R (+ I2 d2b)
-    tau1' = (K1 u1 - T10 tau1)/T11 (+ d3a)     tau2' = (K2 u2 - T20 tau2)/T21 (+ d3b)
-    seed fidelity: M_R = 1.75 Kc M1 (static; x[6] reports it)
-    full fidelity: M_R' = (Kc (T0 tau1' + tau1) - M_R)/Tp
-
-Bracketed Coulomb terms are in ``full`` fidelity only, regularised as
-``B2 tanh(rate / coulomb_velocity)`` so that the force always opposes the motion and RK4 stays
-smooth through zero velocity (docs/plant.md explains the choice).
-
-The right-hand side is written with Python floats, not numpy: on a 7-element state a numpy
-expression costs more in call overhead than the arithmetic itself, and the 1 kHz loop pays that
-cost four times per step. The same code runs a batch of runs when the parameters and the state
-are numpy arrays of shape (N,) (:mod:`trms_common.arith`, :mod:`trms_bringup.batch`).
-
-One run's RK4 step has a compiled twin in ``trms_plant._kernels`` (``_kernels.c``, built with
-the package when a C compiler is there), as the linearization's output derivatives do: the same
-expressions in the same order, so the same bits (:func:`make_stepper` picks it;
-``TRMS_PURE_PYTHON=1`` keeps the Python functions).
+The right-hand side runs on Python floats for one run, not numpy: on a 7-element state a numpy
+expression costs more in call overhead than the arithmetic itself. The same definition runs a
+batch of runs when the parameters and the state are numpy arrays of shape (N,)
+(:mod:`trms_common.arith`, :mod:`trms_bringup.batch`). ``TRMS_PURE_PYTHON=1`` keeps the Python
+forms for one run too.
 """
 from __future__ import annotations
 
 import collections
 import functools
 import os
+from types import SimpleNamespace
 from typing import Callable, Sequence
 
 import numpy as np
 
-from trms_common.arith import (anything, ceil_at, clamp, finite_clamp, floor_at, functions,
-                               select, sgn)
+from trms_common.arith import anything, ceil_at, clamp, finite_clamp, floor_at, select, sgn
 
+from . import dynamics
 from .disturbances import DisturbanceSchedule
+from .dynamics import CROSS_REACTION_STATIC, functions_for, rhs_constants, thrust
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
 
 try:
@@ -45,17 +35,6 @@ except ImportError:             # not built (no C compiler where the package was
     OutputDerivatives = Rk4 = None
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
-CROSS_REACTION_STATIC = 1.75    # seed fidelity: M_R = 1.75 Kc M1
-
-
-def thrust(tau: float, a: float, b: float) -> float:
-    """Sign-preserving rotor thrust moment a tau |tau| + b tau (N m)."""
-    return a * tau * abs(tau) + b * tau
-
-
-def static_cross_reaction(p: PlantParams, tau1: float) -> float:
-    """Seed fidelity's cross-reaction moment M_R = 1.75 Kc M1(tau1) (N m)."""
-    return CROSS_REACTION_STATIC * p.Kc * thrust(tau1, p.a1, p.b1)
 
 
 def static_reporter(p: PlantParams) -> Callable:
@@ -69,27 +48,6 @@ def static_reporter(p: PlantParams) -> Callable:
         return x[:6] + (kr * thrust(x[4], a1, b1),)
 
     return report
-
-
-def rotor_rates(p: PlantParams, tau1: float, tau2: float, u1: float, u2: float) -> tuple:
-    """The rotor lags' tau1' = (K1 u1 - T10 tau1) / T11 and tau2' = (K2 u2 - T20 tau2) / T21."""
-    return (p.K1 * u1 - p.T10 * tau1) / p.T11, (p.K2 * u2 - p.T20 * tau2) / p.T21
-
-
-def cross_reaction_rate(p: PlantParams, tau1: float, dtau1: float, mr: float) -> float:
-    """Full fidelity's M_R' = (Kc (T0 tau1' + tau1) - M_R) / Tp."""
-    return (p.Kc * (p.T0 * dtau1 + tau1) - mr) / p.Tp
-
-
-def rotor_lag_step(p: PlantParams, tau1: float, tau2: float, u1: float, u2: float,
-                   h: float) -> tuple:
-    """The rotor lags tau1' = (K1 u1 - T10 tau1) / T11 and tau2' = (K2 u2 - T20 tau2) / T21
-    over ``h`` with u held: their exact solution (the estimator's prediction; the plant core
-    integrates the same equations with RK4)."""
-    exp = functions(p.T11)[3]
-    e1, e2 = exp(-h * p.T10 / p.T11), exp(-h * p.T20 / p.T21)
-    return (e1 * tau1 + (1.0 - e1) * p.K1 / p.T10 * u1,
-            e2 * tau2 + (1.0 - e2) * p.K2 / p.T20 * u2)
 
 
 def actuator(u, offset: float, dead_zone: float):
@@ -112,22 +70,6 @@ def actuator_inverse(v, offset: float, dead_zone: float):
     return v + dead_zone * sgn(v) - offset if dead_zone > 0.0 else v - offset
 
 
-def rhs_constants(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
-                  coulomb_velocity: float = 1e-3) -> dict:
-    """What :func:`make_rhs`'s right-hand side (and its compiled twin, ``trms_plant._kernels.Rk4``,
-    which takes the same names) binds of ``p``, the model variant and the regularisation."""
-    full = fidelity == 'full'
-    B2psi = p.B2psi if full else 0.0
-    B2phi = p.B2phi if full else 0.0
-    return dict(
-        I1=p.I1, I2=p.I2, a1=p.a1, b1=p.b1, a2=p.a2, b2=p.b2, Mg=p.Mg, B1psi=p.B1psi,
-        B1phi=p.B1phi, Kgy=p.Kgy, H2=0.5 * p.H, K1T=p.K1 / p.T11, T10T=p.T10 / p.T11,
-        K2T=p.K2 / p.T21, T20T=p.T20 / p.T21, B2psi=B2psi, B2phi=B2phi,
-        kr=CROSS_REACTION_STATIC * p.Kc, inv_v=1.0 / coulomb_velocity, Kc=p.Kc, T0=p.T0,
-        Tp=p.Tp, full=full, coulomb1=anything(B2psi != 0.0), coulomb2=anything(B2phi != 0.0),
-        pitch_free=locked != 'pitch', yaw_free=locked != 'yaw')
-
-
 def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
              coulomb_velocity: float = 1e-3) -> Callable:
     """Return ``rhs(x, u1, u2, d) -> dx`` (tuples of floats) specialised for ``p``.
@@ -143,45 +85,11 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     coulomb_velocity : float
         Regularisation velocity of Coulomb friction (rad/s), full fidelity only.
     """
-    c = rhs_constants(p, fidelity, locked, coulomb_velocity)
-    I1, I2, a1, b1, a2, b2 = c['I1'], c['I2'], c['a1'], c['b1'], c['a2'], c['b2']
-    Mg, B1psi, B1phi, Kgy, H2 = c['Mg'], c['B1psi'], c['B1phi'], c['Kgy'], c['H2']
-    K1T, T10T, K2T, T20T = c['K1T'], c['T10T'], c['K2T'], c['T20T']
-    B2psi, B2phi, kr, inv_v = c['B2psi'], c['B2phi'], c['kr'], c['inv_v']
-    full, coulomb1, coulomb2 = c['full'], c['coulomb1'], c['coulomb2']
-    pitch_free, yaw_free = c['pitch_free'], c['yaw_free']
-    # numpy's for a batch (parameters as arrays), math's for one run
-    sin, cos, tanh, _ = functions(p.I1)
+    k = SimpleNamespace(**rhs_constants(p, fidelity, locked, coulomb_velocity))
+    f = functions_for(p.I1)     # numpy's for a batch (parameters as arrays), math's for one run
 
-    def rhs(x: Sequence[float], u1: float, u2: float, d: Sequence[float]) -> tuple:
-        psi, dpsi, _phi, dphi, tau1, tau2, mr = x
-        m1 = a1 * tau1 * abs(tau1) + b1 * tau1
-        m2 = a2 * tau2 * abs(tau2) + b2 * tau2
-        dtau1 = K1T * u1 - T10T * tau1 + d[1]
-        dtau2 = K2T * u2 - T20T * tau2 + d[3]
-        if pitch_free:
-            fr1 = B1psi * dpsi
-            if coulomb1:
-                fr1 += B2psi * tanh(dpsi * inv_v)
-            ddpsi = (m1 - Mg * sin(psi) - fr1 - Kgy * m1 * dphi * cos(psi)
-                     + H2 * sin(2.0 * psi) * dphi * dphi) / I1 + d[0]
-        else:
-            ddpsi = 0.0
-        if full:
-            dmr = cross_reaction_rate(p, tau1, dtau1, mr)
-        else:
-            dmr = 0.0
-            mr = kr * m1
-        if yaw_free:
-            fr2 = B1phi * dphi
-            if coulomb2:
-                fr2 += B2phi * tanh(dphi * inv_v)
-            ddphi = (m2 - fr2 - mr) / I2 + d[2]
-        else:
-            ddphi = 0.0
-        return (dpsi, ddpsi, dphi, ddphi, dtau1, dtau2, dmr)
-
-    return rhs
+    # rhs(x, u1, u2, d) -> dx (tuples of floats, or of arrays for a batch)
+    return functools.partial(dynamics.rhs, f, k)
 
 
 def compiled_kernels_available() -> bool:

@@ -55,6 +55,14 @@ def parameter_table() -> tuple:
 
 
 class PlantNode(SourceNode):
+    """The plant simulator, as a node (``/trms/plant``).
+
+    Subscribes ``/trms/command``, ``/trms/estop`` and serves ``/trms/reset_faults``; publishes
+    ``/trms/measurement``, ``/trms/applied_command``, ``/trms/state/truth``, ``/diagnostics``
+    and, in lockstep, ``/clock``. Parameters:
+    :data:`~trms_plant.node_parameters.PLANT_PARAMETERS` (``config/plant.yaml`` documents
+    them); the safety limits are live.
+    """
     """Wiring only: parameters, publishers, subscriptions; the work is in the cores."""
 
     def __init__(self, node_name: str = 'plant', *, namespace: str = 'trms', **kwargs):

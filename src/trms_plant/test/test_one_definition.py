@@ -1,0 +1,53 @@
+"""The model written once (trms_plant/dynamics.py): the compiled kernels' C is generated from it
+and current, it decides only the model's variant (never on a value), and its sensitivities to
+the parameters are the derivatives of the same right-hand side."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from trms_plant import codegen, dynamics
+from trms_plant.model import make_rhs
+from trms_plant.params import PARAMETER_NAMES, load_parameter_set
+
+
+def test_the_generated_header_is_what_the_definition_gives():
+    assert codegen.HEADER.read_text() == codegen.generate(), \
+        'trms_plant/_dynamics.h is stale: python -m trms_plant.codegen'
+    assert codegen.main(['--check']) == 0
+
+
+def test_every_variant_is_one_generated_function_indexed_by_its_flags():
+    text = codegen.generate()
+    assert text.count('static int rhs_') == 2 ** len(dynamics.RHS_FLAGS)
+    assert text.count('static int terms_') == 2 ** len(dynamics.TERMS_FLAGS)
+    # a locked pitch computes no pitch acceleration: no sin of psi in that variant
+    locked = dict(full=True, coulomb1=True, coulomb2=True, pitch_free=False, yaw_free=True)
+    body, _ = codegen._trace(dynamics.rhs, dynamics.RHS_CONSTANTS, locked,
+                             [[f'x[{i}]' for i in range(7)], 'u1', 'u2',
+                              [f'd[{i}]' for i in range(4)]], 7)
+    assert not any('sin(' in ln for ln in body) and any('tanh(' in ln for ln in body)
+
+
+def test_a_branch_on_a_value_cannot_be_traced():
+    tr = codegen.Tracer()
+    with pytest.raises(TypeError, match='decides nothing'):
+        bool(codegen.Sym(tr, 'x[0]') * 2.0)
+
+
+@pytest.mark.parametrize('fidelity', ['seed', 'full'])
+def test_the_sensitivities_are_the_right_hand_side_s_derivatives(fidelity):
+    p = load_parameter_set('feedback_33_949')
+    x, u1, u2, d = (0.3, -0.4, 0.7, 0.9, 2.1, -1.3, 0.02), 1.1, -0.6, (0.0, 0.1, 0.0, -0.1)
+    names = [n for n in PARAMETER_NAMES]
+    dx, grad = dynamics.rhs_sensitivities(p, names, x, u1, u2, d, fidelity)
+    assert np.array_equal(dx, make_rhs(p, fidelity, coulomb_velocity=1e-3)(x, u1, u2, d))
+    for i, n in enumerate(names):
+        v = getattr(p, n)
+        h = 1e-6 * max(abs(v), 1e-3)
+        up = np.array(make_rhs(replace(p, **{n: v + h}), fidelity)(x, u1, u2, d))
+        dn = np.array(make_rhs(replace(p, **{n: v - h}), fidelity)(x, u1, u2, d))
+        fd = (up - dn) / (2 * h)
+        assert np.allclose(grad[i], fd, rtol=1e-5, atol=1e-7), (n, grad[i], fd)
+    assert not math.isclose(float(np.abs(grad).sum()), 0.0)
