@@ -3,6 +3,7 @@ and current, it decides only the model's variant (never on a value), and its sen
 the parameters are the derivatives of the same right-hand side."""
 import math
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -24,10 +25,14 @@ def test_every_variant_is_one_generated_function_indexed_by_its_flags():
     assert text.count('static int terms_') == 2 ** len(dynamics.TERMS_FLAGS)
     # a locked pitch computes no pitch acceleration: no sin of psi in that variant
     locked = dict(full=True, coulomb1=True, coulomb2=True, pitch_free=False, yaw_free=True)
-    body, _ = codegen._trace(dynamics.rhs, dynamics.RHS_CONSTANTS, locked,
-                             [[f'x[{i}]' for i in range(7)], 'u1', 'u2',
-                              [f'd[{i}]' for i in range(4)]], 7)
-    assert not any('sin(' in ln for ln in body) and any('tanh(' in ln for ln in body)
+    ops, _ = codegen.trace('rhs', tuple(locked.items()))
+    assert not any(op == 'sin' for _, op, _ in ops) and any(op == 'tanh' for _, op, _ in ops)
+    # the Python form of a variant is the definition evaluated as it stands, bit for bit
+    p = load_parameter_set('feedback_33_949')
+    k = dynamics.rhs_constants(p, 'full', 'pitch')
+    x, d = (0.3, -0.4, 0.7, 0.9, 2.1, -1.3, 0.02), (0.0, 0.1, 0.0, -0.1)
+    assert codegen.python_rhs(k, dynamics.MATH)(x, 1.1, -0.6, d) == dynamics.rhs(
+        dynamics.MATH, SimpleNamespace(**k), x, 1.1, -0.6, d)
 
 
 def test_a_branch_on_a_value_cannot_be_traced():

@@ -1427,7 +1427,7 @@ typedef int (*RhsFn)(const Rk4 *k, const double *x, double u1, double u2, const 
 static const RhsFn RHS[32] = {rhs_0, rhs_1, rhs_2, rhs_3, rhs_4, rhs_5, rhs_6, rhs_7, rhs_8, rhs_9, rhs_10, rhs_11, rhs_12, rhs_13, rhs_14, rhs_15, rhs_16, rhs_17, rhs_18, rhs_19, rhs_20, rhs_21, rhs_22, rhs_23, rhs_24, rhs_25, rhs_26, rhs_27, rhs_28, rhs_29, rhs_30, rhs_31};
 #define RHS_INDEX(k) ((k->full ? 1 : 0) | (k->coulomb1 ? 2 : 0) | (k->coulomb2 ? 4 : 0) | (k->pitch_free ? 8 : 0) | (k->yaw_free ? 16 : 0))
 
-/* output_terms, full 0, coupling 0 */
+/* terms, full 0, coupling 0 */
 static int terms_0(const Terms *k, const double *x, double *out)
 {
     const double t0 = fabs(x[4]);
@@ -1528,7 +1528,7 @@ static int terms_0(const Terms *k, const double *x, double *out)
     return 0;
 }
 
-/* output_terms, full 1, coupling 0 */
+/* terms, full 1, coupling 0 */
 static int terms_1(const Terms *k, const double *x, double *out)
 {
     const double t0 = fabs(x[4]);
@@ -1629,7 +1629,7 @@ static int terms_1(const Terms *k, const double *x, double *out)
     return 0;
 }
 
-/* output_terms, full 0, coupling 1 */
+/* terms, full 0, coupling 1 */
 static int terms_2(const Terms *k, const double *x, double *out)
 {
     const double t0 = fabs(x[4]);
@@ -1736,7 +1736,7 @@ static int terms_2(const Terms *k, const double *x, double *out)
     return 0;
 }
 
-/* output_terms, full 1, coupling 1 */
+/* terms, full 1, coupling 1 */
 static int terms_3(const Terms *k, const double *x, double *out)
 {
     const double t0 = fabs(x[4]);

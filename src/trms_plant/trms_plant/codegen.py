@@ -1,12 +1,18 @@
-"""C from the model's one definition: ``_dynamics.h`` for ``_kernels.c`` (no ROS import).
+"""The model's executable forms, generated from its one definition (no ROS import).
 
 :mod:`trms_plant.dynamics`' functions are evaluated on symbols (:class:`Sym`): each operation
-Python performs on them becomes one C statement, in Python's order, so the compiled kernels
-(built with ``-ffp-contract=off``, without fast-math) compute what the Python does, bit for
-bit. A Python ``if`` in the definition picks a variant of the model; every variant
-(:func:`variants`) becomes a C function of its own, and the kernels pick theirs once, when they
-bind the constants. ``sin`` and ``cos`` of a symbol check the argument as ``math.sin`` does (an
-infinite one is a ``ValueError``).
+Python performs on them is recorded, in Python's order, as one statement. A Python ``if`` in
+the definition picks a variant of the model; every variant (:func:`variants`) gives a
+straight-line function of its own. Two renderings of the same statements:
+
+- Python (:func:`python_rhs`, :func:`python_terms`): the forms ``trms_plant.model.make_rhs``
+  and ``trms_plant.linearization.make_output_derivatives`` return, compiled once per variant
+  and bound to a parameter set's constants; with numpy's functions and arrays of parameters
+  the same code steps a batch of runs.
+- C (``_dynamics.h``, included by ``_kernels.c``): the compiled kernels' terms, built with
+  ``-ffp-contract=off`` and without fast-math, so they compute what the Python does, bit for
+  bit; ``sin`` and ``cos`` check their argument as ``math.sin`` does (an infinite one is a
+  ``ValueError``), and the kernels pick their variant once, when they bind the constants.
 
 ``python -m trms_plant.codegen`` writes the header beside this module; ``--check`` exits 1 when
 the file differs from what it would write (a test runs that).
@@ -14,8 +20,8 @@ the file differs from what it would write (a test runs that).
 from __future__ import annotations
 
 import argparse
+import functools
 import itertools
-import re
 import sys
 from pathlib import Path
 from types import SimpleNamespace
@@ -23,53 +29,48 @@ from types import SimpleNamespace
 from . import dynamics
 
 HEADER = Path(__file__).with_name('_dynamics.h')
+CALLS = ('sin', 'cos', 'tanh', 'abs')
 
 
+# -- tracing -----------------------------------------------------------------------------------
 class Tracer:
-    """The statements of one traced function, in the order they were performed."""
+    """The statements of one traced function, in the order they were performed: each
+    ``(name, op, operands)``, an operand a symbol's name or a Python float."""
 
     def __init__(self):
-        self.lines = []
-        self.count = 0
+        self.ops = []
 
-    def emit(self, expr: str, checked: str | None = None) -> 'Sym':
-        name = f't{self.count}'
-        self.count += 1
-        if checked is not None:
-            self.lines.append(f'if (isinf({checked})) return -1;')
-        self.lines.append(f'const double {name} = {expr};')
+    def emit(self, op: str, *operands) -> 'Sym':
+        name = f't{len(self.ops)}'
+        self.ops.append((name, op, tuple(_operand(v) for v in operands)))
         return Sym(self, name)
 
 
-def _c(v) -> str:
-    """A C operand: a symbol's name, or a Python number as a C double literal."""
+def _operand(v):
     if isinstance(v, Sym):
         return v.name
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise TypeError(f'cannot trace {v!r}')
-    return repr(float(v))
+    return float(v)
 
 
 class Sym:
-    """A double in the traced C function: arithmetic on it records the operation."""
+    """A double of the traced function: arithmetic on it records the operation."""
 
     __slots__ = ('tracer', 'name')
 
     def __init__(self, tracer: Tracer, name: str):
         self.tracer, self.name = tracer, name
 
-    def _op(self, a, op, b):
-        return self.tracer.emit(f'{_c(a)} {op} {_c(b)}')
-
-    def __add__(self, o): return self._op(self, '+', o)            # noqa: E704
-    def __radd__(self, o): return self._op(o, '+', self)           # noqa: E704
-    def __sub__(self, o): return self._op(self, '-', o)            # noqa: E704
-    def __rsub__(self, o): return self._op(o, '-', self)           # noqa: E704
-    def __mul__(self, o): return self._op(self, '*', o)            # noqa: E704
-    def __rmul__(self, o): return self._op(o, '*', self)           # noqa: E704
-    def __truediv__(self, o): return self._op(self, '/', o)        # noqa: E704
-    def __rtruediv__(self, o): return self._op(o, '/', self)       # noqa: E704
-    def __neg__(self): return self.tracer.emit(f'-{self.name}')    # noqa: E704
+    def __add__(self, o): return self.tracer.emit('+', self, o)         # noqa: E704
+    def __radd__(self, o): return self.tracer.emit('+', o, self)        # noqa: E704
+    def __sub__(self, o): return self.tracer.emit('-', self, o)         # noqa: E704
+    def __rsub__(self, o): return self.tracer.emit('-', o, self)        # noqa: E704
+    def __mul__(self, o): return self.tracer.emit('*', self, o)         # noqa: E704
+    def __rmul__(self, o): return self.tracer.emit('*', o, self)        # noqa: E704
+    def __truediv__(self, o): return self.tracer.emit('/', self, o)     # noqa: E704
+    def __rtruediv__(self, o): return self.tracer.emit('/', o, self)    # noqa: E704
+    def __neg__(self): return self.tracer.emit('neg', self)             # noqa: E704
 
     def __bool__(self):
         raise TypeError('a traced value decides nothing: the definition may branch on the '
@@ -77,16 +78,9 @@ class Sym:
 
 
 def _functions(tracer: Tracer) -> SimpleNamespace:
-    """The elementary functions on symbols (the C library's, as math's are)."""
-    def call(name, checked=False):
-        def fn(v):
-            return tracer.emit(f'{name}({_c(v)})', _c(v) if checked else None)
-        return fn
-
-    def floor_at(v, low):
-        return tracer.emit(f'({_c(v)} < {_c(low)} ? {_c(low)} : {_c(v)})')
-    return SimpleNamespace(sin=call('sin', True), cos=call('cos', True), tanh=call('tanh'),
-                           abs=call('fabs'), floor_at=floor_at)
+    """The elementary functions on symbols."""
+    calls = {n: functools.partial(tracer.emit, n) for n in CALLS}
+    return SimpleNamespace(**calls, floor_at=functools.partial(tracer.emit, 'floor_at'))
 
 
 def variants(flags: tuple) -> list:
@@ -101,31 +95,22 @@ def index_expr(flags: tuple, field: str = 'k') -> str:
     return ' | '.join(f'({field}->{n} ? {1 << i} : 0)' for i, n in enumerate(flags))
 
 
-def _trace(fn, constants: tuple, flags: dict, args: list, outputs: int):
-    """Trace ``fn(f, k, *args)``; returns (the statements, the returned values' C operands)."""
+@functools.lru_cache(maxsize=None)
+def trace(kind: str, flags: tuple) -> tuple:
+    """(statements, results) of ``kind`` (``'rhs'`` or ``'terms'``) in the variant ``flags``
+    ((name, value) pairs): only the statements a result depends on, in order."""
+    fn, constants, args, outputs = {
+        'rhs': (dynamics.rhs, dynamics.RHS_CONSTANTS,
+                [[f'x{i}' for i in range(7)], 'u1', 'u2', [f'd{i}' for i in range(4)]], 7),
+        'terms': (dynamics.output_terms, dynamics.TERMS_CONSTANTS,
+                  [[f'x{i}' for i in range(7)]], len(dynamics.TERMS)),
+    }[kind]
     tr = Tracer()
-    k = SimpleNamespace(**{n: Sym(tr, f'k->{n}') for n in constants}, **flags)
+    k = SimpleNamespace(**{n: Sym(tr, f'k.{n}') for n in constants}, **dict(flags))
     out = fn(_functions(tr), k, *[_bind(tr, a) for a in args])
     assert len(out) == outputs
-    results = [_c(v) for v in out]
-    return _live(tr.lines, results), results
-
-
-def _live(lines: list, results: list) -> list:
-    """The statements a result depends on, in order (a value the variant computes and never
-    uses, a thrust on a locked axis, goes; with it the check of its argument, which Python,
-    computing it, would have made too)."""
-    used, kept = set(results), set()
-    for i in range(len(lines) - 1, -1, -1):
-        ln = lines[i]
-        if ln.startswith('const double '):
-            name, expr = ln[len('const double '):].split(' = ', 1)
-            if name in used:
-                used.update(re.findall(r'\bt\d+\b', expr))
-                kept.add(i)
-        elif i + 1 in kept:                 # a check, of the statement after it
-            kept.add(i)
-    return [ln for i, ln in enumerate(lines) if i in kept]
+    results = tuple(_operand(v) for v in out)
+    return _live(tr.ops, results), results
 
 
 def _bind(tr: Tracer, arg):
@@ -135,10 +120,107 @@ def _bind(tr: Tracer, arg):
     return Sym(tr, arg)
 
 
-def _function(name: str, signature: str, lines: list, outputs: list, out: str) -> list:
-    body = ['    ' + ln for ln in lines]
-    body += [f'    {out}[{i}] = {v};' for i, v in enumerate(outputs)]
-    return [f'static int {name}({signature})', '{'] + body + ['    return 0;', '}', '']
+def _live(ops: list, results: tuple) -> tuple:
+    """The statements the results depend on (a value a variant computes and never uses, a
+    thrust on a locked axis, goes)."""
+    used, keep = {r for r in results if isinstance(r, str)}, []
+    for name, op, operands in reversed(ops):
+        if name in used:
+            used.update(v for v in operands if isinstance(v, str))
+            keep.append((name, op, operands))
+    return tuple(keep[::-1])
+
+
+# -- Python ------------------------------------------------------------------------------------
+def _py(v) -> str:
+    return v[2:] if isinstance(v, str) and v.startswith('k.') else (
+        v if isinstance(v, str) else repr(v))
+
+
+def _py_statement(name: str, op: str, a) -> str:
+    if op == 'neg':
+        return f'{name} = -{_py(a[0])}'
+    if op in CALLS:
+        return f'{name} = {op}({_py(a[0])})'
+    if op == 'floor_at':
+        return f'{name} = floor_at({_py(a[0])}, {_py(a[1])})'
+    return f'{name} = {_py(a[0])} {op} {_py(a[1])}'
+
+
+@functools.lru_cache(maxsize=None)
+def python_source(kind: str, flags: tuple, outputs: int | None = None) -> str:
+    """The Python function of ``kind`` in the variant ``flags``: ``rhs(x, u1, u2, d)`` or
+    ``terms(x)``, the first ``outputs`` results (all by default), its constants and functions
+    globals of the namespace it is bound in."""
+    ops, results = trace(kind, flags)
+    results = results[:outputs]
+    head = ['def rhs(x, u1, u2, d):', '    x0, x1, x2, x3, x4, x5, x6 = x',
+            '    d0, d1, d2, d3 = d'] if kind == 'rhs' else [
+        'def terms(x):', '    x0, x1, x2, x3, x4, x5, x6 = x']
+    body = ['    ' + _py_statement(*s) for s in ops]
+    return '\n'.join(head + body + [f'    return ({", ".join(_py(r) for r in results)},)'])
+
+
+@functools.lru_cache(maxsize=None)
+def _code(kind: str, flags: tuple, outputs: int | None):
+    return compile(python_source(kind, flags, outputs), f'<trms_plant.codegen {kind}>', 'exec')
+
+
+def _bound(kind: str, constants: dict, names: tuple, flag_names: tuple, f,
+           outputs: int | None = None):
+    flags = tuple((n, bool(constants[n])) for n in flag_names)
+    ns = {n: constants[n] for n in names}
+    ns.update(sin=f.sin, cos=f.cos, tanh=f.tanh, abs=f.abs, floor_at=f.floor_at)
+    exec(_code(kind, flags, outputs), ns)
+    return ns['rhs' if kind == 'rhs' else 'terms']
+
+
+def python_rhs(constants: dict, f):
+    """``rhs(x, u1, u2, d) -> dx``: :func:`trms_plant.dynamics.rhs` for the constants of
+    :func:`~trms_plant.dynamics.rhs_constants` (their variant flags pick the function) with
+    the elementary functions ``f`` (math's, or numpy's for a batch)."""
+    return _bound('rhs', constants, dynamics.RHS_CONSTANTS, dynamics.RHS_FLAGS, f)
+
+
+def python_terms(constants: dict, f, partials: bool = True):
+    """``terms(x)``: :func:`trms_plant.dynamics.output_terms` for the constants of
+    :func:`~trms_plant.dynamics.terms_constants`, all of :data:`~trms_plant.dynamics.TERMS`
+    with ``partials``, else the first seven."""
+    return _bound('terms', constants, dynamics.TERMS_CONSTANTS, dynamics.TERMS_FLAGS, f,
+                  None if partials else 7)
+
+
+# -- C -----------------------------------------------------------------------------------------
+def _c(v) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    if v.startswith('k.'):
+        return f'k->{v[2:]}'
+    if v[0] in 'xd' and v[1:].isdigit():
+        return f'{v[0]}[{v[1:]}]'
+    return v
+
+
+def _c_statements(name: str, op: str, a) -> list:
+    if op == 'neg':
+        return [f'const double {name} = -{_c(a[0])};']
+    if op in ('sin', 'cos'):
+        return [f'if (isinf({_c(a[0])})) return -1;',
+                f'const double {name} = {op}({_c(a[0])});']
+    if op in CALLS:
+        return [f'const double {name} = {"fabs" if op == "abs" else op}({_c(a[0])});']
+    if op == 'floor_at':
+        v, low = _c(a[0]), _c(a[1])
+        return [f'const double {name} = ({v} < {low} ? {low} : {v});']
+    return [f'const double {name} = {_c(a[0])} {op} {_c(a[1])};']
+
+
+def _c_function(name: str, signature: str, kind: str, flags: dict, out: str) -> list:
+    ops, results = trace(kind, tuple(flags.items()))
+    body = ['    ' + ln for s in ops for ln in _c_statements(*s)]
+    body += [f'    {out}[{i}] = {_c(v)};' for i, v in enumerate(results)]
+    return ([f'/* {kind}, {", ".join(f"{n} {int(v)}" for n, v in flags.items())} */',
+             f'static int {name}({signature})', '{'] + body + ['    return 0;', '}', ''])
 
 
 def generate() -> str:
@@ -147,35 +229,21 @@ def generate() -> str:
              ' * python -m trms_plant.codegen writes it again. Each function is one variant',
              ' * of the definition, every operation in the order Python performs it; 0, or -1',
              ' * for an infinite argument of sin or cos (math.sin\'s ValueError). */', '']
-    x = [f'x[{i}]' for i in range(7)]
-    d = [f'd[{i}]' for i in range(4)]
-    rhs_sig = ('const Rk4 *k, const double *x, double u1, double u2, const double *d, '
-               'double *dx')
-    names = []
-    for i, flags in enumerate(variants(dynamics.RHS_FLAGS)):
-        body, outs = _trace(dynamics.rhs, dynamics.RHS_CONSTANTS, flags, [x, 'u1', 'u2', d], 7)
-        names.append(f'rhs_{i}')
-        lines += [f'/* rhs, {_describe(flags)} */']
-        lines += _function(f'rhs_{i}', rhs_sig, body, outs, 'dx')
-    lines += ['typedef int (*RhsFn)(' + rhs_sig + ');',
-              f'static const RhsFn RHS[{len(names)}] = {{{", ".join(names)}}};',
-              f'#define RHS_INDEX(k) ({index_expr(dynamics.RHS_FLAGS)})', '']
-    names = []
-    sig = 'const Terms *k, const double *x, double *out'
-    for i, flags in enumerate(variants(dynamics.TERMS_FLAGS)):
-        body, outs = _trace(dynamics.output_terms, dynamics.TERMS_CONSTANTS, flags, [x],
-                            len(dynamics.TERMS))
-        names.append(f'terms_{i}')
-        lines += [f'/* output_terms, {_describe(flags)} */']
-        lines += _function(f'terms_{i}', sig, body, outs, 'out')
-    lines += ['typedef int (*TermsFn)(' + sig + ');',
-              f'static const TermsFn TERMS[{len(names)}] = {{{", ".join(names)}}};',
-              f'#define TERMS_INDEX(k) ({index_expr(dynamics.TERMS_FLAGS)})', '']
+    for kind, struct, sig_rest, out, flags, macro in (
+            ('rhs', 'Rk4', 'const double *x, double u1, double u2, const double *d, double *dx',
+             'dx', dynamics.RHS_FLAGS, 'RHS'),
+            ('terms', 'Terms', 'const double *x, double *out', 'out', dynamics.TERMS_FLAGS,
+             'TERMS')):
+        sig = f'const {struct} *k, {sig_rest}'
+        names = []
+        for i, v in enumerate(variants(flags)):
+            names.append(f'{kind}_{i}')
+            lines += _c_function(names[-1], sig, kind, v, out)
+        fn_type = 'RhsFn' if kind == 'rhs' else 'TermsFn'
+        lines += [f'typedef int (*{fn_type})({sig});',
+                  f'static const {fn_type} {macro}[{len(names)}] = {{{", ".join(names)}}};',
+                  f'#define {macro}_INDEX(k) ({index_expr(flags)})', '']
     return '\n'.join(lines)
-
-
-def _describe(flags: dict) -> str:
-    return ', '.join(f'{n} {int(v)}' for n, v in flags.items())
 
 
 def main(argv=None) -> int:

@@ -21,11 +21,8 @@ disturbance for the controller. docs/control.md derives every term; a sympy test
 """
 from __future__ import annotations
 
-import functools
-from types import SimpleNamespace
-
-from . import model
-from .dynamics import functions_for, output_terms, terms_constants
+from . import codegen, model
+from .dynamics import functions_for, terms_constants
 from .model import compiled_kernels_available
 from .params import PlantParams
 
@@ -63,8 +60,9 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
 
     The terms are :func:`trms_plant.dynamics.output_terms` (written once there). For one run
     (float parameters) ``f`` is the compiled twin when it is available, as the plant's RK4 step
-    (``compiled`` as in :func:`trms_plant.model.make_stepper`): generated from the same
-    definition, the same bits; for a batch, always the Python."""
+    (``compiled`` as in :func:`trms_plant.model.make_stepper`); otherwise, and always for a
+    batch, the Python function generated from the same definition
+    (:func:`trms_plant.codegen.python_terms`): the same bits either way."""
     c = terms_constants(p, fidelity, coupling)
     if compiled is None:
         compiled = compiled_kernels_available()
@@ -73,13 +71,6 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
             raise RuntimeError('trms_plant._kernels is not built (no C compiler where the package '
                                'was installed)')
         return model.OutputDerivatives(**c, partials=partials).terms
-    k = SimpleNamespace(**c)
-    f = functions_for(p.I1)     # numpy's for a batch (parameters as arrays), math's for one run
-    terms = functools.partial(output_terms, f, k)
-    if partials:
-        return terms
-
-    def first(x) -> tuple:
-        return terms(x)[:7]
-
-    return first
+    # generated from dynamics.output_terms for the variant, with numpy's functions for a
+    # batch (parameters as arrays), math's for one run
+    return codegen.python_terms(c, functions_for(p.I1), partials)

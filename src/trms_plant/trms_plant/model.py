@@ -17,14 +17,13 @@ from __future__ import annotations
 import collections
 import functools
 import os
-from types import SimpleNamespace
 from typing import Callable, Sequence
 
 import numpy as np
 
 from trms_common.arith import anything, ceil_at, clamp, finite_clamp, floor_at, select, sgn
 
-from . import dynamics
+from . import codegen
 from .disturbances import DisturbanceSchedule
 from .dynamics import CROSS_REACTION_STATIC, functions_for, rhs_constants, thrust
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
@@ -85,11 +84,10 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     coulomb_velocity : float
         Regularisation velocity of Coulomb friction (rad/s), full fidelity only.
     """
-    k = SimpleNamespace(**rhs_constants(p, fidelity, locked, coulomb_velocity))
-    f = functions_for(p.I1)     # numpy's for a batch (parameters as arrays), math's for one run
-
-    # rhs(x, u1, u2, d) -> dx (tuples of floats, or of arrays for a batch)
-    return functools.partial(dynamics.rhs, f, k)
+    # rhs(x, u1, u2, d) -> dx (tuples of floats, or of arrays for a batch): generated from
+    # dynamics.rhs for the variant, with numpy's functions for a batch, math's for one run
+    return codegen.python_rhs(rhs_constants(p, fidelity, locked, coulomb_velocity),
+                              functions_for(p.I1))
 
 
 def compiled_kernels_available() -> bool:
