@@ -33,7 +33,8 @@ from pathlib import Path
 
 from trms_analysis.bag import read_bag, timing
 from trms_bringup import graph_launch
-from trms_bringup.scenario import load_scenario, set_device
+from trms_bringup.graph_spec import set_device
+from trms_bringup.scenario import load_scenario
 from trms_common.config import ConfigError
 
 from cpu import NodeCpu

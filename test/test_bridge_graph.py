@@ -14,8 +14,8 @@ from std_srvs.srv import Trigger
 from trms_bringup import cli
 from trms_bringup.driver_node import LockstepDriver
 from trms_bringup.graph_launch import Graph
-from trms_bringup.scenario import (bridge_node_params, emulator_args, load_scenario,
-                                   scenario_from_mapping)
+from trms_bringup.graph_spec import bridge_node_params, emulator_args
+from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph

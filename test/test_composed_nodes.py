@@ -12,7 +12,8 @@ from rclpy.signals import SignalHandlerOptions
 from trms_bringup.container import node_class
 from trms_bringup.driver_node import Observer
 from trms_bringup.engine import run_scenario
-from trms_bringup.scenario import graph_nodes, load_scenario
+from trms_bringup.graph_spec import graph_nodes
+from trms_bringup.scenario import load_scenario
 from trms_common.lifetime import StopRequest
 from trms_common.executor import make_executor, teardown_nodes
 from trms_common.spinner import Spinner

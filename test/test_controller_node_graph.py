@@ -10,8 +10,9 @@ from sensor_msgs.msg import JointState
 from trms_analysis import metrics as M
 from trms_bringup.driver_node import Observer
 from trms_bringup.graph_launch import Graph
-from trms_bringup.scenario import (controller_node_params, load_scenario, plant_node_params,
-                                   reference_node_params, scenario_from_mapping)
+from trms_bringup.graph_spec import (controller_node_params, plant_node_params,
+                                     reference_node_params)
+from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph

@@ -9,8 +9,8 @@ import pytest
 import yaml
 
 from trms_bringup.processes import DDS_PROFILE_VAR, DISCOVERY_VAR, dds_profile
-from trms_bringup.scenario import (IN_PROCESS_START_DELAY_S, graph_nodes, graph_processes,
-                                   load_scenario)
+from trms_bringup.graph_spec import IN_PROCESS_START_DELAY_S, graph_nodes, graph_processes
+from trms_bringup.scenario import load_scenario
 
 LAUNCH = Path(__file__).resolve().parents[1] / 'src' / 'trms_bringup' / 'launch' / 'trms.launch.py'
 

@@ -15,7 +15,8 @@ import time
 import pytest
 
 from trms_bringup.processes import NodeProcess, ros_env, write_params
-from trms_bringup.scenario import graph_nodes, load_scenario, scenario_from_mapping
+from trms_bringup.graph_spec import graph_nodes
+from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph

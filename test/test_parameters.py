@@ -12,8 +12,9 @@ from rclpy.signals import SignalHandlerOptions
 
 from trms_analysis.recorder_node import RecorderNode
 from trms_bringup.container import NODES, node_class, node_parameters
-from trms_bringup.scenario import (bridge_node_params, controller_node_params,
-                                   estimator_node_params, load_scenario, plant_node_params)
+from trms_bringup.graph_spec import (bridge_node_params, controller_node_params,
+                                     estimator_node_params, plant_node_params)
+from trms_bringup.scenario import load_scenario
 from trms_common.config import ConfigError, config_dir
 from trms_common.executor import teardown_nodes
 from trms_common.parameters import document, scenario_keys

@@ -8,7 +8,8 @@ import pytest
 
 from trms_bringup.graph_launch import run_plant_with_driver
 from trms_bringup.processes import ros_env, write_params
-from trms_bringup.scenario import load_scenario, plant_node_params
+from trms_bringup.graph_spec import plant_node_params
+from trms_bringup.scenario import load_scenario
 
 pytestmark = pytest.mark.graph
 

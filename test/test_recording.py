@@ -17,7 +17,8 @@ from trms_analysis.bagwriter import typestore
 from trms_bringup.driver_node import Observer
 from trms_bringup.engine import run_scenario
 from trms_bringup.graph_launch import Graph, run_scenario_graph
-from trms_bringup.scenario import graph_nodes, load_scenario, scenario_from_mapping
+from trms_bringup.graph_spec import graph_nodes
+from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
 
 pytestmark = pytest.mark.graph

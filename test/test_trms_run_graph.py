@@ -143,7 +143,7 @@ def test_a_node_failing_in_the_container_is_named_and_stops_it(tmp_path, domain_
     """The container runs the graph with one node of the test's own that raises in a callback
     1.5 s in: the container names it, closes every node and exits 1."""
     from trms_bringup.processes import ros_env, write_params_file
-    from trms_bringup.scenario import graph_nodes, graph_processes
+    from trms_bringup.graph_spec import graph_nodes, graph_processes
     (tmp_path / 'failing_node.py').write_text(FAILING)
     scn = load_scenario('case41_step_disturbance', duration=30.0)
     (proc,) = graph_processes(graph_nodes(scn, 'lockstep', bag=tmp_path / 'bag'))

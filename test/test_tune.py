@@ -5,6 +5,7 @@ import math
 import pytest
 
 from trms_bringup import cli
+from trms_bringup.verbs.common import ALL_BOUNDS
 from trms_bringup.scenario import load_scenario
 from trms_bringup.tune import (PENALTY, objective, score, search_space, to_gains, to_unit,
                                tune)
@@ -83,7 +84,7 @@ def test_a_short_tune_never_ends_worse_than_its_start_and_trms_sim_applies_its_f
 
 def test_the_command_lines_bound_list_is_the_one_of_trms_reproduce():
     from trms_bringup.reproduce import BOUNDS
-    assert cli.ALL_BOUNDS.split(',') == list(BOUNDS)
+    assert ALL_BOUNDS.split(',') == list(BOUNDS)
     from trms_bringup.montecarlo import bound_keys
     with pytest.raises(ConfigError, match='unknown'):
         bound_keys('settling_time,speed')

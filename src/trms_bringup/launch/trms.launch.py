@@ -9,7 +9,7 @@ action per node). Measured on a 2-core machine (docs/performance.md): the contai
 realtime with 99.9 % of commands on time (p99 0.2 ms) in 0.44-0.46 core, and the rig path
 99.7-99.9 %, and steps lockstep at 3.7-4.8x real time; isolated, 99.7 % in 0.9-1.1 cores, the
 rig path 51-93 %, and 1.2x. The nodes and their parameters come
-from ``trms_bringup.scenario``'s ``graph_nodes`` and ``graph_processes``, the functions
+from ``trms_bringup.graph_spec``'s ``graph_nodes`` and ``graph_processes``, the functions
 ``trms run`` uses, so a launch and a ``trms run`` of one scenario start the same graph,
 recorder included: ``bag`` (default ``runs/<time>-launch-<scenario>/bag``; ``none``: no
 recorder, for a graph recorded with ``ros2 bag record``).
@@ -26,8 +26,8 @@ from launch_ros.actions import Node
 
 from trms_bringup.processes import (DISCOVERY_DEFAULT, DISCOVERY_VAR, use_dds_profile,
                                     write_params_file)
-from trms_bringup.scenario import (DEFAULT_SCENARIO, EMULATOR_LINK, emulator_args, graph_nodes,
-                                   graph_processes, load_scenario)
+from trms_bringup.graph_spec import emulator_args, graph_nodes, graph_processes
+from trms_bringup.scenario import DEFAULT_SCENARIO, EMULATOR_LINK, load_scenario
 
 
 def _graph(context, *args, **kwargs):

@@ -71,7 +71,7 @@ class Graph:
         return proc
 
     def add_processes(self, spec) -> NodeProcess:
-        """Start a :class:`~trms_bringup.scenario.ProcessSpec`: one node, or a container."""
+        """Start a :class:`~trms_bringup.graph_spec.ProcessSpec`: one node, or a container."""
         pfile = write_params_file(self.run_dir / 'params' / f'{spec.name}.yaml', spec.params())
         proc = NodeProcess(spec.name, spec.module, pfile,
                            self.run_dir / 'logs' / f'{spec.name}.log', self.env,
@@ -182,7 +182,7 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
     process, started first and stopped last) writes the run to ``run_dir/bag``, and the
     plant's start gates wait for it as for the driver; :attr:`LockstepResult.bag` names it.
     """
-    from .scenario import recorder_node_params
+    from .graph_spec import recorder_node_params
 
     params = dict(plant_params)
     params.setdefault('mode', 'lockstep')
@@ -209,7 +209,8 @@ def run_rig_with_driver(scn, policy: Callable, run_dir: Path, *,
     """An open-loop experiment on the rig path: the bridge (and, for an emulated rig, the
     device emulator) in realtime, answered sample by sample by a driver in this process
     (``policy(k, t, y)``), recorded to ``run_dir/bag`` by a recorder of its own."""
-    from .scenario import RT_PRIORITY, bridge_node_params, emulator_args, recorder_node_params
+    from .graph_spec import bridge_node_params, emulator_args, recorder_node_params
+    from .scenario import RT_PRIORITY
 
     link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
     bag = Path(run_dir) / 'bag'
@@ -276,21 +277,14 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     usual. Both sides need the same ``domain_id``; with ``peer`` every message goes over UDP.
     Returns (RunData, exit codes, wall seconds)."""
     from .driver_node import Observer
-    from .scenario import emulator_args, graph_nodes, graph_processes
+    from .graph_spec import emulator_args, graph_nodes, graph_processes
 
-    if part not in PARTS:
-        raise GraphError(f'part: expected one of {", ".join(PARTS)}, got {part!r}')
-    if part != 'all' and domain_id is None:
-        raise GraphError('a graph split across hosts needs the same --domain-id on both')
-    if part != 'all' and not record:
-        raise GraphError('a graph split across hosts records on its control side')
+    _check_split(part, domain_id, record, live)
     n = scn.steps
     # Both sides build the whole graph's nodes (so the plant's start gates count the recorder
     # and the controller on the other host), then start their own.
     bag = Path(run_dir) / 'bag' if record else None
     link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
-    if live and not record:
-        raise GraphError('the live view is served by the recorder: it needs the bag')
     nodes = graph_nodes(scn, mode, bag=bag, port=str(link) if link else None,
                         compression=compression, live=live)
     source = next(s for s in nodes if s.name in SOURCES)
@@ -340,15 +334,31 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     if part == 'rig':
         return None, codes, wall
     info = {'mode': mode, 'layout': layout, 'backend': source.name, 'domain_id': g.domain_id,
-            'bag': str(bag) if bag else None,
-            'plant_diagnostics': _values(obs.last_diagnostics('trms/plant')),
-            'controller_diagnostics': _values(obs.last_diagnostics('trms/controller'))}
+            'bag': str(bag) if bag else None}
+    return _run_result(obs, bag, info), codes, wall
+
+
+def _check_split(part: str, domain_id, record: bool, live: int) -> None:
+    """GraphError for a combination of a split graph's options that cannot run."""
+    if part not in PARTS:
+        raise GraphError(f'part: expected one of {", ".join(PARTS)}, got {part!r}')
+    if part != 'all' and domain_id is None:
+        raise GraphError('a graph split across hosts needs the same --domain-id on both')
+    if part != 'all' and not record:
+        raise GraphError('a graph split across hosts records on its control side')
+    if live and not record:
+        raise GraphError('the live view is served by the recorder: it needs the bag')
+
+
+def _run_result(obs, bag, info: dict):
+    """The run's data: from the bag when there is one (the recorder is gated into the start
+    of the run, the observer here is not), else what the observer saw; with the last
+    diagnostics of the plant and the controller in its info."""
+    info = dict(info, plant_diagnostics=_values(obs.last_diagnostics('trms/plant')),
+                controller_diagnostics=_values(obs.last_diagnostics('trms/controller')))
     if bag is None:
-        return obs.run_data(info), codes, wall
-    # The recorder is gated into the start of the run, the observer here is not: the run's
-    # data is what the bag holds.
-    data = bag_run_data(bag, dict(info, samples_reported_live=obs.samples_seen))
-    return data, codes, wall
+        return obs.run_data(info)
+    return bag_run_data(bag, dict(info, samples_reported_live=obs.samples_seen))
 
 
 def _values(status) -> dict:

@@ -19,7 +19,7 @@ import numpy as np
 from trms_common.sources import state_topic
 
 from .graph_launch import Graph, GraphError
-from .scenario import NodeSpec, controller_node_params, estimator_node_params
+from .graph_spec import controller_node_params, estimator_node_params, NodeSpec
 
 CLOCK = '/clock'
 

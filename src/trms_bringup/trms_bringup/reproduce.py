@@ -244,6 +244,14 @@ def claims(results) -> list:
         held, why = judge()
         out.append((text, 'held' if held else 'not held', why))
 
+    _settling_claims(claim, results)
+    _chattering_and_error_claims(claim, results)
+    _indices_energy_and_estimate_claims(claim, results)
+    return out
+
+
+def _settling_claims(claim, results) -> None:
+    """Table 4's order of the laws' settling with the disturbance."""
     for fast, slow in (('ismc', 'smc'), ('tsmc', 'smc'), ('ismc', 'tsmc')):
         def judge(fast=fast, slow=slow):
             a = [_settle(results, '4.1d', fast, i) for i in (0, 1)]
@@ -254,6 +262,9 @@ def claims(results) -> list:
         claim(f'{fast.upper()} settles faster than {slow.upper()} with the disturbance '
               '(Table 4)', [('4.1d', fast, 'truth'), ('4.1d', slow, 'truth')], judge)
 
+
+def _chattering_and_error_claims(claim, results) -> None:
+    """The chattering of SMC removed, ISMC's steady-state error."""
     runs = [k for k in results if k[2] == 'truth' and k[1] == 'smc']
 
     def chatter():
@@ -284,6 +295,9 @@ def claims(results) -> list:
     claim('ISMC tracks with almost zero steady-state error (Table 4)',
           [('4.3', 'ismc', 'truth')], zero_sse)
 
+
+def _indices_energy_and_estimate_claims(claim, results) -> None:
+    """Table 6's indices and energy, and the bounds from the estimators."""
     def lower_indices():
         worse = []
         for i, axis in enumerate(AXES):
@@ -319,7 +333,6 @@ def claims(results) -> list:
           'project\'s bounds; the paper shows its observer in the loop, Figures 19-22)',
           [(k, law, src) for k in ('4.1d', '4.3') for law in ('ismc', 'tsmc')
            for src in ('observer', 'ured')], from_estimates)
-    return out
 
 
 # -- figures and the report --------------------------------------------------------------------

@@ -67,7 +67,8 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
 
 def run_nodes(prog: str, factories: dict, args=None) -> int:
     """Build every node of ``factories`` (label -> factory) in this process, spin them on one
-    executor (see :class:`Spinner`), and shut down cleanly; return the exit code.
+    executor (see :class:`~trms_common.spinner.Spinner`), and shut down cleanly; return the
+    exit code.
 
     A node may define ``done`` (False until it has finished; the process ends when every node
     with a ``done`` that is not None has finished), ``exit_code``, and ``close()``, called
@@ -83,53 +84,15 @@ def run_nodes(prog: str, factories: dict, args=None) -> int:
     stop = StopRequest().install()
     if not die_with_parent():
         return 0
-    from rclpy.signals import SignalHandlerOptions
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:  # rclpy raises RCLError (a RuntimeError) for bad --ros-args
-        msg = _one_line(exc)
-        if 'params file' in msg:
-            msg = 'cannot read the params file: ' + msg.split('Error:')[-1].split(', at ')[0]
-        print(f'{prog}: error: {msg}', file=sys.stderr)
-        return EXIT_CONFIG
+    code = _init(prog, args)
+    if code:
+        return code
     nodes = []
     code = 0
     executor = None
-    where = lambda n: f'{n}: ' if len(factories) > 1 else ''   # noqa: E731
     try:
-        for label, factory in factories.items():
-            try:
-                nodes.append(factory())
-            except (ConfigError, ParameterException) as exc:
-                raise ConfigError(f'{where(label)}{_one_line(exc)}') from None
-        executor = make_executor()
-        for n in nodes:
-            executor.add_node(n)
-        prio = max((getattr(n, 'rt_process_priority', 0) for n in nodes), default=0)
-        if prio > 0:
-            got = raise_priority(prio, whole_process=True)
-            if got.startswith('normal ('):
-                nodes[0].get_logger().warn(f'rt_process_priority {prio}: {got}')
-        # What start-up built (modules, nodes) is never garbage: kept out of the collector's
-        # way, a collection only walks what the loop allocates.
-        gc.collect()
-        gc.freeze()
-        spinner = Spinner(executor, nodes, stop)
-        try:
-            spinner.run()
-        except Exception as exc:
-            name = _node_of(exc, nodes)
-            if name is None or not rclpy.ok():
-                raise
-            print(f'{prog}: error: node {name} failed: {type(exc).__name__}: {_one_line(exc)}',
-                  file=sys.stderr)
-            code = EXIT_FAILED
-        if not code:
-            code = next((n.exit_code for n in nodes if getattr(n, 'exit_code', 0)), 0)
-            failed = next((n for n in nodes if getattr(n, 'exit_code', 0)), None)
-            if failed is not None and len(nodes) > 1:
-                print(f'{prog}: node {failed.get_fully_qualified_name()} ended with exit code '
-                      f'{code}', file=sys.stderr)
+        executor = _build(factories, nodes)
+        code = _spin(prog, executor, nodes, stop)
     except ConfigError as exc:
         print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
         code = EXIT_CONFIG
@@ -143,25 +106,87 @@ def run_nodes(prog: str, factories: dict, args=None) -> int:
             raise
         print(f'{prog}: stopped during a callback ({_one_line(exc)})', file=sys.stderr)
     finally:
-        try:
-            for n in reversed(nodes):
-                close = getattr(n, 'close', None)
-                if close is not None:
-                    close()
-        finally:
-            # The nodes' own work is done (a bag finalized, a device told 0 V): what is left
-            # is the middleware's, and the process ends within TEARDOWN_GRACE_S whatever it
-            # does, with the run's exit code (1 if an exception is on its way out).
-            failing = sys.exc_info()[0] is not None
-            for stream in (sys.stdout, sys.stderr):     # an exit at the bound flushes nothing
-                try:
-                    stream.flush()
-                except (AttributeError, OSError, ValueError):
-                    pass
-            bound = ExitBound(TEARDOWN_GRACE_S, EXIT_FAILED if failing else code)
-            try:
-                teardown_nodes(executor, nodes)
-            finally:
-                bound.cancel()
-                stop.restore()
+        _end(executor, nodes, stop, code, failing=sys.exc_info()[0] is not None)
     return code
+
+
+def _init(prog: str, args) -> int:
+    """rclpy.init with the process's arguments: 0, or EXIT_CONFIG with one line on stderr."""
+    from rclpy.signals import SignalHandlerOptions
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rclpy raises RCLError (a RuntimeError) for bad --ros-args
+        msg = _one_line(exc)
+        if 'params file' in msg:
+            msg = 'cannot read the params file: ' + msg.split('Error:')[-1].split(', at ')[0]
+        print(f'{prog}: error: {msg}', file=sys.stderr)
+        return EXIT_CONFIG
+    return 0
+
+
+def _build(factories: dict, nodes: list):
+    """The nodes (appended to ``nodes`` as they are built, so a failure closes those before
+    it) and their executor; the process's real-time priority if a node asks for one."""
+    where = lambda n: f'{n}: ' if len(factories) > 1 else ''   # noqa: E731
+    for label, factory in factories.items():
+        try:
+            nodes.append(factory())
+        except (ConfigError, ParameterException) as exc:
+            raise ConfigError(f'{where(label)}{_one_line(exc)}') from None
+    executor = make_executor()
+    for n in nodes:
+        executor.add_node(n)
+    prio = max((getattr(n, 'rt_process_priority', 0) for n in nodes), default=0)
+    if prio > 0:
+        got = raise_priority(prio, whole_process=True)
+        if got.startswith('normal ('):
+            nodes[0].get_logger().warn(f'rt_process_priority {prio}: {got}')
+    # What start-up built (modules, nodes) is never garbage: kept out of the collector's
+    # way, a collection only walks what the loop allocates.
+    gc.collect()
+    gc.freeze()
+    return executor
+
+
+def _spin(prog: str, executor, nodes: list, stop) -> int:
+    """Spin until done or stopped; the exit code (a node's failure named on stderr)."""
+    spinner = Spinner(executor, nodes, stop)
+    try:
+        spinner.run()
+    except Exception as exc:
+        name = _node_of(exc, nodes)
+        if name is None or not rclpy.ok():
+            raise
+        print(f'{prog}: error: node {name} failed: {type(exc).__name__}: {_one_line(exc)}',
+              file=sys.stderr)
+        return EXIT_FAILED
+    code = next((n.exit_code for n in nodes if getattr(n, 'exit_code', 0)), 0)
+    failed = next((n for n in nodes if getattr(n, 'exit_code', 0)), None)
+    if failed is not None and len(nodes) > 1:
+        print(f'{prog}: node {failed.get_fully_qualified_name()} ended with exit code '
+              f'{code}', file=sys.stderr)
+    return code
+
+
+def _end(executor, nodes: list, stop, code: int, failing: bool) -> None:
+    """Close the nodes, then take them and rclpy down within TEARDOWN_GRACE_S."""
+    try:
+        for n in reversed(nodes):
+            close = getattr(n, 'close', None)
+            if close is not None:
+                close()
+    finally:
+        # The nodes' own work is done (a bag finalized, a device told 0 V): what is left
+        # is the middleware's, and the process ends within TEARDOWN_GRACE_S whatever it
+        # does, with the run's exit code (1 if an exception is on its way out).
+        for stream in (sys.stdout, sys.stderr):     # an exit at the bound flushes nothing
+            try:
+                stream.flush()
+            except (AttributeError, OSError, ValueError):
+                pass
+        bound = ExitBound(TEARDOWN_GRACE_S, EXIT_FAILED if failing else code)
+        try:
+            teardown_nodes(executor, nodes)
+        finally:
+            bound.cancel()
+            stop.restore()

@@ -143,8 +143,8 @@ def test_what_the_compiled_period_does_not_take_stays_in_python(monkeypatch):
     # construction is the Python's to see
 
     def kinds(axes):
-        return tuple(k for ax in axes for k in (laws._SURFACES[type(ax.surface)],
-                                                laws._REACHING[type(ax.reaching)]))
+        return tuple(k for ax in axes for k in (laws.SURFACE_KINDS[type(ax.surface)],
+                                                laws.REACHING_KINDS[type(ax.reaching)]))
     hand, floats = tuple(c.axes), (old, c.axes[1])
     with pytest.raises(laws.GainNotFloat, match='a float gain expected'):
         laws.SlidingModeLaw(terms=c._model(), axes=hand, kinds=kinds(hand), u_max=2.5,

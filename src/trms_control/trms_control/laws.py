@@ -37,14 +37,16 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-import numpy as np
-
-from trms_common.arith import clamp, is_array, select, sgn, sqrt
-from trms_plant.linearization import make_output_derivatives
+from trms_common.arith import clamp
 from trms_common.config import ConfigError, as_float, check_keys
 from trms_common.parameters import Param
+from trms_plant.linearization import make_output_derivatives
 from trms_plant.model import actuator_inverse, compiled_kernels_available
 from trms_plant.params import PlantParams
+
+from .sliding import (REACHING_KINDS, SURFACE_KINDS, IntegralSurface, LinearSurface,
+                      SignReaching, SlidingAxis, SmoothReaching, SuperTwisting, TerminalSurface,
+                      has_integral)
 
 try:
     from ._kernels import GainNotFloat, SlidingModeLaw
@@ -84,236 +86,6 @@ def check_law(law: str, where: str = 'law') -> str:
     """``law`` if the controller offers it; else ConfigError (with the reason for a refused
     law)."""
     return Param(where, LAWS[0], 'control law', choices=LAWS, refused=REFUSED).check(law)
-
-
-def sat(v: float, width: float) -> float:
-    """sat(v / width) in [-1, 1]; width 0 gives the sign."""
-    if is_array(width):         # a batch with a width per run
-        wide = width > 0.0
-        return np.where(wide, clamp(v / np.where(wide, width, 1.0), 1.0), np.sign(v))
-    if width <= 0.0:
-        return sgn(v)
-    q = v / width
-    if q.__class__ is float:    # one run (the 1 kHz path): the clamp written out
-        return 1.0 if q > 1.0 else -1.0 if q < -1.0 else q
-    return clamp(q, 1.0)
-
-
-def has_integral(c0) -> bool:
-    """Whether the optional integral term c0 is on (the runs of a batch must agree)."""
-    return uniform(c0 > 0.0, 'whether the surface has an integral term (c0 > 0)')
-
-
-def check_stable(law: str, c2, c1, c0, names: tuple = ('c2*c1', 'c0')) -> None:
-    """An integral surface's error polynomial l^3 + c2 l^2 + c1 l + c0 is Hurwitz iff
-    c2 c1 > c0 (for every run of a batch); ConfigError otherwise."""
-    if not np.all(c2 * c1 > c0):
-        raise ConfigError(f'{law}: {names[0]} must exceed {names[1]} for a stable surface '
-                          f'(got {names[0]} = {c2 * c1:g}, {names[1]} = {c0:g})')
-
-
-def uniform(flag, what: str) -> bool:
-    """A design decision taken from gains: one bool, also for a batch's gains per run (which
-    must then agree)."""
-    if not is_array(flag):
-        return bool(flag)
-    if flag.all() or not flag.any():
-        return bool(flag.all())
-    raise ConfigError(f'the runs of a batch must agree on {what}')
-
-
-# -- surfaces ----------------------------------------------------------------------------------
-class LinearSurface:
-    """s = e'' + c2 e' + c1 e; the polynomial l^2 + c2 l + c1 is Hurwitz for c1, c2 > 0."""
-
-    uses_integral = False
-    ki = 0.0                    # the integral term's gain
-
-    def __init__(self, c1: float, c2: float):
-        self.c1, self.c2 = c1, c2
-
-    def terms(self, z, e, e1, e2) -> tuple:
-        """(s, s' - e''') at the error coordinates: the surface and its drift."""
-        return e2 + self.c2 * e1 + self.c1 * e, self.c2 * e2 + self.c1 * e1
-
-
-class IntegralSurface:
-    """s = e'' + a2 e' + a1 e + a0 z; Hurwitz (l^3 + a2 l^2 + a1 l + a0) iff a2 a1 > a0.
-
-    ISMC's surface; also the linear surface with its integral term (SMC and STA with c0 > 0:
-    a0 = c0, a1 = c1, a2 = c2)."""
-
-    uses_integral = True
-
-    def __init__(self, a0: float, a1: float, a2: float, law: str = 'ismc'):
-        check_stable(law, a2, a1, a0, ('a2*a1', 'a0') if law == 'ismc' else ('c2*c1', 'c0'))
-        self.a0, self.a1, self.a2 = a0, a1, a2
-        self.ki = a0
-
-    def terms(self, z, e, e1, e2) -> tuple:
-        return (e2 + self.a2 * e1 + self.a1 * e + self.a0 * z,
-                self.a2 * e2 + self.a1 * e1 + self.a0 * e)
-
-
-class TerminalSurface:
-    """s = e'' + c2 e' + c1 e + beta sig^gamma(e), nonsingular inside |e| < eps.
-
-    For |e| < eps, sig^gamma is replaced by the odd cubic ``a e + b e^3`` that meets it with
-    equal value and slope at eps, so its derivative stays bounded by ``beta a``.
-    """
-
-    def __init__(self, c1: float, c2: float, beta: float, gamma: float, eps: float,
-                 c0: float = 0.0):
-        if not np.all((0.0 < gamma) & (gamma < 1.0)):
-            raise ConfigError(f'tsmc: gamma must lie in (0, 1), got {gamma:g}')
-        self.c1, self.c2, self.beta, self.gamma, self.eps = c1, c2, beta, gamma, eps
-        # with c0 > 0 the integral term c0 z (its linear part l^3 + c2 l^2 + c1 l + c0 is
-        # Hurwitz iff c2 c1 > c0)
-        self.uses_integral = has_integral(c0)
-        if self.uses_integral:
-            check_stable('tsmc', c2, c1, c0)
-        self.ki = c0
-        self._a = eps ** (gamma - 1.0) * (3.0 - gamma) / 2.0
-        self._b = (gamma - 1.0) * eps ** (gamma - 3.0) / 2.0
-
-    def terminal(self, e: float) -> tuple:
-        """(sig^gamma(e), its derivative) with the nonsingular core."""
-        ae = abs(e)
-        outer = ae >= self.eps
-        ae = select(outer, ae, self.eps)    # each element takes its branch (no 0 ** -0.3)
-        g = self.gamma
-        return (select(outer, sgn(e) * ae ** g, self._a * e + self._b * e ** 3),
-                select(outer, g * ae ** (g - 1.0), self._a + 3.0 * self._b * e * e))
-
-    def terms(self, z, e, e1, e2) -> tuple:
-        sg, dsg = self.terminal(e)
-        s = e2 + self.c2 * e1 + self.c1 * e + self.beta * sg
-        drift = self.c2 * e2 + self.c1 * e1 + self.beta * dsg * e1
-        if self.uses_integral:
-            return s + self.ki * z, drift + self.ki * e
-        return s, drift
-
-
-# -- reaching laws -----------------------------------------------------------------------------
-class SignReaching:
-    """r = -k sgn(s): the chattering baseline."""
-
-    continuous = False
-    stateful = False            # no state for :meth:`update` to advance
-
-    def __init__(self, k: float):
-        self.k = k
-
-    def reset(self) -> None:
-        pass
-
-    def value(self, s: float) -> float:
-        return -self.k * sgn(s)
-
-    def update(self, s: float, dt: float) -> None:
-        pass
-
-
-class SmoothReaching:
-    """r = -eta sat(s/phi) - zeta s (constant plus proportional rate; phi = 0: pure sign)."""
-
-    stateful = False
-
-    def __init__(self, eta: float, zeta: float, boundary: float):
-        self.eta, self.zeta, self.boundary = eta, zeta, boundary
-        self.continuous = uniform((boundary > 0.0) | (eta == 0.0),
-                                  'whether the reaching law is continuous (boundary > 0 or '
-                                  'eta = 0)')
-
-    def reset(self) -> None:
-        pass
-
-    def value(self, s: float) -> float:
-        return -self.eta * sat(s, self.boundary) - self.zeta * s
-
-    def inverse(self, r: float) -> float | None:
-        """s with value(s) = r (the law is strictly decreasing when zeta > 0)."""
-        eta, zeta, phi = self.eta, self.zeta, self.boundary
-        if phi > 0.0 and abs(r) <= eta + zeta * phi:
-            return -r / (eta / phi + zeta)
-        if phi <= 0.0 and abs(r) <= eta:
-            return 0.0
-        if zeta <= 0.0:
-            return None
-        return -(r - eta * sgn(r)) / zeta
-
-    def update(self, s: float, dt: float) -> None:
-        pass
-
-
-class SuperTwisting:
-    """r = -alpha |s|^(1/2) sgn s + w, w' = -beta sgn s (continuous, second-order sliding)."""
-
-    continuous = True
-    stateful = True
-
-    def __init__(self, alpha: float, beta: float):
-        self.alpha, self.beta = alpha, beta
-        self.w = 0.0
-
-    def reset(self) -> None:
-        self.w = 0.0
-
-    def value(self, s: float) -> float:
-        return -self.alpha * sqrt(abs(s)) * sgn(s) + self.w
-
-    def update(self, s: float, dt: float) -> None:
-        self.w = self.w - self.beta * sgn(s) * dt
-
-
-# -- per-axis laws -----------------------------------------------------------------------------
-class SlidingAxis:
-    """One axis of a sliding-mode law: wanted e''' from the error coordinates."""
-
-    def __init__(self, surface, reaching):
-        self.surface, self.reaching = surface, reaching
-        self.z = 0.0
-        self.s = self.r = self.drift = 0.0
-
-    def reset(self) -> None:
-        self.z = 0.0
-        self.reaching.reset()
-
-    def v(self, e: float, e1: float, e2: float) -> float:
-        self.s, self.drift = s, drift = self.surface.terms(self.z, e, e1, e2)
-        self.r = r = self.reaching.value(s)
-        return r - drift
-
-    def advance(self, e: float, dt: float, saturated: bool) -> None:
-        if self.surface.uses_integral:
-            self.z = self.z + select(saturated, 0.0, e * dt)
-        if self.reaching.stateful:
-            self.reaching.update(self.s, dt)
-
-    def absorb(self, e: float, e1: float, e2: float, v_target: float) -> bool:
-        """Set internal states so that v(E) equals ``v_target`` (bumpless switch)."""
-        sf = self.surface
-        s_now, drift = sf.terms(self.z, e, e1, e2)
-        r_target = v_target + drift
-        if isinstance(self.reaching, SuperTwisting):
-            self.w_adjust(r_target, s_now)
-            return True
-        if not sf.uses_integral or not isinstance(self.reaching, SmoothReaching):
-            return False
-        s = self.reaching.inverse(r_target)
-        if s is None:
-            return False
-        base = sf.terms(0.0, e, e1, e2)[0]
-        self.z = (s - base) / sf.ki
-        return True
-
-    def w_adjust(self, r_target: float, s: float) -> None:
-        self.reaching.w = r_target + self.reaching.alpha * math.sqrt(abs(s)) * sgn(s)
-
-
-# The compiled law's names for the classes above (trms_control/_kernels.c).
-_SURFACES = {LinearSurface: 'linear', IntegralSurface: 'integral', TerminalSurface: 'terminal'}
-_REACHING = {SignReaching: 'sign', SmoothReaching: 'smooth', SuperTwisting: 'super_twisting'}
 
 
 def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
@@ -507,8 +279,8 @@ class Controller:
         if (key is None or key[0] is not a1 or key[1] is not a2 or key[2] is not derivs
                 or key[3] != cfg.u_max or key[4] != cfg.bumpless_tau):
             kinds = tuple(k for ax in (a1, a2)
-                          for k in (_SURFACES.get(ax.surface.__class__),
-                                    _REACHING.get(ax.reaching.__class__)))
+                          for k in (SURFACE_KINDS.get(ax.surface.__class__),
+                                    REACHING_KINDS.get(ax.reaching.__class__)))
             self._law = None
             if None not in kinds:
                 try:
