@@ -30,6 +30,9 @@ class BagError(RuntimeError):
 
 @dataclass
 class Bag:
+    """A bag as read (:func:`read_bag`): each topic's raw messages with their log and publish
+    times (ns), its type, and whether the file was finalized or recovered from a truncation."""
+
     path: Path
     messages: dict = field(default_factory=dict)     # topic -> list of (log_ns, raw bytes)
     publish: dict = field(default_factory=dict)      # topic -> list of publish_ns, alike
@@ -40,10 +43,12 @@ class Bag:
     _decoded: dict = field(default_factory=dict, repr=False)
 
     def count(self, topic: str) -> int:
+        """The number of messages of ``topic`` (0 if it has none)."""
         return len(self.messages.get(topic, ()))
 
     @property
     def end_ns(self) -> int | None:
+        """The latest log time of any message (ns), None for an empty bag."""
         ends = [m[-1][0] for m in self.messages.values() if m]
         return max(ends) if ends else None
 

@@ -81,6 +81,7 @@ class _MessageIndex:
         self.pairs = array('Q')             # log time, offset, log time, offset, ...
 
     def write(self, stream) -> None:
+        """The MCAP MessageIndex record of this channel's messages in the chunk."""
         pairs = self.pairs
         if sys.byteorder != 'little':       # MCAP is little-endian
             pairs = array('Q', pairs)
@@ -108,9 +109,11 @@ class _Chunk:
 
     @property
     def count(self) -> int:
+        """Bytes of records in the chunk so far."""
         return len(self.buf)
 
     def end(self) -> bytes:
+        """The chunk's records, and an empty buffer for the next."""
         data, self.buf = bytes(self.buf), bytearray()
         return data
 
@@ -122,10 +125,12 @@ class _Chunk:
     add_channel = add_schema = _record
 
     def add_message(self, m) -> None:
+        """Add an mcap ``Message`` record (as the mcap writer's chunk builder takes it)."""
         self.add(m.channel_id, m.sequence, m.log_time, m.publish_time, m.data)
 
     def add(self, channel: int, sequence: int, log_time: int, publish_time: int,
             data: bytes) -> None:
+        """Add one message (times in ns) to the chunk and to its channel's index."""
         index = self.message_indices.get(channel)
         if index is None:
             index = self.message_indices[channel] = _MessageIndex(channel)
@@ -141,6 +146,7 @@ class _Chunk:
         self.num_messages += 1
 
     def reset(self) -> None:
+        """Empty the chunk and its indexes."""
         self.buf = bytearray()
         self.message_indices.clear()
         self.num_messages = 0
@@ -244,6 +250,8 @@ class BagWriter:
 
     def write(self, topic: str, log_time_ns: int, data: bytes, publish_time_ns: int | None = None
               ) -> None:
+        """Write one serialized message of ``topic`` (CDR bytes) at ``log_time_ns``
+        (``publish_time_ns``: its publication, the log time by default)."""
         t = self.topics[topic]
         channel = t['channel']
         self._chunk.add(channel, t['count'], log_time_ns, publish_time_ns or log_time_ns, data)
@@ -304,9 +312,12 @@ class BagWriter:
 
     @property
     def message_count(self) -> int:
+        """Messages written so far, every topic."""
         return sum(t['count'] for t in self.topics.values())
 
     def close(self) -> None:
+        """Finalize the bag: the last chunk, the summary and the rosbag2 metadata
+        (``metadata.yaml``); a second call does nothing."""
         if self.closed:
             return
         # what rosbag2's MCAP storage adds: the distribution, and (newer rosbag2) the metadata

@@ -35,6 +35,9 @@ class ScanError(ValueError):
 
 @dataclass
 class Scan:
+    """What a scan of an MCAP file found: schemas, channels, each channel's messages, and
+    whether it ended cleanly."""
+
     schemas: dict = field(default_factory=dict)     # schema id -> type name
     channels: dict = field(default_factory=dict)    # channel id -> (topic, schema id)
     messages: dict = field(default_factory=dict)    # channel id -> list of (log_ns, bytes)

@@ -37,10 +37,12 @@ def itae(t, e) -> float:
 
 
 def e_rms(t, e) -> float:
+    """Root-mean-square error over the run (the unit of e)."""
     return float(np.sqrt(ise(t, e) / max(t[-1] - t[0] + _dt(t)[-1], 1e-300)))
 
 
 def e_max(e) -> float:
+    """Largest |e| (the unit of e)."""
     return float(np.max(np.abs(e)))
 
 
@@ -50,6 +52,7 @@ def u_energy(t, u) -> float:
 
 
 def u_mean_abs(t, u) -> float:
+    """Time-averaged |u| (V)."""
     return float(iae(t, u) / max(t[-1] - t[0] + _dt(t)[-1], 1e-300))
 
 
@@ -72,6 +75,7 @@ def chattering_hf(t, u, cutoff_hz: float = 20.0) -> float:
 
 
 def saturation_fraction(u, u_max: float, tol: float = 1e-9) -> float:
+    """Share of samples with |u| at the clamp ``u_max`` (V), in [0, 1]."""
     return float(np.mean(np.abs(u) >= u_max - tol))
 
 

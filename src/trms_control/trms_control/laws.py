@@ -103,6 +103,8 @@ def validate_gains(law: str, gains: Mapping[str, Any], where: str) -> dict:
 
 
 def make_axis(law: str, gains: Mapping[str, Any], where: str):
+    """One axis's :class:`~trms_control.sliding.SlidingAxis` of ``law`` from its gains,
+    checked (ConfigError naming ``where``)."""
     return build_axis(law, validate_gains(law, gains, where))
 
 
@@ -190,6 +192,8 @@ class Controller:
         return [make_axis(law, self.config.gains[law][a], f'{law}.{a}') for a in AXES]
 
     def reset(self) -> None:
+        """Both axes' states, the last command, the bumpless offset and the parts of u to
+        zero."""
         for ax in self.axes:
             ax.reset()
         self.u = (0.0, 0.0)
@@ -237,6 +241,8 @@ class Controller:
         return u1, u2
 
     def update(self, t: float, dt: float, x, ref) -> tuple:
+        """The command (u1, u2) in V at time ``t`` (s) for the state ``x`` and the reference
+        ``ref``; the laws' states advance by ``dt`` seconds."""
         u = self._update(dt, x, ref)
         return self._command(u) if self._compensate else u
 

@@ -176,6 +176,7 @@ class AxisReference:
             self.sample = self.components[0].sample
 
     def sample(self, t: float) -> tuple:
+        """(y_d, y_d', y_d'', y_d''') of the axis at ``t`` (s): the sum of its components."""
         out = [0.0, 0.0, 0.0, 0.0]
         for c in self.components:
             for i, v in enumerate(c.sample(t)):
@@ -197,9 +198,10 @@ class Reference:
         self._pitch, self._yaw = (a.sample for a in self.axes)
 
     def reset(self) -> None:
-        pass
+        """Nothing to reset: a reference is a function of time."""
 
     def sample(self, t: float) -> tuple:
+        """Both axes' (y_d, y_d', y_d'', y_d''') at ``t`` (s): rad, rad/s, rad/s^2, rad/s^3."""
         return (self._pitch(t), self._yaw(t))
 
 

@@ -85,6 +85,7 @@ class IntegralSurface:
         self.ki = a0
 
     def terms(self, z, e, e1, e2) -> tuple:
+        """(s, s' - e''') at the error coordinates (z: the integral of e)."""
         return (e2 + self.a2 * e1 + self.a1 * e + self.a0 * z,
                 self.a2 * e2 + self.a1 * e1 + self.a0 * e)
 
@@ -120,6 +121,7 @@ class TerminalSurface:
                 select(outer, g * ae ** (g - 1.0), self._a + 3.0 * self._b * e * e))
 
     def terms(self, z, e, e1, e2) -> tuple:
+        """(s, s' - e''') at the error coordinates, with the integral term when c0 > 0."""
         sg, dsg = self.terminal(e)
         s = e2 + self.c2 * e1 + self.c1 * e + self.beta * sg
         drift = self.c2 * e2 + self.c1 * e1 + self.beta * dsg * e1
@@ -139,13 +141,14 @@ class SignReaching:
         self.k = k
 
     def reset(self) -> None:
-        pass
+        """Nothing to reset (stateless)."""
 
     def value(self, s: float) -> float:
+        """r(s) (rad/s^3): -k sgn(s)."""
         return -self.k * sgn(s)
 
     def update(self, s: float, dt: float) -> None:
-        pass
+        """Nothing to advance (stateless)."""
 
 
 class SmoothReaching:
@@ -160,9 +163,10 @@ class SmoothReaching:
                                   'eta = 0)')
 
     def reset(self) -> None:
-        pass
+        """Nothing to reset (stateless)."""
 
     def value(self, s: float) -> float:
+        """r(s) (rad/s^3): -eta sat(s / boundary) - zeta s."""
         return -self.eta * sat(s, self.boundary) - self.zeta * s
 
     def inverse(self, r: float) -> float | None:
@@ -177,7 +181,7 @@ class SmoothReaching:
         return -(r - eta * sgn(r)) / zeta
 
     def update(self, s: float, dt: float) -> None:
-        pass
+        """Nothing to advance (stateless)."""
 
 
 class SuperTwisting:
@@ -191,12 +195,15 @@ class SuperTwisting:
         self.w = 0.0
 
     def reset(self) -> None:
+        """w = 0."""
         self.w = 0.0
 
     def value(self, s: float) -> float:
+        """r(s) (rad/s^3): -alpha |s|^(1/2) sgn s + w."""
         return -self.alpha * sqrt(abs(s)) * sgn(s) + self.w
 
     def update(self, s: float, dt: float) -> None:
+        """w over one step of ``dt`` seconds: w' = -beta sgn s (explicit Euler)."""
         self.w = self.w - self.beta * sgn(s) * dt
 
 
@@ -210,15 +217,20 @@ class SlidingAxis:
         self.s = self.r = self.drift = 0.0
 
     def reset(self) -> None:
+        """The integral of the error and the reaching law's state to zero."""
         self.z = 0.0
         self.reaching.reset()
 
     def v(self, e: float, e1: float, e2: float) -> float:
+        """The wanted e''' (rad/s^3) at e (rad), e' (rad/s), e'' (rad/s^2): r(s) - drift;
+        keeps s, the drift and r for the controller's state topic."""
         self.s, self.drift = s, drift = self.surface.terms(self.z, e, e1, e2)
         self.r = r = self.reaching.value(s)
         return r - drift
 
     def advance(self, e: float, dt: float, saturated: bool) -> None:
+        """The states over one step of ``dt`` seconds: the integral of e (held while the
+        command is ``saturated``: anti-windup) and the reaching law's."""
         if self.surface.uses_integral:
             self.z = self.z + select(saturated, 0.0, e * dt)
         if self.reaching.stateful:
@@ -242,6 +254,7 @@ class SlidingAxis:
         return True
 
     def w_adjust(self, r_target: float, s: float) -> None:
+        """The super-twisting state w that makes r(s) = ``r_target`` (bumpless switch)."""
         self.reaching.w = r_target + self.reaching.alpha * math.sqrt(abs(s)) * sgn(s)
 
 

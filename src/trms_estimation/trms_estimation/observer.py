@@ -63,6 +63,7 @@ class NonlinearObserver:
         self._gains_h = None        # the injection gains are computed again
 
     def reset(self) -> None:
+        """The estimate to zero; the next update initializes from its angles."""
         self.x = (0.0,) * 7
         self.initialized = False
         self._gains_h = None        # the step the cached injection gains were computed for

@@ -33,6 +33,7 @@ NEWTON_ITERATIONS = 50
 
 
 def phi1(s: float, mu: float) -> float:
+    """The URED's first injection: |s|^(1/2) sgn s + mu |s|^(3/2) sgn s (0 at s = 0)."""
     a = abs(s)
     return select(s != 0.0, copysign(sqrt(a) + mu * a * sqrt(a), s), 0.0)
 
@@ -98,6 +99,8 @@ class Ured:
         self.k1, self.k2, self.mu = k1, k2, mu
 
     def reset(self, z0: float = 0.0, z1: float = 0.0) -> None:
+        """The estimates of the signal and its rate; the next update initializes from its
+        measurement."""
         self.z0, self.z1 = z0, z1
         self.initialized = False
 
@@ -107,6 +110,8 @@ class Ured:
         self.initialized = True
 
     def update(self, f: float, h: float) -> tuple:
+        """(signal, rate) after one step of ``h`` seconds to the measurement ``f`` (the
+        first one initializes the estimate there)."""
         if not self.initialized:
             self.initialize(f)
             return self.z0, self.z1
