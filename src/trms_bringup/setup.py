@@ -29,7 +29,7 @@ data_files.append(('share/' + package_name + '/config',
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name],
+    packages=[package_name, package_name + '.verbs'],
     data_files=data_files,
     install_requires=['setuptools'],
     zip_safe=True,
