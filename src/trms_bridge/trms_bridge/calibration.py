@@ -18,6 +18,8 @@ from trms_common.config import ConfigError
 
 @dataclass(frozen=True)
 class AxisCalibration:
+    """One encoder's calibration: counts per turn, direction (1 or -1) and the count at the
+    model's zero (the beam hanging at rest)."""
     counts_per_turn: int = 4096
     sign: int = 1
     offset: int = 0
@@ -34,9 +36,11 @@ class AxisCalibration:
 
     @property
     def rad_per_count(self) -> float:
+        """The encoder's resolution (rad per count)."""
         return 2.0 * math.pi / self.counts_per_turn
 
     def angle(self, counts: int) -> float:
+        """The angle (rad) the encoder's ``counts`` stand for."""
         return self.sign * (counts - self.offset) * self.rad_per_count
 
     def counts(self, angle: float) -> int:
@@ -58,10 +62,12 @@ class AxisCalibration:
 
 @dataclass(frozen=True)
 class Calibration:
+    """Both encoders' calibrations (the bridge's ``<axis>_*`` parameters)."""
     pitch: AxisCalibration = AxisCalibration()
     yaw: AxisCalibration = AxisCalibration()
 
     def angles(self, pitch_counts: int, yaw_counts: int) -> tuple:
+        """(pitch, yaw) in rad from the two encoders' counts."""
         return self.pitch.angle(pitch_counts), self.yaw.angle(yaw_counts)
 
     @classmethod

@@ -66,12 +66,15 @@ class ClockSync:
         self.reset()
 
     def reset(self) -> None:
+        """Forget the offset and the wraps (a new connection)."""
         self.offset_ns = None
         self.last_us = None
         self.wraps = 0
         self.last_dev_ns = 0
 
     def device_ns(self, device_time_us: int) -> int:
+        """The device's microsecond clock (a u32 that wraps) as ns since its start, wraps
+        counted."""
         if self.last_us is not None and device_time_us < self.last_us \
                 and self.last_us - device_time_us > 1 << 31:
             self.wraps += 1
@@ -79,6 +82,8 @@ class ClockSync:
         return ((self.wraps << 32) + device_time_us) * 1000
 
     def host_ns(self, device_time_us: int, rx_ns: int) -> int:
+        """A device instant on the host's clock (ns): the smallest host-minus-device offset
+        seen, let grow by the drift bound since (the frame with the least transport delay)."""
         dev = self.device_ns(device_time_us)
         seen = rx_ns - dev
         if self.offset_ns is None:
@@ -92,6 +97,8 @@ class ClockSync:
 
 @dataclass
 class Sample:
+    """One sample for the topics: its host stamp, the calibrated angles, the voltages the device
+    applied over the period before, and an actuator frame to send now."""
     stamp_ns: int                       # sample k on the host clock
     angles: tuple                       # (psi, phi), rad
     applied: tuple | None               # (stamp_ns of sample k-1, u1, u2), V; None at first
@@ -99,6 +106,9 @@ class Sample:
 
 
 class BridgeCore:
+    """The bridge's logic between the link's frames and the topics (no ROS, no port): sensor
+    frames to samples (calibration, clock, safety), commands to actuator frames, the link's
+    health."""
     def __init__(self, calibration: Calibration, safety: SafetyConfig):
         self.calibration = calibration
         self.safety = SafetySupervisor(safety)
@@ -111,6 +121,8 @@ class BridgeCore:
         self.link_reset()
 
     def link_reset(self) -> None:
+        """A new connection: the clock sync, the host's sequence number and what the last
+        connection's samples left (angles, status, counters) forgotten."""
         self.clock.reset()
         self.seq = 0
         self.prev_stamp = None
@@ -139,9 +151,11 @@ class BridgeCore:
         return self.period_frame(t)
 
     def estop(self) -> None:
+        """Latch the e-stop: 0 V until the faults are reset."""
         self.safety.estop()
 
     def reset_faults(self, t: float) -> tuple:
+        """Clear the latched faults if the angles are inside the envelope: (success, message)."""
         ok, text = self.safety.reset_faults(self.angles[0], self.angles[1], t)
         if ok:
             self.clear_pending = True       # and ask the device to clear its own
@@ -155,6 +169,8 @@ class BridgeCore:
         return self.actuator_frame(u, enable=active and not self.safety.faulted)
 
     def actuator_frame(self, u: tuple, enable: bool) -> bytes:
+        """The ACTUATOR frame (bytes to send) for the voltages ``u`` (V, clamped to u_max, in
+        mV), enabled or not; a pending clear of the device's faults goes with it."""
         um = self.safety.config.u_max
         flags = (pr.ACT_ENABLE if enable else 0) | (pr.ACT_CLEAR if self.clear_pending else 0)
         self.clear_pending = False
@@ -192,5 +208,6 @@ class BridgeCore:
         return Sample(stamp, self.angles, applied, frame)
 
     def device_flags(self) -> str:
+        """The device's status flags of the last sensor frame, as words."""
         names = [n for bit, n in pr.STATUS_NAMES.items() if self.status & bit]
         return ', '.join(names) if names else 'none'

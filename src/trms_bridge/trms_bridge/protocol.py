@@ -48,6 +48,8 @@ MV_LIMIT = 32767            # int16 millivolts
 
 @dataclass(frozen=True)
 class Sensor:
+    """SENSOR frame (device to host, every sample): the device's clock, both encoders' counts,
+    the voltages applied up to this sample (mV), status flags, the last actuator frame applied."""
     device_time_us: int     # u32, wraps
     pitch_counts: int       # i32
     yaw_counts: int         # i32
@@ -60,6 +62,7 @@ class Sensor:
 
 @dataclass(frozen=True)
 class Actuator:
+    """ACTUATOR frame (host to device): both voltages (mV) and flags."""
     main_mv: int            # i16
     tail_mv: int            # i16
     flags: int              # u8 ACT_*
@@ -68,12 +71,15 @@ class Actuator:
 
 @dataclass(frozen=True)
 class Heartbeat:
+    """HEARTBEAT frame (either way): the sender's clock (ms), to keep an idle link alive."""
     time_ms: int            # u32, sender's clock
     FORMAT = struct.Struct('<I')
 
 
 @dataclass(frozen=True)
 class Hello:
+    """HELLO frame (device to host, on connection): protocol and firmware versions, sample rate,
+    the device's watchdog, both encoders' counts per turn."""
     protocol: int           # u8
     firmware_major: int     # u8
     firmware_minor: int     # u8
@@ -87,6 +93,7 @@ class Hello:
 
 @dataclass(frozen=True)
 class HelloRequest:
+    """HELLO_REQUEST frame (host to device): ask for a HELLO."""
     FORMAT = struct.Struct('<')
 
 
@@ -140,6 +147,7 @@ class FrameDecoder:
         self.reset()
 
     def reset(self) -> None:
+        """Drop what is buffered (a new connection); the counters stay."""
         self.buf = bytearray()
         self.frames = 0
         self.crc_errors = 0
@@ -193,6 +201,8 @@ class FrameDecoder:
             out.append(Frame(seq, body))
 
     def counters(self) -> dict:
+        """What the decoder has seen so far: frames, CRC errors, bad headers, bytes skipped,
+        sequence gaps."""
         return {'frames': self.frames, 'crc_errors': self.crc_errors,
                 'bad_headers': self.bad_headers, 'skipped_bytes': self.skipped_bytes,
                 'seq_gaps': self.seq_gaps}

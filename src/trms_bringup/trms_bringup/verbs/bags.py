@@ -7,6 +7,8 @@ from .common import EXIT_ERROR, EXIT_USAGE, LONG_BAG_BYTES, Progress, complete_b
 
 
 def cmd_analyze(args) -> int:
+    """``trms analyze BAG``: the bag's metrics and timing, printed, and as JSON and figures if
+    asked."""
     from trms_analysis.analyze import analyze, plot, print_report, write_json
     from trms_analysis.bag import BagError
     bar = Progress(0, args.quiet, unit='MiB read', scale=2 ** 20)
@@ -38,6 +40,7 @@ def cmd_analyze(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    """``trms compare BAG...``: the bags' metrics side by side, and overlay figures."""
     from trms_analysis.analyze import compare, compare_plots, compare_table, write_json
     from trms_analysis.bag import BagError
     try:
@@ -55,6 +58,8 @@ def cmd_compare(args) -> int:
 
 
 def cmd_replay(args) -> int:
+    """``trms replay BAG``: the bag published back; with ``--rerun``, a node re-run on it and
+    compared."""
     import os
 
     from ..graph_launch import GraphError

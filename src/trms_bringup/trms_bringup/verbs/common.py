@@ -41,12 +41,14 @@ class Progress:
         self.shown = True
 
     def close(self) -> None:
+        """End the bar's line (if one was drawn)."""
         if self.shown:
             sys.stderr.write('\n')
             self.shown = False
 
 
 def run_folder(out: str | None, name: str, verb: str) -> Path:
+    """``out``, or ``runs/<time>-<verb>-<name>`` when none is given."""
     if out:
         return Path(out)
     return Path('runs') / f'{time.strftime("%Y%m%d-%H%M%S")}-{verb}-{name}'
@@ -100,16 +102,20 @@ def complete_scenario(prefix, **_):
 
 
 def complete_law(prefix, **_):
+    """Tab completion: the laws that start with ``prefix``."""
     from trms_control.laws import LAWS
     return [law for law in LAWS if law.startswith(prefix)]
 
 
 def complete_bag(prefix, **_):
+    """Tab completion: the folders (bags) under ``prefix``."""
     from argcomplete.completers import DirectoriesCompleter
     return list(DirectoriesCompleter()(prefix))
 
 
 def scenario_options(p: argparse.ArgumentParser) -> None:
+    """The options of a verb that runs one scenario: the scenario, --law, --gains, --duration,
+    --out, --quiet."""
     p.add_argument('scenario', nargs='?', default=None,
                    help=f'scenario name under config/scenarios, or a YAML file '
                         f'(default: {DEFAULT_SCENARIO})').completer = complete_scenario

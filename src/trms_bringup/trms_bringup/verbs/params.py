@@ -5,6 +5,7 @@ from .common import EXIT_USAGE
 
 
 def cmd_params(args) -> int:
+    """``trms params NODE``: the node's parameters as a documented YAML on stdout."""
     from trms_common.parameters import document
 
     from ..container import NODES, node_parameters

@@ -9,6 +9,8 @@ from .common import EXIT_ERROR, EXIT_USAGE, Progress, report, run_folder, scenar
 
 
 def cmd_run(args) -> int:
+    """``trms run [SCENARIO]``: the scenario through the ROS graph, recorded and analysed from
+    its bag."""
     scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     if args.mode is None:
         args.mode = 'realtime' if scn.on_rig else 'lockstep'
@@ -105,6 +107,8 @@ def _open_loop(scn, args, run_dir, bar) -> tuple:
 
 
 def cmd_sim(args) -> int:
+    """``trms sim [SCENARIO]``: the scenario through the in-process engine, the same outputs as
+    ``trms run``."""
     scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     run_dir = run_folder(args.out, scn.name, 'sim')
     run_dir.mkdir(parents=True, exist_ok=True)

@@ -9,6 +9,7 @@ from .common import (ALL_BOUNDS, EXIT_ERROR, EXIT_USAGE, Progress, complete_bag,
 
 
 def cmd_reproduce(args) -> int:
+    """``trms reproduce``: the paper's cases in process, into one report."""
     from ..reproduce import reproduce
     out = run_folder(args.out, 'paper', 'reproduce')
     bar = Progress(0, args.quiet, unit='runs')
@@ -20,6 +21,8 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_montecarlo(args) -> int:
+    """``trms montecarlo SCENARIO``: the scenario on perturbed plants (batch engine): per law
+    the metrics' distribution and the share within the bounds."""
     from ..montecarlo import Spread, bound_keys, bounds_around, montecarlo
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
                     shift=args.shift,
@@ -43,6 +46,8 @@ def cmd_montecarlo(args) -> int:
 
 
 def cmd_tune(args) -> int:
+    """``trms tune SCENARIO --law L``: the law's gains searched over perturbed plants, written
+    as a gain file."""
     from ..montecarlo import Spread, bound_keys
     from ..tune import gain_file_text, tune
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
@@ -79,6 +84,8 @@ def cmd_tune(args) -> int:
 
 
 def cmd_identify(args) -> int:
+    """``trms identify``: the experiments (``--plan``), or the rig's parameters fitted to the
+    bags, with the report."""
     from trms_analysis.idrecords import IdentificationError
     from ..identify import identify, write_plan
     if args.plan:
