@@ -5,7 +5,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FLOOR = 0.73                    # measured 0.738 (590 of 799) when the floor was set
+FLOOR = 0.81                    # measured 0.820 (655 of 799) when the floor was last raised
 
 
 def public_callables():

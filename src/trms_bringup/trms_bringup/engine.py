@@ -51,6 +51,8 @@ class RunResult:
         return self.truth[:, 2 * axis] - self.reference[:, axis, 0]
 
     def run_data(self, period_ns: int, info=None):
+        """The run as a :class:`~trms_analysis.rundata.RunData` (stamps k * ``period_ns``), the
+        form a bag's run takes, so that both are analysed alike."""
         from trms_analysis.rundata import RunData
         stamps = np.arange(self.t.size, dtype=np.int64) * period_ns
         return RunData(stamps, self.measurement, self.reference[:, :, 0], self.command,
@@ -79,6 +81,8 @@ class Engine:
         self._ref_cache = None
 
     def reset(self) -> None:
+        """Every core back to its start: the plant (with the scenario's seed), reference,
+        controller, safety and estimator."""
         self._ref_cache = None
         self.plant.reset(rng=np.random.default_rng(self.scenario.seed))
         self.reference.reset()
@@ -89,6 +93,8 @@ class Engine:
 
     def reference_at(self, k: int) -> tuple:
         # The sample at t_(k+1) taken for step k is the one step k+1 needs first: keep it.
+        """The controller's reference for step ``k``: the samples at t_k and t_(k+1), as the
+        reference topic carries them (the later one kept for the next step)."""
         cached = self._ref_cache
         if cached is not None and cached[0] == k:
             now = cached[1]
@@ -101,6 +107,8 @@ class Engine:
     def run(self, steps: int | None = None, hooks: dict | None = None) -> RunResult:
         # The loop builds no reference cycles: the cyclic collector's passes over the tuples
         # it allocates would find nothing to free.
+        """Run ``steps`` periods (default: the scenario's) and return the :class:`RunResult`;
+        ``hooks`` are called at the steps they name."""
         was_enabled = gc.isenabled()
         gc.disable()
         try:
@@ -186,14 +194,18 @@ class OpenLoop:
         self.y = None           # the measured angles of the period (the engine sets them)
 
     def reset(self) -> None:
+        """The last voltages to 0 and the excitation's state to its start."""
         self.u = (0.0, 0.0)
         self.scenario.excitation.reset()
 
     def update(self, t, dt, x, ref) -> tuple:
+        """The scenario's open-loop voltages (V) at ``t`` (s), from the measured angles of the
+        period where its profile asks for them (the yaw guard)."""
         self.u = self.scenario.voltage(t, self.y)
         return self.u
 
     def state_values(self) -> list:
+        """No controller state to record (an empty row)."""
         return []
 
 

@@ -64,13 +64,17 @@ class Scenario:
 
     @property
     def emulated(self) -> bool:
+        """Through the device emulator (``bridge: {port: emulator}``)."""
         return self.bridge.get('port') == EMULATOR
 
     @property
     def source(self) -> str:
+        """The state the controller sees: ``truth``, ``observer`` or ``ured``."""
         return self.controller.get('source', 'truth') if self.controller else 'truth'
 
     def estimator_config(self):
+        """The estimator core's configuration: ``config/estimation.yaml`` under the scenario's
+        block, the controller's source by default."""
         from trms_estimation.estimator import estimator_config
         spec = dict(self.estimator)
         if is_estimated(self.source):
@@ -79,29 +83,38 @@ class Scenario:
 
     @property
     def closed_loop(self) -> bool:
+        """Whether a controller drives the plant (else an open-loop profile)."""
         return bool(self.controller)
 
     @property
     def dt(self) -> float:
+        """The period (s)."""
         return 1.0 / self.rate_hz
 
     @property
     def steps(self) -> int:
+        """The run's samples: duration times rate."""
         return int(round(self.duration * self.rate_hz))
 
     def plant_config(self) -> PlantConfig:
+        """The plant core's configuration from the plant block."""
         return PlantConfig.from_mapping(self.plant)
 
     def safety_config(self) -> SafetyConfig:
+        """The safety supervisor's limits: the declarations' defaults under the plant and safety
+        blocks."""
         s = defaults(SAFETY_PARAMETERS)
         s.update(scenario_params(SAFETY_PARAMETERS, {'plant': self.plant, 'safety': self.safety}))
         return SafetyConfig.from_values(*(s[p.name] for p in SAFETY_PARAMETERS))
 
     def reference_core(self):
+        """The reference generators of the reference block."""
         from trms_control.reference import Reference
         return Reference(self.reference)
 
     def controller_config(self):
+        """The controller core's configuration from the controller block (the plant's clamp
+        unless the block gives one)."""
         from trms_control.params import controller_config
         return controller_config(self.controller, plant=self.plant)
 
@@ -181,6 +194,8 @@ def with_gain_file(controller: Mapping, gain_file: str) -> dict:
 
 def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
                           **overrides) -> Scenario:
+    """A validated :class:`Scenario` from a mapping (a YAML's content), ``overrides`` (law,
+    duration, ...) applied; a ConfigError naming the file and the key otherwise."""
     where = path.name if path else 'scenario'
     if not isinstance(data, Mapping):
         raise ConfigError(f'{where}: expected a mapping at the top level')

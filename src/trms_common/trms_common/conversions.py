@@ -92,6 +92,8 @@ class JointStateWriter:
         self.pack = skeleton(self.prototype).packer('header.stamp', field)
 
     def fill(self, stamp_ns: int, values) -> bytes:
+        """The message's CDR bytes with ``stamp_ns`` and ``values`` in its field (no message
+        object built)."""
         return self.pack(divmod(stamp_ns, 1_000_000_000), values)
 
 
@@ -106,10 +108,12 @@ def command_writer() -> JointStateWriter:
 
 
 def measurement_reader() -> RawReader:
+    """A raw reader of ``/trms/measurement`` (angles from the CDR bytes)."""
     return RawReader(measurement_writer().prototype)
 
 
 def command_reader() -> RawReader:
+    """A raw reader of ``/trms/command`` and ``/trms/applied_command`` (voltages)."""
     return RawReader(command_writer().prototype)
 
 
@@ -128,6 +132,7 @@ class StateWriter:
 
 
 def state_reader() -> RawReader:
+    """A raw reader of ``/trms/state/truth`` and ``/trms/state/estimate``."""
     return RawReader(StateWriter().prototype)
 
 
@@ -138,8 +143,10 @@ class ClockWriter:
         self.pack = skeleton(Clock()).packer('clock')
 
     def fill(self, stamp_ns: int) -> bytes:
+        """``/clock``'s CDR bytes at ``stamp_ns``."""
         return self.pack(divmod(stamp_ns, 1_000_000_000))
 
 
 def clock_reader() -> RawReader:
+    """A raw reader of ``/clock``."""
     return RawReader(Clock())

@@ -18,17 +18,21 @@ BINS = 5_000                   # 50 ms; later arrivals land in the last bin
 
 
 class LatencyStats:
+    """A loop's latency (command reception minus the sample instant) in 10-us bins: percentiles,
+    maximum and the on-time share (under one period), in constant memory for any run length."""
     def __init__(self, period_ns: int):
         self.period_ns = int(period_ns)
         self.reset()
 
     def reset(self) -> None:
+        """No sample yet."""
         self.counts = [0] * (BINS + 1)     # a list: numpy indexing per command costs more
         self.n = 0
         self.on_time = 0
         self.max_ns = 0
 
     def add(self, latency_ns: int) -> None:
+        """One latency (ns; a negative one counts as 0)."""
         if latency_ns < 0:
             latency_ns = 0
         self.counts[min(latency_ns // BIN_NS, BINS)] += 1
@@ -47,6 +51,8 @@ class LatencyStats:
         return min((i + 1) * BIN_NS, max(self.max_ns, BIN_NS)) * 1e-3
 
     def summary(self) -> dict:
+        """p50, p99 and max latency (us), the on-time share and the count, for diagnostics and
+        reports."""
         return {'latency_p50_us': self.percentile_us(50), 'latency_p99_us': self.percentile_us(99),
                 'latency_max_us': self.max_ns * 1e-3 if self.n else math.nan,
                 'on_time_fraction': self.on_time / self.n if self.n else math.nan,

@@ -143,6 +143,8 @@ class ControllerNode(Node):
             raise ConfigError(f'law {law}: no gains for {exc}') from None
 
     def apply_parameters(self, values: dict, names) -> None:
+        """An accepted live change of the law or of its gains: switch bumplessly at the next
+        sample."""
         law = values['law']
         if 'law' in names or any(n.startswith(f'{law}.') for n in names):
             self.pending_switch = law
@@ -150,6 +152,7 @@ class ControllerNode(Node):
 
     # -- the loop ---------------------------------------------------------------------------
     def on_reference(self, msg: JointTrajectory) -> None:
+        """A reference: kept as the newest, and (exact sync) paired with the state of its stamp."""
         stamp, now, nxt, period = reference_from_msg(msg)
         ref = controller_reference(now, nxt, period)
         self.latest_ref = ref
@@ -159,6 +162,8 @@ class ControllerNode(Node):
                 self.compute(stamp, state, ref)
 
     def on_state(self, msg: JointState) -> None:
+        """A state: answered with the reference of its stamp (exact sync) or the newest one
+        (latest)."""
         stamp = cv.stamp_to_ns(msg.header.stamp)
         x = cv.state_from_msg(msg)
         if self.sync == 'exact':
@@ -172,6 +177,8 @@ class ControllerNode(Node):
         self.compute(stamp, x, ref)
 
     def compute(self, stamp: int, x, ref) -> None:
+        """One period of the law for the state ``x`` and the reference ``ref`` of ``stamp``: the
+        command and the controller's state published (a pending switch first)."""
         if self.pending_switch is not None:
             law, self.pending_switch = self.pending_switch, None
             self.core.switch(law, x, ref, gains=self.gain_sets()[law])
@@ -197,6 +204,8 @@ class ControllerNode(Node):
             in_slack(self, lambda: self.publish_diagnostics(stamp))
 
     def publish_diagnostics(self, stamp: int) -> None:
+        """/diagnostics at ``stamp``: the law, updates, saturated updates, switches, states
+        waiting for their reference."""
         msg = DiagnosticArray()
         cv.ns_to_stamp(stamp, msg.header.stamp)
         waiting = self.pairs.waiting_left
@@ -209,6 +218,7 @@ class ControllerNode(Node):
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_control controller_node``: the exit code."""
     return run_node('controller_node', ControllerNode, args)
 
 

@@ -109,6 +109,8 @@ class ReferenceNode(Node):
             + (f', for {self.duration_ns * 1e-9:g} s' if self.duration_ns else ', until stopped'))
 
     def publish_at(self, stamp_ns: int) -> None:
+        """Publish the reference for the sample at ``stamp_ns`` (now and one period later), and
+        say when the scenario's length is reached."""
         if self.origin_ns is None:
             self.origin_ns = stamp_ns
         rel = stamp_ns - self.origin_ns
@@ -125,6 +127,7 @@ class ReferenceNode(Node):
             self.done = True
 
     def on_clock(self, msg: Clock) -> None:
+        """Lockstep: a /clock tick; the references ``lead`` periods ahead of it."""
         stamp = stamp_to_ns(msg.clock)
         first = 0 if self.clocks == 0 else self.lead
         self.clocks += 1
@@ -132,9 +135,11 @@ class ReferenceNode(Node):
             self.publish_at(stamp + j * self.period_ns)
 
     def on_measurement(self, msg: JointState) -> None:
+        """A measurement: the reference for its stamp."""
         self.publish_at(stamp_to_ns(msg.header.stamp))
 
     def on_first(self, msg: JointState) -> None:
+        """Realtime: the first measurement starts the reference's time and its own timer."""
         if self.first is None:
             return
         self.destroy_subscription(self.first)
@@ -144,10 +149,12 @@ class ReferenceNode(Node):
         slack_task(self, self.timer_period, self.on_timer)
 
     def on_timer(self, deadline_ns: int | None = None) -> None:
+        """Realtime: the reference for the clock's now."""
         self.publish_at(self.get_clock().now().nanoseconds)
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_control reference_node``: the exit code."""
     return run_node('reference_node', ReferenceNode, args)
 
 

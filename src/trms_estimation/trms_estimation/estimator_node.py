@@ -97,15 +97,19 @@ class EstimatorNode(Node):
         return estimator_config(dict(self.spec(gains), **self.start_spec), base={})
 
     def retune(self, gains: dict, names) -> None:
+        """Apply accepted live gains from the next estimate on."""
         c = self.config_of(gains)
         self.core.retune(c.ured, c.observer)
         self.get_logger().info('gains now ' + ', '.join(f'{n} = {gains[n]:g}' for n in names))
 
     def on_truth(self, msg: bytes) -> None:
+        """``source: truth``: forward the truth's bytes as the estimate."""
         self.pub.publish(msg)
         self.count += 1
 
     def on_applied(self, msg: JointState) -> None:
+        """A voltage the source applied: kept as the newest, and (exact sync) paired with the
+        measurement one period later."""
         stamp = cv.stamp_to_ns(msg.header.stamp)
         u = cv.efforts(msg)
         self.latest_u = u
@@ -117,6 +121,8 @@ class EstimatorNode(Node):
             self.estimate(nxt, y, u)
 
     def on_measurement(self, msg: JointState) -> None:
+        """New angles: estimated at once (latest sync, or the first one), or when the voltage
+        applied over the period before is there (exact sync)."""
         stamp = cv.stamp_to_ns(msg.header.stamp)
         y = cv.angles(msg)
         if self.first_ns is None:
@@ -129,6 +135,8 @@ class EstimatorNode(Node):
             self.estimate(stamp, y, u)
 
     def estimate(self, stamp: int, y, u) -> None:
+        """One estimate from the angles ``y`` and the voltages ``u`` of the period before,
+        published with the measurement's stamp."""
         x = self.core.update(y, u, self.h)
         self.pub.publish(self.writer.fill(stamp, x))
         self.count += 1
@@ -136,6 +144,8 @@ class EstimatorNode(Node):
             in_slack(self, lambda: self.publish_diagnostics(stamp))
 
     def publish_diagnostics(self, stamp: int) -> None:
+        """/diagnostics at ``stamp``: the source, the estimates so far, measurements waiting for
+        their voltage."""
         msg = DiagnosticArray()
         cv.ns_to_stamp(stamp, msg.header.stamp)
         msg.status.append(diagnostic_status(
@@ -147,6 +157,7 @@ class EstimatorNode(Node):
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_estimation estimator_node``: the exit code."""
     return run_node('estimator_node', EstimatorNode, args)
 
 

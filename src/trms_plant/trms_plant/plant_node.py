@@ -125,6 +125,9 @@ class PlantNode(SourceNode):
 
     # -- callbacks ------------------------------------------------------------------------------
     def on_command(self, msg: JointState) -> None:
+        """A command (V) on /trms/command: realtime, the newest one held for the next step;
+        lockstep, the one stamped with the sample awaited lets the plant step (others are
+        counted stale)."""
         stamp = cv.stamp_to_ns(msg.header.stamp)
         u1, u2 = cv.efforts(msg)
         if self.mode == 'realtime':
@@ -140,9 +143,12 @@ class PlantNode(SourceNode):
         self.cycle()
 
     def reset_supervisor(self) -> tuple:
+        """Clear the latched faults if the last angles are inside the envelope: (success,
+        message)."""
         return self.safety.reset_faults(self.y[0], self.y[1], self.k * self.period_ns * 1e-9)
 
     def apply_live(self, p: dict, names) -> None:
+        """The live parameters changed: the safety limits and the lockstep timeout."""
         super().apply_live(p, names)
         self.lockstep_timeout = p['lockstep_timeout']
 
@@ -167,6 +173,8 @@ class PlantNode(SourceNode):
             self.cycle()
 
     def gate_checks(self) -> list:
+        """What the start gate waits for: the shared checks, the truth's readers and, in
+        lockstep, /clock's."""
         checks = super().gate_checks() + [
             ('/trms/state/truth readers', self.pub_truth.get_subscription_count(),
              self.start_state_peers)]
@@ -178,6 +186,7 @@ class PlantNode(SourceNode):
     def start(self) -> None:
         # The topic the controller (or the estimator) reads is published first: the one with
         # more subscribers (the recorder takes both).
+        """The gate opened: sample 0 out, lockstep or realtime."""
         self.truth_first = (self.pub_truth.get_subscription_count()
                             > self.pub_meas.get_subscription_count())
         self.get_logger().info(
@@ -298,12 +307,15 @@ class PlantNode(SourceNode):
         self.report(self.k, self.t0_ns + self.k * self.period_ns)
 
     def finish(self) -> None:
+        """The run's length reached: the last diagnostics, and done."""
         if self.k % self.steps_per_diag:
             self.publish_diagnostics(self.t0_ns + self.k * self.period_ns)
         self.get_logger().info(f'done after {self.k} steps ({self.k * self.dt:.3f} s)')
         self.done = True
 
     def publish_diagnostics(self, stamp_ns: int) -> None:
+        """/diagnostics at ``stamp_ns``: faults, timing, counters, the safety's and the loop's
+        figures."""
         s = self.safety
         level = ERROR if s.faulted else (WARN if self.deadline_misses or self.late_commands
                                          else OK)
@@ -320,6 +332,8 @@ class PlantNode(SourceNode):
         self.pub_diag.publish(msg)
 
     def summary_values(self) -> dict:
+        """The periodic summary line's values: faults, deadline misses, late commands (realtime:
+        the on-time share)."""
         values = {'faults': self.safety.fault_text(), 'deadline misses': self.deadline_misses,
                   'late commands': self.late_commands}
         if self.mode == 'realtime':
@@ -327,15 +341,18 @@ class PlantNode(SourceNode):
         return values
 
     def latency_values(self) -> dict:
+        """Realtime: the loop's latency figures for the diagnostics (none in lockstep)."""
         if self.mode != 'realtime':
             return {}
         return {f'loop_{k}': v for k, v in self.latency.summary().items()}
 
     def close(self) -> None:
+        """No further realtime sample (the spinner stops asking)."""
         self.next_sample_ns = None
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_plant plant_node``: the exit code."""
     return run_node('plant_node', PlantNode, args)
 
 

@@ -44,6 +44,8 @@ class SafetyConfig:
     @classmethod
     def from_values(cls, u_max, watchdog_timeout, latch_watchdog, pitch_envelope,
                     yaw_envelope) -> 'SafetyConfig':
+        """A checked configuration from the parameter values (u_max V, watchdog_timeout s,
+        latch_watchdog, the envelopes as (low, high) in rad); ConfigError naming a bad one."""
         if not isinstance(latch_watchdog, bool):
             raise ConfigError(f'latch_watchdog: expected true or false, got {latch_watchdog!r}')
         return cls(
@@ -130,11 +132,13 @@ class SafetySupervisor:
         return True, ('cleared: ' + ', '.join(cleared)) if cleared else 'no fault was active'
 
     def active(self, name: str) -> bool:
+        """Whether the fault ``name`` (one of :attr:`FAULTS`) is active."""
         return {'watchdog': self.watchdog, 'envelope': self.envelope,
                 'estop': self.estopped, 'writers': self.writers}[name]
 
     @property
     def faulted(self) -> bool:
+        """Whether any fault holds the output at 0 V."""
         return self.watchdog or self.envelope or self.estopped or self.writers
 
     def _inside(self, pitch: float, yaw: float) -> bool:
@@ -160,6 +164,8 @@ class SafetySupervisor:
         return self.u
 
     def fault_text(self) -> str:
+        """The active faults in words ('none' when there is none), the extra command writers
+        named."""
         active = [f'writers ({self.writer_names})' if n == 'writers' else n
                   for n in self.FAULTS if self.active(n)]
         return ', '.join(active) if active else 'none'
@@ -178,6 +184,7 @@ class BatchSafety:
         self.reset()
 
     def reset(self) -> None:
+        """No valid command yet, no fault, for every run."""
         n = self.runs
         self.u = (np.zeros(n), np.zeros(n))
         self.last_valid_time = np.full(n, -math.inf)      # -inf: no valid command yet
@@ -185,6 +192,8 @@ class BatchSafety:
         self.envelope = np.zeros(n, dtype=bool)
 
     def command(self, t: float, u1, u2) -> None:
+        """A new command per run at ``t`` (s): a non-finite one is rejected (the last valid one
+        holds), a valid one clamped to u_max; an unlatched watchdog clears on it."""
         valid = np.isfinite(u1) & np.isfinite(u2)
         um = self.config.u_max
         self.u = (np.where(valid, clamp(u1, um), self.u[0]),
@@ -194,6 +203,8 @@ class BatchSafety:
             self.watchdog &= ~valid
 
     def output(self, t: float, pitch, yaw) -> tuple:
+        """The voltages to apply per run at ``t`` given the angles (rad): 0 V before the first
+        valid command and while a run's watchdog or envelope fault holds."""
         pe, ye = self.config.pitch_envelope, self.config.yaw_envelope
         inside = (pe.low <= pitch) & (pitch <= pe.high) & (ye.low <= yaw) & (yaw <= ye.high)
         self.envelope |= ~inside
