@@ -1,11 +1,11 @@
 """The share of public callables under src/ with a docstring, reported, and held at least at
-its floor: the floor rises as docstrings land (the target is 95 %), so a change that adds an
-undocumented public function or class below it fails here."""
+its floor, 95 %: a change that adds undocumented public functions or classes below it
+fails here."""
 import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FLOOR = 0.81                    # measured 0.820 (655 of 799) when the floor was last raised
+FLOOR = 0.95                    # the bound; measured 1.000 (799 of 799) when it was set
 
 
 def public_callables():

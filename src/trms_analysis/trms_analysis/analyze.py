@@ -53,6 +53,7 @@ def jsonable(v):
 
 
 def write_json(obj, path) -> None:
+    """``obj`` as indented JSON at ``path`` (numpy values and NaN made JSON's)."""
     Path(path).write_text(json.dumps(jsonable(obj), indent=2, default=str) + '\n')
 
 
@@ -122,6 +123,7 @@ def timing_table(t: dict) -> str:
 
 
 def print_report(metrics: dict, title: str) -> None:
+    """The metrics table and the timing table of a bag's analysis, on stdout."""
     print(format_table({a: metrics[a] for a in AXES}, title))
     print('\ntiming (from the bag)')
     print(timing_table(metrics['timing']))

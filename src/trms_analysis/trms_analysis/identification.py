@@ -164,6 +164,8 @@ class Shooting:
 
     @classmethod
     def of(cls, record: Record, segment_s: float, decimate: int) -> 'Shooting':
+        """The record's segments of ``segment_s`` seconds (a whole number of ``decimate`` steps)
+        within its spans; IdentificationError if none fits."""
         L = max(decimate, int(round(segment_s / record.dt)) // decimate * decimate)
         starts = [a for s0, s1 in record.spans for a in range(s0, s1 - L, L)]
         if not starts:

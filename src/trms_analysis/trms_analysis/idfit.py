@@ -72,6 +72,10 @@ class _Problem:
         self.skip = None        # per Jacobian column, the records it does not change
 
     def predict(self, delta, locs, jacobian: bool):
+        """The segments' simulated angles at the unknowns ``delta`` (in the fit's scaled
+        coordinates) and the segments' initial states ``locs``; with ``jacobian``, the
+        forward-difference columns too (each free unknown, each of the four initial angles and
+        rates), all in one batch."""
         unk = self.unk
         v0 = unk.values(delta)
         cols, lcols = [v0], [locs]

@@ -84,9 +84,11 @@ class LiveView:
             self.offer(topic, time_ns, data)
 
     def url(self) -> str:
+        """The address a Foxglove client connects to."""
         return f'ws://127.0.0.1:{self.port}'
 
     def close(self) -> None:
+        """Close the channels and stop the server."""
         for ch in self.channels.values():
             ch.close()
         self.server.stop()

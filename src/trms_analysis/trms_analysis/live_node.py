@@ -34,6 +34,7 @@ PARAMETERS = (
 
 
 def parameter_table() -> tuple:
+    """The node's parameters (:data:`PARAMETERS`)."""
     return PARAMETERS
 
 
@@ -57,14 +58,17 @@ class LiveNode(Node):
         self.get_logger().info(f'live view on {self.view.url()} (Foxglove WebSocket)')
 
     def forward(self) -> None:
+        """Offer the newest message of each topic to the connected clients."""
         self.view.offer_latest((r, topic, data) for r, _, topic, data in self.taps.take())
 
     def close(self) -> None:
+        """Destroy the taps and stop the view."""
         self.taps.destroy()
         self.view.close()
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_analysis live_node``: the exit code."""
     return run_node('live_node', LiveNode, args)
 
 

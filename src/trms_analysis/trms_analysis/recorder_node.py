@@ -132,6 +132,8 @@ class RawTaps:
                 for topic, sub in self.subs.items()]
 
     def add(self, topic: str, cls) -> None:
+        """Subscribe ``topic`` (message class ``cls``) for raw takes (never dispatched to a
+        callback)."""
         sub = self.node.create_subscription(cls, topic, _not_dispatched, self.qos, raw=True)
         if not callable(getattr(sub.handle, 'take_message', None)):
             raise RuntimeError('rclpy: Subscription.handle.take_message, which the recorder '
@@ -140,6 +142,7 @@ class RawTaps:
         self.subs[topic] = sub
 
     def type_of(self, topic: str) -> str:
+        """The ROS type name of ``topic``'s messages."""
         return type_name(self.subs[topic].msg_type)
 
     def take(self) -> list:
@@ -170,6 +173,7 @@ class RawTaps:
             on_new(topic, types[0])
 
     def destroy(self) -> None:
+        """Destroy the taps' node (its subscriptions with it)."""
         self.node.destroy_node()
 
 
@@ -284,13 +288,16 @@ class RecorderNode(Node):
             self.soon(('enter', topic), lambda topic=topic: self.enter(topic), REGISTER_NS)
 
     def enter(self, topic: str) -> None:
+        """Register ``topic`` in the bag if a take has not already."""
         if topic not in self.writer.topics:         # a take may have entered it meanwhile
             self.register(topic)
 
     def end_chunk_soon(self) -> None:
+        """End the full chunk in the next slack (not on the control path)."""
         self.soon('end chunk', self.end_chunk, self.chunk_end_ns)
 
     def end_chunk(self) -> None:
+        """Write the chunk out if it is still full."""
         if self.writer.chunk_full:                  # a take may have ended it meanwhile
             self.writer.end_chunk()
 
@@ -349,12 +356,15 @@ class RecorderNode(Node):
         self.writer.flush()
 
     def discover(self, deadline_ns=None) -> None:
+        """Subscribe the /trms topics that appeared since the start (``discover``)."""
         def appeared(topic, msgtype):
             self.subscribed(topic, msgtype)
             self.get_logger().info(f'recording {topic} ({msgtype}) as it appeared')
         self.taps.discover(self, appeared)
 
     def close(self) -> None:
+        """Take what is still queued, enter the topics that had no message, and finalize the bag
+        (its metadata with the counts)."""
         t0 = time.monotonic()
         try:
             self.take()                 # what is still queued, and the backlog
@@ -373,6 +383,7 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_analysis recorder_node``: the exit code."""
     return run_node('recorder_node', RecorderNode, args)
 
 

@@ -44,6 +44,8 @@ def clock_ns(raw: bytes) -> int:
 
 @dataclass
 class Playlist:
+    """A bag's messages in replay order: their offsets from the first (ns), topics and CDR
+    payloads, and each topic's type."""
     offsets_ns: np.ndarray                      # (n,) int64, non-decreasing
     topics: list                                # (n,) topic of each message
     payloads: list                              # (n,) serialized CDR
@@ -54,6 +56,7 @@ class Playlist:
 
     @property
     def duration_s(self) -> float:
+        """The recorded span (s): the last message's offset."""
         return float(self.offsets_ns[-1]) * 1e-9 if len(self) else 0.0
 
     def due(self, start: int, elapsed_ns: float, rate: float) -> int:

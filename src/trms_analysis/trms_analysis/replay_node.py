@@ -103,10 +103,13 @@ class ReplayNode(Node):
                                f'{self.playlist.duration_s:.1f} s at rate {self.rate:g}')
 
     def gate_missing(self) -> list:
+        """The readers the start gate still waits for, as words."""
         return missing_peers((f'{t} readers', self.pubs[t].get_subscription_count(), n)
                              for t, n in self.gate.items())
 
     def tick(self) -> None:
+        """Publish every message that is due at the replay's pace (and /clock), and end after
+        the last."""
         if self.done:
             return
         now = time.monotonic()
@@ -131,6 +134,7 @@ class ReplayNode(Node):
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_analysis replay_node``: the exit code."""
     return run_node('replay_node', ReplayNode, args)
 
 

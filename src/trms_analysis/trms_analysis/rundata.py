@@ -60,6 +60,7 @@ class RunData:
 
     @property
     def t(self) -> np.ndarray:
+        """Time from the first sample (s)."""
         return (self.stamp_ns - self.stamp_ns[0]) * 1e-9 if self.stamp_ns.size else self.stamp_ns
 
     def __len__(self) -> int:
@@ -104,6 +105,7 @@ class RunData:
                 & np.isfinite(self.angles()).all(1))
 
     def write_csv(self, path: Path) -> None:
+        """Every sample as a row of ``trajectory.csv`` (:data:`COLUMNS`)."""
         with Path(path).open('w', newline='') as fh:
             w = csv.writer(fh)
             w.writerow(COLUMNS)

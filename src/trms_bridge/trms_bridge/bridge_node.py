@@ -58,6 +58,8 @@ def parameter_table() -> tuple:
 
 
 def calibration_from_params(p: dict) -> Calibration:
+    """The encoders' calibration from the node's ``<axis>_*`` parameters; ConfigError naming the
+    axis."""
     axes = {}
     for axis in ('pitch', 'yaw'):
         try:
@@ -134,6 +136,8 @@ class BridgeNode(SourceNode):
 
     # -- ROS side -------------------------------------------------------------------------------
     def on_command(self, msg: JointState) -> None:
+        """A command (V): to the core (the supervisor checks it), its latency counted; the
+        sample it answers is replied."""
         u1, u2 = cv.efforts(msg)
         stamp = cv.stamp_to_ns(msg.header.stamp)
         self.latency.add(self.get_clock().now().nanoseconds - stamp)
@@ -152,21 +156,26 @@ class BridgeNode(SourceNode):
         return self.started and not self.done
 
     def on_estop(self, msg) -> None:
+        """The e-stop: latched, and 0 V sent to the device at once."""
         super().on_estop(msg)
         if msg.data and self.port is not None:
             self.write(self.core.actuator_frame((0.0, 0.0), enable=False))   # now, not next
 
     def reset_supervisor(self) -> tuple:
+        """Clear the latched faults if the angles allow it: (success, message)."""
         return self.core.reset_faults(time.monotonic())
 
     def on_diag_timer(self) -> None:
         # Samples drive the diagnostics; without samples (port lost) this timer does.
+        """Diagnostics while there are no samples to drive them (port lost, before the start)."""
         if not self.connected or not self.started:
             self.publish_diagnostics(self.get_clock().now().nanoseconds)
 
     # -- serial side ----------------------------------------------------------------------------
     def open_port(self):
         # Never blocks: the spinner's thread reads what is there and comes back.
+        """Open the serial port without blocking, the link's state reset (and zeroing armed);
+        the port."""
         port = serial.Serial(self.port_name, self.baud, timeout=0, write_timeout=0.05)
         port.reset_input_buffer()
         self.core.link_reset()
@@ -233,11 +242,13 @@ class BridgeNode(SourceNode):
             self.port_lost(exc, time.monotonic_ns())
 
     def port_lost(self, exc: Exception, now: int) -> None:
+        """The port failed: closed, reported, retried after ``reconnect_period``."""
         self.close_port()
         self.lost(f'lost {self.port_name}: {exc}')
         self.retry_ns = self.next_sample_ns = now + int(self.reconnect_period * 1e9)
 
     def close_port(self, disable: bool = False) -> None:
+        """Close the port (with ``disable``, 0 V and outputs off sent first)."""
         port, self.port = self.port, None
         if port is None:
             return
@@ -249,6 +260,7 @@ class BridgeNode(SourceNode):
             pass
 
     def lost(self, why: str) -> None:
+        """Record why the link is down (logged once per loss)."""
         if self.connected or not self.last_error:
             self.port_faults += 1
             self.get_logger().error(f'{why}; retrying every {self.reconnect_period:g} s')
@@ -312,11 +324,15 @@ class BridgeNode(SourceNode):
         return True
 
     def summary_values(self) -> dict:
+        """The periodic summary line's values: faults, the device's flags, late commands, the
+        on-time share."""
         return {'faults': self.core.safety.fault_text(), 'device': self.core.device_flags(),
                 'late commands': self.core.late_commands,
                 'on time': f'{self.latency.summary()["on_time_fraction"]:.3f}'}
 
     def collect_rest(self, body: pr.Sensor) -> None:
+        """One sample at rest towards zeroing: with enough of them, both encoders zeroed at
+        their median (refused if the beam moved)."""
         self.rest.append((body.pitch_counts, body.yaw_counts))
         if len(self.rest) < self.zero_samples:
             return
@@ -334,6 +350,8 @@ class BridgeNode(SourceNode):
                                f'yaw offset {yaw.offset} counts')
 
     def publish_diagnostics(self, stamp_ns: int) -> None:
+        """/diagnostics at ``stamp_ns``: the link, the device, the faults, the counters and the
+        loop's figures."""
         c, s, d = self.core, self.core.safety, self.decoder
         device_off = bool(c.status & pr.ST_OUTPUTS_OFF)
         level = ERROR if (s.faulted or not self.connected or device_off) else \
@@ -361,11 +379,13 @@ class BridgeNode(SourceNode):
         self.pub_diag.publish(msg)
 
     def close(self) -> None:
+        """The node ends: no further sample, 0 V and outputs off sent, the port closed."""
         self.next_sample_ns = None
         self.close_port(disable=True)
 
 
 def main(args=None) -> int:
+    """``ros2 run trms_bridge bridge_node``: the exit code."""
     return run_node('bridge_node', BridgeNode, args)
 
 

@@ -40,6 +40,9 @@ SPIN_US = 150           # run(): the last part of the wait for a sample, on the 
 
 
 class DeviceEmulator:
+    """The rig's device in software: the plant core behind the serial protocol (SENSOR frames at
+    ``rate_hz``, ACTUATOR frames applied, the device's watchdog), as the reference firmware
+    behaves."""
     def __init__(self, plant: TrmsPlant, calibration: Calibration, rate_hz: int = 1000,
                  watchdog_ms: int = 50, u_limit: float = 2.5):
         self.plant = plant
@@ -69,18 +72,23 @@ class DeviceEmulator:
 
     @property
     def time_us(self) -> int:
+        """The device's clock (us): samples times the period."""
         return self.k * self.period_us
 
     def hello(self) -> pr.Hello:
+        """The HELLO frame the device answers a connection with."""
         return pr.Hello(pr.VERSION, FIRMWARE[0], FIRMWARE[1], 0, self.rate_hz,
                         self.watchdog_us // 1000, self.calibration.pitch.counts_per_turn,
                         self.calibration.yaw.counts_per_turn)
 
     def send(self, body) -> None:
+        """Queue one frame to the host with the device's next sequence number."""
         self.out += pr.encode(body, self.seq)
         self.seq = (self.seq + 1) & 0xFFFF
 
     def receive(self, data: bytes) -> None:
+        """Bytes from the host: actuator frames applied (clamped), hello requests answered,
+        decoding errors counted."""
         errors = self.decoder.crc_errors + self.decoder.bad_headers
         for f in self.decoder.feed(data):
             body = f.body
@@ -99,6 +107,8 @@ class DeviceEmulator:
             self.rx_error = True
 
     def watchdog(self) -> bool:
+        """Whether the device's watchdog holds 0 V (no ACTUATOR frame for longer than
+        ``watchdog_ms``)."""
         return (self.last_actuator_us is None
                 or self.time_us - self.last_actuator_us > self.watchdog_us)
 
@@ -234,6 +244,8 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
 
 
 def main(argv=None) -> int:
+    """``python -m trms_bridge.emulator --link PATH``: the device behind a pseudo-terminal,
+    until stopped."""
     ap = argparse.ArgumentParser(prog='trms_bridge.emulator',
                                  description='The TRMS device (plant model) behind a pty.')
     ap.add_argument('--link', required=True, help='path of the port to create (a symlink)')

@@ -151,9 +151,11 @@ class Pwm(ctypes.Structure):
         library().trms_pwm_init(ctypes.byref(self), top, full_scale_mv)
 
     def compare(self, mv: int) -> int:
+        """The timer's compare value for ``mv`` millivolts (the firmware's conversion)."""
         return library().trms_pwm_compare(ctypes.byref(self), mv)
 
     def mv(self, compare: int) -> int:
+        """The millivolts a compare value stands for (the inverse)."""
         return library().trms_pwm_mv(ctypes.byref(self), compare)
 
 
@@ -215,19 +217,24 @@ class Board:
         self.compares.append((main, tail))
 
     def host_sends(self, data: bytes) -> None:
+        """Bytes from the host into the board's receive buffer."""
         self.rx += data
 
     def sample(self, now_us: int) -> None:
+        """The board's sample interrupt at ``now_us`` (the firmware's sample loop)."""
         library().trms_board_sample(ctypes.byref(self.device), ctypes.byref(self._b),
                                     now_us & 0xFFFFFFFF)
 
     def poll(self, now_us: int) -> None:
+        """The board's main-loop poll at ``now_us`` (received bytes, the watchdog)."""
         library().trms_board_poll(ctypes.byref(self.device), ctypes.byref(self._b),
                                   now_us & 0xFFFFFFFF)
 
 
 @lru_cache(maxsize=None)
 def library() -> ctypes.CDLL:
+    """The firmware's host port as a shared library (built on first use), its functions'
+    argument types declared."""
     lib = ctypes.CDLL(str(build('host')))
     lib.trms_crc16.restype = ctypes.c_uint16
     lib.trms_crc16.argtypes = [ctypes.c_char_p, ctypes.c_size_t, ctypes.c_uint16]
@@ -273,6 +280,7 @@ def library() -> ctypes.CDLL:
 
 
 def crc16(data: bytes) -> int:
+    """The protocol's CRC-16 of ``data``, computed by the firmware."""
     return library().trms_crc16(data, len(data), 0xFFFF)
 
 
@@ -300,6 +308,7 @@ class Decoder:
         library().trms_decoder_init(ctypes.byref(self._d))
 
     def feed(self, data: bytes) -> list:
+        """Bytes into the firmware's decoder: the complete frames as (type, seq, payload)."""
         lib, d, f, out = library(), ctypes.byref(self._d), _Frame(), []
         fp = ctypes.byref(f)
         for b in data:
@@ -310,6 +319,8 @@ class Decoder:
         return out
 
     def counters(self) -> dict:
+        """The firmware decoder's counters: frames, CRC errors, bad headers, bytes skipped,
+        sequence gaps."""
         d = self._d
         return {'frames': d.frames, 'crc_errors': d.crc_errors, 'bad_headers': d.bad_headers,
                 'skipped_bytes': d.skipped_bytes, 'seq_gaps': d.seq_gaps}
@@ -322,6 +333,7 @@ class _Counters:
         self._device = device
 
     def counters(self) -> dict:
+        """The device's receive counters, as the Python decoder's."""
         d = self._device._d.rx
         return {'frames': d.frames, 'crc_errors': d.crc_errors, 'bad_headers': d.bad_headers,
                 'skipped_bytes': d.skipped_bytes, 'seq_gaps': d.seq_gaps}
@@ -356,10 +368,12 @@ class FirmwareDevice:
 
     @property
     def time_us(self) -> int:
+        """The device's clock (us): samples times the period."""
         return self.k * self.period_us
 
     @property
     def actuator_frames(self) -> int:
+        """ACTUATOR frames the device has applied."""
         return self._d.actuator_frames
 
     def _take(self) -> bytes:
@@ -368,6 +382,8 @@ class FirmwareDevice:
         return out
 
     def measure(self) -> bytes:
+        """The plant's angles as encoder counts through the firmware: the SENSOR frame bytes to
+        send."""
         psi, phi = self.plant.measure()
         self._lib.trms_device_measure(ctypes.byref(self._d), self.time_us & 0xFFFFFFFF,
                                       self.calibration.pitch.counts(psi),
@@ -375,10 +391,12 @@ class FirmwareDevice:
         return self._take()
 
     def receive(self, data: bytes) -> None:
+        """Bytes from the host, handled by the firmware at the device's time."""
         self._lib.trms_device_receive(ctypes.byref(self._d), data, len(data),
                                       self.time_us & 0xFFFFFFFF)
 
     def advance(self) -> None:
+        """One period: the firmware's outputs (its watchdog included) drive the plant."""
         m, t = ctypes.c_int16(), ctypes.c_int16()
         self._lib.trms_device_outputs(ctypes.byref(self._d), self.time_us & 0xFFFFFFFF, 0,
                                       ctypes.byref(m), ctypes.byref(t))

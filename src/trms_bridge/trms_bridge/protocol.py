@@ -104,6 +104,7 @@ CODES = {cls: code for code, cls in TYPES.items()}
 
 @dataclass(frozen=True)
 class Frame:
+    """A decoded frame: its sequence number and its body (one of the frame types)."""
     seq: int
     body: object
 

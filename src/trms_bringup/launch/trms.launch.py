@@ -75,6 +75,8 @@ def _graph(context, *args, **kwargs):
 
 
 def generate_launch_description():
+    """The launch's arguments (scenario, law, mode, layout, bag, compress, live) and the graph
+    they build (the module's docstring)."""
     return LaunchDescription([
         DeclareLaunchArgument('scenario', default_value=DEFAULT_SCENARIO,
                               description='scenario name or YAML path'),

@@ -65,6 +65,8 @@ class BatchPlant(TrmsPlant):
         super().__init__(config)
 
     def reset(self, x0=None, rng=None) -> tuple:
+        """Every run's state to ``x0`` (or the configuration's), one generator per run's seed;
+        the state as arrays."""
         x = super().reset(x0, rng)
         runs = len(self.seeds)
         self.x = tuple(v + np.zeros(runs) for v in x)
@@ -74,6 +76,8 @@ class BatchPlant(TrmsPlant):
         return self.x
 
     def measure(self) -> tuple:
+        """Every run's encoder angles (rad): the zero offsets, the noise of its own generator,
+        the quantization."""
         psi, phi = self.x[0], self.x[2]
         if self._zero is not None:
             psi, phi = psi + self._zero[0], phi + self._zero[1]
@@ -105,6 +109,7 @@ class BatchResult:
         return self.truth.shape[2]
 
     def run(self, k: int) -> 'RunView':
+        """Run ``k``'s series, as a single engine's result holds them."""
         return RunView(self.t, self.truth[:, :, k], self.reference, self.command[:, :, k],
                        self.applied[:, :, k])
 
@@ -213,6 +218,8 @@ class BatchEngine:
         self.period_ns, self.dt = self.single.period_ns, self.single.dt
 
     def run(self, steps: int | None = None) -> BatchResult:
+        """Run ``steps`` periods (default: the scenario's) of every run together; the
+        :class:`BatchResult`."""
         n = self.base.steps if steps is None else steps
         runs = len(self.scenarios)
         single = self.single
@@ -244,4 +251,5 @@ class BatchEngine:
 
 
 def run_batch(scenarios: list, steps: int | None = None) -> BatchResult:
+    """The scenarios (alike but for the plant's draws) run together on the batch engine."""
     return BatchEngine(scenarios).run(steps)

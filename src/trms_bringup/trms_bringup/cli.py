@@ -44,6 +44,7 @@ VERBS = (add_run, add_sim, add_analyze, add_compare, add_replay, add_reproduce,
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``trms`` parser: one subparser per verb (:data:`VERBS`)."""
     ap = argparse.ArgumentParser(prog='trms', description='TRMS ROS 2 control stack.')
     sub = ap.add_subparsers(dest='verb', metavar='VERB')
     for add in VERBS:
@@ -52,6 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """``trms VERB ...``: the verb's exit code (2 for a bad option or scenario, one line on
+    stderr)."""
     ap = build_parser()
     if argv is None:
         import argcomplete

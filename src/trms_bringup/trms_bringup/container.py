@@ -60,6 +60,8 @@ def node_parameters(name: str) -> tuple:
 
 
 def main(argv=None) -> int:
+    """``trms_container NODE... --ros-args ...``: the named nodes in this process, on one
+    executor; the exit code."""
     argv = list(sys.argv if argv is None else argv)
     cut = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     names = argv[1:cut]

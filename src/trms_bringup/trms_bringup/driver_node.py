@@ -66,6 +66,7 @@ class Observer(Node):
 
     @property
     def done(self) -> bool:
+        """Whether every sample of the run has been seen."""
         return len(self.measurements) >= self.samples
 
     @property
@@ -78,34 +79,44 @@ class Observer(Node):
         return int(vals.get('steps', 0))
 
     def on_measurement(self, msg: JointState) -> None:
+        """Keep a measurement (stamp, pitch, yaw)."""
         self.measurements.append((cv.stamp_to_ns(msg.header.stamp),) + tuple(cv.angles(msg)))
 
     def on_applied(self, msg: JointState) -> None:
+        """Keep an applied voltage (stamp, u1, u2)."""
         self.applied.append((cv.stamp_to_ns(msg.header.stamp),) + tuple(cv.efforts(msg)))
 
     def on_truth(self, msg: JointState) -> None:
+        """Keep a true state (stamp and the seven states)."""
         self.truth.append((cv.stamp_to_ns(msg.header.stamp),) + cv.state_from_msg(msg))
 
     def on_estimate(self, msg: JointState) -> None:
+        """Keep an estimate (stamp and the seven states)."""
         self.estimates.append((cv.stamp_to_ns(msg.header.stamp),) + cv.state_from_msg(msg))
 
     def on_command(self, msg: JointState) -> None:
+        """Keep a command (stamp, u1, u2)."""
         self.commands.append((cv.stamp_to_ns(msg.header.stamp),) + tuple(cv.efforts(msg)))
 
     def on_reference(self, msg: JointTrajectory) -> None:
+        """Keep a reference's angles (stamp, pitch, yaw)."""
         stamp, now, _, _ = reference_from_msg(msg)
         self.references.append((stamp, now[0][0], now[1][0]))
 
     def run_data(self, info=None):
+        """What was seen, as a :class:`~trms_analysis.rundata.RunData` aligned on the
+        measurements."""
         from trms_analysis.rundata import RunData
         return RunData.from_records(self.measurements, self.references, self.commands,
                                     self.applied, self.truth, info, self.estimates)
 
     def on_diag(self, msg: DiagnosticArray) -> None:
+        """Keep each status of a diagnostics message, by name."""
         for s in msg.status:
             self.diagnostics.setdefault(s.name, []).append(s)
 
     def last_diagnostics(self, name: str = 'trms/plant'):
+        """The last status named ``name`` (None before any)."""
         got = self.diagnostics.get(name)
         return got[-1] if got else None
 
@@ -123,6 +134,8 @@ class LockstepDriver(Observer):
         self.writer = cv.command_writer()
 
     def on_measurement(self, msg: JointState) -> None:
+        """A measurement: kept, and answered with the policy's voltages stamped with it
+        (lockstep: the plant waits for them)."""
         k = len(self.measurements)
         super().on_measurement(msg)
         if k >= self.samples:
@@ -145,4 +158,5 @@ class Counter(Node):
                                             raw=True)
 
     def on_message(self, data) -> None:
+        """Count one message."""
         self.count += 1

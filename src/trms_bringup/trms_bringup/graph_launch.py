@@ -105,6 +105,7 @@ class Graph:
         return n
 
     def check(self, allow_exit: tuple = ()) -> None:
+        """GraphError if a process has exited (with 0, those in ``allow_exit`` may)."""
         for p in self.procs:
             code = p.poll()
             if code is not None and not (p.name in allow_exit and code == 0):
@@ -130,6 +131,7 @@ class Graph:
         return time.monotonic() - start
 
     def spin_for(self, seconds: float) -> None:
+        """Spin this process's nodes for ``seconds``."""
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.02)
@@ -143,6 +145,8 @@ class Graph:
         return proc.poll()
 
     def stop(self) -> dict:
+        """Stop every process, take this process's nodes down and release the domain lease; the
+        exit codes (a second call returns them again)."""
         if self._stopped:
             return self.exit_codes
         self._stopped = True
@@ -164,6 +168,8 @@ class Graph:
 
 @dataclass
 class LockstepResult:
+    """An open-loop run's result: the driver node, the processes' exit codes, the wall time, the
+    run folder and the bag."""
     driver: object
     exit_codes: dict
     wall_s: float

@@ -127,6 +127,7 @@ class NodeSpec:
 
     @property
     def fqn(self) -> str:
+        """The node's fully qualified name."""
         return f'/trms/{self.name}'
 
 
@@ -147,6 +148,7 @@ class ProcessSpec:
 
     @property
     def module(self) -> str:
+        """The module a process runs: its one node's, or the container's."""
         return self.nodes[0].module if len(self.nodes) == 1 else 'trms_bringup.container'
 
     @property

@@ -21,6 +21,7 @@ class HostsUnavailable(RuntimeError):
 
 @dataclass(frozen=True)
 class Host:
+    """One of two emulated hosts: its network namespace, its address and its end of the link."""
     netns: str              # the network namespace
     addr: str               # its address on the link
     device: str             # its end of the veth pair

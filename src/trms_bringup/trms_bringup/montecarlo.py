@@ -114,6 +114,7 @@ def draws(base: dict, runs: int, spread: Spread, seed: int = 0) -> list:
 
 
 def with_law(mapping: dict, law: str) -> dict:
+    """A copy of the scenario mapping with the controller's ``law``."""
     d = copy.deepcopy(mapping)
     d['controller'] = dict(d['controller'], law=law)
     return d
@@ -320,6 +321,8 @@ def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
 
 
 def worst_yaml(mapping: dict, law: str, command: str, k: int) -> str:
+    """The YAML of run ``k`` (the worst for ``law``) as a scenario of its own, the command that
+    drew it in its description."""
     d = with_law(mapping, law)
     d['name'] = f'{mapping["name"]}-{law}'
     d['description'] = (f'Monte Carlo run {k} (the worst for {law}) of `{command}`: the drawn '
@@ -338,6 +341,8 @@ def _fmt(v) -> str:
 
 def report_table(result: dict, keys=('settling_time', 'overshoot_pct', 'steady_state_error',
                                      'ITAE', 'chattering_tv')) -> str:
+    """The study's table per law and axis (mean, p5, p50, p95, worst of each metric, the share
+    within the bounds), as Markdown."""
     lines = ['| law | within bounds | axis | metric | mean | p5 | p50 | p95 | worst | '
              'undefined |', '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
     for law, s in result['laws'].items():
@@ -353,6 +358,8 @@ def report_table(result: dict, keys=('settling_time', 'overshoot_pct', 'steady_s
 
 
 def figures(out: Path, scn, items_by_law: dict) -> list:
+    """A box plot per metric and the p5-p95 envelope of the angles per law, into ``out``; the
+    files."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -398,6 +405,7 @@ def figures(out: Path, scn, items_by_law: dict) -> list:
 
 def write_report(out: Path, scn, result: dict, items_by_law: dict, mappings: list,
                  command: str) -> None:
+    """``report.md``, ``summary.json``, the worst runs' YAML and the figures into ``out``."""
     import json
     out.mkdir(parents=True, exist_ok=True)
     for law, s in result['laws'].items():

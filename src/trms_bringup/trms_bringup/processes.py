@@ -70,6 +70,7 @@ class DomainLease:
         raise RuntimeError('no free ROS domain ID (all 101 leased by other TRMS runs)')
 
     def release(self) -> None:
+        """Give the domain back (its lock file closed)."""
         if self.fh is not None:
             self.fh.close()
             self.fh = None
@@ -125,6 +126,8 @@ class NodeProcess:
     proc: subprocess.Popen | None = None
 
     def start(self) -> 'NodeProcess':
+        """Start the process in a session of its own, its output into its log, told to end with
+        this process; itself."""
         cmd = [sys.executable, '-m', self.module] + list(self.extra_args)
         if self.params_file is not None:
             cmd += ['--ros-args', '--params-file', str(self.params_file)]
@@ -141,12 +144,15 @@ class NodeProcess:
 
     @property
     def pid(self) -> int:
+        """The process's id."""
         return self.proc.pid
 
     def poll(self) -> int | None:
+        """Its exit code, None while it runs (or before it started)."""
         return self.proc.poll() if self.proc is not None else None
 
     def wait(self, timeout: float) -> int | None:
+        """Its exit code within ``timeout`` seconds, None if it still runs."""
         try:
             return self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:

@@ -26,6 +26,9 @@ CLOCK = '/clock'
 
 @dataclass
 class ReplayResult:
+    """A replay's result: the new bag (re-runs), the topics replayed, the wall time, the exit
+    codes and, for a re-run, its output topic and the outputs expected, produced and compared
+    with the original's."""
     bag: Path | None                    # the new bag (re-runs only)
     replayed_topics: list
     wall_s: float
@@ -87,6 +90,8 @@ def rerun_plan(rerun: str, scn, recorded: dict, source: str | None = None) -> tu
 def replay_graph(bag_path, run_dir: Path, *, rerun: str | None = None, scn=None,
                  rate: float = 1.0, topics=None, domain_id: int | None = None,
                  source: str | None = None, progress: Callable | None = None) -> ReplayResult:
+    """Replay ``bag_path``; with ``rerun`` (estimator or controller), that node re-run on the
+    recorded inputs on a private domain, its outputs recorded and compared."""
     from trms_analysis.bag import BagError, read_bag
     try:
         original = read_bag(bag_path)

@@ -38,6 +38,8 @@ BOUNDS = {'settling_time': 6.0, 'overshoot_pct': 5.0, 'steady_state_error_pct': 
 
 @dataclass(frozen=True)
 class Case:
+    """One of the paper's cases: its key (4.1, 4.1d, ...), the scenario, whether its disturbance
+    is on, its title."""
     key: str
     scenario: str
     disturbed: bool = True
@@ -53,10 +55,13 @@ QUICK = (('4.3',), ('ismc',), ('truth',))      # the short form CI runs
 
 
 def case(key: str) -> Case:
+    """The case of ``key``."""
     return next(c for c in CASES if c.key == key)
 
 
 def scenario_for(c: Case, law: str, source: str):
+    """The case's scenario with ``law`` from ``source`` (its disturbance removed for an
+    undisturbed case)."""
     d = copy.deepcopy(load_yaml(load_scenario(c.scenario).path))
     d['controller'].update(law=law, source=source)
     if not c.disturbed:
@@ -160,6 +165,8 @@ def _f(v, digits=3) -> str:
 
 
 def table4(results, paper) -> str:
+    """Table 4's shape (step figures without and with the disturbance), the paper's printed
+    values beside ours, as Markdown."""
     head = ('| law | axis | | settling (s) | rise (s) | overshoot (%) | e_ss (rad) '
             '| settling, disturbed | rise | overshoot | e_ss |\n'
             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
@@ -188,6 +195,8 @@ TABLE6_COLUMNS = ('ISE', 'IAE', 'ITSE', 'ITAE', 'u_norm', 'u_avg', 'e_rms', 'e_M
 
 
 def table6(results, paper, key: str = '4.1d') -> str:
+    """Table 6's shape (error indices and control energy of case ``key``), the paper's beside
+    ours, as Markdown."""
     rows = ['| law | axis | | ' + ' | '.join(TABLE6_COLUMNS) + ' |',
             '| --- | --- | --- |' + ' --- |' * len(TABLE6_COLUMNS)]
     for law in LAWS:
@@ -203,6 +212,7 @@ def table6(results, paper, key: str = '4.1d') -> str:
 
 
 def bounds_table(results) -> str:
+    """The control bounds per case, law and state source, as Markdown."""
     rows = ['| case | law | truth | observer | ured |', '| --- | --- | --- | --- | --- |']
     for key in ('4.1d', '4.3'):
         for law in LAWS:
@@ -337,6 +347,7 @@ def _indices_energy_and_estimate_claims(claim, results) -> None:
 
 # -- figures and the report --------------------------------------------------------------------
 def figures(results, out: Path) -> list:
+    """One figure per case (angles against references, voltages) into ``out``; the files."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -367,6 +378,7 @@ def figures(results, out: Path) -> list:
 
 
 def report(results, out: Path, wall_s: float) -> Path:
+    """Write ``report.md`` (claims, tables, bounds, figures) into ``out``; its path."""
     paper = load_yaml(config_dir('trms_bringup') / 'paper' / 'tables.yaml')
     figs = figures(results, out)
     lines = ['# The paper\'s simulation cases, reproduced', '',

@@ -87,6 +87,7 @@ def to_gains(u, space: list, base: dict) -> dict:
 
 
 def to_unit(gains: dict, space: list) -> np.ndarray:
+    """The gains as a point of the unit cube of the search ``space`` (log-scaled where it says)."""
     out = []
     for axis, gain, low, high, log in space:
         g = min(max(float(gains[axis][gain]), low), high)
@@ -148,6 +149,7 @@ def _valid(law: str, gains: dict) -> bool:
 
 
 def gain_file_text(law: str, gains: dict, header: list) -> str:
+    """A gain file for ``law`` (``config/controllers`` form), ``header`` as its comment."""
     body = {'/trms/controller': {'ros__parameters': {law: {
         a: {g: float(f'{v:.6g}') for g, v in gains[a].items()} for a in AXES}}}}
     return ''.join(f'# {line}\n' for line in header) + yaml.safe_dump(body, sort_keys=False)

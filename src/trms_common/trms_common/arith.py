@@ -21,6 +21,7 @@ _ndarray = np.ndarray
 
 
 def is_array(v) -> bool:
+    """Whether ``v`` is a numpy array (a batch) rather than a float (one run)."""
     return v.__class__ is _ndarray
 
 
@@ -69,12 +70,14 @@ def sgn(v):
 
 
 def copysign(a, b):
+    """``a`` with the sign of ``b``, elementwise for arrays."""
     if a.__class__ is _ndarray or b.__class__ is _ndarray:
         return np.copysign(a, b)
     return math.copysign(a, b)
 
 
 def sqrt(v):
+    """The square root, numpy's for an array, math's for a float."""
     return np.sqrt(v) if v.__class__ is _ndarray else math.sqrt(v)
 
 

@@ -29,6 +29,8 @@ class StartGate:
         self.said, self.said_at = None, 0.0
 
     def poll(self, now: float | None = None) -> str:
+        """'open', 'wait' or 'timeout' now (``now``: monotonic seconds), saying what is missing
+        when that changes."""
         now = time.monotonic() if now is None else now
         missing = self.missing()
         if self.log is not None and (missing != self.said or now - self.said_at >= self.REPORT_S):

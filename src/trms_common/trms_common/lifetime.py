@@ -57,6 +57,8 @@ class StopRequest:
         self.signum = signum
 
     def install(self) -> 'StopRequest':
+        """Install the handlers of SIGINT and SIGTERM (the old ones kept for :meth:`restore`);
+        itself."""
         for sig in self.SIGNALS:
             self._saved[sig] = signal.signal(sig, self._handle)
         return self
@@ -156,6 +158,7 @@ class ExitBound:
                 pass
 
     def cancel(self) -> None:
+        """The process ended in time: cancel the bound."""
         faulthandler.cancel_dump_traceback_later()
         if self._timer is not None:
             self._libc.timer_delete(self._timer)

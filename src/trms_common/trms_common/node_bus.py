@@ -148,9 +148,12 @@ class LocalPublisher:
         node.__dict__.setdefault('local_publishers', []).append(self)
 
     def get_subscription_count(self) -> int:
+        """The middleware publisher's matched readers."""
         return self.publisher.get_subscription_count()
 
     def publish(self, data: bytes) -> None:
+        """Publish ``data`` (CDR bytes): to the process's own subscribers on the bus when it
+        runs, and through the middleware to readers outside."""
         bus = self.bus
         if bus is None:
             self.publisher.publish(data)

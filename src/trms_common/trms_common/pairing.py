@@ -11,6 +11,7 @@ from .config import ConfigError
 
 
 class StampPairing:
+    """Two streams paired by stamp, whichever half comes first (see the module)."""
     def __init__(self, limit: int = 1000):
         self.limit = limit
         self._waiting = ({}, {})          # left halves, right halves, by stamp
@@ -35,6 +36,7 @@ class StampPairing:
 
     @property
     def waiting_left(self) -> int:
+        """Left halves still waiting for their partner."""
         return len(self._waiting[0])
 
 

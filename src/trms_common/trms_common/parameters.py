@@ -72,6 +72,7 @@ class Param:
 
     @property
     def kind(self) -> type:
+        """The parameter's type (list for a list of numbers)."""
         return type(self.default) if not isinstance(self.default, tuple) else list
 
     def constraint(self) -> str:
@@ -172,6 +173,7 @@ def _flow(value: Any) -> str:
 
 
 def defaults(table: Iterable[Param]) -> dict:
+    """Each parameter's default, by name."""
     return {p.name: (list(p.default) if p.kind is list else p.default) for p in table}
 
 

@@ -82,9 +82,11 @@ class Spinner:
         self.poll_at = 0
 
     def ok(self) -> bool:
+        """Whether to go on: the context is up and no stop was asked."""
         return rclpy.ok(context=self.context) and not self.stop
 
     def finished(self) -> bool:
+        """Whether every node that ends by itself has, or one gave up."""
         if any(getattr(n, 'exit_code', 0) for n in self.finishing):
             return True                 # a node gave up (e.g. its start gate timed out)
         return bool(self.finishing) and all(n.done for n in self.finishing)
@@ -140,6 +142,7 @@ class Spinner:
         self.poll_at = time.monotonic_ns() + BUS_POLL_NS
 
     def run(self) -> None:
+        """Spin until finished or stopped, the bus detached afterwards."""
         try:
             self._run()
         finally:

@@ -66,4 +66,5 @@ class StateArrayWriter:
         self.pack = skeleton(self.prototype).packer('data')
 
     def fill(self, stamp_ns: int, values) -> bytes:
+        """``/trms/controller/state``'s CDR bytes: the stamp (s) then ``values``."""
         return self.pack((stamp_ns * 1e-9, *values))

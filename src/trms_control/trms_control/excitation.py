@@ -157,6 +157,7 @@ class Excitation:
         return bool(self.rows or self.signals[0] or self.signals[1])
 
     def reset(self) -> None:
+        """The guard's reference and rate filter back to their start."""
         self._yaw0 = None
         self._last = None           # (t, yaw) of the previous sample
         self._rate = 0.0            # the measured yaw's rate, filtered (RATE_FILTER_S)

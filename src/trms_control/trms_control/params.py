@@ -19,6 +19,7 @@ NODE = '/trms/controller'
 
 
 def gain_files(folder: Path | None = None) -> list:
+    """The gain files (``config/controllers/*.yaml``), sorted."""
     return sorted((folder or config_dir('trms_control') / 'controllers').glob('*.yaml'))
 
 

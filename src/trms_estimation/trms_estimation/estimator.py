@@ -49,6 +49,7 @@ class EstimatorConfig:
 
     @property
     def imperfect_actuator(self) -> bool:
+        """Whether a dead zone or an offset stands between the applied voltages and the model."""
         return any(self.dead_zone) or any(self.voltage_offset)
 
 
@@ -109,6 +110,7 @@ class Estimator:
         self.rotor_gain = (ured['pitch']['rotor_gain'], ured['yaw']['rotor_gain'])
 
     def reset(self) -> None:
+        """The observer, the UREDs and the rotor model back to their start."""
         self.observer.reset()
         for u in self.ureds:
             u.reset()

@@ -41,6 +41,7 @@ class Tracer:
         self.ops = []
 
     def emit(self, op: str, *operands) -> 'Sym':
+        """Record one operation on its operands; the symbol of its result."""
         name = f't{len(self.ops)}'
         self.ops.append((name, op, tuple(_operand(v) for v in operands)))
         return Sym(self, name)
@@ -247,6 +248,7 @@ def generate() -> str:
 
 
 def main(argv=None) -> int:
+    """``python -m trms_plant.codegen [--check]``: write the header, or exit 1 if it is stale."""
     ap = argparse.ArgumentParser(description='Write (or check) trms_plant/_dynamics.h.')
     ap.add_argument('--check', action='store_true',
                     help='exit 1 if the header differs from what would be written')

@@ -45,6 +45,7 @@ class Disturbance:
 
     @property
     def index(self) -> int:
+        """The channel's index in d = (d2a, d3a, d2b, d3b)."""
         return CHANNELS.index(self.channel)
 
 
@@ -113,6 +114,7 @@ class DisturbanceSchedule:
         self._last = float(max((e for _, e in spans), default=-math.inf))
 
     def reset(self) -> None:
+        """The gusts' filter states to 0."""
         self._gust = [0.0] * len(self.disturbances)
 
     def evaluate(self, t: float, dt: float, rng) -> tuple:

@@ -86,6 +86,7 @@ class PlantParams:
         return tuple(n for n in PARAMETER_NAMES if getattr(self, n) != 0.0)
 
     def as_dict(self) -> dict:
+        """The parameters by name (the set's name included)."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
@@ -113,6 +114,7 @@ class Limits:
 
     @classmethod
     def parse(cls, value: Any, name: str) -> 'Limits':
+        """A (low, high) pair from a two-element list; ConfigError naming ``name`` otherwise."""
         if isinstance(value, Limits):
             return value
         if not isinstance(value, (list, tuple)) or len(value) != 2:

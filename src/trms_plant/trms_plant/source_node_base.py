@@ -40,6 +40,7 @@ DIAG_COST_S = 0.35e-3
 
 
 def safety_config_from_params(p: dict) -> SafetyConfig:
+    """The safety limits from the node's parameters."""
     return SafetyConfig.from_values(p['u_max'], p['watchdog_timeout'], p['latch_watchdog'],
                                     p['pitch_envelope'], p['yaw_envelope'])
 
@@ -85,6 +86,7 @@ class SourceNode(Node):
                  self.start_applied_peers)]
 
     def peers_missing(self) -> list:
+        """The start gate's missing peers, as words."""
         return missing_peers(self.gate_checks())
 
     # -- diagnostics ------------------------------------------------------------------------
@@ -102,6 +104,7 @@ class SourceNode(Node):
                                                 self.summary_values()))
 
     def publish_diagnostics(self, stamp_ns: int) -> None:
+        """/diagnostics at ``stamp_ns`` (each source its own)."""
         raise NotImplementedError
 
     def summary_values(self) -> dict:
@@ -110,6 +113,7 @@ class SourceNode(Node):
 
     # -- safety -----------------------------------------------------------------------------
     def on_estop(self, msg: Bool) -> None:
+        """/trms/estop true: latch the e-stop (0 V until the faults are reset)."""
         if msg.data:
             self.supervisor.estop()
             self.get_logger().warn('e-stop: 0 V until /trms/reset_faults')
@@ -133,6 +137,7 @@ class SourceNode(Node):
         raise NotImplementedError
 
     def on_reset_faults(self, request, response):
+        """/trms/reset_faults: clear the latched faults if the state allows it, with the reason."""
         ok, text = self.reset_supervisor()
         response.success, response.message = ok, text
         self.get_logger().info(f'reset_faults: {text}')
