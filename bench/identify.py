@@ -2,7 +2,7 @@
 plan's bags, judged afterwards.
 
 Usage: .venv/bin/python bench/identify.py [--rigs 10] [--seed 0] [--in-process] [--control]
-       [--tune-budget N] [--rig-path] [--reuse] [--out DIR]
+       [--tune-budget N] [--rig-path] [--reuse | --refit] [--segment S] [--out DIR]
 
 Each rig: the full-fidelity plant on the Feedback 33-949 set with every parameter multiplied
 by a seeded factor in [0.8, 1.2], the plan's noise and 4096-count encoders, a dead zone up to
@@ -206,15 +206,23 @@ def tuned_tsmc(ident_dir: Path, budget: int, work: Path) -> str:
 
 
 def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget: int,
-            reuse: bool = False, rig_path: bool = False) -> dict:
+            reuse: bool = False, rig_path: bool = False, refit: bool = False,
+            segment_s: float | None = None) -> dict:
     plant, truth = draw_rig(seed)
     rig = work / f'rig{seed}'
     t0 = time.perf_counter()
     done = rig / 'identified' / 'report.json'
     reused = reuse and done.is_file()        # recorded and identified by an earlier call
+    recorded = refit and all((rig / n / 'bag').is_dir() for n, *_ in PLAN)
+    seg = {} if segment_s is None else {'segment_s': segment_s}
     record_s = t1 = 0.0
     if reused:
         rep = json.loads(done.read_text())
+    elif recorded:                          # the bags of an earlier call, fitted again
+        t1 = time.perf_counter()
+        bags = {n: rig / n / 'bag' for n, *_ in PLAN}
+        rep = identify([bags[n] for n, *_ in PLAN if n.startswith('id_')], rig / 'identified',
+                       validate=[bags[n] for n, *_ in PLAN if n.startswith('val')], **seg)
     elif graph:
         paths = write_plan(rig / 'plan', plant=plant)
         if rig_path:
@@ -229,7 +237,7 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         record_s = time.perf_counter() - t0
         t1 = time.perf_counter()
         rep = identify([bags[n] for n, *_ in PLAN if n.startswith('id_')], rig / 'identified',
-                       validate=[bags[n] for n, *_ in PLAN if n.startswith('val')])
+                       validate=[bags[n] for n, *_ in PLAN if n.startswith('val')], **seg)
     else:
         from trms_bringup import identify as ident_mod
         scns = plan_scenarios(plant=plant)
@@ -238,7 +246,8 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         t1 = time.perf_counter()
         rep = ident_mod.identify_records([recs[n] for n in recs if n.startswith('id_')],
                                          rig / 'identified',
-                                         validate=[recs[n] for n in recs if n.startswith('val')])
+                                         validate=[recs[n] for n in recs if n.startswith('val')],
+                                         **seg)
     ident_s = 0.0 if reused else time.perf_counter() - t1
     values = {n: p['estimate'] for n, p in rep['parameters'].items()}
     shapes = {}
@@ -319,6 +328,10 @@ def main():
     ap.add_argument('--rig-path', action='store_true',
                     help='record the plan through the bridge and the device emulator (realtime), '
                          'and with --control run case 4.3 that way too')
+    ap.add_argument('--refit', action='store_true',
+                    help='fit the bags a rig already has in --out again (no recording)')
+    ap.add_argument('--segment', type=float, default=None,
+                    help='the fit\'s shooting segments (s; default: trms identify\'s)')
     ap.add_argument('--reuse', action='store_true',
                     help='take the identification of a rig already in --out (its report.json)')
     args = ap.parse_args()
@@ -326,7 +339,7 @@ def main():
     rigs = []
     for s in range(args.seed, args.seed + args.rigs):
         rigs.append(one_rig(s, work, not args.in_process, args.control, args.tune_budget,
-                            args.reuse, args.rig_path))
+                            args.reuse, args.rig_path, args.refit, args.segment))
         (work / f'rig{s}.json').write_text(json.dumps(rigs[-1], indent=1))
         print(json.dumps({'rig': s, 'errors_max_pct': max(
             (abs(e.get('error_pct', 0.0)) for e in rigs[-1]['errors'].values()), default=0.0),

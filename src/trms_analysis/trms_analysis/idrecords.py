@@ -19,6 +19,13 @@ from trms_common.layout import angles, efforts
 
 from .bag import BagError, read_bag
 
+# The length (s) of the shooting segments the fit cuts a record's spans into. Each segment's
+# initial angles and rates are fitted freely, and those nuisance unknowns leave a bias that
+# grows as the segments shorten: with 1 s segments and the plan's encoder noise, a1 came out
+# 0.70 % low on the pitch experiment alone and 0.41-0.60 % on the whole plan (outside its 95 %
+# interval), against 0.014 % with 3 s (docs/identification.md).
+SEGMENT_S = 3.0
+
 LOCK_RANGE_RAD = 5e-3           # an axis whose measured angle spans less did not move
 MIN_SECONDS = 2.0               # a shorter record identifies nothing
 STOP_MARGIN_RAD = 0.05          # samples this near the default stops are left out

@@ -29,7 +29,7 @@ from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Sh
                                           nrmse_fit, params_of, rotor_states, simulate,
                                           unknowns)
 from trms_analysis.idfit import fit
-from trms_analysis.idrecords import IdentificationError, read_record
+from trms_analysis.idrecords import SEGMENT_S, IdentificationError, read_record
 from trms_common.config import config_dir, load_yaml
 from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
 
@@ -186,7 +186,7 @@ def _noise_floor(record, window: int = 31) -> float:
 
 
 def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_33_949',
-             fix=(), validate=(), segment_s: float = 1.0, decimate: int = 1,
+             fix=(), validate=(), segment_s: float = SEGMENT_S, decimate: int = 1,
              max_iter: int = 40, progress=None, command: str = '') -> dict:
     """Fit the model to ``bags``, check it on ``validate``, write the outputs into ``out``.
     Returns the report; raises IdentificationError (nothing written) for bad input."""
@@ -208,7 +208,7 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
 
 def identify_records(records, out: Path, *, fidelity: str = 'full',
                      start: str = 'feedback_33_949', fix=(), validate=(),
-                     segment_s: float = 1.0, decimate: int = 1, max_iter: int = 40,
+                     segment_s: float = SEGMENT_S, decimate: int = 1, max_iter: int = 40,
                      progress=None, command: str = '', sources: dict | None = None) -> dict:
     """:func:`identify` on records already read (:mod:`trms_analysis.idrecords`);
     ``sources`` (where the records came from) goes into the report as it stands."""

@@ -1,7 +1,9 @@
 """``trms analyze``, ``trms compare`` and ``trms replay``: the verbs on recorded bags."""
 from __future__ import annotations
+
 import sys
 from pathlib import Path
+
 from ..scenario import DEFAULT_SCENARIO, load_scenario
 from .common import EXIT_ERROR, EXIT_USAGE, LONG_BAG_BYTES, Progress, complete_bag, run_folder
 

@@ -1,10 +1,12 @@
 """What the verbs share: exit codes, the progress bar, a run's folder and its report, the
 scenario and study options, tab completion."""
 from __future__ import annotations
+
 import argparse
 import sys
 import time
 from pathlib import Path
+
 from ..scenario import DEFAULT_SCENARIO
 
 

@@ -1,6 +1,8 @@
 """``trms params``: a node's parameters as a documented YAML."""
 from __future__ import annotations
+
 import sys
+
 from .common import EXIT_USAGE
 
 

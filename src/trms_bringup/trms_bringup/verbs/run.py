@@ -1,8 +1,11 @@
 """``trms run`` (the scenario through the ROS graph) and ``trms sim`` (in process)."""
 from __future__ import annotations
+
 import sys
 import time
+
 from trms_common.config import ConfigError
+
 from ..graph_spec import LAYOUTS, plant_node_params, set_device
 from ..scenario import load_scenario
 from .common import EXIT_ERROR, EXIT_USAGE, Progress, report, run_folder, scenario_options

@@ -1,9 +1,13 @@
 """``trms reproduce``, ``trms montecarlo``, ``trms tune`` and ``trms identify``: the studies."""
 from __future__ import annotations
+
 import shlex
 import sys
 import time
 from pathlib import Path
+
+from trms_analysis.idrecords import SEGMENT_S
+
 from .common import (ALL_BOUNDS, EXIT_ERROR, EXIT_USAGE, Progress, complete_bag, complete_law,
                      run_folder, study_options)
 
@@ -223,8 +227,8 @@ def add_identify(sub) -> None:
                      help='parameters held at --start\'s values')
     idp.add_argument('--validate', nargs='+', default=None, metavar='BAG',
                      help='bags not fitted, for the validation fit')
-    idp.add_argument('--segment', type=float, default=1.0,
-                     help='multiple shooting: seconds per segment (default 1)')
+    idp.add_argument('--segment', type=float, default=SEGMENT_S,
+                     help=f'multiple shooting: seconds per segment (default {SEGMENT_S:g})')
     idp.add_argument('--decimate', type=int, default=1,
                      help='samples per integration step of the fit (default 1: the plant\'s '
                           'own step; 2 halves the time and biases the estimate a little)')
