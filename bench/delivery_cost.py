@@ -60,7 +60,7 @@ def main():
     os.environ.update(env)
     import rclpy
     from sensor_msgs.msg import JointState
-    from trms_common import conversions as cv
+    from trms_common import messages
     from trms_common.entry import GIL_SWITCH_S
     from trms_common.executor import make_executor, teardown_nodes
     from trms_common.qos import SENSOR_QOS
@@ -68,7 +68,7 @@ def main():
     rclpy.init()
     node = rclpy.create_node('delivery_cost')
     me = os.getpid()
-    writer = cv.StateWriter()
+    writer = messages.StateWriter()
     x = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 
     def start(*extra):

@@ -11,10 +11,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('trms_common', 'trms_plant', 'trms_control', 'trms_estimation', 'trms_bridge',
             'trms_analysis', 'trms_bringup')
-# Modules that talk to ROS by design: nodes and their bases, message conversions, QoS, process
+# Modules that talk to ROS by design: nodes and their bases, the messages' writers, QoS, process
 # glue around rclpy (the node runtime: executor, spinner, entry point, parameter services,
 # start gate, diagnostics; and the nodes' in-process bus).
-ROS_FACING = ('_node', 'conversions', 'qos', 'executor', 'spinner', 'entry', 'ros_parameters',
+ROS_FACING = ('_node', 'messages', 'qos', 'executor', 'spinner', 'entry', 'ros_parameters',
               'gate', 'diagnostics', 'node_bus', 'graph_launch', 'launch', 'container')
 
 

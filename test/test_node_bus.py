@@ -12,7 +12,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
-from trms_common import conversions as cv
+from trms_common import messages
 from trms_common.lifetime import StopRequest
 from trms_common.node_bus import LocalPublisher
 from trms_common.executor import make_executor, teardown_nodes
@@ -36,7 +36,7 @@ class Talker(Node):
     def __init__(self, ctx, count: int):
         super().__init__('talker', context=ctx)
         self.pub = LocalPublisher(self, Clock, '/clock', SENSOR_QOS)
-        self.writer, self.count, self.sent = cv.ClockWriter(), count, 0
+        self.writer, self.count, self.sent = messages.ClockWriter(), count, 0
         self.go, self.readers, self.done = False, [], False
         self.dds_calls = 0
         real = self.pub.publisher.publish
@@ -61,7 +61,7 @@ class Listener(Node):
     def __init__(self, ctx, name: str, raw: bool):
         super().__init__(name, context=ctx)
         self.got = []
-        read = cv.clock_reader()
+        read = messages.clock_reader()
         if raw:
             self.create_subscription(Clock, '/clock',
                                      lambda data: self.got.append(stamp(read(data))),
@@ -152,7 +152,7 @@ class PingPong(Node):
     def __init__(self, ctx, name, out, inp, first=False):
         super().__init__(name, context=ctx)
         self.pub = LocalPublisher(self, Clock, out, SENSOR_QOS)
-        self.writer, self.read = cv.ClockWriter(), cv.clock_reader()
+        self.writer, self.read = messages.ClockWriter(), messages.clock_reader()
         self.create_subscription(Clock, inp, self.on_message, SENSOR_QOS, raw=True)
         self.messages, self.ticks, self.first = 0, 0, first
         self.create_timer(0.005, self.tick)

@@ -11,9 +11,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_common import conversions as cv
+from trms_common import messages
 from trms_common.layout import ANGLE_NAMES, ROTOR_NAMES, STATE_JOINTS, reference_from_msg
-from trms_control.conversions import ReferenceWriter, StateArrayWriter, reference_reader
+from trms_control.control_messages import ReferenceWriter, StateArrayWriter, reference_reader
 
 rng = random.Random(4)
 
@@ -27,12 +27,12 @@ def same(a, b):
 
 
 def test_joint_state_writers_write_what_serializing_the_message_writes():
-    for writer, names, field in ((cv.measurement_writer(), ANGLE_NAMES, 'position'),
-                                 (cv.command_writer(), ROTOR_NAMES, 'effort')):
+    for writer, names, field in ((messages.measurement_writer(), ANGLE_NAMES, 'position'),
+                                 (messages.command_writer(), ROTOR_NAMES, 'effort')):
         for _ in range(20):
             s, v = stamp(), [rng.uniform(-3, 3), rng.uniform(-3, 3)]
             msg = JointState(name=list(names))
-            msg.header.stamp = cv.ns_to_stamp(s)
+            msg.header.stamp = messages.ns_to_stamp(s)
             setattr(msg, field, v)
             back = deserialize_message(writer.fill(s, v), JointState)
             assert (back.name, back.header) == (msg.name, msg.header)
@@ -44,17 +44,17 @@ def test_state_reference_clock_and_controller_state_writers_match_the_messages()
     x = [rng.uniform(-1, 1) for _ in range(7)]
     s = stamp()
     msg = JointState(name=list(STATE_JOINTS))
-    msg.header.stamp = cv.ns_to_stamp(s)
+    msg.header.stamp = messages.ns_to_stamp(s)
     msg.position = [x[0], x[2], math.nan, math.nan, x[6]]
     msg.velocity = [x[1], x[3], x[4], x[5], math.nan]
-    raw = cv.StateWriter().fill(s, x)
+    raw = messages.StateWriter().fill(s, x)
     back = deserialize_message(raw, JointState)
     assert same(back.position, msg.position) and same(back.velocity, msg.velocity)
     assert back.name == msg.name and back.header.stamp == msg.header.stamp
 
     clock = Clock()
-    clock.clock = cv.ns_to_stamp(s)
-    assert deserialize_message(cv.ClockWriter().fill(s), Clock) == clock
+    clock.clock = messages.ns_to_stamp(s)
+    assert deserialize_message(messages.ClockWriter().fill(s), Clock) == clock
 
     period = 1_000_000
     now = ((0.1, 0.2, 0.3, 0.4), (0.5, 0.6, 0.7, 0.8))
@@ -73,10 +73,11 @@ def test_state_reference_clock_and_controller_state_writers_match_the_messages()
 def test_every_writer_s_bytes_are_whole_messages_for_an_independent_reader():
     from trms_analysis.bagwriter import typestore
     ts, s = typestore(), stamp()
-    for raw, t in ((cv.measurement_writer().fill(s, (0.1, 0.2)), 'sensor_msgs/msg/JointState'),
-                   (cv.command_writer().fill(s, (0.1, 0.2)), 'sensor_msgs/msg/JointState'),
-                   (cv.StateWriter().fill(s, (0.1,) * 7), 'sensor_msgs/msg/JointState'),
-                   (cv.ClockWriter().fill(s), 'rosgraph_msgs/msg/Clock'),
+    joint = 'sensor_msgs/msg/JointState'
+    for raw, t in ((messages.measurement_writer().fill(s, (0.1, 0.2)), joint),
+                   (messages.command_writer().fill(s, (0.1, 0.2)), joint),
+                   (messages.StateWriter().fill(s, (0.1,) * 7), joint),
+                   (messages.ClockWriter().fill(s), 'rosgraph_msgs/msg/Clock'),
                    (ReferenceWriter(10**6).fill(s, ((1, 2, 3), (4, 5, 6)), ((1, 2, 3), (4, 5, 6))),
                     'trajectory_msgs/msg/JointTrajectory'),
                    (StateArrayWriter(('a', 'bb')).fill(s, (1, 2)),
@@ -86,27 +87,27 @@ def test_every_writer_s_bytes_are_whole_messages_for_an_independent_reader():
 
 def test_raw_readers_read_like_the_layout_readers_also_for_another_skeleton():
     s = stamp()
-    read = cv.measurement_reader()
-    view = read(cv.measurement_writer().fill(s, (0.25, -0.5)))
+    read = messages.measurement_reader()
+    view = read(messages.measurement_writer().fill(s, (0.25, -0.5)))
     # the fast path (a view, not a message), though reader and writer serialized their
     # prototypes apart (the alignment gaps hold whatever each serializer left there)
     assert not isinstance(view, JointState)
-    assert cv.angles(view) == (0.25, -0.5) and cv.stamp_to_ns(view.header.stamp) == s
+    assert messages.angles(view) == (0.25, -0.5) and messages.stamp_to_ns(view.header.stamp) == s
     # another publisher: names reordered and a frame id -> deserialized, read by name
     other = JointState(name=['yaw', 'pitch'], position=[-0.5, 0.25])
     other.header.frame_id = 'rig'
-    other.header.stamp = cv.ns_to_stamp(s)
+    other.header.stamp = messages.ns_to_stamp(s)
     msg = read(serialize_message(other))
-    assert isinstance(msg, JointState) and cv.angles(msg) == (0.25, -0.5)
+    assert isinstance(msg, JointState) and messages.angles(msg) == (0.25, -0.5)
 
     assert not isinstance(read(serialize_message(JointState(name=list(ANGLE_NAMES),
                                                             position=[1.0, 2.0]))), JointState)
 
     x = tuple(rng.uniform(-1, 1) for _ in range(7))
-    assert cv.state_from_msg(cv.state_reader()(cv.StateWriter().fill(s, x))) == x
-    u = cv.command_reader()(cv.command_writer().fill(s, (1.5, -2.0)))
-    assert cv.efforts(u) == (1.5, -2.0)
-    assert cv.stamp_to_ns(cv.clock_reader()(cv.ClockWriter().fill(s)).clock) == s
+    assert messages.state_from_msg(messages.state_reader()(messages.StateWriter().fill(s, x))) == x
+    u = messages.command_reader()(messages.command_writer().fill(s, (1.5, -2.0)))
+    assert messages.efforts(u) == (1.5, -2.0)
+    assert messages.stamp_to_ns(messages.clock_reader()(messages.ClockWriter().fill(s)).clock) == s
 
     period = 2_000_000
     now, nxt = ((1, 2, 3), (4, 5, 6)), ((7, 8, 9), (10, 11, 12))

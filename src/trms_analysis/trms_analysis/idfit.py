@@ -66,7 +66,7 @@ class _Problem:
 
     def __init__(self, shots, unk: Unknowns, fidelity: str, coulomb_velocity: float):
         self.shots, self.unk, self.fidelity = shots, unk, fidelity
-        self.cv = coulomb_velocity
+        self.coulomb_velocity = coulomb_velocity
         self.meas = [sh.measured() for sh in shots]
         self.evaluations = 0
         self.skip = None        # per Jacobian column, the records it does not change
@@ -90,7 +90,8 @@ class _Problem:
                 lcols.append([lc + LOCAL_STEP * (np.arange(lc.shape[1]) == q) for lc in locs])
         self.evaluations += len(cols)
         skip = self.skip if jacobian and self.skip is not None else None
-        return simulate_segments(self.shots, cols, lcols, self.fidelity, self.cv, skip)
+        return simulate_segments(self.shots, cols, lcols, self.fidelity, self.coulomb_velocity,
+                                 skip)
 
     def residuals(self, delta, locs) -> list:
         """Residuals per record (S, n) at ``delta`` and the segments' states ``locs``."""

@@ -27,7 +27,7 @@ import serial
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
-from trms_common import conversions as cv
+from trms_common import messages
 from trms_common.diagnostics import ERROR, OK, WARN, diagnostic_status
 from trms_common.entry import run_node
 from trms_common.qos import READER_QOS, SENSOR_QOS
@@ -116,11 +116,11 @@ class BridgeNode(SourceNode):
         self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS)
         self.pub_applied = LocalPublisher(self, JointState, 'applied_command', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.sub_cmd = cv.command_reader().subscribe(self, 'command', self.on_command,
-                                                     READER_QOS)
+        self.sub_cmd = messages.command_reader().subscribe(self, 'command', self.on_command,
+                                                           READER_QOS)
         self.init_source(p, BRIDGE_PARAMETERS)
-        self.w_meas = cv.measurement_writer()
-        self.w_applied = cv.command_writer()
+        self.w_meas = messages.measurement_writer()
+        self.w_applied = messages.command_writer()
         self.create_timer(1.0, self.on_diag_timer)
         self.port = None
         self.retry_ns = 0                   # monotonic ns of the next attempt to open the port
@@ -138,8 +138,8 @@ class BridgeNode(SourceNode):
     def on_command(self, msg: JointState) -> None:
         """A command (V): to the core (the supervisor checks it), its latency counted; the
         sample it answers is replied."""
-        u1, u2 = cv.efforts(msg)
-        stamp = cv.stamp_to_ns(msg.header.stamp)
+        u1, u2 = messages.efforts(msg)
+        stamp = messages.stamp_to_ns(msg.header.stamp)
         self.latency.add(self.get_clock().now().nanoseconds - stamp)
         t = time.monotonic()
         self.core.command(t, stamp, u1, u2)
@@ -361,7 +361,7 @@ class BridgeNode(SourceNode):
         else:
             text = f'faults: {s.fault_text()}; device: {c.device_flags()}'
         msg = DiagnosticArray()
-        cv.ns_to_stamp(stamp_ns, msg.header.stamp)
+        messages.ns_to_stamp(stamp_ns, msg.header.stamp)
         values = {'mode': 'realtime', 'scheduling': self.scheduling or 'normal',
                   'backend': 'bridge',
                   'port': self.port_name,

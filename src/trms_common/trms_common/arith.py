@@ -14,6 +14,7 @@ its configuration.
 from __future__ import annotations
 
 import math
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -86,10 +87,21 @@ def anything(cond) -> bool:
     return bool(cond.any()) if cond.__class__ is _ndarray else bool(cond)
 
 
-def functions(value) -> tuple:
-    """(sin, cos, tanh, exp) of numpy if ``value`` (a parameter) is an array, else of math:
-    for closures that bind them once (a model specialised for a parameter set; a batch's
+class Functions(NamedTuple):
+    """The elementary functions of one library (math's or numpy's)."""
+
+    sin: Callable
+    cos: Callable
+    tanh: Callable
+    exp: Callable
+
+
+_MATH = Functions(math.sin, math.cos, math.tanh, math.exp)
+_NUMPY = Functions(np.sin, np.cos, np.tanh, np.exp)
+
+
+def functions(value) -> Functions:
+    """numpy's elementary functions if ``value`` (a parameter) is an array, else math's: for
+    closures that bind them once (a model specialised for a parameter set; a batch's
     parameters are all arrays, one run's all floats)."""
-    if value.__class__ is _ndarray:
-        return np.sin, np.cos, np.tanh, np.exp
-    return math.sin, math.cos, math.tanh, math.exp
+    return _NUMPY if value.__class__ is _ndarray else _MATH

@@ -4,7 +4,7 @@ The readers only use attributes (``name``, ``position``, ``velocity``, ``effort`
 the nodes apply them to rclpy messages and the bag reader to decoded bags: one definition of
 each layout. A bag topic is read as a batch whose fields are columns (``position[i]`` is joint
 i over all messages, ``stamp.sec`` an integer array); the readers then return columns. The
-writers, which need the message types, are in ``conversions``.
+writers, which need the message types, are in ``messages``.
 
 Layout of ``/trms/state/truth`` and ``/trms/state/estimate``:
 

@@ -38,7 +38,7 @@ from rclpy.subscription import Subscription
 from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
 
-from .conversions import clock_reader
+from .messages import clock_reader
 
 # How often a publisher on the bus asks the middleware for its matched readers (a call of
 # 2 us): every this many messages. A reader in another process that joins a running graph

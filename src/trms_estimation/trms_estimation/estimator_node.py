@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from trms_common import conversions as cv
+from trms_common import messages
 from trms_common.diagnostics import OK, WARN, diagnostic_status
 from trms_common.entry import run_node
 from trms_common.gate import subscribe_when_matched
@@ -62,7 +62,7 @@ class EstimatorNode(Node):
         self.count = 0
         self.pub = LocalPublisher(self, JointState, 'state/estimate', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.writer = cv.StateWriter()
+        self.writer = messages.StateWriter()
 
         # Pairing by stamp (lockstep, replay) needs every input: readers as deep as the
         # writers; realtime takes the newest, and a shallow reader costs its publisher less.
@@ -74,8 +74,9 @@ class EstimatorNode(Node):
                 self.create_subscription(JointState, 'state/truth', self.on_truth, qos,
                                          raw=True)
             else:
-                cv.measurement_reader().subscribe(self, 'measurement', self.on_measurement, qos)
-                cv.command_reader().subscribe(self, 'applied_command', self.on_applied, qos)
+                messages.measurement_reader().subscribe(self, 'measurement', self.on_measurement,
+                                                        qos)
+                messages.command_reader().subscribe(self, 'applied_command', self.on_applied, qos)
 
         # Inputs only once the estimates have their readers (the plant's gate waits for them).
         subscribe_when_matched(self, self.pub, p['start_subscribers'], listen)
@@ -110,8 +111,8 @@ class EstimatorNode(Node):
     def on_applied(self, msg: JointState) -> None:
         """A voltage the source applied: kept as the newest, and (exact sync) paired with the
         measurement one period later."""
-        stamp = cv.stamp_to_ns(msg.header.stamp)
-        u = cv.efforts(msg)
+        stamp = messages.stamp_to_ns(msg.header.stamp)
+        u = messages.efforts(msg)
         self.latest_u = u
         if self.sync == 'latest':
             return
@@ -123,8 +124,8 @@ class EstimatorNode(Node):
     def on_measurement(self, msg: JointState) -> None:
         """New angles: estimated at once (latest sync, or the first one), or when the voltage
         applied over the period before is there (exact sync)."""
-        stamp = cv.stamp_to_ns(msg.header.stamp)
-        y = cv.angles(msg)
+        stamp = messages.stamp_to_ns(msg.header.stamp)
+        y = messages.angles(msg)
         if self.first_ns is None:
             self.first_ns = stamp
         if self.sync == 'latest' or stamp == self.first_ns:
@@ -147,7 +148,7 @@ class EstimatorNode(Node):
         """/diagnostics at ``stamp``: the source, the estimates so far, measurements waiting for
         their voltage."""
         msg = DiagnosticArray()
-        cv.ns_to_stamp(stamp, msg.header.stamp)
+        messages.ns_to_stamp(stamp, msg.header.stamp)
         msg.status.append(diagnostic_status(
             'trms/estimator', 'trms_estimator', WARN if self.pairs.waiting_left else OK,
             f'source {self.core.config.source}',

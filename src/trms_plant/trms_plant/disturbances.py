@@ -154,7 +154,7 @@ class DisturbanceSchedule:
                     continue
                 value = select(on, d.amplitude, 0.0)
             else:                           # sine
-                sin = functions(d.t0)[0]
+                sin = functions(d.t0).sin
                 value = d.amplitude * sin(2.0 * math.pi * d.frequency * (t - d.t0) + d.phase)
             out[d.index] += select(active, value, 0.0)
         return tuple(out)

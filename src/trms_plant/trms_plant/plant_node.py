@@ -28,7 +28,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from trms_common import conversions as cv
+from trms_common import messages
 from trms_common.diagnostics import ERROR, OK, WARN, diagnostic_status
 from trms_common.entry import run_node
 from trms_common.qos import READER_QOS, SENSOR_QOS
@@ -102,13 +102,14 @@ class PlantNode(SourceNode):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = (LocalPublisher(self, Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
-        self.sub_cmd = cv.command_reader().subscribe(self, 'command', self.on_command, READER_QOS)
+        self.sub_cmd = messages.command_reader().subscribe(self, 'command', self.on_command,
+                                                           READER_QOS)
         self.init_source(p, PLANT_PARAMETERS)
 
-        self.w_meas = cv.measurement_writer()
-        self.w_applied = cv.command_writer()
-        self.w_truth = cv.StateWriter()
-        self.w_clock = cv.ClockWriter()
+        self.w_meas = messages.measurement_writer()
+        self.w_applied = messages.command_writer()
+        self.w_truth = messages.StateWriter()
+        self.w_clock = messages.ClockWriter()
 
         self.next_sample_ns = None          # realtime: monotonic ns of the next sample
         self.step_due = False               # realtime: the period opened by sample() to step
@@ -128,8 +129,8 @@ class PlantNode(SourceNode):
         """A command (V) on /trms/command: realtime, the newest one held for the next step;
         lockstep, the one stamped with the sample awaited lets the plant step (others are
         counted stale)."""
-        stamp = cv.stamp_to_ns(msg.header.stamp)
-        u1, u2 = cv.efforts(msg)
+        stamp = messages.stamp_to_ns(msg.header.stamp)
+        u1, u2 = messages.efforts(msg)
         if self.mode == 'realtime':
             self.pending = (stamp, u1, u2)
             self.latency.add(self.get_clock().now().nanoseconds - stamp)
@@ -320,7 +321,7 @@ class PlantNode(SourceNode):
         level = ERROR if s.faulted else (WARN if self.deadline_misses or self.late_commands
                                          else OK)
         msg = DiagnosticArray()
-        cv.ns_to_stamp(stamp_ns, msg.header.stamp)
+        messages.ns_to_stamp(stamp_ns, msg.header.stamp)
         msg.status.append(diagnostic_status(
             'trms/plant', 'trms_plant_sim', level,
             f'faults: {s.fault_text()}',
