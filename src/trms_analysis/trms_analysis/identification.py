@@ -36,7 +36,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from trms_plant.dynamics import cross_reaction_rate, rotor_lag_step
-from trms_plant.model import actuator, make_rhs, make_stepper, rk4_step
+from trms_plant.model import actuator, make_stepper, simulate_batch
 from trms_plant.params import PARAMETER_NAMES, PlantParams
 
 from .idrecords import IdentificationError, Record
@@ -301,16 +301,8 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
             q += 2
         if rec.locked != 'none':
             base['I1' if rec.locked == 'pitch' else 'I2'][sl] = LOCKED_INERTIA
-    rhs = make_rhs(PlantParams(name='batch', **base), fidelity, 'none', coulomb_velocity)
-    x = tuple(x)
-    h = m * shots[0].record.dt
-    d = (0.0, 0.0, 0.0, 0.0)
-    out = np.empty((J, 2, B))
-    V1, V2 = V[0].T.copy(), V[1].T.copy()
-    for j in range(J):
-        x = rk4_step(rhs, x, V1[j], V2[j], d, h)
-        out[j, 0] = x[0]
-        out[j, 1] = x[2]
+    out = simulate_batch(PlantParams(name='batch', **base), fidelity, coulomb_velocity, x,
+                         V[0].T, V[1].T, m * shots[0].record.dt)
     out[:, 0] += enc
     out = out.transpose(2, 0, 1)                                 # (B, J, 2)
     res = [np.empty((C, len(sh.starts), J, len(sh.record.free_axes))) for sh in shots]

@@ -56,3 +56,29 @@ def test_the_sensitivities_are_the_right_hand_side_s_derivatives(fidelity):
         fd = (up - dn) / (2 * h)
         assert np.allclose(grad[i], fd, rtol=1e-5, atol=1e-7), (n, grad[i], fd)
     assert not math.isclose(float(np.abs(grad).sum()), 0.0)
+
+
+def test_the_compiled_batch_of_runs_is_the_numpy_batch_to_rounding(monkeypatch):
+    """model.simulate_batch (identification's shooting segments): the generated rhs in C over
+    B runs, split over threads, gives the numpy batch form's trajectories."""
+    from trms_plant import model
+    from trms_plant.params import PlantParams
+    if model._simulate_batch is None:
+        pytest.skip('the kernels are not built here')
+    rng = np.random.default_rng(3)
+    base = load_parameter_set('feedback_33_949')
+    runs = [replace(base, a1=base.a1 * f, B2phi=base.B2phi * f) for f in rng.uniform(0.8, 1.2, 9)]
+    p = PlantParams(name='batch', **{n: np.array([getattr(r, n) for r in runs])
+                                     for n in PARAMETER_NAMES})
+    x0 = tuple(rng.uniform(-0.3, 0.3, 9) for _ in range(7))
+    v1, v2 = rng.uniform(-1.0, 1.5, (400, 9)), rng.uniform(-1.0, 1.0, (400, 9))
+    for fidelity in ('seed', 'full'):
+        compiled = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3, threads=2)
+        assert np.array_equal(compiled, model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2,
+                                                             1e-3, threads=1))
+        with monkeypatch.context() as m:
+            m.setattr(model, '_simulate_batch', None)
+            numpy = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3)
+        assert compiled.shape == (400, 2, 9)
+        assert np.allclose(compiled, numpy, rtol=0, atol=1e-12), fidelity
+        assert np.abs(np.diff(compiled[:, 0], axis=0)).max() > 1e-5     # it moved

@@ -20,6 +20,8 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stddef.h>
+#include <string.h>
 
 typedef struct {
     PyObject_HEAD
@@ -38,6 +40,10 @@ typedef struct {
 } Terms;
 
 #include "_dynamics.h"
+
+/* simulate_batch() fills the 22 constants as one array, in RHS_CONSTANTS' order */
+_Static_assert(offsetof(Rk4, Tp) - offsetof(Rk4, I1) == 21 * sizeof(double),
+               "Rk4's constants are 22 consecutive doubles");
 
 /* math.sin's and math.cos's refusal of an infinite argument, as Python raises it */
 static PyObject *domain_error(void)
@@ -233,9 +239,116 @@ static PyTypeObject TermsType = {
     .tp_new = PyType_GenericNew,
 };
 
+
+/* -- a batch of independent runs (trms_analysis.identification's shooting segments) -------- */
+
+/* A C-contiguous float64 buffer of n values (writable if asked); -1 with an exception set */
+static int doubles(PyObject *obj, Py_buffer *view, Py_ssize_t n, int writable, const char *what)
+{
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT
+                           | (writable ? PyBUF_WRITABLE : 0)) < 0)
+        return -1;
+    if (view->itemsize != 8 || view->format == NULL || strcmp(view->format, "d") != 0
+            || view->len != n * 8) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd contiguous float64 values expected", what, n);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+/* simulate_batch(consts, variant, x0, v1, v2, h, out): B independent runs of J RK4 steps of
+ * the generated rhs of ``variant`` (RHS_INDEX), run b with the constants consts[:, b] (the
+ * Rk4 fields' order, RHS_CONSTANTS), from x0[:, b], the voltages v1[j, b], v2[j, b] held over
+ * step j, no disturbance; out[j, 0, b] and out[j, 1, b] the pitch and the yaw after step j.
+ * The GIL is released while it runs (runs of separate calls may go on separate threads). */
+static PyObject *simulate_batch(PyObject *self, PyObject *args)
+{
+    PyObject *oc, *ox, *o1, *o2, *oo;
+    int variant;
+    double h;
+    Py_ssize_t B, J;
+    if (!PyArg_ParseTuple(args, "OiOOOdOnn", &oc, &variant, &ox, &o1, &o2, &h, &oo, &B, &J))
+        return NULL;
+    if (variant < 0 || variant >= (int)(sizeof(RHS) / sizeof(RHS[0])) || B < 0 || J < 0) {
+        PyErr_SetString(PyExc_ValueError, "simulate_batch: variant, B or J out of range");
+        return NULL;
+    }
+    Py_buffer vc, vx, v1, v2, vo;
+    if (doubles(oc, &vc, 22 * B, 0, "consts") < 0)
+        return NULL;
+    if (doubles(ox, &vx, 7 * B, 0, "x0") < 0) {
+        PyBuffer_Release(&vc);
+        return NULL;
+    }
+    if (doubles(o1, &v1, J * B, 0, "v1") < 0) {
+        PyBuffer_Release(&vc); PyBuffer_Release(&vx);
+        return NULL;
+    }
+    if (doubles(o2, &v2, J * B, 0, "v2") < 0) {
+        PyBuffer_Release(&vc); PyBuffer_Release(&vx); PyBuffer_Release(&v1);
+        return NULL;
+    }
+    if (doubles(oo, &vo, 2 * J * B, 1, "out") < 0) {
+        PyBuffer_Release(&vc); PyBuffer_Release(&vx); PyBuffer_Release(&v1);
+        PyBuffer_Release(&v2);
+        return NULL;
+    }
+    const double *c = vc.buf, *x0 = vx.buf, *u1s = v1.buf, *u2s = v2.buf;
+    double *out = vo.buf;
+    RhsFn rhs = RHS[variant];
+    int bad = 0;
+    const double d[4] = {0.0, 0.0, 0.0, 0.0};
+    double h2 = 0.5 * h, h6 = h / 6.0;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t b = 0; b < B && !bad; b++) {
+        Rk4 k;
+        double *f = &k.I1;              /* the 22 doubles, in the struct's order */
+        for (int i = 0; i < 22; i++)
+            f[i] = c[i * B + b];
+        k.full = (variant & 1) != 0;
+        k.coulomb1 = (variant & 2) != 0;
+        k.coulomb2 = (variant & 4) != 0;
+        k.pitch_free = (variant & 8) != 0;
+        k.yaw_free = (variant & 16) != 0;
+        k.variant = variant;
+        double x[7], y[7], ka[7], kb[7], kc[7], ke[7];
+        for (int i = 0; i < 7; i++)
+            x[i] = x0[i * B + b];
+        for (Py_ssize_t j = 0; j < J; j++) {
+            double u1 = u1s[j * B + b], u2 = u2s[j * B + b];
+            if (rhs(&k, x, u1, u2, d, ka) < 0) { bad = 1; break; }
+            for (int i = 0; i < 7; i++)
+                y[i] = x[i] + h2 * ka[i];
+            if (rhs(&k, y, u1, u2, d, kb) < 0) { bad = 1; break; }
+            for (int i = 0; i < 7; i++)
+                y[i] = x[i] + h2 * kb[i];
+            if (rhs(&k, y, u1, u2, d, kc) < 0) { bad = 1; break; }
+            for (int i = 0; i < 7; i++)
+                y[i] = x[i] + h * kc[i];
+            if (rhs(&k, y, u1, u2, d, ke) < 0) { bad = 1; break; }
+            for (int i = 0; i < 7; i++)
+                x[i] = x[i] + h6 * (ka[i] + 2.0 * (kb[i] + kc[i]) + ke[i]);
+            out[(2 * j) * B + b] = x[0];
+            out[(2 * j + 1) * B + b] = x[2];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&vc); PyBuffer_Release(&vx); PyBuffer_Release(&v1);
+    PyBuffer_Release(&v2); PyBuffer_Release(&vo);
+    if (bad)
+        return domain_error();
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef module_methods[] = {
+    {"simulate_batch", simulate_batch, METH_VARARGS,
+     "simulate_batch(consts, variant, x0, v1, v2, h, out, B, J): B runs of J RK4 steps"},
+    {NULL, NULL, 0, NULL}};
+
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_kernels", "The TRMS model's kernels for one run, compiled.", -1,
-    NULL, NULL, NULL, NULL, NULL};
+    PyModuleDef_HEAD_INIT, "_kernels", "The TRMS model's kernels, compiled.", -1,
+    module_methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__kernels(void)
 {

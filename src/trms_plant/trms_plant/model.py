@@ -23,15 +23,15 @@ import numpy as np
 
 from trms_common.arith import anything, ceil_at, clamp, finite_clamp, floor_at, select, sgn
 
-from . import codegen
+from . import codegen, dynamics
 from .disturbances import DisturbanceSchedule
 from .dynamics import CROSS_REACTION_STATIC, functions_for, rhs_constants, thrust
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
 
 try:
-    from ._kernels import OutputDerivatives, Rk4
+    from ._kernels import OutputDerivatives, Rk4, simulate_batch as _simulate_batch
 except ImportError:             # not built (no C compiler where the package was built)
-    OutputDerivatives = Rk4 = None
+    OutputDerivatives = Rk4 = _simulate_batch = None
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
 
@@ -111,6 +111,50 @@ def make_stepper(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
                                'was installed)')
         return Rk4(**rhs_constants(p, fidelity, locked, coulomb_velocity)).step
     return functools.partial(rk4_step, make_rhs(p, fidelity, locked, coulomb_velocity))
+
+
+def simulate_batch(p: PlantParams, fidelity: str, coulomb_velocity: float, x0, v1, v2,
+                   h: float, threads: int = 2) -> np.ndarray:
+    """B independent runs of J RK4 steps of ``h`` seconds, no axis locked and no disturbance:
+    ``p``'s parameters arrays of B (one run each), ``x0`` the 7 states' arrays of B, ``v1`` and
+    ``v2`` (J, B) the voltages held over each step; the pitch and the yaw after each step,
+    (J, 2, B). The compiled kernel where it is built (the generated rhs; the work split over
+    ``threads``, which it runs without the interpreter lock), else the numpy batch form of
+    :func:`make_rhs` with :func:`rk4_step`: the same equations, to rounding (numpy's and the C
+    library's sin, cos and tanh may differ in the last bit)."""
+    k = rhs_constants(p, fidelity, 'none', coulomb_velocity)
+    v1, v2 = np.ascontiguousarray(v1, float), np.ascontiguousarray(v2, float)
+    J, B = v1.shape
+    if B == 0:
+        return np.empty((J, 2, 0))
+    if _simulate_batch is None or not compiled_kernels_available():
+        rhs = make_rhs(p, fidelity, 'none', coulomb_velocity)
+        x, d, out = tuple(x0), (0.0, 0.0, 0.0, 0.0), np.empty((J, 2, B))
+        for j in range(J):
+            x = rk4_step(rhs, x, v1[j], v2[j], d, h)
+            out[j, 0], out[j, 1] = x[0], x[2]
+        return out
+    variant = sum(1 << i for i, n in enumerate(dynamics.RHS_FLAGS) if k[n])
+    consts = np.stack([np.broadcast_to(np.asarray(k[n], float), (B,))
+                       for n in dynamics.RHS_CONSTANTS])
+    x0 = np.stack([np.broadcast_to(np.asarray(v, float), (B,)) for v in x0])
+    out = np.empty((J, 2, B))
+    parts = np.array_split(np.arange(B), max(1, min(threads, B)))
+
+    def run(idx):
+        a, b = idx[0], idx[-1] + 1
+        o = np.empty((J, 2, b - a))
+        _simulate_batch(np.ascontiguousarray(consts[:, a:b]), variant,
+                        np.ascontiguousarray(x0[:, a:b]), np.ascontiguousarray(v1[:, a:b]),
+                        np.ascontiguousarray(v2[:, a:b]), h, o, b - a, J)
+        out[:, :, a:b] = o
+    if len(parts) == 1:
+        run(parts[0])
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+        with ThreadPoolExecutor(len(parts)) as pool:
+            list(pool.map(run, parts))
+    return out
 
 
 def derivatives(t: float, x, u, params: PlantParams, *, fidelity: str = 'seed',
