@@ -20,11 +20,12 @@ from trms_common.layout import angles, efforts
 from .bag import BagError, read_bag
 
 # The length (s) of the shooting segments the fit cuts a record's spans into. Each segment's
-# initial angles and rates are fitted freely, and those nuisance unknowns leave a bias that
-# grows as the segments shorten: with 1 s segments and the plan's encoder noise, a1 came out
-# 0.70 % low on the pitch experiment alone and 0.41-0.60 % on the whole plan (outside its 95 %
-# interval), against 0.014 % with 3 s (docs/identification.md).
-SEGMENT_S = 3.0
+# initial angles and rates are fitted freely; those nuisance unknowns bias the pitch's thrust
+# coefficients more as the segments shorten (a1 0.4-0.7 % low with 1 s and the plan's noise,
+# 0.014 % with 3 s), while the yaw's intervals hold the truth less often as they lengthen
+# (on ten rigs, within 9 of 10 for all but 3 unknowns with 1 s; for all but 5 with 2 s and 7
+# with 3 s: docs/identification.md). 1 s is the better of the three.
+SEGMENT_S = 1.0
 
 LOCK_RANGE_RAD = 5e-3           # an axis whose measured angle spans less did not move
 MIN_SECONDS = 2.0               # a shorter record identifies nothing

@@ -229,16 +229,20 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         unk = Unknowns(dict(unk.start, **first.values), unk.free, unk.scale)
     res = fit(shots, unk, fidelity, progress=progress, max_iter=max_iter)
     if 'input_delay' in res.unknowns.free:
-        # a rig's delay is whole periods: the rest fitted again with it rounded (a fraction
-        # of a period would otherwise linger in the rotor lags), its interval the fit's
+        # a rig's delay is whole periods: the rest fitted again with it at each of the two
+        # whole numbers around the continuous estimate (a fraction of a period would linger
+        # in the rotor lags, and the continuous estimate can sit past the midpoint: one rig of
+        # ten came out 1.45 for a delay of 2), the lower cost kept; its interval the fit's
         sd = res.std()['input_delay']
-        start2 = dict(res.values, input_delay=float(round(res.values['input_delay'])))
-        again = Unknowns(start2, [n for n in res.unknowns.free if n != 'input_delay'],
-                         unk.scale)
-        held = res.held
-        converged = res.converged
-        res = fit(shots, again, fidelity, progress=progress, gauge=False,
-                  check_excited=False, locs=res.locals, max_iter=max_iter)
+        d = res.values['input_delay']
+        held, converged, free = res.held, res.converged, res.unknowns.free
+        tries = []
+        for whole in sorted({max(0.0, float(math.floor(d))), float(math.ceil(d))}):
+            again = Unknowns(dict(res.values, input_delay=whole),
+                             [n for n in free if n != 'input_delay'], unk.scale)
+            tries.append(fit(shots, again, fidelity, progress=progress, gauge=False,
+                             check_excited=False, locs=res.locals, max_iter=max_iter))
+        res = min(tries, key=lambda r: r.cost)
         res.converged = res.converged and converged
         res.held = dict(held, **res.held)
         res.earlier_std['input_delay'] = sd
