@@ -93,34 +93,44 @@ static int read_args(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want,
     return PyErr_Occurred() ? -1 : 0;
 }
 
-/* step(x, u1, u2, d, h) -> the state after one RK4 step of size h, inputs held */
-static PyObject *Rk4_step(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
+/* One RK4 step of size h of ``rhs`` from x (7 states, replaced by the result), inputs held;
+ * -1 for an infinite angle (math.sin's domain error), x then unspecified */
+static int rk4(const Rk4 *k, RhsFn rhs, double *x, double u1, double u2, const double *d,
+               double h)
 {
-    double x[7], u[2], d[4], h, a[7], b[7], c[7], e[7], y[7];
-    if (read_args(args, nargs, 5, "step(x, u1, u2, d, h)", x, u, d, &h) < 0)
-        return NULL;
-    double u1 = u[0], u2 = u[1], h2 = 0.5 * h;
-    RhsFn rhs = RHS[k->variant];
+    double a[7], b[7], c[7], e[7], y[7], h2 = 0.5 * h, h6 = h / 6.0;
     if (rhs(k, x, u1, u2, d, a) < 0)
-        return domain_error();
+        return -1;
     for (int i = 0; i < 7; i++)
         y[i] = x[i] + h2 * a[i];
     if (rhs(k, y, u1, u2, d, b) < 0)
-        return domain_error();
+        return -1;
     for (int i = 0; i < 7; i++)
         y[i] = x[i] + h2 * b[i];
     if (rhs(k, y, u1, u2, d, c) < 0)
-        return domain_error();
+        return -1;
     for (int i = 0; i < 7; i++)
         y[i] = x[i] + h * c[i];
     if (rhs(k, y, u1, u2, d, e) < 0)
+        return -1;
+    for (int i = 0; i < 7; i++)
+        x[i] = x[i] + h6 * (a[i] + 2.0 * (b[i] + c[i]) + e[i]);
+    return 0;
+}
+
+/* step(x, u1, u2, d, h) -> the state after one RK4 step of size h, inputs held */
+static PyObject *Rk4_step(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
+{
+    double x[7], u[2], d[4], h;
+    if (read_args(args, nargs, 5, "step(x, u1, u2, d, h)", x, u, d, &h) < 0)
+        return NULL;
+    if (rk4(k, RHS[k->variant], x, u[0], u[1], d, h) < 0)
         return domain_error();
-    double h6 = h / 6.0;
     PyObject *out = PyTuple_New(7);
     if (out == NULL)
         return NULL;
     for (int i = 0; i < 7; i++) {
-        PyObject *v = PyFloat_FromDouble(x[i] + h6 * (a[i] + 2.0 * (b[i] + c[i]) + e[i]));
+        PyObject *v = PyFloat_FromDouble(x[i]);
         if (v == NULL) {
             Py_DECREF(out);
             return NULL;
@@ -299,7 +309,6 @@ static PyObject *simulate_batch(PyObject *self, PyObject *args)
     RhsFn rhs = RHS[variant];
     int bad = 0;
     const double d[4] = {0.0, 0.0, 0.0, 0.0};
-    double h2 = 0.5 * h, h6 = h / 6.0;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t b = 0; b < B && !bad; b++) {
         Rk4 k;
@@ -312,23 +321,14 @@ static PyObject *simulate_batch(PyObject *self, PyObject *args)
         k.pitch_free = (variant & 8) != 0;
         k.yaw_free = (variant & 16) != 0;
         k.variant = variant;
-        double x[7], y[7], ka[7], kb[7], kc[7], ke[7];
+        double x[7];
         for (int i = 0; i < 7; i++)
             x[i] = x0[i * B + b];
         for (Py_ssize_t j = 0; j < J; j++) {
-            double u1 = u1s[j * B + b], u2 = u2s[j * B + b];
-            if (rhs(&k, x, u1, u2, d, ka) < 0) { bad = 1; break; }
-            for (int i = 0; i < 7; i++)
-                y[i] = x[i] + h2 * ka[i];
-            if (rhs(&k, y, u1, u2, d, kb) < 0) { bad = 1; break; }
-            for (int i = 0; i < 7; i++)
-                y[i] = x[i] + h2 * kb[i];
-            if (rhs(&k, y, u1, u2, d, kc) < 0) { bad = 1; break; }
-            for (int i = 0; i < 7; i++)
-                y[i] = x[i] + h * kc[i];
-            if (rhs(&k, y, u1, u2, d, ke) < 0) { bad = 1; break; }
-            for (int i = 0; i < 7; i++)
-                x[i] = x[i] + h6 * (ka[i] + 2.0 * (kb[i] + kc[i]) + ke[i]);
+            if (rk4(&k, rhs, x, u1s[j * B + b], u2s[j * B + b], d, h) < 0) {
+                bad = 1;
+                break;
+            }
             out[(2 * j) * B + b] = x[0];
             out[(2 * j + 1) * B + b] = x[2];
         }
