@@ -32,8 +32,8 @@ def reader(topic: str, echo: str | None) -> int:
     """A reader process (echoing back when asked), run like the graph's nodes until SIGINT."""
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
-    from trms_common.entry import run_node
-    from trms_common.qos import SENSOR_QOS
+    from trms_common.ros_entry import run_node
+    from trms_common.ros_qos import SENSOR_QOS
 
     class Reader(Node):
         def __init__(self):
@@ -60,15 +60,15 @@ def main():
     os.environ.update(env)
     import rclpy
     from sensor_msgs.msg import JointState
-    from trms_common import messages
-    from trms_common.entry import GIL_SWITCH_S
-    from trms_common.executor import make_executor, teardown_nodes
-    from trms_common.qos import SENSOR_QOS
+    from trms_common import ros_messages
+    from trms_common.ros_entry import GIL_SWITCH_S
+    from trms_common.ros_executor import make_executor, teardown_nodes
+    from trms_common.ros_qos import SENSOR_QOS
     sys.setswitchinterval(GIL_SWITCH_S)
     rclpy.init()
     node = rclpy.create_node('delivery_cost')
     me = os.getpid()
-    writer = messages.StateWriter()
+    writer = ros_messages.StateWriter()
     x = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 
     def start(*extra):

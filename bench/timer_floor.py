@@ -25,7 +25,7 @@ def sleeper(wait: str):
     if wait == 'sleep':
         return time.sleep, lambda: None
     import rclpy
-    from trms_common.executor import make_executor, teardown_nodes
+    from trms_common.ros_executor import make_executor, teardown_nodes
     rclpy.init()
     node = rclpy.create_node('timer_floor')
     executor = make_executor()

@@ -20,7 +20,7 @@ import rclpy
 from std_msgs.msg import String
 
 from trms_common.lifetime import PARENT_PID_VAR, die_with_parent
-from trms_common.executor import teardown_nodes
+from trms_common.ros_executor import teardown_nodes
 
 JOIN_GRACE_S = 10.0
 

@@ -14,7 +14,7 @@ from trms_analysis.bag import read_bag
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario
 from trms_common.layout import efforts
-from trms_common.qos import MONITOR_QOS
+from trms_common.ros_qos import MONITOR_QOS
 
 pytestmark = pytest.mark.graph
 

@@ -15,8 +15,8 @@ from trms_bringup.engine import run_scenario
 from trms_bringup.graph_spec import graph_nodes
 from trms_bringup.scenario import load_scenario
 from trms_common.lifetime import StopRequest
-from trms_common.executor import make_executor, teardown_nodes
-from trms_common.spinner import Spinner
+from trms_common.ros_executor import make_executor, teardown_nodes
+from trms_common.ros_spinner import Spinner
 
 pytestmark = pytest.mark.graph
 

@@ -15,7 +15,7 @@ pytestmark = [pytest.mark.graph,
 
 PROBE = '''
 import json, sys, time, rclpy
-from trms_common.executor import teardown_nodes
+from trms_common.ros_executor import teardown_nodes
 rclpy.init()
 node = rclpy.create_node('probe')
 seen, end = set(), time.monotonic() + float(sys.argv[1])

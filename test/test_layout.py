@@ -11,11 +11,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('trms_common', 'trms_plant', 'trms_control', 'trms_estimation', 'trms_bridge',
             'trms_analysis', 'trms_bringup')
-# Modules that talk to ROS by design: nodes and their bases, the messages' writers, QoS, process
-# glue around rclpy (the node runtime: executor, spinner, entry point, parameter services,
-# start gate, diagnostics; and the nodes' in-process bus).
-ROS_FACING = ('_node', 'messages', 'qos', 'executor', 'spinner', 'entry', 'ros_parameters',
-              'gate', 'diagnostics', 'node_bus', 'graph_launch', 'launch', 'container')
+# Modules that talk to ROS by design: nodes and their bases, and the glue around rclpy, each
+# named ros_* (the node runtime: entry point, executor, spinner, parameter services, the wait
+# for readers, diagnostics, QoS, the messages' writers), the nodes' in-process bus, launchers.
+ROS_FACING = ('_node', 'ros_', 'node_bus', 'graph_launch', 'launch', 'container')
 
 
 def core_modules():

@@ -130,7 +130,7 @@ def resolve(msg, path: str):
 def test_the_shipped_foxglove_layout_is_generated_and_names_real_fields(tmp_path):
     import importlib.util
     from pathlib import Path
-    from trms_common.messages import TOPICS
+    from trms_common.ros_messages import TOPICS
     root = Path(__file__).resolve().parents[1]
     spec = importlib.util.spec_from_file_location('layout', root / 'tools' / 'foxglove_layout.py')
     gen = importlib.util.module_from_spec(spec)

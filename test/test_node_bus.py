@@ -12,12 +12,12 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
-from trms_common import messages
+from trms_common import ros_messages
 from trms_common.lifetime import StopRequest
 from trms_common.node_bus import LocalPublisher
-from trms_common.executor import make_executor, teardown_nodes
-from trms_common.qos import SENSOR_QOS
-from trms_common.spinner import Spinner
+from trms_common.ros_executor import make_executor, teardown_nodes
+from trms_common.ros_qos import SENSOR_QOS
+from trms_common.ros_spinner import Spinner
 
 pytestmark = pytest.mark.graph
 
@@ -36,7 +36,7 @@ class Talker(Node):
     def __init__(self, ctx, count: int):
         super().__init__('talker', context=ctx)
         self.pub = LocalPublisher(self, Clock, '/clock', SENSOR_QOS)
-        self.writer, self.count, self.sent = messages.ClockWriter(), count, 0
+        self.writer, self.count, self.sent = ros_messages.ClockWriter(), count, 0
         self.go, self.readers, self.done = False, [], False
         self.dds_calls = 0
         real = self.pub.publisher.publish
@@ -56,12 +56,12 @@ class Talker(Node):
 
 
 class Listener(Node):
-    """Keeps the stamps it receives: raw (bytes) or as Clock messages."""
+    """Keeps the stamps it receives: raw (bytes) or as Clock ros_messages."""
 
     def __init__(self, ctx, name: str, raw: bool):
         super().__init__(name, context=ctx)
         self.got = []
-        read = messages.clock_reader()
+        read = ros_messages.clock_reader()
         if raw:
             self.create_subscription(Clock, '/clock',
                                      lambda data: self.got.append(stamp(read(data))),
@@ -152,7 +152,7 @@ class PingPong(Node):
     def __init__(self, ctx, name, out, inp, first=False):
         super().__init__(name, context=ctx)
         self.pub = LocalPublisher(self, Clock, out, SENSOR_QOS)
-        self.writer, self.read = messages.ClockWriter(), messages.clock_reader()
+        self.writer, self.read = ros_messages.ClockWriter(), ros_messages.clock_reader()
         self.create_subscription(Clock, inp, self.on_message, SENSOR_QOS, raw=True)
         self.messages, self.ticks, self.first = 0, 0, first
         self.create_timer(0.005, self.tick)

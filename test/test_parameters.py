@@ -16,7 +16,7 @@ from trms_bringup.graph_spec import (bridge_node_params, controller_node_params,
                                      estimator_node_params, plant_node_params)
 from trms_bringup.scenario import load_scenario
 from trms_common.config import ConfigError, config_dir
-from trms_common.executor import teardown_nodes
+from trms_common.ros_executor import teardown_nodes
 from trms_common.parameters import document, scenario_keys
 from trms_control.controller_node import ControllerNode
 from trms_control.node_parameters import SCENARIO_KEYS as CONTROLLER_KEYS

@@ -11,9 +11,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_common import messages
+from trms_common import ros_messages
 from trms_common.layout import ANGLE_NAMES, ROTOR_NAMES, STATE_JOINTS, reference_from_msg
-from trms_control.control_messages import ReferenceWriter, StateArrayWriter, reference_reader
+from trms_control.ros_control_messages import ReferenceWriter, StateArrayWriter, reference_reader
 
 rng = random.Random(4)
 
@@ -27,12 +27,12 @@ def same(a, b):
 
 
 def test_joint_state_writers_write_what_serializing_the_message_writes():
-    for writer, names, field in ((messages.measurement_writer(), ANGLE_NAMES, 'position'),
-                                 (messages.command_writer(), ROTOR_NAMES, 'effort')):
+    for writer, names, field in ((ros_messages.measurement_writer(), ANGLE_NAMES, 'position'),
+                                 (ros_messages.command_writer(), ROTOR_NAMES, 'effort')):
         for _ in range(20):
             s, v = stamp(), [rng.uniform(-3, 3), rng.uniform(-3, 3)]
             msg = JointState(name=list(names))
-            msg.header.stamp = messages.ns_to_stamp(s)
+            msg.header.stamp = ros_messages.ns_to_stamp(s)
             setattr(msg, field, v)
             back = deserialize_message(writer.fill(s, v), JointState)
             assert (back.name, back.header) == (msg.name, msg.header)
@@ -44,17 +44,17 @@ def test_state_reference_clock_and_controller_state_writers_match_the_messages()
     x = [rng.uniform(-1, 1) for _ in range(7)]
     s = stamp()
     msg = JointState(name=list(STATE_JOINTS))
-    msg.header.stamp = messages.ns_to_stamp(s)
+    msg.header.stamp = ros_messages.ns_to_stamp(s)
     msg.position = [x[0], x[2], math.nan, math.nan, x[6]]
     msg.velocity = [x[1], x[3], x[4], x[5], math.nan]
-    raw = messages.StateWriter().fill(s, x)
+    raw = ros_messages.StateWriter().fill(s, x)
     back = deserialize_message(raw, JointState)
     assert same(back.position, msg.position) and same(back.velocity, msg.velocity)
     assert back.name == msg.name and back.header.stamp == msg.header.stamp
 
     clock = Clock()
-    clock.clock = messages.ns_to_stamp(s)
-    assert deserialize_message(messages.ClockWriter().fill(s), Clock) == clock
+    clock.clock = ros_messages.ns_to_stamp(s)
+    assert deserialize_message(ros_messages.ClockWriter().fill(s), Clock) == clock
 
     period = 1_000_000
     now = ((0.1, 0.2, 0.3, 0.4), (0.5, 0.6, 0.7, 0.8))
@@ -74,10 +74,10 @@ def test_every_writer_s_bytes_are_whole_messages_for_an_independent_reader():
     from trms_analysis.bagwriter import typestore
     ts, s = typestore(), stamp()
     joint = 'sensor_msgs/msg/JointState'
-    for raw, t in ((messages.measurement_writer().fill(s, (0.1, 0.2)), joint),
-                   (messages.command_writer().fill(s, (0.1, 0.2)), joint),
-                   (messages.StateWriter().fill(s, (0.1,) * 7), joint),
-                   (messages.ClockWriter().fill(s), 'rosgraph_msgs/msg/Clock'),
+    for raw, t in ((ros_messages.measurement_writer().fill(s, (0.1, 0.2)), joint),
+                   (ros_messages.command_writer().fill(s, (0.1, 0.2)), joint),
+                   (ros_messages.StateWriter().fill(s, (0.1,) * 7), joint),
+                   (ros_messages.ClockWriter().fill(s), 'rosgraph_msgs/msg/Clock'),
                    (ReferenceWriter(10**6).fill(s, ((1, 2, 3), (4, 5, 6)), ((1, 2, 3), (4, 5, 6))),
                     'trajectory_msgs/msg/JointTrajectory'),
                    (StateArrayWriter(('a', 'bb')).fill(s, (1, 2)),
@@ -87,27 +87,30 @@ def test_every_writer_s_bytes_are_whole_messages_for_an_independent_reader():
 
 def test_raw_readers_read_like_the_layout_readers_also_for_another_skeleton():
     s = stamp()
-    read = messages.measurement_reader()
-    view = read(messages.measurement_writer().fill(s, (0.25, -0.5)))
+    read = ros_messages.measurement_reader()
+    view = read(ros_messages.measurement_writer().fill(s, (0.25, -0.5)))
     # the fast path (a view, not a message), though reader and writer serialized their
     # prototypes apart (the alignment gaps hold whatever each serializer left there)
     assert not isinstance(view, JointState)
-    assert messages.angles(view) == (0.25, -0.5) and messages.stamp_to_ns(view.header.stamp) == s
+    assert ros_messages.angles(view) == (0.25, -0.5)
+    assert ros_messages.stamp_to_ns(view.header.stamp) == s
     # another publisher: names reordered and a frame id -> deserialized, read by name
     other = JointState(name=['yaw', 'pitch'], position=[-0.5, 0.25])
     other.header.frame_id = 'rig'
-    other.header.stamp = messages.ns_to_stamp(s)
+    other.header.stamp = ros_messages.ns_to_stamp(s)
     msg = read(serialize_message(other))
-    assert isinstance(msg, JointState) and messages.angles(msg) == (0.25, -0.5)
+    assert isinstance(msg, JointState) and ros_messages.angles(msg) == (0.25, -0.5)
 
     assert not isinstance(read(serialize_message(JointState(name=list(ANGLE_NAMES),
                                                             position=[1.0, 2.0]))), JointState)
 
     x = tuple(rng.uniform(-1, 1) for _ in range(7))
-    assert messages.state_from_msg(messages.state_reader()(messages.StateWriter().fill(s, x))) == x
-    u = messages.command_reader()(messages.command_writer().fill(s, (1.5, -2.0)))
-    assert messages.efforts(u) == (1.5, -2.0)
-    assert messages.stamp_to_ns(messages.clock_reader()(messages.ClockWriter().fill(s)).clock) == s
+    state = ros_messages.state_reader()(ros_messages.StateWriter().fill(s, x))
+    assert ros_messages.state_from_msg(state) == x
+    u = ros_messages.command_reader()(ros_messages.command_writer().fill(s, (1.5, -2.0)))
+    assert ros_messages.efforts(u) == (1.5, -2.0)
+    clock = ros_messages.clock_reader()(ros_messages.ClockWriter().fill(s))
+    assert ros_messages.stamp_to_ns(clock.clock) == s
 
     period = 2_000_000
     now, nxt = ((1, 2, 3), (4, 5, 6)), ((7, 8, 9), (10, 11, 12))

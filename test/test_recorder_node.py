@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from trms_analysis import bagwriter
 from trms_analysis.recorder_node import REGISTER_NS, RecorderNode
-from trms_common.executor import shutdown_context
+from trms_common.ros_executor import shutdown_context
 
 pytestmark = pytest.mark.graph
 

@@ -10,7 +10,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from trms_bridge.bridge_node import BridgeNode
-from trms_common.executor import shutdown_context
+from trms_common.ros_executor import shutdown_context
 from trms_plant.plant_node import PlantNode
 
 pytestmark = pytest.mark.graph

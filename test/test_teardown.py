@@ -1,5 +1,5 @@
-"""A node process's teardown (trms_common.executor.teardown_nodes): every entity of its nodes is
-destroyed by ``destroy_node`` while the context is up, not later by the executor's own
+"""A node process's teardown (trms_common.ros_executor.teardown_nodes): every entity of its nodes
+is destroyed by ``destroy_node`` while the context is up, not later by the executor's own
 destruction after the context's shutdown, where Fast DDS was seen never to return."""
 import pytest
 import rclpy
@@ -7,8 +7,8 @@ from rclpy.context import Context
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 
-from trms_common.executor import make_executor, teardown_nodes
-from trms_common.qos import SENSOR_QOS
+from trms_common.ros_executor import make_executor, teardown_nodes
+from trms_common.ros_qos import SENSOR_QOS
 
 pytestmark = pytest.mark.graph
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from trms_common.messages import TOPICS
-from trms_common.entry import run_node
+from trms_common.ros_messages import TOPICS
+from trms_common.ros_entry import run_node
 from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.parameters import Param
 

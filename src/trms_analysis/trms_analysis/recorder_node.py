@@ -32,8 +32,8 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from trms_common.messages import TOPICS, type_name
-from trms_common.entry import run_node
+from trms_common.ros_messages import TOPICS, type_name
+from trms_common.ros_entry import run_node
 from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.slack import in_slack, slack_task
 from trms_common.config import ConfigError

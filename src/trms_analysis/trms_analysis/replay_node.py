@@ -12,9 +12,9 @@ import time
 
 from rclpy.node import Node
 
-from trms_common.entry import run_node
+from trms_common.ros_entry import run_node
 from trms_common.gate import missing_peers, StartGate
-from trms_common.qos import SENSOR_QOS
+from trms_common.ros_qos import SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.config import ConfigError
 from trms_common.parameters import START_DELAY_S, Param

@@ -8,7 +8,7 @@ rig. The device is the clock master: each SENSOR frame is one sample (see
 ``docs/bridge-protocol.md``).
 
 The port is read on the executor's own thread, between callbacks: the node is a sampler of its
-process's spinner (``trms_common.spinner.Spinner``), which calls :meth:`sample` (a look at
+process's spinner (``trms_common.ros_spinner.Spinner``), which calls :meth:`sample` (a look at
 the port) when a frame is due (a period after the last was sent, a little early) and then every
 ``POLL_NS`` until it has come. So in a container the bridge, the controller and the recorder
 share one thread, and no serial thread fights the executor for the interpreter lock. For each
@@ -27,10 +27,10 @@ import serial
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
-from trms_common import messages
-from trms_common.diagnostics import ERROR, OK, WARN, diagnostic_status
-from trms_common.entry import run_node
-from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common import ros_messages
+from trms_common.ros_diagnostics import ERROR, OK, WARN, diagnostic_status
+from trms_common.ros_entry import run_node
+from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters
 from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
@@ -116,11 +116,11 @@ class BridgeNode(SourceNode):
         self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS)
         self.pub_applied = LocalPublisher(self, JointState, 'applied_command', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.sub_cmd = messages.command_reader().subscribe(self, 'command', self.on_command,
-                                                           READER_QOS)
+        self.sub_cmd = ros_messages.command_reader().subscribe(
+            self, 'command', self.on_command, READER_QOS)
         self.init_source(p, BRIDGE_PARAMETERS)
-        self.w_meas = messages.measurement_writer()
-        self.w_applied = messages.command_writer()
+        self.w_meas = ros_messages.measurement_writer()
+        self.w_applied = ros_messages.command_writer()
         self.create_timer(1.0, self.on_diag_timer)
         self.port = None
         self.retry_ns = 0                   # monotonic ns of the next attempt to open the port
@@ -138,8 +138,8 @@ class BridgeNode(SourceNode):
     def on_command(self, msg: JointState) -> None:
         """A command (V): to the core (the supervisor checks it), its latency counted; the
         sample it answers is replied."""
-        u1, u2 = messages.efforts(msg)
-        stamp = messages.stamp_to_ns(msg.header.stamp)
+        u1, u2 = ros_messages.efforts(msg)
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
         self.latency.add(self.get_clock().now().nanoseconds - stamp)
         t = time.monotonic()
         self.core.command(t, stamp, u1, u2)
@@ -361,7 +361,7 @@ class BridgeNode(SourceNode):
         else:
             text = f'faults: {s.fault_text()}; device: {c.device_flags()}'
         msg = DiagnosticArray()
-        messages.ns_to_stamp(stamp_ns, msg.header.stamp)
+        ros_messages.ns_to_stamp(stamp_ns, msg.header.stamp)
         values = {'mode': 'realtime', 'scheduling': self.scheduling or 'normal',
                   'backend': 'bridge',
                   'port': self.port_name,

@@ -19,14 +19,14 @@ The process runs until it is stopped (SIGINT, SIGTERM, its launcher dying) or ev
 can finish (plant, bridge, reference, replay: their ``duration``) has finished. A node that
 fails, at start-up or in a callback, is named on stderr and the container stops with a
 non-zero exit code. Realtime sampling (the plant) runs on the executor's thread between
-callbacks (``trms_common.spinner.Spinner``).
+callbacks (``trms_common.ros_spinner.Spinner``).
 """
 from __future__ import annotations
 
 import importlib
 import sys
 
-from trms_common.entry import EXIT_CONFIG, run_nodes
+from trms_common.ros_entry import EXIT_CONFIG, run_nodes
 
 PROG = 'trms_container'
 NODES = {

@@ -16,9 +16,9 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common.layout import reference_from_msg
-from trms_common import messages
-from trms_common.qos import MONITOR_QOS, SENSOR_QOS
-from trms_control.control_messages import reference_reader
+from trms_common import ros_messages
+from trms_common.ros_qos import MONITOR_QOS, SENSOR_QOS
+from trms_control.ros_control_messages import reference_reader
 
 
 class Observer(Node):
@@ -48,14 +48,14 @@ class Observer(Node):
         self.diagnostics = {}       # status name -> list of DiagnosticStatus
         q = MONITOR_QOS
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 10)
-        # Raw subscriptions read through the topics' skeletons (trms_common.messages): an
+        # Raw subscriptions read through the topics' skeletons (trms_common.ros_messages): an
         # observer that deserialized every message of six 1 kHz topics fell behind a lockstep
         # graph by more than the writers' history, and lost samples.
-        readers = {'measurement': (messages.measurement_reader(), self.on_measurement),
-                   'applied_command': (messages.command_reader(), self.on_applied),
-                   'state/truth': (messages.state_reader(), self.on_truth),
-                   'state/estimate': (messages.state_reader(), self.on_estimate),
-                   'command': (messages.command_reader(), self.on_command),
+        readers = {'measurement': (ros_messages.measurement_reader(), self.on_measurement),
+                   'applied_command': (ros_messages.command_reader(), self.on_applied),
+                   'state/truth': (ros_messages.state_reader(), self.on_truth),
+                   'state/estimate': (ros_messages.state_reader(), self.on_estimate),
+                   'command': (ros_messages.command_reader(), self.on_command),
                    'reference': (reference_reader(1_000_000), self.on_reference)}
         unknown = set(topics or ()) - set(readers)
         if unknown:
@@ -80,28 +80,28 @@ class Observer(Node):
 
     def on_measurement(self, msg: JointState) -> None:
         """Keep a measurement (stamp, pitch, yaw)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        self.measurements.append((stamp,) + tuple(messages.angles(msg)))
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        self.measurements.append((stamp,) + tuple(ros_messages.angles(msg)))
 
     def on_applied(self, msg: JointState) -> None:
         """Keep an applied voltage (stamp, u1, u2)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        self.applied.append((stamp,) + tuple(messages.efforts(msg)))
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        self.applied.append((stamp,) + tuple(ros_messages.efforts(msg)))
 
     def on_truth(self, msg: JointState) -> None:
         """Keep a true state (stamp and the seven states)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        self.truth.append((stamp,) + messages.state_from_msg(msg))
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        self.truth.append((stamp,) + ros_messages.state_from_msg(msg))
 
     def on_estimate(self, msg: JointState) -> None:
         """Keep an estimate (stamp and the seven states)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        self.estimates.append((stamp,) + messages.state_from_msg(msg))
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        self.estimates.append((stamp,) + ros_messages.state_from_msg(msg))
 
     def on_command(self, msg: JointState) -> None:
         """Keep a command (stamp, u1, u2)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        self.commands.append((stamp,) + tuple(messages.efforts(msg)))
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        self.commands.append((stamp,) + tuple(ros_messages.efforts(msg)))
 
     def on_reference(self, msg: JointTrajectory) -> None:
         """Keep a reference's angles (stamp, pitch, yaw)."""
@@ -136,7 +136,7 @@ class LockstepDriver(Observer):
                          topics=tuple(t for t in self.TOPICS if t != 'command'))
         self.policy = policy
         self.pub = self.create_publisher(JointState, 'command', SENSOR_QOS)
-        self.writer = messages.command_writer()
+        self.writer = ros_messages.command_writer()
 
     def on_measurement(self, msg: JointState) -> None:
         """A measurement: kept, and answered with the policy's voltages stamped with it

@@ -18,7 +18,7 @@ from typing import Callable
 import rclpy
 from rclpy.context import Context
 
-from trms_common.executor import make_executor, teardown_nodes
+from trms_common.ros_executor import make_executor, teardown_nodes
 
 from .processes import (DDS_PROFILE_VAR, DISCOVERY_DEFAULT, DISCOVERY_VAR, DomainLease,
                         NodeProcess, dds_profile, ros_env, use_dds_profile, write_params,

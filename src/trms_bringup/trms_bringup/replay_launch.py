@@ -120,7 +120,7 @@ def replay_graph(bag_path, run_dir: Path, *, rerun: str | None = None, scn=None,
     params.update(topics=','.join(rtopics), wait_for=','.join(wait_for))
     expected = recorded[per]
     new_bag = Path(run_dir) / 'bag'
-    from trms_common.messages import TOPICS
+    from trms_common.ros_messages import TOPICS
     from .driver_node import Counter
     with Graph(run_dir, domain_id) as g:
         g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',

@@ -4,9 +4,9 @@ is told the deadline of the next sample, keeps its period, and waits one period 
 no reply comes; without a sampler it stays on its own timer."""
 import pytest
 
-from trms_common import slack, spinner as spinning
+from trms_common import ros_spinner as spinning, slack
 from trms_common.slack import SLACK_MARGIN_NS, slack_task
-from trms_common.spinner import Spinner
+from trms_common.ros_spinner import Spinner
 
 MS = 1_000_000
 

@@ -88,16 +88,19 @@ def anything(cond) -> bool:
 
 
 class Functions(NamedTuple):
-    """The elementary functions of one library (math's or numpy's)."""
+    """The elementary functions of one library (math's or numpy's), and the two the model
+    decides with (``abs``, :func:`floor_at`, which serve floats and arrays alike)."""
 
     sin: Callable
     cos: Callable
     tanh: Callable
     exp: Callable
+    abs: Callable
+    floor_at: Callable
 
 
-_MATH = Functions(math.sin, math.cos, math.tanh, math.exp)
-_NUMPY = Functions(np.sin, np.cos, np.tanh, np.exp)
+_MATH = Functions(math.sin, math.cos, math.tanh, math.exp, abs, floor_at)
+_NUMPY = Functions(np.sin, np.cos, np.tanh, np.exp, abs, floor_at)
 
 
 def functions(value) -> Functions:

@@ -8,7 +8,7 @@
 - :class:`ExitBound` ends the process with a given exit code if it is still there some time
   later, from a thread that needs neither the GIL nor the main thread: the bound on a stop
   (the grace above) and on a middleware teardown that does not return, once the process's
-  work is done (``trms_common.entry``).
+  work is done (``trms_common.ros_entry``).
 """
 from __future__ import annotations
 

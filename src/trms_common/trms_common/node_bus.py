@@ -23,7 +23,7 @@ time, so no reader gets a message twice. That switch is for good (switching back
 message through the bus overtake one still in the middleware's queues) and keeps the order:
 the first message through the middleware waits behind what the bus still holds.
 
-The bus runs only under a :class:`~trms_common.spinner.Spinner` (``trms_container``,
+The bus runs only under a :class:`~trms_common.ros_spinner.Spinner` (``trms_container``,
 ``run_node``): a node spun any other way publishes through the middleware, as any rclpy node.
 A subscription with message info in its callback is not the bus's (it needs the middleware's
 times): a reader the bus does not know.
@@ -38,7 +38,7 @@ from rclpy.subscription import Subscription
 from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
 
-from .messages import clock_reader
+from .ros_messages import clock_reader
 
 # How often a publisher on the bus asks the middleware for its matched readers (a call of
 # 2 us): every this many messages. A reader in another process that joins a running graph

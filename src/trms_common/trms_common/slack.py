@@ -1,5 +1,5 @@
 """Work that need not run at an exact instant, in a realtime process's slack: between the
-reply to a sample and the next sample (:class:`~trms_common.spinner.Spinner` runs it).
+reply to a sample and the next sample (:class:`~trms_common.ros_spinner.Spinner` runs it).
 """
 from __future__ import annotations
 

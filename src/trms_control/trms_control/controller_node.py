@@ -18,11 +18,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_common import messages
-from trms_common.diagnostics import OK, WARN, diagnostic_status
-from trms_common.entry import run_node
+from trms_common import ros_messages
+from trms_common.ros_diagnostics import OK, WARN, diagnostic_status
+from trms_common.ros_entry import run_node
 from trms_common.pairing import sync_mode
-from trms_common.qos import LATEST_QOS, SENSOR_QOS
+from trms_common.ros_qos import LATEST_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.slack import in_slack
 from trms_common.pairing import StampPairing
@@ -31,7 +31,7 @@ from trms_common.parameters import Param, config_values
 from trms_common.sources import check_source, state_topic
 from trms_common.node_bus import LocalPublisher
 
-from .control_messages import StateArrayWriter, reference_from_msg, reference_reader
+from .ros_control_messages import StateArrayWriter, reference_from_msg, reference_reader
 from .laws import AXES, GAINS, Controller, make_axis
 from .node_parameters import CONTROLLER_PARAMETERS
 from .params import controller_config, load_gain_sets
@@ -95,12 +95,12 @@ class ControllerNode(Node):
         # busy moment never builds a queue of stale states (and a growing delay) in front of
         # the law.
         qos = SENSOR_QOS if self.sync == 'exact' else LATEST_QOS
-        messages.state_reader().subscribe(self, topic, self.on_state, qos)
+        ros_messages.state_reader().subscribe(self, topic, self.on_state, qos)
         reference_reader(int(round(1e9 / rate))).subscribe(self, 'reference', self.on_reference,
                                                            qos)
         watch_parameters(self, table, validate=self.validate_parameters,
                          apply=self.apply_parameters)
-        self.w_cmd = messages.command_writer()
+        self.w_cmd = ros_messages.command_writer()
         self.w_state = StateArrayWriter(Controller.STATE_LABELS)
         self.get_logger().info(f'law {self.core.law}, {self.core.config.decoupling} coupling, '
                                f'state from {topic}, sync {self.sync}')
@@ -164,8 +164,8 @@ class ControllerNode(Node):
     def on_state(self, msg: JointState) -> None:
         """A state: answered with the reference of its stamp (exact sync) or the newest one
         (latest)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        x = messages.state_from_msg(msg)
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        x = ros_messages.state_from_msg(msg)
         if self.sync == 'exact':
             ref = self.pairs.left(stamp, x)
             if ref is None:
@@ -207,7 +207,7 @@ class ControllerNode(Node):
         """/diagnostics at ``stamp``: the law, updates, saturated updates, switches, states
         waiting for their reference."""
         msg = DiagnosticArray()
-        messages.ns_to_stamp(stamp, msg.header.stamp)
+        ros_messages.ns_to_stamp(stamp, msg.header.stamp)
         waiting = self.pairs.waiting_left
         level = WARN if waiting else OK
         msg.status.append(diagnostic_status(

@@ -25,16 +25,16 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from trms_common.messages import clock_reader, measurement_reader, stamp_to_ns
-from trms_common.entry import run_node
-from trms_common.gate import subscribe_when_matched
-from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.ros_messages import clock_reader, measurement_reader, stamp_to_ns
+from trms_common.ros_entry import run_node
+from trms_common.ros_gate import subscribe_when_matched
+from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.slack import slack_task
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.node_bus import LocalPublisher
 
-from .control_messages import ReferenceWriter
+from .ros_control_messages import ReferenceWriter
 from .reference import Reference
 
 PARAMETERS = (

@@ -98,6 +98,8 @@ class Estimator:
                            for a in ('pitch', 'yaw'))
         self.rotor_gain = (c.ured['pitch']['rotor_gain'], c.ured['yaw']['rotor_gain'])
         self._derivs = None             # model terms, specialised on first use
+        # the rig's actuator in front of the model, decided once (not per update: 1 kHz)
+        self._actuator = config.imperfect_actuator
         self.reset()
 
     def retune(self, ured: Mapping, observer: Mapping) -> None:
@@ -122,7 +124,7 @@ class Estimator:
         """The estimate at the new angles ``y`` (rad), ``u_prev`` the voltages (V) applied
         over the period of ``h`` seconds before them."""
         c = self.config
-        if c.imperfect_actuator:
+        if self._actuator:
             u_prev = (actuator(u_prev[0], c.voltage_offset[0], c.dead_zone[0]),
                       actuator(u_prev[1], c.voltage_offset[1], c.dead_zone[1]))
         if self.config.source == 'observer':

@@ -12,12 +12,12 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from trms_common import messages
-from trms_common.diagnostics import OK, WARN, diagnostic_status
-from trms_common.entry import run_node
-from trms_common.gate import subscribe_when_matched
+from trms_common import ros_messages
+from trms_common.ros_diagnostics import OK, WARN, diagnostic_status
+from trms_common.ros_entry import run_node
+from trms_common.ros_gate import subscribe_when_matched
 from trms_common.pairing import sync_mode
-from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.slack import in_slack
 from trms_common.parameters import config_values
@@ -62,7 +62,7 @@ class EstimatorNode(Node):
         self.count = 0
         self.pub = LocalPublisher(self, JointState, 'state/estimate', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.writer = messages.StateWriter()
+        self.writer = ros_messages.StateWriter()
 
         # Pairing by stamp (lockstep, replay) needs every input: readers as deep as the
         # writers; realtime takes the newest, and a shallow reader costs its publisher less.
@@ -74,9 +74,10 @@ class EstimatorNode(Node):
                 self.create_subscription(JointState, 'state/truth', self.on_truth, qos,
                                          raw=True)
             else:
-                messages.measurement_reader().subscribe(self, 'measurement', self.on_measurement,
-                                                        qos)
-                messages.command_reader().subscribe(self, 'applied_command', self.on_applied, qos)
+                ros_messages.measurement_reader().subscribe(
+                    self, 'measurement', self.on_measurement, qos)
+                ros_messages.command_reader().subscribe(
+                    self, 'applied_command', self.on_applied, qos)
 
         # Inputs only once the estimates have their readers (the plant's gate waits for them).
         subscribe_when_matched(self, self.pub, p['start_subscribers'], listen)
@@ -111,8 +112,8 @@ class EstimatorNode(Node):
     def on_applied(self, msg: JointState) -> None:
         """A voltage the source applied: kept as the newest, and (exact sync) paired with the
         measurement one period later."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        u = messages.efforts(msg)
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        u = ros_messages.efforts(msg)
         self.latest_u = u
         if self.sync == 'latest':
             return
@@ -124,8 +125,8 @@ class EstimatorNode(Node):
     def on_measurement(self, msg: JointState) -> None:
         """New angles: estimated at once (latest sync, or the first one), or when the voltage
         applied over the period before is there (exact sync)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        y = messages.angles(msg)
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        y = ros_messages.angles(msg)
         if self.first_ns is None:
             self.first_ns = stamp
         if self.sync == 'latest' or stamp == self.first_ns:
@@ -148,7 +149,7 @@ class EstimatorNode(Node):
         """/diagnostics at ``stamp``: the source, the estimates so far, measurements waiting for
         their voltage."""
         msg = DiagnosticArray()
-        messages.ns_to_stamp(stamp, msg.header.stamp)
+        ros_messages.ns_to_stamp(stamp, msg.header.stamp)
         msg.status.append(diagnostic_status(
             'trms/estimator', 'trms_estimator', WARN if self.pairs.waiting_left else OK,
             f'source {self.core.config.source}',

@@ -17,8 +17,8 @@ Every executable form of these equations comes from the functions of this module
   both are built from the same terms (:func:`thrust`, :func:`pitch_acceleration`,
   :func:`yaw_acceleration`, :func:`rotor_rates`, :func:`cross_reaction_rate`).
 - One run and a batch of runs in Python evaluate them as they stand: ``f`` holds math's
-  elementary functions for floats (:data:`MATH`) or numpy's for arrays of parameters
-  (:data:`NUMPY`), ``k`` the constants bound once from the parameters
+  elementary functions for floats or numpy's for arrays of parameters
+  (:func:`trms_common.arith.functions`), ``k`` the constants bound once from the parameters
   (:func:`rhs_constants`, :func:`terms_constants`); ``trms_plant.model.make_rhs`` and
   ``trms_plant.linearization.make_output_derivatives`` do that.
 - The compiled kernels (``_kernels.c``) include ``_dynamics.h``, which
@@ -36,27 +36,21 @@ definition be traced into C.
 """
 from __future__ import annotations
 
-import math
 from types import SimpleNamespace
 from typing import Sequence
 
 import numpy as np
 
-from trms_common.arith import anything, floor_at
+from trms_common.arith import anything, floor_at, functions
 
 from .params import PARAMETER_NAMES
 
 CROSS_REACTION_STATIC = 1.75    # seed fidelity: M_R = 1.75 Kc M1
 GAIN_FLOOR = 0.1                # lower bound on (1 - Kgy phi' cos psi) in the input gain
 
-# The elementary functions the equations call: math's for one run, numpy's for a batch.
-MATH = SimpleNamespace(sin=math.sin, cos=math.cos, tanh=math.tanh, abs=abs, floor_at=floor_at)
-NUMPY = SimpleNamespace(sin=np.sin, cos=np.cos, tanh=np.tanh, abs=abs, floor_at=floor_at)
-
-
-def functions_for(value) -> SimpleNamespace:
-    """:data:`NUMPY` if ``value`` (a parameter) is an array, else :data:`MATH`."""
-    return NUMPY if isinstance(value, np.ndarray) else MATH
+# The elementary functions the equations call (trms_common.arith.functions): math's for one
+# run, numpy's for a batch.
+MATH = functions(0.0)
 
 
 # -- the terms ---------------------------------------------------------------------------------
@@ -96,7 +90,7 @@ def static_cross_reaction(p, tau1):
 def rotor_lag_step(p, tau1, tau2, u1, u2, h: float) -> tuple:
     """The rotor lags of :func:`rotor_rates` over ``h`` seconds with u held: their exact
     solution (the estimator's prediction; the plant integrates the same equations with RK4)."""
-    exp = np.exp if isinstance(p.T11, np.ndarray) else math.exp
+    exp = functions(p.T11).exp
     e1, e2 = exp(-h * p.T10 / p.T11), exp(-h * p.T20 / p.T21)
     return (e1 * tau1 + (1.0 - e1) * p.K1 / p.T10 * u1,
             e2 * tau2 + (1.0 - e2) * p.K2 / p.T20 * u2)

@@ -21,8 +21,10 @@ disturbance for the controller. docs/control.md derives every term; a sympy test
 """
 from __future__ import annotations
 
+from trms_common.arith import functions
+
 from . import codegen, model
-from .dynamics import functions_for, terms_constants
+from .dynamics import terms_constants
 from .model import compiled_kernels_available
 from .params import PlantParams
 
@@ -73,4 +75,4 @@ def make_output_derivatives(p: PlantParams, fidelity: str = 'seed', coupling: bo
         return model.OutputDerivatives(**c, partials=partials).terms
     # generated from dynamics.output_terms for the variant, with numpy's functions for a
     # batch (parameters as arrays), math's for one run
-    return codegen.python_terms(c, functions_for(p.I1), partials)
+    return codegen.python_terms(c, functions(p.I1), partials)

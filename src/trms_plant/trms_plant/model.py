@@ -21,11 +21,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from trms_common.arith import anything, ceil_at, clamp, finite_clamp, floor_at, select, sgn
+from trms_common.arith import (anything, ceil_at, clamp, finite_clamp, floor_at, functions,
+                               select, sgn)
 
 from . import codegen, dynamics
 from .disturbances import DisturbanceSchedule
-from .dynamics import CROSS_REACTION_STATIC, functions_for, rhs_constants, thrust
+from .dynamics import CROSS_REACTION_STATIC, rhs_constants, thrust
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
 
 try:
@@ -87,7 +88,7 @@ def make_rhs(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
     # rhs(x, u1, u2, d) -> dx (tuples of floats, or of arrays for a batch): generated from
     # dynamics.rhs for the variant, with numpy's functions for a batch, math's for one run
     return codegen.python_rhs(rhs_constants(p, fidelity, locked, coulomb_velocity),
-                              functions_for(p.I1))
+                              functions(p.I1))
 
 
 def compiled_kernels_available() -> bool:

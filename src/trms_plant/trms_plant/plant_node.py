@@ -9,7 +9,7 @@ Timing modes (parameter ``mode``):
 - ``realtime``: the node steps on absolute wall-clock deadlines (no drift); each period it
   publishes the measurement and applies the latest valid command (zero-order hold). A command
   answering sample k-1 that has not arrived by deadline k counts as late. The samples are
-  taken by the process's spinner (``spinner.Spinner``) on the executor's thread, between
+  taken by the process's spinner (``ros_spinner.Spinner``) on the executor's thread, between
   callbacks: no second Python thread, so nothing waits for the GIL.
 
 Both modes start when the graph is connected (the ``start_*peers`` counts of subscribers and
@@ -28,10 +28,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from trms_common import messages
-from trms_common.diagnostics import ERROR, OK, WARN, diagnostic_status
-from trms_common.entry import run_node
-from trms_common.qos import READER_QOS, SENSOR_QOS
+from trms_common import ros_messages
+from trms_common.ros_diagnostics import ERROR, OK, WARN, diagnostic_status
+from trms_common.ros_entry import run_node
+from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters
 from trms_common.parameters import config_values
 from trms_common.timing import LatencyStats, raise_priority
@@ -102,14 +102,14 @@ class PlantNode(SourceNode):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = (LocalPublisher(self, Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
-        self.sub_cmd = messages.command_reader().subscribe(self, 'command', self.on_command,
-                                                           READER_QOS)
+        self.sub_cmd = ros_messages.command_reader().subscribe(
+            self, 'command', self.on_command, READER_QOS)
         self.init_source(p, PLANT_PARAMETERS)
 
-        self.w_meas = messages.measurement_writer()
-        self.w_applied = messages.command_writer()
-        self.w_truth = messages.StateWriter()
-        self.w_clock = messages.ClockWriter()
+        self.w_meas = ros_messages.measurement_writer()
+        self.w_applied = ros_messages.command_writer()
+        self.w_truth = ros_messages.StateWriter()
+        self.w_clock = ros_messages.ClockWriter()
 
         self.next_sample_ns = None          # realtime: monotonic ns of the next sample
         self.step_due = False               # realtime: the period opened by sample() to step
@@ -129,8 +129,8 @@ class PlantNode(SourceNode):
         """A command (V) on /trms/command: realtime, the newest one held for the next step;
         lockstep, the one stamped with the sample awaited lets the plant step (others are
         counted stale)."""
-        stamp = messages.stamp_to_ns(msg.header.stamp)
-        u1, u2 = messages.efforts(msg)
+        stamp = ros_messages.stamp_to_ns(msg.header.stamp)
+        u1, u2 = ros_messages.efforts(msg)
         if self.mode == 'realtime':
             self.pending = (stamp, u1, u2)
             self.latency.add(self.get_clock().now().nanoseconds - stamp)
@@ -200,7 +200,7 @@ class PlantNode(SourceNode):
             return
         # Sample k is taken at start + k periods (monotonic) and stamped t0 + k periods (ROS
         # time): both read here, together, so that a stamp is the instant of its sample. The
-        # spinner of the process (spinner.Spinner) calls sample() at each deadline, on the
+        # spinner of the process (ros_spinner.Spinner) calls sample() at each deadline, on the
         # executor's own thread.
         self.scheduling = raise_priority(self.rt_priority)
         if self.scheduling.startswith('normal ('):
@@ -258,7 +258,7 @@ class PlantNode(SourceNode):
 
     @property
     def awaiting_reply(self) -> bool:
-        """Realtime: sample k is out and its command has not come (spinner.Spinner)."""
+        """Realtime: sample k is out and its command has not come (ros_spinner.Spinner)."""
         return self.step_due
 
     def step_period(self) -> None:
@@ -321,7 +321,7 @@ class PlantNode(SourceNode):
         level = ERROR if s.faulted else (WARN if self.deadline_misses or self.late_commands
                                          else OK)
         msg = DiagnosticArray()
-        messages.ns_to_stamp(stamp_ns, msg.header.stamp)
+        ros_messages.ns_to_stamp(stamp_ns, msg.header.stamp)
         msg.status.append(diagnostic_status(
             'trms/plant', 'trms_plant_sim', level,
             f'faults: {s.fault_text()}',

@@ -25,7 +25,7 @@ from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from trms_common.diagnostics import summary_line
+from trms_common.ros_diagnostics import summary_line
 from trms_common.gate import missing_peers, StartGate
 from trms_common.ros_parameters import watch_parameters
 from trms_common.slack import in_slack, slack_task

@@ -20,9 +20,9 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 
 from .config import ConfigError
-from .executor import make_executor, teardown_nodes
+from .ros_executor import make_executor, teardown_nodes
 from .lifetime import ExitBound, StopRequest, die_with_parent
-from .spinner import Spinner
+from .ros_spinner import Spinner
 from .timing import raise_priority
 
 
@@ -67,7 +67,7 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
 
 def run_nodes(prog: str, factories: dict, args=None) -> int:
     """Build every node of ``factories`` (label -> factory) in this process, spin them on one
-    executor (see :class:`~trms_common.spinner.Spinner`), and shut down cleanly; return the
+    executor (see :class:`~trms_common.ros_spinner.Spinner`), and shut down cleanly; return the
     exit code.
 
     A node may define ``done`` (False until it has finished; the process ends when every node

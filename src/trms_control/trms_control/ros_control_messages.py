@@ -15,7 +15,7 @@ from builtin_interfaces.msg import Duration
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from trms_common.messages import ANGLE_NAMES, RawReader, skeleton
+from trms_common.ros_messages import ANGLE_NAMES, RawReader, skeleton
 
 from trms_common.layout import reference_from_msg  # noqa: F401  (ROS-free; for the nodes)
 
@@ -33,7 +33,7 @@ def _reference(period_ns: int) -> JointTrajectory:
 
 
 class ReferenceWriter:
-    """``/trms/reference`` as CDR bytes (``trms_common.messages``: the hot path)."""
+    """``/trms/reference`` as CDR bytes (``trms_common.ros_messages``: the hot path)."""
 
     def __init__(self, period_ns: int):
         self.prototype = _reference(period_ns)
