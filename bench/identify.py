@@ -41,6 +41,12 @@ from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario
 from trms_plant.params import PARAMETER_NAMES
 
 
+# Each rig's six experiments draw their noise from seeds of their own (rig s: 10 (s + 1) ...
+# 10 (s + 1) + 5): rigs that shared one noise realization would judge the intervals' coverage
+# on one draw of the noise ten times over.
+NOISE_SEED = 10
+
+
 def draw_rig(seed: int) -> tuple:
     """(plant keys of the rig, the truth of every unknown)."""
     g = np.random.default_rng(1000 + seed)
@@ -224,7 +230,7 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         rep = identify([bags[n] for n, *_ in PLAN if n.startswith('id_')], rig / 'identified',
                        validate=[bags[n] for n, *_ in PLAN if n.startswith('val')], **seg)
     elif graph:
-        paths = write_plan(rig / 'plan', plant=plant)
+        paths = write_plan(rig / 'plan', plant=plant, seed=NOISE_SEED * (seed + 1))
         if rig_path:
             for p in paths:
                 p.write_text(yaml.safe_dump(on_rig_path(yaml.safe_load(p.read_text())),
@@ -240,7 +246,7 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
                        validate=[bags[n] for n, *_ in PLAN if n.startswith('val')], **seg)
     else:
         from trms_bringup import identify as ident_mod
-        scns = plan_scenarios(plant=plant)
+        scns = plan_scenarios(plant=plant, seed=NOISE_SEED * (seed + 1))
         recs = {n: record_in_process(d) for n, d in scns.items()}
         record_s = time.perf_counter() - t0
         t1 = time.perf_counter()

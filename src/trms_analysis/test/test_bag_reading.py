@@ -214,6 +214,22 @@ def test_run_data_reads_a_bag_without_optional_topics(tmp_path):
         read_bag(tmp_path / 'empty')
 
 
+def test_a_reader_of_some_topics_gets_all_of_theirs_and_none_of_the_others(tmp_path):
+    w = BagWriter(tmp_path / 'bag', chunk_size=4096)
+    w.add_topic('/trms/measurement', JS)
+    w.add_topic('/trms/state/truth', JS)
+    for k in range(500):
+        m = joint_state(0, k * 1_000_000, ['pitch', 'yaw'], [k * 1e-3, -k * 1e-3], [], [])
+        for topic in ('/trms/measurement', '/trms/state/truth'):
+            w.write(topic, 10 + k, bytes(TS.serialize_cdr(m, JS)))
+    w.close()
+    whole = read_bag(tmp_path / 'bag')
+    some = read_bag(tmp_path / 'bag', topics=['/trms/measurement'])
+    assert some.messages['/trms/measurement'] == whole.messages['/trms/measurement']
+    assert some.count('/trms/measurement') == 500 and some.count('/trms/state/truth') == 0
+    assert some.types == whole.types and some.finalized
+
+
 def test_chunks_end_at_their_size_or_when_the_caller_says(tmp_path):
     m = joint_state(0, 0, ['pitch', 'yaw'], [0.1, 0.2], [], [])
     data = bytes(TS.serialize_cdr(m, JS))

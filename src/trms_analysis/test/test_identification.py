@@ -129,3 +129,41 @@ def test_records_that_cannot_be_identified_from_are_refused():
         make_record('no volts', stamps, y, u)
     rec = make_record('pitch', stamps, y, np.zeros((n, 2)))
     assert rec.locked == 'yaw' and rec.spans == [(0, n)]
+
+
+def test_the_batch_starts_its_segments_in_the_rotor_states_of_the_whole_record():
+    """simulate_segments' rotor lags (each filter computed once per batch, the initial states
+    scaling a unit response) are rotor_states' at the segments' starts, both fidelities."""
+    rec, truth = pitch_record(4.0, 'full')
+    sh = idf.Shooting.of(rec, 1.0, 1)
+    values = dict(truth, **{'tau1_0@0': 0.3, 'tau2_0@0': -0.2, 'MR_0@0': 0.01,
+                            'input_delay': 1.4})
+    for fidelity in ('seed', 'full'):
+        got = idf._Rotors([sh], fidelity).starts(0, values)
+        v = idf.motor_voltages(rec.u, values)
+        want = idf.rotor_states(v, values, 0, rec.dt, fidelity, at=sh.starts)
+        for g, w in zip(got, want):
+            assert np.allclose(g, w, rtol=1e-12, atol=1e-15), fidelity
+        assert np.abs(got[0]).max() > 1e-3
+
+
+def test_joined_segments_pin_the_thrust_curve_that_free_initial_states_blur(
+        pitch_fit, monkeypatch):
+    """The segments' initial states, fitted freely, are as many nuisance unknowns; joined by
+    their continuity defects they stop being free, and the main rotor's thrust curve comes out
+    nearer the truth with a tighter (and still honest) interval."""
+    from trms_analysis import idfit
+    rec, truth, joined = pitch_fit
+    monkeypatch.setattr(idfit, 'CONTINUITY_ANGLE', 0.0)
+    monkeypatch.setattr(idfit, 'CONTINUITY_RATE', 0.0)
+    unk = idf.unknowns(load_parameter_set('feedback_33_949'), [rec], 'seed', fix=YAW_PARAMETERS)
+    apart = fit([idf.Shooting.of(rec, 1.0, 2)], unk, 'seed')
+    held = [g for g in idf.GAUGE if g in joined.held or g in YAW_PARAMETERS]
+    combo = idf.combinations(['a1'], held, 'seed')['a1']
+    true = idf.combination_value(combo, truth)
+    err = {k: abs(idf.combination_value(combo, r.values) / true - 1) for k, r in
+           (('joined', joined), ('apart', apart))}
+    rel = {k: r.std()['a1'] / abs(r.values['a1']) for k, r in
+           (('joined', joined), ('apart', apart))}
+    assert err['joined'] < 0.5 * err['apart'] and err['joined'] < 3 * rel['joined'], (err, rel)
+    assert rel['joined'] < 0.5 * rel['apart'], rel

@@ -144,10 +144,12 @@ def _split_index(f: Path) -> tuple:
     return (stem, int(n)) if n.isdigit() else (f.stem, -1)
 
 
-def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
+def read_bag(path, progress: Callable[[int, int], None] | None = None,
+             topics=None) -> Bag:
     """Every message of the bag's MCAP files (all of a split bag's, in order), recovering what
-    a truncated file holds. ``progress(done_bytes, total_bytes)`` is called while the files
-    are read."""
+    a truncated file holds; ``topics``: only these topics' messages (the others' types are
+    still listed, with no messages). ``progress(done_bytes, total_bytes)`` is called while
+    the files are read."""
     path = Path(path)
     files = _mcap_files(path)
     bag = Bag(path=path)
@@ -157,7 +159,7 @@ def read_bag(path, progress: Callable[[int, int], None] | None = None) -> Bag:
     for file in files:
         report = (lambda d, _t, base=done: progress(base + d, total)) if progress else None
         try:
-            scan = scan_mcap(file, report)
+            scan = scan_mcap(file, report, topics)
         except ScanError as exc:
             raise BagError(f'{file}: not a readable MCAP file ({exc})') from None
         except OSError as exc:

@@ -225,47 +225,135 @@ def motor_voltages(u: np.ndarray, values: dict, delay: float | None = None) -> n
                      for i, rotor in enumerate(('main', 'tail'))])
 
 
-def rotor_states(v: np.ndarray, values: dict, index: int, dt: float, fidelity: str):
-    """tau1, tau2, M_R at every sample (each (n,)) for one column's scalar ``values``, from
-    record ``index``'s initial rotor states. The lags are linear, so each is a filter over
-    the whole record whose coefficients are read off the model's own functions: the rotor
-    lags' exact one-step solution (:func:`trms_plant.dynamics.rotor_lag_step`) and the
-    cross-reaction lag's rate (:func:`trms_plant.dynamics.cross_reaction_rate`, its input
-    averaged over the period)."""
+def rotor_states(v: np.ndarray, values: dict, index: int, dt: float, fidelity: str,
+                 at: np.ndarray | None = None):
+    """tau1, tau2, M_R at the samples ``at`` (default every sample; each an array) for one
+    column's scalar ``values``, from record ``index``'s initial rotor states. The lags are
+    linear, so each is a filter over the whole record whose coefficients are read off the
+    model's own functions: the rotor lags' exact one-step solution
+    (:func:`trms_plant.dynamics.rotor_lag_step`) and the cross-reaction lag's rate
+    (:func:`trms_plant.dynamics.cross_reaction_rate`, its input averaged over the period)."""
     p = params_of(values)
     n = v.shape[-1]
+    at = np.arange(n) if at is None else np.asarray(at)
     decay = rotor_lag_step(p, 1.0, 1.0, 0.0, 0.0, dt)          # tau(k+1) from tau(k) alone
     gain = rotor_lag_step(p, 0.0, 0.0, 1.0, 1.0, dt)           # ... from the voltage alone
-    out = [lfilter([0.0, gain[i]], [1.0, -decay[i]], v[i])
-           + values[f'tau{i + 1}_0@{index}'] * decay[i] ** np.arange(n) for i in (0, 1)]
+    forced = [lfilter([0.0, gain[i]], [1.0, -decay[i]], v[i]) for i in (0, 1)]
+    out = [forced[i][at] + values[f'tau{i + 1}_0@{index}'] * decay[i] ** at for i in (0, 1)]
     if fidelity == 'full':
         # M_R' = a tau1 + b tau1' + c M_R, the coefficients the model's rate gives
         a, b, c = (cross_reaction_rate(p, *e) for e in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
                                                         (0.0, 0.0, 1.0)))
-        tau1 = out[0]
+        tau1 = forced[0] + values[f'tau1_0@{index}'] * decay[0] ** np.arange(n)
         f = math.exp(c * dt)
         drive = a * 0.5 * (tau1[:-1] + tau1[1:]) + b * np.diff(tau1) / dt
         mr = np.concatenate([[0.0], lfilter([(f - 1.0) / c], [1.0, -f], drive)])
-        out.append(mr + values[f'MR_0@{index}'] * f ** np.arange(n))
+        out.append(mr[at] + values[f'MR_0@{index}'] * f ** at)
     else:
-        out.append(np.zeros(n))
+        out.append(np.zeros(len(at)))
     return out
 
 
-# what the motor voltages and the rotor states depend on
-_ROTOR_KEYS = ('K1', 'T10', 'T11', 'K2', 'T20', 'T21', 'Kc', 'Tp', 'T0') + tuple(
-    n for n in IMPERFECTIONS if n != 'encoder_offset_pitch')
 LOCKED_INERTIA = 1e12           # a locked axis, in a batch of records: its inertia this large
+_ROTORS = (('main', 'K1', 'T10', 'T11'), ('tail', 'K2', 'T20', 'T21'))
+
+
+class _Rotors:
+    """One batch's motor voltages and rotor lags, per record and rotor, each computed once
+    for the values it depends on (a column of one rotor's parameter leaves the other rotor's
+    lag, and the initial rotor states' columns every filter, as column 0's). The lags are
+    linear: each filter's response to the voltages and to a unit initial state are kept, and
+    the columns' initial states scale the latter (:func:`rotor_states`' equations)."""
+
+    def __init__(self, shots, fidelity: str):
+        self.shots, self.fidelity, self.cache = shots, fidelity, {}
+
+    def _get(self, key, make):
+        if key not in self.cache:
+            self.cache[key] = make()
+        return self.cache[key]
+
+    def voltage(self, r: int, i: int, val: dict) -> tuple:
+        """Rotor i's motor voltage over record r (n,) and its means over the integration
+        steps of the segments (S, J)."""
+        rotor = _ROTORS[i][0]
+        key = ('v', r, i) + self._vkey(i, val)
+
+        def make():
+            sh = self.shots[r]
+            u = delayed(sh.record.u[:, i], val['input_delay'])
+            v = actuator(u, float(val[f'voltage_offset_{rotor}']),
+                         max(float(val[f'dead_zone_{rotor}']), 0.0))
+            blocks = sh.starts[:, None] + np.arange(0, sh.length)
+            m = sh.decimate
+            return v, v[blocks].reshape(len(sh.starts), sh.length // m, m).mean(axis=-1)
+        return self._get(key, make)
+
+    def lag(self, r: int, i: int, val: dict) -> tuple:
+        """Rotor i's lag over record r: (response to the voltage (n,), decay per sample)."""
+        _, K, T0, T1 = _ROTORS[i]
+        key = ('lag', r, i, val[K], val[T0], val[T1]) + self._vkey(i, val)
+
+        def make():
+            v = self.voltage(r, i, val)[0]
+            p = params_of(val)
+            dt = self.shots[r].record.dt
+            decay = rotor_lag_step(p, 1.0, 1.0, 0.0, 0.0, dt)[i]
+            gain = rotor_lag_step(p, 0.0, 0.0, 1.0, 1.0, dt)[i]
+            return lfilter([0.0, gain], [1.0, -decay], v), decay
+        return self._get(key, make)
+
+    @staticmethod
+    def _vkey(i, val) -> tuple:
+        """What rotor i's motor voltage depends on."""
+        rotor = _ROTORS[i][0]
+        return (val['input_delay'], val[f'dead_zone_{rotor}'], val[f'voltage_offset_{rotor}'])
+
+    def cross_reaction(self, r: int, val: dict) -> tuple:
+        """M_R over record r: (response to the main rotor's forced lag (n,), to its unit
+        initial state (n,), decay per sample)."""
+        key = ('mr', r, val['Kc'], val['Tp'], val['T0'], val['K1'], val['T10'],
+               val['T11']) + self._vkey(0, val)
+
+        def make():
+            forced, decay = self.lag(r, 0, val)
+            p = params_of(val)
+            dt = self.shots[r].record.dt
+            # M_R' = a tau1 + b tau1' + c M_R, the coefficients the model's rate gives
+            a, b, c = (cross_reaction_rate(p, *e) for e in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                                                            (0.0, 0.0, 1.0)))
+            f = math.exp(c * dt)
+
+            def response(tau1):
+                drive = a * 0.5 * (tau1[:-1] + tau1[1:]) + b * np.diff(tau1) / dt
+                return np.concatenate([[0.0], lfilter([(f - 1.0) / c], [1.0, -f], drive)])
+            return response(forced), response(decay ** np.arange(len(forced))), f
+        return self._get(key, make)
+
+    def starts(self, r: int, val: dict) -> list:
+        """tau1, tau2, M_R at the segments' starts of record r for the column ``val``."""
+        at = self.shots[r].starts
+        out = []
+        for i in (0, 1):
+            forced, decay = self.lag(r, i, val)
+            out.append(forced[at] + val[f'tau{i + 1}_0@{r}'] * decay ** at)
+        if self.fidelity == 'full':
+            forced, init, f = self.cross_reaction(r, val)
+            out.append(forced[at] + val[f'tau1_0@{r}'] * init[at] + val[f'MR_0@{r}'] * f ** at)
+        else:
+            out.append(np.zeros(len(at)))
+        return out
 
 
 def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
-                      coulomb_velocity: float, skip=None) -> list:
+                      coulomb_velocity: float, skip=None, ends: bool = False):
     """Predicted angles for C columns of every record's segments in one batch: ``cols[c]``
     the unknowns' values, ``locals_[c][r]`` (S_r, q_r) record r's segments' initial angles
     and rates. ``skip[c]``: records that column c does not change (its prediction there is
     column 0's, and is not computed again). A locked axis is held by an inertia of
     :data:`LOCKED_INERTIA` (so that records locked differently share one pass). Returns per
-    record (C, S_r, J, axes_r)."""
+    record (C, S_r, J, axes_r); with ``ends``, also per record the segments' last angles and
+    rates in the order of their initial ones, (C, S_r, q_r): (angles, ends)."""
     m = shots[0].decimate
     J = shots[0].length // m
     C = len(cols)
@@ -277,23 +365,15 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
     base = {n: np.repeat([cols[c][n] for c, _ in pairs], sizes) for n in PARAMETER_NAMES}
     enc = np.repeat([cols[c]['encoder_offset_pitch'] for c, _ in pairs], sizes)
     x = [np.zeros(B) for _ in range(7)]
-    V = np.empty((2, B, J))
-    done = {}               # the columns that differ only in the mechanics share these
+    V = np.empty((2, J, B))                 # the kernel's layout: step-major
+    rotors = _Rotors(shots, fidelity)
     for (c, r), a, S in zip(pairs, first, sizes):
         sh, val, sl = shots[r], cols[c], slice(a, a + S)
         rec = sh.record
-        key = (r,) + tuple(val[n] for n in _ROTOR_KEYS) + tuple(
-            val[f'{n}@{r}'] for n in ROTOR_STARTS if f'{n}@{r}' in val)
-        if key not in done:
-            v = motor_voltages(rec.u, val)
-            rs = rotor_states(v, val, r, rec.dt, fidelity)
-            blocks = sh.starts[:, None] + np.arange(0, sh.length)
-            done[key] = ([rs[i][sh.starts] for i in range(3)],
-                         v[:, blocks].reshape(2, S, J, m).mean(axis=-1))
-        starts, means = done[key]
-        for i in range(3):
-            x[4 + i][sl] = starts[i]
-        V[:, sl] = means
+        for i, start in enumerate(rotors.starts(r, val)):
+            x[4 + i][sl] = start
+        for i in (0, 1):
+            V[i][:, sl] = rotors.voltage(r, i, val)[1].T
         q = 0
         for axis in rec.free_axes:
             x[2 * axis][sl] = locals_[c][r][:, q]
@@ -301,8 +381,9 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
             q += 2
         if rec.locked != 'none':
             base['I1' if rec.locked == 'pitch' else 'I2'][sl] = LOCKED_INERTIA
+    final = np.empty((7, B))
     out = simulate_batch(PlantParams(name='batch', **base), fidelity, coulomb_velocity, x,
-                         V[0].T, V[1].T, m * shots[0].record.dt)
+                         V[0], V[1], m * shots[0].record.dt, final=final)
     out[:, 0] += enc
     out = out.transpose(2, 0, 1)                                 # (B, J, 2)
     res = [np.empty((C, len(sh.starts), J, len(sh.record.free_axes))) for sh in shots]
@@ -311,7 +392,20 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
     for c in range(1, C):
         for r in skip[c]:
             res[r][c] = res[r][0]
-    return res
+    if not ends:
+        return res
+    last = []
+    for r, sh in enumerate(shots):
+        rows = [i for axis in sh.record.free_axes for i in (2 * axis, 2 * axis + 1)]
+        e = np.empty((C, len(sh.starts), len(rows)))
+        for (c, rr), a, S in zip(pairs, first, sizes):
+            if rr == r:
+                e[c] = final[rows, a:a + S].T
+        for c in range(1, C):
+            if r in skip[c]:
+                e[c] = e[0]
+        last.append(e)
+    return res, last
 
 
 def simulate(record: Record, values: dict, x0, fidelity: str,

@@ -23,6 +23,16 @@ from .identification import (FD_STEP, GAUGE, RANK_TOL, Unknowns, simulate_segmen
                              symmetries)
 from .idrecords import IdentificationError
 
+# The continuity defects' weights (residual rad per rad, and per rad/s, of a segment's last
+# state against the next one's first): a defect of 1 urad costs what a 1 mrad miss of one
+# sample does, so consecutive segments join (the segments' initial states stop being free
+# nuisance unknowns, which biased the thrust coefficients) while each still starts the
+# integration afresh (a long free run's conditioning stays a segment's).
+CONTINUITY_ANGLE = 1e3
+CONTINUITY_RATE = 1e2
+ROUGH = 1e-3                    # a rough fit's last relative decrease of the cost
+SETTLE_ITER = 4                 # iterations of the initial states alone (a warm start)
+HAC_LAGS = 3                    # segments over which the robust covariance correlates errors
 UNCHANGED_RAD = 1e-13           # a column's effect below this on a record: none
 LOCAL_STEP = 1e-7               # forward-difference step of an initial angle or rate
 POOR = 0.5                      # a 95 % half-width above this share of the scale: held
@@ -62,20 +72,27 @@ class FitResult:
 
 
 class _Problem:
-    """The residuals and their Jacobian for the free unknowns of ``unk``."""
+    """The residuals and their Jacobian for the free unknowns of ``unk``: the measured angles'
+    and the continuity defects' between consecutive segments."""
 
-    def __init__(self, shots, unk: Unknowns, fidelity: str, coulomb_velocity: float):
+    def __init__(self, shots, unk: Unknowns, fidelity: str, coulomb_velocity: float,
+                 joined: bool):
         self.shots, self.unk, self.fidelity = shots, unk, fidelity
         self.coulomb_velocity = coulomb_velocity
         self.meas = [sh.measured() for sh in shots]
+        # the segments whose end continues into the next one (in the same span); none
+        # unless ``joined``
+        self.links = [_links(sh) if joined else np.zeros(0, int) for sh in shots]
+        self.weights = [np.tile([CONTINUITY_ANGLE, CONTINUITY_RATE], len(sh.record.free_axes))
+                        for sh in shots]
         self.evaluations = 0
         self.skip = None        # per Jacobian column, the records it does not change
 
     def predict(self, delta, locs, jacobian: bool):
-        """The segments' simulated angles at the unknowns ``delta`` (in the fit's scaled
-        coordinates) and the segments' initial states ``locs``; with ``jacobian``, the
-        forward-difference columns too (each free unknown, each of the four initial angles and
-        rates), all in one batch."""
+        """The segments' simulated angles and last states at the unknowns ``delta`` (in the
+        fit's scaled coordinates) and the segments' initial states ``locs``; with
+        ``jacobian``, the forward-difference columns too (each free unknown, each of the four
+        initial angles and rates), all in one batch."""
         unk = self.unk
         v0 = unk.values(delta)
         cols, lcols = [v0], [locs]
@@ -91,83 +108,180 @@ class _Problem:
         self.evaluations += len(cols)
         skip = self.skip if jacobian and self.skip is not None else None
         return simulate_segments(self.shots, cols, lcols, self.fidelity, self.coulomb_velocity,
-                                 skip)
+                                 skip, ends=True)
+
+    def _defects(self, ends, locs, r):
+        """Record r's weighted continuity defects (K, q): a segment's last state against the
+        next one's first."""
+        k = self.links[r]
+        return (ends[k] - locs[r][k + 1]) * self.weights[r]
 
     def residuals(self, delta, locs) -> list:
-        """Residuals per record (S, n) at ``delta`` and the segments' states ``locs``."""
-        pred = self.predict(delta, locs, False)
-        return [(p[0] - m).reshape(len(m), -1) for p, m in zip(pred, self.meas)]
+        """Per record the measured angles' residuals (S, n) and the continuity defects
+        (K, q) at ``delta`` and the segments' states ``locs``."""
+        pred, ends = self.predict(delta, locs, False)
+        return [((p[0] - m).reshape(len(m), -1), self._defects(e[0], locs, r))
+                for r, (p, e, m) in enumerate(zip(pred, ends, self.meas))]
 
     def linearize(self, delta, locs):
-        """Residuals per record (S, n), global Jacobians (S, n, P), local ones (S, n, q)."""
-        pred = self.predict(delta, locs, True)
+        """Per record: residuals (S, n), global Jacobians (S, n, P), local ones (S, n, q),
+        and the defects (K, q) with their Jacobians in the unknowns (K, q, P) and in the
+        initial state of the segment they end (K, q, q); in the next one's it is minus the
+        weight."""
+        pred, ends = self.predict(delta, locs, True)
         P = len(self.unk.free)
         if self.skip is None:
             # a column whose predictions no record's differ by more than round-off from the
             # nominal's is not computed again there (a yaw parameter on a yaw-locked record)
-            self.skip = [[r for r, p in enumerate(pred) if c and
-                          np.abs(p[c] - p[0]).max() < UNCHANGED_RAD]
+            self.skip = [[r for r, (p, e) in enumerate(zip(pred, ends)) if c and
+                          np.abs(p[c] - p[0]).max() < UNCHANGED_RAD
+                          and np.abs(e[c] - e[0]).max() < UNCHANGED_RAD]
                          for c in range(len(pred[0]))]
         out = []
-        for p, m, lc in zip(pred, self.meas, locs):
+        for rec, (p, e, m, lc) in enumerate(zip(pred, ends, self.meas, locs)):
             S, q = len(m), lc.shape[1]
+            k, w = self.links[rec], self.weights[rec]
             r = (p[0] - m).reshape(S, -1)
-            G = ((p[1:1 + P] - p[0]) / FD_STEP).reshape(P, S, -1).transpose(1, 2, 0)
-            L = ((p[1 + P:1 + P + q] - p[0]) / LOCAL_STEP).reshape(q, S, -1).transpose(1, 2, 0)
-            out.append((r, G, L))
+            G = ((p[1:1 + P] - p[0]) / FD_STEP).reshape(P, S, r.shape[1]).transpose(1, 2, 0)
+            L = ((p[1 + P:1 + P + q] - p[0]) / LOCAL_STEP).reshape(q, S, r.shape[1]).transpose(
+                1, 2, 0)
+            c = self._defects(e[0], locs, rec)
+            Gc = ((e[1:1 + P, k] - e[0, k]) / FD_STEP).transpose(1, 2, 0) * w[:, None]
+            Lc = ((e[1 + P:1 + P + q, k] - e[0, k]) / LOCAL_STEP).transpose(1, 2, 0) \
+                * w[:, None]
+            out.append((r, G, L, c, Gc, Lc, w, k))
         return out
 
 
-def _normal(lin, P):
-    """The Schur-reduced normal equations: A (P, P), g (P,), and per record and segment the
-    blocks needed to back-substitute the local steps."""
-    A, g, blocks = np.zeros((P, P)), np.zeros(P), []
-    for r, G, L in lin:
-        Gt, Lt = G.transpose(0, 2, 1), L.transpose(0, 2, 1)
-        flat = G.reshape(-1, P)
-        A += flat.T @ flat
-        gs = (Gt @ r[:, :, None])[:, :, 0]             # (S, P)
-        g += gs.sum(axis=0)
-        B = Gt @ L                                     # (S, P, q)
-        D = Lt @ L                                     # (S, q, q)
-        lv = (Lt @ r[:, :, None])[:, :, 0]             # (S, q)
-        blocks.append((B, D, lv, gs))
-    return A, g, blocks
+@dataclass
+class _Normal:
+    """The normal equations of the global unknowns (first P) and the segments' initial
+    states (record by record, segment by segment): N (n, n), the gradient g (n,), and each
+    segment's share of the gradient (its cluster's score, (segments, n))."""
+
+    N: np.ndarray
+    g: np.ndarray
+    scores: np.ndarray
+    P: int
+    offsets: list
+    records: np.ndarray         # per score row, its record
+
+    def split(self, z: np.ndarray, locs) -> tuple:
+        """A step of all unknowns as (globals, per record (S, q))."""
+        return z[:self.P], [z[o:o + lc.size].reshape(lc.shape)
+                            for o, lc in zip(self.offsets, locs)]
+
+    def schur(self, lam: float = 0.0) -> np.ndarray:
+        """The globals' normal matrix with the initial states eliminated (damped by lam)."""
+        N = _damped(self.N, lam)
+        P = self.P
+        if N.shape[0] == P:
+            return N[:P, :P]
+        Bt = N[P:, :P]
+        return N[:P, :P] - Bt.T @ _solve(N[P:, P:], Bt)
 
 
-def _reduced(A, g, blocks, lam):
-    Ar, gr, solved = A + lam * np.diag(np.diag(A)), g.copy(), []
-    for B, D, lv, _ in blocks:
-        Dl = D + lam * np.einsum('sii->si', D)[:, :, None] * np.eye(D.shape[1])
-        Dinv = np.linalg.inv(Dl)
-        BD = np.einsum('spq,sqk->spk', B, Dinv)
-        Ar -= np.einsum('spk,sjk->pj', BD, B)
-        gr -= np.einsum('spk,sk->p', BD, lv)
-        solved.append((BD, Dinv))
-    return Ar, gr, solved
+def _damped(N, lam):
+    return N + lam * np.diag(np.diag(N)) if lam else N
 
 
-def _steps(A, g, blocks, lam):
-    Ar, gr, solved = _reduced(A, g, blocks, lam)
+def _solve(M, b):
     try:
-        dg = -np.linalg.solve(Ar, gr)
+        return np.linalg.solve(M, b)
     except np.linalg.LinAlgError:          # a column without effect (an unknown at a bound)
-        dg = -np.linalg.lstsq(Ar, gr, rcond=None)[0]
-    dl = [-np.einsum('sqk,sk->sq', Dinv, lv + np.einsum('spk,p->sk', B, dg))
-          for (B, _, lv, _), (_, Dinv) in zip(blocks, solved)]
-    return dg, dl
+        return np.linalg.lstsq(M, b, rcond=None)[0]
 
 
-def _covariance(A, g, blocks, cost: float, dof: int) -> tuple:
+def _normal(lin, P) -> _Normal:
+    """Assemble :class:`_Normal` from :meth:`_Problem.linearize`'s blocks: each segment's
+    angles touch the globals and its own initial state; each continuity defect the globals
+    and the initial states of the two segments it joins (its score the segment's it ends)."""
+    offsets, n = [], P
+    for blk in lin:
+        offsets.append(n)
+        n += blk[2].shape[0] * blk[2].shape[2]
+    N = np.zeros((n, n))
+    scores = np.zeros((sum(blk[2].shape[0] for blk in lin), n))
+    row = 0
+    for (r, G, L, c, Gc, Lc, w, k), o in zip(lin, offsets):
+        S, q = L.shape[0], L.shape[2]
+        Gt, Lt = G.transpose(0, 2, 1), L.transpose(0, 2, 1)
+        flat = G.reshape(S * G.shape[1], P)
+        N[:P, :P] += flat.T @ flat
+        B = Gt @ L                                     # (S, P, q): globals x initial state
+        D = Lt @ L                                     # (S, q, q)
+        gs = (Gt @ r[:, :, None])[:, :, 0]             # (S, P): each segment's share of g
+        ls = (Lt @ r[:, :, None])[:, :, 0]             # (S, q)
+        nxt = np.zeros((S, q))                         # a defect's share in the next start
+        if len(k):
+            Gct, Lct = Gc.transpose(0, 2, 1), Lc.transpose(0, 2, 1)
+            flat = Gc.reshape(len(k) * q, P)
+            N[:P, :P] += flat.T @ flat
+            B[k] += Gct @ Lc
+            B[k + 1] -= Gct * w                        # d defect / d next start = -diag(w)
+            D[k] += Lct @ Lc
+            D[k + 1] += np.diag(w * w)
+            gs[k] += (Gct @ c[:, :, None])[:, :, 0]
+            ls[k] += (Lct @ c[:, :, None])[:, :, 0]
+            nxt[k] = -c * w
+            E = -Lct * w                               # (this start, next start) blocks
+            rows = o + k[:, None, None] * q + np.arange(q)[None, :, None]
+            N[rows, rows.transpose(0, 2, 1) + q] = E
+            N[rows.transpose(0, 2, 1) + q, rows] = E
+        seg = np.arange(S)
+        idx = o + seg[:, None] * q + np.arange(q)                  # (S, q): the locals
+        N[:P, o:o + S * q] = B.transpose(1, 0, 2).reshape(P, S * q)
+        N[o:o + S * q, :P] = N[:P, o:o + S * q].T
+        N[idx[:, :, None], idx[:, None, :]] = D
+        scores[row + seg[:, None], idx] = ls
+        scores[row + seg[:-1, None], idx[1:]] = nxt[:-1]
+        scores[row:row + S, :P] = gs
+        row += S
+    records = np.concatenate([np.full(blk[2].shape[0], i) for i, blk in enumerate(lin)])
+    return _Normal(N, scores.sum(axis=0), scores, P, offsets, records)
+
+
+def _steps(nrm: _Normal, lam: float, locs, delta, floor) -> tuple:
+    """The Levenberg-Marquardt step at damping ``lam`` from the globals ``delta``, none below
+    ``floor``: (globals, per record (S, q)). An unknown at its floor that the step would take
+    below it is held there and the step solved again without it (clipping the step instead
+    leaves the others' steps the ones that assumed it moved: the fit crawls)."""
+    N, g, P = _damped(nrm.N, lam), nrm.g, nrm.P
+    held = np.zeros(P, bool)
+    while True:
+        if held.any():
+            idx = np.flatnonzero(held)
+            N, g = N.copy(), g.copy()
+            N[idx, :], N[:, idx], g[idx] = 0.0, 0.0, 0.0
+            N[idx, idx] = 1.0
+        dz = -_solve(N, g)
+        below = delta + dz[:P] < floor
+        now = below & ~held & (delta <= floor + 1e-12)
+        if not now.any():
+            break
+        held |= now
+    dg, dl = nrm.split(dz, locs)
+    return np.maximum(delta + dg, floor) - delta, dl
+
+
+def _covariance(nrm: _Normal, cost: float, dof: int) -> tuple:
     """(covariance of the global unknowns, sigma^2): per unknown the larger of the
-    classical ``sigma^2 (J'J)^-1`` and the cluster-robust one, the segments the clusters."""
+    classical ``sigma^2 (J'J)^-1`` and the cluster-robust one, the segments the clusters and
+    the clusters of a record correlated up to :data:`HAC_LAGS` segments apart (Bartlett's
+    weights, as Newey and West's estimator: the joined segments share their errors)."""
     sigma2 = 2.0 * cost / dof
-    Ar, _, solved = _reduced(A, g, blocks, 0.0)
-    Ainv = _inverse(Ar)
-    scores = np.concatenate([gs - np.einsum('spk,sk->sp', BD, lv)
-                             for (_, _, lv, gs), (BD, _) in zip(blocks, solved)])
-    robust = Ainv @ (scores.T @ scores) @ Ainv
-    cov = sigma2 * Ainv
+    P = nrm.P
+    Ninv = _inverse(nrm.N)
+    rows = nrm.scores @ Ninv[:, :P]                    # each cluster's effect on the globals
+    robust = rows.T @ rows
+    for lag in range(1, HAC_LAGS + 1):
+        same = nrm.records[lag:] == nrm.records[:-lag]
+        if not same.any():
+            break
+        a, b = rows[lag:][same], rows[:-lag][same]
+        cross = a.T @ b
+        robust += (1.0 - lag / (HAC_LAGS + 1.0)) * (cross + cross.T)
+    cov = sigma2 * Ninv[:P, :P]
     classical = np.maximum(np.diag(cov), 1e-300)
     scale = np.sqrt(np.maximum(np.diag(robust), classical) / classical)
     return cov * np.outer(scale, scale), sigma2
@@ -181,7 +295,8 @@ def _inverse(M: np.ndarray) -> np.ndarray:
 
 
 def _cost(res) -> float:
-    return 0.5 * float(sum((r * r).sum() for r in res))
+    """Half the sum of squares of (residuals, defects) pairs."""
+    return 0.5 * float(sum((r * r).sum() + (c * c).sum() for r, c in res))
 
 
 def flat_directions(A: np.ndarray, names: list, tol: float = RANK_TOL) -> list:
@@ -195,19 +310,52 @@ def flat_directions(A: np.ndarray, names: list, tol: float = RANK_TOL) -> list:
     return [names[piv[i]] for i in range(len(piv)) if diag[i] < tol * diag[0]]
 
 
+def _links(sh) -> np.ndarray:
+    """The segments of ``sh`` whose end is the next one's start (the same span)."""
+    return np.flatnonzero(np.diff(sh.starts) == sh.length)
+
+
 def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
         coulomb_velocity: float = 1e-3, gauge: bool = True, check_excited: bool = True,
-        progress=None, locs=None) -> FitResult:
+        progress=None, locs=None, warm: bool = False, rough: bool = False) -> FitResult:
     """Fit ``unk``'s free unknowns to the records of ``shots``. ``gauge``: hold
     :data:`GAUGE`'s parameters (the symmetries' scales) at their start.
     ``progress(iteration, cost)`` after each iteration; ``locs``: the segments' initial
-    states to start from (per record, (S, q); default: from the angles).
+    states to start from (per record, (S, q); default: from the angles); ``warm``: the start
+    values are an earlier fit's, near the estimate; ``rough``: stop once an iteration lowers the
+    cost by less than :data:`ROUGH` of it (a start for a finer fit, not an estimate).
+
+    Consecutive segments are joined (their continuity defects weighted by
+    :data:`CONTINUITY_ANGLE` and :data:`CONTINUITY_RATE`). Initial states read off the angles
+    are not one trajectory, and pulling them together with the start's parameters leads the
+    fit astray; so from the angles, the segments are fitted apart first (``warm``: only
+    their initial states, the unknowns held), and joined from there.
 
     An unknown whose 95 % interval comes out wider than :data:`POOR` of its scale (its start
     value, or the typical size of an imperfection) is held at its start too, and the rest
     fitted again from where they are: the data do not tell it."""
-    res = _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
-               progress, locs)
+    joins = any(len(_links(sh)) for sh in shots)
+    settled = None
+    if locs is None and joins and warm:
+        settled = _fit(shots, Unknowns(unk.start, [], unk.scale), fidelity, SETTLE_ITER,
+                       coulomb_velocity, False, False, None, None, False)
+        locs = settled.locals
+    if locs is None and joins:
+        apart = _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
+                     progress, None, False, rough)
+        res = _fit(shots, Unknowns(dict(unk.start, **apart.values), apart.unknowns.free,
+                                   unk.scale),
+                   fidelity, max_iter, coulomb_velocity, False, False, progress, apart.locals,
+                   True, rough)
+        res.held = dict(apart.held, **res.held)
+        res.iterations += apart.iterations
+        res.evaluations += apart.evaluations
+    else:
+        res = _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
+                   progress, locs, joins, rough)
+    if settled is not None:
+        res.iterations += settled.iterations
+        res.evaluations += settled.evaluations
     std = res.std()
     poor = {n: 1.96 * sd for n, sd in std.items()
             if '@' not in n and 1.96 * sd > POOR * unk.scale[n]}
@@ -217,7 +365,7 @@ def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
     start.update({n: v for n, v in res.values.items() if n not in poor})
     again = Unknowns(start, [n for n in res.unknowns.free if n not in poor], unk.scale)
     out = _fit(shots, again, fidelity, max_iter, coulomb_velocity, False, False, progress,
-               res.locals)
+               res.locals, joins, rough)
     out.held = dict(res.held, **out.held, **{
         n: f'poorly determined by these data (95 % half-width {w:.3g}); held at the start'
         for n, w in poor.items()})
@@ -227,7 +375,7 @@ def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
 
 
 def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
-         progress, locs=None) -> FitResult:
+         progress, locs, joined, rough=False) -> FitResult:
     held = {}
     if gauge:
         scalings = {}
@@ -240,22 +388,22 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         held = {g: f'not separable from the angles ({"; ".join(why)})'
                 for g, why in scalings.items()}
         unk = Unknowns(unk.start, [n for n in unk.free if n not in held], unk.scale)
-    prob = _Problem(shots, unk, fidelity, coulomb_velocity)
+    prob = _Problem(shots, unk, fidelity, coulomb_velocity, joined)
     delta = np.zeros(len(unk.free))
     if locs is None:
         locs = [sh.local_start(unk.start['encoder_offset_pitch']) for sh in shots]
     lin = prob.linearize(delta, locs)
     P = len(unk.free)
-    A, g, blocks = _normal(lin, P)
-    n_res = sum(r.size for r, _, _ in lin)
+    nrm = _normal(lin, P)
+    n_res = sum(blk[0].size for blk in lin)
+    n_links = sum(blk[3].size for blk in lin)
     if check_excited:
-        Ar, _, _ = _reduced(A, g, blocks, 0.0)
-        rms = np.sqrt(np.maximum(np.diag(Ar), 0.0) / n_res)
+        rms = np.sqrt(np.maximum(np.diag(nrm.schur()), 0.0) / n_res)
         dead = [n for n, v in zip(unk.free, rms) if v < EXCITED_RAD and '@' not in n]
         if dead:
             raise IdentificationError('the data do not excite ' + ', '.join(dead)
                                       + ' (record an experiment that does, or --fix them)')
-    flat = flat_directions(_reduced(A, g, blocks, 0.0)[0], unk.free)
+    flat = flat_directions(nrm.schur(), unk.free) if unk.free else []
     if flat:
         for n in flat:
             held[n] = 'not separable from the others by these data (a flat direction of the fit)'
@@ -264,16 +412,16 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         prob.unk, prob.skip, delta = unk, None, delta[keep]
         lin = prob.linearize(delta, locs)
         P = len(unk.free)
-        A, g, blocks = _normal(lin, P)
-    cost = _cost([r for r, _, _ in lin])
+        nrm = _normal(lin, P)
+    cost = _cost([(blk[0], blk[3]) for blk in lin])
     lam, converged, it = 1e-3, False, 0
     # the unknowns that cannot go below 0 (a dead zone, the delay): their steps stop there
     floor = np.array([(LOWER[n] - unk.start[n]) / unk.scale[n] if n in LOWER else -np.inf
                       for n in unk.free])
     for it in range(1, max_iter + 1):
         while True:
-            dg, dl = _steps(A, g, blocks, lam)
-            nd, nl = np.maximum(delta + dg, floor), [lc + d for lc, d in zip(locs, dl)]
+            dg, dl = _steps(nrm, lam, locs, delta, floor)
+            nd, nl = delta + dg, [lc + d for lc, d in zip(locs, dl)]
             new = _cost(prob.residuals(nd, nl))
             if new < cost:
                 break
@@ -288,18 +436,20 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         # converged once a step lowers chi-square (2 cost / sigma^2) by less than CHI2_STEP,
         # or moves no unknown by more than STEP_OF_STD of its standard deviation
         sigma2 = 2.0 * new / n_res
-        std = np.sqrt(np.maximum(sigma2 * np.diag(_inverse(_reduced(A, g, blocks, 0.0)[0])),
-                                 1e-300))
-        small = (2.0 * (cost - new) / sigma2 < CHI2_STEP
-                 or float(np.max(np.abs(dg) / std)) < STEP_OF_STD)
+        std = np.sqrt(np.maximum(sigma2 * np.diag(_inverse(nrm.schur())), 1e-300))
+        small = ((rough and cost - new < ROUGH * cost)
+                 or 2.0 * (cost - new) / sigma2 < CHI2_STEP
+                 or (len(dg) > 0 and float(np.max(np.abs(dg) / std)) < STEP_OF_STD))
         delta, locs, cost, lam = nd, nl, new, max(lam / 10.0, 1e-9)
         lin = prob.linearize(delta, locs)
-        A, g, blocks = _normal(lin, P)
+        nrm = _normal(lin, P)
         if small:
             converged = True
             break
-    dof = max(n_res - P - sum(lc.size for lc in locs), 1)
-    cov, sigma2 = _covariance(A, g, blocks, cost, dof)
+    # the continuity defects are constraints more than observations: each one takes back
+    # the degree of freedom of the initial state it ties
+    dof = max(n_res + n_links - P - sum(lc.size for lc in locs), 1)
+    cov, sigma2 = _covariance(nrm, cost, dof)
     return FitResult(unk.values(delta), unk, cov, held, converged, it,
                      prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
-                     [r for r, _, _ in lin])
+                     [blk[0] for blk in lin])

@@ -27,6 +27,7 @@ from .bag import BagError, read_bag
 # with 3 s: docs/identification.md). 1 s is the better of the three.
 SEGMENT_S = 1.0
 
+MEASUREMENT, APPLIED = '/trms/measurement', '/trms/applied_command'   # all it reads
 LOCK_RANGE_RAD = 5e-3           # an axis whose measured angle spans less did not move
 MIN_SECONDS = 2.0               # a shorter record identifies nothing
 STOP_MARGIN_RAD = 0.05          # samples this near the default stops are left out
@@ -65,11 +66,11 @@ def read_record(path, name: str | None = None) -> Record:
     for a bag without angles or applied voltages or too short to identify from."""
     path = Path(path)
     try:
-        bag = read_bag(path)
+        bag = read_bag(path, topics=(MEASUREMENT, APPLIED))
     except BagError as exc:
         raise IdentificationError(str(exc)) from None
-    ms, meas = bag.table('/trms/measurement', angles)
-    as_, applied = bag.table('/trms/applied_command', efforts)
+    ms, meas = bag.table(MEASUREMENT, angles)
+    as_, applied = bag.table(APPLIED, efforts)
     if meas is None or not len(ms):
         raise IdentificationError(f'{path}: no measured angles (/trms/measurement)')
     if applied is None or not len(as_):

@@ -44,6 +44,8 @@ class Scan:
     publish: dict = field(default_factory=dict)     # channel id -> list of publish_ns, alike
     finalized: bool = False                         # the footer was reached
     torn: str = ''                                  # why the scan stopped early, if it did
+    topics: frozenset | None = None                 # the topics whose messages are kept
+    kept: set = field(default_factory=set)          # their channel ids, as they come
 
 
 def _string(buf, pos: int) -> tuple[str, int]:
@@ -75,6 +77,9 @@ def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
             raise EOFError(f'record (opcode {op}) cut short at byte {pos}')
         if op == OP_MESSAGE:
             _, _, channel, _, log_time, publish_time = unpack_msg(buf, pos)
+            if scan.topics is not None and channel not in scan.kept:
+                pos = nxt
+                continue
             lst = messages.get(channel)
             if lst is None:
                 lst = messages[channel] = []
@@ -101,6 +106,8 @@ def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
             cid, sid = struct.unpack_from('<HH', buf, body)
             topic, _ = _string(buf, body + 4)
             scan.channels[cid] = (topic, sid)
+            if scan.topics is not None and topic in scan.topics:
+                scan.kept.add(cid)
             messages.setdefault(cid, [])
             publish.setdefault(cid, [])
         elif op == OP_FOOTER and top:
@@ -112,10 +119,12 @@ def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
     return pos
 
 
-def scan_mcap(path, progress: Callable[[int, int], None] | None = None) -> Scan:
+def scan_mcap(path, progress: Callable[[int, int], None] | None = None,
+              topics=None) -> Scan:
     """Scan the MCAP file at ``path``. ``progress(done_bytes, total_bytes)`` is called as the
-    scan moves through the file (about every 8 MiB)."""
-    scan = Scan()
+    scan moves through the file (about every 8 MiB). ``topics``: keep only these topics'
+    messages (every channel is still listed)."""
+    scan = Scan(topics=None if topics is None else frozenset(topics))
     with open(path, 'rb') as fh:
         head = fh.read(8)
         if head != MAGIC:

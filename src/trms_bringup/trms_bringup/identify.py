@@ -36,6 +36,7 @@ from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
 TIGHT_PCT = 1.0                 # a 95 % half-width within this (%): identified, not loosely
 X0_SEGMENTS = 3                 # a free run's first state: fitted on this many segments
 COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
+DELAY_CLEAR = 0.25              # a delay estimate this near a whole number: that number
 
 # The plan: (name, locked axis, seconds, open_loop, what it excites). 180 s in all.
 _PITCH = {'main': [{'kind': 'steps', 't0': 2.0, 'dwell': 4.0,
@@ -81,26 +82,28 @@ PLAN = (
 
 
 def plan_scenarios(parameter_set: str = 'feedback_33_949', fidelity: str = 'full',
-                   plant: dict | None = None) -> dict:
+                   plant: dict | None = None, seed: int = 0) -> dict:
     """The plan's scenarios as mappings: name -> scenario. ``plant`` adds keys to each
-    ``plant:`` block (the simulated rig: a perturbation, imperfections, noise)."""
+    ``plant:`` block (the simulated rig: a perturbation, imperfections, noise); the
+    experiments' random seeds are ``seed``, ``seed + 1``, ... (a simulated rig's noise is
+    drawn afresh in each, as a rig's is)."""
     out = {}
-    for name, locked, seconds, profile, what in PLAN:
+    for i, (name, locked, seconds, profile, what) in enumerate(PLAN):
         block = {'parameter_set': parameter_set, 'fidelity': fidelity, 'locked': locked,
                  'counts_per_turn': 4096, 'noise_std': 0.0005}
         block.update(plant or {})
         out[name] = {'name': name, 'description': what, 'duration': seconds, 'rate_hz': 1000,
-                     'seed': 0, 'plant': block, 'safety': {'watchdog_timeout': 0.1},
+                     'seed': seed + i, 'plant': block, 'safety': {'watchdog_timeout': 0.1},
                      'open_loop': profile}
     return out
 
 
 def write_plan(out: Path, parameter_set: str = 'feedback_33_949', fidelity: str = 'full',
-               plant: dict | None = None) -> list:
+               plant: dict | None = None, seed: int = 0) -> list:
     """Write the plan's scenarios and ``plan.md`` into ``out``; returns the scenario paths."""
     from .scenario import scenario_from_mapping
     out = Path(out)
-    scenarios = plan_scenarios(parameter_set, fidelity, plant)
+    scenarios = plan_scenarios(parameter_set, fidelity, plant, seed)
     for name, data in scenarios.items():
         scenario_from_mapping(data)                   # each one loads, or nothing is written
     out.mkdir(parents=True, exist_ok=True)
@@ -137,15 +140,15 @@ def initial_state(record, values: dict, fidelity: str, segment_s: float, decimat
     res = fit([sh], Unknowns(start, names, scale), fidelity, gauge=False,
               check_excited=False, max_iter=10)
     v, loc = res.values, res.locals[0][0]
-    rs = rotor_states(motor_voltages(record.u, v), v, 0, record.dt, fidelity)
     a = int(sh.starts[0])
+    rs = rotor_states(motor_voltages(record.u, v), v, 0, record.dt, fidelity, at=[a])
     x = [float(np.mean(record.y[:, 0]) - v['encoder_offset_pitch']), 0.0,
          float(np.mean(record.y[:, 1])), 0.0]
     q = 0
     for axis in record.free_axes:
         x[2 * axis], x[2 * axis + 1] = float(loc[q]), float(loc[q + 1])
         q += 2
-    return a, x + [float(rs[i][a]) for i in range(3)]
+    return a, x + [float(rs[i][0]) for i in range(3)]
 
 
 def free_run_fit(record, values, fidelity, segment_s, decimate) -> tuple:
@@ -220,24 +223,31 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         raise IdentificationError(f'the bags are sampled at different rates ({sorted(dts)} s)')
     unk = unknowns(params0, records, fidelity, fix)
     shots = [Shooting.of(r, segment_s, decimate) for r in records]
-    if sum(len(sh.starts) for sh in shots) * segment_s > COARSE_ABOVE_S:
+    warm = sum(len(sh.starts) for sh in shots) * segment_s > COARSE_ABOVE_S
+    if warm:
         # First on every third segment, integrated at 2 ms at least, from the start set:
         # most of the way at a sixth of the cost; then on all of them from there.
         coarse = [replace(c, starts=c.starts[::3])
                   for c in (Shooting.of(r, segment_s, max(decimate, 2)) for r in records)]
-        first = fit(coarse, unk, fidelity, progress=progress, max_iter=min(max_iter, 25))
+        first = fit(coarse, unk, fidelity, progress=progress, max_iter=min(max_iter, 25),
+                    rough=True)
         unk = Unknowns(dict(unk.start, **first.values), unk.free, unk.scale)
-    res = fit(shots, unk, fidelity, progress=progress, max_iter=max_iter)
-    if 'input_delay' in res.unknowns.free:
+    res = fit(shots, unk, fidelity, progress=progress, max_iter=max_iter, warm=warm)
+    if 'input_delay' in res.unknowns.free and res.values['input_delay'] != round(
+            res.values['input_delay']):
         # a rig's delay is whole periods: the rest fitted again with it at each of the two
         # whole numbers around the continuous estimate (a fraction of a period would linger
         # in the rotor lags, and the continuous estimate can sit past the midpoint: one rig of
-        # ten came out 1.45 for a delay of 2), the lower cost kept; its interval the fit's
+        # ten came out 1.45 for a delay of 2), the lower cost kept; its interval the fit's.
+        # An estimate within DELAY_CLEAR of a whole number is refitted at that one alone;
+        # one held at its floor (0) is whole already.
         sd = res.std()['input_delay']
         d = res.values['input_delay']
         held, converged, free = res.held, res.converged, res.unknowns.free
         tries = []
-        for whole in sorted({max(0.0, float(math.floor(d))), float(math.ceil(d))}):
+        wholes = ({float(round(d))} if abs(d - round(d)) < DELAY_CLEAR else
+                  {max(0.0, float(math.floor(d))), float(math.ceil(d))})
+        for whole in sorted(wholes):
             again = Unknowns(dict(res.values, input_delay=whole),
                              [n for n in free if n != 'input_delay'], unk.scale)
             tries.append(fit(shots, again, fidelity, progress=progress, gauge=False,
@@ -408,25 +418,28 @@ def report_markdown(rep: dict) -> str:
 
 
 def _figures(curves: dict, out: Path) -> list:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    """One figure per record: its measured angles and the identified model's free run. Drawn
+    with matplotlib's object interface (no pyplot, no global state) and the legend placed,
+    not searched for (``loc='best'`` scans every point of every line)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
     files = []
     for bag, c in curves.items():
-        fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-        y, yhat = np.array(c['y']), np.array(c['yhat'])
+        fig = Figure(figsize=(8, 5))
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(2, 1, sharex=True)
+        fig.subplots_adjust(left=0.1, right=0.97, top=0.93, bottom=0.1, hspace=0.12)
+        y, yhat = np.asarray(c['y']), np.asarray(c['yhat'])
         for i, (ax, name) in enumerate(zip(axes, ('pitch', 'yaw'))):
             ax.plot(c['t'], y[:, i], label='measured', lw=1)
             if i in c['free']:
                 ax.plot(c['t'], yhat[:, i], '--', label='identified model (free run)', lw=1)
             ax.set_ylabel(f'{name} (rad)')
             ax.grid(True, alpha=0.3)
-        axes[0].legend(loc='best', fontsize=8)
+        axes[0].legend(loc='upper right', fontsize=8)
         axes[0].set_title(bag)
         axes[1].set_xlabel('t (s)')
         f = out / f'fit_{bag}.png'
-        fig.tight_layout()
         fig.savefig(f, dpi=90)
-        plt.close(fig)
         files.append(f)
     return files

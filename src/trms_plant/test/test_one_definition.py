@@ -60,7 +60,7 @@ def test_the_sensitivities_are_the_right_hand_side_s_derivatives(fidelity):
 
 def test_the_compiled_batch_of_runs_is_the_numpy_batch_to_rounding(monkeypatch):
     """model.simulate_batch (identification's shooting segments): the generated rhs in C over
-    B runs, split over threads, gives the numpy batch form's trajectories."""
+    B runs, split over threads, gives the numpy batch form's trajectories and last states."""
     from trms_plant import model
     from trms_plant.params import PlantParams
     if model._simulate_batch is None:
@@ -73,12 +73,17 @@ def test_the_compiled_batch_of_runs_is_the_numpy_batch_to_rounding(monkeypatch):
     x0 = tuple(rng.uniform(-0.3, 0.3, 9) for _ in range(7))
     v1, v2 = rng.uniform(-1.0, 1.5, (400, 9)), rng.uniform(-1.0, 1.0, (400, 9))
     for fidelity in ('seed', 'full'):
-        compiled = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3, threads=2)
+        end, end1, end_numpy = np.empty((7, 9)), np.empty((7, 9)), np.empty((7, 9))
+        compiled = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3, threads=2,
+                                        final=end)
         assert np.array_equal(compiled, model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2,
-                                                             1e-3, threads=1))
+                                                             1e-3, threads=1, final=end1))
+        assert np.array_equal(end, end1)
         with monkeypatch.context() as m:
             m.setattr(model, '_simulate_batch', None)
-            numpy = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3)
+            numpy = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3, final=end_numpy)
         assert compiled.shape == (400, 2, 9)
         assert np.allclose(compiled, numpy, rtol=0, atol=1e-12), fidelity
+        assert np.allclose(end, end_numpy, rtol=0, atol=1e-12), fidelity
+        assert np.array_equal(end[[0, 2]], compiled[-1])           # the last step's angles
         assert np.abs(np.diff(compiled[:, 0], axis=0)).max() > 1e-5     # it moved

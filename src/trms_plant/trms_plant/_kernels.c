@@ -267,27 +267,30 @@ static int doubles(PyObject *obj, Py_buffer *view, Py_ssize_t n, int writable, c
     return 0;
 }
 
-/* simulate_batch(consts, variant, x0, v1, v2, h, out): B independent runs of J RK4 steps of
- * the generated rhs of ``variant`` (RHS_INDEX), run b with the constants consts[:, b] (the
- * Rk4 fields' order, RHS_CONSTANTS), from x0[:, b], the voltages v1[j, b], v2[j, b] held over
- * step j, no disturbance; out[j, 0, b] and out[j, 1, b] the pitch and the yaw after step j.
- * The GIL is released while it runs (runs of separate calls may go on separate threads). */
+/* simulate_batch(consts, variant, x, v1, v2, h, out, B, J, b0, b1): runs b0 <= b < b1 of B
+ * independent runs of J RK4 steps of the generated rhs of ``variant`` (RHS_INDEX), run b with
+ * the constants consts[:, b] (the Rk4 fields' order, RHS_CONSTANTS), from x[:, b], the
+ * voltages v1[j, b], v2[j, b] held over step j, no disturbance; out[j, 0, b] and out[j, 1, b]
+ * the pitch and the yaw after step j, x[:, b] the final state. The GIL is released while it
+ * runs: separate ranges of the same arrays may run on separate threads. */
 static PyObject *simulate_batch(PyObject *self, PyObject *args)
 {
     PyObject *oc, *ox, *o1, *o2, *oo;
     int variant;
     double h;
-    Py_ssize_t B, J;
-    if (!PyArg_ParseTuple(args, "OiOOOdOnn", &oc, &variant, &ox, &o1, &o2, &h, &oo, &B, &J))
+    Py_ssize_t B, J, b0, b1;
+    if (!PyArg_ParseTuple(args, "OiOOOdOnnnn", &oc, &variant, &ox, &o1, &o2, &h, &oo, &B, &J,
+                          &b0, &b1))
         return NULL;
-    if (variant < 0 || variant >= (int)(sizeof(RHS) / sizeof(RHS[0])) || B < 0 || J < 0) {
-        PyErr_SetString(PyExc_ValueError, "simulate_batch: variant, B or J out of range");
+    if (variant < 0 || variant >= (int)(sizeof(RHS) / sizeof(RHS[0])) || B < 0 || J < 0
+            || b0 < 0 || b1 < b0 || b1 > B) {
+        PyErr_SetString(PyExc_ValueError, "simulate_batch: variant, B, J or the range out of range");
         return NULL;
     }
     Py_buffer vc, vx, v1, v2, vo;
     if (doubles(oc, &vc, 22 * B, 0, "consts") < 0)
         return NULL;
-    if (doubles(ox, &vx, 7 * B, 0, "x0") < 0) {
+    if (doubles(ox, &vx, 7 * B, 1, "x") < 0) {
         PyBuffer_Release(&vc);
         return NULL;
     }
@@ -304,13 +307,14 @@ static PyObject *simulate_batch(PyObject *self, PyObject *args)
         PyBuffer_Release(&v2);
         return NULL;
     }
-    const double *c = vc.buf, *x0 = vx.buf, *u1s = v1.buf, *u2s = v2.buf;
+    const double *c = vc.buf, *u1s = v1.buf, *u2s = v2.buf;
+    double *xs = vx.buf;
     double *out = vo.buf;
     RhsFn rhs = RHS[variant];
     int bad = 0;
     const double d[4] = {0.0, 0.0, 0.0, 0.0};
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t b = 0; b < B && !bad; b++) {
+    for (Py_ssize_t b = b0; b < b1 && !bad; b++) {
         Rk4 k;
         double *f = &k.I1;              /* the 22 doubles, in the struct's order */
         for (int i = 0; i < 22; i++)
@@ -323,7 +327,7 @@ static PyObject *simulate_batch(PyObject *self, PyObject *args)
         k.variant = variant;
         double x[7];
         for (int i = 0; i < 7; i++)
-            x[i] = x0[i * B + b];
+            x[i] = xs[i * B + b];
         for (Py_ssize_t j = 0; j < J; j++) {
             if (rk4(&k, rhs, x, u1s[j * B + b], u2s[j * B + b], d, h) < 0) {
                 bad = 1;
@@ -332,6 +336,8 @@ static PyObject *simulate_batch(PyObject *self, PyObject *args)
             out[(2 * j) * B + b] = x[0];
             out[(2 * j + 1) * B + b] = x[2];
         }
+        for (int i = 0; i < 7; i++)
+            xs[i * B + b] = x[i];
     }
     Py_END_ALLOW_THREADS
     PyBuffer_Release(&vc); PyBuffer_Release(&vx); PyBuffer_Release(&v1);
@@ -343,7 +349,8 @@ static PyObject *simulate_batch(PyObject *self, PyObject *args)
 
 static PyMethodDef module_methods[] = {
     {"simulate_batch", simulate_batch, METH_VARARGS,
-     "simulate_batch(consts, variant, x0, v1, v2, h, out, B, J): B runs of J RK4 steps"},
+     "simulate_batch(consts, variant, x, v1, v2, h, out, B, J, b0, b1): runs b0..b1 of B, "
+     "J RK4 steps each"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {

@@ -115,47 +115,56 @@ def make_stepper(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
 
 
 def simulate_batch(p: PlantParams, fidelity: str, coulomb_velocity: float, x0, v1, v2,
-                   h: float, threads: int = 2) -> np.ndarray:
+                   h: float, threads: int = 2, final: np.ndarray | None = None) -> np.ndarray:
     """B independent runs of J RK4 steps of ``h`` seconds, no axis locked and no disturbance:
     ``p``'s parameters arrays of B (one run each), ``x0`` the 7 states' arrays of B, ``v1`` and
     ``v2`` (J, B) the voltages held over each step; the pitch and the yaw after each step,
-    (J, 2, B). The compiled kernel where it is built (the generated rhs; the work split over
-    ``threads``, which it runs without the interpreter lock), else the numpy batch form of
-    :func:`make_rhs` with :func:`rk4_step`: the same equations, to rounding (numpy's and the C
-    library's sin, cos and tanh may differ in the last bit)."""
+    (J, 2, B), and, given ``final`` (7, B), the runs' last states written there. The compiled
+    kernel where it is built (the generated rhs; the runs split over ``threads``, which it
+    runs without the interpreter lock), else the numpy batch form of :func:`make_rhs` with
+    :func:`rk4_step`: the same equations, to rounding (numpy's and the C library's sin, cos
+    and tanh may differ in the last bit)."""
     k = rhs_constants(p, fidelity, 'none', coulomb_velocity)
     v1, v2 = np.ascontiguousarray(v1, float), np.ascontiguousarray(v2, float)
     J, B = v1.shape
+    x = np.stack([np.broadcast_to(np.asarray(v, float), (B,)) for v in x0])     # a copy
+    out = np.empty((J, 2, B))
     if B == 0:
-        return np.empty((J, 2, 0))
+        return out
     if _simulate_batch is None or not compiled_kernels_available():
         rhs = make_rhs(p, fidelity, 'none', coulomb_velocity)
-        x, d, out = tuple(x0), (0.0, 0.0, 0.0, 0.0), np.empty((J, 2, B))
+        s, d = tuple(x), (0.0, 0.0, 0.0, 0.0)
         for j in range(J):
-            x = rk4_step(rhs, x, v1[j], v2[j], d, h)
-            out[j, 0], out[j, 1] = x[0], x[2]
-        return out
-    variant = sum(1 << i for i, n in enumerate(dynamics.RHS_FLAGS) if k[n])
-    consts = np.stack([np.broadcast_to(np.asarray(k[n], float), (B,))
-                       for n in dynamics.RHS_CONSTANTS])
-    x0 = np.stack([np.broadcast_to(np.asarray(v, float), (B,)) for v in x0])
-    out = np.empty((J, 2, B))
-    parts = np.array_split(np.arange(B), max(1, min(threads, B)))
-
-    def run(idx):
-        a, b = idx[0], idx[-1] + 1
-        o = np.empty((J, 2, b - a))
-        _simulate_batch(np.ascontiguousarray(consts[:, a:b]), variant,
-                        np.ascontiguousarray(x0[:, a:b]), np.ascontiguousarray(v1[:, a:b]),
-                        np.ascontiguousarray(v2[:, a:b]), h, o, b - a, J)
-        out[:, :, a:b] = o
-    if len(parts) == 1:
-        run(parts[0])
+            s = rk4_step(rhs, s, v1[j], v2[j], d, h)
+            out[j, 0], out[j, 1] = s[0], s[2]
+        x = np.stack([np.broadcast_to(np.asarray(v, float), (B,)) for v in s])
     else:
-        from concurrent.futures import ThreadPoolExecutor
-        with ThreadPoolExecutor(len(parts)) as pool:
-            list(pool.map(run, parts))
+        variant = sum(1 << i for i, n in enumerate(dynamics.RHS_FLAGS) if k[n])
+        consts = np.stack([np.broadcast_to(np.asarray(k[n], float), (B,))
+                           for n in dynamics.RHS_CONSTANTS])
+        edges = np.linspace(0, B, max(1, min(threads, B)) + 1).astype(int)
+
+        def run(i):
+            _simulate_batch(consts, variant, x, v1, v2, h, out, B, J, int(edges[i]),
+                            int(edges[i + 1]))
+        if len(edges) == 2:
+            run(0)
+        else:
+            list(_pool(len(edges) - 1).map(run, range(len(edges) - 1)))
+    if final is not None:
+        final[...] = x
     return out
+
+
+_POOLS: dict = {}
+
+
+def _pool(n: int):
+    """The threads (``n`` of them, started once) that share a batch's runs."""
+    if n not in _POOLS:
+        from concurrent.futures import ThreadPoolExecutor
+        _POOLS[n] = ThreadPoolExecutor(n, thread_name_prefix='trms-batch')
+    return _POOLS[n]
 
 
 def derivatives(t: float, x, u, params: PlantParams, *, fidelity: str = 'seed',
