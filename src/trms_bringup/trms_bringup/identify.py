@@ -36,7 +36,6 @@ from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
 TIGHT_PCT = 1.0                 # a 95 % half-width within this (%): identified, not loosely
 X0_SEGMENTS = 3                 # a free run's first state: fitted on this many segments
 COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
-DELAY_CLEAR = 0.25              # a delay estimate this near a whole number: that number
 
 # The plan: (name, locked axis, seconds, open_loop, what it excites). 180 s in all.
 _PITCH = {'main': [{'kind': 'steps', 't0': 2.0, 'dwell': 4.0,
@@ -209,6 +208,43 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
                                      'validation_bags': [str(b) for b in validate]})
 
 
+def whole_delay(res, shots, scale: dict, fidelity: str, progress, max_iter: int):
+    """The fit ``res`` (its delay continuous) again at whole delays, the best kept: a rig's
+    delay is whole periods, and a fraction would linger in the rotor lags. The continuous
+    estimate only brackets it (it can sit past the midpoint, or a whole period off: one rig
+    of ten came out 1.45 for 2, another 1.13): the rest is fitted roughly at the two whole
+    numbers around it, then outwards from the better one while the cost falls, and the best
+    fitted to convergence. Its interval is the continuous fit's."""
+    sd = res.std()['input_delay']
+    d = res.values['input_delay']
+    free = [n for n in res.unknowns.free if n != 'input_delay']
+    tried = {}
+
+    def at(whole: int):
+        again = Unknowns(dict(res.values, input_delay=float(whole)), free, scale)
+        return fit(shots, again, fidelity, progress=progress, gauge=False, check_excited=False,
+                   locs=res.locals, max_iter=max_iter, rough=True)
+    lo = max(0, math.floor(d))
+    for whole in (lo, max(math.ceil(d), lo + 1)):
+        tried[whole] = at(whole)
+    best = min(tried, key=lambda w: tried[w].cost)
+    step = 1 if best == max(tried) else -1
+    while best + step >= 0 and best + step not in tried:
+        tried[best + step] = at(best + step)
+        if tried[best + step].cost >= tried[best].cost:
+            break
+        best += step
+    start = tried[best]
+    out = fit(shots, Unknowns(dict(start.values), free, scale), fidelity, progress=progress,
+              gauge=False, check_excited=False, locs=start.locals, max_iter=max_iter)
+    out.converged = out.converged and res.converged
+    out.held = dict(res.held, **out.held)
+    out.iterations += res.iterations + sum(t.iterations for t in tried.values())
+    out.evaluations += res.evaluations + sum(t.evaluations for t in tried.values())
+    out.earlier_std['input_delay'] = sd
+    return out
+
+
 def identify_records(records, out: Path, *, fidelity: str = 'full',
                      start: str = 'feedback_33_949', fix=(), validate=(),
                      segment_s: float = SEGMENT_S, decimate: int = 1, max_iter: int = 40,
@@ -233,29 +269,11 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
                     rough=True)
         unk = Unknowns(dict(unk.start, **first.values), unk.free, unk.scale)
     res = fit(shots, unk, fidelity, progress=progress, max_iter=max_iter, warm=warm)
-    if 'input_delay' in res.unknowns.free and res.values['input_delay'] != round(
-            res.values['input_delay']):
-        # a rig's delay is whole periods: the rest fitted again with it at each of the two
-        # whole numbers around the continuous estimate (a fraction of a period would linger
-        # in the rotor lags, and the continuous estimate can sit past the midpoint: one rig of
-        # ten came out 1.45 for a delay of 2), the lower cost kept; its interval the fit's.
-        # An estimate within DELAY_CLEAR of a whole number is refitted at that one alone;
-        # one held at its floor (0) is whole already.
-        sd = res.std()['input_delay']
-        d = res.values['input_delay']
-        held, converged, free = res.held, res.converged, res.unknowns.free
-        tries = []
-        wholes = ({float(round(d))} if abs(d - round(d)) < DELAY_CLEAR else
-                  {max(0.0, float(math.floor(d))), float(math.ceil(d))})
-        for whole in sorted(wholes):
-            again = Unknowns(dict(res.values, input_delay=whole),
-                             [n for n in free if n != 'input_delay'], unk.scale)
-            tries.append(fit(shots, again, fidelity, progress=progress, gauge=False,
-                             check_excited=False, locs=res.locals, max_iter=max_iter))
-        res = min(tries, key=lambda r: r.cost)
-        res.converged = res.converged and converged
-        res.held = dict(held, **res.held)
-        res.earlier_std['input_delay'] = sd
+    if warm:
+        res.iterations += first.iterations
+        res.evaluations += first.evaluations
+    if 'input_delay' in res.unknowns.free:
+        res = whole_delay(res, shots, unk.scale, fidelity, progress, max_iter)
     v = res.values
     report = _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
     report.update(wall_s=round(time.perf_counter() - t0, 2), command=command, **(sources or {}))
