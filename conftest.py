@@ -1,11 +1,17 @@
 """Shared test fixtures: every test that starts ROS nodes gets its own domain and log folder."""
 import os
 import signal
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
 from trms_bringup.processes import DomainLease
+
+# test/'s helpers (hosts.py: two network namespaces) import by name; the importlib import mode
+# puts no test folder on the path itself
+sys.path.insert(0, str(Path(__file__).resolve().parent / 'test'))
 
 
 @pytest.fixture

@@ -192,7 +192,8 @@ def run_split(scn, layout: str) -> dict:
     import resource
     import subprocess
     import sys
-    from trms_bringup.hosts import link_bytes, two_hosts
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))   # test/hosts.py
+    from hosts import link_bytes, two_hosts
     from trms_bringup.processes import DomainLease
     lease = DomainLease()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -14,7 +14,7 @@ from trms_bringup.montecarlo import Spread, draws, evaluate, montecarlo, run_met
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_common.config import ConfigError, load_yaml
 from trms_plant.params import Limits
-from trms_plant.safety import BatchSafety, SafetyConfig, SafetySupervisor
+from trms_interface.safety import BatchSafety, SafetyConfig, SafetySupervisor
 
 LAWS = ('smc', 'ismc', 'tsmc', 'sta')
 SOURCES = ('truth', 'observer', 'ured')

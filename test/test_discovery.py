@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from trms_bringup.hosts import available, communicate, two_hosts
+from hosts import available, communicate, two_hosts
 
 pytestmark = [pytest.mark.graph,
               pytest.mark.skipif(available() is not None, reason=str(available()))]

@@ -9,8 +9,14 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ('trms_common', 'trms_plant', 'trms_control', 'trms_estimation', 'trms_bridge',
-            'trms_analysis', 'trms_bringup')
+PACKAGES = ('trms_common', 'trms_plant', 'trms_control', 'trms_estimation', 'trms_interface',
+            'trms_bridge', 'trms_analysis', 'trms_bringup')
+# The layers, bottom up: a module imports modules of its own layer or below, never above.
+# trms_plant holds two: the model (layer 1) and the simulator node (layer 3), which stands on
+# the hardware-interface layer as the bridge does.
+LAYERS = {'trms_common': 0, 'trms_plant': 1, 'trms_control': 2, 'trms_estimation': 2,
+          'trms_analysis': 2, 'trms_interface': 2, 'trms_bridge': 3, 'trms_bringup': 4}
+MODULE_LAYERS = {'trms_plant.plant_node': 3}
 # Modules that talk to ROS by design: nodes and their bases, and the glue around rclpy, each
 # named ros_* (the node runtime: entry point, executor, spinner, parameter services, the wait
 # for readers, diagnostics, QoS, the messages' writers), the nodes' in-process bus, launchers.
@@ -58,24 +64,39 @@ def trms_imports(path: Path) -> set:
     return {m for m in found if m.startswith('trms_')}
 
 
+def layer(module: str) -> int:
+    """The layer of a ``trms_*`` module (:data:`MODULE_LAYERS`, else its package's)."""
+    for name, rank in MODULE_LAYERS.items():
+        if module == name or module.startswith(name + '.'):
+            return rank
+    return LAYERS[module.split('.')[0]]
+
+
 def test_the_packages_import_each_other_in_layers():
-    """trms_common imports no other trms package; trms_plant only trms_common; and no module
-    imports a ``*_node`` module of another package (what nodes share lives in trms_common)."""
+    """Every import goes down the layers or stays in one (common -> model -> control,
+    estimation, analysis, hardware interface -> simulator node, bridge -> bringup); no module
+    imports a ``*_node`` module of another package (what nodes share lives below them); the
+    bridge takes the model only for its device emulator, never the simulator node."""
     for pkg in PACKAGES:
         for f in sorted((ROOT / 'src' / pkg / pkg).rglob('*.py')):
+            here = '.'.join(f.relative_to(ROOT / 'src' / pkg).with_suffix('').parts)
             for mod in trms_imports(f):
                 other = mod.split('.')[0]
-                if pkg == 'trms_common':
-                    assert other == 'trms_common', (f, mod)
-                if pkg == 'trms_plant':
-                    assert other in ('trms_common', 'trms_plant'), (f, mod)
+                assert layer(mod) <= layer(here), (here, mod)
                 if other != pkg:
                     assert not any(part.endswith('_node') for part in mod.split('.')[1:]), (f, mod)
+                if pkg == 'trms_bridge' and other == 'trms_plant':
+                    assert f.stem == 'emulator', (here, mod)
+
+
+def test_the_layers_cover_every_package():
+    assert set(LAYERS) == {p.name for p in (ROOT / 'src').iterdir()
+                           if (p / 'package.xml').exists()}
 
 
 def test_there_are_core_modules_to_check():
     mods = list(core_modules())
-    assert 'trms_plant.model' in mods and 'trms_plant.safety' in mods
+    assert 'trms_plant.model' in mods and 'trms_interface.safety' in mods
 
 
 COLCON = shutil.which('colcon', path=str(Path(sys.executable).parent))

@@ -10,7 +10,7 @@ import pytest
 
 from trms_analysis.bag import read_bag, run_data
 from trms_bringup.engine import run_scenario
-from trms_bringup.hosts import available, communicate, link_bytes, two_hosts
+from hosts import available, communicate, link_bytes, two_hosts
 from trms_bringup.scenario import load_scenario
 
 pytestmark = [pytest.mark.graph,

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>trms_common</exec_depend>
+  <exec_depend>trms_interface</exec_depend>
   <exec_depend>trms_plant</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -10,6 +10,7 @@
   <build_depend>python3-dev</build_depend>
 
   <exec_depend>trms_common</exec_depend>
+  <exec_depend>trms_interface</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

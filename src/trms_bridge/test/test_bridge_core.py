@@ -13,7 +13,7 @@ from trms_bridge.emulator import DeviceEmulator
 from trms_plant.model import TrmsPlant
 from trms_common.config import ConfigError
 from trms_plant.params import PlantConfig
-from trms_plant.safety import SafetyConfig
+from trms_interface.safety import SafetyConfig
 
 
 @settings(max_examples=200, deadline=None)

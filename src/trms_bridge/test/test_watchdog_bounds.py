@@ -25,7 +25,7 @@ from trms_bridge.core import BridgeCore
 from trms_bridge.emulator import DeviceEmulator
 from trms_plant.model import TrmsPlant
 from trms_plant.params import PlantConfig
-from trms_plant.safety import SafetyConfig
+from trms_interface.safety import SafetyConfig
 
 
 def device(rate_hz, watchdog_ms):

@@ -35,7 +35,7 @@ from trms_common.ros_parameters import declare_parameters
 from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
 from trms_common.node_bus import LocalPublisher
-from trms_plant.source_node_base import SourceNode, safety_config_from_params, safety_values
+from trms_interface.source_node_base import SourceNode, safety_config_from_params, safety_values
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from trms_plant.safety import SafetyConfig, SafetySupervisor
+from trms_interface.safety import SafetyConfig, SafetySupervisor
 
 from . import protocol as pr
 from .calibration import Calibration

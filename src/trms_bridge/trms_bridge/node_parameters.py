@@ -1,11 +1,11 @@
 """The bridge node's parameters, one declaration each (no ROS import): what every source of
-samples declares (:data:`trms_plant.node_parameters.SOURCE_PARAMETERS`) and the port and
+samples declares (:data:`trms_common.source_parameters.SOURCE_PARAMETERS`) and the port and
 calibration. A scenario's ``bridge:`` section gives the keys declared for it here, and its
 ``calibration: {axis: {key: value}}`` the ``<axis>_<key>`` ones."""
 from __future__ import annotations
 
 from trms_common.parameters import Param
-from trms_plant.node_parameters import SOURCE_PARAMETERS
+from trms_common.source_parameters import SOURCE_PARAMETERS
 
 BRIDGE = ('bridge',)
 AXES = ('pitch', 'yaw')

@@ -34,7 +34,7 @@ from trms_estimation.estimator import Estimator
 from trms_plant.disturbances import Disturbance
 from trms_plant.model import TrmsPlant, quantized
 from trms_plant.params import PARAMETER_NAMES, PlantParams, SensorConfig
-from trms_plant.safety import BatchSafety
+from trms_interface.safety import BatchSafety
 
 from .engine import Engine, period
 from .scenario import Scenario

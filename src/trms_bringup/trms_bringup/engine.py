@@ -26,7 +26,7 @@ from trms_control.laws import Controller
 from trms_control.reference import controller_reference
 from trms_estimation.estimator import Estimator
 from trms_plant.model import TrmsPlant
-from trms_plant.safety import SafetySupervisor
+from trms_interface.safety import SafetySupervisor
 
 from .scenario import Scenario
 

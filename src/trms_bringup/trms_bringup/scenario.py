@@ -19,9 +19,9 @@ from trms_bridge.node_parameters import BRIDGE_PARAMETERS
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
 from trms_common.parameters import defaults, scenario_keys, scenario_params
 from trms_common.sources import is_estimated
-from trms_plant.node_parameters import SAFETY_PARAMETERS
+from trms_common.source_parameters import SAFETY_PARAMETERS
 from trms_plant.params import PlantConfig
-from trms_plant.safety import SafetyConfig
+from trms_interface.safety import SafetyConfig
 
 DEFAULT_SCENARIO = 'case41_step_disturbance'
 RT_PRIORITY = 10                 # SCHED_FIFO priority of a realtime graph's sampling thread

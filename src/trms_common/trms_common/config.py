@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -101,3 +102,23 @@ def check_keys(data: Mapping[str, Any], allowed, where: str) -> None:
     if unknown:
         raise ConfigError(f'{where}: unknown key(s) {", ".join(unknown)}; '
                           f'allowed: {", ".join(sorted(allowed))}')
+
+
+@dataclass(frozen=True)
+class Limits:
+    """A closed interval [low, high] (rad)."""
+
+    low: float
+    high: float
+
+    @classmethod
+    def parse(cls, value: Any, name: str) -> 'Limits':
+        """A (low, high) pair from a two-element list; ConfigError naming ``name`` otherwise."""
+        if isinstance(value, Limits):
+            return value
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise ConfigError(f'{name}: expected [low, high], got {value!r}')
+        low, high = (as_float(v, name) for v in value)
+        if not low < high:
+            raise ConfigError(f'{name}: low must be below high, got [{low}, {high}]')
+        return cls(low, high)

@@ -10,7 +10,8 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
+from trms_common.config import (ConfigError, Limits, as_float, check_keys,  # noqa: F401
+                                config_dir, load_yaml)
 
 
 # the model without / with Coulomb friction and the cross-reaction lag (docs/plant.md)
@@ -103,26 +104,6 @@ def load_parameter_set(name_or_path: str) -> PlantParams:
             raise ConfigError(f'parameter_set: unknown set {name_or_path!r}; '
                               f'known: {", ".join(known) or "none found"}')
     return PlantParams.from_mapping(load_yaml(p), where=f'parameter_set {p.stem}')
-
-
-@dataclass(frozen=True)
-class Limits:
-    """A closed interval [low, high] (rad)."""
-
-    low: float
-    high: float
-
-    @classmethod
-    def parse(cls, value: Any, name: str) -> 'Limits':
-        """A (low, high) pair from a two-element list; ConfigError naming ``name`` otherwise."""
-        if isinstance(value, Limits):
-            return value
-        if not isinstance(value, (list, tuple)) or len(value) != 2:
-            raise ConfigError(f'{name}: expected [low, high], got {value!r}')
-        low, high = (as_float(v, name) for v in value)
-        if not low < high:
-            raise ConfigError(f'{name}: low must be below high, got [{low}, {high}]')
-        return cls(low, high)
 
 
 @dataclass(frozen=True)

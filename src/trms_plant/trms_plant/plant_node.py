@@ -15,7 +15,7 @@ Timing modes (parameter ``mode``):
 Both modes start when the graph is connected (the ``start_*peers`` counts of subscribers and
 publishers, then ``start_delay``), or exit with code 3 after ``start_timeout``.
 
-Safety (docs/plant.md) is the :class:`~trms_plant.safety.SafetySupervisor`; ``/trms/estop``
+Safety (docs/plant.md) is the :class:`~trms_interface.safety.SafetySupervisor`; ``/trms/estop``
 latches a fault, the ``/trms/reset_faults`` service clears it. ``/diagnostics`` every second of
 plant time (every ``rate_hz`` steps, so lockstep runs stay reproducible).
 """
@@ -28,6 +28,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from trms_interface.safety import SafetySupervisor
+from trms_interface.source_node_base import SourceNode, safety_config_from_params, safety_values
 from trms_common import ros_messages
 from trms_common.ros_diagnostics import ERROR, OK, WARN, diagnostic_status
 from trms_common.ros_entry import run_node
@@ -40,8 +42,6 @@ from trms_common.node_bus import LocalPublisher
 from .model import TrmsPlant
 from .params import PlantConfig
 from .node_parameters import PLANT_PARAMETERS
-from .safety import SafetySupervisor
-from .source_node_base import SourceNode, safety_config_from_params, safety_values
 
 
 def plant_config_from_params(p: dict) -> PlantConfig:

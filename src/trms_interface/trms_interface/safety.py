@@ -22,9 +22,7 @@ import numpy as np
 
 from trms_common.arith import clamp
 
-from trms_common.config import ConfigError, as_float
-
-from .params import Limits
+from trms_common.config import ConfigError, Limits, as_float
 
 
 # What the middleware calls a node whose name it has not learnt yet (rmw's placeholders).

@@ -2,14 +2,14 @@
 (the plant's and the bridge's base class, parameters and safety surface).
 
 Both publish ``/trms/measurement`` and ``/trms/applied_command``, obey ``/trms/command``
-through a :class:`~trms_plant.safety.SafetySupervisor`, and offer the same safety surface:
+through a :class:`~trms_interface.safety.SafetySupervisor`, and offer the same safety surface:
 
 - ``/trms/estop`` (``std_msgs/Bool``, true: 0 V, latched), open to every writer;
 - one commanding writer: the publishers matched on ``/trms/command`` are looked at every
   ``WRITER_CHECK_S``; more than ``command_writers`` -> 0 V and a latched fault naming them
   (a second controller started by mistake stops the rig instead of fighting the first);
 - the ``/trms/reset_faults`` service (``std_srvs/Trigger``), the only way back from a latch;
-- the live safety parameters (``trms_plant.node_parameters.SAFETY_PARAMETERS``), checked
+- the live safety parameters (``trms_common.source_parameters.SAFETY_PARAMETERS``), checked
   before they apply, refused with the reason;
 - the start gate: sample 0 waits until the peers the run expects are matched.
 

@@ -4,8 +4,8 @@ import math
 import pytest
 
 from trms_common.config import ConfigError
-from trms_plant.params import Limits
-from trms_plant.safety import SafetyConfig, SafetySupervisor
+from trms_common.config import Limits
+from trms_interface.safety import SafetyConfig, SafetySupervisor
 
 
 def sup(**kw):

@@ -1,4 +1,4 @@
-"""Two hosts on one machine: two network namespaces joined by a veth pair.
+"""Test infrastructure: two hosts on one machine, two network namespaces joined by a veth pair.
 
 The two-host test and ``bench/loop_latency.py --hosts 2`` run the rig side of a graph in one
 namespace and the control side in the other (``trms run --part rig|control --peer ADDR``), so

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>trms_interface</name>
+  <version>0.1.0</version>
+  <description>The hardware-interface layer of the TRMS: the safety supervisor and the base of the nodes that source the samples (simulator and bridge).</description>
+  <maintainer email="trms-stack@users.noreply.invalid">TRMS stack maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>trms_common</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
