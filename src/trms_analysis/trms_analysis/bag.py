@@ -37,6 +37,9 @@ class Bag:
     messages: dict = field(default_factory=dict)     # topic -> list of (log_ns, raw bytes)
     publish: dict = field(default_factory=dict)      # topic -> list of publish_ns, alike
     types: dict = field(default_factory=dict)        # topic -> type name
+    encodings: dict = field(default_factory=dict)    # topic -> serialization format (cdr)
+    files: list = field(default_factory=list)        # the MCAP files read, in order
+    compression: set = field(default_factory=set)    # the chunks' compressions ('' none)
     finalized: bool = False
     truncated: bool = False
     reason: str = ''
@@ -165,8 +168,11 @@ def read_bag(path, progress: Callable[[int, int], None] | None = None,
         except OSError as exc:
             raise BagError(f'{file}: {exc.strerror}') from None
         done += file.stat().st_size
+        bag.files.append(file)
+        bag.compression |= scan.compression
         for cid, (topic, sid) in scan.channels.items():
             bag.types[topic] = scan.schemas.get(sid, '')
+            bag.encodings[topic] = scan.encodings.get(cid, '')
             bag.messages.setdefault(topic, []).extend(scan.messages.get(cid, ()))
             bag.publish.setdefault(topic, []).extend(scan.publish.get(cid, ()))
         finalized = finalized and scan.finalized

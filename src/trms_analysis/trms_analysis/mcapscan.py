@@ -44,6 +44,8 @@ class Scan:
     publish: dict = field(default_factory=dict)     # channel id -> list of publish_ns, alike
     finalized: bool = False                         # the footer was reached
     torn: str = ''                                  # why the scan stopped early, if it did
+    encodings: dict = field(default_factory=dict)   # channel id -> message encoding (cdr)
+    compression: set = field(default_factory=set)   # the chunks' compressions ('' for none)
     topics: frozenset | None = None                 # the topics whose messages are kept
     kept: set = field(default_factory=set)          # their channel ids, as they come
 
@@ -93,6 +95,7 @@ def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
             data = buf[p + 8:p + 8 + n]
             if p + 8 + n > nxt:
                 raise EOFError(f'chunk at byte {pos} cut short')
+            scan.compression.add(kind)
             raw = data if kind == '' else _decompress(kind, data, size)
             if crc and zlib.crc32(raw) != crc:
                 raise ValueError(f'chunk at byte {pos} fails its CRC')
@@ -104,8 +107,9 @@ def _records(scan: Scan, buf, pos: int, end: int, top: bool) -> int:
                 scan.schemas[sid] = name
         elif op == OP_CHANNEL:
             cid, sid = struct.unpack_from('<HH', buf, body)
-            topic, _ = _string(buf, body + 4)
+            topic, p = _string(buf, body + 4)
             scan.channels[cid] = (topic, sid)
+            scan.encodings[cid], _ = _string(buf, p)
             if scan.topics is not None and topic in scan.topics:
                 scan.kept.add(cid)
             messages.setdefault(cid, [])

@@ -32,14 +32,14 @@ import sys
 
 from trms_common.config import ConfigError
 
-from .verbs.bags import add_analyze, add_compare, add_replay
+from .verbs.bags import add_analyze, add_bag, add_compare, add_replay
 from .verbs.common import EXIT_USAGE
 from .verbs.params import add_params
 from .verbs.run import add_run, add_sim
 from .verbs.studies import add_identify, add_montecarlo, add_reproduce, add_tune
 
 # One function per verb, in the order ``trms --help`` lists them.
-VERBS = (add_run, add_sim, add_analyze, add_compare, add_replay, add_reproduce,
+VERBS = (add_run, add_sim, add_analyze, add_compare, add_replay, add_bag, add_reproduce,
          add_montecarlo, add_tune, add_identify, add_params)
 
 

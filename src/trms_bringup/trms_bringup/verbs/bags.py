@@ -1,4 +1,5 @@
-"""``trms analyze``, ``trms compare`` and ``trms replay``: the verbs on recorded bags."""
+"""``trms analyze``, ``trms compare``, ``trms replay`` and ``trms bag info``: the verbs on
+recorded bags."""
 from __future__ import annotations
 
 import sys
@@ -114,6 +115,35 @@ def cmd_replay(args) -> int:
               f'outputs (logs in {run_dir / "logs"})', file=sys.stderr)
         return EXIT_ERROR
     return 0
+
+
+def cmd_bag_info(args) -> int:
+    """``trms bag info BAG``: what ``ros2 bag info`` prints, or the same as JSON."""
+    import json
+
+    from trms_analysis.bag import BagError, read_bag
+    from trms_analysis.baginfo import bag_info, format_info
+    try:
+        info = bag_info(read_bag(args.bag))
+    except BagError as exc:
+        print(f'trms bag info: error: {exc}', file=sys.stderr)
+        return EXIT_ERROR
+    print(json.dumps(info, indent=1) if args.json else format_info(info))
+    return 0
+
+
+def add_bag(sub) -> None:
+    """``trms bag info``: a bag's files, duration and topics, as ``ros2 bag info`` says them."""
+    bag = sub.add_parser('bag', help='what a bag holds (trms bag info BAG)',
+                         description='Bag tools for users without the ROS command line.')
+    tools = bag.add_subparsers(dest='tool', metavar='TOOL', required=True)
+    info = tools.add_parser('info', help='files, size, duration, topics (as ros2 bag info)',
+                            description='What ros2 bag info prints: files, size, storage, '
+                                        'duration, start and end, messages per topic with '
+                                        'type and serialization, compression.')
+    info.add_argument('bag', help='bag directory (or .mcap file)').completer = complete_bag
+    info.add_argument('--json', action='store_true', help='print the facts as JSON')
+    info.set_defaults(func=cmd_bag_info)
 
 
 def add_analyze(sub) -> None:
