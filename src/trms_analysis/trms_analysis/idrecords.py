@@ -19,12 +19,10 @@ from trms_common.layout import angles, efforts
 
 from .bag import BagError, read_bag
 
-# The length (s) of the shooting segments the fit cuts a record's spans into. Each segment's
-# initial angles and rates are fitted freely; those nuisance unknowns bias the pitch's thrust
-# coefficients more as the segments shorten (a1 0.4-0.7 % low with 1 s and the plan's noise,
-# 0.014 % with 3 s), while the yaw's intervals hold the truth less often as they lengthen
-# (on ten rigs, within 9 of 10 for all but 3 unknowns with 1 s; for all but 5 with 2 s and 7
-# with 3 s: docs/identification.md). 1 s is the better of the three.
+# The length (s) of the shooting segments the fit cuts a record's spans into; consecutive ones
+# are joined by their continuity defects (trms_analysis.idfit), so the length sets the
+# conditioning (each segment starts its integration afresh), not the estimate's bias as it did
+# while the segments' initial states were free (a1 0.4-0.7 % low with 1 s then).
 SEGMENT_S = 1.0
 
 MEASUREMENT, APPLIED = '/trms/measurement', '/trms/applied_command'   # all it reads
