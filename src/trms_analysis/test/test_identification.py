@@ -131,19 +131,28 @@ def test_records_that_cannot_be_identified_from_are_refused():
     assert rec.locked == 'yaw' and rec.spans == [(0, n)]
 
 
-def test_the_batch_starts_its_segments_in_the_rotor_states_of_the_whole_record():
-    """simulate_segments' rotor lags (each filter computed once per batch, the initial states
-    scaling a unit response) are rotor_states' at the segments' starts, both fidelities."""
+def test_the_rotor_lags_filtered_over_the_record_are_the_model_s_rotor_states():
+    """RotorLags (each filter once per batch, the initial states scaling a unit response)
+    gives at the segments' starts the rotor states the plant's own RK4 step reaches from the
+    same initial states and voltages, both fidelities, with a fractional delay."""
+    from trms_plant.model import make_stepper
     rec, truth = pitch_record(4.0, 'full')
     sh = idf.Shooting.of(rec, 1.0, 1)
     values = dict(truth, **{'tau1_0@0': 0.3, 'tau2_0@0': -0.2, 'MR_0@0': 0.01,
                             'input_delay': 1.4})
+    v = idf.motor_voltages(rec.u, values)
     for fidelity in ('seed', 'full'):
-        got = idf._Rotors([sh], fidelity).starts(0, values)
-        v = idf.motor_voltages(rec.u, values)
-        want = idf.rotor_states(v, values, 0, rec.dt, fidelity, at=sh.starts)
-        for g, w in zip(got, want):
-            assert np.allclose(g, w, rtol=1e-12, atol=1e-15), fidelity
+        got = idf.RotorLags([sh], fidelity).starts(0, values)
+        step = make_stepper(idf.params_of(values), fidelity, 'pitch', 1e-3)
+        x = (0.0, 0.0, 0.0, 0.0, 0.3, -0.2, 0.01 if fidelity == 'full' else 0.0)
+        want = []
+        for k in range(int(sh.starts[-1]) + 1):
+            if k in sh.starts:
+                want.append(x[4:7])
+            x = step(x, float(v[0, k]), float(v[1, k]), (0.0,) * 4, rec.dt)
+        want = np.array(want).T
+        for i in range(3 if fidelity == 'full' else 2):
+            assert np.allclose(got[i], want[i], rtol=1e-6, atol=1e-9), (fidelity, i)
         assert np.abs(got[0]).max() > 1e-3
 
 

@@ -216,54 +216,35 @@ def _shift(u: np.ndarray, k: int) -> np.ndarray:
     return np.concatenate([u[-k:], np.repeat(u[-1:], -k, axis=0)])
 
 
-def motor_voltages(u: np.ndarray, values: dict, delay: float | None = None) -> np.ndarray:
-    """(2, n) voltages at the motors: ``u`` (n, 2) ``delay`` samples late (default
-    ``values['input_delay']``), then the plant's own :func:`trms_plant.model.actuator`."""
-    u = delayed(u, values.get('input_delay', 0.0) if delay is None else delay)
-    return np.stack([actuator(u[:, i], float(values[f'voltage_offset_{rotor}']),
-                              max(float(values[f'dead_zone_{rotor}']), 0.0))
+def motor_voltage(u: np.ndarray, values: dict, rotor: str) -> np.ndarray:
+    """The ``rotor``'s (``main`` or ``tail``) voltage at the motor, (n,): its applied voltages
+    ``u`` (n,) ``values['input_delay']`` samples late, then the plant's own
+    :func:`trms_plant.model.actuator` with the rotor's offset and dead zone."""
+    return actuator(delayed(u, values.get('input_delay', 0.0)),
+                    float(values[f'voltage_offset_{rotor}']),
+                    max(float(values[f'dead_zone_{rotor}']), 0.0))
+
+
+def motor_voltages(u: np.ndarray, values: dict) -> np.ndarray:
+    """(2, n) voltages at the motors from the applied ``u`` (n, 2): :func:`motor_voltage`."""
+    return np.stack([motor_voltage(u[:, i], values, rotor)
                      for i, rotor in enumerate(('main', 'tail'))])
-
-
-def rotor_states(v: np.ndarray, values: dict, index: int, dt: float, fidelity: str,
-                 at: np.ndarray | None = None):
-    """tau1, tau2, M_R at the samples ``at`` (default every sample; each an array) for one
-    column's scalar ``values``, from record ``index``'s initial rotor states. The lags are
-    linear, so each is a filter over the whole record whose coefficients are read off the
-    model's own functions: the rotor lags' exact one-step solution
-    (:func:`trms_plant.dynamics.rotor_lag_step`) and the cross-reaction lag's rate
-    (:func:`trms_plant.dynamics.cross_reaction_rate`, its input averaged over the period)."""
-    p = params_of(values)
-    n = v.shape[-1]
-    at = np.arange(n) if at is None else np.asarray(at)
-    decay = rotor_lag_step(p, 1.0, 1.0, 0.0, 0.0, dt)          # tau(k+1) from tau(k) alone
-    gain = rotor_lag_step(p, 0.0, 0.0, 1.0, 1.0, dt)           # ... from the voltage alone
-    forced = [lfilter([0.0, gain[i]], [1.0, -decay[i]], v[i]) for i in (0, 1)]
-    out = [forced[i][at] + values[f'tau{i + 1}_0@{index}'] * decay[i] ** at for i in (0, 1)]
-    if fidelity == 'full':
-        # M_R' = a tau1 + b tau1' + c M_R, the coefficients the model's rate gives
-        a, b, c = (cross_reaction_rate(p, *e) for e in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
-                                                        (0.0, 0.0, 1.0)))
-        tau1 = forced[0] + values[f'tau1_0@{index}'] * decay[0] ** np.arange(n)
-        f = math.exp(c * dt)
-        drive = a * 0.5 * (tau1[:-1] + tau1[1:]) + b * np.diff(tau1) / dt
-        mr = np.concatenate([[0.0], lfilter([(f - 1.0) / c], [1.0, -f], drive)])
-        out.append(mr[at] + values[f'MR_0@{index}'] * f ** at)
-    else:
-        out.append(np.zeros(len(at)))
-    return out
 
 
 LOCKED_INERTIA = 1e12           # a locked axis, in a batch of records: its inertia this large
 _ROTORS = (('main', 'K1', 'T10', 'T11'), ('tail', 'K2', 'T20', 'T21'))
 
 
-class _Rotors:
-    """One batch's motor voltages and rotor lags, per record and rotor, each computed once
-    for the values it depends on (a column of one rotor's parameter leaves the other rotor's
-    lag, and the initial rotor states' columns every filter, as column 0's). The lags are
-    linear: each filter's response to the voltages and to a unit initial state are kept, and
-    the columns' initial states scale the latter (:func:`rotor_states`' equations)."""
+class RotorLags:
+    """The motor voltages and the rotor states of the records of ``shots``, per record and
+    rotor, each computed once for the values it depends on (a column of one rotor's parameter
+    leaves the other rotor's lag, and the initial rotor states' columns every filter, as
+    column 0's). The lags are linear, so each is a filter over the whole record whose
+    coefficients are read off the model's own functions: the rotor lags' exact one-step
+    solution (:func:`trms_plant.dynamics.rotor_lag_step`) and the cross-reaction lag's rate
+    (:func:`trms_plant.dynamics.cross_reaction_rate`, its input averaged over the period).
+    Each filter's response to the voltages and to a unit initial state are kept; a column's
+    initial rotor states (``tau1_0@r``, ``tau2_0@r``, ``MR_0@r``) scale the latter."""
 
     def __init__(self, shots, fidelity: str):
         self.shots, self.fidelity, self.cache = shots, fidelity, {}
@@ -281,9 +262,7 @@ class _Rotors:
 
         def make():
             sh = self.shots[r]
-            u = delayed(sh.record.u[:, i], val['input_delay'])
-            v = actuator(u, float(val[f'voltage_offset_{rotor}']),
-                         max(float(val[f'dead_zone_{rotor}']), 0.0))
+            v = motor_voltage(sh.record.u[:, i], val, rotor)
             blocks = sh.starts[:, None] + np.arange(0, sh.length)
             m = sh.decimate
             return v, v[blocks].reshape(len(sh.starts), sh.length // m, m).mean(axis=-1)
@@ -366,7 +345,7 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
     enc = np.repeat([cols[c]['encoder_offset_pitch'] for c, _ in pairs], sizes)
     x = [np.zeros(B) for _ in range(7)]
     V = np.empty((2, J, B))                 # the kernel's layout: step-major
-    rotors = _Rotors(shots, fidelity)
+    rotors = RotorLags(shots, fidelity)
     for (c, r), a, S in zip(pairs, first, sizes):
         sh, val, sl = shots[r], cols[c], slice(a, a + S)
         rec = sh.record

@@ -25,8 +25,8 @@ import numpy as np
 import yaml
 
 from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Shooting, Unknowns,
-                                          combination_text, combinations, motor_voltages,
-                                          nrmse_fit, params_of, rotor_states, simulate,
+                                          RotorLags, combination_text, combinations,
+                                          nrmse_fit, params_of, simulate,
                                           unknowns)
 from trms_analysis.idfit import fit
 from trms_analysis.idrecords import SEGMENT_S, IdentificationError, read_record
@@ -140,7 +140,7 @@ def initial_state(record, values: dict, fidelity: str, segment_s: float, decimat
               check_excited=False, max_iter=10)
     v, loc = res.values, res.locals[0][0]
     a = int(sh.starts[0])
-    rs = rotor_states(motor_voltages(record.u, v), v, 0, record.dt, fidelity, at=[a])
+    rs = RotorLags([sh], fidelity).starts(0, v)
     x = [float(np.mean(record.y[:, 0]) - v['encoder_offset_pitch']), 0.0,
          float(np.mean(record.y[:, 1])), 0.0]
     q = 0
