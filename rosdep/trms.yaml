@@ -28,6 +28,6 @@ python3-hypothesis-pip:
 python3-sympy-pip:
   debian: {pip: {packages: [sympy]}}
   ubuntu: {pip: {packages: [sympy]}}
-python3-foxglove-sdk-pip:
-  debian: {pip: {packages: [foxglove-sdk]}}
-  ubuntu: {pip: {packages: [foxglove-sdk]}}
+python3-websockets-pip:
+  debian: {pip: {packages: [websockets]}}
+  ubuntu: {pip: {packages: [websockets]}}

@@ -30,7 +30,8 @@ PYTHON_KEYS = {
     'lz4': 'python3-lz4-pip',
     'hypothesis': 'python3-hypothesis-pip',
     'sympy': 'python3-sympy-pip',
-    'foxglove': 'python3-foxglove-sdk-pip',
+    # apt's python3-websockets (10.4 on Ubuntu 24.04) predates the threaded server
+    'websockets': 'python3-websockets-pip',
 }
 # ROS packages imported under their own name besides the interface packages (*_msgs, *_srvs,
 # *_interfaces) and this workspace's packages.
@@ -121,13 +122,14 @@ def test_every_requirement_is_used():
     # distribution -> what uses it when it is not imported under its own name
     used_otherwise = {'ros-jazzy-rclpy': 'rclpy', 'ros-jazzy-common-interfaces': 'sensor_msgs',
                       'pyyaml': 'yaml', 'pyserial': 'serial', 'foxglove-sdk': 'foxglove',
-                      'flake8': '.ci/run', 'colcon-common-extensions': 'test_layout'}
+                      'flake8': '.ci/run', 'colcon-common-extensions': 'test_layout',
+                      'setuptools': 'test_layout'}   # colcon builds with the venv's
     for name in sorted(requirement_names()):
         how = used_otherwise.get(name, name)
         if how == '.ci/run':
             assert 'flake8' in (ROOT / '.ci' / 'run').read_text()
         elif how == 'test_layout':
-            assert 'colcon' in (ROOT / 'test' / 'test_layout.py').read_text()
+            assert 'colcon build' in (ROOT / 'test' / 'test_layout.py').read_text()
         else:
             assert how.replace('-', '_') in modules, f'requirements.txt pins {name}; ' \
                 'nothing imports it'

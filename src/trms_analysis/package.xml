@@ -10,13 +10,13 @@
   <exec_depend>trms_common</exec_depend>
   <exec_depend>trms_plant</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>python3-lz4-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-websockets-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-zstandard-pip</exec_depend>
 

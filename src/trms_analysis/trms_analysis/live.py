@@ -1,7 +1,7 @@
 """The live view: serialized messages forwarded to Foxglove over its WebSocket protocol.
 
-A :class:`LiveView` runs a Foxglove WebSocket server (the ``foxglove-sdk`` package, whose server
-runs on threads of its own, outside Python) on ``host:port`` and offers one channel per topic,
+A :class:`LiveView` runs a Foxglove WebSocket server (:mod:`.foxglove_ws`, which speaks both of
+the protocol's subprotocol names) on ``host:port`` and offers one channel per topic,
 with the topic's ``ros2msg`` schema and ``cdr`` messages, so that Foxglove decodes them as ROS
 messages. Messages are forwarded untouched, as they were taken from the middleware, but at most
 ``rate_hz`` per topic (the latest one when it is time): a display needs tens of frames a
@@ -14,6 +14,7 @@ No ROS import: the recorder (``trms run --live``) and the live node feed it what
 from __future__ import annotations
 
 from .bagwriter import typestore
+from .foxglove_ws import FoxgloveServer
 
 
 class LiveView:
@@ -33,19 +34,13 @@ class LiveView:
 
     def __init__(self, port: int = 8765, host: str = '127.0.0.1', rate_hz: float = 30.0,
                  name: str = 'trms', every=EVERY):
-        import foxglove
         if rate_hz < 0:
             raise ValueError(f'rate_hz: expected >= 0, got {rate_hz}')
-        self._fox = foxglove
-        # A context of its own: two views in one process (or a view and other Foxglove users)
-        # do not share channels.
-        self.context = foxglove.Context()
-        self.server = foxglove.start_server(name=name, host=host, port=port,
-                                            context=self.context)
+        self.server = FoxgloveServer(host, port, name)
         self.port = self.server.port
         self.period_ns = int(1e9 / rate_hz) if rate_hz > 0 else 0
         self.every = frozenset(every)
-        self.channels = {}          # topic -> foxglove Channel
+        self.channels = {}          # topic -> the server's channel id
         self._next_ns = {}          # topic -> the earliest time of the next forwarded message
         self.forwarded = 0
 
@@ -54,9 +49,7 @@ class LiveView:
         if topic in self.channels:
             return
         msgdef, _ = typestore().generate_msgdef(msgtype, ros_version=2)
-        schema = self._fox.Schema(name=msgtype, encoding='ros2msg', data=msgdef.encode())
-        self.channels[topic] = self._fox.Channel(topic, schema=schema, message_encoding='cdr',
-                                                 context=self.context)
+        self.channels[topic] = self.server.add_channel(topic, 'cdr', msgtype, msgdef, 'ros2msg')
         self._next_ns[topic] = 0
 
     def offer(self, topic: str, time_ns: int, data: bytes) -> bool:
@@ -67,7 +60,7 @@ class LiveView:
             return False
         if topic not in self.every:
             self._next_ns[topic] = time_ns + self.period_ns
-        self.channels[topic].log(data, log_time=time_ns)
+        self.server.log(self.channels[topic], data, time_ns)
         self.forwarded += 1
         return True
 
@@ -88,7 +81,5 @@ class LiveView:
         return f'ws://127.0.0.1:{self.port}'
 
     def close(self) -> None:
-        """Close the channels and stop the server."""
-        for ch in self.channels.values():
-            ch.close()
-        self.server.stop()
+        """Stop the server (its clients are disconnected)."""
+        self.server.close()
