@@ -1,10 +1,17 @@
-"""The live view: a Foxglove WebSocket client (the websockets package, the Foxglove
-subprotocol) subscribes to /trms/measurement during a run and decodes JointState messages that
-are the bag's own."""
+"""The live view: a Foxglove WebSocket client (the websockets package) subscribes to
+/trms/measurement during a run and decodes JointState messages that are the bag's own; in the
+same run Foxglove's own client library (``@foxglove/ws-protocol``, installed from
+test/foxglove_client/package-lock.json), on each of the protocol's two subprotocol names, with
+clients that wait for the server and clients that join mid-run, gets every topic that
+publishes and no "unknown channel" status."""
 import json
+import os
+import shutil
 import socket
+import subprocess
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +25,10 @@ from trms_bringup.scenario import load_scenario
 
 pytestmark = pytest.mark.graph
 JS = 'sensor_msgs/msg/JointState'
+CLIENTS = Path(__file__).resolve().parent / 'foxglove_client'
+SUBPROTOCOLS = ('foxglove.websocket.v1', 'foxglove.sdk.v1')
+# CI sets it: there, no Node or no installed client library is a failure, not a skip.
+REQUIRE_NODE = os.environ.get('TRMS_REQUIRE_NODE') == '1'
 
 
 def free_port() -> int:
@@ -29,9 +40,9 @@ def free_port() -> int:
 class Client(threading.Thread):
     """Subscribes to ``topic`` as soon as it is advertised; keeps every message it gets."""
 
-    def __init__(self, port: int, topic: str):
+    def __init__(self, port: int, topic: str, subprotocol: str):
         super().__init__(daemon=True)
-        self.port, self.topic = port, topic
+        self.port, self.topic, self.offered = port, topic, subprotocol
         self.channel, self.got, self.stop, self.error = None, [], threading.Event(), None
         self.subprotocol = None
 
@@ -41,7 +52,7 @@ class Client(threading.Thread):
             while True:         # the server comes up with the recorder
                 try:
                     ws = connect(f'ws://127.0.0.1:{self.port}',
-                                 subprotocols=['foxglove.sdk.v1'], open_timeout=2)
+                                 subprotocols=[self.offered], open_timeout=2)
                     break
                 except OSError:
                     if time.monotonic() > deadline:
@@ -72,19 +83,48 @@ class Client(threading.Thread):
             self.error = exc
 
 
-def test_a_foxglove_client_sees_the_runs_measurements_as_the_bag_has_them(tmp_path):
+def foxglove_clients(port: int, specs: list):
+    """Foxglove's own clients (test/foxglove_client/clients.js), started now, one Node process;
+    None where Node or the library is missing (outside CI)."""
+    node = shutil.which('node')
+    if node is None or not (CLIENTS / 'node_modules' / '@foxglove' / 'ws-protocol').is_dir():
+        if REQUIRE_NODE:
+            pytest.fail('Node or test/foxglove_client/node_modules missing (./run-tests installs '
+                        'it with npm ci)')
+        return None
+    from trms_common.lifetime import die_with_parent
+    parent = os.getpid()
+    return subprocess.Popen([node, str(CLIENTS / 'clients.js'), str(port), json.dumps(specs)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: die_with_parent(parent))
+
+
+def test_foxglove_clients_see_the_runs_messages_as_the_bag_has_them(tmp_path):
     port = free_port()
-    client = Client(port, '/trms/measurement')
+    client = Client(port, '/trms/measurement', 'foxglove.websocket.v1')
     client.start()
-    # realtime: the run takes its 4 s whatever the machine's load, and the client is in well
-    # before sample 0 (the recorder, which serves the view, starts first)
-    scn = load_scenario('case43_step', duration=4.0)
-    _, codes, wall = run_scenario_graph(scn, tmp_path, mode='realtime', live=port)
-    client.stop.set()
+    # Foxglove's own: on each subprotocol 3 clients retrying before the server is up, 1 joining
+    # once those have had messages for a second
+    specs = [{'subprotocol': sp, 'join': join} for sp in SUBPROTOCOLS
+             for join in ('wait',) * 3 + ('mid',)]
+    node = foxglove_clients(port, specs)
+    # realtime: the run takes its 5 s whatever the machine's load, and the waiting clients
+    # are in well before sample 0 (the recorder, which serves the view, starts first)
+    scn = load_scenario('case43_step', duration=5.0)
+    try:
+        _, codes, wall = run_scenario_graph(scn, tmp_path, mode='realtime', live=port)
+    finally:
+        client.stop.set()
+        if node is not None:
+            try:
+                out, err = node.communicate(timeout=30)
+            except subprocess.TimeoutExpired:
+                node.kill()
+                out, err = node.communicate()
     client.join(10)
     assert client.error is None, client.error
     assert set(codes.values()) == {0}
-    assert client.subprotocol == 'foxglove.sdk.v1'
+    assert client.subprotocol == 'foxglove.websocket.v1'
     ch = client.channel
     assert (ch['encoding'], ch['schemaName'], ch['schemaEncoding']) == ('cdr', JS, 'ros2msg')
     got = client.got
@@ -106,6 +146,30 @@ def test_a_foxglove_client_sees_the_runs_measurements_as_the_bag_has_them(tmp_pa
     # they span the run, not only its start
     ks = sorted(recorded[raw] for _, _, raw in got)
     assert ks[-1] - ks[0] > 0.5 * bag.count('/trms/measurement')
+    if node is None:
+        pytest.skip('Node or @foxglove/ws-protocol missing: Foxglove\'s own clients not run')
+    check_foxglove_clients(node.returncode, out, err, specs, bag)
+
+
+def check_foxglove_clients(code, out, err, specs, bag):
+    """Every client connected on the subprotocol it offered, was sent no status, and got
+    messages of every topic that publishes: a waiting client every topic of the bag, a client
+    that joined mid-run every topic that still publishes in the run's last half second."""
+    assert code == 0, err
+    results = [json.loads(line) for line in out.splitlines()]
+    assert len(results) == len(specs)
+    published = {t for t in bag.messages if bag.count(t)}
+    end = max(bag.messages[t][-1][0] for t in published)
+    lasting = {t for t in published if bag.messages[t][-1][0] > end - 500_000_000}
+    assert '/trms/measurement' in lasting and '/trms/controller/state' in lasting
+    for r in results:
+        assert 'error' not in r, r
+        assert r['subprotocol'] == r['subprotocol_offered'], r
+        assert r['statuses'] == [], r
+        assert set(r['advertised']) >= published, r
+        got = {t for t, n in r['counts'].items() if n > 0}
+        want = published if r['join'] == 'wait' else lasting
+        assert sorted(want - got) == [], r
 
 
 def layout_paths(node):
