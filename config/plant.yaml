@@ -55,6 +55,8 @@
     pitch_envelope: [-1.1, 1.1]
     # yaw outside [low, high] -> 0 V and a latched fault [rad]; 2 numbers; live
     yaw_envelope: [-2.9, 2.9]
+    # the nodes sample 0 waits for, by name (relative to the namespace, or absolute; separated by commas or spaces): each announced, every link among them matched. The start_*_peers counts add to it
+    start_nodes: ""
     # measurement subscribers to wait for before sample 0; >= 0
     start_peers: 1
     # command publishers to wait for (the controller); >= 0

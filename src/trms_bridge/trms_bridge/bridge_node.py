@@ -290,7 +290,7 @@ class BridgeNode(SourceNode):
         if not self.zeroed:
             self.collect_rest(body)
         if not self.started and self.zeroed:
-            state = self.gate.poll()
+            state = self.poll_gate()
             if state == 'open':
                 self.started = True
                 self.get_logger().info(

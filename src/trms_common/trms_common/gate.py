@@ -53,3 +53,43 @@ def missing_peers(checks) -> list:
     """``[(what, have, want), ...]`` -> the words for those with ``have < want``, e.g.
     ``'/trms/command writers 0/1'``."""
     return [f'{what} {have}/{want}' for what, have, want in checks if have < want]
+
+
+# -- peers found, not counted ------------------------------------------------------------------
+# Every node announces its endpoints (trms_common.ros_ready): (kind, topic, matched), kind
+# 'writer' (matched: the readers its writer is matched with) or 'reader' (the writers its reader
+# is matched with). A source told which nodes it needs opens its gate when each of them has
+# announced and every link among them (and itself) is matched from both ends.
+
+def resolve_names(names, namespace: str) -> list:
+    """Node names as fully qualified ones: a name without a leading ``/`` is in ``namespace``
+    (``controller`` in ``/trms`` is ``/trms/controller``)."""
+    ns = namespace.rstrip('/')
+    return [n if n.startswith('/') else f'{ns}/{n}' for n in names]
+
+
+def graph_missing(announced: dict, wanted, own: str) -> list:
+    """What a graph of the ``wanted`` nodes (fully qualified names) and ``own`` lacks, as
+    words: the wanted nodes not yet announced, then each endpoint of theirs (or ``own``'s)
+    matched with fewer peers than those nodes have at the other end of its topic.
+
+    ``announced``: node -> its endpoints, ``[(kind, topic, matched), ...]``. Endpoints of
+    nodes not in the graph are not waited for, but count when matched (a matched count may
+    exceed what is asked).
+    """
+    nodes = [own] + [n for n in wanted if n != own]
+    missing = [f'node {n}' for n in nodes if n not in announced]
+    if missing:
+        return missing
+    readers, writers = {}, {}
+    for n in nodes:
+        for kind, topic, _ in announced[n]:
+            side = writers if kind == 'writer' else readers
+            side[topic] = side.get(topic, 0) + 1
+    for n in nodes:
+        for kind, topic, matched in announced[n]:
+            want = readers.get(topic, 0) if kind == 'writer' else writers.get(topic, 0)
+            if matched < want:
+                missing.append(f'{topic} {kind} of {n} ({matched} of {want} '
+                               f'{"readers" if kind == "writer" else "writers"} matched)')
+    return missing

@@ -20,6 +20,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 
 from .config import ConfigError
+from .ros_ready import announce
 from .ros_executor import make_executor, teardown_nodes
 from .lifetime import ExitBound, StopRequest, die_with_parent
 from .ros_spinner import Spinner
@@ -133,6 +134,8 @@ def _build(factories: dict, nodes: list):
             nodes.append(factory())
         except (ConfigError, ParameterException) as exc:
             raise ConfigError(f'{where(label)}{_one_line(exc)}') from None
+    for n in nodes:             # what each reads and writes, for a source's start gate
+        announce(n)
     executor = make_executor()
     for n in nodes:
         executor.add_node(n)

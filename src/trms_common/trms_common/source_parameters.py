@@ -33,6 +33,9 @@ RUN_PARAMETERS = (
           low=0.0, scenario=RUN),
 )
 GATE_PARAMETERS = (
+    Param('start_nodes', '', 'the nodes sample 0 waits for, by name (relative to the '
+          'namespace, or absolute; separated by commas or spaces): each announced, every link '
+          'among them matched. The start_*_peers counts add to it'),
     Param('start_peers', 1, 'measurement subscribers to wait for before sample 0', low=0),
     Param('start_command_peers', 1, 'command publishers to wait for (the controller)', low=0),
     Param('start_applied_peers', 0, 'applied_command subscribers to wait for (an estimator)',

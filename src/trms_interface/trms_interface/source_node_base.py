@@ -11,7 +11,9 @@ through a :class:`~trms_interface.safety.SafetySupervisor`, and offer the same s
 - the ``/trms/reset_faults`` service (``std_srvs/Trigger``), the only way back from a latch;
 - the live safety parameters (``trms_common.source_parameters.SAFETY_PARAMETERS``), checked
   before they apply, refused with the reason;
-- the start gate: sample 0 waits until the peers the run expects are matched.
+- the start gate: sample 0 waits until the peers the run expects are matched: the nodes named
+  in ``start_nodes``, found from what they announce (:mod:`trms_common.ros_ready`), with
+  every link among them matched from both ends, and any ``start_*_peers`` counts.
 
 A subclass sets ``self.supervisor`` (its SafetySupervisor), ``steps_per_diag`` and
 ``period_ns``, and defines :meth:`reset_supervisor`, :meth:`publish_diagnostics` and
@@ -26,7 +28,8 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from trms_common.ros_diagnostics import summary_line
-from trms_common.gate import missing_peers, StartGate
+from trms_common.gate import graph_missing, missing_peers, resolve_names, StartGate
+from trms_common.ros_ready import announce
 from trms_common.ros_parameters import watch_parameters
 from trms_common.slack import in_slack, slack_task
 
@@ -65,6 +68,9 @@ class SourceNode(Node):
         self.start_peers = p['start_peers']
         self.start_command_peers = p['start_command_peers']
         self.start_applied_peers = p['start_applied_peers']
+        self.start_nodes = resolve_names(p['start_nodes'].replace(',', ' ').split(),
+                                         self.get_namespace())
+        self.announcer = announce(self)
         self.gate = StartGate(self.peers_missing, p['start_delay'], p['start_timeout'],
                               log=self.get_logger().info)
         self.create_subscription(Bool, 'estop', self.on_estop, 10)
@@ -86,8 +92,22 @@ class SourceNode(Node):
                  self.start_applied_peers)]
 
     def peers_missing(self) -> list:
-        """The start gate's missing peers, as words."""
-        return missing_peers(self.gate_checks())
+        """The start gate's missing peers, as words: the named nodes and their links, then the
+        counts."""
+        missing = []
+        if self.start_nodes:
+            me = self.announcer.name
+            missing = graph_missing({**self.announcer.announced, me: self.announcer.own()},
+                                    self.start_nodes, me)
+        return missing + missing_peers(self.gate_checks())
+
+    def poll_gate(self, now: float | None = None) -> str:
+        """The start gate's state (:meth:`StartGate.poll`); once it opens, the run's start is
+        announced (the other nodes stop watching their links)."""
+        state = self.gate.poll(now)
+        if state == 'open':
+            self.announcer.start()
+        return state
 
     # -- diagnostics ------------------------------------------------------------------------
     def report(self, k: int, stamp_ns: int) -> None:

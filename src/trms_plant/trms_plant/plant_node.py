@@ -160,7 +160,7 @@ class PlantNode(SourceNode):
         if self.done:
             return
         if not self.started:
-            state = self.gate.poll(now)
+            state = self.poll_gate(now)
             if state == 'open':
                 self.started = True
                 self.start()
