@@ -33,6 +33,29 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def children(pid: int) -> list:
+    """The pids of ``pid``'s child processes (any thread's)."""
+    out = []
+    try:
+        for tid in os.listdir(f'/proc/{pid}/task'):
+            with open(f'/proc/{pid}/task/{tid}/children') as f:
+                out += [int(c) for c in f.read().split()]
+    except OSError:
+        pass
+    return out
+
+
+def comm(pid: int) -> str:
+    """What ``pid`` runs: its command line's module (``-m NAME``), else its command name."""
+    try:
+        args = open(f'/proc/{pid}/cmdline', 'rb').read().split(b'\0')
+        if b'-m' in args:
+            return args[args.index(b'-m') + 1].decode().rsplit('.', 1)[-1]
+        return open(f'/proc/{pid}/comm').read().strip()
+    except (OSError, IndexError):
+        return str(pid)
+
+
 def stolen_seconds() -> float:
     """CPU seconds stolen from this machine (all cores) since boot; 0 where not reported."""
     try:
@@ -57,6 +80,8 @@ class NodeCpu:
             return
         for name, pid in _started[self.first:]:
             self.samples[name] = [pid, None, None]
+            for child in children(pid):     # a node's helper process (the live view's server)
+                self.samples[f'{name}/{comm(child)}'] = [child, None, None]
         for v in list(self.samples.values()):
             v[1] = (time.monotonic(), cpu_seconds(v[0]))
         self.steal[0] = (time.monotonic(), stolen_seconds())

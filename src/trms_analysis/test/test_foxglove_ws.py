@@ -144,3 +144,33 @@ def test_a_client_that_falls_behind_loses_its_oldest_messages_never_control_ones
         time.sleep(0.01)
     assert conn.sent == ['advertise', bytes([4]), bytes([5]), 'status', bytes([6])]
     c.close()
+
+
+def test_the_server_in_a_process_of_its_own_forwards_and_ends_with_its_pipe():
+    from trms_analysis.live_server import ServerProcess
+    proc = ServerProcess('127.0.0.1', 0, 'child')
+    try:
+        a = proc.add_channel('/a', 'cdr', 'std_msgs/msg/Bool', 'bool data', 'ros2msg')
+        with connect(f'ws://127.0.0.1:{proc.port}', subprotocols=[SUBPROTOCOLS[1]]) as ws:
+            info, adv = texts(ws, 2)
+            assert info['name'] == 'child' and adv['channels'][0]['id'] == a
+            ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [{'id': 3, 'channelId': a}]}))
+            end = time.monotonic() + 5
+            while True:         # the subscription reaches the child some time after it is sent
+                proc.log(a, b'\x00\x01', 7)
+                try:
+                    frame = ws.recv(timeout=0.05)
+                    break
+                except TimeoutError:
+                    assert time.monotonic() < end
+            assert frame == message_frame(3, 7, b'\x00\x01')
+    finally:
+        proc.close()
+    assert proc.proc.returncode == 0
+
+
+def test_a_taken_port_is_a_clear_error_from_the_child(server):
+    from trms_analysis.live_server import ServerProcess
+    with pytest.raises(RuntimeError, match=f'did not start: live view: cannot listen on '
+                                           f'127.0.0.1:{server.port}'):
+        ServerProcess('127.0.0.1', server.port)

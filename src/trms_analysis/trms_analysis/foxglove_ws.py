@@ -181,10 +181,14 @@ class FoxgloveServer:
         return self._clients
 
     def add_channel(self, topic: str, encoding: str, schema_name: str, schema: str,
-                    schema_encoding: str) -> int:
-        """Advertise a channel to every client, now and on connecting; its id."""
+                    schema_encoding: str, cid: int | None = None) -> int:
+        """Advertise a channel to every client, now and on connecting; its id (``cid``, or
+        the next free one)."""
         with self._lock:
-            cid = len(self._channels) + 1
+            if cid is None:
+                cid = max(self._channels, default=0) + 1
+            elif cid in self._channels:
+                raise ValueError(f'channel id {cid} is taken')
             channel = {'id': cid, 'topic': topic, 'encoding': encoding,
                        'schemaName': schema_name, 'schema': schema,
                        'schemaEncoding': schema_encoding}

@@ -1,7 +1,9 @@
 """The live view: serialized messages forwarded to Foxglove over its WebSocket protocol.
 
 A :class:`LiveView` runs a Foxglove WebSocket server (:mod:`.foxglove_ws`, which speaks both of
-the protocol's subprotocol names) on ``host:port`` and offers one channel per topic,
+the protocol's subprotocol names) on ``host:port``, in a process of its own
+(:mod:`.live_server`: the forwarding process's interpreter lock stays the loop's), and offers
+one channel per topic,
 with the topic's ``ros2msg`` schema and ``cdr`` messages, so that Foxglove decodes them as ROS
 messages. Messages are forwarded untouched, as they were taken from the middleware, but at most
 ``rate_hz`` per topic (the latest one when it is time): a display needs tens of frames a
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 from .bagwriter import typestore
 from .foxglove_ws import FoxgloveServer
+from .live_server import ServerProcess
 
 
 class LiveView:
@@ -28,15 +31,17 @@ class LiveView:
         Address to listen on: ``127.0.0.1`` keeps the view on this machine.
     rate_hz : float
         At most this many messages per second and topic; 0 forwards every message.
+    in_process : bool
+        The server on threads of this process instead of a child process (tests).
     """
 
     EVERY = ('/diagnostics', '/trms/estop')
 
     def __init__(self, port: int = 8765, host: str = '127.0.0.1', rate_hz: float = 30.0,
-                 name: str = 'trms', every=EVERY):
+                 name: str = 'trms', every=EVERY, in_process: bool = False):
         if rate_hz < 0:
             raise ValueError(f'rate_hz: expected >= 0, got {rate_hz}')
-        self.server = FoxgloveServer(host, port, name)
+        self.server = (FoxgloveServer if in_process else ServerProcess)(host, port, name)
         self.port = self.server.port
         self.period_ns = int(1e9 / rate_hz) if rate_hz > 0 else 0
         self.every = frozenset(every)
