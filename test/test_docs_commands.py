@@ -43,10 +43,14 @@ LINKED = ('README.md', 'config', 'bench', 'docs', 'firmware', 'src', 'test', 'to
 
 
 def workdir(tmp: Path) -> Path:
+    """The folder the blocks run in; its ``.venv`` is the suite's own environment (the lowest
+    supported stack's, under ``TRMS_STACK=lowest``), so a block's ``.venv/bin/python`` is it."""
     tmp.mkdir()
+    venv = Path(os.environ.get('TRMS_VENV', ROOT / '.venv'))
     for name in LINKED:
-        if (ROOT / name).exists():
-            (tmp / name).symlink_to(ROOT / name)
+        target = venv if name == '.venv' else ROOT / name
+        if target.exists():
+            (tmp / name).symlink_to(target)
     return tmp
 
 
