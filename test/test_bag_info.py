@@ -48,3 +48,30 @@ def test_bag_info_on_no_bag_is_one_line_and_exit_1(tmp_path, capsys):
     assert main(['bag', 'info', str(tmp_path / 'missing')]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and 'no such bag' in err[0]
+
+
+def test_bag_info_on_a_split_and_on_a_truncated_bag(tmp_path, capsys):
+    """A split bag: every file listed, counts over all of them; a bag whose recorder was
+    killed (its last file cut short): what it holds up to the tear, and a line saying so."""
+    w = BagWriter(tmp_path / 'split', chunk_size=2048, compression='lz4', max_file_bytes=12_000)
+    w.add_topic('/trms/measurement', JS)
+    for k in range(1000):
+        m = TS.types[JS](header=TS.types['std_msgs/msg/Header'](
+            stamp=TS.types['builtin_interfaces/msg/Time'](sec=0, nanosec=k), frame_id=''),
+            name=['pitch', 'yaw'], position=np.zeros(2), velocity=np.zeros(0), effort=np.zeros(0))
+        w.write('/trms/measurement', 10**9 + k * 10**6, bytes(TS.serialize_cdr(m, JS)))
+    w.close()
+    assert main(['bag', 'info', str(tmp_path / 'split'), '--json']) == 0
+    info = json.loads(capsys.readouterr().out)
+    files = sorted((tmp_path / 'split').glob('*.mcap'))
+    assert len(files) >= 3 and info['files'] == [f.name for f in files]
+    assert info['messages'] == 1000 and info['compression'] == ['lz4'] and info['finalized']
+    assert not info['truncated']
+    # the last file cut in the middle: the bag says what it recovered, and that it is torn
+    last = files[-1]
+    last.write_bytes(last.read_bytes()[:last.stat().st_size // 2])
+    assert main(['bag', 'info', str(tmp_path / 'split')]) == 0
+    text = capsys.readouterr().out
+    assert 'Recovered:         a truncated bag, read up to its tear' in text
+    count = int(text.split('Count: ')[1].split(' ')[0])
+    assert 1000 - 400 < count < 1000

@@ -356,3 +356,86 @@ def test_a_split_bag_is_read_whole_and_a_missing_file_is_named(tmp_path):
     (bag / names[1]).unlink()
     with pytest.raises(BagError, match='split_1.mcap'):
         read_bag(bag)
+
+
+def write_split(path, n, **split):
+    w = BagWriter(path, chunk_size=4096, compression='zstd', **split)
+    w.add_topic('/trms/measurement', JS)
+    w.add_topic('/trms/reference', JT)
+    sent = []
+    for k in range(n):
+        m = joint_state(0, k * 1_000_000, ['pitch', 'yaw'], [k * 1e-3, -k * 1e-3], [], [])
+        raw = bytes(TS.serialize_cdr(m, JS))
+        w.write('/trms/measurement', 1_000_000 * k, raw)
+        sent.append(('/trms/measurement', 1_000_000 * k, raw))
+        if k % 10 == 0:
+            ref = bytes(TS.serialize_cdr(trajectory(0, [[k, 0, 0, 0, 0, 0]]), JT))
+            w.write('/trms/reference', 1_000_000 * k, ref)
+            sent.append(('/trms/reference', 1_000_000 * k, ref))
+    w.close()
+    return sent
+
+
+@pytest.mark.parametrize('split', [{'max_file_bytes': 40_000}, {'max_file_ns': 500_000_000}])
+def test_the_writer_splits_a_bag_into_files_each_complete_and_all_read_as_one(tmp_path, split):
+    """On size or on duration, as rosbag2 does: <bag>_0.mcap, <bag>_1.mcap, ... in one bag
+    with one metadata.yaml; every file has its summary and every channel; read_bag and rosbags
+    (an independent reader) get every message, in order."""
+    from rosbags.rosbag2 import Reader
+    sent = write_split(tmp_path / 'bag', 3000, **split)
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']
+    files = info['relative_file_paths']
+    assert files == [f'bag_{i}.mcap' for i in range(len(files))] and len(files) >= 4
+    assert [f['path'] for f in info['files']] == files
+    assert sum(f['message_count'] for f in info['files']) == info['message_count'] == len(sent)
+    for name, f in zip(files, info['files']):
+        with (tmp_path / 'bag' / name).open('rb') as fh:
+            summary = make_reader(fh).get_summary()
+        assert summary is not None and len(summary.channels) == 2, name
+        assert summary.statistics.message_count == f['message_count']
+        if 'max_file_bytes' in split:       # a split as a chunk ends: one chunk over at most
+            assert (tmp_path / 'bag' / name).stat().st_size < 40_000 + 3 * 4096
+        else:
+            assert f['duration']['nanoseconds'] < 500_000_000 + 100_000_000
+    got = read_bag(tmp_path / 'bag')
+    assert got.finalized
+    for topic in ('/trms/measurement', '/trms/reference'):
+        mine = [(t, raw) for tp, t, raw in sent if tp == topic]
+        assert got.messages[topic] == mine
+    with Reader(tmp_path / 'bag') as r:
+        theirs = [(c.topic, t, bytes(raw)) for c, t, raw in r.messages()]
+    assert sorted(theirs) == sorted(sent)
+    assert list(tmp_path.joinpath('bag').iterdir()) and not [
+        p for p in (tmp_path / 'bag').iterdir() if p.name.startswith('.chunk_index')]
+
+
+def test_the_writers_memory_does_not_grow_with_the_chunks_it_has_written(tmp_path):
+    """The chunk indexes go to disk: 2000 more chunks add next to nothing to the writer's
+    Python heap (the mcap library's in-memory indexes took about 0.9 kB a chunk)."""
+    import tracemalloc
+    w = BagWriter(tmp_path / 'bag', chunk_size=2048, chunk_ends='caller')
+    for i in range(8):
+        w.add_topic(f'/t{i}', JS)
+    raw = bytes(TS.serialize_cdr(joint_state(0, 0, ['pitch', 'yaw'], [0, 0], [], []), JS))
+    k = 0
+
+    def chunks(n):
+        nonlocal k
+        for _ in range(n):
+            while not w.chunk_full:
+                w.write(f'/t{k % 8}', k, raw)
+                k += 1
+            w.end_chunk()
+
+    chunks(200)
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        chunks(2000)
+        grown = tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+    w.close()
+    assert grown < 100 * 2000 // 10, grown      # under 10 bytes a chunk
+    assert read_bag(tmp_path / 'bag').count('/t0') == (k + 7) // 8

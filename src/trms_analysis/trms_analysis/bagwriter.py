@@ -1,9 +1,12 @@
-"""A rosbag2 directory with one MCAP file, written from serialized messages (no ROS import).
+"""A rosbag2 directory of MCAP files, written from serialized messages (no ROS import).
 
 Layout: ``<bag>/metadata.yaml`` (rosbag2 version 9, storage ``mcap``) and
-``<bag>/<bag>_0.mcap`` (profile ``ros2``, ``ros2msg`` schemas, ``cdr`` channels with their
+``<bag>/<bag>_0.mcap``, ``<bag>/<bag>_1.mcap``, ... (a new file once the open one holds
+``max_file_bytes`` or spans ``max_file_ns``, as rosbag2's ``--max-bag-size`` and
+``--max-bag-duration`` split a bag; one file without them). Each file is complete in itself:
+profile ``ros2``, ``ros2msg`` schemas, ``cdr`` channels (every topic seen so far) with their
 ``offered_qos_profiles`` and ``topic_type_hash`` in the channel metadata, and a ``rosbag2``
-metadata record with the distribution and the bag's metadata), as rosbag2's MCAP storage writes
+metadata record with the distribution and the bag's metadata, as rosbag2's MCAP storage writes
 them; Jazzy's ``ros2 bag``, Foxglove, the ``rosbags`` library and the ``mcap`` library read it.
 Chunks may be compressed (``compression='zstd'`` or ``'lz4'``).
 
@@ -14,13 +17,20 @@ once it holds ``chunk_size`` bytes, or, with ``chunk_ends='caller'``, when the c
 which a recorder in a realtime process schedules between two samples. A killed writer leaves an
 MCAP file without its summary section, whose complete chunks a streaming reader still recovers
 (:mod:`trms_analysis.bag`). ``metadata.yaml`` is written at open (with no counts) and again,
-complete, at :meth:`close`.
+complete, at :meth:`close` (and at each split).
+
+Bounded memory for any length of run: the ``mcap`` library keeps an index record per chunk
+until the file's summary is written (about 0.9 kB each as Python objects: some 20 kB a second
+for a 1 kHz graph's 22 chunks); here each goes, serialized, to a temporary file beside the bag
+(:class:`_SpilledIndexes`, 0.1-0.2 kB each, on disk) and comes back once, as bytes, into the
+summary. What memory the writer holds is then the open chunk's and the topics'.
 """
 from __future__ import annotations
 
 import os
 import struct
 import sys
+import tempfile
 import threading
 from array import array
 from pathlib import Path
@@ -153,6 +163,38 @@ class _Chunk:
         self.message_start_time = self.message_end_time = 0
 
 
+class _SpilledIndexes:
+    """The chunk index records of one MCAP file, in the interface of the ``mcap`` writer's
+    list of them (``append``, iteration at ``finish``): serialized to an unlinked temporary
+    file as they come, read back once, as one raw record block, for the summary."""
+
+    class _Raw:
+        def __init__(self, data: bytes):
+            self.data = data
+
+        def write(self, builder: RecordBuilder) -> None:
+            builder.write(self.data)
+
+    def __init__(self, folder: Path):
+        self._file = tempfile.TemporaryFile(dir=folder, prefix='.chunk_index')
+        self._count = 0
+
+    def append(self, index) -> None:
+        rb = RecordBuilder()
+        index.write(rb)
+        self._file.write(rb.end())
+        self._count += 1
+
+    def __len__(self) -> int:
+        return self._count
+
+    def __iter__(self):
+        self._file.seek(0)
+        data = self._file.read()
+        self._file.close()
+        return iter([self._Raw(data)] if data else [])
+
+
 class BagWriter:
     """Write serialized (CDR) messages to a new rosbag2/MCAP directory.
 
@@ -165,6 +207,11 @@ class BagWriter:
     chunk_ends : str
         ``'auto'``: a write ends the chunk once it is full; ``'caller'``: the caller ends it
         (:meth:`end_chunk`), and a write only once it holds ``CHUNK_HARD_LIMIT`` times the size.
+    compression : str
+        Chunk compression: ``'none'``, ``'zstd'`` or ``'lz4'``.
+    max_file_bytes, max_file_ns : int
+        Split: a new file once the open one holds this many bytes or spans this long (from its
+        first message's log time to the latest), checked as each chunk ends; 0: never.
     """
 
     CHUNK_HARD_LIMIT = 4
@@ -175,50 +222,77 @@ class BagWriter:
                    'lz4': CompressionType.LZ4}
 
     def __init__(self, path, chunk_size: int = 64 * 1024, chunk_ends: str = 'auto',
-                 compression: str = 'none'):
+                 compression: str = 'none', max_file_bytes: int = 0, max_file_ns: int = 0):
         if chunk_ends not in ('auto', 'caller'):
             raise ValueError(f"chunk_ends: 'auto' or 'caller', got {chunk_ends!r}")
         if compression not in self.COMPRESSION:
             raise ValueError(f'compression: one of {", ".join(self.COMPRESSION)}, got '
                              f'{compression!r}')
+        if max_file_bytes < 0 or max_file_ns < 0:
+            raise ValueError('max_file_bytes, max_file_ns: expected >= 0 (0: no split)')
         self.path = Path(path)
         if self.path.exists():
             raise FileExistsError(f'{self.path} exists; a bag is never overwritten')
         self.path.mkdir(parents=True)
-        self.mcap_name = f'{self.path.name}_0.mcap'
-        self._fh = open(self.path / self.mcap_name, 'wb')
         # The chunks are ended here (the library's own size check would end them in the middle
         # of a write, whenever): its limit is set out of reach.
         self.chunk_size = int(chunk_size)
         self._end_at = self.chunk_size * (1 if chunk_ends == 'auto' else self.CHUNK_HARD_LIMIT)
         self._open_bytes = 0
         self.compression = compression
-        self._writer = Writer(self._fh, chunk_size=1 << 62,
-                              compression=self.COMPRESSION[compression])
-        # The library writes the file's structure (header, schemas, channels, chunk records,
-        # compression, message indexes, summary); the messages go into the open chunk by the
-        # fast path, which takes the place of the library's chunk builder and keeps its
-        # statistics. Those two are private (mcap 1.6, pinned in constraints.txt): checked
-        # here, and the fast path's file against the library's own in the tests.
-        internals = vars(self._writer)
-        for name in ('_Writer__chunk_builder', '_Writer__statistics'):
-            if name not in internals:
-                self._fh.close()
-                raise RuntimeError(
-                    f'mcap {_mcap_version()}: its Writer no longer has {name[8:]}, which the '
-                    'bag writer\'s fast path replaces; install the pinned mcap (constraints.txt) '
-                    'or update trms_analysis.bagwriter')
-        self._chunk = self._writer._Writer__chunk_builder = _Chunk()
-        self._stats = self._writer._Writer__statistics
-        self._writer.start(profile='ros2', library='trms_analysis')
+        self.max_file_bytes, self.max_file_ns = int(max_file_bytes), int(max_file_ns)
         self.topics = {}            # name -> dict(channel, type, qos, count)
-        self._schemas = {}          # message type -> schema id
+        self._schemas = {}          # message type -> schema id (the open file's)
         self._types = {}            # message type -> (definition, type hash): see prepare()
         self.start_ns = None
         self.end_ns = None
         self.closed = False
+        self.files = []             # per file: dict(path, start_ns, end_ns, count)
         self._syncer = None             # the fsync thread, started by the first flush
+        self._closers = []              # threads closing the files split off
+        self._open_file()
         self._write_metadata()
+
+    def _open_file(self) -> None:
+        """The next MCAP file, with the schemas and channels of every topic registered so far."""
+        name = f'{self.path.name}_{len(self.files)}.mcap'
+        self.mcap_name = name
+        self.files.append({'path': name, 'start_ns': None, 'end_ns': None, 'count': 0})
+        self._fh = open(self.path / name, 'wb')
+        self._writer = Writer(self._fh, chunk_size=1 << 62,
+                              compression=self.COMPRESSION[self.compression])
+        # The library writes the file's structure (header, schemas, channels, chunk records,
+        # compression, message indexes, summary); the messages go into the open chunk by the
+        # fast path, which takes the place of the library's chunk builder and keeps its
+        # statistics, and the chunk indexes go to disk. Those three are private (mcap 1.6,
+        # pinned in constraints.txt): checked here, and the fast path's file against the
+        # library's own in the tests.
+        internals = vars(self._writer)
+        for attr in ('_Writer__chunk_builder', '_Writer__statistics', '_Writer__chunk_indices'):
+            if attr not in internals:
+                self._fh.close()
+                raise RuntimeError(
+                    f'mcap {_mcap_version()}: its Writer no longer has {attr[8:]}, which the '
+                    'bag writer\'s fast path replaces; install the pinned mcap (constraints.txt) '
+                    'or update trms_analysis.bagwriter')
+        self._chunk = self._writer._Writer__chunk_builder = _Chunk()
+        self._writer._Writer__chunk_indices = _SpilledIndexes(self.path)
+        self._stats = self._writer._Writer__statistics
+        self._writer.start(profile='ros2', library='trms_analysis')
+        self._schemas = {}
+        for topic in self.topics.values():
+            self._register(topic)
+
+    def _register(self, t: dict) -> None:
+        """Topic ``t``'s schema (once per file) and channel into the open file."""
+        msgtype = t['type']
+        if msgtype not in self._schemas:
+            self._schemas[msgtype] = self._writer.register_schema(
+                name=msgtype, encoding='ros2msg', data=self._types[msgtype][0])
+        t['channel'] = self._writer.register_channel(
+            topic=t['name'], message_encoding='cdr', schema_id=self._schemas[msgtype],
+            metadata={'offered_qos_profiles': _qos_yaml(t['qos']),
+                      'topic_type_hash': t['hash']})
 
     def prepare(self, msgtype: str) -> tuple:
         """``msgtype``'s definition (bytes, as the schema stores it) and type hash, worked out
@@ -237,16 +311,11 @@ class BagWriter:
         profiles its publishers offered (one per publisher; none known: an empty list)."""
         if name in self.topics:
             return
-        msgdef, type_hash = self.prepare(msgtype)
-        if msgtype not in self._schemas:
-            self._schemas[msgtype] = self._writer.register_schema(
-                name=msgtype, encoding='ros2msg', data=msgdef)
-        qos = list(qos) if qos is not None else []
-        channel = self._writer.register_channel(
-            topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
-            metadata={'offered_qos_profiles': _qos_yaml(qos), 'topic_type_hash': type_hash})
-        self.topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos, 'count': 0,
-                             'hash': type_hash}
+        _, type_hash = self.prepare(msgtype)
+        t = self.topics[name] = {'name': name, 'channel': None, 'type': msgtype,
+                                 'qos': list(qos) if qos is not None else [], 'count': 0,
+                                 'hash': type_hash}
+        self._register(t)
 
     def write(self, topic: str, log_time_ns: int, data: bytes, publish_time_ns: int | None = None
               ) -> None:
@@ -264,12 +333,18 @@ class BagWriter:
         st.channel_message_counts[channel] += 1
         st.message_count += 1
         self._open_bytes += len(data) + self.MESSAGE_OVERHEAD
-        if self._open_bytes >= self._end_at:
-            self.end_chunk()
         if self.start_ns is None or log_time_ns < self.start_ns:
             self.start_ns = log_time_ns
         if self.end_ns is None or log_time_ns > self.end_ns:
             self.end_ns = log_time_ns
+        f = self.files[-1]
+        f['count'] += 1
+        if f['start_ns'] is None or log_time_ns < f['start_ns']:
+            f['start_ns'] = log_time_ns
+        if f['end_ns'] is None or log_time_ns > f['end_ns']:
+            f['end_ns'] = log_time_ns
+        if self._open_bytes >= self._end_at:
+            self.end_chunk()
 
     @property
     def chunk_full(self) -> bool:
@@ -279,10 +354,56 @@ class BagWriter:
 
     def end_chunk(self) -> None:
         """Write the open chunk (and its message indexes) to the file (compressed, if the bag
-        is)."""
+        is); then, if the file is due to split, go on in the next one."""
         if self._open_bytes:
             self._writer.flush()
             self._open_bytes = 0
+            if self._split_due():
+                self.split()
+
+    def _split_due(self) -> bool:
+        f = self.files[-1]
+        if self.max_file_bytes and self._fh.tell() >= self.max_file_bytes:
+            return True
+        return bool(self.max_file_ns and f['start_ns'] is not None
+                    and f['end_ns'] - f['start_ns'] >= self.max_file_ns)
+
+    def split(self) -> None:
+        """End the open file (its summary written; synced and closed on a thread of its own,
+        as a sync can take long) and go on in the next; ``metadata.yaml`` lists both."""
+        self.end_chunk_only()
+        self._finish_file()
+        fh, syncer = self._fh, self._syncer
+        self._syncer = None
+
+        def close():
+            if syncer is not None:
+                self._stop_syncer(syncer)
+            try:
+                os.fsync(fh.fileno())
+            finally:
+                fh.close()
+
+        t = threading.Thread(target=close, name='bag_close', daemon=True)
+        t.start()
+        self._closers.append(t)
+        self._open_file()
+        self._write_metadata()
+
+    def end_chunk_only(self) -> None:
+        """Write the open chunk out, without a split."""
+        if self._open_bytes:
+            self._writer.flush()
+            self._open_bytes = 0
+
+    def _finish_file(self) -> None:
+        """The open file's last records: the rosbag2 metadata record and the summary."""
+        # what rosbag2's MCAP storage adds: the distribution, and (newer rosbag2) the metadata
+        self._writer.add_metadata('rosbag2', {
+            'ROS_DISTRO': 'jazzy',
+            'serialized_metadata': yaml.safe_dump(self._metadata(final=True), sort_keys=False)})
+        self._writer.finish()
+        self._fh.flush()
 
     def flush(self) -> None:
         """Write the open chunk out and hand the file to the OS (a killed recorder loses
@@ -292,23 +413,14 @@ class BagWriter:
         self.end_chunk()
         self._fh.flush()
         if self._syncer is None:
-            self._sync_wanted = threading.Event()
-            self._syncer = threading.Thread(target=self._sync_loop, name='bag_fsync',
-                                            daemon=True)
-            self._syncer.start()
-        self._sync_wanted.set()
+            self._syncer = _Syncer(self._fh.fileno())
+        self._syncer.wanted.set()
 
-    def _sync_loop(self) -> None:
-        fd = self._fh.fileno()
-        while True:
-            self._sync_wanted.wait()
-            self._sync_wanted.clear()
-            if self.closed:
-                return
-            try:
-                os.fsync(fd)            # releases the GIL while the disk works
-            except OSError:
-                return
+    @staticmethod
+    def _stop_syncer(syncer) -> None:
+        syncer.stop = True
+        syncer.wanted.set()
+        syncer.thread.join(timeout=5.0)
 
     @property
     def message_count(self) -> int:
@@ -316,22 +428,18 @@ class BagWriter:
         return sum(t['count'] for t in self.topics.values())
 
     def close(self) -> None:
-        """Finalize the bag: the last chunk, the summary and the rosbag2 metadata
+        """Finalize the bag: the last chunk, the last file's summary and the rosbag2 metadata
         (``metadata.yaml``); a second call does nothing."""
         if self.closed:
             return
-        # what rosbag2's MCAP storage adds: the distribution, and (newer rosbag2) the metadata
-        self._writer.add_metadata('rosbag2', {
-            'ROS_DISTRO': 'jazzy',
-            'serialized_metadata': yaml.safe_dump(self._metadata(final=True), sort_keys=False)})
-        self._writer.finish()
-        self._fh.flush()
+        self._finish_file()             # the open chunk goes out with the summary
         self.closed = True
         if self._syncer is not None:
-            self._sync_wanted.set()
-            self._syncer.join(timeout=5.0)
+            self._stop_syncer(self._syncer)
         os.fsync(self._fh.fileno())
         self._fh.close()
+        for t in self._closers:
+            t.join(timeout=30.0)
         self._write_metadata()
 
     def _write_metadata(self) -> None:
@@ -344,12 +452,12 @@ class BagWriter:
         """The bag's rosbag2 metadata (version 9)."""
         start = self.start_ns or 0
         duration = (self.end_ns - self.start_ns) if self.start_ns is not None else 0
-        count = self.message_count
         info = {
-            'version': 9, 'storage_identifier': 'mcap', 'relative_file_paths': [self.mcap_name],
+            'version': 9, 'storage_identifier': 'mcap',
+            'relative_file_paths': [f['path'] for f in self.files],
             'duration': {'nanoseconds': duration},
             'starting_time': {'nanoseconds_since_epoch': start},
-            'message_count': count,
+            'message_count': self.message_count,
             'topics_with_message_count': [
                 {'topic_metadata': {'name': name, 'type': t['type'], 'serialization_format': 'cdr',
                                     'offered_qos_profiles': t['qos'],
@@ -359,12 +467,38 @@ class BagWriter:
             # chunk compression lives inside the MCAP file; rosbag2's file or message
             # compression (these two fields) is not used
             'compression_format': '', 'compression_mode': '',
-            'files': [{'path': self.mcap_name, 'starting_time': {'nanoseconds_since_epoch': start},
-                       'duration': {'nanoseconds': duration}, 'message_count': count}],
+            'files': [{'path': f['path'],
+                       'starting_time': {'nanoseconds_since_epoch': f['start_ns'] or 0},
+                       'duration': {'nanoseconds': (f['end_ns'] - f['start_ns'])
+                                    if f['start_ns'] is not None else 0},
+                       'message_count': f['count']} for f in self.files],
             'custom_data': {'trms_finalized': 'true' if final else 'false'},
             'ros_distro': 'jazzy',
         }
         return info
+
+
+class _Syncer:
+    """A thread that syncs a file to disk each time it is asked (``wanted``), until ``stop``:
+    a sync can take milliseconds, and the writer's caller may be a 1 kHz control loop (the
+    recorder in a container). It releases the GIL while the disk works."""
+
+    def __init__(self, fd: int):
+        self.fd, self.stop = fd, False
+        self.wanted = threading.Event()
+        self.thread = threading.Thread(target=self._loop, name='bag_fsync', daemon=True)
+        self.thread.start()
+
+    def _loop(self) -> None:
+        while True:
+            self.wanted.wait()
+            self.wanted.clear()
+            if self.stop:
+                return
+            try:
+                os.fsync(self.fd)
+            except OSError:
+                return
 
 
 # libyaml's emitter when PyYAML has it: the same text, 0.1 ms a topic against 0.4

@@ -33,6 +33,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from trms_common.ros_messages import TOPICS, type_name
+from trms_common.ros_ready import READY_TOPIC
 from trms_common.ros_entry import run_node
 from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.slack import in_slack, slack_task
@@ -52,6 +53,10 @@ PARAMETERS = (
     Param('chunk_size', 65536, 'MCAP chunk size', 'bytes', low=1024, high=64 * 1024 * 1024),
     Param('compression', 'none', 'chunk compression of the MCAP file',
           choices=('none', 'zstd', 'lz4')),
+    Param('max_bag_size', 0, 'a new file of the bag once one holds this many bytes (as '
+          'ros2 bag record --max-bag-size; 0: no split)', 'bytes', low=0),
+    Param('max_bag_duration', 0.0, 'a new file of the bag once one spans this long (as '
+          'ros2 bag record --max-bag-duration; 0: no split)', 's', low=0.0),
     Param('take_period', 0.005, 'time between takes of the queued messages (in a realtime '
           'container: every 1 ms, in the slack after a command)', 's', low=0.001,
           high=0.1),
@@ -161,9 +166,11 @@ class RawTaps:
         return got
 
     def discover(self, graph: Node, on_new) -> None:
-        """Subscribe to the ``/trms`` topics that appeared since (``on_new(topic, type)``)."""
+        """Subscribe to the ``/trms`` topics that appeared since (``on_new(topic, type)``), but
+        the start protocol's own (``/trms/ready``: said before the run, latched)."""
         for topic, types in graph.get_topic_names_and_types():
-            if topic in self.subs or not topic.startswith('/trms/') or len(types) != 1:
+            if (topic in self.subs or not topic.startswith('/trms/') or len(types) != 1
+                    or topic == READY_TOPIC):
                 continue
             try:
                 cls = message_class(types[0])
@@ -204,7 +211,9 @@ class RecorderNode(Node):
         if path.exists():
             raise ConfigError(f'bag: {path} exists; choose a new directory')
         self.writer = BagWriter(path, chunk_size=p['chunk_size'], chunk_ends='caller',
-                                compression=p['compression'])
+                                compression=p['compression'],
+                                max_file_bytes=p['max_bag_size'],
+                                max_file_ns=int(p['max_bag_duration'] * 1e9))
         self.sim_clock = p['log_time'] == 'clock'
         self.sim_ns = 0                 # the last /clock received (log_time: clock)
         self.chunk_end_ns = CHUNK_END_NS + (COMPRESS_NS if p['compression'] != 'none' else 0)

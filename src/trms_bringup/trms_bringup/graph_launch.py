@@ -180,7 +180,8 @@ class LockstepResult:
 def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, run_dir: Path, *,
                           domain_id: int | None = None, timeout: float = 120.0,
                           progress: Callable | None = None, record: bool = False,
-                          compression: str = 'none') -> LockstepResult:
+                          compression: str = 'none', split: dict | None = None
+                          ) -> LockstepResult:
     """Run the plant node (own process) against a driver in this process.
 
     ``plant_params`` are the plant node's ``ros__parameters`` (``mode`` defaults to lockstep);
@@ -203,14 +204,14 @@ def run_plant_with_driver(plant_params: dict, policy: Callable, samples: int, ru
     with Graph(run_dir, domain_id) as g:
         if record:
             g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
-                  recorder_node_params(bag, params['mode'], compression))
+                  recorder_node_params(bag, params['mode'], compression, split=split))
         g.add('plant', 'trms_plant.plant_node', '/trms/plant', params)
         return _drive(g, 'plant', policy, samples, timeout, progress, bag)
 
 
 def run_rig_with_driver(scn, policy: Callable, run_dir: Path, *,
                         domain_id: int | None = None, progress: Callable | None = None,
-                        compression: str = 'none',
+                        compression: str = 'none', split: dict | None = None,
                         timeout: float | None = None) -> LockstepResult:
     """An open-loop experiment on the rig path: the bridge (and, for an emulated rig, the
     device emulator) in realtime, answered sample by sample by a driver in this process
@@ -228,7 +229,7 @@ def run_rig_with_driver(scn, policy: Callable, run_dir: Path, *,
             g.add_process('emulator', 'trms_bridge.emulator', emulator_args(scn, str(link)))
             g.wait_for_path(link, 'emulator')
         g.add('recorder', 'trms_analysis.recorder_node', '/trms/recorder',
-              recorder_node_params(bag, 'realtime', compression))
+              recorder_node_params(bag, 'realtime', compression, split=split))
         g.add('bridge', 'trms_bridge.bridge_node', '/trms/bridge', params)
         return _drive(g, 'bridge', policy, scn.steps,
                       timeout if timeout is not None else 60.0 + 10.0 * scn.duration,
@@ -268,13 +269,14 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
                        domain_id: int | None = None, progress: Callable | None = None,
                        timeout: float | None = None, record: bool = True,
                        compression: str = 'none', live: int = 0, part: str = 'all',
-                       peer: str | None = None):
+                       peer: str | None = None, split: dict | None = None):
     """Run a closed-loop scenario through the graph: plant (or bridge), reference, estimator
     (when the controller's source is an estimator) and controller, in one container process
     with the recorder (``layout='container'``; ``recorder_in_container=False`` keeps the
     recorder apart) or each its own process (``'isolated'``), watched by an observer here.
-    ``compression``: the bag's chunk compression (none, zstd, lz4); ``live``: a port on which
-    the recorder serves the run to Foxglove (0: none).
+    ``compression``: the bag's chunk compression (none, zstd, lz4); ``split``: its files'
+    ``max_bag_size`` (bytes) and ``max_bag_duration`` (s); ``live``: a port on which the
+    recorder serves the run to Foxglove (0: none).
 
     Split across two hosts (``part``, ``peer``: the other host's address): ``'rig'`` starts the
     plant or bridge (and the device emulator) only, and returns (None, exit codes, wall
@@ -292,7 +294,7 @@ def run_scenario_graph(scn, run_dir: Path, *, mode: str = 'lockstep',
     bag = Path(run_dir) / 'bag' if record else None
     link = Path(run_dir).resolve() / 'rig.pty' if scn.emulated else None
     nodes = graph_nodes(scn, mode, bag=bag, port=str(link) if link else None,
-                        compression=compression, live=live)
+                        compression=compression, live=live, split=split)
     source = next(s for s in nodes if s.name in SOURCES)
     if part == 'rig':
         nodes, record = [source], False

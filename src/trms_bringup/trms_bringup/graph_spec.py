@@ -67,11 +67,12 @@ def emulator_args(scn: Scenario, link: str) -> list:
 
 
 def recorder_node_params(bag, mode: str = 'lockstep', compression: str = 'none',
-                         live: int = 0) -> dict:
-    """Parameters of the recorder node writing ``bag`` (every graph's, open loop too)."""
+                         live: int = 0, split: dict | None = None) -> dict:
+    """Parameters of the recorder node writing ``bag`` (every graph's, open loop too);
+    ``split``: its ``max_bag_size`` (bytes) and ``max_bag_duration`` (s), if any."""
     return {'bag': str(bag), 'compression': compression, 'live_port': int(live),
             # a lockstep bag's timeline is the run's (log times from /clock)
-            'log_time': 'clock' if mode == 'lockstep' else 'reception'}
+            'log_time': 'clock' if mode == 'lockstep' else 'reception', **(split or {})}
 
 
 def reference_node_params(scn: Scenario, mode: str = 'lockstep') -> dict:
@@ -185,13 +186,15 @@ def graph_processes(nodes: list, layout: str = 'container',
 
 
 def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
-                port: str | None = None, compression: str = 'none', live: int = 0) -> list:
+                port: str | None = None, compression: str = 'none', live: int = 0,
+                split: dict | None = None) -> list:
     """The nodes of a closed-loop scenario's graph, in start order, with their parameters.
 
     The graph launcher (``trms run``) and the ROS launch file both build the graph from this
     list, so they cannot disagree. With ``bag``, the recorder comes first (so it is stopped
-    last and loses nothing), its chunks compressed with ``compression`` (none, zstd, lz4), and
-    with ``live`` (a port) it serves what it takes to Foxglove too.
+    last and loses nothing), its chunks compressed with ``compression`` (none, zstd, lz4), its
+    files split as ``split`` says (:func:`recorder_node_params`), and with ``live`` (a port) it
+    serves what it takes to Foxglove too.
     Sample 0 waits until every subscriber of the plant's topics is connected (the
     ``start_*peers`` gates).
     """
@@ -202,7 +205,7 @@ def graph_nodes(scn: Scenario, mode: str = 'lockstep', bag: str | None = None,
     rec = int(bag is not None)
     nodes = [NodeSpec('recorder', 'trms_analysis', 'recorder_node',
                       'trms_analysis.recorder_node',
-                      recorder_node_params(bag, mode, compression, live))] if bag else []
+                      recorder_node_params(bag, mode, compression, live, split))] if bag else []
     if scn.on_rig:
         if mode != 'realtime':
             raise ConfigError(f'{scn.name}: a rig runs in realtime mode only (--mode realtime)')

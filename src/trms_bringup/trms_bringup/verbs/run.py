@@ -27,6 +27,10 @@ def cmd_run(args) -> int:
         print('trms run: error: --part splits a closed-loop graph; this scenario is open loop',
               file=sys.stderr)
         return EXIT_USAGE
+    if args.max_bag_size < 0 or args.max_bag_duration < 0:
+        print('trms run: error: --max-bag-size, --max-bag-duration: expected >= 0 (0: no '
+              'split)', file=sys.stderr)
+        return EXIT_USAGE
     run_dir = run_folder(args.out, scn.name, 'run')
     run_dir.mkdir(parents=True, exist_ok=True)
     from ..graph_launch import GraphError, run_scenario_graph
@@ -48,6 +52,7 @@ def cmd_run(args) -> int:
                                                    layout=args.layout,
                                                    domain_id=args.domain_id, progress=bar,
                                                    compression=args.compress,
+                                                   split=_split(args),
                                                    live=args.live, part=args.part,
                                                    peer=args.peer)
         else:
@@ -77,6 +82,12 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _split(args) -> dict:
+    """The recorder's split parameters from ``--max-bag-size`` and ``--max-bag-duration``."""
+    return {'max_bag_size': int(args.max_bag_size),
+            'max_bag_duration': float(args.max_bag_duration)}
+
+
 def _port_busy(port: int) -> str:
     """Why the live view cannot listen on ``port`` ('' if it can)."""
     import socket
@@ -100,11 +111,12 @@ def _open_loop(scn, args, run_dir, bar) -> tuple:
         return scn.voltage(k * period_ns * 1e-9, y)
     if scn.on_rig:
         res = run_rig_with_driver(scn, policy, run_dir, domain_id=args.domain_id, progress=bar,
-                                  compression=args.compress)
+                                  compression=args.compress, split=_split(args))
     else:
         res = run_plant_with_driver(plant_node_params(scn, mode=args.mode), policy, scn.steps,
                                     run_dir, domain_id=args.domain_id, progress=bar,
-                                    record=True, compression=args.compress)
+                                    record=True, compression=args.compress,
+                                    split=_split(args))
     return (bag_run_data(res.bag, {'mode': args.mode, 'bag': str(res.bag)}), res.exit_codes,
             res.wall_s)
 
@@ -151,6 +163,12 @@ def add_run(sub) -> None:
     run.add_argument('--compress', nargs='?', const='zstd', default='none',
                      choices=['none', 'zstd', 'lz4'],
                      help='compress the bag\'s chunks (--compress alone: zstd; default none)')
+    run.add_argument('--max-bag-size', type=int, default=0, metavar='BYTES',
+                     help='split the bag into a new file once one holds this many bytes, as '
+                          'ros2 bag record does (default 0: no split)')
+    run.add_argument('--max-bag-duration', type=float, default=0.0, metavar='SECONDS',
+                     help='split the bag into a new file once one spans this long (default 0: '
+                          'no split)')
     run.add_argument('--device', choices=['python', 'firmware'], default=None,
                      help='an emulated rig\'s device logic: the emulator\'s own (python) or '
                           'the reference firmware\'s C core (firmware)')
