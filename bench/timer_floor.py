@@ -35,7 +35,9 @@ def sleeper(wait: str):
 
 
 def measure(duration_s: float, period_s: float, priority: int, late_us: float,
-            wait: str = 'sleep') -> dict:
+            wait: str = 'sleep', bin_s: float = 0.0) -> dict:
+    """The floor over ``duration_s``; with ``bin_s``, also the share of periods on time (woken
+    within a period) in each ``bin_s`` of it, as ``on_time_per_bin``."""
     sleep, close = sleeper(wait)
     scheduling = raise_priority(priority)
     period_ns = round(period_s * 1e9)
@@ -43,7 +45,10 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
     n = round(duration_s / period_s)
     stats = LatencyStats(period_ns)     # the plant's own statistics: "on time" = within a period
     later = 0
+    per_bin = round(bin_s / period_s) if bin_s > 0 else 0
+    bins, late_in_bin = [], 0
     steal0, wall0 = stolen_seconds(), time.monotonic()
+    start_unix = time.time() + period_s
     start = time.monotonic_ns() + period_ns
     for k in range(n):
         deadline = start + k * period_ns
@@ -54,6 +59,11 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
         late = time.monotonic_ns() - deadline
         stats.add(late)
         later += late > late_ns
+        if per_bin:
+            late_in_bin += late >= period_ns
+            if (k + 1) % per_bin == 0:
+                bins.append(round(1 - late_in_bin / per_bin, 5))
+                late_in_bin = 0
     wall = time.monotonic() - wall0
     close()
     stolen = (stolen_seconds() - steal0) / wall
@@ -64,7 +74,9 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
             'late_max_us': round(stats.max_ns * 1e-3, 1),
             f'fraction_later_than_{late_us:g}_us': round(later / n, 5),
             'fraction_later_than_a_period': round(1 - stats.on_time / n, 5),
-            'cpu_stolen_cores': round(stolen, 3)}
+            'cpu_stolen_cores': round(stolen, 3),
+            **({'bin_s': bin_s, 'start_unix_s': round(start_unix, 3), 'on_time_per_bin': bins}
+               if per_bin else {})}
 
 
 def main() -> None:
@@ -75,8 +87,11 @@ def main() -> None:
     ap.add_argument('--late-us', type=float, default=800.0,
                     help='a wake-up this late leaves a loop less than the rest of the period')
     ap.add_argument('--wait', choices=['sleep', 'executor'], default='sleep')
+    ap.add_argument('--bin', type=float, default=0.0,
+                    help='s: also the on-time share in each bin of this length (0: none)')
     a = ap.parse_args()
-    print(json.dumps(measure(a.duration, a.period, a.priority, a.late_us, a.wait), indent=1))
+    print(json.dumps(measure(a.duration, a.period, a.priority, a.late_us, a.wait, a.bin),
+                     indent=1))
 
 
 if __name__ == '__main__':

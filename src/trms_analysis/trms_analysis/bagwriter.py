@@ -173,6 +173,7 @@ class _SpilledIndexes:
             self.data = data
 
         def write(self, builder: RecordBuilder) -> None:
+            """The records as they are, into the summary being built."""
             builder.write(self.data)
 
     def __init__(self, folder: Path):
@@ -180,6 +181,7 @@ class _SpilledIndexes:
         self._count = 0
 
     def append(self, index) -> None:
+        """One chunk index record, serialized, to the file."""
         rb = RecordBuilder()
         index.write(rb)
         self._file.write(rb.end())
