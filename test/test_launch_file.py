@@ -52,10 +52,12 @@ def launch_module(monkeypatch):
 
 
 def graph(opaque, scenario='case41_step_disturbance', law='', mode='lockstep',
-          layout='isolated', bag='none', compress='none', live='0'):
+          layout='isolated', bag='none', compress='none', live='0', max_bag_size='0',
+          max_bag_duration='0'):
     return opaque.kwargs['function']({'scenario': scenario, 'law': law, 'mode': mode,
                                       'layout': layout, 'bag': bag, 'compress': compress,
-                                      'live': live})
+                                      'live': live, 'max_bag_size': max_bag_size,
+                                      'max_bag_duration': max_bag_duration})
 
 
 @pytest.mark.parametrize('scenario, law, mode', [('case41_step_disturbance', '', 'lockstep'),
@@ -63,7 +65,8 @@ def graph(opaque, scenario='case41_step_disturbance', law='', mode='lockstep',
 def test_launch_file_starts_the_graph_of_trms_run(launch_module, scenario, law, mode, tmp_path):
     items = launch_module.generate_launch_description()
     args = {i.args[0]: i.kwargs['default_value'] for i in items if 'default_value' in i.kwargs}
-    assert set(args) == {'scenario', 'law', 'mode', 'layout', 'bag', 'compress', 'live'}
+    assert set(args) == {'scenario', 'law', 'mode', 'layout', 'bag', 'compress', 'live',
+                         'max_bag_size', 'max_bag_duration'}
     assert args['layout'] == 'container' and args['bag'] == ''
     opaque = [i for i in items if 'function' in i.kwargs][0]
     bag = tmp_path / 'bag'
@@ -107,6 +110,10 @@ def test_launch_file_records_into_a_new_run_folder_unless_told_not_to(launch_mod
     assert bag.parent.name.endswith('-launch-case41_step_disturbance') and not bag.exists()
     names = [n.kwargs['name'] for n in graph(opaque, bag='none')]
     assert names == ['plant', 'reference', 'controller']
+    # a split bag, as trms run --max-bag-size / --max-bag-duration
+    rec = graph(opaque, bag=str(tmp_path / 'b'), max_bag_duration='300')[0].kwargs
+    assert rec['parameters'][0]['max_bag_duration'] == 300.0
+    assert 'max_bag_size' not in rec['parameters'][0]        # not given: the recorder's default
 
 
 def test_launch_file_gives_the_nodes_the_dds_profile_unless_one_is_set(launch_module, monkeypatch):

@@ -55,8 +55,12 @@ def _graph(context, *args, **kwargs):
     env = {k: v for k, v in env.items() if k not in os.environ}
     compression = LaunchConfiguration('compress').perform(context) or 'none'
     live = int(LaunchConfiguration('live').perform(context) or 0) if bag else 0
+    split = {'max_bag_size': int(LaunchConfiguration('max_bag_size').perform(context) or 0),
+             'max_bag_duration': float(
+                 LaunchConfiguration('max_bag_duration').perform(context) or 0)}
+    split = {k: v for k, v in split.items() if v} or None     # none given: the defaults
     for proc in graph_processes(graph_nodes(scn, mode, bag=bag, compression=compression,
-                                            live=live),
+                                            live=live, split=split),
                                 LaunchConfiguration('layout').perform(context)):
         if len(proc.nodes) == 1:
             spec = proc.nodes[0]
@@ -75,8 +79,8 @@ def _graph(context, *args, **kwargs):
 
 
 def generate_launch_description():
-    """The launch's arguments (scenario, law, mode, layout, bag, compress, live) and the graph
-    they build (the module's docstring)."""
+    """The launch's arguments (scenario, law, mode, layout, bag, compress, max_bag_size,
+    max_bag_duration, live) and the graph they build (the module's docstring)."""
     return LaunchDescription([
         DeclareLaunchArgument('scenario', default_value=DEFAULT_SCENARIO,
                               description='scenario name or YAML path'),
@@ -91,6 +95,12 @@ def generate_launch_description():
                                           'recorder)'),
         DeclareLaunchArgument('compress', default_value='none',
                               description="the bag's chunk compression: none, zstd or lz4"),
+        DeclareLaunchArgument('max_bag_size', default_value='0',
+                              description='split the bag: a new file once one holds this many '
+                                          'bytes (0: no split)'),
+        DeclareLaunchArgument('max_bag_duration', default_value='0',
+                              description='split the bag: a new file once one spans this many '
+                                          'seconds (0: no split)'),
         DeclareLaunchArgument('live', default_value='0',
                               description='serve the run to Foxglove on this port (the '
                                           'recorder serves it; 0: no live view)'),
