@@ -51,6 +51,7 @@ def test_nodes_started_by_hand_in_any_order_find_each_other(tmp_path, domain_id)
     files = by_hand_params(tmp_path / 'run', tmp_path / 'hand', bag)
     order = list(MODULES)
     random.Random(time.time_ns()).shuffle(order)     # named in every failure's message
+    print('start order:', ' '.join(order))
     env = ros_env(domain_id, tmp_path / 'hand' / 'ros_log')
     procs = []
     try:
