@@ -258,7 +258,6 @@ class BagWriter:
     def _open_file(self) -> None:
         """The next MCAP file, with the schemas and channels of every topic registered so far."""
         name = f'{self.path.name}_{len(self.files)}.mcap'
-        self.mcap_name = name
         self.files.append({'path': name, 'start_ns': None, 'end_ns': None, 'count': 0})
         self._fh = open(self.path / name, 'wb')
         self._writer = Writer(self._fh, chunk_size=1 << 62,
@@ -357,11 +356,8 @@ class BagWriter:
     def end_chunk(self) -> None:
         """Write the open chunk (and its message indexes) to the file (compressed, if the bag
         is); then, if the file is due to split, go on in the next one."""
-        if self._open_bytes:
-            self._writer.flush()
-            self._open_bytes = 0
-            if self._split_due():
-                self.split()
+        if self._write_chunk() and self._split_due():
+            self.split()
 
     def _split_due(self) -> bool:
         f = self.files[-1]
@@ -373,14 +369,14 @@ class BagWriter:
     def split(self) -> None:
         """End the open file (its summary written; synced and closed on a thread of its own,
         as a sync can take long) and go on in the next; ``metadata.yaml`` lists both."""
-        self.end_chunk_only()
+        self._write_chunk()
         self._finish_file()
         fh, syncer = self._fh, self._syncer
         self._syncer = None
 
         def close():
             if syncer is not None:
-                self._stop_syncer(syncer)
+                syncer.close()
             try:
                 os.fsync(fh.fileno())
             finally:
@@ -392,11 +388,13 @@ class BagWriter:
         self._open_file()
         self._write_metadata()
 
-    def end_chunk_only(self) -> None:
-        """Write the open chunk out, without a split."""
-        if self._open_bytes:
-            self._writer.flush()
-            self._open_bytes = 0
+    def _write_chunk(self) -> bool:
+        """Write the open chunk out, if it holds anything (whether it did)."""
+        if not self._open_bytes:
+            return False
+        self._writer.flush()
+        self._open_bytes = 0
+        return True
 
     def _finish_file(self) -> None:
         """The open file's last records: the rosbag2 metadata record and the summary."""
@@ -418,12 +416,6 @@ class BagWriter:
             self._syncer = _Syncer(self._fh.fileno())
         self._syncer.wanted.set()
 
-    @staticmethod
-    def _stop_syncer(syncer) -> None:
-        syncer.stop = True
-        syncer.wanted.set()
-        syncer.thread.join(timeout=5.0)
-
     @property
     def message_count(self) -> int:
         """Messages written so far, every topic."""
@@ -437,7 +429,7 @@ class BagWriter:
         self._finish_file()             # the open chunk goes out with the summary
         self.closed = True
         if self._syncer is not None:
-            self._stop_syncer(self._syncer)
+            self._syncer.close()
         os.fsync(self._fh.fileno())
         self._fh.close()
         for t in self._closers:
@@ -490,6 +482,12 @@ class _Syncer:
         self.wanted = threading.Event()
         self.thread = threading.Thread(target=self._loop, name='bag_fsync', daemon=True)
         self.thread.start()
+
+    def close(self) -> None:
+        """Stop the thread (after the sync under way, if any)."""
+        self.stop = True
+        self.wanted.set()
+        self.thread.join(timeout=5.0)
 
     def _loop(self) -> None:
         while True:

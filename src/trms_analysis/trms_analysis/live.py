@@ -16,7 +16,6 @@ No ROS import: the recorder (``trms run --live``) and the live node feed it what
 from __future__ import annotations
 
 from .bagwriter import typestore
-from .foxglove_ws import FoxgloveServer
 from .live_server import ServerProcess
 
 
@@ -31,17 +30,15 @@ class LiveView:
         Address to listen on: ``127.0.0.1`` keeps the view on this machine.
     rate_hz : float
         At most this many messages per second and topic; 0 forwards every message.
-    in_process : bool
-        The server on threads of this process instead of a child process (tests).
     """
 
     EVERY = ('/diagnostics', '/trms/estop')
 
     def __init__(self, port: int = 8765, host: str = '127.0.0.1', rate_hz: float = 30.0,
-                 name: str = 'trms', every=EVERY, in_process: bool = False):
+                 name: str = 'trms', every=EVERY):
         if rate_hz < 0:
             raise ValueError(f'rate_hz: expected >= 0, got {rate_hz}')
-        self.server = (FoxgloveServer if in_process else ServerProcess)(host, port, name)
+        self.server = ServerProcess(host, port, name)
         self.port = self.server.port
         self.period_ns = int(1e9 / rate_hz) if rate_hz > 0 else 0
         self.every = frozenset(every)
