@@ -374,6 +374,15 @@ def fit(shots: list, unk: Unknowns, fidelity: str, *, max_iter: int = 40,
     return out
 
 
+def covariance_at(shots: list, unk: Unknowns, fidelity: str, locs: list, *,
+                  coulomb_velocity: float = 1e-3) -> FitResult:
+    """The covariance of ``unk``'s free unknowns at their start values and the segments'
+    initial states ``locs``, without a step (one linearization): for an unknown an earlier
+    fit held, freed again to give its interval and its share in the others'."""
+    joins = any(len(_links(sh)) for sh in shots)
+    return _fit(shots, unk, fidelity, 0, coulomb_velocity, False, False, None, locs, joins)
+
+
 def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
          progress, locs, joined, rough=False) -> FitResult:
     held = {}

@@ -28,7 +28,7 @@ from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Sh
                                           RotorLags, combination_text, combinations,
                                           nrmse_fit, params_of, simulate,
                                           unknowns)
-from trms_analysis.idfit import fit
+from trms_analysis.idfit import covariance_at, fit
 from trms_analysis.idrecords import SEGMENT_S, IdentificationError, read_record
 from trms_common.config import config_dir, load_yaml
 from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
@@ -208,14 +208,16 @@ def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_
                                      'validation_bags': [str(b) for b in validate]})
 
 
-def whole_delay(res, shots, scale: dict, fidelity: str, progress, max_iter: int):
+def whole_delay(res, shots, scale: dict, fidelity: str, progress, max_iter: int,
+                rough: bool = False):
     """The fit ``res`` (its delay continuous) again at whole delays, the best kept: a rig's
     delay is whole periods, and a fraction would linger in the rotor lags. The continuous
     estimate only brackets it (it can sit past the midpoint, or a whole period off: one rig
     of ten came out 1.45 for 2, another 1.13): the rest is fitted roughly at the two whole
     numbers around it, then outwards from the better one while the cost falls, and the best
-    fitted to convergence. Its interval is the continuous fit's."""
-    sd = res.std()['input_delay']
+    fitted to convergence (``rough``: roughly too, a start for a finer fit). Its interval is
+    the continuous fit's."""
+    sd = res.std().get('input_delay')          # none if the fit held it
     d = res.values['input_delay']
     free = [n for n in res.unknowns.free if n != 'input_delay']
     tried = {}
@@ -236,12 +238,26 @@ def whole_delay(res, shots, scale: dict, fidelity: str, progress, max_iter: int)
         best += step
     start = tried[best]
     out = fit(shots, Unknowns(dict(start.values), free, scale), fidelity, progress=progress,
-              gauge=False, check_excited=False, locs=start.locals, max_iter=max_iter)
+              gauge=False, check_excited=False, locs=start.locals, max_iter=max_iter,
+              rough=rough)
     out.converged = out.converged and res.converged
     out.held = dict(res.held, **out.held)
     out.iterations += res.iterations + sum(t.iterations for t in tried.values())
     out.evaluations += res.evaluations + sum(t.evaluations for t in tried.values())
-    out.earlier_std['input_delay'] = sd
+    if sd is not None:
+        out.earlier_std['input_delay'] = sd
+    return out
+
+
+def with_delay_interval(res, scale: dict, fidelity: str):
+    """``res`` (its delay held at a whole number) with the covariance of every unknown and
+    the delay at that point: one linearization with the delay free again (the delay's
+    uncertainty widens the intervals of the unknowns it correlates with, as it should)."""
+    unk = Unknowns(dict(res.values), list(res.unknowns.free) + ['input_delay'], scale)
+    out = covariance_at(res.shots, unk, fidelity, res.locals)
+    out.converged, out.held = res.converged, dict(res.held)
+    out.iterations = res.iterations
+    out.evaluations += res.evaluations
     return out
 
 
@@ -267,12 +283,25 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
                   for c in (Shooting.of(r, segment_s, max(decimate, 2)) for r in records)]
         first = fit(coarse, unk, fidelity, progress=progress, max_iter=min(max_iter, 25),
                     rough=True)
-        unk = Unknowns(dict(unk.start, **first.values), unk.free, unk.scale)
+        # The whole delay searched on the same segments at the full rate (integrated at
+        # 2 ms, the fit cannot tell a period of delay: it chose 1 for 0), and held in the
+        # fine fit (a lag and a fractional delay look alike to the fit, which crawls between
+        # them on the full data); its interval comes from the fine fit's point.
+        delay = 'input_delay' in unk.free
+        if delay:
+            medium = [replace(sh, starts=sh.starts[::3]) for sh in shots]
+            same = all(np.array_equal(m.starts, c.starts) for m, c in zip(medium, coarse))
+            first = whole_delay(first if same else replace(first, locals=None), medium,
+                                unk.scale, fidelity, progress, min(max_iter, 25), rough=True)
+        unk = Unknowns(dict(unk.start, **first.values),
+                       [n for n in unk.free if not (delay and n == 'input_delay')], unk.scale)
     res = fit(shots, unk, fidelity, progress=progress, max_iter=max_iter, warm=warm)
     if warm:
         res.iterations += first.iterations
         res.evaluations += first.evaluations
-    if 'input_delay' in res.unknowns.free:
+        if delay:
+            res = with_delay_interval(res, unk.scale, fidelity)
+    elif 'input_delay' in res.unknowns.free:
         res = whole_delay(res, shots, unk.scale, fidelity, progress, max_iter)
     v = res.values
     report = _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
