@@ -195,6 +195,44 @@ def test_killed_recorder_leaves_a_bag_recoverable_but_for_the_last_second(tmp_pa
     assert 'IAE' in out.stdout
 
 
+def test_a_full_disk_stops_the_recording_and_not_the_run(tmp_path, domain_id):
+    """The recorder's file stops growing mid-run (a file-size limit set on the running
+    recorder: the kernel's EFBIG, as a full disk's ENOSPC): the run goes on to its end, the
+    recorder says why it stopped on its console and in /diagnostics (ERROR), and the bag holds
+    every sample up to its last complete chunk, readable by rosbags."""
+    import resource
+    scn = scenario(6.0)
+    nodes = graph_nodes(scn, 'lockstep', bag=tmp_path / 'bag')
+    next(s for s in nodes if s.name == 'plant').params['start_peers'] += 1
+    with Graph(tmp_path, domain_id) as g:
+        procs = {s.name: g.add(s.name, s.module, s.fqn, s.params) for s in nodes}
+        obs = g.node(Observer, scn.steps, topics=('measurement',))
+        g.spin_until(lambda: len(obs.measurements) > 1500, 60.0)
+        size = sum(f.stat().st_size for f in (tmp_path / 'bag').glob('*.mcap'))
+        limit = size + 64 * 1024
+        resource.prlimit(procs['recorder'].pid, resource.RLIMIT_FSIZE, (limit, limit))
+        assert g.wait_exit('plant', 120.0) == 0
+        g.spin_for(1.5)                 # the recorder's diagnostics, once a second
+        codes = g.stop()
+    assert set(codes.values()) == {0}
+    assert len(obs.measurements) == scn.steps       # the run went to its end
+    log = (tmp_path / 'logs' / 'recorder.log').read_text()
+    assert 'recording stopped: File too large (EFBIG)' in log
+    said = [st for name, sts in obs.diagnostics.items() if name.endswith('recorder')
+            for st in sts]
+    assert said and all(st.level == b'\x02' and 'File too large' in st.message for st in said)
+    bag = read_bag(tmp_path / 'bag')
+    meta = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    assert meta['rosbag2_bagfile_information']['custom_data']['trms_stopped'].startswith(
+        'File too large')
+    stamps, _ = bag.table('/trms/measurement', lambda m: ())
+    assert 1000 < stamps.size < scn.steps
+    assert np.array_equal(stamps, np.arange(stamps.size) * int(round(1e9 / scn.rate_hz)))
+    with AnyReader([tmp_path / 'bag'], default_typestore=typestore()) as reader:
+        n = sum(1 for c, *_ in reader.messages() if c.topic == '/trms/measurement')
+    assert n == stamps.size
+
+
 @pytest.mark.parametrize('make', ['missing', 'garbage', 'empty_dir', 'bad_metadata'])
 def test_corrupt_or_missing_bag_is_a_one_line_error(tmp_path, make):
     bag = tmp_path / 'bag'

@@ -439,3 +439,52 @@ def test_the_writers_memory_does_not_grow_with_the_chunks_it_has_written(tmp_pat
     w.close()
     assert grown < 100 * 2000 // 10, grown      # under 10 bytes a chunk
     assert read_bag(tmp_path / 'bag').count('/t0') == (k + 7) // 8
+
+
+_FULL_CHILD = '''
+import resource, sys
+from pathlib import Path
+from trms_analysis.bagwriter import BagWriter
+resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[2]), int(sys.argv[2])))
+w = BagWriter(Path(sys.argv[1]), chunk_size=4096)
+w.add_topic('/trms/measurement', 'sensor_msgs/msg/JointState')
+k = 0
+try:
+    while True:
+        w.write('/trms/measurement', 10 + k, bytes.fromhex(sys.argv[3]))
+        k += 1
+except OSError as exc:
+    left = w.abandon(f'{exc.strerror}')
+    print(k, w.message_count, left)
+'''
+
+
+def test_a_bag_whose_file_cannot_grow_ends_at_its_last_chunk_and_reads_everywhere(tmp_path):
+    """The writer under a file-size limit (the kernel's EFBIG, as a full disk's ENOSPC): the
+    write that fails stops it (abandon), the file is cut back to its last complete chunk and
+    closed with MCAP's data end and footer: our scan, the mcap library and rosbags read it to
+    its end, and metadata.yaml counts what is in it and says why it stopped."""
+    import subprocess
+    import sys
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    m = joint_state(0, 1, ['pitch', 'yaw'], [0.5, -0.5], [], [])
+    payload = bytes(TS.serialize_cdr(m, JS))
+    bag = tmp_path / 'bag'
+    out = subprocess.run([sys.executable, '-c', _FULL_CHILD, str(bag), '200000',
+                          payload.hex()],
+                         capture_output=True, text=True, timeout=60, check=True).stdout.split()
+    written, kept = int(out[0]), int(out[1])
+    assert 0 < kept < written                       # the open chunk's messages are not kept
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['message_count'] == kept
+    assert meta['custom_data'] == {'trms_finalized': 'false', 'trms_stopped': 'File too large'}
+    file = bag / meta['relative_file_paths'][0]
+    assert file.stat().st_size <= 200000
+    scan = scan_mcap(file)
+    assert scan.finalized and not scan.torn
+    assert sum(len(v) for v in scan.messages.values()) == kept
+    with file.open('rb') as fh:
+        assert sum(1 for _ in make_reader(fh).iter_messages(log_time_order=False)) == kept
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        assert sum(1 for _ in reader.messages()) == kept

@@ -77,6 +77,13 @@ def qos_dicts(**policies) -> list:
     return [qos_profile(**policies)]
 
 
+# What ends a file whose writer stopped early: MCAP's data end (opcode 0x0F, a data section
+# CRC of 0: not computed), a footer without a summary (opcode 0x02: summary start, summary
+# offset start, summary CRC, all 0) and the closing magic.
+_END_OF_DATA = (struct.pack('<BQI', 0x0F, 4, 0) + struct.pack('<BQQQI', 0x02, 20, 0, 0, 0)
+                + b'\x89MCAP0\r\n')
+
+
 class _MessageIndex:
     """One channel's message index of the open chunk, in the interface of the library's
     ``MessageIndex`` record (``write(stream)``), its (log time, offset) pairs in one array:
@@ -249,6 +256,7 @@ class BagWriter:
         self.start_ns = None
         self.end_ns = None
         self.closed = False
+        self.stopped = ''           # why writing stopped early (abandon()), if it did
         self.files = []             # per file: dict(path, start_ns, end_ns, count)
         self._syncer = None             # the fsync thread, started by the first flush
         self._closers = []              # threads closing the files split off
@@ -283,6 +291,9 @@ class BagWriter:
         self._schemas = {}
         for topic in self.topics.values():
             self._register(topic)
+        self._good = 0              # the open file's bytes up to its last complete chunk
+        self._good_counts = ({n: t['count'] for n, t in self.topics.items()}, 0, None,
+                             self.end_ns)     # the counts there (topics, file, its end, bag end)
 
     def _register(self, t: dict) -> None:
         """Topic ``t``'s schema (once per file) and channel into the open file."""
@@ -394,6 +405,10 @@ class BagWriter:
             return False
         self._writer.flush()
         self._open_bytes = 0
+        self._fh.flush()                # to the OS: a failing write is seen here, not later
+        self._good = self._fh.tell()
+        self._good_counts = ({n: t['count'] for n, t in self.topics.items()},
+                             self.files[-1]['count'], self.files[-1]['end_ns'], self.end_ns)
         return True
 
     def _finish_file(self) -> None:
@@ -436,8 +451,51 @@ class BagWriter:
             t.join(timeout=30.0)
         self._write_metadata()
 
+    def abandon(self, reason: str) -> list:
+        """Stop writing after a write failed (the disk full, a file-size limit): the open
+        file cut back to its last complete chunk, ended there with MCAP's data end and footer
+        (no summary: readers read it to the end; if even those do not fit, the file is a
+        prefix that a tolerant reader reads whole), closed; ``metadata.yaml`` written if it
+        fits, marked not finalized with ``reason``. Raises nothing; returns what it could not
+        do, in words."""
+        if self.closed:
+            return []
+        self.closed, self.stopped = True, reason
+        topics, self.files[-1]['count'], self.files[-1]['end_ns'], self.end_ns = \
+            self._good_counts
+        for n, t in self.topics.items():        # what the cut-off chunks held is not counted
+            t['count'] = topics.get(n, 0)
+        if not self.files[-1]['count']:
+            self.files[-1]['start_ns'] = None
+        if not self.message_count:
+            self.start_ns = self.end_ns = None
+        left = []
+        if self._syncer is not None:
+            self._syncer.close()
+        try:
+            self._fh.close()            # what is left in its buffer may fail again
+        except OSError:
+            pass
+        try:
+            fd = os.open(self.path / self.files[-1]['path'], os.O_WRONLY)
+            try:
+                os.ftruncate(fd, self._good)
+                os.lseek(fd, self._good, os.SEEK_SET)
+                os.write(fd, _END_OF_DATA)
+            finally:
+                os.close(fd)
+        except OSError as exc:
+            left.append(f'the last file ends torn at byte {self._good} ({exc.strerror})')
+        for t in self._closers:
+            t.join(timeout=30.0)
+        try:
+            self._write_metadata()
+        except OSError as exc:
+            left.append(f'metadata.yaml not written ({exc.strerror})')
+        return left
+
     def _write_metadata(self) -> None:
-        info = self._metadata(final=self.closed)
+        info = self._metadata(final=self.closed and not self.stopped)
         tmp = self.path / 'metadata.yaml.tmp'
         tmp.write_text(yaml.safe_dump({'rosbag2_bagfile_information': info}, sort_keys=False))
         tmp.replace(self.path / 'metadata.yaml')
@@ -466,7 +524,8 @@ class BagWriter:
                        'duration': {'nanoseconds': (f['end_ns'] - f['start_ns'])
                                     if f['start_ns'] is not None else 0},
                        'message_count': f['count']} for f in self.files],
-            'custom_data': {'trms_finalized': 'true' if final else 'false'},
+            'custom_data': {'trms_finalized': 'true' if final else 'false',
+                            **({'trms_stopped': self.stopped} if self.stopped else {})},
             'ros_distro': 'jazzy',
         }
         return info

@@ -21,6 +21,7 @@ Topics that appear later under ``/trms`` are picked up by a discovery timer.
 """
 from __future__ import annotations
 
+import errno
 import importlib
 import time
 from collections import deque
@@ -32,6 +33,9 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from diagnostic_msgs.msg import DiagnosticArray
+
+from trms_common.ros_diagnostics import ERROR, diagnostic_status
 from trms_common.ros_messages import TOPICS, type_name
 from trms_common.ros_ready import READY_TOPIC
 from trms_common.ros_entry import run_node
@@ -214,6 +218,8 @@ class RecorderNode(Node):
                                 compression=p['compression'],
                                 max_file_bytes=p['max_bag_size'],
                                 max_file_ns=int(p['max_bag_duration'] * 1e9))
+        self.failed = ''                # why recording stopped early (a write failed), if it did
+        self.pub_diag = None
         self.sim_clock = p['log_time'] == 'clock'
         self.sim_ns = 0                 # the last /clock received (log_time: clock)
         self.chunk_end_ns = CHUNK_END_NS + (COMPRESS_NS if p['compression'] != 'none' else 0)
@@ -271,13 +277,56 @@ class RecorderNode(Node):
         time allows: all of it, or (``deadline_ns``, monotonic, given by the spinner of a
         realtime process) until then; the rest waits for the next take."""
         got = self.taps.take()
+        if self.failed:                 # stopped: the queues are emptied, nothing written
+            return
         if got and self.live is not None:
             self.live.offer_latest((r, topic, data) for r, _, topic, data in got)
         if self.sim_clock:
             got = self.on_sim_clock(got)
         self.backlog.extend(got)
         self.activity += len(got)
-        self.write_backlog(deadline_ns)
+        self.guarded(self.write_backlog, deadline_ns)
+
+    def guarded(self, work: Callable, *args) -> None:
+        """``work(*args)``, a write to the bag: a write that fails (the disk full, a file-size
+        limit, the disk gone) stops the recording (:meth:`stop_recording`) instead of the
+        node, whose process may be the control loop's."""
+        if self.failed:
+            return
+        try:
+            work(*args)
+        except OSError as exc:
+            self.stop_recording(exc)
+
+    def stop_recording(self, exc: OSError) -> None:
+        """The bag ended where its last complete chunk ends (:meth:`BagWriter.abandon`), the
+        error on the console and in ``/diagnostics`` (level ERROR, every second from now on),
+        every message still taken dropped."""
+        code = errno.errorcode.get(exc.errno, '') if exc.errno else ''
+        self.failed = (f'{exc.strerror or exc}{f" ({code})" if code else ""}'
+                       f'{f" writing {exc.filename}" if exc.filename else ""}')
+        left = self.writer.abandon(self.failed)
+        self.backlog.clear()
+        w = self.writer
+        kept = (f'{w.message_count} messages up to t = {(w.end_ns - w.start_ns) * 1e-9:.1f} s'
+                if w.start_ns is not None else 'no message')
+        self.get_logger().error(f'recording stopped: {self.failed}; the bag {w.path} keeps '
+                                f'{kept}' + ''.join(f'; {x}' for x in left))
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.publish_failure()
+        self.create_timer(1.0, self.publish_failure)
+
+    def publish_failure(self) -> None:
+        """``/diagnostics``: the recording stopped, and why."""
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        w = self.writer
+        msg.status.append(diagnostic_status(
+            f'{self.get_namespace().rstrip("/")}/{self.get_name()}', 'bag', ERROR,
+            f'recording stopped: {self.failed}',
+            {'bag': str(w.path), 'messages_kept': w.message_count,
+             'files': ', '.join(f['path'] for f in w.files)}))
+        self.pub_diag.publish(msg)
 
     def soon(self, key, work: Callable[[], None], cost_ns: int) -> None:
         """``work`` in the spinner's slack queue, once until it has run (``key`` names it)."""
@@ -299,7 +348,7 @@ class RecorderNode(Node):
     def enter(self, topic: str) -> None:
         """Register ``topic`` in the bag if a take has not already."""
         if topic not in self.writer.topics:         # a take may have entered it meanwhile
-            self.register(topic)
+            self.guarded(self.register, topic)
 
     def end_chunk_soon(self) -> None:
         """End the full chunk in the next slack (not on the control path)."""
@@ -308,7 +357,7 @@ class RecorderNode(Node):
     def end_chunk(self) -> None:
         """Write the chunk out if it is still full."""
         if self.writer.chunk_full:                  # a take may have ended it meanwhile
-            self.writer.end_chunk()
+            self.guarded(self.writer.end_chunk)
 
     def on_sim_clock(self, got: list) -> list:
         """``got`` (in reception order) with each log time replaced by the simulated time of
@@ -362,7 +411,7 @@ class RecorderNode(Node):
     def flush(self, deadline_ns: int | None = None) -> None:
         """Every ``flush_period``: the open chunk to the file (a slack task that waits for the
         time it takes, 0.1 s at most)."""
-        self.writer.flush()
+        self.guarded(self.writer.flush)
 
     def discover(self, deadline_ns=None) -> None:
         """Subscribe the /trms topics that appeared since the start (``discover``)."""
@@ -379,12 +428,12 @@ class RecorderNode(Node):
             self.take()                 # what is still queued, and the backlog
             for topic in self.taps.subs:    # a topic without messages is in the bag too
                 if topic not in self.writer.topics:
-                    self.register(topic)
+                    self.guarded(self.register, topic)
             self.taps.destroy()
         except Exception as exc:        # the context gone under us (an external shutdown)
             self.get_logger().warn(f'could not take the last messages: {exc}')
         finally:
-            self.writer.close()         # the bag is finalized whatever happened
+            self.guarded(self.writer.close)     # the bag is finalized whatever happened
             if self.live is not None:
                 self.live.close()
         self.get_logger().info(f'closed {self.writer.path}: {self.writer.message_count} messages '

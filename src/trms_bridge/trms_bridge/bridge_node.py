@@ -162,7 +162,12 @@ class BridgeNode(SourceNode):
             self.write(self.core.actuator_frame((0.0, 0.0), enable=False))   # now, not next
 
     def reset_supervisor(self) -> tuple:
-        """Clear the latched faults if the angles allow it: (success, message)."""
+        """Clear the latched faults if the angles allow it and the encoders are zeroed:
+        (success, message)."""
+        if not self.zeroed:
+            return False, ('the encoders are being zeroed (the beam at rest for '
+                           f'{self.zero_samples} samples) after the device restarted; try again '
+                           'when the log says "zeroed at rest"')
         return self.core.reset_faults(time.monotonic())
 
     def on_diag_timer(self) -> None:
@@ -303,6 +308,10 @@ class BridgeNode(SourceNode):
         active = self.active
         rx_ns, rx_mono = self.get_clock().now().nanoseconds, time.monotonic_ns()
         s = self.core.on_sensor(body, rx_mono * 1e-9, rx_ns, active=active)
+        if self.core.rehome:
+            self.core.rehome = False
+            self.zeroed, self.rest = False, []
+            self.get_logger().error(self.core.safety.device_why)
         # The next frame is due a period after this one was sent (its stamp: the device's
         # clock less the quickest transfer seen), not a period after it was read: a frame read
         # late does not make the look for the next one late.

@@ -113,6 +113,9 @@ class BridgeCore:
         self.calibration = calibration
         self.safety = SafetySupervisor(safety)
         self.clock = ClockSync()
+        self.restarts = 0                   # device restarts seen (a latched fault each)
+        self.running_seen = False           # a frame without the device's BOOT flag seen
+        self.rehome = False                 # the encoders' zero is lost: zero them again
         self.reset()
 
     def reset(self) -> None:
@@ -184,12 +187,43 @@ class BridgeCore:
         self.seq = (self.seq + 1) & 0xFFFF
         return out
 
+    def device_restarted(self, why: str) -> None:
+        """The device restarted under a running bridge: its encoders count from wherever the
+        beam was when it did, so the calibration's zero is stale. 0 V and a latched ``device``
+        fault; :attr:`rehome` asks for the encoders to be zeroed again (at rest); the clock
+        sync starts afresh (the device's clock restarted)."""
+        self.restarts += 1
+        self.safety.device_fault(f'the device restarted ({why}): its encoders lost their '
+                                 'zero; the bridge zeroes them again at rest, then '
+                                 '/trms/reset_faults')
+        self.clock.reset()
+        self.rehome = True
+
+    def _restart_seen(self, s: pr.Sensor) -> str:
+        """Why frame ``s`` says the device restarted ('' if it does not): its clock went back
+        (not a wrap), or its BOOT flag came back after frames without it."""
+        last = self.clock.last_us
+        if last is not None and s.device_time_us < last and last - s.device_time_us <= 1 << 31:
+            return f'its clock went back from {last} to {s.device_time_us} us'
+        if s.status & pr.ST_BOOT:
+            if self.running_seen:
+                return 'its BOOT flag is set again'
+        else:
+            self.running_seen = True
+        return ''
+
     def on_sensor(self, s: pr.Sensor, t: float, rx_ns: int, active: bool = True) -> Sample:
         """Frame ``s`` received at host time ``t`` (monotonic s) and ``rx_ns`` (ROS clock).
         ``active`` False (graph not connected yet): outputs stay off. The sample's
-        ``actuator`` is None when :meth:`reply` has sent this period's frame already."""
+        ``actuator`` is None when :meth:`reply` has sent this period's frame already. Each
+        sample goes through the supervisor's plausibility check at its own instant; a device
+        that restarted (:meth:`device_restarted`) is a latched fault."""
+        why = self._restart_seen(s)
+        if why:
+            self.device_restarted(why)
         stamp = self.clock.host_ns(s.device_time_us, rx_ns)
         self.angles = self.calibration.angles(s.pitch_counts, s.yaw_counts)
+        self.safety.sample(stamp * 1e-9, *self.angles)
         if s.status & pr.ST_OUTPUTS_OFF and not self.status & pr.ST_OUTPUTS_OFF:
             self.device_faults += 1
         self.status = s.status

@@ -33,6 +33,7 @@ from trms_common.timing import raise_priority
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
+from .faults import FaultSession, parse_faults
 from .firmware import FirmwareDevice, FirmwareError
 
 FIRMWARE = (1, 0)
@@ -57,6 +58,11 @@ class DeviceEmulator:
     def reset(self) -> None:
         """Power-up."""
         self.plant.reset()
+        self.power_cycle()
+
+    def power_cycle(self) -> None:
+        """The device restarts (the plant, the beam, goes on): its clock from 0, its state
+        forgotten, a HELLO."""
         self.decoder.reset()
         self.k = 0
         self.seq = 0
@@ -147,12 +153,16 @@ class DeviceEmulator:
         self.k += 1
 
 
+def _yaml(text: str, what: str):
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f'{what}: not valid YAML: {str(exc).splitlines()[0]}') from None
+
+
 def build_plant(plant_yaml: str, seed: int) -> TrmsPlant:
     """The emulated rig: a plant block (as in a scenario) given as YAML."""
-    try:
-        spec = yaml.safe_load(plant_yaml) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'--plant: not valid YAML: {str(exc).splitlines()[0]}') from None
+    spec = _yaml(plant_yaml, '--plant') or {}
     if not isinstance(spec, dict):
         raise ConfigError('--plant: expected a mapping')
     # The device's encoders quantize (calibration.counts), not the model.
@@ -172,7 +182,8 @@ def open_pty(link: str) -> tuple:
 
 
 def run(device: DeviceEmulator, link: str, duration: float = 0.0,
-        spin_us: int = SPIN_US, clock=time.monotonic_ns, sleep=time.sleep) -> dict:
+        spin_us: int = SPIN_US, clock=time.monotonic_ns, sleep=time.sleep,
+        faults: FaultSession | None = None) -> dict:
     """Serve ``device`` on a pty linked at ``link`` in real time until SIGINT/SIGTERM or
     ``duration`` seconds; returns counters.
 
@@ -185,7 +196,12 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
     was held up that long); ``sent_late_quarter`` / ``sent_late_half``, samples sent more than
     a quarter / half a period after their instant, and ``send_slip_max_us``, the worst: a
     device's timer does not slip, so whatever the host sees of these is this stand-in's, not
-    the graph's."""
+    the graph's.
+
+    ``faults`` (:class:`~trms_bridge.faults.FaultSession`): the link's bytes go through it and
+    it may restart the device; its counters join the run's, with ``start_monotonic_ns`` (the
+    run's start on the machine's monotonic clock, to place a host's events on the run's
+    time)."""
     stop = StopRequest().install()
     if not die_with_parent():
         return {'samples': 0}
@@ -194,8 +210,10 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
     period, spin = device.period_us * 1000, max(0, int(spin_us)) * 1000
     try:
         start = clock()
-        while not stop and (duration <= 0 or device.time_us < duration * 1e6):
-            deadline = start + device.k * period
+        k = 0                           # samples since the start (a device restart keeps it)
+        while not stop and (duration <= 0 or k * device.period_us < duration * 1e6):
+            deadline = start + k * period
+            k += 1
             wait = deadline - clock()
             if wait > spin:
                 sleep((wait - spin) * 1e-9)
@@ -212,7 +230,11 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
                 slip_max = slip
             # The sample first, then what the host sent meanwhile (a read of the pty can wait
             # tens of microseconds for the kernel's tty worker), then the period's voltages.
+            if faults is not None:
+                faults.before_sample()
             out = device.measure()
+            if faults is not None:
+                out = faults.outgoing(out)
             try:
                 os.write(master, out)
             except (BlockingIOError, OSError):
@@ -222,7 +244,7 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
                     data = os.read(master, 4096)
                     if not data:
                         break
-                    device.receive(data)
+                    device.receive(data if faults is None else faults.incoming(data))
             except BlockingIOError:
                 pass
             except OSError:             # EIO: nobody has the slave open right now
@@ -237,10 +259,13 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
         os.close(master)
         os.close(slave)
         stop.restore()
-    return {'samples': device.k, 'dropped_frames': dropped, 'late_ticks': late,
-            'sent_late_quarter': quarter, 'sent_late_half': half,
-            'send_slip_max_us': slip_max // 1000,
-            'actuator_frames': device.actuator_frames, **device.decoder.counters()}
+    out = {'samples': k, 'dropped_frames': dropped, 'late_ticks': late,
+           'sent_late_quarter': quarter, 'sent_late_half': half,
+           'send_slip_max_us': slip_max // 1000,
+           'actuator_frames': device.actuator_frames, **device.decoder.counters()}
+    if faults is not None:
+        out.update(faults.counters(), start_monotonic_ns=start)
+    return out
 
 
 def main(argv=None) -> int:
@@ -266,6 +291,10 @@ def main(argv=None) -> int:
     ap.add_argument('--device', choices=['python', 'firmware'], default='python',
                     help='the device logic: this emulator\'s (python) or the reference '
                          'firmware\'s C core (firmware: built with make on first use)')
+    ap.add_argument('--faults', default='',
+                    help="faults to inject on the link and the encoders: a scenario's faults "
+                         'list as YAML, e.g. "[{kind: stall, t0: 2, duration: 0.2, direction: '
+                         'to_device}]" (trms_bridge.faults)')
     ap.add_argument('--spin-us', type=int, default=SPIN_US,
                     help='wait the last microseconds before a sample on the CPU, not asleep, so '
                          'that samples go out on time as a device\'s would (0: sleep only)')
@@ -275,6 +304,11 @@ def main(argv=None) -> int:
                           AxisCalibration(args.counts_per_turn, args.yaw_sign, 0))
         make = FirmwareDevice if args.device == 'firmware' else DeviceEmulator
         device = make(build_plant(args.plant, args.seed), cal, args.rate, args.watchdog_ms)
+        faults = None
+        if args.faults:
+            faults = FaultSession(device, parse_faults(_yaml(args.faults, '--faults'),
+                                                       '--faults'),
+                                  np.random.default_rng([args.seed, 38]))
     except (ConfigError, FirmwareError) as exc:
         print(f'trms_bridge.emulator: error: {exc}', file=sys.stderr)
         return 2
@@ -286,7 +320,9 @@ def main(argv=None) -> int:
     sched = raise_priority(args.rt_priority)
     if args.rt_priority and sched.startswith('normal'):
         print(f'emulator: --rt-priority {args.rt_priority}: {sched}', flush=True)
-    counters = run(device, args.link, args.duration, args.spin_us)
+    if faults is not None:
+        print(f'emulator: faults: {args.faults}', flush=True)
+    counters = run(device, args.link, args.duration, args.spin_us, faults=faults)
     print(f'emulator: stopped: {counters}', flush=True)
     return 0
 

@@ -363,6 +363,11 @@ class FirmwareDevice:
     def reset(self) -> None:
         """Power-up."""
         self.plant.reset()
+        self.power_cycle()
+
+    def power_cycle(self) -> None:
+        """The device restarts (the plant, the beam, goes on): the core initialised again,
+        its clock from 0."""
         self._lib.trms_device_init(ctypes.byref(self._d), ctypes.byref(self._cfg))
         self.k = 0
 

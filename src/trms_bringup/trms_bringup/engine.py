@@ -177,6 +177,7 @@ def period(plant, est, ctrl, safety, t: float, dt: float, y, a, ref) -> tuple:
     xs = x if est is None else est.update(y, a, dt)
     u = ctrl.update(t, dt, xs, ref)
     safety.command(t, u[0], u[1])
+    safety.sample(t, y[0], y[1])
     a = safety.output(t, y[0], y[1])
     plant.step(t, dt, a[0], a[1])
     return x, xs, u, a, plant.measure()

@@ -63,6 +63,8 @@ def emulator_args(scn: Scenario, link: str) -> list:
     for key in EMULATOR_KEYS:
         if key in e:
             args += ['--' + key.replace('_', '-'), str(e[key])]
+    if scn.faults:
+        args += ['--faults', yaml.safe_dump(scn.faults, default_flow_style=True).strip()]
     return args
 
 

@@ -49,6 +49,7 @@ class Scenario:
     controller: dict = field(default_factory=dict)
     estimator: dict = field(default_factory=dict)
     bridge: dict = field(default_factory=dict)
+    faults: list = field(default_factory=list)
 
     @property
     def sections(self) -> dict:
@@ -179,6 +180,8 @@ def scenario_mapping(scn: Scenario) -> dict:
                           else [list(r) for r in scn.open_loop])
     if scn.bridge:
         d['bridge'] = copy.deepcopy(scn.bridge)
+    if scn.faults:
+        d['faults'] = copy.deepcopy(scn.faults)
     return {k: v for k, v in d.items() if v not in ({}, '')}
 
 
@@ -200,7 +203,8 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
     if not isinstance(data, Mapping):
         raise ConfigError(f'{where}: expected a mapping at the top level')
     check_keys(data, ('name', 'description', 'duration', 'rate_hz', 'seed', 'plant', 'safety',
-                      'open_loop', 'reference', 'controller', 'estimator', 'bridge'), where)
+                      'open_loop', 'reference', 'controller', 'estimator', 'bridge', 'faults'),
+               where)
     data = dict(data)
     data.update({k: v for k, v in overrides.items() if v is not None})
     seed = data.get('seed', 0)
@@ -227,6 +231,7 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
         controller=dict(data.get('controller') or {}),
         estimator=dict(data.get('estimator') or {}),
         bridge=dict(data.get('bridge') or {}),
+        faults=copy.deepcopy(data.get('faults') or []),
     )
     if scn.open_loop and scn.controller:
         raise ConfigError(f'{where}: give either open_loop or controller, not both')
@@ -239,9 +244,20 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
             scn.estimator_config()
         if scn.bridge:
             _check_bridge(scn)
+        _check_faults(scn)
     except ConfigError as exc:
         raise ConfigError(f'{where}: {exc}') from None
     return scn
+
+
+def _check_faults(scn: Scenario) -> None:
+    """The ``faults:`` list: each entry checked (:func:`trms_bridge.faults.parse_faults`); the
+    device emulator injects them, so they need one."""
+    from trms_bridge.faults import parse_faults
+    faults = parse_faults(scn.faults)
+    if faults and not scn.emulated:
+        raise ConfigError(f'faults: injected by the device emulator; give bridge: {{port: '
+                          f'{EMULATOR}}} (a real rig\'s faults are its own)')
 
 
 def _check_bridge(scn: Scenario) -> None:

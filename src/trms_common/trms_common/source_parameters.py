@@ -23,6 +23,12 @@ SAFETY_PARAMETERS = (
           'rad', length=(2,), live=True, scenario=SAFETY),
     Param('yaw_envelope', [-2.9, 2.9], 'yaw outside [low, high] -> 0 V and a latched fault',
           'rad', length=(2,), live=True, scenario=SAFETY),
+    Param('max_rate', 20.0, 'an angle moving faster than this between two samples (an encoder '
+          'glitch) -> 0 V and a latched fault (0: no check)', 'rad/s', low=0.0, live=True,
+          scenario=SAFETY),
+    Param('stuck_timeout', 1.0, 'an angle reading the same for this long while its rotor is '
+          'at u_max (a stuck encoder) -> 0 V and a latched fault (0: no check)', 's', low=0.0,
+          live=True, scenario=SAFETY),
 )
 
 # What both sources of samples declare: the run's rate and length, the safety limits, the

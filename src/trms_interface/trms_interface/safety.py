@@ -11,6 +11,13 @@ it which voltages may be applied. Rules:
 - e-stop: 0 V and a latched fault;
 - more writers on the command topic than the run expects (a second controller started by
   mistake, a stray node): 0 V and a latched fault that names them (:meth:`writers_fault`);
+- plausibility, sample by sample (:meth:`sample`, on the samples' own clock): an angle that
+  moves faster than ``max_rate`` between two samples (an encoder glitch: no beam moves so
+  fast), or that reads exactly the same for ``stuck_timeout`` while its rotor is driven at
+  ``u_max`` (a stuck encoder: the controller chasing a reading that cannot change): 0 V and a
+  latched fault that says which;
+- the device restarted (the bridge: its encoders lost their zero): 0 V and a latched fault
+  (:meth:`device_fault`);
 - :meth:`reset_faults` clears latched faults, unless the angle is still outside the envelope.
 """
 from __future__ import annotations
@@ -38,12 +45,15 @@ class SafetyConfig:
     latch_watchdog: bool = True
     pitch_envelope: Limits = field(default_factory=lambda: Limits(-1.1, 1.1))
     yaw_envelope: Limits = field(default_factory=lambda: Limits(-2.9, 2.9))
+    max_rate: float = 20.0          # rad/s; 0: no check
+    stuck_timeout: float = 1.0      # s; 0: no check
 
     @classmethod
     def from_values(cls, u_max, watchdog_timeout, latch_watchdog, pitch_envelope,
-                    yaw_envelope) -> 'SafetyConfig':
+                    yaw_envelope, max_rate=20.0, stuck_timeout=1.0) -> 'SafetyConfig':
         """A checked configuration from the parameter values (u_max V, watchdog_timeout s,
-        latch_watchdog, the envelopes as (low, high) in rad); ConfigError naming a bad one."""
+        latch_watchdog, the envelopes as (low, high) in rad, max_rate rad/s, stuck_timeout
+        s); ConfigError naming a bad one."""
         if not isinstance(latch_watchdog, bool):
             raise ConfigError(f'latch_watchdog: expected true or false, got {latch_watchdog!r}')
         return cls(
@@ -53,13 +63,15 @@ class SafetyConfig:
             latch_watchdog=latch_watchdog,
             pitch_envelope=Limits.parse(list(pitch_envelope), 'pitch_envelope'),
             yaw_envelope=Limits.parse(list(yaw_envelope), 'yaw_envelope'),
+            max_rate=as_float(max_rate, 'max_rate', minimum=0.0),
+            stuck_timeout=as_float(stuck_timeout, 'stuck_timeout', minimum=0.0),
         )
 
 
 class SafetySupervisor:
     """Decides the applied voltages from the latest command and the fault state."""
 
-    FAULTS = ('watchdog', 'envelope', 'estop', 'writers')
+    FAULTS = ('watchdog', 'envelope', 'estop', 'writers', 'implausible', 'device')
 
     def __init__(self, config: SafetyConfig):
         self.config = config
@@ -82,6 +94,14 @@ class SafetySupervisor:
         self.envelope_trips = 0
         self.saturated_steps = 0
         self.zeroed_steps = 0
+        self.implausible = False        # an encoder glitch or a stuck encoder (latched)
+        self.implausible_why = ''
+        self.implausible_trips = 0
+        self.device = False             # the device restarted (latched)
+        self.device_why = ''
+        self.device_trips = 0
+        self._last = None               # the last sample: (time, pitch, yaw)
+        self._still = [0.0, 0.0]        # per axis, since when it reads the same, driven at u_max
 
     # -- inputs -------------------------------------------------------------------------------
     def command(self, t: float, u1: float, u2: float) -> bool:
@@ -117,6 +137,41 @@ class SafetySupervisor:
             self.writer_names = names
         self.writers = True
 
+    def sample(self, t: float, pitch: float, yaw: float) -> None:
+        """The plausibility check of one sample at its own time ``t`` (s: the sample's
+        instant, not when it was received), its angles (rad): latches ``implausible``."""
+        last, self._last = self._last, (t, pitch, yaw)
+        if last is None:
+            self._still = [t, t]
+            return
+        dt = t - last[0]
+        if dt <= 0.0:
+            return
+        cfg = self.config
+        for i, (axis, a, b) in enumerate((('pitch', last[1], pitch), ('yaw', last[2], yaw))):
+            moved = abs(b - a)
+            if cfg.max_rate > 0.0 and moved > cfg.max_rate * dt:
+                self._implausible(f'{axis} moved {moved:.3g} rad in {1e3 * dt:.3g} ms '
+                                  f'(over max_rate {cfg.max_rate:g} rad/s: an encoder glitch?)')
+            if moved != 0.0 or abs(self.u[i]) < cfg.u_max:
+                self._still[i] = t
+            elif cfg.stuck_timeout > 0.0 and t - self._still[i] >= cfg.stuck_timeout:
+                self._implausible(f'{axis} read {b:.4f} rad for {t - self._still[i]:.3g} s '
+                                  f'with its rotor at {cfg.u_max:g} V (a stuck encoder?)')
+
+    def _implausible(self, why: str) -> None:
+        if not self.implausible:
+            self.implausible_trips += 1
+            self.implausible_why = why
+        self.implausible = True
+
+    def device_fault(self, why: str) -> None:
+        """Latch the device fault (the device restarted: ``why``)."""
+        if not self.device:
+            self.device_trips += 1
+            self.device_why = why
+        self.device = True
+
     def reset_faults(self, pitch: float, yaw: float, t: float) -> tuple:
         """Clear latched faults. Returns (success, message)."""
         if not self._inside(pitch, yaw):
@@ -124,6 +179,8 @@ class SafetySupervisor:
                            'move the beam back inside before resetting')
         cleared = [n for n in self.FAULTS if self.active(n)]
         self.watchdog = self.envelope = self.estopped = self.writers = False
+        self.implausible = self.device = False
+        self._last = None
         # A fresh start: the watchdog re-arms on the next valid command.
         self.last_valid_time = None
         self.u = (0.0, 0.0)
@@ -132,12 +189,14 @@ class SafetySupervisor:
     def active(self, name: str) -> bool:
         """Whether the fault ``name`` (one of :attr:`FAULTS`) is active."""
         return {'watchdog': self.watchdog, 'envelope': self.envelope,
-                'estop': self.estopped, 'writers': self.writers}[name]
+                'estop': self.estopped, 'writers': self.writers,
+                'implausible': self.implausible, 'device': self.device}[name]
 
     @property
     def faulted(self) -> bool:
         """Whether any fault holds the output at 0 V."""
-        return self.watchdog or self.envelope or self.estopped or self.writers
+        return (self.watchdog or self.envelope or self.estopped or self.writers
+                or self.implausible or self.device)
 
     def _inside(self, pitch: float, yaw: float) -> bool:
         pe, ye = self.config.pitch_envelope, self.config.yaw_envelope
@@ -164,17 +223,20 @@ class SafetySupervisor:
     def fault_text(self) -> str:
         """The active faults in words ('none' when there is none), the extra command writers
         named."""
-        active = [f'writers ({self.writer_names})' if n == 'writers' else n
-                  for n in self.FAULTS if self.active(n)]
+        said = {'writers': f'writers ({self.writer_names})',
+                'implausible': f'implausible ({self.implausible_why})',
+                'device': f'device ({self.device_why})'}
+        active = [said.get(n, n) for n in self.FAULTS if self.active(n)]
         return ', '.join(active) if active else 'none'
 
 
 class BatchSafety:
     """:class:`SafetySupervisor`'s rules for a batch of N in-process runs at once, on arrays
     (:mod:`trms_bringup.batch`): a rejected (non-finite) command holds the last valid one, a
-    valid one is clamped; no voltage before the first valid command; the watchdog and the
-    angle envelope latch 0 V per run. E-stops and fault resets come from a graph's topics and
-    services, which a batch has not. A test holds it to the supervisor's output, run by run."""
+    valid one is clamped; no voltage before the first valid command; the watchdog, the
+    angle envelope and the plausibility check (:meth:`sample`) latch 0 V per run. E-stops,
+    fault resets and device restarts come from a graph's topics, services and rig, which a
+    batch has not. A test holds it to the supervisor's output, run by run."""
 
     def __init__(self, config: SafetyConfig, runs: int):
         self.config = config
@@ -188,6 +250,9 @@ class BatchSafety:
         self.last_valid_time = np.full(n, -math.inf)      # -inf: no valid command yet
         self.watchdog = np.zeros(n, dtype=bool)
         self.envelope = np.zeros(n, dtype=bool)
+        self.implausible = np.zeros(n, dtype=bool)
+        self._last = None               # the last sample: (t, pitch, yaw)
+        self._still = None              # per axis and run, since when it reads the same at u_max
 
     def command(self, t: float, u1, u2) -> None:
         """A new command per run at ``t`` (s): a non-finite one is rejected (the last valid one
@@ -203,10 +268,31 @@ class BatchSafety:
     def output(self, t: float, pitch, yaw) -> tuple:
         """The voltages to apply per run at ``t`` given the angles (rad): 0 V before the first
         valid command and while a run's watchdog or envelope fault holds."""
-        pe, ye = self.config.pitch_envelope, self.config.yaw_envelope
+        cfg = self.config
+        pe, ye = cfg.pitch_envelope, cfg.yaw_envelope
         inside = (pe.low <= pitch) & (pitch <= pe.high) & (ye.low <= yaw) & (yaw <= ye.high)
         self.envelope |= ~inside
         armed = self.last_valid_time > -math.inf
-        self.watchdog |= armed & (t - self.last_valid_time > self.config.watchdog_timeout + 1e-12)
-        off = self.watchdog | self.envelope | ~armed
+        self.watchdog |= armed & (t - self.last_valid_time > cfg.watchdog_timeout + 1e-12)
+        off = self.watchdog | self.envelope | self.implausible | ~armed
         return np.where(off, 0.0, self.u[0]), np.where(off, 0.0, self.u[1])
+
+    def sample(self, t: float, pitch, yaw) -> None:
+        """:meth:`SafetySupervisor.sample`'s rules, per run (angles arrays of the runs, rad)."""
+        pitch, yaw = np.asarray(pitch, float), np.asarray(yaw, float)
+        last, self._last = self._last, (t, pitch, yaw)
+        if last is None:
+            self._still = np.full((2, self.runs), t)
+            return
+        dt = t - last[0]
+        if dt <= 0.0:
+            return
+        cfg = self.config
+        for i, (a, b) in enumerate(((last[1], pitch), (last[2], yaw))):
+            moved = np.abs(b - a)
+            if cfg.max_rate > 0.0:
+                self.implausible |= moved > cfg.max_rate * dt
+            self._still[i] = np.where((moved != 0.0) | (np.abs(self.u[i]) < cfg.u_max), t,
+                                      self._still[i])
+            if cfg.stuck_timeout > 0.0:
+                self.implausible |= t - self._still[i] >= cfg.stuck_timeout

@@ -32,6 +32,7 @@ from trms_common.gate import graph_missing, missing_peers, resolve_names, StartG
 from trms_common.ros_ready import announce
 from trms_common.ros_parameters import watch_parameters
 from trms_common.slack import in_slack, slack_task
+from trms_common.source_parameters import SAFETY_PARAMETERS
 
 from .safety import SafetyConfig
 
@@ -44,8 +45,7 @@ DIAG_COST_S = 0.35e-3
 
 def safety_config_from_params(p: dict) -> SafetyConfig:
     """The safety limits from the node's parameters."""
-    return SafetyConfig.from_values(p['u_max'], p['watchdog_timeout'], p['latch_watchdog'],
-                                    p['pitch_envelope'], p['yaw_envelope'])
+    return SafetyConfig.from_values(*(p[q.name] for q in SAFETY_PARAMETERS))
 
 
 def safety_values(s) -> dict:
@@ -55,7 +55,10 @@ def safety_values(s) -> dict:
             'clamped_commands': s.clamped, 'saturated_steps': s.saturated_steps,
             'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog,
             'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped,
-            'writers': s.writers, 'command_writers': s.writer_names}
+            'writers': s.writers, 'command_writers': s.writer_names,
+            'implausible': s.implausible, 'implausible_trips': s.implausible_trips,
+            'implausible_why': s.implausible_why, 'device_restarted': s.device,
+            'device_restarts': s.device_trips}
 
 
 class SourceNode(Node):

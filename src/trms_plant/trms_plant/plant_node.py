@@ -252,6 +252,7 @@ class PlantNode(SourceNode):
                 and self.safety.last_valid_time is not None):
             self.late_commands += 1
         self.publish_sample()
+        self.safety.sample(t, self.y[0], self.y[1])
         self.u = self.safety.output(t, self.y[0], self.y[1])
         self.step_due = True
         self.next_sample_ns = deadline + period
@@ -293,6 +294,7 @@ class PlantNode(SourceNode):
         the applied-command message (published here unless ``publish`` is false)."""
         t = self.k * self.period_ns * 1e-9
         stamp = self.t0_ns + self.k * self.period_ns
+        self.safety.sample(t, self.y[0], self.y[1])
         u = self.safety.output(t, self.y[0], self.y[1])
         applied = self.w_applied.fill(stamp, u)
         if publish:
