@@ -55,6 +55,10 @@
     pitch_envelope: [-1.1, 1.1]
     # yaw outside [low, high] -> 0 V and a latched fault [rad]; 2 numbers; live
     yaw_envelope: [-2.9, 2.9]
+    # an angle moving faster than this between two samples (an encoder glitch) -> 0 V and a latched fault (0: no check) [rad/s]; >= 0; live
+    max_rate: 20.0
+    # an angle reading the same for this long while its rotor is at u_max (a stuck encoder) -> 0 V and a latched fault (0: no check) [s]; >= 0; live
+    stuck_timeout: 1.0
     # the nodes sample 0 waits for, by name (relative to the namespace, or absolute; separated by commas or spaces): each announced, every link among them matched. The start_*_peers counts add to it
     start_nodes: ""
     # measurement subscribers to wait for before sample 0; >= 0

@@ -354,6 +354,7 @@ class BridgeNode(SourceNode):
             self.rest = []
             return
         self.core.calibration = Calibration(pitch, yaw)
+        self.core.safety.rebase()
         self.zeroed = True
         self.get_logger().info(f'zeroed at rest: pitch offset {pitch.offset}, '
                                f'yaw offset {yaw.offset} counts')

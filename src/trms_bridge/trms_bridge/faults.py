@@ -24,6 +24,7 @@ plant, :class:`LinkAudit` the check that no corrupted command is ever applied.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -243,18 +244,20 @@ class LinkAudit:
     it sent them (before the link) and the device's SENSOR frames as it sent them say, sample
     by sample, which ACTUATOR frame the device applied and what it applied; an applied voltage
     that is neither 0 V nor that frame's (clamped to the device's limit) is counted in
-    :attr:`corrupted_applied`. Also the samples of 0 V at the motors (``off_us``: the device
-    times (us) at which the applied voltages became 0 V after not being so)."""
+    :attr:`corrupted_applied`. Also when the motors went to 0 V and back (``off_us``,
+    ``on_us``: the run's time, us, of the SENSOR frames that first said so; ``clock()`` gives
+    the run's time in s; the last 20 of each are kept)."""
 
-    def __init__(self, u_limit_mv: int):
+    def __init__(self, u_limit_mv: int, clock):
         self.limit = int(u_limit_mv)
+        self.clock = clock
         self.host = pr.FrameDecoder()
         self.device = pr.FrameDecoder()
         self.sent = {}                  # seq -> (main mV, tail mV) enabled, as sent
         self.corrupted_applied = 0
         self.checked = 0
-        self.off_us = []
-        self.on_us = []
+        self.off_us = deque(maxlen=20)
+        self.on_us = deque(maxlen=20)
         self._off = True
 
     def host_bytes(self, data: bytes) -> None:
@@ -277,10 +280,8 @@ class LinkAudit:
                 continue
             applied = (s.applied_main_mv, s.applied_tail_mv)
             off = applied == (0, 0)
-            if off and not self._off:
-                self.off_us.append(s.device_time_us)
-            elif not off and self._off:
-                self.on_us.append(s.device_time_us)
+            if off != self._off:
+                (self.off_us if off else self.on_us).append(int(round(self.clock() * 1e6)))
             self._off = off
             if off:
                 continue
@@ -298,7 +299,7 @@ class LinkAudit:
     def counters(self) -> dict:
         """The audit's findings."""
         return {'corrupted_applied': self.corrupted_applied, 'applied_checked': self.checked,
-                'outputs_off_us': self.off_us[-20:], 'outputs_on_us': self.on_us[-20:]}
+                'outputs_off_us': list(self.off_us), 'outputs_on_us': list(self.on_us)}
 
 
 class FaultSession:
@@ -316,7 +317,7 @@ class FaultSession:
                                                         cal.yaw.counts_per_turn), self.time)
         device.plant = self.plant
         self.injector = FaultInjector(faults, rng)
-        self.audit = LinkAudit(int(round(device.u_limit * 1000)))
+        self.audit = LinkAudit(int(round(device.u_limit * 1000)), self.time)
 
     def time(self) -> float:
         """Seconds since the run started."""

@@ -159,6 +159,11 @@ class SafetySupervisor:
                 self._implausible(f'{axis} read {b:.4f} rad for {t - self._still[i]:.3g} s '
                                   f'with its rotor at {cfg.u_max:g} V (a stuck encoder?)')
 
+    def rebase(self) -> None:
+        """The angles' zero changed (the encoders zeroed): the next sample starts the
+        plausibility check afresh instead of reading the change as a jump."""
+        self._last = None
+
     def _implausible(self, why: str) -> None:
         if not self.implausible:
             self.implausible_trips += 1
