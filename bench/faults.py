@@ -66,7 +66,7 @@ def scenario(name: str, faults: list, device: str, duration: float) -> dict:
     d = yaml.safe_load((ROOT / 'config/scenarios/rig_emulated_step.yaml').read_text())
     d['name'] = name
     d['duration'] = duration
-    d['bridge']['emulator'] = dict(d['bridge']['emulator'], device=device)
+    d['bridge']['emulator'] = dict(d['bridge']['emulator'], device=device, audit=True)
     if faults:
         d['faults'] = faults
     return d
@@ -172,7 +172,7 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
     from trms_analysis.bag import read_bag, run_data
     from trms_bringup.reproduce import bound_checks, describe, violations
     run_dir = out / f'{name}_{device}'
-    duration = DURATION if kind is None else 30.0     # a host's fault ends the run early
+    duration = 30.0 if kind == 'kill' else DURATION   # a kill ends the run early
     path = out / f'{name}_{device}.yaml'
     path.write_text(yaml.safe_dump(scenario(name, faults, device, duration), sort_keys=False))
     cmd = [str(ROOT / 'trms'), 'run', str(path), '--out', str(run_dir), '--quiet']
@@ -184,9 +184,6 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
             ticks = int(Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[19])
             return int(ticks / os.sysconf('SC_CLK_TCK') * 1e9)
         did = act(kind, proc, run_dir, started)
-        if kind in ('disk', 'starve'):
-            time.sleep(6.0)                   # the run goes on after it
-            proc.send_signal(signal.SIGINT)
     try:
         _, err = proc.communicate(timeout=120)
     except subprocess.TimeoutExpired:
@@ -202,20 +199,33 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
         t0_us = int(faults[0]['t0'] * 1e6)
     elif did.get('at_ns') and start is not None:
         t0_us = (did['at_ns'] - start) // 1000
-    offs = [t for t in c.get('outputs_off_us', []) if t0_us is not None and t >= t0_us]
+    # the faults that are about the outputs; a full disk is not (the run ends at 0 V)
+    outputs = kind != 'disk'
+    offs = [t for t in c.get('outputs_off_us', []) if outputs and t0_us is not None
+            and t >= t0_us]
     period_us = 1000
-    entry['time_to_0v_ms'] = (round((offs[0] - period_us - t0_us) / 1000, 2)
+    # a frame says what the period before it applied: 0 V from a period before the frame
+    entry['time_to_0v_ms'] = (max(0.0, round((offs[0] - period_us - t0_us) / 1000, 2))
                               if offs and t0_us is not None else None)
+    ons = [t for t in c.get('outputs_on_us', []) if offs and t > offs[0]]
+    # the intervals (ms after the fault) in which the rotors were driven again
+    entry['driven_after_0v_ms'] = [
+        [round((a - period_us - t0_us) / 1000, 1),
+         round((min([o for o in offs if o > a] or [None]) or 0) / 1000 - t0_us / 1000 - 1, 1)
+         if [o for o in offs if o > a] else None] for a in ons]
     entry['corrupted_applied'] = c.get('corrupted_applied')
     entry['applied_checked'] = c.get('applied_checked')
     entry['device_frames_dropped'] = (c.get('crc_errors', 0) + c.get('bad_headers', 0)) if c \
         else None
-    ons = [t for t in c.get('outputs_on_us', []) if offs and t > offs[0]]
-    entry['recovered'] = bool(ons) if offs else None
+    # recovered: driving at the end of the run (the last change after the fault an on)
+    entry['recovered'] = (bool(ons) and max(ons) > max(offs)) if offs else None
     summary = run_dir / 'summary.json'
     diag = json.loads(summary.read_text()).get('plant_diagnostics', {}) if summary.is_file() \
         else {}
-    entry['latched'] = diag.get('faults')
+    entry['latched'] = [k for k in ('watchdog', 'envelope', 'estop', 'writers', 'implausible',
+                                    'device_restarted') if diag.get(k) == 'True']
+    if diag.get('implausible') == 'True':
+        entry['implausible_why'] = diag.get('implausible_why')
     entry['device_flags'] = diag.get('device_flags')
     entry['host_frames_dropped'] = diag.get('crc_errors')
     try:
@@ -247,9 +257,11 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
         said = [ln for ln in log.read_text().splitlines() if 'recording stopped' in ln] \
             if log.is_file() else []
         entry['recorder_said'] = said[:1]
-        entry['on_time_fraction'] = diag.get('on_time_fraction')
+        entry['on_time_fraction'] = diag.get('loop_on_time_fraction')
     if kind == 'starve':
-        entry['on_time_fraction'] = diag.get('on_time_fraction')
+        entry['on_time_fraction'] = diag.get('loop_on_time_fraction')
+        if did.get('until_ns'):
+            entry['starved_ms'] = round((did['until_ns'] - did['at_ns']) * 1e-6, 1)
         entry['host_watchdog_trips'] = diag.get('watchdog_trips')
     return entry
 

@@ -81,6 +81,9 @@ class Rig:
                 self.backlog += wire
             elif state == 'on':
                 wire, self.backlog = self.backlog + wire, b''
+                # the bridge takes what came, then the controller answers (a node of its
+                # own): after a backlog, the bridge has taken every waiting sample first
+                taken = []
                 for f in self.host_rx.feed(wire):
                     if not isinstance(f.body, pr.Sensor):
                         continue
@@ -88,8 +91,9 @@ class Rig:
                     s = self.core.on_sensor(f.body, t, int(t * 1e9))
                     if s.actuator is not None:
                         out += self._sent(t, s.actuator)
-                    u = command(t, s.angles)
-                    self.core.command(t, s.stamp_ns, *u)
+                    taken.append(s)
+                for s in taken:
+                    self.core.command(t, s.stamp_ns, *command(t, s.angles))
                     r = self.core.reply(t, s.stamp_ns)
                     if r is not None:
                         out += self._sent(t, r)
@@ -181,18 +185,18 @@ def test_the_host_gone_leaves_the_device_at_zero_volts_within_its_watchdog(devic
 
 @pytest.mark.parametrize('device', DEVICES)
 def test_a_device_reset_is_latched_and_nothing_drives_with_the_stale_zero(device):
-    t0 = 1.0
+    t0 = 1.2                        # past the device's first second (its BOOT flag)
     rig = Rig([{'kind': 'reset', 't0': t0}], device, plant={'locked': 'none'})
     rig.run(0.5, command=lambda t, y: (1.6, 0.0))
-    rig.run(1.5, command=lambda t, y: (1.6, 0.0))       # the beam is up when the device resets
+    rig.run(2.0, command=lambda t, y: (1.6, 0.0))       # the beam is up when the device resets
     core = rig.core
     assert rig.session.injector.resets_done == 1
     assert core.restarts == 1 and core.rehome and core.safety.device
     assert 'restarted' in core.safety.fault_text()
-    assert not rig.on_during(t0, 2.0)
+    assert not rig.on_during(t0, 2.5)
     # every frame after the restart went out disabled
     assert not [t for t, on in rig.sent_enabled if t >= t0 and on]
-    ok, _ = core.reset_faults(2.0)
+    ok, _ = core.reset_faults(2.5)
     assert ok and not core.safety.faulted
 
 
@@ -233,17 +237,26 @@ def test_a_stuck_encoder_under_a_saturated_rotor_faults_to_zero_volts(device):
 
 @pytest.mark.parametrize('device', DEVICES)
 @pytest.mark.parametrize('pause_ms', [60, 150])
-def test_a_starved_host_the_device_zeroes_and_the_loop_recovers(device, pause_ms):
-    """The whole host held up (the bridge and the controller): the device's watchdog puts 0 V
-    after watchdog_ms; when the host runs again it takes the samples that waited, each
-    answered, so its own watchdog sees commands come and does not trip: the loop resumes."""
+def test_a_starved_host_zeroes_the_device_and_latches_only_past_the_host_watchdog(device,
+                                                                                  pause_ms):
+    """The whole host held up (the bridge and the controller, a competing process of a higher
+    priority): the device's watchdog puts 0 V after watchdog_ms. When the host runs again the
+    bridge takes the samples that waited before any command comes: held up longer than its
+    own watchdog_timeout (0.1 s), its watchdog trips and latches until /trms/reset_faults; held
+    up less, the loop resumes at once."""
     rig = Rig([], device)
     t1 = 1.0 + pause_ms / 1000
     rig.run(2.0, host=lambda t: 'paused' if 1.0 <= t < t1 else 'on')
     off = rig.first_off_after(1.0)
     assert WATCHDOG_MS / 1000 <= off - 1.0 <= WATCHDOG_MS / 1000 + PERIOD + 1e-9
-    assert rig.on_during(t1, t1 + 2 * PERIOD + 1e-9)
-    assert not rig.core.safety.faulted
+    if pause_ms < 100:
+        assert rig.on_during(t1, t1 + 2 * PERIOD + 1e-9)
+        assert not rig.core.safety.faulted
+        return
+    assert rig.core.safety.watchdog and not rig.on_during(off, 2.0)
+    ok, _ = rig.core.reset_faults(2.0)
+    rig.run(0.1)
+    assert ok and rig.on_during(2.0, 2.1)
 
 
 @pytest.mark.parametrize('device', DEVICES)

@@ -198,6 +198,7 @@ class BridgeCore:
                                  '/trms/reset_faults')
         self.clock.reset()
         self.rehome = True
+        self.running_seen = False           # the new device's first second: its BOOT flag
 
     def _restart_seen(self, s: pr.Sensor) -> str:
         """Why frame ``s`` says the device restarted ('' if it does not): its clock went back

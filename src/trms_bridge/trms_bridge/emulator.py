@@ -295,6 +295,10 @@ def main(argv=None) -> int:
                     help="faults to inject on the link and the encoders: a scenario's faults "
                          'list as YAML, e.g. "[{kind: stall, t0: 2, duration: 0.2, direction: '
                          'to_device}]" (trms_bridge.faults)')
+    ap.add_argument('--audit', action='store_true',
+                    help='audit the link without faults: that no period is driven with a '
+                         'voltage the host did not send, and when the outputs went to 0 V '
+                         '(as --faults does; in the counters printed at the end)')
     ap.add_argument('--spin-us', type=int, default=SPIN_US,
                     help='wait the last microseconds before a sample on the CPU, not asleep, so '
                          'that samples go out on time as a device\'s would (0: sleep only)')
@@ -305,8 +309,8 @@ def main(argv=None) -> int:
         make = FirmwareDevice if args.device == 'firmware' else DeviceEmulator
         device = make(build_plant(args.plant, args.seed), cal, args.rate, args.watchdog_ms)
         faults = None
-        if args.faults:
-            faults = FaultSession(device, parse_faults(_yaml(args.faults, '--faults'),
+        if args.faults or args.audit:
+            faults = FaultSession(device, parse_faults(_yaml(args.faults or '[]', '--faults'),
                                                        '--faults'),
                                   np.random.default_rng([args.seed, 38]))
     except (ConfigError, FirmwareError) as exc:
@@ -321,7 +325,7 @@ def main(argv=None) -> int:
     if args.rt_priority and sched.startswith('normal'):
         print(f'emulator: --rt-priority {args.rt_priority}: {sched}', flush=True)
     if faults is not None:
-        print(f'emulator: faults: {args.faults}', flush=True)
+        print(f'emulator: faults: {args.faults or "none"} (the link audited)', flush=True)
     counters = run(device, args.link, args.duration, args.spin_us, faults=faults)
     print(f'emulator: stopped: {counters}', flush=True)
     return 0

@@ -61,7 +61,9 @@ def emulator_args(scn: Scenario, link: str) -> list:
             '--counts-per-turn', str(counts),
             '--plant', yaml.safe_dump(plant, default_flow_style=True).strip()]
     for key in EMULATOR_KEYS:
-        if key in e:
+        if key == 'audit':
+            args += ['--audit'] if e.get('audit') else []
+        elif key in e:
             args += ['--' + key.replace('_', '-'), str(e[key])]
     if scn.faults:
         args += ['--faults', yaml.safe_dump(scn.faults, default_flow_style=True).strip()]

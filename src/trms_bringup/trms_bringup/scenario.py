@@ -28,7 +28,7 @@ RT_PRIORITY = 10                 # SCHED_FIFO priority of a realtime graph's sam
 EMULATOR = 'emulator'            # bridge.port: the device emulator on a pty, run with the graph
 EMULATOR_LINK = '/tmp/trms-rig-emulator'    # its port when the launch file starts it
 BRIDGE_KEYS = ('port', 'calibration', 'emulator') + scenario_keys(BRIDGE_PARAMETERS, 'bridge')
-EMULATOR_KEYS = ('pitch_offset', 'yaw_sign', 'watchdog_ms', 'device')
+EMULATOR_KEYS = ('pitch_offset', 'yaw_sign', 'watchdog_ms', 'device', 'audit')
 SAFETY_KEYS = scenario_keys(SAFETY_PARAMETERS, 'safety')
 
 

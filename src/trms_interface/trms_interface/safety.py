@@ -14,8 +14,8 @@ it which voltages may be applied. Rules:
 - plausibility, sample by sample (:meth:`sample`, on the samples' own clock): an angle that
   moves faster than ``max_rate`` between two samples (an encoder glitch: no beam moves so
   fast), or that reads exactly the same for ``stuck_timeout`` while its rotor is driven at
-  ``u_max`` (a stuck encoder: the controller chasing a reading that cannot change): 0 V and a
-  latched fault that says which;
+  ``u_max`` (its applied voltage: a stuck encoder, the controller chasing a reading that cannot
+  change): 0 V and a latched fault that says which;
 - the device restarted (the bridge: its encoders lost their zero): 0 V and a latched fault
   (:meth:`device_fault`);
 - :meth:`reset_faults` clears latched faults, unless the angle is still outside the envelope.
@@ -80,6 +80,7 @@ class SafetySupervisor:
     def reset(self) -> None:
         """Forget commands, faults and counters."""
         self.u = (0.0, 0.0)
+        self.applied = (0.0, 0.0)       # the last output
         self.last_valid_time: float | None = None
         self.watchdog = False
         self.envelope = False
@@ -153,7 +154,7 @@ class SafetySupervisor:
             if cfg.max_rate > 0.0 and moved > cfg.max_rate * dt:
                 self._implausible(f'{axis} moved {moved:.3g} rad in {1e3 * dt:.3g} ms '
                                   f'(over max_rate {cfg.max_rate:g} rad/s: an encoder glitch?)')
-            if moved != 0.0 or abs(self.u[i]) < cfg.u_max:
+            if moved != 0.0 or abs(self.applied[i]) < cfg.u_max:
                 self._still[i] = t
             elif cfg.stuck_timeout > 0.0 and t - self._still[i] >= cfg.stuck_timeout:
                 self._implausible(f'{axis} read {b:.4f} rad for {t - self._still[i]:.3g} s '
@@ -219,10 +220,12 @@ class SafetySupervisor:
             self.watchdog_trips += 1
         if self.faulted or lv is None:
             self.zeroed_steps += 1
-            return (0.0, 0.0)
+            self.applied = (0.0, 0.0)
+            return self.applied
         um = self.config.u_max
         if abs(self.u[0]) >= um or abs(self.u[1]) >= um:
             self.saturated_steps += 1
+        self.applied = self.u
         return self.u
 
     def fault_text(self) -> str:
@@ -256,6 +259,7 @@ class BatchSafety:
         self.watchdog = np.zeros(n, dtype=bool)
         self.envelope = np.zeros(n, dtype=bool)
         self.implausible = np.zeros(n, dtype=bool)
+        self.applied = (np.zeros(n), np.zeros(n))      # the last output
         self._last = None               # the last sample: (t, pitch, yaw)
         self._still = None              # per axis and run, since when it reads the same at u_max
 
@@ -280,7 +284,8 @@ class BatchSafety:
         armed = self.last_valid_time > -math.inf
         self.watchdog |= armed & (t - self.last_valid_time > cfg.watchdog_timeout + 1e-12)
         off = self.watchdog | self.envelope | self.implausible | ~armed
-        return np.where(off, 0.0, self.u[0]), np.where(off, 0.0, self.u[1])
+        self.applied = (np.where(off, 0.0, self.u[0]), np.where(off, 0.0, self.u[1]))
+        return self.applied
 
     def sample(self, t: float, pitch, yaw) -> None:
         """:meth:`SafetySupervisor.sample`'s rules, per run (angles arrays of the runs, rad)."""
@@ -297,7 +302,7 @@ class BatchSafety:
             moved = np.abs(b - a)
             if cfg.max_rate > 0.0:
                 self.implausible |= moved > cfg.max_rate * dt
-            self._still[i] = np.where((moved != 0.0) | (np.abs(self.u[i]) < cfg.u_max), t,
-                                      self._still[i])
+            self._still[i] = np.where((moved != 0.0) | (np.abs(self.applied[i]) < cfg.u_max),
+                                      t, self._still[i])
             if cfg.stuck_timeout > 0.0:
                 self.implausible |= t - self._still[i] >= cfg.stuck_timeout
