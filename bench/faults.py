@@ -56,7 +56,8 @@ def cases() -> list:
     out += [('device_reset', [{'kind': 'reset', 't0': T0}], None),
             ('encoder_glitch', [{'kind': 'encoder_glitch', 't0': T0, 'axis': 'pitch',
                                  'counts': 300}], None),
-            ('encoder_stuck', [{'kind': 'encoder_stuck', 't0': T0, 'axis': 'pitch'}], None),
+            # stuck from before the step: the controller chases the step it cannot see
+            ('encoder_stuck', [{'kind': 'encoder_stuck', 't0': 1.5, 'axis': 'pitch'}], None),
             ('host_sigkill', [], 'kill'), ('disk_full', [], 'disk'),
             ('host_starved_100ms', [], 'starve')]
     return out
@@ -140,9 +141,15 @@ def act(kind: str, proc: subprocess.Popen, run_dir: Path, emulator_start) -> dic
         time.sleep(0.005)
     host = pids_of(run_dir, 'container')[0]
     if kind == 'kill':
+        # the launcher held meanwhile: it would stop the emulator at once, and a device is not
+        # stopped by its host's death
+        os.kill(proc.pid, signal.SIGSTOP)
         t = time.monotonic_ns()
         os.kill(host, signal.SIGKILL)
-        return {'at_ns': t, 'wall_ns': time.time_ns()}
+        wall = time.time_ns()
+        time.sleep(0.5)
+        os.kill(proc.pid, signal.SIGCONT)
+        return {'at_ns': t, 'wall_ns': wall}
     if kind == 'disk':
         size = sum(f.stat().st_size for f in (run_dir / 'bag').glob('*.mcap'))
         t = time.monotonic_ns()
@@ -199,15 +206,17 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
         t0_us = int(faults[0]['t0'] * 1e6)
     elif did.get('at_ns') and start is not None:
         t0_us = (did['at_ns'] - start) // 1000
-    # the faults that are about the outputs; a full disk is not (the run ends at 0 V)
+    # the faults that are about the outputs (a full disk is not), within 2 s of the fault
+    # (the run ends with 0 V)
     outputs = kind != 'disk'
+    window = 2_000_000 + int(max([f.get('duration', 0.0) for f in faults] + [0.0]) * 1e6)
     offs = [t for t in c.get('outputs_off_us', []) if outputs and t0_us is not None
-            and t >= t0_us]
+            and t0_us <= t <= t0_us + window]
     period_us = 1000
     # a frame says what the period before it applied: 0 V from a period before the frame
     entry['time_to_0v_ms'] = (max(0.0, round((offs[0] - period_us - t0_us) / 1000, 2))
                               if offs and t0_us is not None else None)
-    ons = [t for t in c.get('outputs_on_us', []) if offs and t > offs[0]]
+    ons = [t for t in c.get('outputs_on_us', []) if offs and offs[0] < t <= t0_us + window]
     # the intervals (ms after the fault) in which the rotors were driven again
     entry['driven_after_0v_ms'] = [
         [round((a - period_us - t0_us) / 1000, 1),

@@ -237,26 +237,20 @@ def test_a_stuck_encoder_under_a_saturated_rotor_faults_to_zero_volts(device):
 
 @pytest.mark.parametrize('device', DEVICES)
 @pytest.mark.parametrize('pause_ms', [60, 150])
-def test_a_starved_host_zeroes_the_device_and_latches_only_past_the_host_watchdog(device,
-                                                                                  pause_ms):
+def test_a_starved_host_zeroes_the_device_and_resumes_on_the_next_command(device, pause_ms):
     """The whole host held up (the bridge and the controller, a competing process of a higher
     priority): the device's watchdog puts 0 V after watchdog_ms. When the host runs again the
-    bridge takes the samples that waited before any command comes: held up longer than its
-    own watchdog_timeout (0.1 s), its watchdog trips and latches until /trms/reset_faults; held
-    up less, the loop resumes at once."""
+    bridge takes the samples that waited before any command comes; a pause longer than its
+    own watchdog_timeout (0.1 s) is not the controller's silence: no latched fault, 0 V until
+    the controller answers, then the loop resumes."""
     rig = Rig([], device)
     t1 = 1.0 + pause_ms / 1000
     rig.run(2.0, host=lambda t: 'paused' if 1.0 <= t < t1 else 'on')
     off = rig.first_off_after(1.0)
     assert WATCHDOG_MS / 1000 <= off - 1.0 <= WATCHDOG_MS / 1000 + PERIOD + 1e-9
-    if pause_ms < 100:
-        assert rig.on_during(t1, t1 + 2 * PERIOD + 1e-9)
-        assert not rig.core.safety.faulted
-        return
-    assert rig.core.safety.watchdog and not rig.on_during(off, 2.0)
-    ok, _ = rig.core.reset_faults(2.0)
-    rig.run(0.1)
-    assert ok and rig.on_during(2.0, 2.1)
+    assert rig.on_during(t1, t1 + 2 * PERIOD + 1e-9)
+    assert not rig.core.safety.faulted
+    assert rig.core.sample_gaps == (1 if pause_ms > 100 else 0)
 
 
 @pytest.mark.parametrize('device', DEVICES)

@@ -21,7 +21,11 @@ ACTUATOR frame per SENSOR frame either way.
 
 The supervisor runs on the host's monotonic clock (seconds), on which commands are stamped as
 they arrive; so its watchdog zeroes the output at the first sample more than
-``watchdog_timeout`` after the last valid command.
+``watchdog_timeout`` after the last valid command. A pause in the
+samples longer than ``watchdog_timeout`` (the link stalled, the host held up) is not the
+controller's silence: the supervisor waits for a fresh command instead (0 V until it comes,
+no fault; :meth:`SafetySupervisor.rearm`), and the device's own watchdog has cut the rotors
+meanwhile.
 """
 from __future__ import annotations
 
@@ -137,6 +141,8 @@ class BridgeCore:
         self.answered_ns = -1
         self.replied_ns = -1                # the sample whose command went out at once
         self.device_faults = 0
+        self.rx_t = None                    # host time of the last SENSOR frame taken
+        self.sample_gaps = 0                # pauses longer than the watchdog timeout
 
     # -- host side inputs ----------------------------------------------------------------------
     def command(self, t: float, stamp_ns: int, u1: float, u2: float) -> bool:
@@ -222,6 +228,14 @@ class BridgeCore:
         why = self._restart_seen(s)
         if why:
             self.device_restarted(why)
+        if self.rx_t is not None and t - self.rx_t > self.safety.config.watchdog_timeout:
+            # no sample for longer than the watchdog: the link stalled or the host was held
+            # up; the controller had nothing to answer, so its silence is no fault, but it
+            # must answer afresh before the rig is driven (the device's own watchdog has
+            # cut the rotors meanwhile)
+            self.sample_gaps += 1
+            self.safety.rearm()
+        self.rx_t = t
         stamp = self.clock.host_ns(s.device_time_us, rx_ns)
         self.angles = self.calibration.angles(s.pitch_counts, s.yaw_counts)
         self.safety.sample(stamp * 1e-9, *self.angles)

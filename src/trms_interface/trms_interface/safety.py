@@ -92,6 +92,7 @@ class SafetySupervisor:
         self.clamped = 0
         self.accepted = 0
         self.watchdog_trips = 0
+        self.rearms = 0
         self.envelope_trips = 0
         self.saturated_steps = 0
         self.zeroed_steps = 0
@@ -121,6 +122,14 @@ class SafetySupervisor:
         if self.watchdog and not self.config.latch_watchdog:
             self.watchdog = False
         return True
+
+    def rearm(self) -> None:
+        """Wait for a fresh command: 0 V until the next valid one, which re-arms the
+        watchdog (a pause in the samples, when a silent controller is not the controller's
+        fault). No fault."""
+        self.u = (0.0, 0.0)
+        self.last_valid_time = None
+        self.rearms += 1
 
     def estop(self) -> None:
         """Latch the e-stop fault."""

@@ -53,7 +53,7 @@ def safety_values(s) -> dict:
     sources)."""
     return {'accepted_commands': s.accepted, 'rejected_commands': s.rejected,
             'clamped_commands': s.clamped, 'saturated_steps': s.saturated_steps,
-            'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog,
+            'zeroed_steps': s.zeroed_steps, 'watchdog': s.watchdog, 'rearms': s.rearms,
             'watchdog_trips': s.watchdog_trips, 'envelope': s.envelope, 'estop': s.estopped,
             'writers': s.writers, 'command_writers': s.writer_names,
             'implausible': s.implausible, 'implausible_trips': s.implausible_trips,
