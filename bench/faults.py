@@ -16,7 +16,9 @@ other: a device keeps its own clock). Prints JSON, one entry per case and device
   reported it (its SENSOR frames, before the link); None if the outputs never went to 0 V;
 - ``corrupted_applied``: periods the device drove with a voltage the host had not sent
   (the emulator's audit of the host's frames against the device's);
-- ``frames_dropped``: frames the device and the host threw away (CRC, header, resync);
+- ``device_frames_dropped`` / ``host_frames_dropped``: frames each side threw away (CRC,
+  header); ``samples_missed``: the device's samples the host never saw (the run's samples are
+  those it did: a run of bit errors takes longer);
 - ``samples_lost``: samples of the run the bag has not (against its duration);
 - ``recovered``: the outputs drove again after the fault (None: not applicable);
 - ``latched``: the faults the bridge reported at the end;
@@ -210,6 +212,8 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
     # (the run ends with 0 V)
     outputs = kind != 'disk'
     window = 2_000_000 + int(max([f.get('duration', 0.0) for f in faults] + [0.0]) * 1e6)
+    if name == 'encoder_stuck':     # 0 V once the controller has held the rotor at u_max 1 s
+        window = 10_000_000
     offs = [t for t in c.get('outputs_off_us', []) if outputs and t0_us is not None
             and t0_us <= t <= t0_us + window]
     period_us = 1000
@@ -236,7 +240,10 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
     if diag.get('implausible') == 'True':
         entry['implausible_why'] = diag.get('implausible_why')
     entry['device_flags'] = diag.get('device_flags')
-    entry['host_frames_dropped'] = diag.get('crc_errors')
+    if 'link_crc_errors' in diag:
+        entry['host_frames_dropped'] = int(diag['link_crc_errors']) + int(diag['link_bad_headers'])
+        # the device's samples the host never saw (gaps in their sequence numbers)
+        entry['samples_missed'] = int(diag['link_seq_gaps'])
     try:
         bag = read_bag(run_dir / 'bag')
         n = bag.count('/trms/measurement')

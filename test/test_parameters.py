@@ -181,6 +181,22 @@ def test_the_bridge_takes_the_scenario_s_bridge_keys():
     assert params['zero_at_start'] is True and params['zero_samples'] == 300
 
 
+def test_a_scenario_s_faults_reach_the_emulator_and_need_one():
+    from trms_bringup.graph_spec import emulator_args
+    from trms_bringup.scenario import scenario_from_mapping, scenario_mapping
+    d = scenario_mapping(load_scenario('rig_emulated_step'))
+    d['faults'] = [{'kind': 'stall', 't0': 2.0, 'duration': 0.1, 'direction': 'to_device'}]
+    args = emulator_args(scenario_from_mapping(d), '/tmp/link')
+    assert yaml.safe_load(args[args.index('--faults') + 1]) == d['faults']
+    d['faults'] = [{'kind': 'stall', 't0': 2.0}]
+    with pytest.raises(ConfigError, match=r'faults\[0\]\.duration'):
+        scenario_from_mapping(d)
+    plant_only = scenario_mapping(load_scenario('case43_step'))
+    plant_only['faults'] = [{'kind': 'reset', 't0': 1.0}]
+    with pytest.raises(ConfigError, match='injected by the device emulator'):
+        scenario_from_mapping(plant_only)
+
+
 def test_a_scenario_s_controller_and_estimator_blocks_reach_their_nodes_as_in_process(
         ctx, tmp_path):
     """Every key of the two blocks, given by a scenario, makes the node's core the in-process
