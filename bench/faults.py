@@ -14,6 +14,8 @@ other: a device keeps its own clock). Prints JSON, one entry per case and device
 
 - ``time_to_0v_ms``: from the fault to the first period at 0 V on both rotors, as the device
   reported it (its SENSOR frames, before the link); None if the outputs never went to 0 V;
+  ``after_last_command_ms``: the same from the last of the host's bytes that reached the
+  device (its watchdog's own bound: the watchdog plus a period);
 - ``corrupted_applied``: periods the device drove with a voltage the host had not sent
   (the emulator's audit of the host's frames against the device's);
 - ``device_frames_dropped`` / ``host_frames_dropped``: frames each side threw away (CRC,
@@ -41,6 +43,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import yaml
+
+from cpu import children, comm
 
 ROOT = Path(__file__).resolve().parents[1]
 T0 = 4.0                # the faults' start, s of device time (the run's sample 0 comes ~1-2 s in)
@@ -75,31 +79,9 @@ def scenario(name: str, faults: list, device: str, duration: float) -> dict:
     return d
 
 
-def pids_of(run_dir: Path, name: str) -> list:
-    """The processes whose command line names ``run_dir``'s params file of ``name``."""
-    want = str(run_dir / 'params' / f'{name}.yaml')
-    out = []
-    for p in Path('/proc').iterdir():
-        if p.name.isdigit():
-            try:
-                if want in (p / 'cmdline').read_bytes().replace(b'\0', b' ').decode():
-                    out.append(int(p.name))
-            except OSError:
-                pass
-    return out
-
-
-def emulator_pid(run_dir: Path) -> int | None:
-    link = str(run_dir / 'rig.pty')
-    for p in Path('/proc').iterdir():
-        if p.name.isdigit():
-            try:
-                cmd = (p / 'cmdline').read_bytes().split(b'\0')
-            except OSError:
-                continue
-            if b'trms_bridge.emulator' in cmd and link.encode() in cmd:
-                return int(p.name)
-    return None
+def child(proc: subprocess.Popen, module: str) -> int | None:
+    """The launcher's child process that runs ``module`` (``container``, ``emulator``)."""
+    return next((pid for pid in children(proc.pid) if comm(pid) == module), None)
 
 
 def threads(pid: int) -> list:
@@ -129,19 +111,15 @@ print(t0, time.monotonic_ns())
 '''
 
 
-def act(kind: str, proc: subprocess.Popen, run_dir: Path, emulator_start) -> dict:
-    """Do ``kind`` to the running graph once the faults' time has come; what was done, with
-    its instant on the monotonic clock."""
-    while emulator_pid(run_dir) is None or not pids_of(run_dir, 'container'):
+def act(kind: str, proc: subprocess.Popen, run_dir: Path) -> dict:
+    """Do ``kind`` to the running graph about T0 after the emulator started; what was done,
+    with its instant on the monotonic clock (the emulator's counters place it on its time)."""
+    while child(proc, 'emulator') is None or child(proc, 'container') is None:
         if proc.poll() is not None:
             return {'error': 'the run ended before the fault'}
-        time.sleep(0.05)
-    epid = emulator_pid(run_dir)
-    start_ns = emulator_start(epid)
-    due = start_ns + int(T0 * 1e9)
-    while time.monotonic_ns() < due:
-        time.sleep(0.005)
-    host = pids_of(run_dir, 'container')[0]
+        time.sleep(0.02)
+    epid, host = child(proc, 'emulator'), child(proc, 'container')
+    time.sleep(T0)
     if kind == 'kill':
         # the launcher held meanwhile: it would stop the emulator at once, and a device is not
         # stopped by its host's death
@@ -186,13 +164,7 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
     path.write_text(yaml.safe_dump(scenario(name, faults, device, duration), sort_keys=False))
     cmd = [str(ROOT / 'trms'), 'run', str(path), '--out', str(run_dir), '--quiet']
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    did = {}
-    if kind is not None:
-        def started(pid):
-            # the emulator's sample 0: its process start, on the monotonic clock
-            ticks = int(Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[19])
-            return int(ticks / os.sysconf('SC_CLK_TCK') * 1e9)
-        did = act(kind, proc, run_dir, started)
+    did = act(kind, proc, run_dir) if kind is not None else {}
     try:
         _, err = proc.communicate(timeout=120)
     except subprocess.TimeoutExpired:
@@ -220,6 +192,13 @@ def run_case(name, faults, kind, device, out: Path) -> dict:
     # a frame says what the period before it applied: 0 V from a period before the frame
     entry['time_to_0v_ms'] = (max(0.0, round((offs[0] - period_us - t0_us) / 1000, 2))
                               if offs and t0_us is not None else None)
+    # the same from the last bytes of the host that reached the device (the device's
+    # watchdog counts from its last command, which may come after the fault's instant: the
+    # answer to a sample sent before it)
+    after = dict(zip(c.get('outputs_off_us', []), c.get('outputs_off_after_rx_us', [])))
+    rx = after.get(offs[0]) if offs else None
+    entry['after_last_command_ms'] = round((rx - period_us) / 1000, 2) if rx is not None \
+        else None
     ons = [t for t in c.get('outputs_on_us', []) if offs and offs[0] < t <= t0_us + window]
     # the intervals (ms after the fault) in which the rotors were driven again
     entry['driven_after_0v_ms'] = [
@@ -303,9 +282,13 @@ def main() -> int:
             and not (e['fault'].startswith('stall') and e['fault'].endswith(('_20ms',)))]
     summary = {
         'corrupted_applied_total': sum(e.get('corrupted_applied') or 0 for e in entries),
+        # the device's bound: 0 V within its watchdog plus a period of its last command
         'zero_volts_within_watchdog_plus_a_period': all(
-            e['time_to_0v_ms'] is not None and e['time_to_0v_ms'] <= WATCHDOG_MS + 1.0
-            for e in over),
+            e['time_to_0v_ms'] is not None and (e['fault'] == 'device_reset' or (
+                e['after_last_command_ms'] is not None
+                and e['after_last_command_ms'] <= WATCHDOG_MS + 1.0)) for e in over),
+        'time_to_0v_ms_max': max((e['time_to_0v_ms'] for e in over
+                                  if e['time_to_0v_ms'] is not None), default=None),
     }
     print(json.dumps({'summary': summary, 'cases': entries, 'out': str(out)}, indent=1))
     return 0

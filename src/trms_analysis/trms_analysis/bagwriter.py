@@ -34,12 +34,15 @@ import tempfile
 import threading
 from array import array
 from pathlib import Path
+from typing import NamedTuple
 
 import yaml
 from mcap.data_stream import RecordBuilder
 from mcap.records import Opcode
 from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
+
+from .mcapscan import MAGIC
 
 _TYPESTORE = None
 
@@ -77,11 +80,20 @@ def qos_dicts(**policies) -> list:
     return [qos_profile(**policies)]
 
 
-# What ends a file whose writer stopped early: MCAP's data end (opcode 0x0F, a data section
-# CRC of 0: not computed), a footer without a summary (opcode 0x02: summary start, summary
-# offset start, summary CRC, all 0) and the closing magic.
-_END_OF_DATA = (struct.pack('<BQI', 0x0F, 4, 0) + struct.pack('<BQQQI', 0x02, 20, 0, 0, 0)
-                + b'\x89MCAP0\r\n')
+# What ends a file whose writer stopped early: MCAP's data end (a data section CRC of 0: not
+# computed), a footer without a summary (summary start, summary offset start, summary CRC,
+# all 0) and the closing magic.
+_END_OF_DATA = (struct.pack('<BQI', Opcode.DATA_END, 4, 0)
+                + struct.pack('<BQQQI', Opcode.FOOTER, 20, 0, 0, 0) + MAGIC)
+
+
+class _Written(NamedTuple):
+    """What the open file holds up to its last complete chunk: the messages per topic (the
+    bag's, every file), the file's count and last log time, the bag's last log time."""
+    topic_counts: dict
+    file_count: int
+    file_end_ns: int | None
+    end_ns: int | None
 
 
 class _MessageIndex:
@@ -292,8 +304,7 @@ class BagWriter:
         for topic in self.topics.values():
             self._register(topic)
         self._good = 0              # the open file's bytes up to its last complete chunk
-        self._good_counts = ({n: t['count'] for n, t in self.topics.items()}, 0, None,
-                             self.end_ns)     # the counts there (topics, file, its end, bag end)
+        self._written = self._written_now()
 
     def _register(self, t: dict) -> None:
         """Topic ``t``'s schema (once per file) and channel into the open file."""
@@ -407,9 +418,13 @@ class BagWriter:
         self._open_bytes = 0
         self._fh.flush()                # to the OS: a failing write is seen here, not later
         self._good = self._fh.tell()
-        self._good_counts = ({n: t['count'] for n, t in self.topics.items()},
-                             self.files[-1]['count'], self.files[-1]['end_ns'], self.end_ns)
+        self._written = self._written_now()
         return True
+
+    def _written_now(self) -> _Written:
+        f = self.files[-1]
+        return _Written({n: t['count'] for n, t in self.topics.items()}, f['count'],
+                        f['end_ns'], self.end_ns)
 
     def _finish_file(self) -> None:
         """The open file's last records: the rosbag2 metadata record and the summary."""
@@ -461,10 +476,10 @@ class BagWriter:
         if self.closed:
             return []
         self.closed, self.stopped = True, reason
-        topics, self.files[-1]['count'], self.files[-1]['end_ns'], self.end_ns = \
-            self._good_counts
+        w, f = self._written, self.files[-1]
+        f['count'], f['end_ns'], self.end_ns = w.file_count, w.file_end_ns, w.end_ns
         for n, t in self.topics.items():        # what the cut-off chunks held is not counted
-            t['count'] = topics.get(n, 0)
+            t['count'] = w.topic_counts.get(n, 0)
         if not self.files[-1]['count']:
             self.files[-1]['start_ns'] = None
         if not self.message_count:

@@ -436,8 +436,9 @@ class RecorderNode(Node):
             self.guarded(self.writer.close)     # the bag is finalized whatever happened
             if self.live is not None:
                 self.live.close()
-        self.get_logger().info(f'closed {self.writer.path}: {self.writer.message_count} messages '
-                               f'({time.monotonic() - t0:.2f} s to finalize)')
+        if not self.failed:             # a stopped recording said what it kept when it stopped
+            self.get_logger().info(f'closed {self.writer.path}: {self.writer.message_count} '
+                                   f'messages ({time.monotonic() - t0:.2f} s to finalize)')
 
 
 def main(args=None) -> int:

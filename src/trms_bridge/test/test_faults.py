@@ -167,6 +167,10 @@ def test_a_stall_holds_below_the_watchdog_and_zeroes_within_it_plus_a_period_abo
         off = rig.first_off_after(t0)
         assert WATCHDOG_MS / 1000 <= off - t0 <= WATCHDOG_MS / 1000 + PERIOD + 1e-9
         assert not rig.on_during(off, t1)
+        # the audit's measure of it (bench/faults.py's bound): from the device's last command
+        # to the first period at 0 V, within (watchdog, watchdog + a period]
+        since = rig.session.audit.off_after_rx_us[-1] - PERIOD * 1e6
+        assert WATCHDOG_MS * 1000 < since <= WATCHDOG_MS * 1000 + PERIOD * 1e6
     # the device's watchdog does not latch: the first frame after the stall drives again
     back = next(t for t, m, n in rig.applied if t >= t1 and m != 0)
     assert back - t1 <= 2 * PERIOD + 1e-9

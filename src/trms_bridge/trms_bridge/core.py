@@ -76,11 +76,17 @@ class ClockSync:
         self.wraps = 0
         self.last_dev_ns = 0
 
+    def went_back(self, device_time_us: int) -> bool:
+        """Whether the device's clock went back since the last frame (by less than half
+        its range: not a wrap of the u32, a device that restarted)."""
+        last = self.last_us
+        return last is not None and device_time_us < last and last - device_time_us <= 1 << 31
+
     def device_ns(self, device_time_us: int) -> int:
         """The device's microsecond clock (a u32 that wraps) as ns since its start, wraps
         counted."""
         if self.last_us is not None and device_time_us < self.last_us \
-                and self.last_us - device_time_us > 1 << 31:
+                and not self.went_back(device_time_us):
             self.wraps += 1
         self.last_us = device_time_us
         return ((self.wraps << 32) + device_time_us) * 1000
@@ -209,9 +215,8 @@ class BridgeCore:
     def _restart_seen(self, s: pr.Sensor) -> str:
         """Why frame ``s`` says the device restarted ('' if it does not): its clock went back
         (not a wrap), or its BOOT flag came back after frames without it."""
-        last = self.clock.last_us
-        if last is not None and s.device_time_us < last and last - s.device_time_us <= 1 << 31:
-            return f'its clock went back from {last} to {s.device_time_us} us'
+        if self.clock.went_back(s.device_time_us):
+            return f'its clock went back from {self.clock.last_us} to {s.device_time_us} us'
         if s.status & pr.ST_BOOT:
             if self.running_seen:
                 return 'its BOOT flag is set again'

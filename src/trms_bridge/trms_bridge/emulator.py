@@ -23,11 +23,11 @@ import time
 import tty
 
 import numpy as np
-import yaml
 
 from trms_common.lifetime import StopRequest, die_with_parent
 from trms_plant.model import TrmsPlant
 from trms_common.config import ConfigError
+from trms_common.parameters import parse_yaml
 from trms_plant.params import PlantConfig
 from trms_common.timing import raise_priority
 
@@ -153,16 +153,9 @@ class DeviceEmulator:
         self.k += 1
 
 
-def _yaml(text: str, what: str):
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'{what}: not valid YAML: {str(exc).splitlines()[0]}') from None
-
-
 def build_plant(plant_yaml: str, seed: int) -> TrmsPlant:
     """The emulated rig: a plant block (as in a scenario) given as YAML."""
-    spec = _yaml(plant_yaml, '--plant') or {}
+    spec = parse_yaml(plant_yaml, '--plant') or {}
     if not isinstance(spec, dict):
         raise ConfigError('--plant: expected a mapping')
     # The device's encoders quantize (calibration.counts), not the model.
@@ -310,7 +303,7 @@ def main(argv=None) -> int:
         device = make(build_plant(args.plant, args.seed), cal, args.rate, args.watchdog_ms)
         faults = None
         if args.faults or args.audit:
-            faults = FaultSession(device, parse_faults(_yaml(args.faults or '[]', '--faults'),
+            faults = FaultSession(device, parse_faults(parse_yaml(args.faults, '--faults'),
                                                        '--faults'),
                                   np.random.default_rng([args.seed, 38]))
     except (ConfigError, FirmwareError) as exc:

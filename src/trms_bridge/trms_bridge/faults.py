@@ -25,10 +25,11 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
+from trms_common.arith import clamp
 from trms_common.config import ConfigError
 
 from . import protocol as pr
@@ -110,12 +111,6 @@ def _number(v, what: str, minimum: float) -> float:
     return float(v)
 
 
-def faults_mapping(faults) -> list:
-    """The faults as a scenario's list (the inverse of :func:`parse_faults`)."""
-    return [{k: v for k, v in asdict(f).items()
-             if k in ('kind', 't0') or k in _KEYS[f.kind]} for f in faults]
-
-
 class FaultInjector:
     """The link's side of the faults: :meth:`to_host` and :meth:`to_device` pass a direction's
     bytes at device time ``t`` (s), flipped or dropped as the active faults say;
@@ -188,11 +183,15 @@ class FaultyPlant:
 
     def __init__(self, plant, faults, counts_per_turn: tuple, clock):
         self._plant = plant
-        self.faults = tuple(f for f in faults if f.kind in ('encoder_glitch', 'encoder_stuck'))
+        # (fault, its axis's index): the encoders' faults only
+        self.faults = tuple((f, AXES.index(f.axis)) for f in faults
+                            if f.kind in ('encoder_glitch', 'encoder_stuck'))
         self.rad_per_count = tuple(2.0 * math.pi / c for c in counts_per_turn)
-        self.clock = clock              # the device time (s), for the faults' t0
-        self.zero = (0.0, 0.0)
-        self.t_offset = 0.0
+        self.clock = clock              # the run's time (s), for the faults' t0
+        self._forget()
+
+    def _forget(self) -> None:
+        self.zero, self.t_offset = (0.0, 0.0), 0.0
         self.held = [None, None]
         self.glitched = [False] * len(self.faults)
         self.glitches = 0
@@ -203,10 +202,7 @@ class FaultyPlant:
     def reset(self) -> None:
         """Power-up of the whole rig: the plant from rest, no fault acted yet."""
         self._plant.reset()
-        self.zero, self.t_offset = (0.0, 0.0), 0.0
-        self.held = [None, None]
-        self.glitched = [False] * len(self.faults)
-        self.glitches = 0
+        self._forget()
 
     def restart(self, elapsed_s: float) -> None:
         """The device restarted after ``elapsed_s`` of its clock: the encoders' zero is the
@@ -223,8 +219,7 @@ class FaultyPlant:
         psi, phi = self._plant.measure()
         y = [psi - self.zero[0], phi - self.zero[1]]
         t = self.clock()
-        for i, f in enumerate(self.faults):
-            a = AXES.index(f.axis)
+        for i, (f, a) in enumerate(self.faults):
             if f.kind == 'encoder_glitch' and t >= f.t0 and not self.glitched[i]:
                 self.glitched[i] = True
                 self.glitches += 1
@@ -246,7 +241,9 @@ class LinkAudit:
     that is neither 0 V nor that frame's (clamped to the device's limit) is counted in
     :attr:`corrupted_applied`. Also when the motors went to 0 V and back (``off_us``,
     ``on_us``: the run's time, us, of the SENSOR frames that first said so; ``clock()`` gives
-    the run's time in s; the last 20 of each are kept)."""
+    the run's time in s; the last 20 of each are kept), and for each 0 V how long after the
+    last ACTUATOR frame that reached the device (``off_after_rx_us``: what the device's
+    watchdog counts from; :meth:`device_got` sees the bytes after the link)."""
 
     def __init__(self, u_limit_mv: int, clock):
         self.limit = int(u_limit_mv)
@@ -258,6 +255,9 @@ class LinkAudit:
         self.checked = 0
         self.off_us = deque(maxlen=20)
         self.on_us = deque(maxlen=20)
+        self.delivered = pr.FrameDecoder()      # the host's frames as the device got them
+        self.rx_us = None               # the run's time (us) of the last ACTUATOR frame it got
+        self.off_after_rx_us = deque(maxlen=20)     # per 0 V: how long after that frame
         self._off = True
 
     def host_bytes(self, data: bytes) -> None:
@@ -266,8 +266,8 @@ class LinkAudit:
             if isinstance(f.body, pr.Actuator):
                 b = f.body
                 on = bool(b.flags & pr.ACT_ENABLE)
-                self.sent[f.seq] = (self._clamp(b.main_mv), self._clamp(b.tail_mv)) if on \
-                    else (0, 0)
+                self.sent[f.seq] = (clamp(b.main_mv, self.limit), clamp(b.tail_mv, self.limit)) \
+                    if on else (0, 0)
                 if len(self.sent) > 4096:
                     for k in list(self.sent)[:2048]:
                         del self.sent[k]
@@ -281,7 +281,11 @@ class LinkAudit:
             applied = (s.applied_main_mv, s.applied_tail_mv)
             off = applied == (0, 0)
             if off != self._off:
-                (self.off_us if off else self.on_us).append(int(round(self.clock() * 1e6)))
+                now = int(round(self.clock() * 1e6))
+                (self.off_us if off else self.on_us).append(now)
+                if off:                 # one entry per 0 V, beside off_us's
+                    self.off_after_rx_us.append(None if self.rx_us is None
+                                                else now - self.rx_us)
             self._off = off
             if off:
                 continue
@@ -289,17 +293,22 @@ class LinkAudit:
             if self.sent.get(s.last_actuator_seq) != applied:
                 self.corrupted_applied += 1
 
+    def device_got(self, data: bytes) -> None:
+        """What of the host's bytes reached the device (after the link): the time of its last
+        ACTUATOR frame, from which its watchdog counts."""
+        for f in self.delivered.feed(data):
+            if isinstance(f.body, pr.Actuator):
+                self.rx_us = int(round(self.clock() * 1e6))
+
     def restart(self) -> None:
         """The device restarted: its stream starts afresh."""
         self.device.reset()
 
-    def _clamp(self, mv: int) -> int:
-        return max(-self.limit, min(self.limit, mv))
-
     def counters(self) -> dict:
         """The audit's findings."""
         return {'corrupted_applied': self.corrupted_applied, 'applied_checked': self.checked,
-                'outputs_off_us': list(self.off_us), 'outputs_on_us': list(self.on_us)}
+                'outputs_off_us': list(self.off_us), 'outputs_on_us': list(self.on_us),
+                'outputs_off_after_rx_us': list(self.off_after_rx_us)}
 
 
 class FaultSession:
@@ -336,9 +345,12 @@ class FaultSession:
         return self.injector.to_host(self.time(), data)
 
     def incoming(self, data: bytes) -> bytes:
-        """The host's bytes, audited, then through the link."""
+        """The host's bytes, audited, then through the link, and what of them reaches the
+        device seen by the audit too."""
         self.audit.host_bytes(data)
-        return self.injector.to_device(self.time(), data)
+        out = self.injector.to_device(self.time(), data)
+        self.audit.device_got(out)
+        return out
 
     def counters(self) -> dict:
         """What the faults did and what the audit found."""

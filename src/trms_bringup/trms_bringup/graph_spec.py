@@ -61,10 +61,11 @@ def emulator_args(scn: Scenario, link: str) -> list:
             '--counts-per-turn', str(counts),
             '--plant', yaml.safe_dump(plant, default_flow_style=True).strip()]
     for key in EMULATOR_KEYS:
-        if key == 'audit':
-            args += ['--audit'] if e.get('audit') else []
+        flag = '--' + key.replace('_', '-')
+        if isinstance(e.get(key), bool):        # a switch: the flag alone, or nothing
+            args += [flag] if e[key] else []
         elif key in e:
-            args += ['--' + key.replace('_', '-'), str(e[key])]
+            args += [flag, str(e[key])]
     if scn.faults:
         args += ['--faults', yaml.safe_dump(scn.faults, default_flow_style=True).strip()]
     return args

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 
 from trms_bridge.node_parameters import BRIDGE_PARAMETERS
 from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
-from trms_common.parameters import defaults, scenario_keys, scenario_params
+from trms_common.parameters import scenario_keys, scenario_params
 from trms_common.sources import is_estimated
 from trms_common.source_parameters import SAFETY_PARAMETERS
 from trms_plant.params import PlantConfig
@@ -104,9 +104,8 @@ class Scenario:
     def safety_config(self) -> SafetyConfig:
         """The safety supervisor's limits: the declarations' defaults under the plant and safety
         blocks."""
-        s = defaults(SAFETY_PARAMETERS)
-        s.update(scenario_params(SAFETY_PARAMETERS, {'plant': self.plant, 'safety': self.safety}))
-        return SafetyConfig.from_values(*(s[p.name] for p in SAFETY_PARAMETERS))
+        return SafetyConfig.from_values(scenario_params(
+            SAFETY_PARAMETERS, {'plant': self.plant, 'safety': self.safety}))
 
     def reference_core(self):
         """The reference generators of the reference block."""

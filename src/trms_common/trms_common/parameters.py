@@ -116,7 +116,7 @@ class Param:
                 raise ConfigError(f'{name}: expected one of {", ".join(self.choices)}, '
                                   f'got {value!r}')
             if self.yaml:
-                _parse_yaml(value, name)
+                parse_yaml(value, name)
             return value
         if kind is list:
             if not isinstance(value, (list, tuple)):
@@ -155,11 +155,12 @@ class Param:
     def to_config(self, value: Any) -> Any:
         """The parameter's value as the core reads it (the YAML text parsed)."""
         if self.yaml:
-            return _parse_yaml(value, self.name) if value.strip() else None
+            return parse_yaml(value, self.name) if value.strip() else None
         return list(value) if self.kind is list else value
 
 
-def _parse_yaml(text: str, name: str):
+def parse_yaml(text: str, name: str):
+    """``text`` parsed as YAML (None if blank); ConfigError ``NAME: not valid YAML: ...``."""
     try:
         return yaml.safe_load(text) if text.strip() else None
     except yaml.YAMLError as exc:

@@ -93,9 +93,13 @@ def test_a_writers_fault_names_a_writer_once_the_middleware_knows_its_node():
 
 def test_config_validation():
     with pytest.raises(ConfigError, match='watchdog_timeout'):
-        SafetyConfig.from_values(2.5, 0.0, True, [-1, 1], [-2, 2])
+        SafetyConfig.from_values({'watchdog_timeout': 0.0})
     with pytest.raises(ConfigError, match='latch_watchdog'):
-        SafetyConfig.from_values(2.5, 0.1, 'yes', [-1, 1], [-2, 2])
+        SafetyConfig.from_values({'latch_watchdog': 'yes'})
+    with pytest.raises(ConfigError, match='max_rate'):
+        SafetyConfig.from_values({'max_rate': -1.0})
+    # the defaults are the parameters' declaration's
+    assert SafetyConfig() == SafetyConfig.from_values({})
 
 
 def test_stamp_pairing_completes_whichever_half_comes_second():

@@ -28,8 +28,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from trms_common.arith import clamp
-
 from trms_common.config import ConfigError, Limits, as_float
+from trms_common.parameters import defaults
+from trms_common.source_parameters import SAFETY_PARAMETERS
+
+_DEFAULT = defaults(SAFETY_PARAMETERS)      # the one declaration of the limits' defaults
 
 
 # What the middleware calls a node whose name it has not learnt yet (rmw's placeholders).
@@ -38,33 +41,34 @@ UNKNOWN_NAME = '_UNKNOWN_'
 
 @dataclass(frozen=True)
 class SafetyConfig:
-    """Limits of the supervisor; units V, s and rad."""
+    """Limits of the supervisor; units V, s and rad (rad/s for ``max_rate``). Their defaults
+    are the parameters' (:data:`trms_common.source_parameters.SAFETY_PARAMETERS`)."""
 
-    u_max: float = 2.5
-    watchdog_timeout: float = 0.1
-    latch_watchdog: bool = True
-    pitch_envelope: Limits = field(default_factory=lambda: Limits(-1.1, 1.1))
-    yaw_envelope: Limits = field(default_factory=lambda: Limits(-2.9, 2.9))
-    max_rate: float = 20.0          # rad/s; 0: no check
-    stuck_timeout: float = 1.0      # s; 0: no check
+    u_max: float = _DEFAULT['u_max']
+    watchdog_timeout: float = _DEFAULT['watchdog_timeout']
+    latch_watchdog: bool = _DEFAULT['latch_watchdog']
+    pitch_envelope: Limits = field(default_factory=lambda: Limits(*_DEFAULT['pitch_envelope']))
+    yaw_envelope: Limits = field(default_factory=lambda: Limits(*_DEFAULT['yaw_envelope']))
+    max_rate: float = _DEFAULT['max_rate']              # 0: no check
+    stuck_timeout: float = _DEFAULT['stuck_timeout']    # 0: no check
 
     @classmethod
-    def from_values(cls, u_max, watchdog_timeout, latch_watchdog, pitch_envelope,
-                    yaw_envelope, max_rate=20.0, stuck_timeout=1.0) -> 'SafetyConfig':
-        """A checked configuration from the parameter values (u_max V, watchdog_timeout s,
-        latch_watchdog, the envelopes as (low, high) in rad, max_rate rad/s, stuck_timeout
-        s); ConfigError naming a bad one."""
-        if not isinstance(latch_watchdog, bool):
-            raise ConfigError(f'latch_watchdog: expected true or false, got {latch_watchdog!r}')
+    def from_values(cls, values) -> 'SafetyConfig':
+        """A checked configuration from the parameters' values by name (those missing at
+        their defaults); ConfigError naming a bad one."""
+        v = dict(_DEFAULT, **{k: values[k] for k in values if k in _DEFAULT})
+        if not isinstance(v['latch_watchdog'], bool):
+            raise ConfigError(f'latch_watchdog: expected true or false, got '
+                              f'{v["latch_watchdog"]!r}')
         return cls(
-            u_max=as_float(u_max, 'u_max', minimum=0.0, strict_min=True),
-            watchdog_timeout=as_float(watchdog_timeout, 'watchdog_timeout', minimum=0.0,
+            u_max=as_float(v['u_max'], 'u_max', minimum=0.0, strict_min=True),
+            watchdog_timeout=as_float(v['watchdog_timeout'], 'watchdog_timeout', minimum=0.0,
                                       strict_min=True),
-            latch_watchdog=latch_watchdog,
-            pitch_envelope=Limits.parse(list(pitch_envelope), 'pitch_envelope'),
-            yaw_envelope=Limits.parse(list(yaw_envelope), 'yaw_envelope'),
-            max_rate=as_float(max_rate, 'max_rate', minimum=0.0),
-            stuck_timeout=as_float(stuck_timeout, 'stuck_timeout', minimum=0.0),
+            latch_watchdog=v['latch_watchdog'],
+            pitch_envelope=Limits.parse(list(v['pitch_envelope']), 'pitch_envelope'),
+            yaw_envelope=Limits.parse(list(v['yaw_envelope']), 'yaw_envelope'),
+            max_rate=as_float(v['max_rate'], 'max_rate', minimum=0.0),
+            stuck_timeout=as_float(v['stuck_timeout'], 'stuck_timeout', minimum=0.0),
         )
 
 
@@ -161,31 +165,32 @@ class SafetySupervisor:
         for i, (axis, a, b) in enumerate((('pitch', last[1], pitch), ('yaw', last[2], yaw))):
             moved = abs(b - a)
             if cfg.max_rate > 0.0 and moved > cfg.max_rate * dt:
-                self._implausible(f'{axis} moved {moved:.3g} rad in {1e3 * dt:.3g} ms '
-                                  f'(over max_rate {cfg.max_rate:g} rad/s: an encoder glitch?)')
+                self._latch('implausible',
+                            f'{axis} moved {moved:.3g} rad in {1e3 * dt:.3g} ms (over max_rate '
+                            f'{cfg.max_rate:g} rad/s: an encoder glitch?)')
             if moved != 0.0 or abs(self.applied[i]) < cfg.u_max:
                 self._still[i] = t
             elif cfg.stuck_timeout > 0.0 and t - self._still[i] >= cfg.stuck_timeout:
-                self._implausible(f'{axis} read {b:.4f} rad for {t - self._still[i]:.3g} s '
-                                  f'with its rotor at {cfg.u_max:g} V (a stuck encoder?)')
+                self._latch('implausible',
+                            f'{axis} read {b:.4f} rad for {t - self._still[i]:.3g} s with its '
+                            f'rotor at {cfg.u_max:g} V (a stuck encoder?)')
 
     def rebase(self) -> None:
         """The angles' zero changed (the encoders zeroed): the next sample starts the
         plausibility check afresh instead of reading the change as a jump."""
         self._last = None
 
-    def _implausible(self, why: str) -> None:
-        if not self.implausible:
-            self.implausible_trips += 1
-            self.implausible_why = why
-        self.implausible = True
+    def _latch(self, name: str, why: str) -> None:
+        """Latch fault ``name`` (``implausible``, ``device``): its flag, its trips and, from
+        its first trip, why."""
+        if not getattr(self, name):
+            setattr(self, name + '_trips', getattr(self, name + '_trips') + 1)
+            setattr(self, name + '_why', why)
+        setattr(self, name, True)
 
     def device_fault(self, why: str) -> None:
         """Latch the device fault (the device restarted: ``why``)."""
-        if not self.device:
-            self.device_trips += 1
-            self.device_why = why
-        self.device = True
+        self._latch('device', why)
 
     def reset_faults(self, pitch: float, yaw: float, t: float) -> tuple:
         """Clear latched faults. Returns (success, message)."""
@@ -285,7 +290,7 @@ class BatchSafety:
 
     def output(self, t: float, pitch, yaw) -> tuple:
         """The voltages to apply per run at ``t`` given the angles (rad): 0 V before the first
-        valid command and while a run's watchdog or envelope fault holds."""
+        valid command and while a run's watchdog, envelope or plausibility fault holds."""
         cfg = self.config
         pe, ye = cfg.pitch_envelope, cfg.yaw_envelope
         inside = (pe.low <= pitch) & (pitch <= pe.high) & (ye.low <= yaw) & (yaw <= ye.high)

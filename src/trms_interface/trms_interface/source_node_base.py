@@ -32,7 +32,6 @@ from trms_common.gate import graph_missing, missing_peers, resolve_names, StartG
 from trms_common.ros_ready import announce
 from trms_common.ros_parameters import watch_parameters
 from trms_common.slack import in_slack, slack_task
-from trms_common.source_parameters import SAFETY_PARAMETERS
 
 from .safety import SafetyConfig
 
@@ -45,7 +44,7 @@ DIAG_COST_S = 0.35e-3
 
 def safety_config_from_params(p: dict) -> SafetyConfig:
     """The safety limits from the node's parameters."""
-    return SafetyConfig.from_values(*(p[q.name] for q in SAFETY_PARAMETERS))
+    return SafetyConfig.from_values(p)
 
 
 def safety_values(s) -> dict:
