@@ -96,10 +96,12 @@ def on_time_per_minute(bag) -> list:
     return out
 
 
-def floor_share(floor: dict, start: float, end: float) -> float | None:
-    """The floor's share of periods on time over its bins centred in [start, end)."""
+def floor_share(floor: dict, start: float, end: float, key: str = 'on_time_per_bin'
+                ) -> float | None:
+    """The floor's share of periods on time (``key``: or woken within ``--late-us``) over its
+    bins centred in [start, end)."""
     b, t0 = floor.get('bin_s'), floor.get('start_unix_s')
-    shares = [s for j, s in enumerate(floor.get('on_time_per_bin', ()))
+    shares = [s for j, s in enumerate(floor.get(key, ()))
               if start <= t0 + b * (j + 0.5) < end]
     return sum(shares) / len(shares) if shares else None
 
@@ -114,6 +116,9 @@ def main():
     ap.add_argument('--max-bag-size', type=int, default=0)
     ap.add_argument('--every', type=float, default=10.0, help='s between memory samples')
     ap.add_argument('--warmup', type=float, default=60.0, help='s before the slope counts')
+    ap.add_argument('--chain-us', type=float, default=130.0,
+                    help='us: the chain\'s median latency (sample to command); the floor is also '
+                         'counted with a wake-up within a period less this (floor_less_chain)')
     ap.add_argument('--keep', default=None, help='keep the run folder here')
     a = ap.parse_args()
     scn = load_scenario(a.scenario, duration=a.duration)
@@ -124,7 +129,8 @@ def main():
     # matched to the run's minutes by wall time.
     floor = subprocess.Popen(
         [sys.executable, str(HERE / 'timer_floor.py'), '--duration', str(a.duration + 60),
-         '--bin', '10'], stdout=subprocess.PIPE, text=True,
+         '--bin', '10', '--late-us', str(1e6 / scn.rate_hz - a.chain_us)],
+        stdout=subprocess.PIPE, text=True,
         env=dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE)] + sys.path)),
         preexec_fn=lambda: die_with_parent(parent))
     mem = Memory(a.every)
@@ -141,9 +147,13 @@ def main():
     minutes = []
     for i, (start, end, share) in enumerate(on_time_per_minute(bag)):
         fl = floor_share(floor_out, start, end)
+        fc = floor_share(floor_out, start, end, 'within_late_per_bin')
         minutes.append({'minute': i + 1, 'graph_on_time': round(share, 5),
                         'floor_on_time': round(fl, 5) if fl is not None else None,
-                        'gap_pp': round(100 * (fl - share), 3) if fl is not None else None})
+                        'gap_pp': round(100 * (fl - share), 3) if fl is not None else None,
+                        'floor_less_chain': round(fc, 5) if fc is not None else None,
+                        'gap_less_chain_pp': (round(100 * (fc - share), 3) if fc is not None
+                                              else None)})
     files = sorted((run_dir / 'bag').glob('*.mcap'),
                    key=lambda p: int(p.stem.rsplit('_', 1)[1]))
     print(json.dumps({
@@ -160,7 +170,9 @@ def main():
         'on_time_per_minute': minutes,
         'worst_gap_pp': max((m['gap_pp'] for m in minutes if m['gap_pp'] is not None),
                             default=None),
-        'floor': {k: v for k, v in floor_out.items() if k != 'on_time_per_bin'},
+        'worst_gap_less_chain_pp': max((m['gap_less_chain_pp'] for m in minutes
+                                        if m['gap_less_chain_pp'] is not None), default=None),
+        'floor': {k: v for k, v in floor_out.items() if not k.endswith('_per_bin')},
         'bag_files': [{'file': p.name, 'mbytes': round(p.stat().st_size / 1e6, 2)}
                       for p in files]}, indent=1))
 

@@ -37,7 +37,9 @@ def sleeper(wait: str):
 def measure(duration_s: float, period_s: float, priority: int, late_us: float,
             wait: str = 'sleep', bin_s: float = 0.0) -> dict:
     """The floor over ``duration_s``; with ``bin_s``, also the share of periods on time (woken
-    within a period) in each ``bin_s`` of it, as ``on_time_per_bin``."""
+    within a period) in each ``bin_s`` of it, as ``on_time_per_bin``, and the share woken
+    within ``late_us``, as ``within_late_per_bin`` (a loop whose work takes the rest of the
+    period is on time only then)."""
     sleep, close = sleeper(wait)
     scheduling = raise_priority(priority)
     period_ns = round(period_s * 1e9)
@@ -46,7 +48,7 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
     stats = LatencyStats(period_ns)     # the plant's own statistics: "on time" = within a period
     later = 0
     per_bin = round(bin_s / period_s) if bin_s > 0 else 0
-    bins, late_in_bin = [], 0
+    bins, late_in_bin, within, later_in_bin = [], 0, [], 0
     steal0, wall0 = stolen_seconds(), time.monotonic()
     start_unix = time.time() + period_s
     start = time.monotonic_ns() + period_ns
@@ -61,9 +63,11 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
         later += late > late_ns
         if per_bin:
             late_in_bin += late >= period_ns
+            later_in_bin += late > late_ns
             if (k + 1) % per_bin == 0:
                 bins.append(round(1 - late_in_bin / per_bin, 5))
-                late_in_bin = 0
+                within.append(round(1 - later_in_bin / per_bin, 5))
+                late_in_bin = later_in_bin = 0
     wall = time.monotonic() - wall0
     close()
     stolen = (stolen_seconds() - steal0) / wall
@@ -75,8 +79,8 @@ def measure(duration_s: float, period_s: float, priority: int, late_us: float,
             f'fraction_later_than_{late_us:g}_us': round(later / n, 5),
             'fraction_later_than_a_period': round(1 - stats.on_time / n, 5),
             'cpu_stolen_cores': round(stolen, 3),
-            **({'bin_s': bin_s, 'start_unix_s': round(start_unix, 3), 'on_time_per_bin': bins}
-               if per_bin else {})}
+            **({'bin_s': bin_s, 'start_unix_s': round(start_unix, 3), 'on_time_per_bin': bins,
+                'within_late_per_bin': within} if per_bin else {})}
 
 
 def main() -> None:
