@@ -45,6 +45,8 @@
     encoder_offset: [0.0, 0.0]
     # transport delay of both voltages, whole periods; in [0, 100]
     input_delay: 0
+    # encoder faults, a list, e.g. "[{kind: encoder_glitch, t0: 2.0, axis: pitch, counts: 300}]": the scenario's faults block (trms_interface.faults); YAML text
+    faults: ""
     # input clamp [V]; > 0, <= 24; live
     u_max: 2.5
     # no valid command for this long -> 0 V and a fault [s]; > 0, <= 10; live

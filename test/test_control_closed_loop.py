@@ -157,3 +157,30 @@ def test_the_integral_variant_removes_the_offset_a_model_mismatch_leaves(law):
     with_integral, _ = pitch_offset(3.0)
     assert paper > 0.05 * 0.2, paper                           # the offset: over 5 % of the step
     assert with_integral < 0.2 * paper, (paper, with_integral)
+
+
+@pytest.mark.parametrize('fault', [
+    {'kind': 'encoder_glitch', 't0': 2.0, 'axis': 'yaw', 'counts': 400},
+    {'kind': 'encoder_stuck', 't0': 2.0, 'duration': 0.0, 'axis': 'pitch'}])
+def test_an_encoder_fault_on_the_simulated_plant_faults_to_zero_volts_not_a_chase(fault):
+    """A glitch (400 counts for one sample: some 600 rad/s) or a stuck encoder in closed loop,
+    during the step: the supervisor's plausibility check latches and the rotors get 0 V from
+    then on, instead of the controller chasing a reading the beam never had. (A stuck reading
+    is told from a beam at rest only while the controller holds its rotor at the limit for
+    ``stuck_timeout``: here, with a 1.2 V clamp, the main rotor chasing the frozen pitch.)"""
+    d = copy.deepcopy(_BASE)
+    d['faults'] = [fault]
+    d['duration'] = 3.0
+    if fault['kind'] == 'encoder_stuck':
+        d['plant']['u_max'], d['duration'] = 1.2, 6.0
+    engine = Engine(scenario_from_mapping(d))
+    r = engine.run()
+    k0 = int(round(fault['t0'] * 1000))
+    assert np.abs(r.applied[k0 - 200:k0]).max() > 0.1        # driven up to the fault
+    cut = np.flatnonzero(np.any(r.applied != 0.0, axis=1))[-1] + 1
+    assert cut < r.t.size - 100                              # and 0 V for good after it
+    # the glitch in the period it is read; the stuck encoder once the rotor has been at its
+    # limit for stuck_timeout (1 s) with the reading still
+    assert r.t[cut] - fault['t0'] < (0.0015 if fault['kind'] == 'encoder_glitch' else 2.5)
+    assert engine.safety.implausible and engine.safety.implausible_trips == 1
+    assert engine.safety.implausible_why.startswith(fault['axis'])

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from trms_bringup.cli import main
-from trms_bringup.identify import PLAN, write_plan
+from trms_bringup.identify import PLAN, envelope, write_plan
 from trms_bringup.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,6 +26,26 @@ def test_the_plan_writes_loadable_experiments_within_180_s_of_rig_time(tmp_path)
         total += scn.duration
     assert total <= 180.0
     assert 'trms identify runs/id_pitch/bag' in (tmp_path / 'plan.md').read_text()
+
+
+def test_a_figure_s_line_keeps_every_extreme_of_a_long_record():
+    """The figures draw a long record from its envelope: far fewer points, in time order,
+    with each run's highest and lowest (a one-sample spike too) and the same range."""
+    import numpy as np
+    t = np.arange(180_001) * 1e-3
+    y = np.sin(2 * np.pi * 0.3 * t) + 1e-3 * np.random.default_rng(1).standard_normal(t.size)
+    y[123_457] = 3.0
+    tt, yy = envelope(t, y)
+    assert len(tt) <= 3001 and np.all(np.diff(tt) > 0)
+    assert yy.max() == 3.0 and yy.min() == y.min() and tt[-1] == t[-1]
+    # every bucket's extremes are there: the drawn line leaves no sample's value outside
+    size = t.size // 1500
+    for b in (0, 700, 1499):
+        seg = y[b * size:(b + 1) * size]
+        inside = yy[(tt >= t[b * size]) & (tt < t[b * size] + size * 1e-3 - 1e-9)]
+        assert inside.max() == seg.max() and inside.min() == seg.min()
+    short = np.arange(10.0)
+    assert envelope(short, short)[1] is short
 
 
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):

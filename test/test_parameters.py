@@ -1,6 +1,8 @@
 """Node parameters as a user meets them: through the parameter services (describe, set), and
 from their one declaration (the documented YAML, the node's declarations and the scenario's
 keys agree). Nodes are built in the test's process."""
+import math
+
 import pytest
 import rclpy
 import yaml
@@ -193,8 +195,46 @@ def test_a_scenario_s_faults_reach_the_emulator_and_need_one():
         scenario_from_mapping(d)
     plant_only = scenario_mapping(load_scenario('case43_step'))
     plant_only['faults'] = [{'kind': 'reset', 't0': 1.0}]
-    with pytest.raises(ConfigError, match='injected by the device emulator'):
+    with pytest.raises(ConfigError, match='reset need a link and a device'):
         scenario_from_mapping(plant_only)
+    real = scenario_mapping(load_scenario('rig_emulated_step'))
+    real['bridge'] = {k: v for k, v in real['bridge'].items() if k != 'emulator'}
+    real['bridge']['port'] = '/dev/ttyACM0'
+    real['faults'] = [{'kind': 'encoder_glitch', 't0': 1.0}]
+    with pytest.raises(ConfigError, match='injected by the device emulator'):
+        scenario_from_mapping(real)
+
+
+def test_a_simulated_plant_takes_the_encoders_faults_in_its_node_as_in_process(ctx, tmp_path):
+    """An encoder glitch and a stuck encoder of a scenario reach the plant node (its
+    ``faults`` parameter) and the in-process engine alike: the same readings, sample by
+    sample, from the same seed and voltages."""
+    from trms_bringup.engine import Engine
+    from trms_bringup.scenario import scenario_from_mapping, scenario_mapping
+    d = scenario_mapping(load_scenario('case43_step'))
+    # moving, so that a stuck reading shows: pitch at 1 rad/s, yaw at 2 rad/s
+    d['plant'] = dict(d.get('plant') or {}, noise_std=1e-4,
+                      initial_state=[0.0, 1.0, 0.0, 2.0, 0.0, 0.0])
+    d['faults'] = [{'kind': 'encoder_glitch', 't0': 0.005, 'axis': 'yaw', 'counts': 400},
+                   {'kind': 'encoder_stuck', 't0': 0.010, 'duration': 0.004, 'axis': 'pitch'}]
+    scn = scenario_from_mapping(d)
+    node = build(ctx, PlantNode, tmp_path, **plant_node_params(scn))
+    engine = Engine(scn)
+    engine.reset()
+    ys_node, ys_engine = [node.y], [engine.plant.measure()]
+    for k in range(20):
+        node.step((1.0, 1.0))
+        ys_node.append(node.y)
+        engine.plant.step(k * 1e-3, 1e-3, 1.0, 1.0)
+        ys_engine.append(engine.plant.measure())
+    assert ys_node == ys_engine
+    step = 2 * math.pi / 4096
+    yaw = [y[1] for y in ys_node]
+    jumps = [k for k in range(1, len(yaw)) if abs(yaw[k] - yaw[k - 1]) > 100 * step]
+    assert jumps == [5, 6]                  # read 400 counts off at 5 ms, and back at 6 ms
+    assert abs(yaw[5] - yaw[4] - 400 * step) < 5 * step
+    pitch = [y[0] for y in ys_node]
+    assert pitch[10:14] == [pitch[10]] * 4 and pitch[14] != pitch[10]   # 4 ms stuck
 
 
 def test_a_scenario_s_controller_and_estimator_blocks_reach_their_nodes_as_in_process(

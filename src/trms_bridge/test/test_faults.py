@@ -13,7 +13,8 @@ from trms_bridge import protocol as pr
 from trms_bridge.calibration import Calibration
 from trms_bridge.core import BridgeCore
 from trms_bridge.emulator import DeviceEmulator
-from trms_bridge.faults import FaultSession, parse_faults
+from trms_bridge.faults import FaultSession
+from trms_interface.faults import parse_faults
 from trms_bridge.firmware import FirmwareDevice, FirmwareError
 from trms_common.config import ConfigError
 from trms_interface.safety import SafetyConfig

@@ -30,10 +30,11 @@ from trms_common.config import ConfigError
 from trms_common.parameters import parse_yaml
 from trms_plant.params import PlantConfig
 from trms_common.timing import raise_priority
+from trms_interface.faults import parse_faults
 
 from . import protocol as pr
 from .calibration import AxisCalibration, Calibration
-from .faults import FaultSession, parse_faults
+from .faults import FaultSession
 from .firmware import FirmwareDevice, FirmwareError
 
 FIRMWARE = (1, 0)

@@ -1,114 +1,25 @@
-"""Failure injection on the rig path: faults put between the device and the host, and into the
-device's encoders, on the device's clock, so that a run with faults can be replayed.
+"""Failure injection on the rig path: the link's side of the faults, between the device and the
+host, on the device's clock, so that a run with faults can be replayed.
 
-A scenario's ``faults:`` block (a list) goes to the device emulator (``--faults``), which runs
-either device logic (the emulator's own or the reference firmware's C core) behind it:
-
-- ``{kind: bit_errors, ber: 1e-4, t0: 1.0, duration: 2.0, direction: both}``: every bit on the
-  link flips with probability ``ber`` (``direction``: ``to_host``, ``to_device`` or ``both``);
-- ``{kind: stall, t0: 2.0, duration: 0.06, direction: to_device}``: the link carries nothing in
-  that direction for ``duration`` s (``to_host``: the device's frames are lost; ``to_device``:
-  the host's);
-- ``{kind: reset, t0: 2.0}``: the device restarts (a new HELLO, its clock from 0, the
-  encoders counting from wherever the beam is: the zero is lost);
-- ``{kind: encoder_glitch, t0: 2.0, axis: pitch, counts: 300}``: one sample reads
-  ``counts`` more than the encoder's position;
-- ``{kind: encoder_stuck, t0: 2.0, duration: 1.0, axis: yaw}``: the encoder reads the same
-  count for ``duration`` s.
-
-``t0`` is seconds of device time after the emulator's start; a ``duration`` of 0 (bit errors,
-stuck encoder) lasts to the end of the run. No ROS here: :class:`FaultInjector` is pure logic
-(time and random generator given), :class:`FaultyPlant` the encoders' side of it around a
-plant, :class:`LinkAudit` the check that no corrupted command is ever applied.
+A scenario's ``faults:`` block (a list; the kinds and their keys are
+:mod:`trms_interface.faults`'s) goes to the device emulator (``--faults``), which runs either
+device logic (the emulator's own or the reference firmware's C core) behind it. ``t0`` is
+seconds of device time after the emulator's start. No ROS here: :class:`FaultInjector` is pure
+logic (time and random generator given) for the link's bit errors, stalls and restarts;
+:class:`~trms_interface.faults.FaultyPlant` the encoders' side around the emulated plant;
+:class:`LinkAudit` the check that no corrupted command is ever applied; :class:`FaultSession`
+all of it around one device.
 """
 from __future__ import annotations
 
-import math
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
 from trms_common.arith import clamp
-from trms_common.config import ConfigError
+from trms_interface.faults import FaultyPlant
 
 from . import protocol as pr
-
-KINDS = ('bit_errors', 'stall', 'reset', 'encoder_glitch', 'encoder_stuck')
-DIRECTIONS = {'bit_errors': ('both', 'to_host', 'to_device'), 'stall': ('to_host', 'to_device')}
-AXES = ('pitch', 'yaw')
-_KEYS = {'bit_errors': {'ber', 'duration', 'direction'}, 'stall': {'duration', 'direction'},
-         'reset': set(), 'encoder_glitch': {'axis', 'counts'},
-         'encoder_stuck': {'axis', 'duration'}}
-
-
-@dataclass(frozen=True)
-class Fault:
-    """One fault: its kind, start ``t0`` (s of device time) and what it needs (see the module
-    text). ``duration`` 0 lasts to the end (bit errors, a stuck encoder)."""
-
-    kind: str
-    t0: float
-    duration: float = 0.0
-    direction: str = 'both'
-    ber: float = 0.0
-    axis: str = 'pitch'
-    counts: int = 300
-
-    def active(self, t: float) -> bool:
-        """Whether the fault acts at device time ``t`` (s)."""
-        if t < self.t0:
-            return False
-        return self.duration <= 0.0 or t < self.t0 + self.duration
-
-
-def parse_faults(data, where: str = 'faults') -> tuple:
-    """A scenario's ``faults:`` list as :class:`Fault` records; ConfigError naming the entry
-    and the key that is wrong."""
-    if data is None:
-        return ()
-    if not isinstance(data, (list, tuple)):
-        raise ConfigError(f'{where}: expected a list of faults, got {type(data).__name__}')
-    out = []
-    for i, f in enumerate(data):
-        at = f'{where}[{i}]'
-        if not isinstance(f, dict):
-            raise ConfigError(f'{at}: expected a mapping with a kind')
-        kind = f.get('kind')
-        if kind not in KINDS:
-            raise ConfigError(f'{at}.kind: expected one of {", ".join(KINDS)}, got {kind!r}')
-        extra = set(f) - {'kind', 't0'} - _KEYS[kind]
-        if extra:
-            raise ConfigError(f'{at}: {kind} takes no {", ".join(sorted(extra))} (it takes '
-                              f't0{"".join(", " + k for k in sorted(_KEYS[kind]))})')
-        if 't0' not in f:
-            raise ConfigError(f'{at}.t0: the start (s of device time) is required')
-        t0 = _number(f['t0'], f'{at}.t0', 0.0)
-        duration = _number(f.get('duration', 0.0), f'{at}.duration', 0.0)
-        if kind == 'stall' and duration <= 0.0:
-            raise ConfigError(f'{at}.duration: a stall needs a duration > 0 (s)')
-        direction = f.get('direction', DIRECTIONS.get(kind, ('both',))[0])
-        if kind in DIRECTIONS and direction not in DIRECTIONS[kind]:
-            raise ConfigError(f'{at}.direction: expected one of '
-                              f'{", ".join(DIRECTIONS[kind])}, got {direction!r}')
-        ber = _number(f.get('ber', 0.0), f'{at}.ber', 0.0)
-        if kind == 'bit_errors' and not 0.0 < ber <= 0.5:
-            raise ConfigError(f'{at}.ber: a bit error rate in (0, 0.5], got {ber!r}')
-        axis = f.get('axis', 'pitch')
-        if axis not in AXES:
-            raise ConfigError(f'{at}.axis: expected pitch or yaw, got {axis!r}')
-        counts = f.get('counts', 300)
-        if not isinstance(counts, int) or isinstance(counts, bool):
-            raise ConfigError(f'{at}.counts: expected a whole number of counts, got {counts!r}')
-        out.append(Fault(kind, t0, duration, direction, ber, axis, counts))
-    return tuple(out)
-
-
-def _number(v, what: str, minimum: float) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-            or v < minimum:
-        raise ConfigError(f'{what}: expected a number >= {minimum:g}, got {v!r}')
-    return float(v)
 
 
 class FaultInjector:
@@ -173,65 +84,6 @@ class FaultInjector:
                 'bytes_dropped_to_host': self.dropped['to_host'],
                 'bytes_dropped_to_device': self.dropped['to_device'],
                 'resets': self.resets_done}
-
-
-class FaultyPlant:
-    """A plant as the device's encoders see it under the faults: a glitch adds its counts to
-    one sample, a stuck encoder repeats the reading it had, and after a device restart the
-    encoders count from where the beam was (:meth:`restart`). Time goes on for the plant
-    across a restart (the beam does not restart). Everything else is the plant's."""
-
-    def __init__(self, plant, faults, counts_per_turn: tuple, clock):
-        self._plant = plant
-        # (fault, its axis's index): the encoders' faults only
-        self.faults = tuple((f, AXES.index(f.axis)) for f in faults
-                            if f.kind in ('encoder_glitch', 'encoder_stuck'))
-        self.rad_per_count = tuple(2.0 * math.pi / c for c in counts_per_turn)
-        self.clock = clock              # the run's time (s), for the faults' t0
-        self._forget()
-
-    def _forget(self) -> None:
-        self.zero, self.t_offset = (0.0, 0.0), 0.0
-        self.held = [None, None]
-        self.glitched = [False] * len(self.faults)
-        self.glitches = 0
-
-    def __getattr__(self, name):
-        return getattr(self._plant, name)
-
-    def reset(self) -> None:
-        """Power-up of the whole rig: the plant from rest, no fault acted yet."""
-        self._plant.reset()
-        self._forget()
-
-    def restart(self, elapsed_s: float) -> None:
-        """The device restarted after ``elapsed_s`` of its clock: the encoders' zero is the
-        beam's present position, and the plant's time carries on from there."""
-        psi, phi = self._plant.measure()
-        self.zero = (psi, phi)
-        self.t_offset += elapsed_s
-
-    def step(self, t, dt, u1, u2):
-        return self._plant.step(t + self.t_offset, dt, u1, u2)
-
-    def measure(self) -> tuple:
-        """The angles the encoders read (rad, relative to their zero)."""
-        psi, phi = self._plant.measure()
-        y = [psi - self.zero[0], phi - self.zero[1]]
-        t = self.clock()
-        for i, (f, a) in enumerate(self.faults):
-            if f.kind == 'encoder_glitch' and t >= f.t0 and not self.glitched[i]:
-                self.glitched[i] = True
-                self.glitches += 1
-                y[a] += f.counts * self.rad_per_count[a]
-            elif f.kind == 'encoder_stuck':
-                if f.active(t):
-                    if self.held[a] is None:
-                        self.held[a] = y[a]
-                    y[a] = self.held[a]
-                else:
-                    self.held[a] = None
-        return y[0], y[1]
 
 
 class LinkAudit:

@@ -154,6 +154,8 @@ def _alike(scenarios: list) -> None:
         raise ConfigError('batch: closed-loop scenarios only')
     if base.on_rig:
         raise ConfigError('batch: a rig scenario runs on the rig, not in a batch')
+    if any(s.faults for s in scenarios):
+        raise ConfigError('batch: a scenario with faults runs alone (trms run), not in a batch')
 
 
 def _batch_disturbances(configs: list) -> tuple:

@@ -26,6 +26,7 @@ from trms_control.laws import Controller
 from trms_control.reference import controller_reference
 from trms_estimation.estimator import Estimator
 from trms_plant.model import TrmsPlant
+from trms_interface.faults import with_encoder_faults
 from trms_interface.safety import SafetySupervisor
 
 from .scenario import Scenario
@@ -68,7 +69,10 @@ class Engine:
 
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
-        self.plant = TrmsPlant(scenario.plant_config(), np.random.default_rng(scenario.seed))
+        config = scenario.plant_config()
+        # the encoders' faults of the scenario, as the plant node applies them
+        self.plant = with_encoder_faults(TrmsPlant(config, np.random.default_rng(scenario.seed)),
+                                         scenario.fault_list(), config.sensor.counts_per_turn)
         self.reference = scenario.reference_core()
         # Open-loop scenarios have no controller: the command is the voltage profile.
         self.controller = (Controller(scenario.controller_config()) if scenario.closed_loop

@@ -23,6 +23,9 @@ def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
     declared plant parameters (:mod:`trms_plant.node_parameters`) the scenario gives."""
     params = {'mode': mode}
     params.update(scenario_params(PLANT_PARAMETERS, scn.sections))
+    if scn.faults:                  # the encoders' kinds alone (the scenario's check)
+        params['faults'] = next(p for p in PLANT_PARAMETERS
+                                if p.name == 'faults').from_scenario(scn.faults)
     params.update(extra)
     return params
 

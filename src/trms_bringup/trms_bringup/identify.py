@@ -464,6 +464,22 @@ def report_markdown(rep: dict) -> str:
     return '\n'.join(lines)
 
 
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = 1500) -> tuple:
+    """The points of the line (``t``, ``y``) that draw it alike at a figure's width: in each of
+    ``buckets`` runs of consecutive samples, its lowest and its highest, in time order (a
+    3-minute record at 1 kHz is 180 000 points for some 700 pixels)."""
+    n = len(y)
+    if n <= 2 * buckets:
+        return t, y
+    size = n // buckets
+    m = size * buckets
+    blocks = y[:m].reshape(buckets, size)
+    first = np.arange(buckets) * size
+    idx = np.unique(np.concatenate([first + blocks.argmin(axis=1),
+                                    first + blocks.argmax(axis=1), np.arange(m, n)]))
+    return t[idx], y[idx]
+
+
 def _figures(curves: dict, out: Path) -> list:
     """One figure per record: its measured angles and the identified model's free run. Drawn
     with matplotlib's object interface (no pyplot, no global state) and the legend placed,
@@ -476,11 +492,12 @@ def _figures(curves: dict, out: Path) -> list:
         FigureCanvasAgg(fig)
         axes = fig.subplots(2, 1, sharex=True)
         fig.subplots_adjust(left=0.1, right=0.97, top=0.93, bottom=0.1, hspace=0.12)
-        y, yhat = np.asarray(c['y']), np.asarray(c['yhat'])
+        t, y, yhat = np.asarray(c['t']), np.asarray(c['y']), np.asarray(c['yhat'])
         for i, (ax, name) in enumerate(zip(axes, ('pitch', 'yaw'))):
-            ax.plot(c['t'], y[:, i], label='measured', lw=1)
+            ax.plot(*envelope(t, y[:, i]), label='measured', lw=1)
             if i in c['free']:
-                ax.plot(c['t'], yhat[:, i], '--', label='identified model (free run)', lw=1)
+                ax.plot(*envelope(t, yhat[:, i]), '--', label='identified model (free run)',
+                        lw=1)
             ax.set_ylabel(f'{name} (rad)')
             ax.grid(True, alpha=0.3)
         axes[0].legend(loc='upper right', fontsize=8)

@@ -21,6 +21,7 @@ from trms_common.parameters import scenario_keys, scenario_params
 from trms_common.sources import is_estimated
 from trms_common.source_parameters import SAFETY_PARAMETERS
 from trms_plant.params import PlantConfig
+from trms_interface.faults import ENCODER_KINDS, LINK_KINDS, parse_faults
 from trms_interface.safety import SafetyConfig
 
 DEFAULT_SCENARIO = 'case41_step_disturbance'
@@ -106,6 +107,10 @@ class Scenario:
         blocks."""
         return SafetyConfig.from_values(scenario_params(
             SAFETY_PARAMETERS, {'plant': self.plant, 'safety': self.safety}))
+
+    def fault_list(self) -> tuple:
+        """The ``faults:`` block as :class:`trms_interface.faults.Fault` records."""
+        return parse_faults(self.faults)
 
     def reference_core(self):
         """The reference generators of the reference block."""
@@ -250,13 +255,20 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
 
 
 def _check_faults(scn: Scenario) -> None:
-    """The ``faults:`` list: each entry checked (:func:`trms_bridge.faults.parse_faults`); the
-    device emulator injects them, so they need one."""
-    from trms_bridge.faults import parse_faults
+    """The ``faults:`` list: each entry checked (:func:`trms_interface.faults.parse_faults`).
+    The device emulator injects every kind; the simulated plant (node or engine) the encoders'
+    alone, since it has no link; a real rig's faults are its own."""
     faults = parse_faults(scn.faults)
-    if faults and not scn.emulated:
+    if not faults or scn.emulated:
+        return
+    if scn.on_rig:
         raise ConfigError(f'faults: injected by the device emulator; give bridge: {{port: '
                           f'{EMULATOR}}} (a real rig\'s faults are its own)')
+    link = sorted({f.kind for f in faults if f.kind in LINK_KINDS})
+    if link:
+        raise ConfigError(f'faults: {", ".join(link)} need a link and a device; give bridge: '
+                          f'{{port: {EMULATOR}}} (the simulated plant takes '
+                          f'{" and ".join(ENCODER_KINDS)} alone)')
 
 
 def _check_bridge(scn: Scenario) -> None:

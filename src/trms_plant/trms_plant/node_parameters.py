@@ -62,6 +62,10 @@ PLANT_PARAMETERS = (
           'measured angle is the true one plus this', 'rad', length=(2,), scenario=PLANT),
     Param('input_delay', 0, 'transport delay of both voltages, whole periods', low=0, high=100,
           scenario=PLANT),
+    # The scenario's top-level faults: block, its encoders' kinds (docs/hardware.md, Faults)
+    Param('faults', '', 'encoder faults, a list, e.g. "[{kind: encoder_glitch, t0: 2.0, axis: '
+          'pitch, counts: 300}]": the scenario\'s faults block (trms_interface.faults)',
+          yaml=True),
 ) + SAFETY_PARAMETERS + GATE_PARAMETERS + (
     Param('lockstep_timeout', 1.0, 'lockstep: wall time to wait for a command before counting '
           'a miss', 's', low=0.0, above=True, live=True),

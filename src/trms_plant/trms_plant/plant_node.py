@@ -28,6 +28,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from trms_interface.faults import parse_faults, with_encoder_faults
 from trms_interface.safety import SafetySupervisor
 from trms_interface.source_node_base import SourceNode, safety_config_from_params, safety_values
 from trms_common import ros_messages
@@ -35,7 +36,7 @@ from trms_common.ros_diagnostics import ERROR, OK, WARN, diagnostic_status
 from trms_common.ros_entry import run_node
 from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters
-from trms_common.parameters import config_values
+from trms_common.parameters import config_values, parse_yaml
 from trms_common.timing import LatencyStats, raise_priority
 from trms_common.node_bus import LocalPublisher
 
@@ -61,9 +62,9 @@ class PlantNode(SourceNode):
     ``/trms/measurement``, ``/trms/applied_command``, ``/trms/state/truth``, ``/diagnostics``
     and, in lockstep, ``/clock``. Parameters:
     :data:`~trms_plant.node_parameters.PLANT_PARAMETERS` (``config/plant.yaml`` documents
-    them); the safety limits are live.
+    them); the safety limits are live. Wiring only: parameters, publishers, subscriptions;
+    the work is in the cores.
     """
-    """Wiring only: parameters, publishers, subscriptions; the work is in the cores."""
 
     def __init__(self, node_name: str = 'plant', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
@@ -79,7 +80,10 @@ class PlantNode(SourceNode):
         self.lockstep_timeout = p['lockstep_timeout']
         self.start_clock_peers = p['start_clock_peers']
         self.start_state_peers = p['start_state_peers']
-        self.plant = TrmsPlant(plant_config_from_params(p), np.random.default_rng(int(p['seed'])))
+        config = plant_config_from_params(p)
+        self.plant = with_encoder_faults(
+            TrmsPlant(config, np.random.default_rng(int(p['seed']))),
+            parse_faults(parse_yaml(p['faults'], 'faults')), config.sensor.counts_per_turn)
         self.safety = self.supervisor = SafetySupervisor(safety_config_from_params(p))
 
         self.k = 0                          # index of the current sample
