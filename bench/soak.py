@@ -2,6 +2,7 @@
 
 Usage: .venv/bin/python bench/soak.py [--duration 1800] [--scenario case42_sine]
            [--layout container] [--compress zstd] [--max-bag-duration 300] [--max-bag-size 0]
+           [--chain-us 130] [--bursts MS:EVERY]
 One realtime graph run (``trms run``'s, recorder on) for ``--duration`` seconds, and beside it,
 in a process of its own, the bare loop (``timer_floor.py``'s, the same minutes): the floor
 each minute of the run is held to. While it runs, the resident memory of every process the
@@ -9,7 +10,10 @@ run started (and their helpers) every ``--every`` seconds. Prints JSON: per proc
 resident memory over time and the slope after ``--warmup`` seconds (least squares, kB/s);
 samples, gaps and deadline misses from the bag; the share of samples answered on time in
 each minute (the plant's own count, from its diagnostics in the bag) beside the floor's share
-of periods on time in the same minute; the bag's files and sizes.
+of periods on time in the same minute, and the floor's share woken within a period less the
+chain's median latency (``--chain-us``: a period the graph could have answered only then);
+the bag's files and sizes. ``--bursts`` adds noise on demand: a process above the loop's
+priority that takes a random core for MS ms about every EVERY s.
 """
 import argparse
 import json
@@ -106,6 +110,29 @@ def floor_share(floor: dict, start: float, end: float, key: str = 'on_time_per_b
     return sum(shares) / len(shares) if shares else None
 
 
+BURSTS = '''
+import os, random, sys, time
+burst, every = float(sys.argv[1]) * 1e-3, float(sys.argv[2])
+os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+rng, cores = random.Random(0), sorted(os.sched_getaffinity(0))
+while True:
+    time.sleep(rng.uniform(0.0, 2.0 * every))
+    os.sched_setaffinity(0, {rng.choice(cores)})
+    end = time.monotonic() + burst
+    while time.monotonic() < end:
+        pass
+'''
+
+
+def bursts(spec: str, parent: int):
+    """``MS:EVERY``: a process at SCHED_FIFO 50 (above the loop's and the floor's 10) that takes
+    one core, chosen at random, for MS milliseconds about every EVERY seconds: the noise of a
+    shared machine, on demand, for the graph and the floor alike."""
+    ms, every = spec.split(':')
+    return subprocess.Popen([sys.executable, '-c', BURSTS, ms, every],
+                            preexec_fn=lambda: die_with_parent(parent))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=1800.0)
@@ -119,6 +146,9 @@ def main():
     ap.add_argument('--chain-us', type=float, default=130.0,
                     help='us: the chain\'s median latency (sample to command); the floor is also '
                          'counted with a wake-up within a period less this (floor_less_chain)')
+    ap.add_argument('--bursts', default='', metavar='MS:EVERY',
+                    help='noise: a core taken for MS ms about every EVERY s, at a priority '
+                         'above the loop\'s (e.g. 5:1)')
     ap.add_argument('--keep', default=None, help='keep the run folder here')
     a = ap.parse_args()
     scn = load_scenario(a.scenario, duration=a.duration)
@@ -133,6 +163,7 @@ def main():
         stdout=subprocess.PIPE, text=True,
         env=dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE)] + sys.path)),
         preexec_fn=lambda: die_with_parent(parent))
+    noise = bursts(a.bursts, parent) if a.bursts else None
     mem = Memory(a.every)
     mem.start()
     _, codes, wall = run_scenario_graph(
@@ -140,6 +171,9 @@ def main():
         split={'max_bag_size': a.max_bag_size, 'max_bag_duration': a.max_bag_duration},
         timeout=a.duration + 300)
     mem.stop.set()
+    if noise is not None:
+        noise.kill()
+        noise.wait()
     floor_out = json.loads(floor.communicate()[0])
     bag = read_bag(run_dir / 'bag', topics=['/trms/measurement', '/trms/command',
                                             '/diagnostics'])
@@ -158,7 +192,8 @@ def main():
                    key=lambda p: int(p.stem.rsplit('_', 1)[1]))
     print(json.dumps({
         'bench': 'soak', 'scenario': a.scenario, 'layout': a.layout, 'duration_s': a.duration,
-        'compression': a.compress, 'max_bag_duration_s': a.max_bag_duration,
+        'compression': a.compress, 'bursts': a.bursts or None,
+        'max_bag_duration_s': a.max_bag_duration,
         'max_bag_size': a.max_bag_size, 'exit_codes': codes, 'wall_s': round(wall, 1),
         'samples': bag.count('/trms/measurement'), 'samples_expected': scn.steps,
         'gaps': t['gaps'], 'deadline_misses': t.get('deadline_misses'),
