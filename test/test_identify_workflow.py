@@ -10,7 +10,8 @@ import pytest
 import yaml
 
 from trms_bringup.cli import main
-from trms_bringup.identify import PLAN, envelope, write_plan
+from trms_bringup.identify import PLAN, write_plan
+from trms_bringup.identify_report import envelope
 from trms_bringup.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -22,26 +22,25 @@ complete, at :meth:`close` (and at each split).
 Bounded memory for any length of run: the ``mcap`` library keeps an index record per chunk
 until the file's summary is written (about 0.9 kB each as Python objects: some 20 kB a second
 for a 1 kHz graph's 22 chunks); here each goes, serialized, to a temporary file beside the bag
-(:class:`_SpilledIndexes`, 0.1-0.2 kB each, on disk) and comes back once, as bytes, into the
-summary. What memory the writer holds is then the open chunk's and the topics'.
+(:class:`~trms_analysis.mcapchunks.SpilledIndexes`, 0.1-0.2 kB each, on disk) and comes back
+once, as bytes, into the summary. What memory the writer holds is then the open chunk's and
+the topics'.
 """
 from __future__ import annotations
 
 import os
 import struct
-import sys
-import tempfile
 import threading
-from array import array
 from pathlib import Path
 from typing import NamedTuple
 
 import yaml
-from mcap.data_stream import RecordBuilder
 from mcap.records import Opcode
 from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from .filesync import FileSyncer
+from .mcapchunks import OpenChunk, SpilledIndexes
 from .mcapscan import MAGIC
 
 _TYPESTORE = None
@@ -94,126 +93,6 @@ class _Written(NamedTuple):
     file_count: int
     file_end_ns: int | None
     end_ns: int | None
-
-
-class _MessageIndex:
-    """One channel's message index of the open chunk, in the interface of the library's
-    ``MessageIndex`` record (``write(stream)``), its (log time, offset) pairs in one array:
-    written in one piece, where the library's record writes 16 bytes at a time (a 64 KiB chunk's
-    indexes cost 0.25 ms that way, most of ending it).
-    """
-
-    HEADER = struct.Struct('<BQHI')         # opcode, record length, channel, pairs' length
-
-    def __init__(self, channel_id: int):
-        self.channel_id = channel_id
-        self.pairs = array('Q')             # log time, offset, log time, offset, ...
-
-    def write(self, stream) -> None:
-        """The MCAP MessageIndex record of this channel's messages in the chunk."""
-        pairs = self.pairs
-        if sys.byteorder != 'little':       # MCAP is little-endian
-            pairs = array('Q', pairs)
-            pairs.byteswap()
-        body = pairs.tobytes()
-        stream.write(self.HEADER.pack(Opcode.MESSAGE_INDEX, 6 + len(body), self.channel_id,
-                                      len(body)))
-        stream.write(body)
-
-
-class _Chunk:
-    """The open chunk, in the interface of the ``mcap`` library's chunk builder, with a
-    fast path for messages: one ``struct`` pack per message record instead of a record object
-    and six writes (a message of a 1 kHz topic cost the library's path about 10 us)."""
-
-    MESSAGE = struct.Struct('<BQHIQQ')      # opcode, length, channel, sequence, two times
-    OPCODE = 0x05
-
-    def __init__(self):
-        self.buf = bytearray()
-        self.message_indices = {}
-        self.num_messages = 0
-        self.message_start_time = 0
-        self.message_end_time = 0
-
-    @property
-    def count(self) -> int:
-        """Bytes of records in the chunk so far."""
-        return len(self.buf)
-
-    def end(self) -> bytes:
-        """The chunk's records, and an empty buffer for the next."""
-        data, self.buf = bytes(self.buf), bytearray()
-        return data
-
-    def _record(self, record) -> None:
-        rb = RecordBuilder()
-        record.write(rb)
-        self.buf += rb.end()
-
-    add_channel = add_schema = _record
-
-    def add_message(self, m) -> None:
-        """Add an mcap ``Message`` record (as the mcap writer's chunk builder takes it)."""
-        self.add(m.channel_id, m.sequence, m.log_time, m.publish_time, m.data)
-
-    def add(self, channel: int, sequence: int, log_time: int, publish_time: int,
-            data: bytes) -> None:
-        """Add one message (times in ns) to the chunk and to its channel's index."""
-        index = self.message_indices.get(channel)
-        if index is None:
-            index = self.message_indices[channel] = _MessageIndex(channel)
-        buf = self.buf
-        index.pairs.extend((log_time, len(buf)))
-        buf += self.MESSAGE.pack(self.OPCODE, 22 + len(data), channel, sequence, log_time,
-                                 publish_time)
-        buf += data
-        if self.num_messages == 0 or log_time < self.message_start_time:
-            self.message_start_time = log_time
-        if log_time > self.message_end_time:
-            self.message_end_time = log_time
-        self.num_messages += 1
-
-    def reset(self) -> None:
-        """Empty the chunk and its indexes."""
-        self.buf = bytearray()
-        self.message_indices.clear()
-        self.num_messages = 0
-        self.message_start_time = self.message_end_time = 0
-
-
-class _SpilledIndexes:
-    """The chunk index records of one MCAP file, in the interface of the ``mcap`` writer's
-    list of them (``append``, iteration at ``finish``): serialized to an unlinked temporary
-    file as they come, read back once, as one raw record block, for the summary."""
-
-    class _Raw:
-        def __init__(self, data: bytes):
-            self.data = data
-
-        def write(self, builder: RecordBuilder) -> None:
-            """The records as they are, into the summary being built."""
-            builder.write(self.data)
-
-    def __init__(self, folder: Path):
-        self._file = tempfile.TemporaryFile(dir=folder, prefix='.chunk_index')
-        self._count = 0
-
-    def append(self, index) -> None:
-        """One chunk index record, serialized, to the file."""
-        rb = RecordBuilder()
-        index.write(rb)
-        self._file.write(rb.end())
-        self._count += 1
-
-    def __len__(self) -> int:
-        return self._count
-
-    def __iter__(self):
-        self._file.seek(0)
-        data = self._file.read()
-        self._file.close()
-        return iter([self._Raw(data)] if data else [])
 
 
 class BagWriter:
@@ -296,8 +175,8 @@ class BagWriter:
                     f'mcap {_mcap_version()}: its Writer no longer has {attr[8:]}, which the '
                     'bag writer\'s fast path replaces; install the pinned mcap (constraints.txt) '
                     'or update trms_analysis.bagwriter')
-        self._chunk = self._writer._Writer__chunk_builder = _Chunk()
-        self._writer._Writer__chunk_indices = _SpilledIndexes(self.path)
+        self._chunk = self._writer._Writer__chunk_builder = OpenChunk()
+        self._writer._Writer__chunk_indices = SpilledIndexes(self.path)
         self._stats = self._writer._Writer__statistics
         self._writer.start(profile='ros2', library='trms_analysis')
         self._schemas = {}
@@ -443,7 +322,7 @@ class BagWriter:
         self.end_chunk()
         self._fh.flush()
         if self._syncer is None:
-            self._syncer = _Syncer(self._fh.fileno())
+            self._syncer = FileSyncer(self._fh.fileno())
         self._syncer.wanted.set()
 
     @property
@@ -544,35 +423,6 @@ class BagWriter:
             'ros_distro': 'jazzy',
         }
         return info
-
-
-class _Syncer:
-    """A thread that syncs a file to disk each time it is asked (``wanted``), until ``stop``:
-    a sync can take milliseconds, and the writer's caller may be a 1 kHz control loop (the
-    recorder in a container). It releases the GIL while the disk works."""
-
-    def __init__(self, fd: int):
-        self.fd, self.stop = fd, False
-        self.wanted = threading.Event()
-        self.thread = threading.Thread(target=self._loop, name='bag_fsync', daemon=True)
-        self.thread.start()
-
-    def close(self) -> None:
-        """Stop the thread (after the sync under way, if any)."""
-        self.stop = True
-        self.wanted.set()
-        self.thread.join(timeout=5.0)
-
-    def _loop(self) -> None:
-        while True:
-            self.wanted.wait()
-            self.wanted.clear()
-            if self.stop:
-                return
-            try:
-                os.fsync(self.fd)
-            except OSError:
-                return
 
 
 # libyaml's emitter when PyYAML has it: the same text, 0.1 ms a topic against 0.4

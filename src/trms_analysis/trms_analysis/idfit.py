@@ -21,6 +21,7 @@ from scipy.linalg import qr
 
 from .identification import (FD_STEP, GAUGE, RANK_TOL, Unknowns, simulate_segments,
                              symmetries)
+from .idnormal import covariance, inverse, lm_step, normal_equations
 from .idrecords import IdentificationError
 
 # The continuity defects' weights (residual rad per rad, and per rad/s, of a segment's last
@@ -32,7 +33,6 @@ CONTINUITY_ANGLE = 1e3
 CONTINUITY_RATE = 1e2
 ROUGH = 1e-3                    # a rough fit's last relative decrease of the cost
 SETTLE_ITER = 4                 # iterations of the initial states alone (a warm start)
-HAC_LAGS = 3                    # segments over which the robust covariance correlates errors
 UNCHANGED_RAD = 1e-13           # a column's effect below this on a record: none
 LOCAL_STEP = 1e-7               # forward-difference step of an initial angle or rate
 POOR = 0.5                      # a 95 % half-width above this share of the scale: held
@@ -153,147 +153,6 @@ class _Problem:
         return out
 
 
-@dataclass
-class _Normal:
-    """The normal equations of the global unknowns (first P) and the segments' initial
-    states (record by record, segment by segment): N (n, n), the gradient g (n,), and each
-    segment's share of the gradient (its cluster's score, (segments, n))."""
-
-    N: np.ndarray
-    g: np.ndarray
-    scores: np.ndarray
-    P: int
-    offsets: list
-    records: np.ndarray         # per score row, its record
-
-    def split(self, z: np.ndarray, locs) -> tuple:
-        """A step of all unknowns as (globals, per record (S, q))."""
-        return z[:self.P], [z[o:o + lc.size].reshape(lc.shape)
-                            for o, lc in zip(self.offsets, locs)]
-
-    def schur(self, lam: float = 0.0) -> np.ndarray:
-        """The globals' normal matrix with the initial states eliminated (damped by lam)."""
-        N = _damped(self.N, lam)
-        P = self.P
-        if N.shape[0] == P:
-            return N[:P, :P]
-        Bt = N[P:, :P]
-        return N[:P, :P] - Bt.T @ _solve(N[P:, P:], Bt)
-
-
-def _damped(N, lam):
-    return N + lam * np.diag(np.diag(N)) if lam else N
-
-
-def _solve(M, b):
-    try:
-        return np.linalg.solve(M, b)
-    except np.linalg.LinAlgError:          # a column without effect (an unknown at a bound)
-        return np.linalg.lstsq(M, b, rcond=None)[0]
-
-
-def _normal(lin, P) -> _Normal:
-    """Assemble :class:`_Normal` from :meth:`_Problem.linearize`'s blocks: each segment's
-    angles touch the globals and its own initial state; each continuity defect the globals
-    and the initial states of the two segments it joins (its score the segment's it ends)."""
-    offsets, n = [], P
-    for blk in lin:
-        offsets.append(n)
-        n += blk[2].shape[0] * blk[2].shape[2]
-    N = np.zeros((n, n))
-    scores = np.zeros((sum(blk[2].shape[0] for blk in lin), n))
-    row = 0
-    for (r, G, L, c, Gc, Lc, w, k), o in zip(lin, offsets):
-        S, q = L.shape[0], L.shape[2]
-        Gt, Lt = G.transpose(0, 2, 1), L.transpose(0, 2, 1)
-        flat = G.reshape(S * G.shape[1], P)
-        N[:P, :P] += flat.T @ flat
-        B = Gt @ L                                     # (S, P, q): globals x initial state
-        D = Lt @ L                                     # (S, q, q)
-        gs = (Gt @ r[:, :, None])[:, :, 0]             # (S, P): each segment's share of g
-        ls = (Lt @ r[:, :, None])[:, :, 0]             # (S, q)
-        nxt = np.zeros((S, q))                         # a defect's share in the next start
-        if len(k):
-            Gct, Lct = Gc.transpose(0, 2, 1), Lc.transpose(0, 2, 1)
-            flat = Gc.reshape(len(k) * q, P)
-            N[:P, :P] += flat.T @ flat
-            B[k] += Gct @ Lc
-            B[k + 1] -= Gct * w                        # d defect / d next start = -diag(w)
-            D[k] += Lct @ Lc
-            D[k + 1] += np.diag(w * w)
-            gs[k] += (Gct @ c[:, :, None])[:, :, 0]
-            ls[k] += (Lct @ c[:, :, None])[:, :, 0]
-            nxt[k] = -c * w
-            E = -Lct * w                               # (this start, next start) blocks
-            rows = o + k[:, None, None] * q + np.arange(q)[None, :, None]
-            N[rows, rows.transpose(0, 2, 1) + q] = E
-            N[rows.transpose(0, 2, 1) + q, rows] = E
-        seg = np.arange(S)
-        idx = o + seg[:, None] * q + np.arange(q)                  # (S, q): the locals
-        N[:P, o:o + S * q] = B.transpose(1, 0, 2).reshape(P, S * q)
-        N[o:o + S * q, :P] = N[:P, o:o + S * q].T
-        N[idx[:, :, None], idx[:, None, :]] = D
-        scores[row + seg[:, None], idx] = ls
-        scores[row + seg[:-1, None], idx[1:]] = nxt[:-1]
-        scores[row:row + S, :P] = gs
-        row += S
-    records = np.concatenate([np.full(blk[2].shape[0], i) for i, blk in enumerate(lin)])
-    return _Normal(N, scores.sum(axis=0), scores, P, offsets, records)
-
-
-def _steps(nrm: _Normal, lam: float, locs, delta, floor) -> tuple:
-    """The Levenberg-Marquardt step at damping ``lam`` from the globals ``delta``, none below
-    ``floor``: (globals, per record (S, q)). An unknown at its floor that the step would take
-    below it is held there and the step solved again without it (clipping the step instead
-    leaves the others' steps the ones that assumed it moved: the fit crawls)."""
-    N, g, P = _damped(nrm.N, lam), nrm.g, nrm.P
-    held = np.zeros(P, bool)
-    while True:
-        if held.any():
-            idx = np.flatnonzero(held)
-            N, g = N.copy(), g.copy()
-            N[idx, :], N[:, idx], g[idx] = 0.0, 0.0, 0.0
-            N[idx, idx] = 1.0
-        dz = -_solve(N, g)
-        below = delta + dz[:P] < floor
-        now = below & ~held & (delta <= floor + 1e-12)
-        if not now.any():
-            break
-        held |= now
-    dg, dl = nrm.split(dz, locs)
-    return np.maximum(delta + dg, floor) - delta, dl
-
-
-def _covariance(nrm: _Normal, cost: float, dof: int) -> tuple:
-    """(covariance of the global unknowns, sigma^2): per unknown the larger of the
-    classical ``sigma^2 (J'J)^-1`` and the cluster-robust one, the segments the clusters and
-    the clusters of a record correlated up to :data:`HAC_LAGS` segments apart (Bartlett's
-    weights, as Newey and West's estimator: the joined segments share their errors)."""
-    sigma2 = 2.0 * cost / dof
-    P = nrm.P
-    Ninv = _inverse(nrm.N)
-    rows = nrm.scores @ Ninv[:, :P]                    # each cluster's effect on the globals
-    robust = rows.T @ rows
-    for lag in range(1, HAC_LAGS + 1):
-        same = nrm.records[lag:] == nrm.records[:-lag]
-        if not same.any():
-            break
-        a, b = rows[lag:][same], rows[:-lag][same]
-        cross = a.T @ b
-        robust += (1.0 - lag / (HAC_LAGS + 1.0)) * (cross + cross.T)
-    cov = sigma2 * Ninv[:P, :P]
-    classical = np.maximum(np.diag(cov), 1e-300)
-    scale = np.sqrt(np.maximum(np.diag(robust), classical) / classical)
-    return cov * np.outer(scale, scale), sigma2
-
-
-def _inverse(M: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.inv(M)
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(M)
-
-
 def _cost(res) -> float:
     """Half the sum of squares of (residuals, defects) pairs."""
     return 0.5 * float(sum((r * r).sum() + (c * c).sum() for r, c in res))
@@ -403,7 +262,7 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         locs = [sh.local_start(unk.start['encoder_offset_pitch']) for sh in shots]
     lin = prob.linearize(delta, locs)
     P = len(unk.free)
-    nrm = _normal(lin, P)
+    nrm = normal_equations(lin, P)
     n_res = sum(blk[0].size for blk in lin)
     n_links = sum(blk[3].size for blk in lin)
     if check_excited:
@@ -421,7 +280,7 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         prob.unk, prob.skip, delta = unk, None, delta[keep]
         lin = prob.linearize(delta, locs)
         P = len(unk.free)
-        nrm = _normal(lin, P)
+        nrm = normal_equations(lin, P)
     cost = _cost([(blk[0], blk[3]) for blk in lin])
     lam, converged, it = 1e-3, False, 0
     # the unknowns that cannot go below 0 (a dead zone, the delay): their steps stop there
@@ -429,7 +288,7 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
                       for n in unk.free])
     for it in range(1, max_iter + 1):
         while True:
-            dg, dl = _steps(nrm, lam, locs, delta, floor)
+            dg, dl = lm_step(nrm, lam, locs, delta, floor)
             nd, nl = delta + dg, [lc + d for lc, d in zip(locs, dl)]
             new = _cost(prob.residuals(nd, nl))
             if new < cost:
@@ -445,20 +304,20 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         # converged once a step lowers chi-square (2 cost / sigma^2) by less than CHI2_STEP,
         # or moves no unknown by more than STEP_OF_STD of its standard deviation
         sigma2 = 2.0 * new / n_res
-        std = np.sqrt(np.maximum(sigma2 * np.diag(_inverse(nrm.schur())), 1e-300))
+        std = np.sqrt(np.maximum(sigma2 * np.diag(inverse(nrm.schur())), 1e-300))
         small = ((rough and cost - new < ROUGH * cost)
                  or 2.0 * (cost - new) / sigma2 < CHI2_STEP
                  or (len(dg) > 0 and float(np.max(np.abs(dg) / std)) < STEP_OF_STD))
         delta, locs, cost, lam = nd, nl, new, max(lam / 10.0, 1e-9)
         lin = prob.linearize(delta, locs)
-        nrm = _normal(lin, P)
+        nrm = normal_equations(lin, P)
         if small:
             converged = True
             break
     # the continuity defects are constraints more than observations: each one takes back
     # the degree of freedom of the initial state it ties
     dof = max(n_res + n_links - P - sum(lc.size for lc in locs), 1)
-    cov, sigma2 = _covariance(nrm, cost, dof)
+    cov, sigma2 = covariance(nrm, cost, dof)
     return FitResult(unk.values(delta), unk, cov, held, converged, it,
                      prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
                      [blk[0] for blk in lin])

@@ -152,6 +152,7 @@ class FaultyPlant:
         self.t_offset += elapsed_s
 
     def step(self, t, dt, u1, u2):
+        """The plant's step over [t, t + dt] (s) under the voltages (V), on the plant's time."""
         self._t = t + dt
         return self._plant.step(t + self.t_offset, dt, u1, u2)
 
