@@ -35,11 +35,20 @@ kernels = Extension(
     extra_compile_args=['-O2', '-ffp-contract=off', '-fno-fast-math', '-fno-builtin-sin',
                         '-fno-builtin-cos', '-fno-builtin-tanh'])
 
+# A batch of runs over vector lanes (trms_plant/_batch.c with the generated _lanes.h), for
+# identification: IEEE arithmetic without fused multiply-adds as above, but sin, cos and tanh the
+# C library's vector forms (libmvec), which may differ from the scalar ones in the last bits.
+batch = Extension(
+    'trms_plant._batch', sources=['trms_plant/_batch.c'], optional=True,
+    depends=['trms_plant/_lanes.h'],        # generated from dynamics.py (trms_plant.codegen)
+    extra_compile_args=['-O3', '-ffp-contract=off', '-fno-fast-math', '-fno-math-errno'],
+    libraries=['mvec', 'm'])
+
 setup(
     name=package_name,
     version='0.1.0',
     packages=[package_name],
-    ext_modules=[kernels],
+    ext_modules=[kernels, batch],
     data_files=data_files,
     install_requires=['setuptools'],
     zip_safe=False,

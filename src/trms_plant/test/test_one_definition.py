@@ -13,10 +13,13 @@ from trms_plant.model import make_rhs
 from trms_plant.params import PARAMETER_NAMES, load_parameter_set
 
 
-def test_the_generated_header_is_what_the_definition_gives():
-    assert codegen.HEADER.read_text() == codegen.generate(), \
-        'trms_plant/_dynamics.h is stale: python -m trms_plant.codegen'
+def test_the_generated_headers_are_what_the_definition_gives():
+    for path, make in codegen.GENERATED:
+        assert path.read_text() == make(), \
+            f'trms_plant/{path.name} is stale: python -m trms_plant.codegen'
     assert codegen.main(['--check']) == 0
+    lanes = codegen.generate_lanes()
+    assert lanes.count('static void rhs_lanes_') == 2 ** len(dynamics.RHS_FLAGS)
 
 
 def test_every_variant_is_one_generated_function_indexed_by_its_flags():
@@ -59,8 +62,9 @@ def test_the_sensitivities_are_the_right_hand_side_s_derivatives(fidelity):
 
 
 def test_the_compiled_batch_of_runs_is_the_numpy_batch_to_rounding(monkeypatch):
-    """model.simulate_batch (identification's shooting segments): the generated rhs in C over
-    B runs, split over threads, gives the numpy batch form's trajectories and last states."""
+    """model.simulate_batch (identification's shooting segments): the generated rhs over
+    vector lanes (_lanes.h) for B runs, split over threads, gives the numpy batch form's
+    trajectories and last states, each run's independent of the others."""
     from trms_plant import model
     from trms_plant.params import PlantParams
     if model._simulate_batch is None:
@@ -87,3 +91,14 @@ def test_the_compiled_batch_of_runs_is_the_numpy_batch_to_rounding(monkeypatch):
         assert np.allclose(end, end_numpy, rtol=0, atol=1e-12), fidelity
         assert np.array_equal(end[[0, 2]], compiled[-1])           # the last step's angles
         assert np.abs(np.diff(compiled[:, 0], axis=0)).max() > 1e-5     # it moved
+        # a run's result is its own, whatever its place in the batch (the vector lanes and
+        # their padding): the runs reversed, and run 4 alone, give the same bits
+        order = np.arange(9)[::-1]
+        rev = PlantParams(name='batch', **{n: getattr(p, n)[order] for n in PARAMETER_NAMES})
+        back = model.simulate_batch(rev, fidelity, 1e-3, tuple(v[order] for v in x0),
+                                    v1[:, order], v2[:, order], 1e-3, threads=1)
+        assert np.array_equal(back[..., order], compiled)
+        one = PlantParams(name='one', **{n: getattr(p, n)[4:5] for n in PARAMETER_NAMES})
+        alone = model.simulate_batch(one, fidelity, 1e-3, tuple(v[4:5] for v in x0),
+                                     v1[:, 4:5], v2[:, 4:5], 1e-3, threads=1)
+        assert np.array_equal(alone[..., 0], compiled[..., 4])

@@ -1,5 +1,5 @@
 /* The TRMS model's kernels for one run, compiled twins of Python functions, for floats (a
- * batch of runs stays in Python, over numpy arrays):
+ * batch of runs over vector lanes is _batch.c's):
  *
  * - Rk4: one RK4 step of trms_plant.dynamics' rhs() (trms_plant.model's make_stepper());
  * - OutputDerivatives: the outputs' derivatives that the laws and the observer invert,
@@ -20,7 +20,6 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
-#include <stddef.h>
 #include <string.h>
 
 typedef struct {
@@ -40,10 +39,6 @@ typedef struct {
 } Terms;
 
 #include "_dynamics.h"
-
-/* simulate_batch() fills the 22 constants as one array, in RHS_CONSTANTS' order */
-_Static_assert(offsetof(Rk4, Tp) - offsetof(Rk4, I1) == 21 * sizeof(double),
-               "Rk4's constants are 22 consecutive doubles");
 
 /* math.sin's and math.cos's refusal of an infinite argument, as Python raises it */
 static PyObject *domain_error(void)
@@ -250,107 +245,7 @@ static PyTypeObject TermsType = {
 };
 
 
-/* -- a batch of independent runs (trms_analysis.identification's shooting segments) -------- */
-
-/* A C-contiguous float64 buffer of n values (writable if asked); -1 with an exception set */
-static int doubles(PyObject *obj, Py_buffer *view, Py_ssize_t n, int writable, const char *what)
-{
-    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT
-                           | (writable ? PyBUF_WRITABLE : 0)) < 0)
-        return -1;
-    if (view->itemsize != 8 || view->format == NULL || strcmp(view->format, "d") != 0
-            || view->len != n * 8) {
-        PyErr_Format(PyExc_ValueError, "%s: %zd contiguous float64 values expected", what, n);
-        PyBuffer_Release(view);
-        return -1;
-    }
-    return 0;
-}
-
-/* simulate_batch(consts, variant, x, v1, v2, h, out, B, J, b0, b1): runs b0 <= b < b1 of B
- * independent runs of J RK4 steps of the generated rhs of ``variant`` (RHS_INDEX), run b with
- * the constants consts[:, b] (the Rk4 fields' order, RHS_CONSTANTS), from x[:, b], the
- * voltages v1[j, b], v2[j, b] held over step j, no disturbance; out[j, 0, b] and out[j, 1, b]
- * the pitch and the yaw after step j, x[:, b] the final state. The GIL is released while it
- * runs: separate ranges of the same arrays may run on separate threads. */
-static PyObject *simulate_batch(PyObject *self, PyObject *args)
-{
-    PyObject *oc, *ox, *o1, *o2, *oo;
-    int variant;
-    double h;
-    Py_ssize_t B, J, b0, b1;
-    if (!PyArg_ParseTuple(args, "OiOOOdOnnnn", &oc, &variant, &ox, &o1, &o2, &h, &oo, &B, &J,
-                          &b0, &b1))
-        return NULL;
-    if (variant < 0 || variant >= (int)(sizeof(RHS) / sizeof(RHS[0])) || B < 0 || J < 0
-            || b0 < 0 || b1 < b0 || b1 > B) {
-        PyErr_SetString(PyExc_ValueError, "simulate_batch: variant, B, J or the range out of range");
-        return NULL;
-    }
-    Py_buffer vc, vx, v1, v2, vo;
-    if (doubles(oc, &vc, 22 * B, 0, "consts") < 0)
-        return NULL;
-    if (doubles(ox, &vx, 7 * B, 1, "x") < 0) {
-        PyBuffer_Release(&vc);
-        return NULL;
-    }
-    if (doubles(o1, &v1, J * B, 0, "v1") < 0) {
-        PyBuffer_Release(&vc); PyBuffer_Release(&vx);
-        return NULL;
-    }
-    if (doubles(o2, &v2, J * B, 0, "v2") < 0) {
-        PyBuffer_Release(&vc); PyBuffer_Release(&vx); PyBuffer_Release(&v1);
-        return NULL;
-    }
-    if (doubles(oo, &vo, 2 * J * B, 1, "out") < 0) {
-        PyBuffer_Release(&vc); PyBuffer_Release(&vx); PyBuffer_Release(&v1);
-        PyBuffer_Release(&v2);
-        return NULL;
-    }
-    const double *c = vc.buf, *u1s = v1.buf, *u2s = v2.buf;
-    double *xs = vx.buf;
-    double *out = vo.buf;
-    RhsFn rhs = RHS[variant];
-    int bad = 0;
-    const double d[4] = {0.0, 0.0, 0.0, 0.0};
-    Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t b = b0; b < b1 && !bad; b++) {
-        Rk4 k;
-        double *f = &k.I1;              /* the 22 doubles, in the struct's order */
-        for (int i = 0; i < 22; i++)
-            f[i] = c[i * B + b];
-        k.full = (variant & 1) != 0;
-        k.coulomb1 = (variant & 2) != 0;
-        k.coulomb2 = (variant & 4) != 0;
-        k.pitch_free = (variant & 8) != 0;
-        k.yaw_free = (variant & 16) != 0;
-        k.variant = variant;
-        double x[7];
-        for (int i = 0; i < 7; i++)
-            x[i] = xs[i * B + b];
-        for (Py_ssize_t j = 0; j < J; j++) {
-            if (rk4(&k, rhs, x, u1s[j * B + b], u2s[j * B + b], d, h) < 0) {
-                bad = 1;
-                break;
-            }
-            out[(2 * j) * B + b] = x[0];
-            out[(2 * j + 1) * B + b] = x[2];
-        }
-        for (int i = 0; i < 7; i++)
-            xs[i * B + b] = x[i];
-    }
-    Py_END_ALLOW_THREADS
-    PyBuffer_Release(&vc); PyBuffer_Release(&vx); PyBuffer_Release(&v1);
-    PyBuffer_Release(&v2); PyBuffer_Release(&vo);
-    if (bad)
-        return domain_error();
-    Py_RETURN_NONE;
-}
-
 static PyMethodDef module_methods[] = {
-    {"simulate_batch", simulate_batch, METH_VARARGS,
-     "simulate_batch(consts, variant, x, v1, v2, h, out, B, J, b0, b1): runs b0..b1 of B, "
-     "J RK4 steps each"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {

@@ -3,7 +3,8 @@
 The equations themselves are :mod:`trms_plant.dynamics` (written once there): this module
 specialises them for a parameter set (:func:`make_rhs`, :func:`make_stepper`: one run's RK4 step
 compiled from the same definition, ``_kernels.c`` with the generated ``_dynamics.h``; a batch's
-over numpy arrays), integrates them with RK4, and wraps them in the plant core
+over numpy arrays, or compiled over vector lanes for identification, :func:`simulate_batch`,
+``_batch.c`` with the generated ``_lanes.h``), integrates them with RK4, and wraps them in the plant core
 (:class:`TrmsPlant`: stops, encoders, noise, disturbances, a rig's imperfections).
 
 The right-hand side runs on Python floats for one run, not numpy: on a 7-element state a numpy
@@ -30,9 +31,13 @@ from .dynamics import CROSS_REACTION_STATIC, rhs_constants, thrust
 from .params import PARAMETER_NAMES, PlantConfig, PlantParams
 
 try:
-    from ._kernels import OutputDerivatives, Rk4, simulate_batch as _simulate_batch
+    from ._kernels import OutputDerivatives, Rk4
 except ImportError:             # not built (no C compiler where the package was built)
-    OutputDerivatives = Rk4 = _simulate_batch = None
+    OutputDerivatives = Rk4 = None
+try:
+    from ._batch import simulate_batch as _simulate_batch
+except ImportError:             # not built (no C compiler, or a C library without libmvec)
+    _simulate_batch = None
 
 STATE_NAMES = ('pitch', 'pitch_rate', 'yaw', 'yaw_rate', 'tau1', 'tau2', 'cross_reaction')
 
@@ -120,10 +125,11 @@ def simulate_batch(p: PlantParams, fidelity: str, coulomb_velocity: float, x0, v
     ``p``'s parameters arrays of B (one run each), ``x0`` the 7 states' arrays of B, ``v1`` and
     ``v2`` (J, B) the voltages held over each step; the pitch and the yaw after each step,
     (J, 2, B), and, given ``final`` (7, B), the runs' last states written there. The compiled
-    kernel where it is built (the generated rhs; the runs split over ``threads``, which it
-    runs without the interpreter lock), else the numpy batch form of :func:`make_rhs` with
-    :func:`rk4_step`: the same equations, to rounding (numpy's and the C library's sin, cos
-    and tanh may differ in the last bit)."""
+    kernel where it is built (``_batch.c``: the generated rhs over vector lanes, sin, cos and
+    tanh the C library's vector forms; the runs split over ``threads``, which it runs without
+    the interpreter lock; each run's result independent of the batch around it), else the
+    numpy batch form of :func:`make_rhs` with :func:`rk4_step`: the same equations, to rounding
+    (numpy's and the C library's vector sin, cos and tanh may differ in the last bits)."""
     k = rhs_constants(p, fidelity, 'none', coulomb_velocity)
     v1, v2 = np.ascontiguousarray(v1, float), np.ascontiguousarray(v2, float)
     J, B = v1.shape
