@@ -159,7 +159,7 @@ def main():
     # matched to the run's minutes by wall time.
     floor = subprocess.Popen(
         [sys.executable, str(HERE / 'timer_floor.py'), '--duration', str(a.duration + 60),
-         '--bin', '10', '--late-us', str(1e6 / scn.rate_hz - a.chain_us)],
+         '--bin', '10', '--late-us', str(1e6 * scn.dt - a.chain_us)],
         stdout=subprocess.PIPE, text=True,
         env=dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE)] + sys.path)),
         preexec_fn=lambda: die_with_parent(parent))

@@ -72,7 +72,7 @@ class Engine:
         config = scenario.plant_config()
         # the encoders' faults of the scenario, as the plant node applies them
         self.plant = with_encoder_faults(TrmsPlant(config, np.random.default_rng(scenario.seed)),
-                                         scenario.fault_list(), config.sensor.counts_per_turn)
+                                         scenario.fault_list(), config.sensor.device_counts)
         self.reference = scenario.reference_core()
         # Open-loop scenarios have no controller: the command is the voltage profile.
         self.controller = (Controller(scenario.controller_config()) if scenario.closed_loop

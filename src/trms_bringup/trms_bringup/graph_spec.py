@@ -9,7 +9,7 @@ import yaml
 
 from trms_bridge.node_parameters import BRIDGE_PARAMETERS
 from trms_common.config import ConfigError
-from trms_common.parameters import scenario_params
+from trms_common.parameters import by_name, scenario_params
 from trms_common.sources import is_estimated
 from trms_control.node_parameters import CONTROLLER_PARAMETERS
 from trms_estimation.node_parameters import ESTIMATOR_PARAMETERS
@@ -24,8 +24,7 @@ def plant_node_params(scn: Scenario, mode: str = 'lockstep', **extra) -> dict:
     params = {'mode': mode}
     params.update(scenario_params(PLANT_PARAMETERS, scn.sections))
     if scn.faults:                  # the encoders' kinds alone (the scenario's check)
-        params['faults'] = next(p for p in PLANT_PARAMETERS
-                                if p.name == 'faults').from_scenario(scn.faults)
+        params['faults'] = by_name(PLANT_PARAMETERS)['faults'].from_scenario(scn.faults)
     params.update(extra)
     return params
 
@@ -35,10 +34,10 @@ def bridge_node_params(scn: Scenario, port: str, **extra) -> dict:
     declared bridge parameters, :mod:`trms_bridge.node_parameters`, the scenario gives)."""
     params = {'port': port}
     params.update(scenario_params(BRIDGE_PARAMETERS, scn.sections))
-    declared = {p.name: p for p in BRIDGE_PARAMETERS}
+    table = by_name(BRIDGE_PARAMETERS)
     for axis, cal in (scn.bridge.get('calibration') or {}).items():
         for key, value in (cal or {}).items():
-            params[f'{axis}_{key}'] = declared[f'{axis}_{key}'].check(value)
+            params[f'{axis}_{key}'] = table[f'{axis}_{key}'].check(value)
     params.update(extra)
     return params
 
@@ -58,7 +57,8 @@ def emulator_args(scn: Scenario, link: str) -> list:
     block is the emulated rig."""
     e = dict(scn.bridge.get('emulator') or {})
     plant = dict(scn.plant)
-    counts = int(plant.pop('counts_per_turn', 4096)) or 4096
+    plant.pop('counts_per_turn', None)
+    counts = scn.plant_config().sensor.device_counts
     args = ['--link', link, '--rate', str(int(scn.rate_hz)), '--seed', str(int(scn.seed)),
             '--rt-priority', str(RT_PRIORITY),     # a device keeps its own clock
             '--counts-per-turn', str(counts),

@@ -173,6 +173,11 @@ def _flow(value: Any) -> str:
     return text[:-4].strip() if text.endswith('\n...') else text
 
 
+def by_name(table: Iterable[Param]) -> dict:
+    """The table's declarations by name."""
+    return {p.name: p for p in table}
+
+
 def defaults(table: Iterable[Param]) -> dict:
     """Each parameter's default, by name."""
     return {p.name: (list(p.default) if p.kind is list else p.default) for p in table}

@@ -9,6 +9,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 
 from .config import ConfigError
+from .parameters import by_name
 
 
 def declare_parameters(node, table) -> dict:
@@ -51,7 +52,7 @@ def watch_parameters(node, table, validate: Callable | None = None,
     (same arguments) puts an accepted change into effect after it is set. A refusal carries
     the reason. A start-up parameter is read-only (its descriptor says so) and refused by
     rclpy before these run."""
-    declared = {p.name: p for p in table}
+    declared = by_name(table)
     live = [p.name for p in table if p.live]
 
     def merged(params) -> tuple:

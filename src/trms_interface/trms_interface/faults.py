@@ -179,9 +179,11 @@ class FaultyPlant:
 def with_encoder_faults(plant, faults, counts_per_turn: int):
     """``plant`` as its encoders read it under the encoders' faults of ``faults`` (a
     :class:`FaultyPlant` on the time the plant is stepped to; a glitch's counts are of
-    ``counts_per_turn``, 4096 where the plant does not quantize), or ``plant`` itself if
-    ``faults`` holds none."""
+    ``counts_per_turn``, positive: the plant's as a device counts them,
+    ``trms_plant.params.SensorConfig.device_counts``), or ``plant`` itself if ``faults``
+    holds none."""
     if not any(f.kind in ENCODER_KINDS for f in faults):
         return plant
-    counts = counts_per_turn if counts_per_turn > 0 else 4096
-    return FaultyPlant(plant, faults, (counts, counts))
+    if counts_per_turn <= 0:
+        raise ValueError(f'counts_per_turn: expected a positive count, got {counts_per_turn}')
+    return FaultyPlant(plant, faults, (counts_per_turn, counts_per_turn))

@@ -203,18 +203,23 @@ def _c(v) -> str:
     return v
 
 
-def _c_statements(name: str, op: str, a) -> list:
+def _statements(name: str, op: str, a, operand, guard) -> list:
+    """One traced operation as C statements: ``operand`` renders an operand, ``guard(arg)``
+    is the statement before a sin or cos of ``arg`` (its infinite argument's check)."""
+    x = [operand(v) for v in a]
     if op == 'neg':
-        return [f'const double {name} = -{_c(a[0])};']
+        return [f'const double {name} = -{x[0]};']
     if op in ('sin', 'cos'):
-        return [f'if (isinf({_c(a[0])})) return -1;',
-                f'const double {name} = {op}({_c(a[0])});']
+        return [guard(x[0]), f'const double {name} = {op}({x[0]});']
     if op in CALLS:
-        return [f'const double {name} = {"fabs" if op == "abs" else op}({_c(a[0])});']
+        return [f'const double {name} = {"fabs" if op == "abs" else op}({x[0]});']
     if op == 'floor_at':
-        v, low = _c(a[0]), _c(a[1])
-        return [f'const double {name} = ({v} < {low} ? {low} : {v});']
-    return [f'const double {name} = {_c(a[0])} {op} {_c(a[1])};']
+        return [f'const double {name} = ({x[0]} < {x[1]} ? {x[1]} : {x[0]});']
+    return [f'const double {name} = {x[0]} {op} {x[1]};']
+
+
+def _c_statements(name: str, op: str, a) -> list:
+    return _statements(name, op, a, _c, lambda arg: f'if (isinf({arg})) return -1;')
 
 
 def _c_function(name: str, signature: str, kind: str, flags: dict, out: str) -> list:
@@ -264,15 +269,8 @@ def _lane(v) -> str:
 
 
 def _lane_statements(name: str, op: str, a) -> list:
-    if op == 'neg':
-        return [f'const double {name} = -{_lane(a[0])};']
-    if op in ('sin', 'cos'):
-        arg = _lane(a[0])
-        return [f'{{ const double w = fabs({arg}); worst = w > worst ? w : worst; }}',
-                f'const double {name} = {op}({arg});']
-    if op in CALLS:
-        return [f'const double {name} = {"fabs" if op == "abs" else op}({_lane(a[0])});']
-    return [f'const double {name} = {_lane(a[0])} {op} {_lane(a[1])};']
+    return _statements(name, op, a, _lane, lambda arg: (
+        f'{{ const double w = fabs({arg}); worst = w > worst ? w : worst; }}'))
 
 
 def _lane_function(name: str, flags: dict) -> list:
@@ -280,9 +278,9 @@ def _lane_function(name: str, flags: dict) -> list:
     body = ['        ' + ln for s in ops for ln in _lane_statements(*s)]
     body += [f'        dx[{i} * LANES + b] = {_lane(v)};' for i, v in enumerate(results)]
     return ([f'/* rhs over lanes, {", ".join(f"{n} {int(v)}" for n, v in flags.items())} */',
-             f'LANES_TARGETS static void {name}(const double *restrict k, const double *restrict x, '
-             'const double *restrict u1, const double *restrict u2, double *restrict dx, '
-             'double *restrict big)', '{',
+             f'LANES_TARGETS static void {name}(const double *restrict k, '
+             'const double *restrict x, const double *restrict u1, '
+             'const double *restrict u2, double *restrict dx, double *restrict big)', '{',
              '    LANES_ALIGNED(k); LANES_ALIGNED(x); LANES_ALIGNED(u1); LANES_ALIGNED(u2);',
              '    LANES_ALIGNED(dx); LANES_ALIGNED(big);',
              '    for (int b = 0; b < LANES; b++) {',
@@ -314,8 +312,10 @@ GENERATED = ((HEADER, generate), (LANES_HEADER, generate_lanes))
 
 
 def main(argv=None) -> int:
-    """``python -m trms_plant.codegen [--check]``: write the header, or exit 1 if it is stale."""
-    ap = argparse.ArgumentParser(description='Write (or check) trms_plant/_dynamics.h and _lanes.h.')
+    """``python -m trms_plant.codegen [--check]``: write the headers, or exit 1 if one is
+    stale."""
+    ap = argparse.ArgumentParser(
+        description='Write (or check) trms_plant/_dynamics.h and _lanes.h.')
     ap.add_argument('--check', action='store_true',
                     help='exit 1 if the header differs from what would be written')
     args = ap.parse_args(argv)

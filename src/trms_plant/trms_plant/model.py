@@ -4,8 +4,8 @@ The equations themselves are :mod:`trms_plant.dynamics` (written once there): th
 specialises them for a parameter set (:func:`make_rhs`, :func:`make_stepper`: one run's RK4 step
 compiled from the same definition, ``_kernels.c`` with the generated ``_dynamics.h``; a batch's
 over numpy arrays, or compiled over vector lanes for identification, :func:`simulate_batch`,
-``_batch.c`` with the generated ``_lanes.h``), integrates them with RK4, and wraps them in the plant core
-(:class:`TrmsPlant`: stops, encoders, noise, disturbances, a rig's imperfections).
+``_batch.c`` with the generated ``_lanes.h``), integrates them with RK4, and wraps them in the
+plant core (:class:`TrmsPlant`: stops, encoders, noise, disturbances, a rig's imperfections).
 
 The right-hand side runs on Python floats for one run, not numpy: on a 7-element state a numpy
 expression costs more in call overhead than the arithmetic itself. The same definition runs a

@@ -14,7 +14,7 @@ from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.source_parameters import (GATE_PARAMETERS, RT_PRIORITY, RUN_PARAMETERS,
                                            SAFETY_PARAMETERS)
 
-from .params import FIDELITIES
+from .params import DEFAULT_COUNTS_PER_TURN, FIDELITIES
 
 RUN, PLANT, SAFETY = ('run',), ('plant',), ('safety',)
 
@@ -37,8 +37,8 @@ PLANT_PARAMETERS = (
           scenario=PLANT),
     Param('yaw_stops', [-3.0, 3.0], 'mechanical yaw stops [low, high]', 'rad', length=(2,),
           scenario=PLANT),
-    Param('counts_per_turn', 4096, 'encoder counts per turn; 0 disables quantization', low=0,
-          scenario=PLANT),
+    Param('counts_per_turn', DEFAULT_COUNTS_PER_TURN,
+          'encoder counts per turn; 0 disables quantization', low=0, scenario=PLANT),
     Param('noise_std', 0.0, 'encoder noise standard deviation', 'rad', low=0.0,
           scenario=PLANT),
     Param('disturbances', '', 'disturbance schedules, a list, e.g. "[{channel: d3a, kind: '

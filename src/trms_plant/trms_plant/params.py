@@ -106,12 +106,22 @@ def load_parameter_set(name_or_path: str) -> PlantParams:
     return PlantParams.from_mapping(load_yaml(p), where=f'parameter_set {p.stem}')
 
 
+DEFAULT_COUNTS_PER_TURN = 4096      # the plant's encoders by default (the Feedback rig's)
+
+
 @dataclass(frozen=True)
 class SensorConfig:
     """Encoder model: quantization step from counts per turn, optional Gaussian noise (rad)."""
 
-    counts_per_turn: int = 4096
+    counts_per_turn: int = DEFAULT_COUNTS_PER_TURN
     noise_std: float = 0.0
+
+    @property
+    def device_counts(self) -> int:
+        """Counts per turn as a device counts them (an emulated rig's encoders, an encoder
+        fault's counts): the plant's, or :data:`DEFAULT_COUNTS_PER_TURN` where it does not
+        quantize."""
+        return self.counts_per_turn if self.counts_per_turn > 0 else DEFAULT_COUNTS_PER_TURN
 
     @property
     def quantum(self) -> float:

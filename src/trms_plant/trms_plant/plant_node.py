@@ -83,7 +83,7 @@ class PlantNode(SourceNode):
         config = plant_config_from_params(p)
         self.plant = with_encoder_faults(
             TrmsPlant(config, np.random.default_rng(int(p['seed']))),
-            parse_faults(parse_yaml(p['faults'], 'faults')), config.sensor.counts_per_turn)
+            parse_faults(parse_yaml(p['faults'], 'faults')), config.sensor.device_counts)
         self.safety = self.supervisor = SafetySupervisor(safety_config_from_params(p))
 
         self.k = 0                          # index of the current sample
