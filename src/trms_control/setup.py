@@ -27,6 +27,7 @@ for folder in ['config/controllers', 'config/controllers/tuned']:
 # the C library's exp, pow and sqrt called as Python's are (never replaced by a builtin).
 kernels = Extension(
     'trms_control._kernels', sources=['trms_control/_kernels.c'], optional=True,
+    depends=['trms_control/_pyfloat.h'],
     extra_compile_args=['-O2', '-ffp-contract=off', '-fno-fast-math', '-fno-builtin-exp',
                         '-fno-builtin-pow', '-fno-builtin-sqrt'])
 

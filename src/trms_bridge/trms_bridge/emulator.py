@@ -175,6 +175,46 @@ def open_pty(link: str) -> tuple:
     return master, slave
 
 
+def exchange(device: DeviceEmulator, master: int, faults: FaultSession | None) -> bool:
+    """One period on the pty ``master``: the sample first, then what the host sent meanwhile
+    (a read of the pty can wait tens of microseconds for the kernel's tty worker), then the
+    period's voltages (``device.advance()``); the link's bytes through ``faults`` if given.
+    False when the sample's frame was lost (the host is not reading)."""
+    if faults is not None:
+        faults.before_sample()
+    out = device.measure()
+    if faults is not None:
+        out = faults.outgoing(out)
+    sent = True
+    try:
+        os.write(master, out)
+    except (BlockingIOError, OSError):
+        sent = False
+    try:
+        while True:
+            data = os.read(master, 4096)
+            if not data:
+                break
+            device.receive(data if faults is None else faults.incoming(data))
+    except BlockingIOError:
+        pass
+    except OSError:             # EIO: nobody has the slave open right now
+        pass
+    device.advance()
+    return sent
+
+
+def close_pty(link: str, master: int, slave: int) -> None:
+    """Close the pty's ends and remove ``link`` if it still points at this pty."""
+    try:
+        if os.path.islink(link) and os.readlink(link) == os.ttyname(slave):
+            os.unlink(link)
+    except OSError:
+        pass
+    os.close(master)
+    os.close(slave)
+
+
 def run(device: DeviceEmulator, link: str, duration: float = 0.0,
         spin_us: int = SPIN_US, clock=time.monotonic_ns, sleep=time.sleep,
         faults: FaultSession | None = None) -> dict:
@@ -222,36 +262,9 @@ def run(device: DeviceEmulator, link: str, duration: float = 0.0,
                 half += slip * 2 > period
             if slip > slip_max:
                 slip_max = slip
-            # The sample first, then what the host sent meanwhile (a read of the pty can wait
-            # tens of microseconds for the kernel's tty worker), then the period's voltages.
-            if faults is not None:
-                faults.before_sample()
-            out = device.measure()
-            if faults is not None:
-                out = faults.outgoing(out)
-            try:
-                os.write(master, out)
-            except (BlockingIOError, OSError):
-                dropped += 1            # the host is not reading: the frame is lost
-            try:
-                while True:
-                    data = os.read(master, 4096)
-                    if not data:
-                        break
-                    device.receive(data if faults is None else faults.incoming(data))
-            except BlockingIOError:
-                pass
-            except OSError:             # EIO: nobody has the slave open right now
-                pass
-            device.advance()
+            dropped += not exchange(device, master, faults)
     finally:
-        try:
-            if os.path.islink(link) and os.readlink(link) == os.ttyname(slave):
-                os.unlink(link)
-        except OSError:
-            pass
-        os.close(master)
-        os.close(slave)
+        close_pty(link, master, slave)
         stop.restore()
     out = {'samples': k, 'dropped_frames': dropped, 'late_ticks': late,
            'sent_late_quarter': quarter, 'sent_late_half': half,
