@@ -15,8 +15,8 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from trms_bringup.batch import run_batch
-from trms_bringup.engine import Engine
+from trms_engines.batch import run_batch
+from trms_engines.engine import Engine
 from trms_bringup.montecarlo import Spread, draws, evaluate, with_law
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
@@ -24,12 +24,12 @@ from trms_common.config import load_yaml
 
 def _batch(mappings):
     t0 = time.process_time()
-    run_batch([scenario_from_mapping(m) for m in mappings])
+    run_batch([scenario_from_mapping(m).config for m in mappings])
     return time.process_time() - t0
 
 
 def _single(mapping):
-    Engine(scenario_from_mapping(mapping)).run()
+    Engine(scenario_from_mapping(mapping).config).run()
     return 1
 
 

@@ -33,7 +33,7 @@ import yaml
 
 from trms_analysis import identification as idf
 from trms_analysis.idrecords import IdentificationError, make_record
-from trms_bringup.engine import Engine
+from trms_engines.engine import Engine
 from trms_bringup.identify import (_GUARD as GUARD, PLAN, free_run_fit, identify,
                                    plan_scenarios, write_plan)
 from trms_bringup.reproduce import bound_failures
@@ -68,7 +68,7 @@ def draw_rig(seed: int) -> tuple:
 
 def record_in_process(data: dict):
     scn = scenario_from_mapping(data)
-    e = Engine(scn)
+    e = Engine(scn.config)
     r = e.run()
     stamps = np.arange(len(r.t), dtype=np.int64) * e.period_ns
     return make_record(scn.name, stamps, r.measurement, r.applied)
@@ -149,7 +149,7 @@ def control(rig_plant: dict, ident_dir: Path | None, law: str, gains: str | None
         d['estimator'] = {'model_fidelity': 'full', 'parameter_set': 'feedback_33_949'}
     d['plant'] = dict(parameter_set='feedback_33_949', fidelity='full', counts_per_turn=4096,
                       noise_std=0.0005, **plant)
-    r = Engine(scenario_from_mapping(d)).run()
+    r = Engine(scenario_from_mapping(d).config).run()
     fails = bound_failures(r, 1.0, (0.2, 0.5))
     return {'within_bounds': not fails, 'failures': fails}
 

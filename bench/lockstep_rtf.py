@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from trms_analysis.bag import read_bag
-from trms_bringup.engine import Engine
+from trms_engines.engine import Engine
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
@@ -53,7 +53,7 @@ def main():
            'plant_time_s': scn.duration, 'compiled_kernels': compiled_kernels_available()}
     # The engine runs several times (this machine's speed drifts by 20 % over seconds): the
     # median is the figure, the first run (cold caches, interpreter specialisation) is shown.
-    eng = Engine(scn)
+    eng = Engine(scn.config)
     walls = []
     for _ in range(args.sim_runs):
         t0 = time.perf_counter()

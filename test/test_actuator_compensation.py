@@ -1,7 +1,7 @@
 """The loop on a rig with an imperfect actuator (dead zones, voltage offsets): the controller
 compensates what its block names and the observer models it, as ``trms identify``'s rig.yaml
 closes the loop. In process: a 10 s case 4.3 takes a fraction of a second."""
-from trms_bringup.engine import Engine
+from trms_engines.engine import Engine
 from trms_bringup.reproduce import bound_failures
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
@@ -17,7 +17,7 @@ def case43_on_the_rig(known: dict) -> list:
     model = {'parameter_set': 'feedback_33_949', 'model_fidelity': 'full', **known}
     d['controller'] = dict(d['controller'], source='observer', **model)
     d['estimator'] = dict(model, observer={'pitch': {'lambda': 6.0}, 'yaw': {'lambda': 6.0}})
-    return bound_failures(Engine(scenario_from_mapping(d)).run(), 1.0, (0.2, 0.5))
+    return bound_failures(Engine(scenario_from_mapping(d).config).run(), 1.0, (0.2, 0.5))
 
 
 def test_the_compensated_actuator_keeps_the_bounds_that_the_plain_one_misses():

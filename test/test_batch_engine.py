@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from trms_bringup.batch import BatchEngine
-from trms_bringup.engine import Engine
+from trms_engines.batch import BatchEngine
+from trms_engines.engine import Engine
 from trms_bringup.montecarlo import Spread, draws, evaluate, montecarlo, run_metrics_of
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_common.config import ConfigError, load_yaml
@@ -38,9 +38,9 @@ def _draws(law, source, runs=3, duration=1.2, fidelity='seed', seed=3):
 
 
 def _assert_runs_equal(scns, tol=1e-9):
-    res = BatchEngine(scns).run()
+    res = BatchEngine([s.config for s in scns]).run()
     for k, scn in enumerate(scns):
-        one = Engine(scn).run()
+        one = Engine(scn.config).run()
         b = res.run(k)
         assert b.truth.shape == one.truth[:, :4].shape
         for name, got, want in (('state', b.truth, one.truth[:, :4]),
@@ -117,7 +117,7 @@ def test_montecarlo_numbers_do_not_depend_on_how_runs_are_split_and_the_worst_re
     # the worst run's YAML, through the single engine: that run's metrics again
     worst = yaml.safe_load((tmp_path / 'worst_ismc.yaml').read_text())
     scn = scenario_from_mapping(worst)
-    again = run_metrics_of(scn, Engine(scn).run())
+    again = run_metrics_of(scn, Engine(scn.config).run())
     base = dict(load_yaml(load_scenario('case41_step_disturbance').path), duration=2.0)
     mapping = draws(base, 5, kw['spread'], 11)[s['worst_run']]
     item = evaluate([dict(mapping, controller=dict(mapping['controller'], law='ismc'))],
@@ -136,16 +136,16 @@ def test_batch_refuses_what_it_cannot_run_alike():
     other = scenario_from_mapping(dict(load_yaml(load_scenario('case41_step_disturbance').path),
                                        duration=1.2, controller={'law': 'smc'}))
     with pytest.raises(ConfigError, match='controller differs'):
-        BatchEngine([a, other])
+        BatchEngine([a.config, other.config])
     stops = scenario_from_mapping(dict(load_yaml(load_scenario('case41_step_disturbance').path),
                                        duration=1.2, plant=dict(b.plant, yaw_stops=[-1, 1])))
-    with pytest.raises(ConfigError, match='plant block differs'):
-        BatchEngine([a, stops])
+    with pytest.raises(ConfigError, match='the plant differs'):
+        BatchEngine([a.config, stops.config])
     gust = copy.deepcopy(load_yaml(load_scenario('case41_step_disturbance').path))
     gust['plant']['disturbances'] = [{'channel': 'd2a', 'kind': 'gust', 'amplitude': 0.1,
                                       'frequency': 1.0}]
     with pytest.raises(ConfigError, match='gust'):
-        BatchEngine([scenario_from_mapping(gust)])
+        BatchEngine([scenario_from_mapping(gust).config])
 
 
 def test_montecarlo_on_a_dask_cluster_gets_the_local_numbers():
@@ -176,7 +176,7 @@ def test_batch_runs_may_have_their_own_gains():
         s.controller, gains={'tsmc': {'pitch': {'boundary': b}}}))) for s, b in
         zip(scns[:2], (0.0, 0.1))]
     with pytest.raises(ConfigError, match='agree on whether the reaching law is continuous'):
-        BatchEngine(mixed)
+        BatchEngine([s.config for s in mixed])
 
 
 def test_killing_trms_montecarlo_ends_its_worker_processes(tmp_path, run_processes,

@@ -11,7 +11,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from trms_bringup.container import node_class
 from trms_bringup.driver_node import Observer
-from trms_bringup.engine import run_scenario
+from trms_bringup.scenario import run_scenario
 from trms_bringup.graph_spec import graph_nodes
 from trms_bringup.scenario import load_scenario
 from trms_common.lifetime import StopRequest

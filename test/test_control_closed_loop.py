@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from trms_analysis import metrics as M
-from trms_bringup.engine import Engine, run_scenario
+from trms_bringup.scenario import run_scenario
+from trms_engines.engine import Engine
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
 
@@ -91,7 +92,7 @@ def test_full_fidelity_plant_stays_stable_within_twice_the_seed_iae(law):
 def test_switching_between_ismc_and_tsmc_is_bumpless():
     scn = step_scenario('ismc', disturbances=[
         {'channel': 'd3a', 'kind': 'step', 'amplitude': 0.1, 't0': 1.5}])
-    eng = Engine(scn)
+    eng = Engine(scn.config)
     switches = {2500: 'tsmc', 5000: 'ismc', 7500: 'tsmc'}
 
     def hook(law):
@@ -115,7 +116,7 @@ def test_an_abrupt_switch_would_bump():
     """The bumpless mechanism is what keeps the jump small: without it, the jump is large."""
     scn = step_scenario('ismc', disturbances=[
         {'channel': 'd3a', 'kind': 'step', 'amplitude': 0.3, 't0': 1.5}])
-    eng = Engine(scn)
+    eng = Engine(scn.config)
     from trms_control.laws import make_axis
 
     def abrupt(engine, k):
@@ -137,7 +138,7 @@ def test_the_integral_variant_removes_the_offset_a_model_mismatch_leaves(law):
 
     import numpy as np
 
-    from trms_bringup.engine import run_scenario
+    from trms_bringup.scenario import run_scenario
     from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
     base = scenario_mapping(load_scenario('case43_step', law=law, duration=10.0))
@@ -173,7 +174,7 @@ def test_an_encoder_fault_on_the_simulated_plant_faults_to_zero_volts_not_a_chas
     d['duration'] = 3.0
     if fault['kind'] == 'encoder_stuck':
         d['plant']['u_max'], d['duration'] = 1.2, 6.0
-    engine = Engine(scenario_from_mapping(d))
+    engine = Engine(scenario_from_mapping(d).config)
     r = engine.run()
     k0 = int(round(fault['t0'] * 1000))
     assert np.abs(r.applied[k0 - 200:k0]).max() > 0.1        # driven up to the fault

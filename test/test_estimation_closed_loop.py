@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from trms_analysis import metrics as M
-from trms_bringup.engine import Engine, run_scenario
+from trms_bringup.scenario import run_scenario
+from trms_engines.engine import Engine
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
 
@@ -30,7 +31,7 @@ def test_observer_recovers_from_rotor_states_off_by_100_percent():
     the observer's tau1 and tau2 are set to twice their true values. Stated: within 1 s they
     are back within 5 % of the true rotor states."""
     scn = scenario('observer', noise_std=5e-4)
-    eng = Engine(scn)
+    eng = Engine(scn.config)
     k_wrong = 8000
 
     def corrupt(engine, k):

@@ -5,7 +5,7 @@ import copy
 import numpy as np
 import pytest
 
-from trms_bringup.engine import run_scenario
+from trms_bringup.scenario import run_scenario
 from trms_bringup.graph_launch import run_scenario_graph
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml

@@ -81,7 +81,8 @@ def declared(pkg: str) -> tuple:
 def test_package_xml_declares_what_the_package_imports_and_nothing_else(pkg):
     code, tests = code_files(pkg)
     need_run = {key_of(m) for m in imports_of(code) - BUILD_ONLY} - {pkg}
-    need_test = {key_of(m) for m in imports_of(tests)} - need_run - {pkg}
+    local = {t.stem for t in tests}             # the tests' own helpers, beside them
+    need_test = {key_of(m) for m in imports_of(tests) - local} - need_run - {pkg}
     run, test = declared(pkg)
     assert sorted(need_run - run) == [], f'{pkg}: imported, not declared as exec_depend'
     assert sorted(run - need_run) == [], f'{pkg}: declared as exec_depend, never imported'

@@ -8,7 +8,7 @@ import pytest
 
 from trms_bringup import reproduce as R
 from trms_bringup.cli import main
-from trms_bringup.engine import run_scenario
+from trms_bringup.scenario import run_scenario
 
 CASES = {'4.1': '4.1d', '4.3': '4.3'}
 

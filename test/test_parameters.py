@@ -16,7 +16,7 @@ from trms_analysis.recorder_node import RecorderNode
 from trms_bringup.container import NODES, node_class, node_parameters
 from trms_bringup.graph_spec import (bridge_node_params, controller_node_params,
                                      estimator_node_params, plant_node_params)
-from trms_bringup.scenario import load_scenario
+from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_common.config import ConfigError, config_dir
 from trms_common.ros_executor import teardown_nodes
 from trms_common.parameters import document, scenario_keys
@@ -185,7 +185,6 @@ def test_the_bridge_takes_the_scenario_s_bridge_keys():
 
 def test_a_scenario_s_faults_reach_the_emulator_and_need_one():
     from trms_bringup.graph_spec import emulator_args
-    from trms_bringup.scenario import scenario_from_mapping, scenario_mapping
     d = scenario_mapping(load_scenario('rig_emulated_step'))
     d['faults'] = [{'kind': 'stall', 't0': 2.0, 'duration': 0.1, 'direction': 'to_device'}]
     args = emulator_args(scenario_from_mapping(d), '/tmp/link')
@@ -209,7 +208,7 @@ def test_a_simulated_plant_takes_the_encoders_faults_in_its_node_as_in_process(c
     """An encoder glitch and a stuck encoder of a scenario reach the plant node (its
     ``faults`` parameter) and the in-process engine alike: the same readings, sample by
     sample, from the same seed and voltages."""
-    from trms_bringup.engine import Engine
+    from trms_engines.engine import Engine
     from trms_bringup.scenario import scenario_from_mapping, scenario_mapping
     d = scenario_mapping(load_scenario('case43_step'))
     # moving, so that a stuck reading shows: pitch at 1 rad/s, yaw at 2 rad/s
@@ -219,7 +218,7 @@ def test_a_simulated_plant_takes_the_encoders_faults_in_its_node_as_in_process(c
                    {'kind': 'encoder_stuck', 't0': 0.010, 'duration': 0.004, 'axis': 'pitch'}]
     scn = scenario_from_mapping(d)
     node = build(ctx, PlantNode, tmp_path, **plant_node_params(scn))
-    engine = Engine(scn)
+    engine = Engine(scn.config)
     engine.reset()
     ys_node, ys_engine = [node.y], [engine.plant.measure()]
     for k in range(20):
@@ -250,8 +249,8 @@ def test_a_scenario_s_controller_and_estimator_blocks_reach_their_nodes_as_in_pr
                'voltage_offset': [0.02, -0.01], 'observer': {'yaw': {'lambda': 6.0}},
                'ured': {'pitch': {'k2': 3.0}}}
     assert set(every_c) == set(CONTROLLER_KEYS) and set(every_e) == set(ESTIMATOR_KEYS)
-    scn = load_scenario('case43_step')
-    scn.controller, scn.estimator = every_c, every_e
+    base = scenario_mapping(load_scenario('case43_step'))
+    scn = scenario_from_mapping(dict(base, controller=every_c, estimator=every_e))
     for cls, params, config in ((ControllerNode, controller_node_params(scn),
                                  scn.controller_config()),
                                 (EstimatorNode, estimator_node_params(scn),
@@ -259,8 +258,8 @@ def test_a_scenario_s_controller_and_estimator_blocks_reach_their_nodes_as_in_pr
         node = build(ctx, cls, tmp_path, **params)
         assert node.core.config == config, cls.__name__
     # the plant's clamp is the controller's unless its block says otherwise
-    scn.plant = {'u_max': 1.5}
-    scn.controller = {'law': 'ismc'}
+    scn = scenario_from_mapping(dict(base, plant={'u_max': 1.5}, controller={'law': 'ismc'},
+                                     estimator={}))
     assert controller_node_params(scn)['u_max'] == 1.5 == scn.controller_config().u_max
     with pytest.raises(ConfigError, match=r'controller.dead_zone\[1\]: .* got -0.1'):
         controller_config({'dead_zone': [0.1, -0.1]})

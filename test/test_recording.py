@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 from trms_analysis.bag import BagError, read_bag, run_data
 from trms_analysis.bagwriter import typestore
 from trms_bringup.driver_node import Observer
-from trms_bringup.engine import run_scenario
+from trms_bringup.scenario import run_scenario
 from trms_bringup.graph_launch import Graph, run_scenario_graph
 from trms_bringup.graph_spec import graph_nodes
 from trms_bringup.scenario import load_scenario, scenario_from_mapping

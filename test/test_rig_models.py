@@ -5,7 +5,7 @@ judged before the matched disturbance at 9 s, and the steady-state error over th
 after it has been rejected."""
 import pytest
 
-from trms_bringup.engine import run_scenario
+from trms_bringup.scenario import run_scenario
 from trms_bringup.reproduce import bound_checks, step_of
 from trms_bringup.scenario import load_scenario
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from trms_analysis.bag import read_bag, run_data
-from trms_bringup.engine import run_scenario
+from trms_bringup.scenario import run_scenario
 from hosts import available, communicate, link_bytes, two_hosts
 from trms_bringup.scenario import load_scenario
 

@@ -10,6 +10,7 @@
   <exec_depend>trms_analysis</exec_depend>
   <exec_depend>trms_bridge</exec_depend>
   <exec_depend>trms_common</exec_depend>
+  <exec_depend>trms_engines</exec_depend>
   <exec_depend>trms_interface</exec_depend>
   <exec_depend>trms_control</exec_depend>
   <exec_depend>trms_estimation</exec_depend>

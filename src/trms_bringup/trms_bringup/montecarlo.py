@@ -1,5 +1,5 @@
 """``trms montecarlo``: how often each law meets the control bounds on a plant that is not the
-controller's model, on the batch engine (:mod:`trms_bringup.batch`).
+controller's model, on the batch engine (:mod:`trms_engines.batch`).
 
 A *draw* is one run's scenario: the base scenario with every non-zero plant parameter scaled
 by ``1 + r``, ``r`` uniform in [-perturb, perturb] (the controller and the estimator keep the
@@ -34,8 +34,8 @@ from trms_common.sources import check_source
 from trms_control.laws import check_law
 from trms_plant.params import load_parameter_set
 
-from .batch import BatchEngine
-from .engine import Engine
+from trms_engines.batch import BatchEngine
+from trms_engines.engine import Engine
 from .reproduce import BOUNDS, bound_checks, describe, step_of, violations
 from .scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
@@ -143,7 +143,7 @@ def evaluate_batch(mappings: list, envelope: bool = True) -> list:
     its metrics, bound failures and (``envelope``) its decimated angles. Plain data only, so
     that it crosses to a worker process and back."""
     scns = [scenario_from_mapping(m) for m in mappings]
-    res = BatchEngine(scns).run()
+    res = BatchEngine([s.config for s in scns]).run()
     out = []
     for k, scn in enumerate(scns):
         run = res.run(k)
@@ -379,7 +379,7 @@ def figures(out: Path, scn, items_by_law: dict) -> list:
     fig.savefig(path, dpi=72)
     plt.close(fig)
     files.append(path)
-    eng = Engine(scn)
+    eng = Engine(scn.config)
     t = np.arange(0, scn.steps, ENVELOPE_DECIMATION) / scn.rate_hz
     yd = np.array([[eng.reference_at(int(k))[i][0] for i in range(2)]
                    for k in range(0, scn.steps, ENVELOPE_DECIMATION)])

@@ -24,8 +24,7 @@ from trms_analysis import metrics as M
 from trms_analysis.report import AXES, axis_metrics
 from trms_common.config import config_dir, load_yaml
 
-from .engine import run_scenario
-from .scenario import load_scenario, scenario_from_mapping
+from .scenario import load_scenario, run_scenario, scenario_from_mapping
 
 LAWS = ('smc', 'ismc', 'tsmc')     # the paper's (the controller offers STA too)
 SOURCES = ('truth', 'observer', 'ured')

@@ -20,6 +20,7 @@ from trms_common.config import ConfigError, as_float, check_keys, config_dir, lo
 from trms_common.parameters import scenario_keys, scenario_params
 from trms_common.sources import is_estimated
 from trms_common.source_parameters import SAFETY_PARAMETERS
+from trms_engines.run_config import RunConfig
 from trms_plant.params import PlantConfig
 from trms_interface.faults import ENCODER_KINDS, LINK_KINDS, parse_faults
 from trms_interface.safety import SafetyConfig
@@ -51,6 +52,16 @@ class Scenario:
     estimator: dict = field(default_factory=dict)
     bridge: dict = field(default_factory=dict)
     faults: list = field(default_factory=list)
+    _config: RunConfig | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def config(self) -> RunConfig:
+        """The run's configuration, built once when the scenario was validated: what the
+        engines take (:class:`trms_engines.run_config.RunConfig`)."""
+        if self._config is None:
+            raise ConfigError(f'{self.name}: not validated (load_scenario or '
+                              'scenario_from_mapping build it)')
+        return self._config
 
     @property
     def sections(self) -> dict:
@@ -76,12 +87,8 @@ class Scenario:
 
     def estimator_config(self):
         """The estimator core's configuration: ``config/estimation.yaml`` under the scenario's
-        block, the controller's source by default."""
-        from trms_estimation.estimator import estimator_config
-        spec = dict(self.estimator)
-        if is_estimated(self.source):
-            spec.setdefault('source', self.source)
-        return estimator_config(spec)
+        block, the controller's source by default (closed loop; None in open loop)."""
+        return self.config.estimator
 
     @property
     def closed_loop(self) -> bool:
@@ -100,17 +107,16 @@ class Scenario:
 
     def plant_config(self) -> PlantConfig:
         """The plant core's configuration from the plant block."""
-        return PlantConfig.from_mapping(self.plant)
+        return self.config.plant
 
     def safety_config(self) -> SafetyConfig:
         """The safety supervisor's limits: the declarations' defaults under the plant and safety
         blocks."""
-        return SafetyConfig.from_values(scenario_params(
-            SAFETY_PARAMETERS, {'plant': self.plant, 'safety': self.safety}))
+        return self.config.safety
 
     def fault_list(self) -> tuple:
         """The ``faults:`` block as :class:`trms_interface.faults.Fault` records."""
-        return parse_faults(self.faults)
+        return self.config.faults
 
     def reference_core(self):
         """The reference generators of the reference block."""
@@ -119,9 +125,8 @@ class Scenario:
 
     def controller_config(self):
         """The controller core's configuration from the controller block (the plant's clamp
-        unless the block gives one)."""
-        from trms_control.params import controller_config
-        return controller_config(self.controller, plant=self.plant)
+        unless the block gives one; None in open loop)."""
+        return self.config.controller
 
     @property
     def excitation(self):
@@ -136,6 +141,13 @@ class Scenario:
         """Open-loop voltages at ``t`` for the measured angles ``y``
         (:meth:`trms_control.excitation.Excitation.voltage`)."""
         return self.excitation.voltage(t, y)
+
+
+def run_scenario(scn: Scenario, **kw):
+    """The scenario run once in process (:func:`trms_engines.engine.run_once` of its
+    configuration): the :class:`~trms_engines.engine.RunResult`."""
+    from trms_engines.engine import run_once
+    return run_once(scn.config, **kw)
 
 
 def scenario_names() -> list:
@@ -240,18 +252,35 @@ def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
     if scn.open_loop and scn.controller:
         raise ConfigError(f'{where}: give either open_loop or controller, not both')
     try:
-        scn.plant_config()
-        scn.safety_config()
-        scn.reference_core()
-        if scn.controller:
-            scn.controller_config()
-            scn.estimator_config()
+        scn._config = _run_config(scn)
         if scn.bridge:
             _check_bridge(scn)
         _check_faults(scn)
     except ConfigError as exc:
         raise ConfigError(f'{where}: {exc}') from None
     return scn
+
+
+def _run_config(scn: Scenario) -> RunConfig:
+    """Every block of ``scn`` validated into the configuration its core takes, once."""
+    from trms_control.params import controller_config
+    from trms_estimation.estimator import estimator_config
+    scn.reference_core()                                    # the reference block checked
+    controller = estimator = None
+    if scn.controller:
+        controller = controller_config(scn.controller, plant=scn.plant)
+        spec = dict(scn.estimator)
+        if is_estimated(scn.source):
+            spec.setdefault('source', scn.source)
+        estimator = estimator_config(spec)
+    return RunConfig(
+        name=scn.name, duration=scn.duration, rate_hz=scn.rate_hz, seed=scn.seed,
+        plant=PlantConfig.from_mapping(scn.plant),
+        safety=SafetyConfig.from_values(scenario_params(
+            SAFETY_PARAMETERS, {'plant': scn.plant, 'safety': scn.safety})),
+        reference=copy.deepcopy(scn.reference), controller=controller, estimator=estimator,
+        source=scn.source, open_loop=copy.deepcopy(scn.open_loop),
+        faults=parse_faults(scn.faults), on_rig=scn.on_rig)
 
 
 def _check_faults(scn: Scenario) -> None:

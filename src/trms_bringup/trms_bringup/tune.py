@@ -36,7 +36,7 @@ from trms_analysis.report import AXES, KEYS
 from trms_common.config import ConfigError, config_dir, load_yaml
 from trms_control.laws import GAINS, build_axis, check_law, validate_gains
 
-from .engine import Engine
+from trms_engines.engine import Engine
 from .montecarlo import (Spread, bound_keys, draws, evaluate, run_metrics_of, study_scenario,
                          with_law)
 from .reproduce import BOUNDS, violations
@@ -211,7 +211,7 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
         d = copy.deepcopy(base)
         d['controller'] = dict(d['controller'], law=law, gains={law: g})
         one = scenario_from_mapping(d)
-        nominal[name] = run_metrics_of(one, Engine(one).run())
+        nominal[name] = run_metrics_of(one, Engine(one.config).run())
     return {'law': law, 'scenario': scn.name, 'objective': expr, 'runs': runs,
             'constraints': list(constraints),
             'evaluations': len(history), 'generations': generations, 'space': space,

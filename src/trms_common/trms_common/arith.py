@@ -1,7 +1,7 @@
 """Arithmetic that is the same for one run and for a batch of runs.
 
 The model, the laws and the estimators are written once, over Python floats. The batch engine
-(:mod:`trms_bringup.batch`) runs the very same code with numpy arrays of shape (N,) in place of
+(:mod:`trms_engines.batch`) runs the very same code with numpy arrays of shape (N,) in place of
 the floats: N runs advanced together. Arithmetic and ``abs`` already work on both; what does
 not is control flow on a value (``if v > 0``), so the few decisions on a *value* in those cores
 go through the functions below. Each takes the scalar path (a conditional expression, as cheap

@@ -254,7 +254,7 @@ class SafetySupervisor:
 
 class BatchSafety:
     """:class:`SafetySupervisor`'s rules for a batch of N in-process runs at once, on arrays
-    (:mod:`trms_bringup.batch`): a rejected (non-finite) command holds the last valid one, a
+    (:mod:`trms_engines.batch`): a rejected (non-finite) command holds the last valid one, a
     valid one is clamped; no voltage before the first valid command; the watchdog, the
     angle envelope and the plausibility check (:meth:`sample`) latch 0 V per run. E-stops,
     fault resets and device restarts come from a graph's topics, services and rig, which a

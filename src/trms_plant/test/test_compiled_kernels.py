@@ -111,7 +111,7 @@ def test_the_compiled_output_derivatives_fail_where_the_python_ones_do():
 
 CLOSED_LOOP = """
 import sys, numpy as np
-from trms_bringup.engine import Engine
+from trms_engines.engine import Engine
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_plant import model
 scn = load_scenario(sys.argv[1], duration=3.0)
@@ -119,7 +119,7 @@ if sys.argv[3] != 'truth':
     d = scenario_mapping(scn)
     d['controller']['source'] = sys.argv[3]
     scn = scenario_from_mapping(d)
-d = Engine(scn).run()
+d = Engine(scn.config).run()
 rows = [d.measurement, d.truth, d.command, d.applied]
 np.save(sys.argv[2], np.hstack(rows + ([d.estimate] if d.estimate is not None else [])))
 print(model.compiled_kernels_available())

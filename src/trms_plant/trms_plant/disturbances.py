@@ -121,7 +121,7 @@ class DisturbanceSchedule:
         """Channel values (d2a, d3a, d2b, d3b) held over the step [t, t + dt).
 
         A batch's schedule has numpy arrays for amplitudes and instants (one element per
-        run; :mod:`trms_bringup.batch`): the same rules then give an array per channel."""
+        run; :mod:`trms_engines.batch`): the same rules then give an array per channel."""
         # (one period of margin either side covers an impulse's step and the eps below)
         if t < self._first - dt or t > self._last + dt:
             return self._zero

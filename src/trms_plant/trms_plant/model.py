@@ -10,7 +10,7 @@ plant core (:class:`TrmsPlant`: stops, encoders, noise, disturbances, a rig's im
 The right-hand side runs on Python floats for one run, not numpy: on a 7-element state a numpy
 expression costs more in call overhead than the arithmetic itself. The same definition runs a
 batch of runs when the parameters and the state are numpy arrays of shape (N,)
-(:mod:`trms_common.arith`, :mod:`trms_bringup.batch`). ``TRMS_PURE_PYTHON=1`` keeps the Python
+(:mod:`trms_common.arith`, :mod:`trms_engines.batch`). ``TRMS_PURE_PYTHON=1`` keeps the Python
 forms for one run too.
 """
 from __future__ import annotations

@@ -127,10 +127,10 @@ def cmd_sim(args) -> int:
     scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     run_dir = run_folder(args.out, scn.name, 'sim')
     run_dir.mkdir(parents=True, exist_ok=True)
-    from ..engine import Engine
+    from trms_engines.engine import Engine
     print(f'trms sim: {scn.name}: {scn.duration:g} s at {scn.rate_hz:g} Hz in process, '
           f'output in {run_dir}', file=sys.stderr)
-    eng = Engine(scn)
+    eng = Engine(scn.config)
     bar = Progress(scn.steps, args.quiet)
     every = max(1, scn.steps // 20)
     hooks = {k: (lambda e, k: bar(k)) for k in range(0, scn.steps, every)}

@@ -1,4 +1,4 @@
-"""The batch engine: N in-process runs of one scenario advanced together, no ROS.
+"""The batch engine: N in-process runs of one configuration advanced together, no ROS.
 
 The runs may differ in what a Monte Carlo draw changes: the plant's parameters, the random
 seed (encoder noise), the encoder noise level, the disturbances' amplitudes and instants, and
@@ -12,8 +12,8 @@ numpy arrays of shape (N,) where one run has floats: the plant's parameters (one
 run) and the models' parameters (the nominal model, repeated), so the state becomes arrays too.
 Their code is written over floats; the few decisions it takes on a value go through
 :mod:`trms_common.arith`, which does them per element. Per period both engines run
-:func:`trms_bringup.engine.period`. So run k of a batch is the single
-engine's run of the same scenario, to rounding: the tests hold them to 1e-9 for every law and
+:func:`trms_engines.engine.period`. So run k of a batch is the single
+engine's run of the same configuration, to rounding: the tests hold them to 1e-9 for every law and
 state source (numpy's tanh and exp may differ from math's in the last bit).
 
 Why numpy and not a compiled kernel (numba): the single engine, the nodes and the batch then
@@ -37,7 +37,7 @@ from trms_plant.params import PARAMETER_NAMES, PlantParams, SensorConfig
 from trms_interface.safety import BatchSafety
 
 from .engine import Engine, period
-from .scenario import Scenario
+from .run_config import RunConfig
 
 NOISE_BLOCK = 1024      # the plant core draws its encoder noise in blocks of this many
 
@@ -57,7 +57,7 @@ class BatchPlant(TrmsPlant):
     """:class:`TrmsPlant` over a batch. Its parameters and disturbance schedules are arrays
     (one element per run); its encoder noise comes from one generator per run, drawn in the
     blocks and the order the plant core draws them for one run, so that run k sees the noise
-    its own scenario's seed gives."""
+    its own run's seed gives."""
 
     def __init__(self, config, seeds, noise_std):
         self.seeds = [int(s) for s in seeds]
@@ -126,35 +126,38 @@ class RunView:
     applied: np.ndarray
 
 
-def _alike(scenarios: list) -> None:
-    """What a batch shares must be equal across its scenarios; ConfigError naming the first
-    difference."""
-    base = scenarios[0]
-    shared = ('duration', 'rate_hz', 'reference', 'controller', 'estimator', 'safety',
-              'open_loop', 'bridge')
-    per_run = ('perturbation', 'noise_std', 'disturbances')
+def _alike(configs: list) -> None:
+    """What a batch shares must be equal across its runs; ConfigError naming the first
+    difference. The runs may differ in the plant's parameters, its encoder noise and its
+    disturbances (their amplitudes and instants: :func:`_batch_disturbances`), the seed and
+    the gains."""
+    base = configs[0]
+    shared = ('duration', 'rate_hz', 'reference', 'estimator', 'safety', 'source',
+              'open_loop')
 
-    def without_gains(s):
-        return {k: v for k, v in s.controller.items() if k != 'gains'}
+    def without_gains(c):
+        ctrl = c.controller
+        return None if ctrl is None else {f.name: getattr(ctrl, f.name) for f in fields(ctrl)
+                                          if f.name != 'gains'}
 
-    for s in scenarios[1:]:
+    def shared_plant(c):
+        return replace(c.plant, params=None, disturbances=(),
+                       sensor=replace(c.plant.sensor, noise_std=0.0))
+
+    for c in configs[1:]:
         for f in shared:
-            if f == 'controller':
-                differ = without_gains(s) != without_gains(base)
-            else:
-                differ = getattr(s, f) != getattr(base, f)
-            if differ:
-                raise ConfigError(f'batch: {s.name}: {f} differs from {base.name}\'s')
-        a = {k: v for k, v in s.plant.items() if k not in per_run}
-        b = {k: v for k, v in base.plant.items() if k not in per_run}
-        if a != b:
-            raise ConfigError(f'batch: {s.name}: the plant block differs from {base.name}\'s '
-                              f'beyond {", ".join(per_run)}')
+            if getattr(c, f) != getattr(base, f):
+                raise ConfigError(f'batch: {c.name}: {f} differs from {base.name}\'s')
+        if without_gains(c) != without_gains(base):
+            raise ConfigError(f'batch: {c.name}: controller differs from {base.name}\'s')
+        if shared_plant(c) != shared_plant(base):
+            raise ConfigError(f'batch: {c.name}: the plant differs from {base.name}\'s beyond '
+                              'its parameters, encoder noise and disturbances')
     if not base.closed_loop:
-        raise ConfigError('batch: closed-loop scenarios only')
+        raise ConfigError('batch: closed-loop runs only')
     if base.on_rig:
         raise ConfigError('batch: a rig scenario runs on the rig, not in a batch')
-    if any(s.faults for s in scenarios):
+    if any(c.faults for c in configs):
         raise ConfigError('batch: a scenario with faults runs alone (trms run), not in a batch')
 
 
@@ -187,32 +190,33 @@ def _batch_axes(configs: list) -> list:
 
 
 class BatchEngine:
-    """Runs ``scenarios`` (alike but for their draws) together; :meth:`run` returns a
-    :class:`BatchResult` whose run k equals ``Engine(scenarios[k]).run()``."""
+    """Runs ``configs`` (:class:`~.run_config.RunConfig`, alike but for their draws)
+    together; :meth:`run` returns a :class:`BatchResult` whose run k equals
+    ``Engine(configs[k]).run()``."""
 
-    def __init__(self, scenarios: list):
-        if not scenarios:
-            raise ConfigError('batch: no scenario to run')
-        _alike(scenarios)
-        self.scenarios = list(scenarios)
-        base: Scenario = scenarios[0]
+    def __init__(self, configs: list):
+        if not configs:
+            raise ConfigError('batch: no run to run')
+        _alike(configs)
+        self.configs = list(configs)
+        base: RunConfig = configs[0]
         self.base = base
-        runs = len(scenarios)
-        configs = [s.plant_config() for s in scenarios]
-        if any(c.perturbation_random > 0.0 for c in configs):
+        runs = len(configs)
+        plants = [c.plant for c in configs]
+        if any(p.perturbation_random > 0.0 for p in plants):
             raise ConfigError('batch: perturbation_random draws inside the plant; give each run '
                               'its perturbation (trms montecarlo --perturb does)')
-        plant_cfg = replace(configs[0], params=batch_params([c.params for c in configs]),
-                            disturbances=_batch_disturbances(configs),
-                            sensor=SensorConfig(configs[0].sensor.counts_per_turn, 0.0))
-        self.plant = BatchPlant(plant_cfg, [s.seed for s in scenarios],
-                                [c.sensor.noise_std for c in configs])
-        ctrl = base.controller_config()
+        plant_cfg = replace(plants[0], params=batch_params([p.params for p in plants]),
+                            disturbances=_batch_disturbances(plants),
+                            sensor=SensorConfig(plants[0].sensor.counts_per_turn, 0.0))
+        self.plant = BatchPlant(plant_cfg, [c.seed for c in configs],
+                                [p.sensor.noise_std for p in plants])
+        ctrl = base.controller
         self.controller = Controller(replace(ctrl, params=repeated(ctrl.params, runs)),
-                                     _batch_axes([s.controller_config() for s in scenarios]))
-        self.safety = BatchSafety(base.safety_config(), runs)
+                                     _batch_axes([c.controller for c in configs]))
+        self.safety = BatchSafety(base.safety, runs)
         if is_estimated(base.source):
-            est = base.estimator_config()
+            est = base.estimator
             self.estimator = Estimator(replace(est, params=repeated(est.params, runs)))
         else:
             self.estimator = None
@@ -220,10 +224,10 @@ class BatchEngine:
         self.period_ns, self.dt = self.single.period_ns, self.single.dt
 
     def run(self, steps: int | None = None) -> BatchResult:
-        """Run ``steps`` periods (default: the scenario's) of every run together; the
+        """Run ``steps`` periods (default: the configuration's) of every run together; the
         :class:`BatchResult`."""
         n = self.base.steps if steps is None else steps
-        runs = len(self.scenarios)
+        runs = len(self.configs)
         single = self.single
         single.reset()
         plant, ctrl, safety, est = self.plant, self.controller, self.safety, self.estimator
@@ -252,6 +256,6 @@ class BatchEngine:
         return BatchResult(T, X, R, U, A, plant.stop_hits)
 
 
-def run_batch(scenarios: list, steps: int | None = None) -> BatchResult:
-    """The scenarios (alike but for the plant's draws) run together on the batch engine."""
-    return BatchEngine(scenarios).run(steps)
+def run_batch(configs: list, steps: int | None = None) -> BatchResult:
+    """The runs (alike but for the plant's draws) run together on the batch engine."""
+    return BatchEngine(configs).run(steps)

@@ -29,7 +29,10 @@ from trms_plant.model import TrmsPlant
 from trms_interface.faults import with_encoder_faults
 from trms_interface.safety import SafetySupervisor
 
-from .scenario import Scenario
+from trms_control.excitation import Excitation
+from trms_control.reference import Reference
+
+from .run_config import RunConfig
 
 
 @dataclass
@@ -61,34 +64,34 @@ class RunResult:
 
 
 class Engine:
-    """Runs a closed-loop scenario in process.
+    """Runs one run (:class:`~.run_config.RunConfig`) in process.
 
     ``hooks`` maps a sample index to a callable ``hook(engine, k)`` run before that period (used
     to switch laws mid-run in tests and tuning scripts).
     """
 
-    def __init__(self, scenario: Scenario):
-        self.scenario = scenario
-        config = scenario.plant_config()
-        # the encoders' faults of the scenario, as the plant node applies them
-        self.plant = with_encoder_faults(TrmsPlant(config, np.random.default_rng(scenario.seed)),
-                                         scenario.fault_list(), config.sensor.device_counts)
-        self.reference = scenario.reference_core()
-        # Open-loop scenarios have no controller: the command is the voltage profile.
-        self.controller = (Controller(scenario.controller_config()) if scenario.closed_loop
-                           else OpenLoop(scenario))
-        self.safety = SafetySupervisor(scenario.safety_config())
-        self.estimator = (Estimator(scenario.estimator_config())
-                          if is_estimated(scenario.source) else None)
-        self.period_ns = int(round(1e9 / scenario.rate_hz))
+    def __init__(self, config: RunConfig):
+        self.config = config
+        plant = config.plant
+        # the encoders' faults of the run, as the plant node applies them
+        self.plant = with_encoder_faults(TrmsPlant(plant, np.random.default_rng(config.seed)),
+                                         config.faults, plant.sensor.device_counts)
+        self.reference = Reference(config.reference)
+        # Open-loop runs have no controller: the command is the voltage profile.
+        self.controller = (Controller(config.controller) if config.closed_loop
+                           else OpenLoop(Excitation(config.open_loop)))
+        self.safety = SafetySupervisor(config.safety)
+        self.estimator = (Estimator(config.estimator)
+                          if is_estimated(config.source) else None)
+        self.period_ns = int(round(1e9 / config.rate_hz))
         self.dt = self.period_ns * 1e-9
         self._ref_cache = None
 
     def reset(self) -> None:
-        """Every core back to its start: the plant (with the scenario's seed), reference,
+        """Every core back to its start: the plant (with the run's seed), reference,
         controller, safety and estimator."""
         self._ref_cache = None
-        self.plant.reset(rng=np.random.default_rng(self.scenario.seed))
+        self.plant.reset(rng=np.random.default_rng(self.config.seed))
         self.reference.reset()
         self.controller.reset()
         self.safety.reset()
@@ -111,7 +114,7 @@ class Engine:
     def run(self, steps: int | None = None, hooks: dict | None = None) -> RunResult:
         # The loop builds no reference cycles: the cyclic collector's passes over the tuples
         # it allocates would find nothing to free.
-        """Run ``steps`` periods (default: the scenario's) and return the :class:`RunResult`;
+        """Run ``steps`` periods (default: the run's) and return the :class:`RunResult`;
         ``hooks`` are called at the steps they name."""
         was_enabled = gc.isenabled()
         gc.disable()
@@ -122,7 +125,7 @@ class Engine:
                 gc.enable()
 
     def _run(self, steps, hooks) -> RunResult:
-        n = self.scenario.steps if steps is None else steps
+        n = self.config.steps if steps is None else steps
         hooks = hooks or {}
         self.reset()
         plant, ctrl, safety = self.plant, self.controller, self.safety
@@ -176,7 +179,7 @@ def period(plant, est, ctrl, safety, t: float, dt: float, y, a, ref) -> tuple:
     of x_k and the voltage ``a`` applied over the previous period: the state the controller
     sees, its command, the supervisor's applied voltage, the plant's step. Returns (x_k, that
     state, command, applied voltage, the measurement of x_k+1). The single engine and the
-    batch engine (:mod:`trms_bringup.batch`) both run it."""
+    batch engine (:mod:`trms_engines.batch`) both run it."""
     x = plant.x
     xs = x if est is None else est.update(y, a, dt)
     u = ctrl.update(t, dt, xs, ref)
@@ -188,25 +191,26 @@ def period(plant, est, ctrl, safety, t: float, dt: float, y, a, ref) -> tuple:
 
 
 class OpenLoop:
-    """Stands in for the controller in open-loop scenarios: the scenario's voltage profile."""
+    """Stands in for the controller in open-loop runs: the voltage profile ``excitation``
+    (:class:`~trms_control.excitation.Excitation`)."""
 
     STATE_LABELS = ()
     law = 'open_loop'
 
-    def __init__(self, scenario: Scenario):
-        self.scenario = scenario
+    def __init__(self, excitation: Excitation):
+        self.excitation = excitation
         self.u = (0.0, 0.0)
         self.y = None           # the measured angles of the period (the engine sets them)
 
     def reset(self) -> None:
         """The last voltages to 0 and the excitation's state to its start."""
         self.u = (0.0, 0.0)
-        self.scenario.excitation.reset()
+        self.excitation.reset()
 
     def update(self, t, dt, x, ref) -> tuple:
-        """The scenario's open-loop voltages (V) at ``t`` (s), from the measured angles of the
-        period where its profile asks for them (the yaw guard)."""
-        self.u = self.scenario.voltage(t, self.y)
+        """The open-loop voltages (V) at ``t`` (s), from the measured angles of the period
+        where the profile asks for them (the yaw guard)."""
+        self.u = self.excitation.voltage(t, self.y)
         return self.u
 
     def state_values(self) -> list:
@@ -214,6 +218,6 @@ class OpenLoop:
         return []
 
 
-def run_scenario(scenario: Scenario, **kw) -> RunResult:
-    """Convenience: build an engine and run the scenario once."""
-    return Engine(scenario).run(**kw)
+def run_once(config: RunConfig, **kw) -> RunResult:
+    """Convenience: build an engine and run ``config`` once."""
+    return Engine(config).run(**kw)
