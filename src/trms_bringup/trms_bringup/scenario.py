@@ -97,13 +97,13 @@ class Scenario:
 
     @property
     def dt(self) -> float:
-        """The period (s)."""
-        return 1.0 / self.rate_hz
+        """The period (s): the configuration's."""
+        return self.config.dt
 
     @property
     def steps(self) -> int:
-        """The run's samples: duration times rate."""
-        return int(round(self.duration * self.rate_hz))
+        """The run's samples: the configuration's (duration times rate)."""
+        return self.config.steps
 
     def plant_config(self) -> PlantConfig:
         """The plant core's configuration from the plant block."""
