@@ -13,8 +13,9 @@ the engine, :class:`~trms_control.reference.Reference` and
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
+from trms_control.laws import ControllerConfig
+from trms_estimation.estimator import EstimatorConfig
 from trms_plant.params import PlantConfig
 from trms_interface.safety import SafetyConfig
 
@@ -42,7 +43,8 @@ class RunConfig:
     controller : ControllerConfig or None
         The controller; None for an open-loop run.
     estimator : EstimatorConfig or None
-        The estimator whose estimate the controller takes; None when it takes the true state.
+        The estimator (closed loop; None in open loop), which runs when ``source`` is
+        ``observer`` or ``ured``.
     source : str
         The state the controller sees: ``truth``, ``observer`` or ``ured``.
     open_loop : list or dict
@@ -61,10 +63,10 @@ class RunConfig:
     plant: PlantConfig
     safety: SafetyConfig
     reference: dict = field(default_factory=dict)
-    controller: Any = None
-    estimator: Any = None
+    controller: ControllerConfig | None = None
+    estimator: EstimatorConfig | None = None
     source: str = 'truth'
-    open_loop: Any = field(default_factory=list)
+    open_loop: list | dict = field(default_factory=list)
     faults: tuple = ()
     on_rig: bool = False
 
