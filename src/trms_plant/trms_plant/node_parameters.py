@@ -14,9 +14,10 @@ from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.source_parameters import (GATE_PARAMETERS, RT_PRIORITY, RUN_PARAMETERS,
                                            SAFETY_PARAMETERS)
 
-from .params import DEFAULT_COUNTS_PER_TURN, FIDELITIES
-
 RUN, PLANT, SAFETY = ('run',), ('plant',), ('safety',)
+# the model without / with Coulomb friction and the cross-reaction lag (docs/plant.md)
+FIDELITIES = ('seed', 'full')
+DEFAULT_COUNTS_PER_TURN = 4096      # the plant's encoders by default (the Feedback rig's)
 
 
 PLANT_PARAMETERS = (

@@ -13,9 +13,9 @@ from typing import Any, Mapping
 from trms_common.config import (ConfigError, Limits, as_float, check_keys,  # noqa: F401
                                 config_dir, load_yaml)
 
+# FIDELITIES re-exported: the model's variants, declared with the plant's parameters
+from .node_parameters import DEFAULT_COUNTS_PER_TURN, FIDELITIES, PLANT_PARAMETERS  # noqa: F401
 
-# the model without / with Coulomb friction and the cross-reaction lag (docs/plant.md)
-FIDELITIES = ('seed', 'full')
 PARAMETER_NAMES = (
     'I1', 'I2', 'a1', 'b1', 'a2', 'b2', 'Mg', 'B1psi', 'B2psi', 'B1phi', 'B2phi', 'Kgy',
     'K1', 'K2', 'T11', 'T10', 'T21', 'T20', 'Tp', 'T0', 'Kc', 'H')
@@ -104,9 +104,6 @@ def load_parameter_set(name_or_path: str) -> PlantParams:
             raise ConfigError(f'parameter_set: unknown set {name_or_path!r}; '
                               f'known: {", ".join(known) or "none found"}')
     return PlantParams.from_mapping(load_yaml(p), where=f'parameter_set {p.stem}')
-
-
-DEFAULT_COUNTS_PER_TURN = 4096      # the plant's encoders by default (the Feedback rig's)
 
 
 @dataclass(frozen=True)
@@ -199,7 +196,6 @@ class PlantConfig:
         together (a parameter set by name, stops in order, the disturbances) is checked here.
         """
         from .disturbances import parse_disturbances  # local: avoids an import cycle
-        from .node_parameters import PLANT_PARAMETERS
 
         given = dict(data or {})
         declared = {p.name: p for p in PLANT_PARAMETERS if 'plant' in p.scenario}
