@@ -287,7 +287,7 @@ def _check_faults(scn: Scenario) -> None:
     """The ``faults:`` list: each entry checked (:func:`trms_interface.faults.parse_faults`).
     The device emulator injects every kind; the simulated plant (node or engine) the encoders'
     alone, since it has no link; a real rig's faults are its own."""
-    faults = parse_faults(scn.faults)
+    faults = scn.config.faults
     if not faults or scn.emulated:
         return
     if scn.on_rig:
