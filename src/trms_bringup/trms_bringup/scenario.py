@@ -114,10 +114,6 @@ class Scenario:
         blocks."""
         return self.config.safety
 
-    def fault_list(self) -> tuple:
-        """The ``faults:`` block as :class:`trms_interface.faults.Fault` records."""
-        return self.config.faults
-
     def reference_core(self):
         """The reference generators of the reference block."""
         from trms_control.reference import Reference

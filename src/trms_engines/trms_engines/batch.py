@@ -116,7 +116,7 @@ class BatchResult:
 
 @dataclass
 class RunView:
-    """One run of a batch with the fields of :class:`~trms_bringup.engine.RunResult` that the
+    """One run of a batch with the fields of :class:`~trms_engines.engine.RunResult` that the
     metrics read (``truth`` has the angles and rates only)."""
 
     t: np.ndarray
