@@ -121,7 +121,8 @@ def test_watchdog_zeroes_the_rig_after_its_timeout_and_latches_until_reset(
     # supervisor's logic, tested on a driven clock in
     # src/trms_bridge/test/test_watchdog_bounds.py; here the wall clock adds the command's
     # transport and the machine's stalls (48 ms once, on a noisy virtual machine).
-    assert timeout - 2 * PERIOD < delay, delay
+    faults = [(v, msg) for v, lvl, msg in diag_values(driver) if lvl == 2][:1]
+    assert timeout - 2 * PERIOD < delay, (delay, faults)   # what faulted, if another fault did
     assert first_zero < stamps[silent.stop], delay
     # commands are back from sample 2000 on, but the fault is latched until the reset
     back = stamps[2000]

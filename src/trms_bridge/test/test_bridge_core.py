@@ -48,6 +48,24 @@ def test_clock_sync_follows_the_least_delayed_frame_and_unwraps():
     assert b - a == 1500 * 1000
 
 
+def test_the_clock_sync_finding_a_quicker_frame_is_no_encoder_glitch():
+    # Ten frames read 0.95 ms late, then one on time: the host stamps of two samples a period
+    # apart come 50 us apart. The beam moves a count per period (1.5 rad/s, far below
+    # max_rate): no fault, whatever the stamps do; a real jump of 100 counts still is one.
+    core = BridgeCore(Calibration(), SafetyConfig(u_max=2.5, watchdog_timeout=0.1))
+    host0 = 10**18
+    core.command(0.0, 0, 1.0, 0.0)
+    stamps = []
+    for k in range(12):
+        late = 950_000 if k < 10 else 0
+        s = core.on_sensor(sensor(k, (k, 0)), k * 1e-3, host0 + k * 10**6 + late)
+        stamps.append(s.stamp_ns)
+    assert stamps[10] - stamps[9] == 50_000             # what the stamps did
+    assert not core.safety.implausible, core.safety.implausible_why
+    core.on_sensor(sensor(12, (112, 0)), 12e-3, host0 + 12 * 10**6)
+    assert core.safety.implausible and 'pitch moved' in core.safety.implausible_why
+
+
 def make_core(timeout=0.05, latch=True):
     return BridgeCore(Calibration(), SafetyConfig(u_max=2.5, watchdog_timeout=timeout,
                                                   latch_watchdog=latch))

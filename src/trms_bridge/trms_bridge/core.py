@@ -74,7 +74,7 @@ class ClockSync:
         self.offset_ns = None
         self.last_us = None
         self.wraps = 0
-        self.last_dev_ns = 0
+        self.last_dev_ns = 0                # the last frame's device time (ns since its start)
 
     def went_back(self, device_time_us: int) -> bool:
         """Whether the device's clock went back since the last frame (by less than half
@@ -243,7 +243,10 @@ class BridgeCore:
         self.rx_t = t
         stamp = self.clock.host_ns(s.device_time_us, rx_ns)
         self.angles = self.calibration.angles(s.pitch_counts, s.yaw_counts)
-        self.safety.sample(stamp * 1e-9, *self.angles)
+        # the plausibility check on the device's own clock: the host stamps move when the
+        # clock sync finds a quicker frame (by up to a period and more at once), and a step of
+        # a count over a period shortened to microseconds would read as a glitch
+        self.safety.sample(self.clock.last_dev_ns * 1e-9, *self.angles)
         if s.status & pr.ST_OUTPUTS_OFF and not self.status & pr.ST_OUTPUTS_OFF:
             self.device_faults += 1
         self.status = s.status
