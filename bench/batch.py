@@ -17,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from trms_engines.batch import run_batch
 from trms_engines.engine import Engine
-from trms_bringup.montecarlo import Spread, draws, evaluate, with_law
+from trms_studies.montecarlo import Spread, draws, evaluate, with_law
 from trms_bringup.scenario import load_scenario, scenario_from_mapping
 from trms_common.config import load_yaml
 

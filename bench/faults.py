@@ -157,7 +157,7 @@ def emulator_counters(log: Path) -> dict:
 
 def run_case(name, faults, kind, device, out: Path) -> dict:
     from trms_analysis.bag import read_bag, run_data
-    from trms_bringup.reproduce import bound_checks, describe, violations
+    from trms_studies.reproduce import bound_checks, describe, violations
     run_dir = out / f'{name}_{device}'
     duration = 30.0 if kind == 'kill' else DURATION   # a kill ends the run early
     path = out / f'{name}_{device}.yaml'

@@ -34,9 +34,9 @@ import yaml
 from trms_analysis import identification as idf
 from trms_analysis.idrecords import IdentificationError, make_record
 from trms_engines.engine import Engine
-from trms_bringup.identify import (_GUARD as GUARD, PLAN, free_run_fit, identify,
+from trms_studies.identify import (_GUARD as GUARD, PLAN, free_run_fit, identify,
                                    plan_scenarios, write_plan)
-from trms_bringup.reproduce import bound_failures
+from trms_studies.reproduce import bound_failures
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_plant.params import PARAMETER_NAMES
 
@@ -245,7 +245,7 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         rep = identify([bags[n] for n, *_ in PLAN if n.startswith('id_')], rig / 'identified',
                        validate=[bags[n] for n, *_ in PLAN if n.startswith('val')], **seg)
     else:
-        from trms_bringup import identify as ident_mod
+        from trms_studies import identify as ident_mod
         scns = plan_scenarios(plant=plant, seed=NOISE_SEED * (seed + 1))
         recs = {n: record_in_process(d) for n, d in scns.items()}
         record_s = time.perf_counter() - t0

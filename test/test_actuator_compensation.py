@@ -2,7 +2,7 @@
 compensates what its block names and the observer models it, as ``trms identify``'s rig.yaml
 closes the loop. In process: a 10 s case 4.3 takes a fraction of a second."""
 from trms_engines.engine import Engine
-from trms_bringup.reproduce import bound_failures
+from trms_studies.reproduce import bound_failures
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
 ACTUATOR = {'dead_zone': [0.15, 0.15], 'voltage_offset': [0.04, -0.04]}

@@ -10,8 +10,9 @@ import yaml
 
 from trms_engines.batch import BatchEngine
 from trms_engines.engine import Engine
-from trms_bringup.montecarlo import Spread, draws, evaluate, montecarlo, run_metrics_of
-from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
+from trms_studies.montecarlo import Spread, draws, evaluate, montecarlo, run_metrics_of
+from trms_bringup.scenario import (load_scenario, scenario_from_mapping, scenario_mapping,
+                                   study_document)
 from trms_common.config import ConfigError, load_yaml
 from trms_plant.params import Limits
 from trms_interface.safety import BatchSafety, SafetyConfig, SafetySupervisor
@@ -100,10 +101,10 @@ def test_batch_safety_applies_the_supervisors_rules_run_by_run():
 
 def test_montecarlo_numbers_do_not_depend_on_how_runs_are_split_and_the_worst_reproduces(
         tmp_path):
-    kw = dict(laws=['ismc'], runs=5, spread=Spread(perturb=0.3, noise_std=1e-3), seed=11,
-              duration=2.0)
-    one = montecarlo('case41_step_disturbance', batch=5, workers=1, out=tmp_path, **kw)
-    split = montecarlo('case41_step_disturbance', batch=2, workers=2, **kw)
+    kw = dict(laws=['ismc'], runs=5, spread=Spread(perturb=0.3, noise_std=1e-3), seed=11)
+    base = study_document('case41_step_disturbance', duration=2.0)
+    one = montecarlo(base, batch=5, workers=1, out=tmp_path, **kw)
+    split = montecarlo(base, batch=2, workers=2, **kw)
     one['laws']['ismc'].pop('worst_scenario')      # the file name, written with the report
     # (NaN for a step that never settles: compared as JSON text)
     assert json.dumps(one['laws'], sort_keys=True) == json.dumps(split['laws'], sort_keys=True)
@@ -117,7 +118,7 @@ def test_montecarlo_numbers_do_not_depend_on_how_runs_are_split_and_the_worst_re
     # the worst run's YAML, through the single engine: that run's metrics again
     worst = yaml.safe_load((tmp_path / 'worst_ismc.yaml').read_text())
     scn = scenario_from_mapping(worst)
-    again = run_metrics_of(scn, Engine(scn.config).run())
+    again = run_metrics_of(scn.config, Engine(scn.config).run())
     base = dict(load_yaml(load_scenario('case41_step_disturbance').path), duration=2.0)
     mapping = draws(base, 5, kw['spread'], 11)[s['worst_run']]
     item = evaluate([dict(mapping, controller=dict(mapping['controller'], law='ismc'))],
@@ -151,13 +152,13 @@ def test_batch_refuses_what_it_cannot_run_alike():
 def test_montecarlo_on_a_dask_cluster_gets_the_local_numbers():
     distributed = pytest.importorskip('distributed')
     kw = dict(laws=['tsmc'], runs=4, spread=Spread(perturb=0.2, noise_std=5e-4), seed=2,
-              duration=1.5, batch=2)
-    here = montecarlo('case41_step_disturbance', **kw)
+              batch=2)
+    base = study_document('case41_step_disturbance', duration=1.5)
+    here = montecarlo(base, **kw)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        there = montecarlo('case41_step_disturbance', scheduler=cluster.scheduler_address,
-                           **kw)
+        there = montecarlo(base, scheduler=cluster.scheduler_address, **kw)
         assert len(client.scheduler_info()['workers']) == 2
     assert json.dumps(here['laws'], sort_keys=True) == json.dumps(there['laws'], sort_keys=True)
 

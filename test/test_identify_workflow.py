@@ -10,8 +10,8 @@ import pytest
 import yaml
 
 from trms_bringup.cli import main
-from trms_bringup.identify import PLAN, write_plan
-from trms_bringup.identify_report import envelope
+from trms_studies.identify import PLAN, write_plan
+from trms_studies.identify_report import envelope
 from trms_bringup.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -106,7 +106,7 @@ def test_an_experiment_recorded_through_the_graph_identifies_its_rig(tmp_path):
 
 
 def test_a_monte_carlo_around_an_identification_draws_within_its_intervals(tmp_path):
-    from trms_bringup.montecarlo import Spread, bounds_around, draws
+    from trms_studies.montecarlo import Spread, bounds_around, draws
     rep = {'parameters': {
         'b1': {'identifiable': True, 'estimate': 0.1, 'ci95': [0.099, 0.101]},
         'I1': {'identifiable': False, 'estimate': 0.068, 'ci95': None,

@@ -10,13 +10,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('trms_common', 'trms_plant', 'trms_control', 'trms_estimation', 'trms_interface',
-            'trms_bridge', 'trms_analysis', 'trms_engines', 'trms_bringup')
+            'trms_bridge', 'trms_analysis', 'trms_engines', 'trms_studies', 'trms_bringup')
 # The layers, bottom up: a module imports modules of its own layer or below, never above.
 # trms_plant holds two: the model (layer 1) and the simulator node (layer 3), which stands on
 # the hardware-interface layer as the bridge does.
 LAYERS = {'trms_common': 0, 'trms_plant': 1, 'trms_control': 2, 'trms_estimation': 2,
           'trms_analysis': 2, 'trms_interface': 2, 'trms_bridge': 3, 'trms_engines': 4,
-          'trms_bringup': 5}
+          'trms_studies': 5, 'trms_bringup': 6}
 MODULE_LAYERS = {'trms_plant.plant_node': 3}
 # Modules that talk to ROS by design: nodes and their bases, and the glue around rclpy, each
 # named ros_* (the node runtime: entry point, executor, spinner, parameter services, the wait
@@ -75,10 +75,10 @@ def layer(module: str) -> int:
 
 def test_the_packages_import_each_other_in_layers():
     """Every import goes down the layers or stays in one (common -> model -> control,
-    estimation, analysis, hardware interface -> simulator node, bridge -> engines -> bringup);
-    no module imports a ``*_node`` module of another package (what nodes share lives below
-    them); the
-    bridge takes the model only for its device emulator, never the simulator node."""
+    estimation, analysis, hardware interface -> simulator node, bridge -> engines -> studies
+    -> bringup: nothing below bringup reads its scenario module); no module imports a
+    ``*_node`` module of another package (what nodes share lives below them); the bridge
+    takes the model only for its device emulator, never the simulator node."""
     for pkg in PACKAGES:
         for f in sorted((ROOT / 'src' / pkg / pkg).rglob('*.py')):
             here = '.'.join(f.relative_to(ROOT / 'src' / pkg).with_suffix('').parts)

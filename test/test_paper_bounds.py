@@ -3,21 +3,21 @@ estimator (in process, 4096-count encoders): settling to the 2 % band in under 6
 under 5 %, steady-state error under 1 % of the step, |u| <= 2.5 V, chattering (total variation
 of u) under 20 V/s. Case 4.1 as the control tests judge it: its step (from t = 0) before the
 rotor disturbance at 5 s, and the disturbance rejected to within 2 % of the step by the end.
-The judge is ``trms reproduce``'s own (``trms_bringup.reproduce.bound_failures``)."""
+The judge is ``trms reproduce``'s own (``trms_studies.reproduce.bound_failures``)."""
 import pytest
 
-from trms_bringup import reproduce as R
+from trms_studies import reproduce as R
 from trms_bringup.cli import main
-from trms_bringup.scenario import run_scenario
+from trms_engines.engine import run_once
 
 CASES = {'4.1': '4.1d', '4.3': '4.3'}
 
 
 def failures(case, law, source):
     c = R.case(CASES[case])
-    scn = R.scenario_for(c, law, source)
-    t0, amps = R.step_of(scn)
-    return R.bound_failures(run_scenario(scn), t0, amps,
+    config = R.scenario_for(c, law, source)
+    t0, amps = R.step_of(config)
+    return R.bound_failures(run_once(config), t0, amps,
                             R.DISTURBANCE_AT if case == '4.1' else None)
 
 

@@ -6,7 +6,7 @@ after it has been rejected."""
 import pytest
 
 from trms_bringup.scenario import run_scenario
-from trms_bringup.reproduce import bound_checks, step_of
+from trms_studies.reproduce import bound_checks, step_of
 from trms_bringup.scenario import load_scenario
 
 DISTURBANCE_AT = 9.0
@@ -23,7 +23,7 @@ CASES = [  # scenario, law, settling (s), overshoot (%)
 def test_the_law_meets_the_bounds_on_a_rig_that_is_not_the_model(name, law, settling, overshoot):
     scn = load_scenario(name, law=law)
     assert scn.plant['fidelity'] == 'full' and scn.plant['parameter_set'] == 'feedback_33_949'
-    t0, amps = step_of(scn)
+    t0, amps = step_of(scn.config)
     checks = bound_checks(run_scenario(scn), t0, amps, DISTURBANCE_AT)
     for axis, c in checks.items():
         assert c['settling_time'] < settling, (axis, c)         # NaN (never) fails too

@@ -6,8 +6,8 @@ import pytest
 
 from trms_bringup import cli
 from trms_bringup.verbs.common import ALL_BOUNDS
-from trms_bringup.scenario import load_scenario
-from trms_bringup.tune import (PENALTY, objective, score, search_space, to_gains, to_unit,
+from trms_bringup.scenario import load_scenario, study_document
+from trms_studies.tune import (PENALTY, objective, score, search_space, to_gains, to_unit,
                                tune)
 from trms_common.config import ConfigError
 
@@ -63,8 +63,8 @@ def test_search_space_round_trips_and_stays_in_bounds():
 
 
 def test_a_short_tune_never_ends_worse_than_its_start_and_trms_sim_applies_its_file(tmp_path):
-    r = tune('case41_step_disturbance', 'sta', 'ITAE + 0.01 * chattering_tv', budget=16,
-             runs=2, duration=2.0, seed=1)
+    r = tune(study_document('case41_step_disturbance', law='sta', duration=2.0), 'sta',
+             'ITAE + 0.01 * chattering_tv', budget=16, runs=2, seed=1)
     assert r['evaluations'] >= 16
     assert r['score_after'][0] <= r['score_before'][0]
     out = tmp_path / 'sta.yaml'
@@ -83,9 +83,9 @@ def test_a_short_tune_never_ends_worse_than_its_start_and_trms_sim_applies_its_f
 
 
 def test_the_command_lines_bound_list_is_the_one_of_trms_reproduce():
-    from trms_bringup.reproduce import BOUNDS
+    from trms_studies.reproduce import BOUNDS
     assert ALL_BOUNDS.split(',') == list(BOUNDS)
-    from trms_bringup.montecarlo import bound_keys
+    from trms_studies.montecarlo import bound_keys
     with pytest.raises(ConfigError, match='unknown'):
         bound_keys('settling_time,speed')
 

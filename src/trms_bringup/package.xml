@@ -3,7 +3,7 @@
 <package format="3">
   <name>trms_bringup</name>
   <version>0.1.0</version>
-  <description>Scenario loading, graph launcher, in-process engine and the trms command line.</description>
+  <description>The trms command line, scenario loading, the graph launcher, the container and the ROS launch file.</description>
   <maintainer email="trms-stack@users.noreply.invalid">TRMS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +15,7 @@
   <exec_depend>trms_control</exec_depend>
   <exec_depend>trms_estimation</exec_depend>
   <exec_depend>trms_plant</exec_depend>
+  <exec_depend>trms_studies</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
@@ -22,10 +23,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>python3-argcomplete</exec_depend>
-  <exec_depend>python3-distributed-pip</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <export>

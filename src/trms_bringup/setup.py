@@ -18,13 +18,10 @@ data_files = [
     ('share/' + package_name, ['package.xml']),
     ('share/' + package_name + '/launch', ['launch/trms.launch.py']),
 ]
-for folder in ['config/scenarios', 'config/paper']:
+for folder in ['config/scenarios']:
     files = shared(os.path.join('..', '..', folder, '*.yaml'))
     if files:
         data_files.append(('share/' + package_name + '/' + folder, files))
-data_files.append(('share/' + package_name + '/config',
-                   shared(os.path.join('..', '..', 'config', 'tuning.yaml'))
-                   + shared(os.path.join('..', '..', 'config', 'identification.yaml'))))
 
 setup(
     name=package_name,
@@ -35,7 +32,8 @@ setup(
     zip_safe=True,
     maintainer='TRMS stack maintainers',
     maintainer_email='trms-stack@users.noreply.invalid',
-    description='Scenario loading, graph launcher, in-process engine and the trms command line.',
+    description='The trms command line, scenario loading, the graph launcher and the ROS '
+                'launch file.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

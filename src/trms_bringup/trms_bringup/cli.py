@@ -9,12 +9,12 @@
 - ``trms replay BAG``: a bag published back with /clock; ``--rerun estimator|controller``
   re-runs that node on the recorded inputs into a new bag and compares its outputs.
 - ``trms reproduce``: the paper's simulation cases in process, into one report
-  (``trms_bringup.reproduce``).
+  (``trms_studies.reproduce``).
 - ``trms montecarlo SCENARIO``: the scenario on perturbed plants, many runs on the batch
   engine: per law the metrics' distribution and the share within the bounds
-  (``trms_bringup.montecarlo``).
+  (``trms_studies.montecarlo``).
 - ``trms tune SCENARIO --law L``: the law's gains searched over a Monte Carlo set, written
-  as a gain file (``trms_bringup.tune``); ``--gains FILE`` applies one to run, sim and
+  as a gain file (``trms_studies.tune``); ``--gains FILE`` applies one to run, sim and
   montecarlo.
 - ``trms params NODE``: a node's parameters as a documented YAML.
 

@@ -16,13 +16,11 @@ from typing import Any, Mapping
 
 
 from trms_bridge.node_parameters import BRIDGE_PARAMETERS
-from trms_common.config import ConfigError, as_float, check_keys, config_dir, load_yaml
+from trms_common.config import ConfigError, check_keys, load_yaml, scenario_path
 from trms_common.parameters import scenario_keys, scenario_params
-from trms_common.sources import is_estimated
-from trms_common.source_parameters import SAFETY_PARAMETERS
 from trms_engines.run_config import RunConfig
 from trms_plant.params import PlantConfig
-from trms_interface.faults import ENCODER_KINDS, LINK_KINDS, parse_faults
+from trms_interface.faults import ENCODER_KINDS, LINK_KINDS
 from trms_interface.safety import SafetyConfig
 
 DEFAULT_SCENARIO = 'case41_step_disturbance'
@@ -31,7 +29,6 @@ EMULATOR = 'emulator'            # bridge.port: the device emulator on a pty, ru
 EMULATOR_LINK = '/tmp/trms-rig-emulator'    # its port when the launch file starts it
 BRIDGE_KEYS = ('port', 'calibration', 'emulator') + scenario_keys(BRIDGE_PARAMETERS, 'bridge')
 EMULATOR_KEYS = ('pitch_offset', 'yaw_sign', 'watchdog_ms', 'device', 'audit')
-SAFETY_KEYS = scenario_keys(SAFETY_PARAMETERS, 'safety')
 
 
 @dataclass
@@ -146,24 +143,6 @@ def run_scenario(scn: Scenario, **kw):
     return run_once(scn.config, **kw)
 
 
-def scenario_names() -> list:
-    """The scenarios under ``config/scenarios``, by name."""
-    return sorted(f.stem for f in (config_dir('trms_bringup') / 'scenarios').glob('*.yaml'))
-
-
-def scenario_path(name_or_path: str) -> Path:
-    """A scenario file from a path, or a name under ``config/scenarios``."""
-    p = Path(name_or_path)
-    if p.suffix in ('.yaml', '.yml'):
-        return p
-    folder = config_dir('trms_bringup') / 'scenarios'
-    p = folder / f'{name_or_path}.yaml'
-    if not p.is_file():
-        raise ConfigError(f'unknown scenario {name_or_path!r}; known: '
-                          f'{", ".join(scenario_names())}')
-    return p
-
-
 def load_scenario(name_or_path: str | None = None, *, law: str | None = None,
                   gains: str | None = None, **overrides) -> Scenario:
     """Load and validate a scenario; ``overrides`` (duration, seed) replace its values,
@@ -197,6 +176,21 @@ def scenario_mapping(scn: Scenario) -> dict:
     return {k: v for k, v in d.items() if v not in ({}, '')}
 
 
+def study_document(scenario: str, *, law: str | None = None, duration: float | None = None,
+                   gains: str | None = None, source: str | None = None) -> dict:
+    """The scenario document a study (``trms_studies``) starts from: the scenario loaded with
+    its command line's overrides (``source``: the state the controller sees)."""
+    from trms_common.sources import check_source
+    scn = load_scenario(scenario, law=law, duration=duration, gains=gains)
+    d = scenario_mapping(scn)
+    if source is not None:
+        if not scn.closed_loop:
+            raise ConfigError(f'{scn.name}: --source needs a closed-loop scenario')
+        d['controller']['source'] = check_source(source, '--source')
+        scenario_from_mapping(d, path=scn.path)
+    return d
+
+
 def with_gain_file(controller: Mapping, gain_file: str) -> dict:
     """A ``controller:`` block with the gains of ``gain_file`` over its own ``gains``."""
     from trms_control.params import merge_gains, read_gain_file
@@ -210,73 +204,33 @@ def with_gain_file(controller: Mapping, gain_file: str) -> dict:
 def scenario_from_mapping(data: Mapping[str, Any], path: Path | None = None,
                           **overrides) -> Scenario:
     """A validated :class:`Scenario` from a mapping (a YAML's content), ``overrides`` (law,
-    duration, ...) applied; a ConfigError naming the file and the key otherwise."""
+    duration, ...) applied; a ConfigError naming the file and the key otherwise. The run's
+    blocks are checked once into its :class:`~trms_engines.run_config.RunConfig`
+    (:meth:`~trms_engines.run_config.RunConfig.from_mapping`); the bridge block and where
+    each fault can be injected here."""
     where = path.name if path else 'scenario'
-    if not isinstance(data, Mapping):
-        raise ConfigError(f'{where}: expected a mapping at the top level')
-    check_keys(data, ('name', 'description', 'duration', 'rate_hz', 'seed', 'plant', 'safety',
-                      'open_loop', 'reference', 'controller', 'estimator', 'bridge', 'faults'),
-               where)
-    data = dict(data)
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    seed = data.get('seed', 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f'{where}: seed: expected an integer >= 0, got {seed!r}')
-    plant = dict(data.get('plant') or {})
-    safety = dict(data.get('safety') or {})
-    check_keys(safety, SAFETY_KEYS, f'{where}: safety')
-    from trms_control.excitation import Excitation
-    open_loop = data.get('open_loop') or []
-    excitation = Excitation(open_loop, f'{where}: open_loop')      # checked here
-    if not isinstance(open_loop, Mapping):
-        open_loop = excitation.rows
+    if isinstance(data, Mapping):
+        data = dict(data)
+        data.update({k: v for k, v in overrides.items() if v is not None})
+        data.setdefault('name', path.stem if path else 'scenario')
+    config = RunConfig.from_mapping(data, where)
     scn = Scenario(
-        name=str(data.get('name', path.stem if path else 'scenario')),
-        path=path,
-        duration=as_float(data.get('duration', 10.0), f'{where}: duration', minimum=0.0,
-                          strict_min=True),
-        rate_hz=as_float(data.get('rate_hz', 1000.0), f'{where}: rate_hz', minimum=1.0,
-                         maximum=20000.0),
-        seed=seed, plant=plant, safety=safety, open_loop=open_loop,
+        name=config.name, path=path, duration=config.duration, rate_hz=config.rate_hz,
+        seed=config.seed, plant=dict(data.get('plant') or {}),
+        safety=dict(data.get('safety') or {}), open_loop=config.open_loop,
         description=str(data.get('description', '')).strip(),
         reference=dict(data.get('reference') or {}),
         controller=dict(data.get('controller') or {}),
         estimator=dict(data.get('estimator') or {}),
         bridge=dict(data.get('bridge') or {}),
-        faults=copy.deepcopy(data.get('faults') or []),
-    )
-    if scn.open_loop and scn.controller:
-        raise ConfigError(f'{where}: give either open_loop or controller, not both')
+        faults=copy.deepcopy(data.get('faults') or []), _config=config)
     try:
-        scn._config = _run_config(scn)
         if scn.bridge:
             _check_bridge(scn)
         _check_faults(scn)
     except ConfigError as exc:
         raise ConfigError(f'{where}: {exc}') from None
     return scn
-
-
-def _run_config(scn: Scenario) -> RunConfig:
-    """Every block of ``scn`` validated into the configuration its core takes, once."""
-    from trms_control.params import controller_config
-    from trms_estimation.estimator import estimator_config
-    scn.reference_core()                                    # the reference block checked
-    controller = estimator = None
-    if scn.controller:
-        controller = controller_config(scn.controller, plant=scn.plant)
-        spec = dict(scn.estimator)
-        if is_estimated(scn.source):
-            spec.setdefault('source', scn.source)
-        estimator = estimator_config(spec)
-    return RunConfig(
-        name=scn.name, duration=scn.duration, rate_hz=scn.rate_hz, seed=scn.seed,
-        plant=PlantConfig.from_mapping(scn.plant),
-        safety=SafetyConfig.from_values(scenario_params(
-            SAFETY_PARAMETERS, {'plant': scn.plant, 'safety': scn.safety})),
-        reference=copy.deepcopy(scn.reference), controller=controller, estimator=estimator,
-        source=scn.source, open_loop=copy.deepcopy(scn.open_loop),
-        faults=parse_faults(scn.faults), on_rig=scn.on_rig)
 
 
 def _check_faults(scn: Scenario) -> None:

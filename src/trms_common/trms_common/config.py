@@ -122,3 +122,21 @@ class Limits:
         if not low < high:
             raise ConfigError(f'{name}: low must be below high, got [{low}, {high}]')
         return cls(low, high)
+
+
+def scenario_names() -> list:
+    """The scenarios under ``config/scenarios``, by name."""
+    return sorted(f.stem for f in (config_dir('trms_bringup') / 'scenarios').glob('*.yaml'))
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """A scenario file from a path, or a name under ``config/scenarios``."""
+    p = Path(name_or_path)
+    if p.suffix in ('.yaml', '.yml'):
+        return p
+    folder = config_dir('trms_bringup') / 'scenarios'
+    p = folder / f'{name_or_path}.yaml'
+    if not p.is_file():
+        raise ConfigError(f'unknown scenario {name_or_path!r}; known: '
+                          f'{", ".join(scenario_names())}')
+    return p

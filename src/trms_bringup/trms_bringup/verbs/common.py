@@ -19,7 +19,7 @@ EXIT_USAGE = 2
 LONG_BAG_BYTES = 32 * 2 ** 20
 
 
-# the control bounds of trms reproduce (trms_bringup.reproduce.BOUNDS), for the options' help
+# the control bounds of trms reproduce (trms_studies.reproduce.BOUNDS), for the options' help
 ALL_BOUNDS = ('settling_time,overshoot_pct,steady_state_error_pct,chattering_tv,end_error_pct,'
               'u_max')         # trms analyze shows a progress bar above this size
 
@@ -98,7 +98,7 @@ def report(scn, data, run_dir: Path, *, verb: str, mode: str, wall: float,
 def complete_scenario(prefix, **_):
     """Tab completion of a scenario: the names under config/scenarios, and YAML files."""
     from argcomplete.completers import FilesCompleter
-    from ..scenario import scenario_names
+    from trms_common.config import scenario_names
     return ([n for n in scenario_names() if n.startswith(prefix)]
             + list(FilesCompleter(('yaml', 'yml'))(prefix)))
 
@@ -132,8 +132,11 @@ def scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
-def study_options(p: argparse.ArgumentParser, verb: str, runs: int, batch: int) -> None:
-    """The options trms montecarlo and trms tune share: the scenario, the draws, the work."""
+def study_options(p: argparse.ArgumentParser, verb: str, runs: int, batch: int,
+                  bounds: tuple) -> None:
+    """The options trms montecarlo and trms tune share: the scenario, the draws, the work, and
+    the control bounds that judge a run (``bounds``: the option's flag, what a run's breaking
+    them means)."""
     p.add_argument('scenario', help='scenario name or YAML path (closed loop)'
                    ).completer = complete_scenario
     p.add_argument('--runs', type=int, default=runs,
@@ -161,5 +164,9 @@ def study_options(p: argparse.ArgumentParser, verb: str, runs: int, batch: int) 
     p.add_argument('--scheduler', default=None, metavar='ADDRESS',
                    help='run the batches on the Dask cluster of this scheduler (e.g. '
                         'tcp://10.0.0.5:8786); its workers need this project installed')
+    flag, what = bounds
+    p.add_argument(flag, default=ALL_BOUNDS,
+                   help=f'the control bounds {what}, comma-separated (default: all of them, '
+                        '%(default)s)')
     p.add_argument('--out', default=None, help=f'output (default under runs/<time>-{verb}-..)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')

@@ -8,13 +8,13 @@ from pathlib import Path
 
 from trms_analysis.idrecords import SEGMENT_S
 
-from .common import (ALL_BOUNDS, EXIT_ERROR, EXIT_USAGE, Progress, complete_bag, complete_law,
+from .common import (EXIT_ERROR, EXIT_USAGE, Progress, complete_bag, complete_law,
                      run_folder, study_options)
 
 
 def cmd_reproduce(args) -> int:
     """``trms reproduce``: the paper's cases in process, into one report."""
-    from ..reproduce import reproduce
+    from trms_studies.reproduce import reproduce
     out = run_folder(args.out, 'paper', 'reproduce')
     bar = Progress(0, args.quiet, unit='runs')
     t0 = time.perf_counter()
@@ -27,7 +27,8 @@ def cmd_reproduce(args) -> int:
 def cmd_montecarlo(args) -> int:
     """``trms montecarlo SCENARIO``: the scenario on perturbed plants (batch engine): per law
     the metrics' distribution and the share within the bounds."""
-    from ..montecarlo import Spread, bound_keys, bounds_around, montecarlo
+    from trms_studies.montecarlo import Spread, bound_keys, bounds_around, montecarlo
+    from ..scenario import study_document
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
                     shift=args.shift,
                     around=bounds_around(args.around) if args.around else ())
@@ -35,9 +36,10 @@ def cmd_montecarlo(args) -> int:
     out = run_folder(args.out, Path(args.scenario).stem, 'montecarlo')
     command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
     bar = Progress(0, args.quiet, unit='runs')
-    result = montecarlo(args.scenario, laws, args.runs, spread, args.seed, out, args.batch,
-                        args.workers, progress=bar, command=command, duration=args.duration,
-                        scheduler=args.scheduler, gains=args.gains, source=args.source,
+    base = study_document(args.scenario, duration=args.duration, gains=args.gains,
+                          source=args.source)
+    result = montecarlo(base, laws, args.runs, spread, args.seed, out, args.batch,
+                        args.workers, progress=bar, command=command, scheduler=args.scheduler,
                         bounds=bound_keys(args.bounds))
     bar.close()
     for law, s in result['laws'].items():
@@ -52,17 +54,19 @@ def cmd_montecarlo(args) -> int:
 def cmd_tune(args) -> int:
     """``trms tune SCENARIO --law L``: the law's gains searched over perturbed plants, written
     as a gain file."""
-    from ..montecarlo import Spread, bound_keys
-    from ..tune import gain_file_text, tune
+    from trms_studies.montecarlo import Spread, bound_keys
+    from trms_studies.tune import gain_file_text, tune
+    from ..scenario import study_document
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
                     shift=args.shift)
     command = 'trms ' + ' '.join(shlex.quote(a) for a in args.argv)
     bar = Progress(0, args.quiet, unit='candidates')
     t0 = time.perf_counter()
-    r = tune(args.scenario, args.law, args.objective, args.budget, args.runs, spread, args.seed,
-             args.batch, args.workers, args.scheduler, args.duration, progress=bar,
-             command=command, gains=args.gains, source=args.source, integral=args.integral,
-             constraints=bound_keys(args.constraints, '--constraints'))
+    base = study_document(args.scenario, law=args.law, duration=args.duration,
+                          gains=args.gains, source=args.source)
+    r = tune(base, args.law, args.objective, args.budget, args.runs, spread, args.seed,
+             args.batch, args.workers, args.scheduler, progress=bar, command=command,
+             integral=args.integral, constraints=bound_keys(args.constraints, '--constraints'))
     wall = time.perf_counter() - t0
     bar.close()
     out = Path(args.out) if args.out else run_folder(None, r['law'], 'tune') / f'{r["law"]}.yaml'
@@ -91,7 +95,7 @@ def cmd_identify(args) -> int:
     """``trms identify``: the experiments (``--plan``), or the rig's parameters fitted to the
     bags, with the report."""
     from trms_analysis.idrecords import IdentificationError
-    from ..identify import identify, write_plan
+    from trms_studies.identify import identify, write_plan
     if args.plan:
         if args.bags:
             print('trms identify: error: --plan writes the experiments; give no bags with it',
@@ -164,16 +168,14 @@ def add_montecarlo(sub) -> None:
                                     'the share of runs within the control bounds, the worst '
                                     'run as a scenario YAML (trms sim reproduces it), a box plot '
                                     'per metric and the p5-p95 envelope of the angles.')
-    study_options(mc, 'montecarlo', runs=100, batch=250)
+    study_options(mc, 'montecarlo', runs=100, batch=250,
+                  bounds=('--bounds', 'a run must keep to count as within'))
     mc.add_argument('--law', action='extend', nargs='+', default=None, metavar='LAW',
                     help='law(s) to study: --law smc ismc, or --law repeated (default: the '
                          'scenario\'s)')
     mc.add_argument('--around', default=None, metavar='REPORT',
                     help='an identification\'s report.json: each identified parameter drawn '
                          'within its 95 %% interval instead of --perturb (trms identify)')
-    mc.add_argument('--bounds', default=ALL_BOUNDS,
-                    help='the control bounds a run must keep to count as within, comma-'
-                         'separated (default: all of them, %(default)s)')
     mc.set_defaults(func=cmd_montecarlo)
 
 
@@ -186,7 +188,8 @@ def add_tune(sub) -> None:
                                     'constraints; write the best as a gain file, check it '
                                     'with one nominal run and print the metrics before and '
                                     'after.')
-    study_options(tu, 'tune', runs=8, batch=500)
+    study_options(tu, 'tune', runs=8, batch=500,
+                  bounds=('--constraints', 'a candidate is penalised for breaking'))
     tu.add_argument('--law', required=True, help='law to tune (smc, ismc, tsmc, sta)'
                     ).completer = complete_law
     tu.add_argument('--objective', default='ITAE + 0.01 * chattering_tv',
@@ -194,9 +197,6 @@ def add_tune(sub) -> None:
                          'yaw_X: one axis), averaged over the runs (default: %(default)s)')
     tu.add_argument('--budget', type=int, default=200,
                     help='candidate gain sets to try (default 200)')
-    tu.add_argument('--constraints', default=ALL_BOUNDS,
-                    help='the control bounds a candidate is penalised for breaking, comma-'
-                         'separated (default: all of them, %(default)s)')
     tu.add_argument('--integral', action='store_true',
                     help='SMC, TSMC, STA: search the integral term c0 of the surface too (the '
                          'law\'s variant; without it c0 keeps its value, 0 in the paper\'s form)')

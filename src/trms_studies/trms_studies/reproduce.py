@@ -22,9 +22,10 @@ import numpy as np
 
 from trms_analysis import metrics as M
 from trms_analysis.report import AXES, axis_metrics
-from trms_common.config import config_dir, load_yaml
+from trms_common.config import config_dir, load_yaml, scenario_path
+from trms_engines.engine import run_once
+from trms_engines.run_config import RunConfig
 
-from .scenario import load_scenario, run_scenario, scenario_from_mapping
 
 LAWS = ('smc', 'ismc', 'tsmc')     # the paper's (the controller offers STA too)
 SOURCES = ('truth', 'observer', 'ured')
@@ -58,21 +59,21 @@ def case(key: str) -> Case:
     return next(c for c in CASES if c.key == key)
 
 
-def scenario_for(c: Case, law: str, source: str):
-    """The case's scenario with ``law`` from ``source`` (its disturbance removed for an
-    undisturbed case)."""
-    d = copy.deepcopy(load_yaml(load_scenario(c.scenario).path))
+def scenario_for(c: Case, law: str, source: str) -> RunConfig:
+    """The run of the case's scenario with ``law`` from ``source`` (its disturbance removed
+    for an undisturbed case)."""
+    d = copy.deepcopy(load_yaml(scenario_path(c.scenario)))
     d['controller'].update(law=law, source=source)
     if not c.disturbed:
         d['plant'].pop('disturbances', None)
-    return scenario_from_mapping(d)
+    return RunConfig.from_mapping(d, c.scenario)
 
 
-def step_of(scn) -> tuple | None:
+def step_of(config: RunConfig) -> tuple | None:
     """(t0, (pitch amplitude, yaw amplitude)) when both references are one step each."""
     steps = []
     for axis in AXES:
-        segs = scn.reference.get(axis) or []
+        segs = config.reference.get(axis) or []
         if len(segs) != 1 or segs[0].get('kind') != 'step':
             return None
         steps.append((float(segs[0].get('t0', 0.0)), float(segs[0]['amplitude'])))
@@ -123,14 +124,14 @@ def bound_failures(r, t_step: float, amps, disturbance_at: float | None = None) 
 
 
 def run_all(cases, laws, sources, progress: Callable | None = None) -> dict:
-    """(case key, law, source) -> (scenario, RunResult)."""
+    """(case key, law, source) -> (RunConfig, RunResult)."""
     jobs = [(c, law, src) for c in cases for law in laws for src in sources]
     out = {}
     for k, (c, law, src) in enumerate(jobs):
         if progress:
             progress(k, len(jobs), f'{c.key} {law} {src}')
-        scn = scenario_for(c, law, src)
-        out[(c.key, law, src)] = (scn, run_scenario(scn))
+        config = scenario_for(c, law, src)
+        out[(c.key, law, src)] = (config, run_once(config))
     if progress:
         progress(len(jobs), len(jobs), 'done')
     return out
@@ -232,8 +233,8 @@ def bounds_table(results) -> str:
 
 # -- the paper's claims ------------------------------------------------------------------------
 def _settle(results, key, law, axis):
-    scn, r = results[(key, law, 'truth')]
-    t0, amps = step_of(scn)
+    config, r = results[(key, law, 'truth')]
+    t0, amps = step_of(config)
     return transient(r, t0, amps[axis], axis)[0]
 
 
@@ -296,8 +297,8 @@ def _chattering_and_error_claims(claim, results) -> None:
         errs = []
         for key in ('4.1', '4.1d', '4.3'):
             if (key, 'ismc', 'truth') in results:
-                scn, r = results[(key, 'ismc', 'truth')]
-                t0, amps = step_of(scn)
+                config, r = results[(key, 'ismc', 'truth')]
+                t0, amps = step_of(config)
                 errs += [transient(r, t0, amps[i], i)[3] for i in (0, 1)]
         return (max(errs) < 1e-3, f'largest steady-state error of ISMC on the step cases: '
                 f'{max(errs):.2g} rad')
@@ -333,8 +334,8 @@ def _indices_energy_and_estimate_claims(claim, results) -> None:
         for key in ('4.1d', '4.3'):
             for law in ('ismc', 'tsmc'):
                 for src in ('observer', 'ured'):
-                    scn, r = results[(key, law, src)]
-                    t0, amps = step_of(scn)
+                    config, r = results[(key, law, src)]
+                    t0, amps = step_of(config)
                     f = bound_failures(r, t0, amps, DISTURBANCE_AT if key == '4.1d' else None)
                     bad += [f'{key} {law} {src}: {x}' for x in f]
         return (not bad, 'every bound met' if not bad else '; '.join(bad))
@@ -378,7 +379,7 @@ def figures(results, out: Path) -> list:
 
 def report(results, out: Path, wall_s: float) -> Path:
     """Write ``report.md`` (claims, tables, bounds, figures) into ``out``; its path."""
-    paper = load_yaml(config_dir('trms_bringup') / 'paper' / 'tables.yaml')
+    paper = load_yaml(config_dir('trms_studies') / 'paper' / 'tables.yaml')
     figs = figures(results, out)
     lines = ['# The paper\'s simulation cases, reproduced', '',
              f'{len(results)} runs in process ({wall_s:.0f} s), 4096-count encoders, seed '
@@ -402,8 +403,8 @@ def report(results, out: Path, wall_s: float) -> Path:
               bounds_table(results), '', '## What was scaled, and why', '']
     for c in CASES:
         if any(k[0] == c.key for k in results):
-            scn = next(v[0] for k, v in results.items() if k[0] == c.key)
-            lines.append(f'- case {c.title}: {" ".join(str(scn.description).split())}')
+            what = load_yaml(scenario_path(c.scenario)).get('description', '')
+            lines.append(f'- case {c.title}: {" ".join(str(what).split())}')
     lines += ['', '## Figures (true state)', '']
     lines += [f'![{p.stem}]({p.name})' for p in figs]
     path = out / 'report.md'

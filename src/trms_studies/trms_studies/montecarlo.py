@@ -30,14 +30,13 @@ import yaml
 from trms_analysis.report import AXES, KEYS, run_metrics
 from trms_common.config import ConfigError
 from trms_common.lifetime import die_with_parent
-from trms_common.sources import check_source
 from trms_control.laws import check_law
 from trms_plant.params import load_parameter_set
 
 from trms_engines.batch import BatchEngine
 from trms_engines.engine import Engine
+from trms_engines.run_config import RunConfig
 from .reproduce import BOUNDS, bound_checks, describe, step_of, violations
-from .scenario import load_scenario, scenario_from_mapping, scenario_mapping
 
 ENVELOPE_DECIMATION = 10        # the p5-p95 envelope of the angles at a tenth of the rate
 STATS = ('mean', 'p5', 'p50', 'p95', 'worst')
@@ -120,21 +119,22 @@ def with_law(mapping: dict, law: str) -> dict:
     return d
 
 
-def _first_disturbance(scn) -> float | None:
-    t0 = [float(d.get('t0', 0.0)) for d in scn.plant.get('disturbances') or []]
+def _first_disturbance(config: RunConfig) -> float | None:
+    t0 = [float(np.min(d.t0)) for d in config.plant.disturbances]
     return min(t0) if t0 else None
 
 
-def run_metrics_of(scn, run) -> dict:
+def run_metrics_of(config: RunConfig, run) -> dict:
     """Per-axis metrics (report.KEYS), the bounded figures (reproduce.bound_checks) and the
-    bound failures of one run (None for the last two unless both references are steps)."""
-    u_max = scn.safety_config().u_max
+    bound failures of one run of ``config`` (None for the last two unless both references
+    are steps)."""
+    u_max = config.safety.u_max
     angles = run.truth[:, [0, 2]]
     m = run_metrics(run.t, angles, run.reference[:, :, 0], run.applied, u_max)
-    step = step_of(scn)
+    step = step_of(config)
     if step is None:
         return {'metrics': m, 'bounds': None, 'failures': None}
-    checks = bound_checks(run, step[0], step[1], _first_disturbance(scn))
+    checks = bound_checks(run, step[0], step[1], _first_disturbance(config))
     return {'metrics': m, 'bounds': checks, 'failures': describe(violations(checks))}
 
 
@@ -142,12 +142,12 @@ def evaluate_batch(mappings: list, envelope: bool = True) -> list:
     """The unit of work: run ``mappings`` (alike but for their draws) as one batch; per run,
     its metrics, bound failures and (``envelope``) its decimated angles. Plain data only, so
     that it crosses to a worker process and back."""
-    scns = [scenario_from_mapping(m) for m in mappings]
-    res = BatchEngine([s.config for s in scns]).run()
+    configs = [RunConfig.from_mapping(m) for m in mappings]
+    res = BatchEngine(configs).run()
     out = []
-    for k, scn in enumerate(scns):
+    for k, config in enumerate(configs):
         run = res.run(k)
-        item = run_metrics_of(scn, run)
+        item = run_metrics_of(config, run)
         if envelope:
             item['angles'] = run.truth[::ENVELOPE_DECIMATION][:, [0, 2]].copy()
         out.append(item)
@@ -275,31 +275,26 @@ def bound_keys(keys, option: str = '--bounds') -> tuple:
     return keys
 
 
-def study_scenario(scenario: str, law: str | None = None, duration: float | None = None,
-                   gains: str | None = None, source: str | None = None):
-    """The scenario a study starts from, with its command line's overrides."""
-    scn = load_scenario(scenario, law=law, duration=duration, gains=gains)
-    if not scn.closed_loop:
-        raise ConfigError(f'{scn.name}: a study of perturbed plants needs a closed-loop '
+def closed_loop_config(base: dict) -> RunConfig:
+    """The configuration of the scenario document a study starts from; a ConfigError unless a
+    controller drives it."""
+    config = RunConfig.from_mapping(base, str(base.get('name', 'scenario')))
+    if not config.closed_loop:
+        raise ConfigError(f'{config.name}: a study of perturbed plants needs a closed-loop '
                           'scenario')
-    if source is not None:
-        base = scenario_mapping(scn)
-        base['controller']['source'] = check_source(source, '--source')
-        scn = scenario_from_mapping(base, path=scn.path)
-    return scn
+    return config
 
 
-def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
+def montecarlo(base: dict, laws: list | None = None, runs: int = 100,
                spread: Spread = Spread(), seed: int = 0, out: Path | None = None,
                batch: int = 250, workers: int = 1, progress: Callable | None = None,
-               command: str = '', duration: float | None = None,
-               scheduler: str | None = None, gains: str | None = None,
-               source: str | None = None, bounds=tuple(BOUNDS)) -> dict:
-    """The Monte Carlo study: per law, the summary (:func:`summarize`); writes ``summary.json``,
-    ``report.md``, the figures and ``worst_<law>.yaml`` into ``out``."""
-    scn = study_scenario(scenario, duration=duration, gains=gains, source=source)
-    base = scenario_mapping(scn)
-    laws = [check_law(law) for law in (laws or [scn.controller.get('law')])]
+               command: str = '', scheduler: str | None = None,
+               bounds=tuple(BOUNDS)) -> dict:
+    """The Monte Carlo study around the closed-loop scenario document ``base``: per law (its
+    own by default), the summary (:func:`summarize`); writes ``summary.json``, ``report.md``,
+    the figures and ``worst_<law>.yaml`` into ``out``."""
+    config = closed_loop_config(base)
+    laws = [check_law(law) for law in (laws or [config.controller.law])]
     mappings = draws(base, runs, spread, seed)
     t0 = time.perf_counter()
     per_law, items_by_law = {}, {}
@@ -312,11 +307,11 @@ def montecarlo(scenario: str, laws: list | None = None, runs: int = 100,
         items_by_law[law] = items
         per_law[law] = summarize(items, bounds)
     wall = time.perf_counter() - t0
-    result = {'scenario': scn.name, 'source': scn.source, 'runs': runs, 'seed': seed,
+    result = {'scenario': config.name, 'source': config.source, 'runs': runs, 'seed': seed,
               'spread': spread.__dict__, 'bounds_judged': list(bounds),
               'bounds': BOUNDS, 'wall_s': round(wall, 2), 'laws': per_law}
     if out is not None:
-        write_report(out, scn, result, items_by_law, mappings, command)
+        write_report(out, config, result, items_by_law, mappings, command)
     return result
 
 
@@ -357,7 +352,7 @@ def report_table(result: dict, keys=('settling_time', 'overshoot_pct', 'steady_s
     return '\n'.join(lines)
 
 
-def figures(out: Path, scn, items_by_law: dict) -> list:
+def figures(out: Path, config: RunConfig, items_by_law: dict) -> list:
     """A box plot per metric and the p5-p95 envelope of the angles per law, into ``out``; the
     files."""
     import matplotlib
@@ -379,10 +374,10 @@ def figures(out: Path, scn, items_by_law: dict) -> list:
     fig.savefig(path, dpi=72)
     plt.close(fig)
     files.append(path)
-    eng = Engine(scn.config)
-    t = np.arange(0, scn.steps, ENVELOPE_DECIMATION) / scn.rate_hz
+    eng = Engine(config)
+    t = np.arange(0, config.steps, ENVELOPE_DECIMATION) / config.rate_hz
     yd = np.array([[eng.reference_at(int(k))[i][0] for i in range(2)]
-                   for k in range(0, scn.steps, ENVELOPE_DECIMATION)])
+                   for k in range(0, config.steps, ENVELOPE_DECIMATION)])
     fig, axs = plt.subplots(1, len(AXES), figsize=(11, 4))
     for i, a in enumerate(AXES):
         axs[i].plot(t, yd[:, i], 'k--', lw=1, label='y_d')
@@ -403,7 +398,7 @@ def figures(out: Path, scn, items_by_law: dict) -> list:
     return files
 
 
-def write_report(out: Path, scn, result: dict, items_by_law: dict, mappings: list,
+def write_report(out: Path, config: RunConfig, result: dict, items_by_law: dict, mappings: list,
                  command: str) -> None:
     """``report.md``, ``summary.json``, the worst runs' YAML and the figures into ``out``."""
     import json
@@ -413,9 +408,9 @@ def write_report(out: Path, scn, result: dict, items_by_law: dict, mappings: lis
         (out / f'worst_{law}.yaml').write_text(worst_yaml(mappings[k], law, command, k))
         s['worst_scenario'] = f'worst_{law}.yaml'
     (out / 'summary.json').write_text(json.dumps(result, indent=1, default=float) + '\n')
-    figs = figures(out, scn, items_by_law)
+    figs = figures(out, config, items_by_law)
     sp = result['spread']
-    lines = [f'# Monte Carlo: {scn.name}', '',
+    lines = [f'# Monte Carlo: {config.name}', '',
              f'`{command}`: {result["runs"]} runs per law in {result["wall_s"]:.0f} s, the '
              f'controller on the {result["source"]} state. Each run '
              f'scales every non-zero plant parameter by 1 + r, r uniform in '

@@ -37,10 +37,10 @@ from trms_common.config import ConfigError, config_dir, load_yaml
 from trms_control.laws import GAINS, build_axis, check_law, validate_gains
 
 from trms_engines.engine import Engine
-from .montecarlo import (Spread, bound_keys, draws, evaluate, run_metrics_of, study_scenario,
-                         with_law)
+from trms_engines.run_config import RunConfig
+from .montecarlo import (Spread, bound_keys, closed_loop_config, draws, evaluate,
+                         run_metrics_of, with_law)
 from .reproduce import BOUNDS, violations
-from .scenario import scenario_from_mapping, scenario_mapping
 
 DEFAULT_OBJECTIVE = 'ITAE + 0.01 * chattering_tv'
 PENALTY = 10.0
@@ -51,7 +51,7 @@ POPSIZE = 4                     # population = POPSIZE x number of searched gain
 def search_space(law: str, path: Path | None = None, integral: bool = False) -> list:
     """[(axis, gain, low, high, log)] of ``law`` from ``config/tuning.yaml``; with
     ``integral``, the integral term c0 too (SMC, TSMC, STA: the surface's variant)."""
-    path = path or config_dir('trms_bringup') / 'tuning.yaml'
+    path = path or config_dir('trms_studies') / 'tuning.yaml'
     data = load_yaml(path) or {}
     table = data.get(law)
     if not table:
@@ -155,23 +155,23 @@ def gain_file_text(law: str, gains: dict, header: list) -> str:
     return ''.join(f'# {line}\n' for line in header) + yaml.safe_dump(body, sort_keys=False)
 
 
-def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 200,
+def tune(base: dict, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 200,
          runs: int = 8, spread: Spread = Spread(), seed: int = 0, batch: int = 500,
-         workers: int = 1, scheduler: str | None = None, duration: float | None = None,
-         progress: Callable | None = None, command: str = '', gains: str | None = None,
-         source: str | None = None, integral: bool = False,
+         workers: int = 1, scheduler: str | None = None,
+         progress: Callable | None = None, command: str = '', integral: bool = False,
          constraints: tuple = tuple(BOUNDS)) -> dict:
-    """Search ``law``'s gains; returns the best gains, the search's record and the scores of
-    the starting and the best gains."""
+    """Search ``law``'s gains around the closed-loop scenario document ``base`` (its gains for
+    ``law`` the start); returns the best gains, the search's record and the scores of the
+    starting and the best gains."""
     from scipy.optimize import differential_evolution
     law = check_law(law)
     f = objective(expr)
     constraints = bound_keys(constraints, '--constraints')
-    scn = study_scenario(scenario, law=law, duration=duration, gains=gains, source=source)
-    base = scenario_mapping(scn)
-    mc = [with_law(m, law) for m in draws(base, runs, spread, seed)]
+    base = with_law(base, law)
+    config = closed_loop_config(base)
+    mc = draws(base, runs, spread, seed)
     start = {a: validate_gains(law, g, f'{law}.{a}')
-             for a, g in scn.controller_config().gains[law].items()}
+             for a, g in config.controller.gains[law].items()}
     space = search_space(law, integral=integral)
     history = []
 
@@ -210,9 +210,9 @@ def tune(scenario: str, law: str, expr: str = DEFAULT_OBJECTIVE, budget: int = 2
     for name, g in (('before', start), ('after', best)):
         d = copy.deepcopy(base)
         d['controller'] = dict(d['controller'], law=law, gains={law: g})
-        one = scenario_from_mapping(d)
-        nominal[name] = run_metrics_of(one, Engine(one.config).run())
-    return {'law': law, 'scenario': scn.name, 'objective': expr, 'runs': runs,
+        one = RunConfig.from_mapping(d)
+        nominal[name] = run_metrics_of(one, Engine(one).run())
+    return {'law': law, 'scenario': config.name, 'objective': expr, 'runs': runs,
             'constraints': list(constraints),
             'evaluations': len(history), 'generations': generations, 'space': space,
             'start': start, 'best': best, 'score_before': before, 'score_after': after,

@@ -1,6 +1,6 @@
 """What ``trms identify`` writes for a reader: ``report.md`` from the report's mapping, and a
 figure per bag (its measured angles beside the identified model's free run). The fit and the
-report's numbers are :mod:`trms_bringup.identify`'s."""
+report's numbers are :mod:`trms_studies.identify`'s."""
 from __future__ import annotations
 
 from pathlib import Path

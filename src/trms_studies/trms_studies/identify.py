@@ -31,6 +31,7 @@ from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Sh
 from trms_analysis.idfit import covariance_at, fit
 from trms_analysis.idrecords import SEGMENT_S, IdentificationError, read_record
 from trms_common.config import config_dir, load_yaml
+from trms_engines.run_config import RunConfig
 from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
 
 from .identify_report import figures, report_markdown
@@ -102,11 +103,10 @@ def plan_scenarios(parameter_set: str = 'feedback_33_949', fidelity: str = 'full
 def write_plan(out: Path, parameter_set: str = 'feedback_33_949', fidelity: str = 'full',
                plant: dict | None = None, seed: int = 0) -> list:
     """Write the plan's scenarios and ``plan.md`` into ``out``; returns the scenario paths."""
-    from .scenario import scenario_from_mapping
     out = Path(out)
     scenarios = plan_scenarios(parameter_set, fidelity, plant, seed)
     for name, data in scenarios.items():
-        scenario_from_mapping(data)                   # each one loads, or nothing is written
+        RunConfig.from_mapping(data, name)            # each one loads, or nothing is written
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     lines = ['# Identification plan', '',
@@ -341,7 +341,7 @@ def rig_blocks(parameter_set: str, fidelity: str, v: dict) -> dict:
         return {'dead_zone': [_r(v['dead_zone_main']), _r(v['dead_zone_tail'])],
                 'voltage_offset': [_r(v['voltage_offset_main']), _r(v['voltage_offset_tail'])]}
     model = {'parameter_set': parameter_set, 'model_fidelity': fidelity}
-    loop = load_yaml(config_dir('trms_bringup') / 'identification.yaml') or {}
+    loop = load_yaml(config_dir('trms_studies') / 'identification.yaml') or {}
     return {'plant': {'parameter_set': parameter_set, 'fidelity': fidelity, **actuator(),
                       'encoder_offset': [_r(v['encoder_offset_pitch']), 0.0],
                       'input_delay': int(v['input_delay'])},
