@@ -1,4 +1,5 @@
 """Project layout: cores free of ROS, packages that colcon builds into the ROS layout."""
+import ast
 import os
 import shutil
 import subprocess
@@ -253,3 +254,30 @@ def test_every_shipped_scenario_loads_and_closed_loop_ones_run():
         if scn.closed_loop:
             r = run_scenario(scn, steps=500)
             assert np.all(np.isfinite(r.truth)) and np.max(np.abs(r.applied)) <= 2.5
+
+
+MAX_FILE_LINES = 450            # a hand-written source file
+MAX_FUNCTION_LINES = 80
+
+
+def test_no_source_file_over_450_lines_and_no_function_over_80():
+    """Modules of one concern: every hand-written file of the packages (Python and C; the
+    headers the model's code generator writes aside) within 450 lines, every Python function
+    within 80."""
+    from trms_plant.codegen import GENERATED
+    generated = {Path(header).resolve() for header, _ in GENERATED}
+    files = [f for pkg in PACKAGES for ext in ('py', 'c', 'h')
+             for f in sorted((ROOT / 'src' / pkg).rglob(f'*.{ext}'))
+             if f.resolve() not in generated and '.egg-info' not in str(f)]
+    assert len(files) > 100
+    over = [(str(f.relative_to(ROOT)), n) for f in files
+            if (n := len(f.read_text().splitlines())) > MAX_FILE_LINES]
+    assert over == []
+    long = []
+    for f in (f for f in files if f.suffix == '.py'):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > MAX_FUNCTION_LINES:
+                    long.append((str(f.relative_to(ROOT)), node.name, n))
+    assert long == []
