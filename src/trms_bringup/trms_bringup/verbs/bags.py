@@ -6,12 +6,17 @@ import sys
 from pathlib import Path
 
 from ..scenario import DEFAULT_SCENARIO, load_scenario
-from .common import EXIT_ERROR, EXIT_USAGE, LONG_BAG_BYTES, Progress, complete_bag, run_folder
+from .common import (EXIT_ERROR, EXIT_USAGE, LONG_BAG_BYTES, Progress, add_verb, complete_bag,
+                     run_folder)
 
 
 def cmd_analyze(args) -> int:
     """``trms analyze BAG``: the bag's metrics and timing, printed, and as JSON and figures if
-    asked."""
+    asked.
+
+    Per-axis metrics and loop timing of a recorded bag (rosbag2/MCAP directory or .mcap file);
+    recovers what a truncated bag holds.
+    """
     from trms_analysis.analyze import analyze, plot, print_report, write_json
     from trms_analysis.bag import BagError
     bar = Progress(0, args.quiet, unit='MiB read', scale=2 ** 20)
@@ -43,7 +48,11 @@ def cmd_analyze(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    """``trms compare BAG...``: the bags' metrics side by side, and overlay figures."""
+    """``trms compare BAG...``: recorded runs side by side.
+
+    Metrics of several bags side by side (a Markdown table in the shape of the paper's Table 4)
+    and overlay figures.
+    """
     from trms_analysis.analyze import compare, compare_plots, compare_table, write_json
     from trms_analysis.bag import BagError
     try:
@@ -62,7 +71,12 @@ def cmd_compare(args) -> int:
 
 def cmd_replay(args) -> int:
     """``trms replay BAG``: the bag published back; with ``--rerun``, a node re-run on it and
-    compared."""
+    compared.
+
+    Publish a recorded bag back at the recorded pace (times --rate) with /clock. With --rerun,
+    re-run the estimator or the controller on the recorded inputs (private ROS domain), record
+    its outputs into a new bag and compare them with the original ones.
+    """
     import os
 
     from ..graph_launch import GraphError
@@ -118,7 +132,11 @@ def cmd_replay(args) -> int:
 
 
 def cmd_bag_info(args) -> int:
-    """``trms bag info BAG``: what ``ros2 bag info`` prints, or the same as JSON."""
+    """``trms bag info BAG``: what ``ros2 bag info`` prints, or the same as JSON.
+
+    What ros2 bag info prints: files, size, storage, duration, start and end, messages per
+    topic with type and serialization, compression.
+    """
     import json
 
     from trms_analysis.bag import BagError, read_bag
@@ -137,49 +155,34 @@ def add_bag(sub) -> None:
     bag = sub.add_parser('bag', help='what a bag holds (trms bag info BAG)',
                          description='Bag tools for users without the ROS command line.')
     tools = bag.add_subparsers(dest='tool', metavar='TOOL', required=True)
-    info = tools.add_parser('info', help='files, size, duration, topics (as ros2 bag info)',
-                            description='What ros2 bag info prints: files, size, storage, '
-                                        'duration, start and end, messages per topic with '
-                                        'type and serialization, compression.')
+    info = add_verb(tools, cmd_bag_info, 'files, size, duration, topics (as ros2 bag info)',
+                    name='info')
     info.add_argument('bag', help='bag directory (or .mcap file)').completer = complete_bag
     info.add_argument('--json', action='store_true', help='print the facts as JSON')
-    info.set_defaults(func=cmd_bag_info)
 
 
 def add_analyze(sub) -> None:
     """``trms analyze``: a recorded bag's metrics and figures."""
-    an = sub.add_parser('analyze', help='metrics and figures of a recorded bag',
-                        description='Per-axis metrics and loop timing of a recorded bag '
-                                    '(rosbag2/MCAP directory or .mcap file); recovers what a '
-                                    'truncated bag holds.')
+    an = add_verb(sub, cmd_analyze, 'metrics and figures of a recorded bag')
     an.add_argument('bag', help='bag directory (or .mcap file)').completer = complete_bag
     an.add_argument('--window', default=None, help='T0:T1 in seconds from the first sample')
     an.add_argument('--json', default=None, help='write the metrics to this JSON file')
     an.add_argument('--plots', default=None, help='write PNG figures into this folder')
     an.add_argument('--quiet', action='store_true', help='no progress bar on long bags')
-    an.set_defaults(func=cmd_analyze)
 
 
 def add_compare(sub) -> None:
     """``trms compare``: recorded runs side by side."""
-    cp = sub.add_parser('compare', help='recorded runs side by side',
-                        description='Metrics of several bags side by side (a Markdown table '
-                                    'in the shape of the paper\'s Table 4) and overlay figures.')
+    cp = add_verb(sub, cmd_compare, 'recorded runs side by side')
     cp.add_argument('bags', nargs='+', help='bag directories').completer = complete_bag
     cp.add_argument('--window', default=None, help='T0:T1 in seconds from the first sample')
     cp.add_argument('--json', default=None, help='write the metrics of every bag to this file')
     cp.add_argument('--plots', default=None, help='write overlay PNG figures into this folder')
-    cp.set_defaults(func=cmd_compare)
 
 
 def add_replay(sub) -> None:
     """``trms replay``: a bag published back, or a node re-run on it."""
-    rp = sub.add_parser('replay', help='publish a bag back, or re-run a node on it',
-                        description='Publish a recorded bag back at the recorded pace (times '
-                                    '--rate) with /clock. With --rerun, re-run the estimator '
-                                    'or the controller on the recorded inputs (private ROS '
-                                    'domain), record its outputs into a new bag and compare '
-                                    'them with the original ones.')
+    rp = add_verb(sub, cmd_replay, 'publish a bag back, or re-run a node on it')
     rp.add_argument('bag', help='bag directory (or .mcap file)').completer = complete_bag
     rp.add_argument('--rate', type=float, default=1.0, help='replay speed (default 1)')
     rp.add_argument('--topics', nargs='+', default=None, help='topics to replay (default all)')
@@ -196,4 +199,3 @@ def add_replay(sub) -> None:
     rp.add_argument('--domain-id', type=int, default=None,
                     help='ROS domain (default $ROS_DOMAIN_ID, or a leased one for --rerun)')
     rp.add_argument('--quiet', action='store_true', help='no progress bar')
-    rp.set_defaults(func=cmd_replay)

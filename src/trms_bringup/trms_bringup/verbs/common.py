@@ -3,6 +3,7 @@ scenario and study options, tab completion."""
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
 import time
 from pathlib import Path
@@ -113,6 +114,17 @@ def complete_bag(prefix, **_):
     """Tab completion: the folders (bags) under ``prefix``."""
     from argcomplete.completers import DirectoriesCompleter
     return list(DirectoriesCompleter()(prefix))
+
+
+def add_verb(sub, cmd, help: str, name: str | None = None) -> argparse.ArgumentParser:
+    """A verb's parser under ``sub``, run by ``cmd``: named after it (``cmd_tune``: ``tune``)
+    unless ``name`` is given, its description the command's docstring past the first paragraph
+    (the one text of what the verb does, for ``--help`` and the reader of the code)."""
+    paragraphs = inspect.cleandoc(cmd.__doc__).split('\n\n', 1)
+    p = sub.add_parser(name or cmd.__name__.removeprefix('cmd_'), help=help,
+                       description=paragraphs[-1])
+    p.set_defaults(func=cmd)
+    return p
 
 
 def scenario_options(p: argparse.ArgumentParser) -> None:

@@ -3,11 +3,15 @@ from __future__ import annotations
 
 import sys
 
-from .common import EXIT_USAGE
+from .common import EXIT_USAGE, add_verb
 
 
 def cmd_params(args) -> int:
-    """``trms params NODE``: the node's parameters as a documented YAML on stdout."""
+    """``trms params NODE``: the node's parameters as a documented YAML on stdout.
+
+    Print a node's parameters with their defaults, units, accepted values and whether they may
+    change live: a --params-file that changes nothing, to copy and edit.
+    """
     from trms_common.parameters import document
 
     from ..container import NODES, node_parameters
@@ -28,10 +32,6 @@ def cmd_params(args) -> int:
 
 def add_params(sub) -> None:
     """``trms params``: a node's parameters."""
-    pa = sub.add_parser('params', help='a node\'s parameters as a documented YAML',
-                        description='Print a node\'s parameters with their defaults, units, '
-                                    'accepted values and whether they may change live: a '
-                                    '--params-file that changes nothing, to copy and edit.')
+    pa = add_verb(sub, cmd_params, "a node's parameters as a documented YAML")
     pa.add_argument('node', help='plant, bridge, reference, estimator, controller, recorder or '
                                  'replay')
-    pa.set_defaults(func=cmd_params)

@@ -8,12 +8,18 @@ from trms_common.config import ConfigError
 
 from ..graph_spec import LAYOUTS, plant_node_params, set_device
 from ..scenario import load_scenario
-from .common import EXIT_ERROR, EXIT_USAGE, Progress, report, run_folder, scenario_options
+from .common import (EXIT_ERROR, EXIT_USAGE, Progress, add_verb, report, run_folder,
+                     scenario_options)
 
 
 def cmd_run(args) -> int:
     """``trms run [SCENARIO]``: the scenario through the ROS graph, recorded and analysed from
-    its bag."""
+    its bag.
+
+    Run a scenario through the ROS graph: plant, reference and controller nodes (in one
+    container process, or each its own with --layout isolated) and a recorder, on a private ROS
+    domain; print its metrics, computed from the bag.
+    """
     scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     if args.mode is None:
         args.mode = 'realtime' if scn.on_rig else 'lockstep'
@@ -123,7 +129,11 @@ def _open_loop(scn, args, run_dir, bar) -> tuple:
 
 def cmd_sim(args) -> int:
     """``trms sim [SCENARIO]``: the scenario through the in-process engine, the same outputs as
-    ``trms run``."""
+    ``trms run``.
+
+    Run a scenario through the in-process engine (the same core objects, one loop, no ROS);
+    same outputs as run.
+    """
     scn = load_scenario(args.scenario, law=args.law, gains=args.gains, duration=args.duration)
     run_dir = run_folder(args.out, scn.name, 'sim')
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -146,11 +156,7 @@ def cmd_sim(args) -> int:
 
 def add_run(sub) -> None:
     """``trms run``: a scenario through the ROS graph."""
-    run = sub.add_parser('run', help='run a scenario through the ROS graph',
-                         description='Run a scenario through the ROS graph: plant, reference and '
-                                     'controller nodes (in one container process, or each its '
-                                     'own with --layout isolated) and a recorder, on a private '
-                                     'ROS domain; print its metrics, computed from the bag.')
+    run = add_verb(sub, cmd_run, 'run a scenario through the ROS graph')
     scenario_options(run)
     run.add_argument('--mode', choices=['lockstep', 'realtime'], default=None,
                      help='lockstep (plant owns /clock, reproducible) or realtime (1 kHz wall); '
@@ -182,13 +188,9 @@ def add_run(sub) -> None:
     run.add_argument('--live', nargs='?', type=int, const=8765, default=0, metavar='PORT',
                      help='serve the run to Foxglove on ws://localhost:PORT while it runs '
                           '(default port 8765); layout: config/foxglove/trms.json')
-    run.set_defaults(func=cmd_run)
 
 
 def add_sim(sub) -> None:
     """``trms sim``: a scenario in process."""
-    sim = sub.add_parser('sim', help='run a scenario through the in-process engine',
-                         description='Run a scenario through the in-process engine (the same '
-                                     'core objects, one loop, no ROS); same outputs as run.')
+    sim = add_verb(sub, cmd_sim, 'run a scenario through the in-process engine')
     scenario_options(sim)
-    sim.set_defaults(func=cmd_sim)

@@ -8,12 +8,18 @@ from pathlib import Path
 
 from trms_analysis.idrecords import SEGMENT_S
 
-from .common import (EXIT_ERROR, EXIT_USAGE, Progress, complete_bag, complete_law,
+from .common import (EXIT_ERROR, EXIT_USAGE, Progress, add_verb, complete_bag, complete_law,
                      run_folder, study_options)
 
 
 def cmd_reproduce(args) -> int:
-    """``trms reproduce``: the paper's cases in process, into one report."""
+    """``trms reproduce``: the paper's cases in process, into one report.
+
+    Run the paper's simulation cases (4.1 with and without its disturbance, 4.2, 4.3, 4.4.1)
+    for SMC, ISMC and TSMC from the true state, the observer and the URED, in process, and
+    write report.md (Tables 4 and 6 beside the paper's printed values, the control bounds, a
+    verdict per claim) and one figure per case.
+    """
     from trms_studies.reproduce import reproduce
     out = run_folder(args.out, 'paper', 'reproduce')
     bar = Progress(0, args.quiet, unit='runs')
@@ -26,7 +32,14 @@ def cmd_reproduce(args) -> int:
 
 def cmd_montecarlo(args) -> int:
     """``trms montecarlo SCENARIO``: the scenario on perturbed plants (batch engine): per law
-    the metrics' distribution and the share within the bounds."""
+    the metrics' distribution and the share within the bounds.
+
+    Run a scenario many times on the batch engine, each run on a plant whose parameters are off
+    the controller's model, with its own encoder noise (and optionally moved disturbances); per
+    law, the distribution of every metric, the share of runs within the control bounds, the
+    worst run as a scenario YAML (trms sim reproduces it), a box plot per metric and the p5-p95
+    envelope of the angles.
+    """
     from trms_studies.montecarlo import Spread, bound_keys, bounds_around, montecarlo
     from ..scenario import study_document
     spread = Spread(perturb=args.perturb, noise_std=args.noise, disturbance=args.disturbance,
@@ -53,7 +66,13 @@ def cmd_montecarlo(args) -> int:
 
 def cmd_tune(args) -> int:
     """``trms tune SCENARIO --law L``: the law's gains searched over perturbed plants, written
-    as a gain file."""
+    as a gain file.
+
+    Search a law's gains (bounds: config/tuning.yaml) with differential evolution to minimise
+    an objective over a Monte Carlo set of perturbed plants, the control bounds as constraints;
+    write the best as a gain file, check it with one nominal run and print the metrics before
+    and after.
+    """
     from trms_studies.montecarlo import Spread, bound_keys
     from trms_studies.tune import gain_file_text, tune
     from ..scenario import study_document
@@ -93,7 +112,14 @@ def cmd_tune(args) -> int:
 
 def cmd_identify(args) -> int:
     """``trms identify``: the experiments (``--plan``), or the rig's parameters fitted to the
-    bags, with the report."""
+    bags, with the report.
+
+    Fit the model's physical parameters and the rig's imperfections (dead zones, voltage
+    offsets, encoder zero, input delay) to the measured angles and applied voltages of recorded
+    bags; write params.yaml (a parameter set), rig.yaml (the rig as a plant block, the loop on
+    it as controller and estimator blocks), report.md / report.json and figures. --plan writes
+    the experiments to record first.
+    """
     from trms_analysis.idrecords import IdentificationError
     from trms_studies.identify import identify, write_plan
     if args.plan:
@@ -142,32 +168,18 @@ def cmd_identify(args) -> int:
 
 def add_reproduce(sub) -> None:
     """``trms reproduce``: the paper's cases."""
-    rr = sub.add_parser('reproduce', help='the paper\'s simulation cases, in one report',
-                        description='Run the paper\'s simulation cases (4.1 with and without '
-                                    'its disturbance, 4.2, 4.3, 4.4.1) for SMC, ISMC and TSMC '
-                                    'from the true state, the observer and the URED, in '
-                                    'process, and write report.md (Tables 4 and 6 beside the '
-                                    'paper\'s printed values, the control bounds, a verdict '
-                                    'per claim) and one figure per case.')
+    rr = add_verb(sub, cmd_reproduce, "the paper's simulation cases, in one report")
     rr.add_argument('--out', default=None,
                     help='output folder (default runs/<time>-reproduce-paper)')
     rr.add_argument('--quick', action='store_true',
                     help='the short form: case 4.3, ISMC, true state only')
     rr.add_argument('--quiet', action='store_true', help='no progress bar')
-    rr.set_defaults(func=cmd_reproduce)
 
 
 def add_montecarlo(sub) -> None:
     """``trms montecarlo``: a scenario on perturbed plants."""
-    mc = sub.add_parser('montecarlo', help='how often each law meets the bounds on perturbed '
-                                           'plants (batch engine)',
-                        description='Run a scenario many times on the batch engine, each run '
-                                    'on a plant whose parameters are off the controller\'s '
-                                    'model, with its own encoder noise (and optionally moved '
-                                    'disturbances); per law, the distribution of every metric, '
-                                    'the share of runs within the control bounds, the worst '
-                                    'run as a scenario YAML (trms sim reproduces it), a box plot '
-                                    'per metric and the p5-p95 envelope of the angles.')
+    mc = add_verb(sub, cmd_montecarlo,
+                  'how often each law meets the bounds on perturbed plants (batch engine)')
     study_options(mc, 'montecarlo', runs=100, batch=250,
                   bounds=('--bounds', 'a run must keep to count as within'))
     mc.add_argument('--law', action='extend', nargs='+', default=None, metavar='LAW',
@@ -176,18 +188,11 @@ def add_montecarlo(sub) -> None:
     mc.add_argument('--around', default=None, metavar='REPORT',
                     help='an identification\'s report.json: each identified parameter drawn '
                          'within its 95 %% interval instead of --perturb (trms identify)')
-    mc.set_defaults(func=cmd_montecarlo)
 
 
 def add_tune(sub) -> None:
     """``trms tune``: a law's gains searched."""
-    tu = sub.add_parser('tune', help='search a law\'s gains over perturbed plants',
-                        description='Search a law\'s gains (bounds: config/tuning.yaml) with '
-                                    'differential evolution to minimise an objective over a '
-                                    'Monte Carlo set of perturbed plants, the control bounds as '
-                                    'constraints; write the best as a gain file, check it '
-                                    'with one nominal run and print the metrics before and '
-                                    'after.')
+    tu = add_verb(sub, cmd_tune, "search a law's gains over perturbed plants")
     study_options(tu, 'tune', runs=8, batch=500,
                   bounds=('--constraints', 'a candidate is penalised for breaking'))
     tu.add_argument('--law', required=True, help='law to tune (smc, ismc, tsmc, sta)'
@@ -200,20 +205,11 @@ def add_tune(sub) -> None:
     tu.add_argument('--integral', action='store_true',
                     help='SMC, TSMC, STA: search the integral term c0 of the surface too (the '
                          'law\'s variant; without it c0 keeps its value, 0 in the paper\'s form)')
-    tu.set_defaults(func=cmd_tune)
 
 
 def add_identify(sub) -> None:
     """``trms identify``: a rig learnt from its bags."""
-    idp = sub.add_parser('identify', help='learn a rig\'s parameters from recorded bags',
-                         description='Fit the model\'s physical parameters and the rig\'s '
-                                     'imperfections (dead zones, voltage offsets, encoder zero, '
-                                     'input delay) to the measured angles and applied voltages '
-                                     'of recorded bags; write params.yaml (a parameter set), '
-                                     'rig.yaml (the rig as a plant block, the loop on it as '
-                                     'controller and estimator blocks), report.md / '
-                                     'report.json and '
-                                     'figures. --plan writes the experiments to record first.')
+    idp = add_verb(sub, cmd_identify, "learn a rig's parameters from recorded bags")
     idp.add_argument('bags', nargs='*', help='bags to fit (directories or .mcap files)'
                      ).completer = complete_bag
     idp.add_argument('--plan', action='store_true',
@@ -237,4 +233,3 @@ def add_identify(sub) -> None:
     idp.add_argument('--out', default=None,
                      help='output folder (default runs/<time>-identify-rig)')
     idp.add_argument('--quiet', action='store_true', help='no iteration log')
-    idp.set_defaults(func=cmd_identify)
