@@ -17,8 +17,8 @@ from __future__ import annotations
 from rclpy.node import Node
 
 from trms_common.ros_messages import TOPICS
-from trms_common.ros_entry import run_node
-from trms_common.ros_parameters import declare_parameters, watch_parameters
+from trms_common.ros_entry import node_main
+from trms_common.ros_parameters import fixed_parameters
 from trms_common.parameters import Param
 
 from .live import LiveView
@@ -45,8 +45,7 @@ class LiveNode(Node):
     """
     def __init__(self, node_name: str = 'live', *, namespace: str = 'trms', **kwargs):
         super().__init__(node_name, namespace=namespace, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
-        watch_parameters(self, PARAMETERS)
+        p = fixed_parameters(self, PARAMETERS)   # a change is refused with the reason
         self.view = LiveView(p['port'], p['host'], p['rate'])
         self.taps = RawTaps(self, 'live_taps', p['queue_depth'])
         self.local_readers = self.taps.local_readers     # the taps, for the process's bus
@@ -67,9 +66,7 @@ class LiveNode(Node):
         self.view.close()
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_analysis live_node``: the exit code."""
-    return run_node('live_node', LiveNode, args)
+main = node_main('live_node', LiveNode)
 
 
 if __name__ == '__main__':

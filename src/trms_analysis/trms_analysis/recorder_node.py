@@ -38,8 +38,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trms_common.ros_diagnostics import ERROR, diagnostic_status
 from trms_common.ros_messages import TOPICS, type_name
 from trms_common.ros_ready import READY_TOPIC
-from trms_common.ros_entry import run_node
-from trms_common.ros_parameters import declare_parameters, watch_parameters
+from trms_common.ros_entry import node_main
+from trms_common.ros_parameters import fixed_parameters
 from trms_common.slack import in_slack, slack_task
 from trms_common.config import ConfigError
 from trms_common.parameters import Param
@@ -207,8 +207,7 @@ class RecorderNode(Node):
     def __init__(self, node_name: str = 'recorder', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
-        watch_parameters(self, PARAMETERS)     # all fixed at start-up: refused with the reason
+        p = fixed_parameters(self, PARAMETERS)   # a change is refused with the reason
         if not p['bag']:
             raise ConfigError('bag: a bag directory is required')
         path = Path(p['bag'])
@@ -441,9 +440,7 @@ class RecorderNode(Node):
                                    f'messages ({time.monotonic() - t0:.2f} s to finalize)')
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_analysis recorder_node``: the exit code."""
-    return run_node('recorder_node', RecorderNode, args)
+main = node_main('recorder_node', RecorderNode)
 
 
 if __name__ == '__main__':

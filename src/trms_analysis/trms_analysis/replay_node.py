@@ -12,10 +12,10 @@ import time
 
 from rclpy.node import Node
 
-from trms_common.ros_entry import run_node
+from trms_common.ros_entry import node_main
 from trms_common.gate import missing_peers, StartGate
 from trms_common.ros_qos import SENSOR_QOS
-from trms_common.ros_parameters import declare_parameters, watch_parameters
+from trms_common.ros_parameters import fixed_parameters
 from trms_common.config import ConfigError
 from trms_common.parameters import START_DELAY_S, Param
 from trms_common.node_bus import LocalPublisher
@@ -69,8 +69,7 @@ class ReplayNode(Node):
     def __init__(self, node_name: str = 'replay', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
-        watch_parameters(self, PARAMETERS)     # all fixed at start-up: refused with the reason
+        p = fixed_parameters(self, PARAMETERS)   # a change is refused with the reason
         if not p['bag']:
             raise ConfigError('bag: a bag to replay is required')
         self.rate = p['rate']
@@ -133,9 +132,7 @@ class ReplayNode(Node):
                                    f'{now - self.t0:.2f} s')
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_analysis replay_node``: the exit code."""
-    return run_node('replay_node', ReplayNode, args)
+main = node_main('replay_node', ReplayNode)
 
 
 if __name__ == '__main__':

@@ -29,7 +29,7 @@ from sensor_msgs.msg import JointState
 
 from trms_common import ros_messages
 from trms_common.ros_diagnostics import ERROR, OK, WARN, diagnostic_status
-from trms_common.ros_entry import run_node
+from trms_common.ros_entry import node_main
 from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters
 from trms_common.config import ConfigError
@@ -394,9 +394,7 @@ class BridgeNode(SourceNode):
         self.close_port(disable=True)
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_bridge bridge_node``: the exit code."""
-    return run_node('bridge_node', BridgeNode, args)
+main = node_main('bridge_node', BridgeNode)
 
 
 if __name__ == '__main__':

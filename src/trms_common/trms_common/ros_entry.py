@@ -66,6 +66,17 @@ def run_node(prog: str, factory: Callable, args=None) -> int:
     return run_nodes(prog, {prog: factory}, args)
 
 
+def node_main(prog: str, factory: Callable) -> Callable:
+    """The console entry point ``main(args=None) -> int`` of the executable ``prog`` that runs
+    the node built by ``factory()`` (:func:`run_node`): what ``ros2 run PACKAGE prog`` calls."""
+    def main(args=None) -> int:
+        return run_node(prog, factory, args)
+    package = factory.__module__.partition('.')[0]
+    main.__doc__ = f'``ros2 run {package} {prog}``: the node, until stopped; the exit code.'
+    main.__qualname__ = main.__name__ = 'main'
+    return main
+
+
 def run_nodes(prog: str, factories: dict, args=None) -> int:
     """Build every node of ``factories`` (label -> factory) in this process, spin them on one
     executor (see :class:`~trms_common.ros_spinner.Spinner`), and shut down cleanly; return the

@@ -44,6 +44,15 @@ def declare_parameters(node, table) -> dict:
     return values
 
 
+def fixed_parameters(node, table) -> dict:
+    """Declare the parameters of a node that takes no live change (:func:`declare_parameters`),
+    refuse every later change with the reason (:func:`watch_parameters`), and return the values
+    in force."""
+    values = declare_parameters(node, table)
+    watch_parameters(node, table)
+    return values
+
+
 def watch_parameters(node, table, validate: Callable | None = None,
                      apply: Callable | None = None) -> None:
     """Live changes the same way in every node: each changed value is checked by its

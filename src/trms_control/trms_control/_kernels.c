@@ -23,6 +23,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 
 enum { LINEAR, INTEGRAL, TERMINAL };
 enum { SIGN, SMOOTH, SUPER_TWISTING };
@@ -236,48 +237,59 @@ static int flag(PyObject *obj, const char *name, int *out)
     return *out < 0 ? -1 : 0;
 }
 
+/* A surface or reaching law's kind: its name on the Python side, its enum, and its gains
+ * (attribute names on the Python object, the Axis fields they fill). */
+typedef struct {
+    const char *name;
+    int kind;
+    const char *keys[9];            /* NULL-terminated */
+    size_t slots[8];
+} Form;
+
+#define AX(f) offsetof(Axis, f)
+static const Form SURFACES[] = {
+    {"linear", LINEAR, {"c1", "c2", NULL}, {AX(c1), AX(c2)}},
+    {"integral", INTEGRAL, {"a1", "a2", "a0", NULL}, {AX(c1), AX(c2), AX(ki)}},
+    {"terminal", TERMINAL, {"c1", "c2", "beta", "gamma", "eps", "_a", "_b", "ki", NULL},
+     {AX(c1), AX(c2), AX(beta), AX(gamma), AX(eps), AX(ta), AX(tb), AX(ki)}},
+    {NULL, 0, {NULL}, {0}}};
+static const Form REACHING[] = {
+    {"sign", SIGN, {"k", NULL}, {AX(k)}},
+    {"smooth", SMOOTH, {"eta", "zeta", "boundary", NULL}, {AX(k), AX(zeta), AX(boundary)}},
+    {"super_twisting", SUPER_TWISTING, {"alpha", "beta", NULL}, {AX(alpha), AX(w_beta)}},
+    {NULL, 0, {NULL}, {0}}};
+#undef AX
+
+/* the form called ``name`` among ``forms``: its kind into *kind, its gains from ``obj`` into
+ * the axis; -1 with an exception for an unknown name or a gain that cannot be read */
+static int read_form(Axis *a, PyObject *obj, const Form *forms, const char *name,
+                     const char *what, int *kind)
+{
+    for (const Form *f = forms; f->name != NULL; f++) {
+        if (strcmp(name, f->name) != 0)
+            continue;
+        *kind = f->kind;
+        for (int i = 0; f->keys[i] != NULL; i++)
+            if (gain(obj, f->keys[i], (double *)((char *)a + f->slots[i])) < 0)
+                return -1;
+        return 0;
+    }
+    PyErr_Format(PyExc_ValueError, "unknown %s %s", what, name);
+    return -1;
+}
+
 /* an axis from its surface and reaching kinds (named by the Python side) and their gains */
 static int read_axis(Axis *a, PyObject *axis, const char *surface, const char *law)
 {
     PyObject *sf = PyObject_GetAttrString(axis, "surface");
     PyObject *rc = PyObject_GetAttrString(axis, "reaching");
-    int bad = sf == NULL || rc == NULL;
     a->ki = a->beta = a->gamma = a->eps = a->ta = a->tb = 0.0;
     a->k = a->zeta = a->boundary = a->alpha = a->w_beta = 0.0;
-    if (!bad && strcmp(surface, "linear") == 0) {
-        a->surface = LINEAR;
-        bad = gain(sf, "c1", &a->c1) < 0 || gain(sf, "c2", &a->c2) < 0;
-    } else if (!bad && strcmp(surface, "integral") == 0) {
-        a->surface = INTEGRAL;
-        bad = gain(sf, "a1", &a->c1) < 0 || gain(sf, "a2", &a->c2) < 0 ||
-              gain(sf, "a0", &a->ki) < 0;
-    } else if (!bad && strcmp(surface, "terminal") == 0) {
-        a->surface = TERMINAL;
-        bad = gain(sf, "c1", &a->c1) < 0 || gain(sf, "c2", &a->c2) < 0 ||
-              gain(sf, "beta", &a->beta) < 0 || gain(sf, "gamma", &a->gamma) < 0 ||
-              gain(sf, "eps", &a->eps) < 0 || gain(sf, "_a", &a->ta) < 0 ||
-              gain(sf, "_b", &a->tb) < 0 || gain(sf, "ki", &a->ki) < 0;
-    } else if (!bad) {
-        PyErr_Format(PyExc_ValueError, "unknown surface %s", surface);
-        bad = 1;
-    }
-    if (!bad)
-        bad = flag(sf, "uses_integral", &a->uses_integral) < 0 ||
-              flag(rc, "continuous", &a->continuous) < 0;
-    if (!bad && strcmp(law, "sign") == 0) {
-        a->law = SIGN;
-        bad = gain(rc, "k", &a->k) < 0;
-    } else if (!bad && strcmp(law, "smooth") == 0) {
-        a->law = SMOOTH;
-        bad = gain(rc, "eta", &a->k) < 0 || gain(rc, "zeta", &a->zeta) < 0 ||
-              gain(rc, "boundary", &a->boundary) < 0;
-    } else if (!bad && strcmp(law, "super_twisting") == 0) {
-        a->law = SUPER_TWISTING;
-        bad = gain(rc, "alpha", &a->alpha) < 0 || gain(rc, "beta", &a->w_beta) < 0;
-    } else if (!bad) {
-        PyErr_Format(PyExc_ValueError, "unknown reaching law %s", law);
-        bad = 1;
-    }
+    int bad = sf == NULL || rc == NULL ||
+              read_form(a, sf, SURFACES, surface, "surface", &a->surface) < 0 ||
+              flag(sf, "uses_integral", &a->uses_integral) < 0 ||
+              flag(rc, "continuous", &a->continuous) < 0 ||
+              read_form(a, rc, REACHING, law, "reaching law", &a->law) < 0;
     Py_XDECREF(sf);
     if (bad) {
         Py_XDECREF(rc);
@@ -366,13 +378,8 @@ PyMODINIT_FUNC PyInit__kernels(void)
         return NULL;
     GainNotFloat = PyErr_NewException("trms_control._kernels.GainNotFloat", PyExc_TypeError,
                                       NULL);
-    if (GainNotFloat == NULL || PyModule_AddObjectRef(m, "GainNotFloat", GainNotFloat) < 0) {
-        Py_DECREF(m);
-        return NULL;
-    }
-    Py_INCREF(&LawType);
-    if (PyModule_AddObject(m, "SlidingModeLaw", (PyObject *)&LawType) < 0) {
-        Py_DECREF(&LawType);
+    if (GainNotFloat == NULL || PyModule_AddObjectRef(m, "GainNotFloat", GainNotFloat) < 0 ||
+        PyModule_AddObjectRef(m, "SlidingModeLaw", (PyObject *)&LawType) < 0) {
         Py_DECREF(m);
         return NULL;
     }

@@ -20,7 +20,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from trms_common import ros_messages
 from trms_common.ros_diagnostics import OK, WARN, diagnostic_status
-from trms_common.ros_entry import run_node
+from trms_common.ros_entry import node_main
 from trms_common.pairing import sync_mode
 from trms_common.ros_qos import LATEST_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters, watch_parameters
@@ -217,9 +217,7 @@ class ControllerNode(Node):
         self.pub_diag.publish(msg)
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_control controller_node``: the exit code."""
-    return run_node('controller_node', ControllerNode, args)
+main = node_main('controller_node', ControllerNode)
 
 
 if __name__ == '__main__':

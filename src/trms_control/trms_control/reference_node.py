@@ -26,10 +26,10 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from trms_common.ros_messages import clock_reader, measurement_reader, stamp_to_ns
-from trms_common.ros_entry import run_node
+from trms_common.ros_entry import node_main
 from trms_common.ros_gate import subscribe_when_matched
 from trms_common.ros_qos import READER_QOS, SENSOR_QOS
-from trms_common.ros_parameters import declare_parameters, watch_parameters
+from trms_common.ros_parameters import fixed_parameters
 from trms_common.slack import slack_task
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
 from trms_common.node_bus import LocalPublisher
@@ -70,8 +70,7 @@ class ReferenceNode(Node):
     def __init__(self, node_name: str = 'reference', *, namespace: str = 'trms', **kwargs):
         # composable: context, parameter_overrides, ... go to Node (trms_bringup.container)
         super().__init__(node_name, namespace=namespace, **kwargs)
-        p = declare_parameters(self, PARAMETERS)
-        watch_parameters(self, PARAMETERS)     # all fixed at start-up: refused with the reason
+        p = fixed_parameters(self, PARAMETERS)   # a change is refused with the reason
         self.core = Reference(PARAMETERS[0].to_config(p['reference']) or {})
         rate = p['rate_hz']
         self.period_ns = int(round(1e9 / rate))
@@ -153,9 +152,7 @@ class ReferenceNode(Node):
         self.publish_at(self.get_clock().now().nanoseconds)
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_control reference_node``: the exit code."""
-    return run_node('reference_node', ReferenceNode, args)
+main = node_main('reference_node', ReferenceNode)
 
 
 if __name__ == '__main__':

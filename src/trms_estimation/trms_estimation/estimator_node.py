@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 
 from trms_common import ros_messages
 from trms_common.ros_diagnostics import OK, WARN, diagnostic_status
-from trms_common.ros_entry import run_node
+from trms_common.ros_entry import node_main
 from trms_common.ros_gate import subscribe_when_matched
 from trms_common.pairing import sync_mode
 from trms_common.ros_qos import READER_QOS, SENSOR_QOS
@@ -158,9 +158,7 @@ class EstimatorNode(Node):
         self.pub_diag.publish(msg)
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_estimation estimator_node``: the exit code."""
-    return run_node('estimator_node', EstimatorNode, args)
+main = node_main('estimator_node', EstimatorNode)
 
 
 if __name__ == '__main__':

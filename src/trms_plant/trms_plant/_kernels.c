@@ -93,24 +93,37 @@ static int read_args(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want,
 static int rk4(const Rk4 *k, RhsFn rhs, double *x, double u1, double u2, const double *d,
                double h)
 {
-    double a[7], b[7], c[7], e[7], y[7], h2 = 0.5 * h, h6 = h / 6.0;
-    if (rhs(k, x, u1, u2, d, a) < 0)
-        return -1;
+    /* the stages' slopes a, b, c, e; each of the first three moves y from x by its step */
+    double slope[4][7], y[7], h2 = 0.5 * h, h6 = h / 6.0;
+    const double step[3] = {h2, h2, h};
+    const double *at = x;
+    for (int s = 0; s < 4; s++) {
+        if (rhs(k, at, u1, u2, d, slope[s]) < 0)
+            return -1;
+        for (int i = 0; s < 3 && i < 7; i++)
+            y[i] = x[i] + step[s] * slope[s][i];
+        at = y;
+    }
     for (int i = 0; i < 7; i++)
-        y[i] = x[i] + h2 * a[i];
-    if (rhs(k, y, u1, u2, d, b) < 0)
-        return -1;
-    for (int i = 0; i < 7; i++)
-        y[i] = x[i] + h2 * b[i];
-    if (rhs(k, y, u1, u2, d, c) < 0)
-        return -1;
-    for (int i = 0; i < 7; i++)
-        y[i] = x[i] + h * c[i];
-    if (rhs(k, y, u1, u2, d, e) < 0)
-        return -1;
-    for (int i = 0; i < 7; i++)
-        x[i] = x[i] + h6 * (a[i] + 2.0 * (b[i] + c[i]) + e[i]);
+        x[i] = x[i] + h6 * (slope[0][i] + 2.0 * (slope[1][i] + slope[2][i]) + slope[3][i]);
     return 0;
+}
+
+/* a new tuple of the n floats v[0..n-1] (NULL with an exception if one cannot be made) */
+static PyObject *tuple_of(const double *v, Py_ssize_t n)
+{
+    PyObject *t = PyTuple_New(n);
+    if (t == NULL)
+        return NULL;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *f = PyFloat_FromDouble(v[i]);
+        if (f == NULL) {
+            Py_DECREF(t);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(t, i, f);
+    }
+    return t;
 }
 
 /* step(x, u1, u2, d, h) -> the state after one RK4 step of size h, inputs held */
@@ -121,18 +134,7 @@ static PyObject *Rk4_step(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     if (rk4(k, RHS[k->variant], x, u[0], u[1], d, h) < 0)
         return domain_error();
-    PyObject *out = PyTuple_New(7);
-    if (out == NULL)
-        return NULL;
-    for (int i = 0; i < 7; i++) {
-        PyObject *v = PyFloat_FromDouble(x[i]);
-        if (v == NULL) {
-            Py_DECREF(out);
-            return NULL;
-        }
-        PyTuple_SET_ITEM(out, i, v);
-    }
-    return out;
+    return tuple_of(x, 7);
 }
 
 /* rhs(x, u1, u2, d) -> dx (for the tests: the right-hand side alone) */
@@ -143,7 +145,7 @@ static PyObject *Rk4_rhs(Rk4 *k, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     if (RHS[k->variant](k, x, u[0], u[1], d, dx) < 0)
         return domain_error();
-    return Py_BuildValue("(ddddddd)", dx[0], dx[1], dx[2], dx[3], dx[4], dx[5], dx[6]);
+    return tuple_of(dx, 7);
 }
 
 static const char *const KEYWORDS[] = {
@@ -170,16 +172,16 @@ static PyMethodDef Rk4_methods[] = {
      "rhs(x, u1, u2, d) -> the state's derivative"},
     {NULL, NULL, 0, NULL}};
 
-static PyTypeObject Rk4Type = {
-    PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "trms_plant._kernels.Rk4",
-    .tp_basicsize = sizeof(Rk4),
-    .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "The model's constants, bound once (see trms_plant.model.make_stepper).",
-    .tp_methods = Rk4_methods,
-    .tp_init = (initproc)Rk4_init,
-    .tp_new = PyType_GenericNew,
-};
+/* a type of this module: its constants (a struct), set by keyword in init, and its methods */
+#define KERNEL_TYPE(name, cstruct, doc, methods, init) {                                      \
+    PyVarObject_HEAD_INIT(NULL, 0)                                                           \
+    .tp_name = "trms_plant._kernels." name, .tp_basicsize = sizeof(cstruct),                 \
+    .tp_flags = Py_TPFLAGS_DEFAULT, .tp_doc = doc, .tp_methods = methods,                    \
+    .tp_init = (initproc)init, .tp_new = PyType_GenericNew}
+
+static PyTypeObject Rk4Type = KERNEL_TYPE(
+    "Rk4", Rk4, "The model's constants, bound once (see trms_plant.model.make_stepper).",
+    Rk4_methods, Rk4_init);
 
 /* -- the outputs' derivatives (trms_plant.linearization.make_output_derivatives' f) -------- */
 
@@ -196,19 +198,7 @@ static PyObject *Terms_call(Terms *k, PyObject *const *args, Py_ssize_t nargs)
     double out[12];
     if (TERMS[k->variant](k, x, out) < 0)
         return domain_error();
-    Py_ssize_t n = k->partials ? 12 : 7;
-    PyObject *t = PyTuple_New(n);
-    if (t == NULL)
-        return NULL;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        PyObject *v = PyFloat_FromDouble(out[i]);
-        if (v == NULL) {
-            Py_DECREF(t);
-            return NULL;
-        }
-        PyTuple_SET_ITEM(t, i, v);
-    }
-    return t;
+    return tuple_of(out, k->partials ? 12 : 7);
 }
 
 static const char *const TERMS_KEYWORDS[] = {
@@ -233,16 +223,10 @@ static PyMethodDef Terms_methods[] = {
      "terms(x) -> (y1'', y2'', F1, F2, g11, g21, g22[, partials])"},
     {NULL, NULL, 0, NULL}};
 
-static PyTypeObject TermsType = {
-    PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "trms_plant._kernels.OutputDerivatives",
-    .tp_basicsize = sizeof(Terms),
-    .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "The linearization's constants, bound once (trms_plant.linearization).",
-    .tp_methods = Terms_methods,
-    .tp_init = (initproc)Terms_init,
-    .tp_new = PyType_GenericNew,
-};
+static PyTypeObject TermsType = KERNEL_TYPE(
+    "OutputDerivatives", Terms,
+    "The linearization's constants, bound once (trms_plant.linearization).", Terms_methods,
+    Terms_init);
 
 
 static PyMethodDef module_methods[] = {
@@ -259,15 +243,8 @@ PyMODINIT_FUNC PyInit__kernels(void)
     PyObject *m = PyModule_Create(&module);
     if (m == NULL)
         return NULL;
-    Py_INCREF(&Rk4Type);
-    if (PyModule_AddObject(m, "Rk4", (PyObject *)&Rk4Type) < 0) {
-        Py_DECREF(&Rk4Type);
-        Py_DECREF(m);
-        return NULL;
-    }
-    Py_INCREF(&TermsType);
-    if (PyModule_AddObject(m, "OutputDerivatives", (PyObject *)&TermsType) < 0) {
-        Py_DECREF(&TermsType);
+    if (PyModule_AddObjectRef(m, "Rk4", (PyObject *)&Rk4Type) < 0 ||
+        PyModule_AddObjectRef(m, "OutputDerivatives", (PyObject *)&TermsType) < 0) {
         Py_DECREF(m);
         return NULL;
     }

@@ -33,7 +33,7 @@ from trms_interface.safety import SafetySupervisor
 from trms_interface.source_node_base import SourceNode, safety_config_from_params, safety_values
 from trms_common import ros_messages
 from trms_common.ros_diagnostics import ERROR, OK, WARN, diagnostic_status
-from trms_common.ros_entry import run_node
+from trms_common.ros_entry import node_main
 from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters
 from trms_common.parameters import config_values, parse_yaml
@@ -358,9 +358,7 @@ class PlantNode(SourceNode):
         self.next_sample_ns = None
 
 
-def main(args=None) -> int:
-    """``ros2 run trms_plant plant_node``: the exit code."""
-    return run_node('plant_node', PlantNode, args)
+main = node_main('plant_node', PlantNode)
 
 
 if __name__ == '__main__':
