@@ -167,3 +167,30 @@ def test_a_full_chunk_is_ended_in_the_slack_queue_when_the_takes_are_short(
         recorder.destroy_node()
     with AnyReader([bag]) as reader:
         assert sum(1 for _ in reader.messages()) == 21
+
+
+def test_the_recorder_announces_its_taps_as_its_readers(context, tmp_path):
+    """A source's start gate waits for the links among the nodes it names, from what each
+    announces (trms_common.ros_ready). The recorder reads through taps on a helper node: they
+    are its readers, so the gate waits until they are matched, and a graph started by hand
+    records from sample 0 (a recorder announcing no reader let the plant start before its
+    taps had found the reference node's writer: the bag's first references were missing)."""
+    from trms_common.ros_ready import endpoints
+    recorder = RecorderNode(context=context, parameter_overrides=[
+        Parameter('bag', value=str(tmp_path / 'bag')), Parameter('discover', value=False)])
+    talker = rclpy.create_node('talker', namespace='trms', context=context)
+    try:
+        said = {topic: matched for kind, topic, matched in endpoints(recorder)
+                if kind == 'reader'}
+        assert set(recorder.taps.subs) - {'/trms/ready'} <= set(said)
+        assert said['/trms/reference'] == 0
+        cls = recorder.taps.subs['/trms/reference'].msg_type
+        pub = talker.create_publisher(cls, '/trms/reference', 10)
+        end = time.monotonic() + 5.0
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            time.sleep(0.01)
+        assert dict((t, m) for k, t, m in endpoints(recorder))['/trms/reference'] == 1
+        recorder.close()
+    finally:
+        talker.destroy_node()
+        recorder.destroy_node()

@@ -129,6 +129,9 @@ class RawTaps:
                               history=HistoryPolicy.KEEP_LAST)
         self.node = rclpy.create_node(name, namespace='trms', context=owner.context,
                                       start_parameter_services=False, enable_rosout=False)
+        # The owner announces the taps as its readers (trms_common.ros_ready): a source's
+        # start gate waits until they are matched, so the bag misses no first sample.
+        owner.helper_nodes = (*getattr(owner, 'helper_nodes', ()), self.node)
         self.subs = {}
         self.local = []         # from the bus: (received, sent, topic, data)
 

@@ -31,11 +31,15 @@ STARTED = 'started'
 
 
 def endpoints(node) -> list:
-    """``node``'s endpoints on the graph's topics: ``[(kind, topic, matched), ...]``, sorted."""
-    out = [('writer', p.topic_name, p.get_subscription_count()) for p in node.publishers
-           if p.topic_name not in NOT_WAITED]
-    out += [('reader', s.topic_name, s.get_publisher_count()) for s in node.subscriptions
-            if s.topic_name not in NOT_WAITED]
+    """``node``'s endpoints on the graph's topics: ``[(kind, topic, matched), ...]``, sorted;
+    with those of the helper nodes it reads or writes through (``node.helper_nodes``: the
+    recorder's raw taps), which are its own as far as its peers are concerned."""
+    out = []
+    for n in (node, *getattr(node, 'helper_nodes', ())):
+        out += [('writer', p.topic_name, p.get_subscription_count()) for p in n.publishers
+                if p.topic_name not in NOT_WAITED]
+        out += [('reader', s.topic_name, s.get_publisher_count()) for s in n.subscriptions
+                if s.topic_name not in NOT_WAITED]
     return sorted(out)
 
 
