@@ -156,6 +156,33 @@ def test_the_rotor_lags_filtered_over_the_record_are_the_model_s_rotor_states():
         assert np.abs(got[0]).max() > 1e-3
 
 
+
+def test_rotor_lags_kept_across_batches_give_the_same_states_and_forget_what_is_unused():
+    """A fit keeps one RotorLags over its batches: a column met again is not filtered again
+    and gives what a fresh one does; what two batches in a row did not use is dropped."""
+    rec, truth = pitch_record(3.0, 'full')
+    sh = idf.Shooting.of(rec, 1.0, 1)
+    a = dict(truth, **{'tau1_0@0': 0.3, 'tau2_0@0': -0.2, 'MR_0@0': 0.01})
+    b = dict(a, T10=a['T10'] * 1.01, dead_zone_main=0.05)
+    kept = idf.RotorLags([sh], 'full')
+    first = kept.starts(0, a)
+    lags = {k: v for k, v in kept.cache.items() if k[0] in ('lag', 'mr')}
+    kept.next_batch()
+    again = kept.starts(0, a)                       # from the batch before: no new filter
+    assert all(kept.cache[k] is v for k, v in lags.items())
+    assert all(np.array_equal(x, y) for x, y in zip(first, again))
+    kept.next_batch()
+    other = kept.starts(0, b)
+    kept.next_batch()
+    kept.starts(0, b)
+    fresh_a, fresh_b = idf.RotorLags([sh], 'full'), idf.RotorLags([sh], 'full')
+    fresh_a.starts(0, a)
+    for x, y in zip(other, fresh_b.starts(0, b)):
+        assert np.array_equal(x, y)
+    only_a = set(fresh_a.cache) - set(fresh_b.cache)
+    assert only_a and not only_a & (set(kept.cache) | set(kept.previous))
+    assert not np.allclose(other[0], first[0])
+
 def test_joined_segments_pin_the_thrust_curve_that_free_initial_states_blur(
         pitch_fit, monkeypatch):
     """The segments' initial states, fitted freely, are as many nuisance unknowns; joined by

@@ -244,21 +244,29 @@ class RotorLags:
     solution (:func:`trms_plant.dynamics.rotor_lag_step`) and the cross-reaction lag's rate
     (:func:`trms_plant.dynamics.cross_reaction_rate`, its input averaged over the period).
     Each filter's response to the voltages and to a unit initial state are kept; a column's
-    initial rotor states (``tau1_0@r``, ``tau2_0@r``, ``MR_0@r``) scale the latter."""
+    initial rotor states (``tau1_0@r``, ``tau2_0@r``, ``MR_0@r``) scale the latter.
+
+    Kept across the fit's batches (:meth:`next_batch`), it keeps what the last batch used:
+    a step's residuals and the linearization at the step's point share their column 0."""
 
     def __init__(self, shots, fidelity: str):
-        self.shots, self.fidelity, self.cache = shots, fidelity, {}
+        self.shots, self.fidelity = shots, fidelity
+        self.cache, self.previous = {}, {}
+
+    def next_batch(self):
+        """Forget what neither this batch nor the one before used (bounded memory)."""
+        self.previous, self.cache = self.cache, {}
 
     def _get(self, key, make):
         if key not in self.cache:
-            self.cache[key] = make()
+            self.cache[key] = self.previous[key] if key in self.previous else make()
         return self.cache[key]
 
     def voltage(self, r: int, i: int, val: dict) -> tuple:
         """Rotor i's motor voltage over record r (n,) and its means over the integration
         steps of the segments (S, J)."""
         rotor = _ROTORS[i][0]
-        key = ('v', r, i) + self._vkey(i, val)
+        key = ('v', r, i) + self.voltage_key(i, val)
 
         def make():
             sh = self.shots[r]
@@ -271,7 +279,7 @@ class RotorLags:
     def lag(self, r: int, i: int, val: dict) -> tuple:
         """Rotor i's lag over record r: (response to the voltage (n,), decay per sample)."""
         _, K, T0, T1 = _ROTORS[i]
-        key = ('lag', r, i, val[K], val[T0], val[T1]) + self._vkey(i, val)
+        key = ('lag', r, i, val[K], val[T0], val[T1]) + self.voltage_key(i, val)
 
         def make():
             v = self.voltage(r, i, val)[0]
@@ -283,16 +291,16 @@ class RotorLags:
         return self._get(key, make)
 
     @staticmethod
-    def _vkey(i, val) -> tuple:
+    def voltage_key(i, val) -> tuple:
         """What rotor i's motor voltage depends on."""
         rotor = _ROTORS[i][0]
         return (val['input_delay'], val[f'dead_zone_{rotor}'], val[f'voltage_offset_{rotor}'])
 
     def cross_reaction(self, r: int, val: dict) -> tuple:
         """M_R over record r: (response to the main rotor's forced lag (n,), to its unit
-        initial state (n,), decay per sample)."""
+        initial state at the segments' starts (S,), decay per sample)."""
         key = ('mr', r, val['Kc'], val['Tp'], val['T0'], val['K1'], val['T10'],
-               val['T11']) + self._vkey(0, val)
+               val['T11']) + self.voltage_key(0, val)
 
         def make():
             forced, decay = self.lag(r, 0, val)
@@ -302,11 +310,17 @@ class RotorLags:
             a, b, c = (cross_reaction_rate(p, *e) for e in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
                                                             (0.0, 0.0, 1.0)))
             f = math.exp(c * dt)
-
-            def response(tau1):
-                drive = a * 0.5 * (tau1[:-1] + tau1[1:]) + b * np.diff(tau1) / dt
-                return np.concatenate([[0.0], lfilter([(f - 1.0) / c], [1.0, -f], drive)])
-            return response(forced), response(decay ** np.arange(len(forced))), f
+            gain = (f - 1.0) / c
+            drive = a * 0.5 * (forced[:-1] + forced[1:]) + b * np.diff(forced) / dt
+            response = np.concatenate([[0.0], lfilter([gain], [1.0, -f], drive)])
+            # tau1 = decay^k drives the same filter with g decay^k: in closed form
+            k = self.shots[r].starts.astype(float)
+            g = gain * (a * 0.5 * (1.0 + decay) + b * (decay - 1.0) / dt)
+            if abs(decay - f) > 1e-9 * max(decay, f):
+                init = g * (decay ** k - f ** k) / (decay - f)
+            else:
+                init = g * k * f ** np.maximum(k - 1.0, 0.0)
+            return response, init, f
         return self._get(key, make)
 
     def starts(self, r: int, val: dict) -> list:
@@ -318,41 +332,55 @@ class RotorLags:
             out.append(forced[at] + val[f'tau{i + 1}_0@{r}'] * decay ** at)
         if self.fidelity == 'full':
             forced, init, f = self.cross_reaction(r, val)
-            out.append(forced[at] + val[f'tau1_0@{r}'] * init[at] + val[f'MR_0@{r}'] * f ** at)
+            out.append(forced[at] + val[f'tau1_0@{r}'] * init + val[f'MR_0@{r}'] * f ** at)
         else:
             out.append(np.zeros(len(at)))
         return out
 
 
 def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
-                      coulomb_velocity: float, skip=None, ends: bool = False):
+                      coulomb_velocity: float, skip=None, ends: bool = False, rotors=None):
     """Predicted angles for C columns of every record's segments in one batch: ``cols[c]``
     the unknowns' values, ``locals_[c][r]`` (S_r, q_r) record r's segments' initial angles
     and rates. ``skip[c]``: records that column c does not change (its prediction there is
     column 0's, and is not computed again). A locked axis is held by an inertia of
-    :data:`LOCKED_INERTIA` (so that records locked differently share one pass). Returns per
-    record (C, S_r, J, axes_r); with ``ends``, also per record the segments' last angles and
-    rates in the order of their initial ones, (C, S_r, q_r): (angles, ends)."""
+    :data:`LOCKED_INERTIA` (so that records locked differently share one pass). The columns
+    that drive a record with the same voltages read them from one table row per segment.
+    ``rotors``: a :class:`RotorLags` of ``shots`` to take the rotor states from (kept across
+    calls, it computes each once). Returns per record (C, S_r, J, axes_r); with ``ends``, also
+    per record the segments' last angles and rates in the order of their initial ones,
+    (C, S_r, q_r): (angles, ends)."""
     m = shots[0].decimate
     J = shots[0].length // m
     C = len(cols)
     skip = skip or [()] * C
-    pairs = [(c, r) for c in range(C) for r in range(len(shots)) if c == 0 or r not in skip[c]]
+    if rotors is None:
+        rotors = RotorLags(shots, fidelity)
+    else:
+        rotors.next_batch()
+    # record-major: each record's columns one contiguous run of the batch
+    done = [[c for c in range(C) if c == 0 or r not in skip[c]] for r in range(len(shots))]
+    pairs = [(c, r) for r, cs in enumerate(done) for c in cs]
     sizes = [len(shots[r].starts) for _, r in pairs]
     first = np.concatenate([[0], np.cumsum(sizes)])
     B = int(first[-1])
     base = {n: np.repeat([cols[c][n] for c, _ in pairs], sizes) for n in PARAMETER_NAMES}
     enc = np.repeat([cols[c]['encoder_offset_pitch'] for c, _ in pairs], sizes)
     x = [np.zeros(B) for _ in range(7)]
-    V = np.empty((2, J, B))                 # the kernel's layout: step-major
-    rotors = RotorLags(shots, fidelity)
+    rows = np.empty(B, np.int64)
+    table: dict = {}                        # (record, voltage keys) -> first row
+    v1, v2 = [], []
     for (c, r), a, S in zip(pairs, first, sizes):
         sh, val, sl = shots[r], cols[c], slice(a, a + S)
         rec = sh.record
         for i, start in enumerate(rotors.starts(r, val)):
             x[4 + i][sl] = start
-        for i in (0, 1):
-            V[i][:, sl] = rotors.voltage(r, i, val)[1].T
+        key = (r, RotorLags.voltage_key(0, val), RotorLags.voltage_key(1, val))
+        if key not in table:
+            table[key] = sum(len(t) for t in v1)
+            v1.append(rotors.voltage(r, 0, val)[1])
+            v2.append(rotors.voltage(r, 1, val)[1])
+        rows[sl] = table[key] + np.arange(S)
         q = 0
         for axis in rec.free_axes:
             x[2 * axis][sl] = locals_[c][r][:, q]
@@ -362,29 +390,30 @@ def simulate_segments(shots: list, cols: list, locals_: list, fidelity: str,
             base['I1' if rec.locked == 'pitch' else 'I2'][sl] = LOCKED_INERTIA
     final = np.empty((7, B))
     out = simulate_batch(PlantParams(name='batch', **base), fidelity, coulomb_velocity, x,
-                         V[0], V[1], m * shots[0].record.dt, final=final)
-    out[:, 0] += enc
-    out = out.transpose(2, 0, 1)                                 # (B, J, 2)
-    res = [np.empty((C, len(sh.starts), J, len(sh.record.free_axes))) for sh in shots]
-    for (c, r), a, S in zip(pairs, first, sizes):
-        res[r][c] = out[a:a + S][..., list(shots[r].record.free_axes)]
-    for c in range(1, C):
-        for r in skip[c]:
-            res[r][c] = res[r][0]
-    if not ends:
-        return res
-    last = []
-    for r, sh in enumerate(shots):
-        rows = [i for axis in sh.record.free_axes for i in (2 * axis, 2 * axis + 1)]
-        e = np.empty((C, len(sh.starts), len(rows)))
-        for (c, rr), a, S in zip(pairs, first, sizes):
-            if rr == r:
-                e[c] = final[rows, a:a + S].T
-        for c in range(1, C):
-            if r in skip[c]:
-                e[c] = e[0]
-        last.append(e)
-    return res, last
+                         np.concatenate(v1), np.concatenate(v2), m * shots[0].record.dt,
+                         final=final, rows=rows)
+    out[..., 0] += enc[:, None]
+    res, last, a = [], [], 0
+    for r, (sh, cs) in enumerate(zip(shots, done)):
+        S, axes = len(sh.starts), sh.record.free_axes
+        n = len(cs) * S
+        block = out[a:a + n].reshape(len(cs), S, J, 2)[..., axes[0]:axes[-1] + 1]
+        states = [i for axis in axes for i in (2 * axis, 2 * axis + 1)]
+        e = final[states, a:a + n].reshape(len(states), len(cs), S).transpose(1, 2, 0)
+        a += n
+        res.append(_every_column(block, cs, C))
+        last.append(_every_column(e, cs, C))
+    return (res, last) if ends else res
+
+
+def _every_column(done: np.ndarray, cs: list, C: int) -> np.ndarray:
+    """``done`` (len(cs), ...): columns ``cs`` of C; the others are column 0's."""
+    if len(cs) == C:
+        return done
+    out = np.empty((C,) + done.shape[1:])
+    out[:] = done[0]
+    out[cs] = done
+    return out
 
 
 def simulate(record: Record, values: dict, x0, fidelity: str,

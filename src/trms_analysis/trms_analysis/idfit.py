@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import qr
 
-from .identification import (FD_STEP, GAUGE, RANK_TOL, Unknowns, simulate_segments,
-                             symmetries)
+from .identification import (FD_STEP, GAUGE, RANK_TOL, RotorLags, Unknowns,
+                             simulate_segments, symmetries)
 from .idnormal import covariance, inverse, lm_step, normal_equations
 from .idrecords import IdentificationError
 
@@ -87,6 +87,7 @@ class _Problem:
                         for sh in shots]
         self.evaluations = 0
         self.skip = None        # per Jacobian column, the records it does not change
+        self.rotors = RotorLags(shots, fidelity)
 
     def predict(self, delta, locs, jacobian: bool):
         """The segments' simulated angles and last states at the unknowns ``delta`` (in the
@@ -108,7 +109,7 @@ class _Problem:
         self.evaluations += len(cols)
         skip = self.skip if jacobian and self.skip is not None else None
         return simulate_segments(self.shots, cols, lcols, self.fidelity, self.coulomb_velocity,
-                                 skip, ends=True)
+                                 skip, ends=True, rotors=self.rotors)
 
     def _defects(self, ends, locs, r):
         """Record r's weighted continuity defects (K, q): a segment's last state against the

@@ -75,7 +75,7 @@ def test_the_compiled_batch_of_runs_is_the_numpy_batch_to_rounding(monkeypatch):
     p = PlantParams(name='batch', **{n: np.array([getattr(r, n) for r in runs])
                                      for n in PARAMETER_NAMES})
     x0 = tuple(rng.uniform(-0.3, 0.3, 9) for _ in range(7))
-    v1, v2 = rng.uniform(-1.0, 1.5, (400, 9)), rng.uniform(-1.0, 1.0, (400, 9))
+    v1, v2 = rng.uniform(-1.0, 1.5, (9, 400)), rng.uniform(-1.0, 1.0, (9, 400))
     for fidelity in ('seed', 'full'):
         end, end1, end_numpy = np.empty((7, 9)), np.empty((7, 9)), np.empty((7, 9))
         compiled = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3, threads=2,
@@ -86,19 +86,28 @@ def test_the_compiled_batch_of_runs_is_the_numpy_batch_to_rounding(monkeypatch):
         with monkeypatch.context() as m:
             m.setattr(model, '_simulate_batch', None)
             numpy = model.simulate_batch(p, fidelity, 1e-3, x0, v1, v2, 1e-3, final=end_numpy)
-        assert compiled.shape == (400, 2, 9)
+        assert compiled.shape == (9, 400, 2)
         assert np.allclose(compiled, numpy, rtol=0, atol=1e-12), fidelity
         assert np.allclose(end, end_numpy, rtol=0, atol=1e-12), fidelity
-        assert np.array_equal(end[[0, 2]], compiled[-1])           # the last step's angles
-        assert np.abs(np.diff(compiled[:, 0], axis=0)).max() > 1e-5     # it moved
+        assert np.array_equal(end[[0, 2]], compiled[:, -1].T)       # the last step's angles
+        assert np.abs(np.diff(compiled[..., 0], axis=1)).max() > 1e-5     # it moved
         # a run's result is its own, whatever its place in the batch (the vector lanes and
         # their padding): the runs reversed, and run 4 alone, give the same bits
         order = np.arange(9)[::-1]
         rev = PlantParams(name='batch', **{n: getattr(p, n)[order] for n in PARAMETER_NAMES})
         back = model.simulate_batch(rev, fidelity, 1e-3, tuple(v[order] for v in x0),
-                                    v1[:, order], v2[:, order], 1e-3, threads=1)
-        assert np.array_equal(back[..., order], compiled)
+                                    v1[order], v2[order], 1e-3, threads=1)
+        assert np.array_equal(back[order], compiled)
         one = PlantParams(name='one', **{n: getattr(p, n)[4:5] for n in PARAMETER_NAMES})
         alone = model.simulate_batch(one, fidelity, 1e-3, tuple(v[4:5] for v in x0),
-                                     v1[:, 4:5], v2[:, 4:5], 1e-3, threads=1)
-        assert np.array_equal(alone[..., 0], compiled[..., 4])
+                                     v1[4:5], v2[4:5], 1e-3, threads=1)
+        assert np.array_equal(alone[0], compiled[4])
+        # runs that share voltages read them from one row: the same bits as their own copies
+        shared = model.simulate_batch(p, fidelity, 1e-3, x0, v1[[2, 5]], v2[[2, 5]], 1e-3,
+                                      rows=np.array([0, 1, 0, 1, 0, 1, 0, 1, 0]))
+        copies = model.simulate_batch(p, fidelity, 1e-3, x0, v1[[2, 5] * 4 + [2]],
+                                      v2[[2, 5] * 4 + [2]], 1e-3)
+        assert np.array_equal(shared, copies)
+        with pytest.raises(ValueError, match='row'):
+            model.simulate_batch(p, fidelity, 1e-3, x0, v1[:2], v2[:2], 1e-3,
+                                 rows=np.full(9, 2))

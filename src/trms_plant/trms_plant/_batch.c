@@ -68,9 +68,11 @@ static int doubles(PyObject *obj, Py_buffer *view, Py_ssize_t n, int writable, c
     return 0;
 }
 
-/* Runs b0 <= b < b0 + n (n <= LANES) of B: the block's lanes n.. repeat run b0 + n - 1 */
+/* Runs b0 <= b < b0 + n (n <= LANES) of B: the block's lanes n.. repeat run b0 + n - 1;
+ * each lane's voltage rows (of J steps) from rows[b] of the tables u1s, u2s */
 static void load(Block *w, const double *c, const double *xs, Py_ssize_t B, Py_ssize_t b0,
-                 int n)
+                 int n, const long long *rows, const double *u1s, const double *u2s,
+                 Py_ssize_t J, const double **r1, const double **r2)
 {
     for (int l = 0; l < LANES; l++) {
         Py_ssize_t b = b0 + (l < n ? l : n - 1);
@@ -79,33 +81,53 @@ static void load(Block *w, const double *c, const double *xs, Py_ssize_t B, Py_s
         for (int i = 0; i < 7; i++)
             w->x[i * LANES + l] = xs[i * B + b];
         w->big[l] = 0.0;
+        r1[l] = u1s + rows[b] * J;
+        r2[l] = u2s + rows[b] * J;
     }
 }
 
-/* simulate_batch(consts, variant, x, v1, v2, h, out, B, J, b0, b1): runs b0 <= b < b1 of B
- * independent runs of J RK4 steps of the generated rhs of ``variant`` (RHS_INDEX), run b with
- * the constants consts[:, b] (RHS_CONSTANTS' order), from x[:, b], the voltages v1[j, b],
- * v2[j, b] held over step j, no disturbance; out[j, 0, b] and out[j, 1, b] the pitch and the
- * yaw after step j, x[:, b] the final state. ValueError ("math domain error") if a sin or cos
- * met an infinite argument. The GIL is released while it runs: separate ranges of the same
- * arrays may run on separate threads. */
+/* A C-contiguous int64 buffer of n values; -1 with an exception set */
+static int int64s(PyObject *obj, Py_buffer *view, Py_ssize_t n, const char *what)
+{
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
+        return -1;
+    const char *f = view->format;
+    if (f != NULL && (*f == '@' || *f == '='))
+        f++;
+    if (view->itemsize != 8 || f == NULL || (strcmp(f, "q") != 0 && strcmp(f, "l") != 0)
+            || view->len != n * 8) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd contiguous int64 values expected", what, n);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+/* simulate_batch(consts, variant, x, v1, v2, rows, h, out, B, J, U, b0, b1): runs
+ * b0 <= b < b1 of B independent runs of J RK4 steps of the generated rhs of ``variant``
+ * (RHS_INDEX), run b with the constants consts[:, b] (RHS_CONSTANTS' order), from x[:, b],
+ * the voltages v1[rows[b], j], v2[rows[b], j] held over step j (v1, v2: U rows of J, shared by
+ * the runs that drive the same voltages), no disturbance; out[b, j, 0] and out[b, j, 1] the
+ * pitch and the yaw after step j, x[:, b] the final state. ValueError ("math domain error")
+ * if a sin or cos met an infinite argument. The GIL is released while it runs: separate
+ * ranges of the same arrays may run on separate threads. */
 static PyObject *simulate_batch(PyObject *Py_UNUSED(self), PyObject *args)
 {
-    PyObject *oc, *ox, *o1, *o2, *oo;
+    PyObject *oc, *ox, *o1, *o2, *orows, *oo;
     int variant;
     double h;
-    Py_ssize_t B, J, b0, b1;
-    if (!PyArg_ParseTuple(args, "OiOOOdOnnnn", &oc, &variant, &ox, &o1, &o2, &h, &oo, &B, &J,
-                          &b0, &b1))
+    Py_ssize_t B, J, U, b0, b1;
+    if (!PyArg_ParseTuple(args, "OiOOOOdOnnnnn", &oc, &variant, &ox, &o1, &o2, &orows, &h, &oo,
+                          &B, &J, &U, &b0, &b1))
         return NULL;
     if (variant < 0 || variant >= (int)(sizeof(RHS_LANES) / sizeof(RHS_LANES[0])) || B < 0
-            || J < 0 || b0 < 0 || b1 < b0 || b1 > B) {
+            || J < 0 || U < 0 || b0 < 0 || b1 < b0 || b1 > B) {
         PyErr_SetString(PyExc_ValueError, "simulate_batch: variant, B, J or the range out of range");
         return NULL;
     }
     Py_buffer v[5];
     PyObject *objs[5] = {oc, ox, o1, o2, oo};
-    const Py_ssize_t sizes[5] = {NCONST * B, 7 * B, J * B, J * B, 2 * J * B};
+    const Py_ssize_t sizes[5] = {NCONST * B, 7 * B, U * J, U * J, 2 * J * B};
     const int writable[5] = {0, 1, 0, 0, 1};
     const char *names[5] = {"consts", "x", "v1", "v2", "out"};
     for (int i = 0; i < 5; i++) {
@@ -115,7 +137,25 @@ static PyObject *simulate_batch(PyObject *Py_UNUSED(self), PyObject *args)
             return NULL;
         }
     }
+    Py_buffer vr;
+    if (int64s(orows, &vr, B, "rows") < 0) {
+        for (int i = 0; i < 5; i++)
+            PyBuffer_Release(&v[i]);
+        return NULL;
+    }
+    const long long *rows = vr.buf;
+    for (Py_ssize_t b = b0; b < b1; b++) {
+        if (rows[b] < 0 || rows[b] >= U) {
+            PyErr_Format(PyExc_ValueError, "rows: run %zd's row %lld outside 0..%zd", b,
+                         rows[b], U - 1);
+            PyBuffer_Release(&vr);
+            for (int i = 0; i < 5; i++)
+                PyBuffer_Release(&v[i]);
+            return NULL;
+        }
+    }
     const double *c = v[0].buf, *u1s = v[2].buf, *u2s = v[3].buf;
+    const double *r1[LANES], *r2[LANES];
     double *xs = v[1].buf, *out = v[4].buf;
     RhsLanesFn rhs = RHS_LANES[variant];
     int bad = 0;
@@ -125,17 +165,17 @@ static PyObject *simulate_batch(PyObject *Py_UNUSED(self), PyObject *args)
         w = NULL;
     for (Py_ssize_t s = b0; w != NULL && s < b1 && !bad; s += LANES) {
         const int n = (int)(b1 - s < LANES ? b1 - s : LANES);
-        load(w, c, xs, B, s, n);
+        load(w, c, xs, B, s, n, rows, u1s, u2s, J, r1, r2);
         for (Py_ssize_t j = 0; j < J; j++) {
             for (int l = 0; l < LANES; l++) {
-                const Py_ssize_t b = s + (l < n ? l : n - 1);
-                w->u1[l] = u1s[j * B + b];
-                w->u2[l] = u2s[j * B + b];
+                w->u1[l] = r1[l][j];
+                w->u2[l] = r2[l][j];
             }
             rk4_lanes(w, rhs, h);
             for (int l = 0; l < n; l++) {
-                out[(2 * j) * B + s + l] = w->x[0 * LANES + l];
-                out[(2 * j + 1) * B + s + l] = w->x[2 * LANES + l];
+                double *o = out + ((s + l) * J + j) * 2;
+                o[0] = w->x[0 * LANES + l];
+                o[1] = w->x[2 * LANES + l];
             }
         }
         for (int l = 0; l < n; l++) {
@@ -145,6 +185,7 @@ static PyObject *simulate_batch(PyObject *Py_UNUSED(self), PyObject *args)
         }
     }
     Py_END_ALLOW_THREADS
+    PyBuffer_Release(&vr);
     for (int i = 0; i < 5; i++)
         PyBuffer_Release(&v[i]);
     if (w == NULL && b1 > b0)
@@ -159,8 +200,8 @@ static PyObject *simulate_batch(PyObject *Py_UNUSED(self), PyObject *args)
 
 static PyMethodDef module_methods[] = {
     {"simulate_batch", simulate_batch, METH_VARARGS,
-     "simulate_batch(consts, variant, x, v1, v2, h, out, B, J, b0, b1): runs b0..b1 of B, "
-     "J RK4 steps each, over vector lanes"},
+     "simulate_batch(consts, variant, x, v1, v2, rows, h, out, B, J, U, b0, b1): runs b0..b1 "
+     "of B, J RK4 steps each, over vector lanes, run b's voltages rows[b] of v1, v2"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {

@@ -120,11 +120,13 @@ def make_stepper(p: PlantParams, fidelity: str = 'seed', locked: str = 'none',
 
 
 def simulate_batch(p: PlantParams, fidelity: str, coulomb_velocity: float, x0, v1, v2,
-                   h: float, threads: int = 2, final: np.ndarray | None = None) -> np.ndarray:
+                   h: float, threads: int = 2, final: np.ndarray | None = None,
+                   rows: np.ndarray | None = None) -> np.ndarray:
     """B independent runs of J RK4 steps of ``h`` seconds, no axis locked and no disturbance:
     ``p``'s parameters arrays of B (one run each), ``x0`` the 7 states' arrays of B, ``v1`` and
-    ``v2`` (J, B) the voltages held over each step; the pitch and the yaw after each step,
-    (J, 2, B), and, given ``final`` (7, B), the runs' last states written there. The compiled
+    ``v2`` (U, J) voltage sequences held over each step, run b driven by row ``rows[b]`` of
+    both (``rows`` (B,) integers; default: row b, U = B); the pitch and the yaw after each step,
+    (B, J, 2), and, given ``final`` (7, B), the runs' last states written there. The compiled
     kernel where it is built (``_batch.c``: the generated rhs over vector lanes, sin, cos and
     tanh the C library's vector forms; the runs split over ``threads``, which it runs without
     the interpreter lock; each run's result independent of the batch around it), else the
@@ -132,17 +134,23 @@ def simulate_batch(p: PlantParams, fidelity: str, coulomb_velocity: float, x0, v
     (numpy's and the C library's vector sin, cos and tanh may differ in the last bits)."""
     k = rhs_constants(p, fidelity, 'none', coulomb_velocity)
     v1, v2 = np.ascontiguousarray(v1, float), np.ascontiguousarray(v2, float)
-    J, B = v1.shape
+    U, J = v1.shape
+    B = U if rows is None else len(rows)
+    rows = np.arange(U, dtype=np.int64) if rows is None else np.ascontiguousarray(rows, np.int64)
+    if len(rows) != B or v2.shape != v1.shape or (B and not 0 <= rows.min() <= rows.max() < U):
+        raise ValueError(f'simulate_batch: {B} runs, rows {rows.min(initial=0)}..'
+                         f'{rows.max(initial=0)}, voltages {v1.shape} and {v2.shape}')
     x = np.stack([np.broadcast_to(np.asarray(v, float), (B,)) for v in x0])     # a copy
-    out = np.empty((J, 2, B))
+    out = np.empty((B, J, 2))
     if B == 0:
         return out
     if _simulate_batch is None or not compiled_kernels_available():
         rhs = make_rhs(p, fidelity, 'none', coulomb_velocity)
         s, d = tuple(x), (0.0, 0.0, 0.0, 0.0)
+        u1, u2 = v1[rows].T, v2[rows].T
         for j in range(J):
-            s = rk4_step(rhs, s, v1[j], v2[j], d, h)
-            out[j, 0], out[j, 1] = s[0], s[2]
+            s = rk4_step(rhs, s, u1[j], u2[j], d, h)
+            out[:, j, 0], out[:, j, 1] = s[0], s[2]
         x = np.stack([np.broadcast_to(np.asarray(v, float), (B,)) for v in s])
     else:
         variant = sum(1 << i for i, n in enumerate(dynamics.RHS_FLAGS) if k[n])
@@ -151,7 +159,7 @@ def simulate_batch(p: PlantParams, fidelity: str, coulomb_velocity: float, x0, v
         edges = np.linspace(0, B, max(1, min(threads, B)) + 1).astype(int)
 
         def run(i):
-            _simulate_batch(consts, variant, x, v1, v2, h, out, B, J, int(edges[i]),
+            _simulate_batch(consts, variant, x, v1, v2, rows, h, out, B, J, U, int(edges[i]),
                             int(edges[i + 1]))
         if len(edges) == 2:
             run(0)
