@@ -156,7 +156,6 @@ def test_the_rotor_lags_filtered_over_the_record_are_the_model_s_rotor_states():
         assert np.abs(got[0]).max() > 1e-3
 
 
-
 def test_rotor_lags_kept_across_batches_give_the_same_states_and_forget_what_is_unused():
     """A fit keeps one RotorLags over its batches: a column met again is not filtered again
     and gives what a fresh one does; what two batches in a row did not use is dropped."""
@@ -182,6 +181,7 @@ def test_rotor_lags_kept_across_batches_give_the_same_states_and_forget_what_is_
     only_a = set(fresh_a.cache) - set(fresh_b.cache)
     assert only_a and not only_a & (set(kept.cache) | set(kept.previous))
     assert not np.allclose(other[0], first[0])
+
 
 def test_joined_segments_pin_the_thrust_curve_that_free_initial_states_blur(
         pitch_fit, monkeypatch):

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solveh_banded
 
 HAC_LAGS = 3                    # segments over which the robust covariance correlates errors
 
@@ -25,6 +26,7 @@ class Normal:
     P: int
     offsets: list
     records: np.ndarray         # per score row, its record
+    band: int = 0               # the initial states' block: nonzero this far off the diagonal
 
     def split(self, z: np.ndarray, locs) -> tuple:
         """A step of all unknowns as (globals, per record (S, q))."""
@@ -38,7 +40,19 @@ class Normal:
         if N.shape[0] == P:
             return N[:P, :P]
         Bt = N[P:, :P]
-        return N[:P, :P] - Bt.T @ solve(N[P:, P:], Bt)
+        return N[:P, :P] - Bt.T @ self.solve_locals(N[P:, P:], Bt)
+
+    def solve_locals(self, D: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``D x = b`` for the initial states' block ``D`` (damped or not): banded (each
+        segment's state meets only its neighbours'), so a banded Cholesky; a dense solve where
+        it is not positive definite."""
+        ab = np.zeros((self.band + 1, len(D)))
+        for d in range(self.band + 1):
+            ab[self.band - d, d:] = np.diagonal(D, d)
+        try:
+            return solveh_banded(ab, b, check_finite=False)
+        except np.linalg.LinAlgError:
+            return solve(D, b)
 
 
 def damped(N: np.ndarray, lam: float) -> np.ndarray:
@@ -102,29 +116,33 @@ def normal_equations(lin: list, P: int) -> Normal:
         scores[row:row + S, :P] = gs
         row += S
     records = np.concatenate([np.full(blk[2].shape[0], i) for i, blk in enumerate(lin)])
-    return Normal(N, scores.sum(axis=0), scores, P, offsets, records)
+    band = max(2 * blk[2].shape[2] - 1 for blk in lin) if lin else 0
+    return Normal(N, scores.sum(axis=0), scores, P, offsets, records, band)
 
 
 def lm_step(nrm: Normal, lam: float, locs, delta, floor) -> tuple:
     """The Levenberg-Marquardt step at damping ``lam`` from the globals ``delta``, none below
     ``floor``: (globals, per record (S, q)). An unknown at its floor that the step would take
     below it is held there and the step solved again without it (clipping the step instead
-    leaves the others' steps the ones that assumed it moved: the fit crawls)."""
+    leaves the others' steps the ones that assumed it moved: the fit crawls). The initial
+    states are eliminated (:meth:`Normal.schur`) and found back from the globals' step."""
     N, g, P = damped(nrm.N, lam), nrm.g, nrm.P
+    A, Bt, D = N[:P, :P], N[P:, :P], N[P:, P:]
+    X = nrm.solve_locals(D, np.column_stack([Bt, g[P:]])) if len(D) else np.zeros((0, P + 1))
+    DiBt, Dig = X[:, :P], X[:, P]
+    S, rhs = A - Bt.T @ DiBt, g[:P] - Bt.T @ Dig
     held = np.zeros(P, bool)
     while True:
-        if held.any():
-            idx = np.flatnonzero(held)
-            N, g = N.copy(), g.copy()
-            N[idx, :], N[:, idx], g[idx] = 0.0, 0.0, 0.0
-            N[idx, idx] = 1.0
-        dz = -solve(N, g)
-        below = delta + dz[:P] < floor
+        keep = ~held
+        zg = np.zeros(P)
+        zg[keep] = -solve(S[np.ix_(keep, keep)], rhs[keep])
+        below = delta + zg < floor
         now = below & ~held & (delta <= floor + 1e-12)
         if not now.any():
             break
         held |= now
-    dg, dl = nrm.split(dz, locs)
+    zl = -(Dig + DiBt @ zg)          # D zl = -(g_l + Bt zg)
+    dg, dl = nrm.split(np.concatenate([zg, zl]), locs)
     return np.maximum(delta + dg, floor) - delta, dl
 
 
