@@ -203,3 +203,20 @@ def test_joined_segments_pin_the_thrust_curve_that_free_initial_states_blur(
            (('joined', joined), ('apart', apart))}
     assert err['joined'] < 0.5 * err['apart'] and err['joined'] < 3 * rel['joined'], (err, rel)
     assert rel['joined'] < 0.5 * rel['apart'], rel
+
+
+def test_chord_steps_reach_the_optimum_a_fresh_jacobian_every_step_reaches(
+        pitch_fit, monkeypatch):
+    """The fit's chord steps (the Jacobian kept while the fit crawls) change its path, not
+    where it ends: the same cost and estimate as linearizing before every step."""
+    import trms_analysis.idfit as idfit_module
+    rec, _, res = pitch_fit
+    monkeypatch.setattr(idfit_module, 'CHORD_MAX', 0)
+    start = load_parameter_set('feedback_33_949')
+    unk = idf.unknowns(start, [rec], 'seed', fix=YAW_PARAMETERS)
+    every = fit([idf.Shooting.of(rec, 1.0, 2)], unk, 'seed')
+    assert res.converged and every.converged
+    assert res.cost == pytest.approx(every.cost, rel=1e-9)
+    std = every.std()
+    for n in every.unknowns.free:
+        assert abs(res.values[n] - every.values[n]) < 0.05 * std[n], n

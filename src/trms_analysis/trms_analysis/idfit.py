@@ -40,6 +40,14 @@ LOWER = {'dead_zone_main': 0.0, 'dead_zone_tail': 0.0, 'input_delay': 0.0}
 STEP_OF_STD = 0.05              # a step below this share of every standard deviation: converged
 CHI2_STEP = 0.1                 # a step that lowers chi-square by less: converged
 EXCITED_RAD = 1e-5              # rms angle change per unit of a parameter below this: unexcited
+# Once a step lowers the cost by less than CHORD_BELOW of it (the fit crawling along a valley,
+# the linearization hardly changing from step to step), the next steps keep the Jacobian and
+# take only the new residuals (one evaluation of the model, not one per unknown): up to
+# CHORD_MAX of them, each with up to CHORD_TRIES increases of the damping, before the model
+# is linearized again. Convergence is judged on a fresh linearization only.
+CHORD_BELOW = 1e-3
+CHORD_MAX = 8
+CHORD_TRIES = 2
 
 
 @dataclass
@@ -283,42 +291,63 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         P = len(unk.free)
         nrm = normal_equations(lin, P)
     cost = _cost([(blk[0], blk[3]) for blk in lin])
-    lam, converged, it = 1e-3, False, 0
+    # it: the linearizations (at most max_iter), steps: the iterations (chords too)
+    lam, converged, it, steps, chords = 1e-3, False, min(max_iter, 1), 0, 0
     # the unknowns that cannot go below 0 (a dead zone, the delay): their steps stop there
     floor = np.array([(LOWER[n] - unk.start[n]) / unk.scale[n] if n in LOWER else -np.inf
                       for n in unk.free])
-    for it in range(1, max_iter + 1):
+    fresh_lam = lam                 # the damping of the last step on a fresh linearization
+    while it:
+        tries = 0
+        if not chords:
+            fresh_lam = lam
         while True:
             dg, dl = lm_step(nrm, lam, locs, delta, floor)
             nd, nl = delta + dg, [lc + d for lc, d in zip(locs, dl)]
-            new = _cost(prob.residuals(nd, nl))
+            blocks = prob.residuals(nd, nl)
+            new = _cost(blocks)
             if new < cost:
                 break
-            lam *= 10.0
-            if lam > 1e8:
+            lam, tries = lam * 10.0, tries + 1
+            if lam > 1e8 or (chords and tries > CHORD_TRIES):
                 break
+        steps += 1
         if progress:
-            progress(it, min(new, cost))
-        if new >= cost:
+            progress(steps, min(new, cost))
+        if new >= cost and not chords:
             converged = bool(np.abs(dg).max() < 1e-6)
             break
-        # converged once a step lowers chi-square (2 cost / sigma^2) by less than CHI2_STEP,
-        # or moves no unknown by more than STEP_OF_STD of its standard deviation
-        sigma2 = 2.0 * new / n_res
-        std = np.sqrt(np.maximum(sigma2 * np.diag(inverse(nrm.schur())), 1e-300))
-        small = ((rough and cost - new < ROUGH * cost)
-                 or 2.0 * (cost - new) / sigma2 < CHI2_STEP
-                 or (len(dg) > 0 and float(np.max(np.abs(dg) / std)) < STEP_OF_STD))
-        delta, locs, cost, lam = nd, nl, new, max(lam / 10.0, 1e-9)
+        small, crawl = False, False
+        if new < cost:
+            # converged once a step lowers chi-square (2 cost / sigma^2) by less than
+            # CHI2_STEP, or moves no unknown by more than STEP_OF_STD of its standard deviation
+            sigma2 = 2.0 * new / n_res
+            std = np.sqrt(np.maximum(sigma2 * np.diag(inverse(nrm.schur())), 1e-300))
+            small = ((rough and cost - new < ROUGH * cost)
+                     or 2.0 * (cost - new) / sigma2 < CHI2_STEP
+                     or (len(dg) > 0 and float(np.max(np.abs(dg) / std)) < STEP_OF_STD))
+            crawl = cost - new < CHORD_BELOW * cost
+            delta, locs, cost, lam = nd, nl, new, max(lam / 10.0, 1e-9)
+        if crawl and not small and chords < CHORD_MAX:
+            # a chord step: the Jacobian kept, the residuals the step's own
+            lin = [(r, *blk[1:3], c, *blk[4:]) for (r, c), blk in zip(blocks, lin)]
+            nrm = normal_equations(lin, P)
+            chords += 1
+            continue
+        if small and not chords or it == max_iter:
+            lin = prob.linearize(delta, locs)       # the estimate's own, for its covariance
+            nrm = normal_equations(lin, P)
+            converged = small and not chords
+            break
         lin = prob.linearize(delta, locs)
         nrm = normal_equations(lin, P)
-        if small:
-            converged = True
-            break
+        if chords:                  # the chords' damping is not the fresh Jacobian's
+            lam = min(lam, fresh_lam)
+        it, chords = it + 1, 0
     # the continuity defects are constraints more than observations: each one takes back
     # the degree of freedom of the initial state it ties
     dof = max(n_res + n_links - P - sum(lc.size for lc in locs), 1)
     cov, sigma2 = covariance(nrm, cost, dof)
-    return FitResult(unk.values(delta), unk, cov, held, converged, it,
+    return FitResult(unk.values(delta), unk, cov, held, converged, steps,
                      prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
                      [blk[0] for blk in lin])
