@@ -12,7 +12,8 @@ ROS graph (``trms run``, lockstep; ``--in-process``: the in-process engine, no b
 quick look), ``trms identify`` fits the three ``id_*`` bags and validates on the three
 ``val_*``, and only then is the estimate compared with the rig's truth: each identified
 combination's error and whether its 95 % interval holds the truth, the imperfections' errors,
-and the free-run fit of two further open-loop experiments of random shape (in process).
+and the free-run fit of two further open-loop experiments of random shape (in process), beside
+the same free run with the rig's own parameters (what the experiment allows a model).
 ``--control``: case 4.3 on the rig, the controller and the observer on the identified set,
 ISMC with the shipped gains (and the same with the nominal Feedback set beside it), and, with
 ``--tune-budget N``, TSMC with its integral term and the gains ``trms tune`` finds on the
@@ -256,17 +257,22 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
                                          **seg)
     ident_s = 0.0 if reused else time.perf_counter() - t1
     values = {n: p['estimate'] for n, p in rep['parameters'].items()}
-    shapes = {}
+    shapes, ceiling = {}, {}
     try:
         for r in random_shapes(plant, seed):
             fits, *_ = free_run_fit(r, values, 'full', 1.0, 1)
             shapes[r.name] = fits
+            # the same free run with the rig's own parameters: what the experiment allows
+            # (its initial state estimated alike), judged only after the fit
+            fits, *_ = free_run_fit(r, truth, 'full', 1.0, 1)
+            ceiling[r.name] = fits
     except IdentificationError as exc:        # a shape that excited nothing: say so
         shapes['error'] = {'message': str(exc)}
     out = {'seed': seed, 'rig': plant, 'record_s': round(record_s, 1),
            'identify_wall_s': round(ident_s, 2), 'model_evaluations': rep['model_evaluations'],
            'converged': rep['converged'], 'fit_pct': rep['fit_pct'],
            'validation_fit_pct': rep['validation_fit_pct'], 'random_shape_fit_pct': shapes,
+           'random_shape_truth_fit_pct': ceiling,
            'residual_rms_rad': rep['residual_rms_rad'], 'noise_floor_rad': rep['noise_floor_rad'],
            'held': [n for n, p in rep['parameters'].items() if 'held_because' in p],
            'loosely': [n for n, p in rep['parameters'].items() if p.get('loosely')],
@@ -306,6 +312,11 @@ def summary(rigs: list) -> dict:
            'validation_fit_min_pct_both_free': worst(
                'validation_fit_pct', lambda a, f: None not in f.values()),
            'random_shape_fit_min_pct': worst('random_shape_fit_pct'),
+           'random_shape_truth_fit_min_pct': worst('random_shape_truth_fit_pct'),
+           'random_shape_fit_below_truth_max_pp': max(
+               (round(c[a] - r['random_shape_fit_pct'][n][a], 3) for r in rigs
+                for n, c in r['random_shape_truth_fit_pct'].items() for a in c
+                if c[a] is not None), default=None),
            'combination_error_max_pct': round(max(pct), 4) if pct else None,
            'rigs_with_every_identified_combination_within_1pct': sum(
                all(abs(e.get('error_pct', 0.0)) < 1.0 for e in r['errors'].values()
