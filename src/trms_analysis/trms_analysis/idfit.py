@@ -290,6 +290,22 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         lin = prob.linearize(delta, locs)
         P = len(unk.free)
         nrm = normal_equations(lin, P)
+    delta, locs, cost, lin, nrm, converged, steps = _descend(
+        prob, lin, nrm, delta, locs, n_res, max_iter, rough, progress)
+    # the continuity defects are constraints more than observations: each one takes back
+    # the degree of freedom of the initial state it ties
+    dof = max(n_res + n_links - P - sum(lc.size for lc in locs), 1)
+    cov, sigma2 = covariance(nrm, cost, dof)
+    return FitResult(unk.values(delta), unk, cov, held, converged, steps,
+                     prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
+                     [blk[0] for blk in lin])
+
+
+def _descend(prob, lin, nrm, delta, locs, n_res: int, max_iter: int, rough: bool, progress):
+    """Levenberg-Marquardt from the globals ``delta`` and the segments' initial states
+    ``locs`` (``lin``, ``nrm``: their linearization and normal equations): (delta, locs, cost,
+    lin, nrm, converged, steps), lin and nrm at the estimate's own point."""
+    unk, P = prob.unk, len(prob.unk.free)
     cost = _cost([(blk[0], blk[3]) for blk in lin])
     # it: the linearizations (at most max_iter), steps: the iterations (chords too)
     lam, converged, it, steps, chords = 1e-3, False, min(max_iter, 1), 0, 0
@@ -344,10 +360,4 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         if chords:                  # the chords' damping is not the fresh Jacobian's
             lam = min(lam, fresh_lam)
         it, chords = it + 1, 0
-    # the continuity defects are constraints more than observations: each one takes back
-    # the degree of freedom of the initial state it ties
-    dof = max(n_res + n_links - P - sum(lc.size for lc in locs), 1)
-    cov, sigma2 = covariance(nrm, cost, dof)
-    return FitResult(unk.values(delta), unk, cov, held, converged, steps,
-                     prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
-                     [blk[0] for blk in lin])
+    return delta, locs, cost, lin, nrm, converged, steps
