@@ -23,6 +23,8 @@ judged on the measured angles. Prints JSON: per rig and a summary.
 """
 import argparse
 import json
+import math
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -162,6 +164,14 @@ def on_rig_path(d: dict) -> dict:
     return dict(d, bridge=load_scenario('rig_emulated_step').bridge)
 
 
+def zeroed_at_rest(offset: float, counts_per_turn: int = 4096) -> float:
+    """The pitch encoder's offset as a rig-path bag holds it: the bridge zeroes the encoder at
+    rest (the beam hanging at 0), taking the count it reads there (the device rounds an angle
+    to the nearest count), so what is left of the offset is its part below a count."""
+    res = 2.0 * math.pi / counts_per_turn
+    return offset - math.floor(offset / res + 0.5) * res
+
+
 def control_on_rig_path(rig_plant: dict, ident_dir: Path, law: str, work: Path) -> dict:
     """Case 4.3 through the bridge and the emulator simulating the rig, the loop as
     rig.yaml closes it: the bounds' failures, judged on the measured angles (a rig's bag
@@ -177,6 +187,7 @@ def control_on_rig_path(rig_plant: dict, ident_dir: Path, law: str, work: Path) 
     path = work / f'case43_{law}_rig_path.yaml'
     path.write_text(yaml.safe_dump(on_rig_path(d), sort_keys=False))
     run = work / path.stem
+    shutil.rmtree(run, ignore_errors=True)          # this bench's own run of an earlier call
     subprocess.run([sys.executable, '-m', 'trms_bringup.cli', 'run', str(path), '--out',
                     str(run), '--quiet'], check=True, capture_output=True)
     data = run_data(read_bag(run / 'bag'))
@@ -257,6 +268,14 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
                                          **seg)
     ident_s = 0.0 if reused else time.perf_counter() - t1
     values = {n: p['estimate'] for n, p in rep['parameters'].items()}
+    judged = truth
+    if rig_path:
+        # the bags' pitch zero is the bridge's: the truth judged in that frame, and the
+        # in-process shapes (the plant's own zero) run with the identified offset moved back
+        # by the bridge's zero
+        zero = truth['encoder_offset_pitch'] - zeroed_at_rest(truth['encoder_offset_pitch'])
+        judged = dict(truth, encoder_offset_pitch=truth['encoder_offset_pitch'] - zero)
+        values = dict(values, encoder_offset_pitch=values['encoder_offset_pitch'] + zero)
     shapes, ceiling = {}, {}
     try:
         for r in random_shapes(plant, seed):
@@ -276,7 +295,7 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
            'residual_rms_rad': rep['residual_rms_rad'], 'noise_floor_rad': rep['noise_floor_rad'],
            'held': [n for n, p in rep['parameters'].items() if 'held_because' in p],
            'loosely': [n for n, p in rep['parameters'].items() if p.get('loosely')],
-           'errors': judge(rep, truth)}
+           'errors': judge(rep, judged)}
     if with_control:
         ident = rig / 'identified'
         out['control'] = {'ismc_nominal': control(plant, None, 'ismc')}

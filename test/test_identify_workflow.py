@@ -174,3 +174,22 @@ def test_the_rig_workflow_on_the_emulated_rig(tmp_path):
     run('sim', tmp_path / 'on_rig.yaml', '--gains', tmp_path / 'ismc.yaml', '--duration', 3,
         '--out', tmp_path / 'sim', '--quiet')
     assert (tmp_path / 'sim' / 'metrics.json').is_file()
+
+
+def test_records_sampled_at_different_rates_are_refused_in_one_line(tmp_path):
+    """Two records 1 ms and 2 ms apart are refused before any fit, nothing written; a few
+    ppm between two bags' stamps (a rig path's) is one rate."""
+    import numpy as np
+    from trms_analysis.idrecords import IdentificationError, make_record
+    from trms_studies.identify import RATE_TOLERANCE, identify_records
+
+    def record(period_ns):
+        n = 3000
+        k = np.arange(n)
+        y = np.column_stack([0.1 * np.sin(k * 1e-3), np.zeros(n)])
+        return make_record(f'r{period_ns}', (k * period_ns).astype(np.int64), y,
+                           np.zeros((n, 2)))
+    with pytest.raises(IdentificationError, match='different rates'):
+        identify_records([record(1_000_000)], tmp_path / 'out', validate=[record(2_000_000)])
+    assert not (tmp_path / 'out').exists()
+    assert 1_000_005 / 1_000_000 - 1 < RATE_TOLERANCE

@@ -220,3 +220,21 @@ def test_chord_steps_reach_the_optimum_a_fresh_jacobian_every_step_reaches(
     std = every.std()
     for n in every.unknowns.free:
         assert abs(res.values[n] - every.values[n]) < 0.05 * std[n], n
+
+
+def test_the_sampling_period_is_the_stamps_rate_not_their_median_step():
+    """A rig-path bag's stamps follow the device's clock with a drift bound: a period and
+    200 ppm per step, a step back every few seconds. The record's period is the samples'
+    true one (not the median step, 200 ppm long), a lost sample counted as its two periods."""
+    n = 20_000
+    k = np.arange(n)
+    device = k * 1_000_000                                  # the device's own instants
+    lead = (k % 3000) * 200                                 # the bound's leak, reset
+    stamps = (device + lead).astype(np.int64)
+    stamps = np.delete(stamps, 7000)                        # one sample lost
+    y = np.column_stack([0.1 * np.sin(k * 1e-3), np.zeros(n)])[np.arange(n) != 7000]
+    rec = make_record('drifting', stamps, y, np.zeros((n - 1, 2)))
+    # off by the sawtooth's phase at the ends over the record's length (20 ppm here, and
+    # 50 ppm more if the lost sample were not counted)
+    assert abs(rec.dt - 1e-3) < 2.5e-8
+    assert float(np.median(np.diff(stamps))) == 1_000_200.0

@@ -84,6 +84,16 @@ def read_record(path, name: str | None = None) -> Record:
     return make_record(name or path.name, ms, meas, u)
 
 
+def sample_period(steps: np.ndarray, median_ns: float) -> float:
+    """The sampling period (ns) from the stamps' steps: their time over the periods they
+    span, a step of 1.5 periods or more (lost samples) counting as its whole number of them.
+    Not the median step: a stamp that follows a device's clock with a bounded drift (the
+    bridge's) steps by a period and a bit, with a step back now and then, and the median of
+    such steps is the period and the bit (200 ppm: every time constant fitted 0.02 % off)."""
+    periods = np.where(steps < 1.5 * median_ns, 1.0, np.round(steps / median_ns))
+    return float(steps.sum() / periods.sum())
+
+
 def make_record(name: str, stamps_ns: np.ndarray, y: np.ndarray, u: np.ndarray) -> Record:
     """A record from stamps (ns), angles and applied voltages (one row per sample)."""
     if len(stamps_ns) < 3:
@@ -92,7 +102,7 @@ def make_record(name: str, stamps_ns: np.ndarray, y: np.ndarray, u: np.ndarray) 
     period_ns = float(np.median(steps))
     if period_ns <= 0:
         raise IdentificationError(f'{name}: the samples\' stamps do not increase')
-    dt = period_ns * 1e-9
+    dt = sample_period(steps, period_ns) * 1e-9
     if len(y) * dt < MIN_SECONDS:
         raise IdentificationError(f'{name}: {len(y) * dt:.2f} s of samples; identification '
                                   f'needs at least {MIN_SECONDS:g} s')

@@ -38,6 +38,7 @@ from .identify_report import figures, report_markdown
 
 TIGHT_PCT = 1.0                 # a 95 % half-width within this (%): identified, not loosely
 X0_SEGMENTS = 3                 # a free run's first state: fitted on this many segments
+RATE_TOLERANCE = 1e-3           # bags whose sampling periods differ by more: refused
 COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
 
 # The plan: (name, locked axis, seconds, open_loop, what it excites). 180 s in all.
@@ -272,9 +273,14 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
     t0 = time.perf_counter()
     params0 = load_parameter_set(start)
     vrecords = list(validate)
-    dts = {round(r.dt, 9) for r in records + vrecords}
-    if len(dts) > 1:
-        raise IdentificationError(f'the bags are sampled at different rates ({sorted(dts)} s)')
+    dts = [r.dt for r in records + vrecords]
+    if max(dts) > min(dts) * (1.0 + RATE_TOLERANCE):
+        raise IdentificationError('the bags are sampled at different rates '
+                                  f'({", ".join(f"{d:.6g}" for d in sorted(set(dts)))} s)')
+    # one period for all: the records' own differ by their stamps' few ppm
+    dt = float(np.average(dts, weights=[len(r.y) for r in records + vrecords]))
+    records = [replace(r, dt=dt) for r in records]
+    vrecords = [replace(r, dt=dt) for r in vrecords]
     unk = unknowns(params0, records, fidelity, fix)
     shots = [Shooting.of(r, segment_s, decimate) for r in records]
     warm = sum(len(sh.starts) for sh in shots) * segment_s > COARSE_ABOVE_S
