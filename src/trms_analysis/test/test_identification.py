@@ -234,7 +234,8 @@ def test_the_sampling_period_is_the_stamps_rate_not_their_median_step():
     stamps = np.delete(stamps, 7000)                        # one sample lost
     y = np.column_stack([0.1 * np.sin(k * 1e-3), np.zeros(n)])[np.arange(n) != 7000]
     rec = make_record('drifting', stamps, y, np.zeros((n - 1, 2)))
-    # off by the sawtooth's phase at the ends over the record's length (20 ppm here, and
-    # 50 ppm more if the lost sample were not counted)
-    assert abs(rec.dt - 1e-3) < 2.5e-8
+    # the slope through every stamp: within 3 ppm (the mean step is 20 ppm off here, and
+    # a lost sample not counted would add 50 ppm)
+    assert abs(rec.dt - 1e-3) < 3e-9
+    assert abs((stamps[-1] - stamps[0]) / (n - 1) - 1e6) > 1e1
     assert float(np.median(np.diff(stamps))) == 1_000_200.0

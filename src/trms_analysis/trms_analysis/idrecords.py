@@ -84,14 +84,21 @@ def read_record(path, name: str | None = None) -> Record:
     return make_record(name or path.name, ms, meas, u)
 
 
-def sample_period(steps: np.ndarray, median_ns: float) -> float:
-    """The sampling period (ns) from the stamps' steps: their time over the periods they
-    span, a step of 1.5 periods or more (lost samples) counting as its whole number of them.
-    Not the median step: a stamp that follows a device's clock with a bounded drift (the
-    bridge's) steps by a period and a bit, with a step back now and then, and the median of
-    such steps is the period and the bit (200 ppm: every time constant fitted 0.02 % off)."""
-    periods = np.where(steps < 1.5 * median_ns, 1.0, np.round(steps / median_ns))
-    return float(steps.sum() / periods.sum())
+def sample_period(stamps_ns: np.ndarray, median_ns: float) -> float:
+    """The sampling period (ns): the least-squares slope of the samples' stamps against their
+    sample numbers, lost samples counted (a step of 1.5 periods or more is its whole number
+    of them). Not the median step: a stamp that follows a device's clock through a drift
+    bound (the bridge's) steps by a period and the bound's 200 ppm, and back to the least
+    transport delay now and then, and that median is the period and the 200 ppm. Nor the
+    mean step, which carries the bound's phase at the record's two ends (5-30 ppm on the
+    plan's bags, at these data's precision a standard deviation of the fitted rates); the
+    slope through every stamp averages the phase out (within 2 ppm on them)."""
+    steps = np.diff(stamps_ns)
+    periods = np.where(steps < 1.5 * median_ns, 1, np.round(steps / median_ns))
+    index = np.concatenate([[0.0], np.cumsum(periods)])
+    t = (stamps_ns - stamps_ns[0]).astype(float)
+    x = index - index.mean()
+    return float((x * (t - t.mean())).sum() / (x * x).sum())
 
 
 def make_record(name: str, stamps_ns: np.ndarray, y: np.ndarray, u: np.ndarray) -> Record:
@@ -102,7 +109,7 @@ def make_record(name: str, stamps_ns: np.ndarray, y: np.ndarray, u: np.ndarray) 
     period_ns = float(np.median(steps))
     if period_ns <= 0:
         raise IdentificationError(f'{name}: the samples\' stamps do not increase')
-    dt = sample_period(steps, period_ns) * 1e-9
+    dt = sample_period(np.asarray(stamps_ns, np.int64), period_ns) * 1e-9
     if len(y) * dt < MIN_SECONDS:
         raise IdentificationError(f'{name}: {len(y) * dt:.2f} s of samples; identification '
                                   f'needs at least {MIN_SECONDS:g} s')

@@ -277,8 +277,9 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
     if max(dts) > min(dts) * (1.0 + RATE_TOLERANCE):
         raise IdentificationError('the bags are sampled at different rates '
                                   f'({", ".join(f"{d:.6g}" for d in sorted(set(dts)))} s)')
-    # one period for all: the records' own differ by their stamps' few ppm
-    dt = float(np.average(dts, weights=[len(r.y) for r in records + vrecords]))
+    # one period for all: the records' own differ by their stamps' few ppm, each known as
+    # well as a slope through its samples is (its variance as the cube of their number)
+    dt = float(np.average(dts, weights=[float(len(r.y)) ** 3 for r in records + vrecords]))
     records = [replace(r, dt=dt) for r in records]
     vrecords = [replace(r, dt=dt) for r in vrecords]
     unk = unknowns(params0, records, fidelity, fix)
