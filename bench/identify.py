@@ -23,7 +23,6 @@ judged on the measured angles. Prints JSON: per rig and a summary.
 """
 import argparse
 import json
-import math
 import shutil
 import subprocess
 import sys
@@ -41,6 +40,7 @@ from trms_studies.identify import (_GUARD as GUARD, PLAN, free_run_fit, identify
                                    plan_scenarios, write_plan)
 from trms_studies.reproduce import bound_failures
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
+from trms_bridge.calibration import AxisCalibration
 from trms_plant.params import PARAMETER_NAMES
 
 
@@ -166,10 +166,11 @@ def on_rig_path(d: dict) -> dict:
 
 def zeroed_at_rest(offset: float, counts_per_turn: int = 4096) -> float:
     """The pitch encoder's offset as a rig-path bag holds it: the bridge zeroes the encoder at
-    rest (the beam hanging at 0), taking the count it reads there (the device rounds an angle
-    to the nearest count), so what is left of the offset is its part below a count."""
-    res = 2.0 * math.pi / counts_per_turn
-    return offset - math.floor(offset / res + 0.5) * res
+    rest (the beam hanging at 0) on the count the device shows there
+    (:meth:`trms_bridge.calibration.AxisCalibration.counts`), so what is left of the offset is
+    its part below a count."""
+    encoder = AxisCalibration(counts_per_turn)
+    return offset - encoder.counts(offset) * encoder.rad_per_count
 
 
 def control_on_rig_path(rig_plant: dict, ident_dir: Path, law: str, work: Path) -> dict:

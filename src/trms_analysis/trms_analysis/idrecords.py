@@ -29,6 +29,7 @@ MEASUREMENT, APPLIED = '/trms/measurement', '/trms/applied_command'   # all it r
 LOCK_RANGE_RAD = 5e-3           # an axis whose measured angle spans less did not move
 MIN_SECONDS = 2.0               # a shorter record identifies nothing
 STOP_MARGIN_RAD = 0.05          # samples this near the default stops are left out
+GAP_PERIODS = 1.5               # a stamps' step of this many periods or more: samples lost
 
 
 class IdentificationError(RuntimeError):
@@ -94,7 +95,7 @@ def sample_period(stamps_ns: np.ndarray, median_ns: float) -> float:
     plan's bags, at these data's precision a standard deviation of the fitted rates); the
     slope through every stamp averages the phase out (within 2 ppm on them)."""
     steps = np.diff(stamps_ns)
-    periods = np.where(steps < 1.5 * median_ns, 1, np.round(steps / median_ns))
+    periods = np.where(steps < GAP_PERIODS * median_ns, 1, np.round(steps / median_ns))
     index = np.concatenate([[0.0], np.cumsum(periods)])
     t = (stamps_ns - stamps_ns[0]).astype(float)
     x = index - index.mean()
@@ -122,7 +123,7 @@ def make_record(name: str, stamps_ns: np.ndarray, y: np.ndarray, u: np.ndarray) 
     usable &= np.abs(y[:, 0]) < 1.2 - STOP_MARGIN_RAD
     usable &= np.abs(y[:, 1]) < 3.0 - STOP_MARGIN_RAD
     # a gap in the stamps (a lost sample) ends a span too
-    gap = np.concatenate([[False], steps > 1.5 * period_ns])
+    gap = np.concatenate([[False], steps >= GAP_PERIODS * period_ns])
     spans, start = [], None
     for k in range(len(y)):
         if usable[k] and not gap[k] and start is None:
