@@ -6,11 +6,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
 from trms_bringup.cli import main
-from trms_studies.identify import PLAN, write_plan
+from trms_analysis.identification import IMPERFECTIONS
+from trms_analysis.idrecords import make_record
+from trms_plant.model import TrmsPlant
+from trms_plant.params import PARAMETER_NAMES, PlantConfig
+from trms_studies.identify import PLAN, _noise_floor, free_run_fit, write_plan
 from trms_studies.identify_report import envelope
 from trms_bringup.scenario import load_scenario
 
@@ -47,6 +52,31 @@ def test_a_figure_s_line_keeps_every_extreme_of_a_long_record():
         assert inside.max() == seg.max() and inside.min() == seg.min()
     short = np.arange(10.0)
     assert envelope(short, short)[1] is short
+
+
+def test_a_free_run_of_the_rig_s_own_model_on_yaw_is_judged_at_the_noise():
+    """Nothing restores the yaw, so a free run carries any error of its initial rate to the
+    record's end: estimated from the first seconds alone, the rig's own parameters fitted
+    this PRBS on yaw at 99.56 % where the noise allows 99.78 %; from the whole record, at
+    it."""
+    plant = TrmsPlant(PlantConfig.from_mapping(dict(
+        parameter_set='feedback_33_949', fidelity='full', locked='pitch', noise_std=5e-4,
+        counts_per_turn=4096)), np.random.default_rng(2))
+    n = 20000
+    t = np.arange(n) * 1e-3
+    levels = np.random.default_rng(2).choice([-0.8, 0.8], size=40)
+    u2 = np.where(t < 1, 0.0, levels[(t // 0.5).astype(int)] + 0.4 * np.sin(1.3 * t))
+    y = np.empty((n, 2))
+    for k in range(n):
+        y[k] = plant.measure()
+        plant.step(t[k], 1e-3, 0.0, u2[k])
+    rec = make_record('yaw', np.arange(n, dtype=np.int64) * 1_000_000, y,
+                      np.column_stack([np.zeros(n), u2]))
+    truth = {p: getattr(plant.params, p) for p in PARAMETER_NAMES}
+    truth.update({k: 0.0 for k in IMPERFECTIONS})
+    fits, y_, _, _ = free_run_fit(rec, truth, 'full', 1.0, 1)
+    at_noise = 100.0 * (1.0 - _noise_floor(rec) / np.std(y_[:, 1]))
+    assert fits['yaw'] > at_noise - 0.05
 
 
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):

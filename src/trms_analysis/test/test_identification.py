@@ -6,6 +6,7 @@ import pytest
 from trms_analysis import identification as idf
 from trms_analysis.idfit import fit
 from trms_analysis.idrecords import IdentificationError, make_record
+from trms_analysis.idsignal import cubic_residuals, first_order
 from trms_plant.model import TrmsPlant
 from trms_plant.params import PARAMETER_NAMES, PlantConfig, load_parameter_set
 
@@ -239,3 +240,17 @@ def test_the_sampling_period_is_the_stamps_rate_not_their_median_step():
     assert abs(rec.dt - 1e-3) < 3e-9
     assert abs((stamps[-1] - stamps[0]) / (n - 1) - 1e6) > 1e1
     assert float(np.median(np.diff(stamps))) == 1_000_200.0
+
+
+@pytest.mark.parametrize('decay', [0.0, 0.5, 0.97, 0.999, 0.99999, 1.0])
+def test_the_first_order_recursion_and_the_local_cubic_are_scipy_s_filters(decay):
+    """The two filters identification runs in numpy (scipy.signal costs most of a second to
+    import) give scipy's results to rounding, across block joins and every decay a lag has."""
+    from scipy.signal import lfilter, savgol_filter
+    x = np.random.default_rng(4).normal(size=(7001, 2))
+    for col in x.T:
+        ref = lfilter([1.0], [1.0, -decay], col)
+        assert np.max(np.abs(first_order(col, decay) - ref)) <= 1e-13 * np.max(np.abs(ref))
+    y = np.cumsum(x, axis=0) * 1e-3
+    ref = (y - savgol_filter(y, 31, 3, axis=0))[15:-15]
+    assert np.max(np.abs(cubic_residuals(y, 31) - ref)) < 1e-12

@@ -33,13 +33,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import lfilter
 
 from trms_plant.dynamics import cross_reaction_rate, rotor_lag_step
 from trms_plant.model import actuator, make_stepper, simulate_batch
 from trms_plant.params import PARAMETER_NAMES, PlantParams
 
 from .idrecords import IdentificationError, Record
+from .idsignal import first_order
 
 IMPERFECTIONS = ('dead_zone_main', 'dead_zone_tail', 'voltage_offset_main',
                  'voltage_offset_tail', 'encoder_offset_pitch', 'input_delay')
@@ -287,7 +287,7 @@ class RotorLags:
             dt = self.shots[r].record.dt
             decay = rotor_lag_step(p, 1.0, 1.0, 0.0, 0.0, dt)[i]
             gain = rotor_lag_step(p, 0.0, 0.0, 1.0, 1.0, dt)[i]
-            return lfilter([0.0, gain], [1.0, -decay], v), decay
+            return np.concatenate([[0.0], first_order(gain * v[:-1], decay)]), decay
         return self._get(key, make)
 
     @staticmethod
@@ -312,7 +312,7 @@ class RotorLags:
             f = math.exp(c * dt)
             gain = (f - 1.0) / c
             drive = a * 0.5 * (forced[:-1] + forced[1:]) + b * np.diff(forced) / dt
-            response = np.concatenate([[0.0], lfilter([gain], [1.0, -f], drive)])
+            response = np.concatenate([[0.0], first_order(gain * drive, f)])
             # tau1 = decay^k drives the same filter with g decay^k: in closed form
             k = self.shots[r].starts.astype(float)
             g = gain * (a * 0.5 * (1.0 + decay) + b * (decay - 1.0) / dt)

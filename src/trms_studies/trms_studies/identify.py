@@ -30,6 +30,7 @@ from trms_analysis.identification import (GAUGE, IMPERFECTIONS, ROTOR_STARTS, Sh
                                           unknowns)
 from trms_analysis.idfit import covariance_at, fit
 from trms_analysis.idrecords import SEGMENT_S, IdentificationError, read_record
+from trms_analysis.idsignal import cubic_residuals
 from trms_common.config import config_dir, load_yaml
 from trms_engines.run_config import RunConfig
 from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
@@ -37,7 +38,6 @@ from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
 from .identify_report import figures, report_markdown
 
 TIGHT_PCT = 1.0                 # a 95 % half-width within this (%): identified, not loosely
-X0_SEGMENTS = 3                 # a free run's first state: fitted on this many segments
 RATE_TOLERANCE = 1e-3           # bags whose sampling periods differ by more: refused
 COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
 
@@ -131,31 +131,41 @@ def write_plan(out: Path, parameter_set: str = 'feedback_33_949', fidelity: str 
 
 
 def initial_state(record, values: dict, fidelity: str, segment_s: float, decimate: int):
-    """A record's first state for the identified model (its initial angles, rates and rotor
-    states fitted with the parameters held): (sample index, x0)."""
+    """A record's first state for the identified model: (sample index, x0), its initial
+    angles, rates and rotor states fitted with the parameters held to the whole record (as
+    MATLAB ``compare`` estimates a free run's initial condition). From the first seconds
+    alone, the yaw's initial rate carries their noise, and a free run of an axis nothing
+    restores integrates it: the fit then judged that start more than the model."""
     sh = Shooting.of(record, segment_s, decimate)
-    sh = replace(sh, starts=sh.starts[:X0_SEGMENTS])      # the record's first seconds
     start = {n: v for n, v in values.items() if '@' not in n}
     names = [f'{n}@0' for n in ROTOR_STARTS if not (fidelity == 'seed' and n == 'MR_0')]
     start.update({n: 0.0 for n in names})
     scale = {n: 0.1 for n in names}
     res = fit([sh], Unknowns(start, names, scale), fidelity, gauge=False,
               check_excited=False, max_iter=10)
-    v, loc = res.values, res.locals[0][0]
-    a = int(sh.starts[0])
-    rs = RotorLags([sh], fidelity).starts(0, v)
-    x = [float(np.mean(record.y[:, 0]) - v['encoder_offset_pitch']), 0.0,
+    return first_state(RotorLags([sh], fidelity), 0, res.values, res.locals[0][0])
+
+
+def first_state(rotors: RotorLags, r: int, values: dict, loc) -> tuple:
+    """(sample index, x0) of record ``r`` of ``rotors``' shots at its first segment's start:
+    the angles and rates ``loc`` of that segment (a locked axis at its mean), the rotor
+    states from the record's initial ones in ``values``."""
+    sh = rotors.shots[r]
+    record = sh.record
+    rs = rotors.starts(r, values)
+    x = [float(np.mean(record.y[:, 0]) - values['encoder_offset_pitch']), 0.0,
          float(np.mean(record.y[:, 1])), 0.0]
     q = 0
     for axis in record.free_axes:
         x[2 * axis], x[2 * axis + 1] = float(loc[q]), float(loc[q + 1])
         q += 2
-    return a, x + [float(rs[i][0]) for i in range(3)]
+    return int(sh.starts[0]), x + [float(rs[i][0]) for i in range(3)]
 
 
-def free_run_fit(record, values, fidelity, segment_s, decimate) -> tuple:
-    """(fit % per axis name, measured, simulated, first sample) of a free run of ``record``."""
-    a, x0 = initial_state(record, values, fidelity, segment_s, decimate)
+def free_run_fit(record, values, fidelity, segment_s, decimate, first=None) -> tuple:
+    """(fit % per axis name, measured, simulated, first sample) of a free run of ``record``
+    from ``first`` ((sample index, x0); default: :func:`initial_state`)."""
+    a, x0 = first or initial_state(record, values, fidelity, segment_s, decimate)
     yhat = simulate(record, values, x0, fidelity, start=a)
     y = record.y[a:]
     fits = {name: (nrmse_fit(y[:, i], yhat[:, i]) if i in record.free_axes else None)
@@ -184,9 +194,7 @@ def _noise_floor(record, window: int = 31) -> float:
     """The angles' measurement noise (rad), quantization included: their spread about a
     local cubic over ``window`` samples (the beam moves too slowly to leave anything else
     there), corrected for the cubic's four degrees of freedom."""
-    from scipy.signal import savgol_filter
-    y = record.y[:, list(record.free_axes)]
-    e = y - savgol_filter(y, window, 3, axis=0)
+    e = cubic_residuals(record.y[:, list(record.free_axes)], window)
     return float(np.sqrt(np.mean(e * e) * window / (window - 4)))
 
 
@@ -404,9 +412,14 @@ def _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
             params[n] = {'estimate': float(v.get(n, s)), 'ci95': None, 'start': s,
                          'identifiable': False, 'held_because': why}
     fits, vfits, curves = {}, {}, {}
-    for target, recs in ((fits, records), (vfits, vrecords)):
-        for r in recs:
-            f, y, yhat, a = free_run_fit(r, v, fidelity, segment_s, decimate)
+    # a fitted record's first state is the fit's own (its segments joined over the whole
+    # record); a validation record's is fitted to it, the parameters held
+    rotors = RotorLags(res.shots, fidelity)
+    firsts = [first_state(rotors, i, v, res.locals[i][0]) for i in range(len(records))]
+    for target, recs, first in ((fits, records, firsts),
+                                (vfits, vrecords, [None] * len(vrecords))):
+        for r, f0 in zip(recs, first):
+            f, y, yhat, a = free_run_fit(r, v, fidelity, segment_s, decimate, f0)
             target[r.name] = f
             every = max(1, len(y) // 2000)
             curves[r.name] = {'t': (r.t[a:][::every]).tolist(), 'y': y[::every].tolist(),
