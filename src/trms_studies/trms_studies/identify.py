@@ -133,9 +133,10 @@ def write_plan(out: Path, parameter_set: str = 'feedback_33_949', fidelity: str 
 def initial_state(record, values: dict, fidelity: str, segment_s: float, decimate: int):
     """A record's first state for the identified model: (sample index, x0), its initial
     angles, rates and rotor states fitted with the parameters held to the whole record (as
-    MATLAB ``compare`` estimates a free run's initial condition). From the first seconds
-    alone, the yaw's initial rate carries their noise, and a free run of an axis nothing
-    restores integrates it: the fit then judged that start more than the model."""
+    MATLAB ``compare`` estimates a free run's initial condition): first on the joined
+    segments, then as the free run itself (single shooting from there). From the first
+    seconds alone, the yaw's initial rate carries their noise, and a free run of an axis
+    nothing restores integrates it: the fit then judged that start more than the model."""
     sh = Shooting.of(record, segment_s, decimate)
     start = {n: v for n, v in values.items() if '@' not in n}
     names = [f'{n}@0' for n in ROTOR_STARTS if not (fidelity == 'seed' and n == 'MR_0')]
@@ -143,7 +144,14 @@ def initial_state(record, values: dict, fidelity: str, segment_s: float, decimat
     scale = {n: 0.1 for n in names}
     res = fit([sh], Unknowns(start, names, scale), fidelity, gauge=False,
               check_excited=False, max_iter=10)
-    return first_state(RotorLags([sh], fidelity), 0, res.values, res.locals[0][0])
+    # then the free run itself from there: one segment over the record's first span, so
+    # that no defect the joined segments kept is left for the free run to carry
+    s0, s1 = record.spans[0]
+    one = Shooting(record, np.array([s0]), (s1 - s0 - 1) // decimate * decimate, decimate)
+    loc = res.locals[0][:1] if sh.starts[0] == s0 else None
+    res = fit([one], Unknowns(dict(res.values), names, scale), fidelity, gauge=False,
+              check_excited=False, max_iter=10, locs=None if loc is None else [loc])
+    return first_state(RotorLags([one], fidelity), 0, res.values, res.locals[0][0])
 
 
 def first_state(rotors: RotorLags, r: int, values: dict, loc) -> tuple:
