@@ -3,6 +3,7 @@ plan's bags, judged afterwards.
 
 Usage: .venv/bin/python bench/identify.py [--rigs 10] [--seed 0] [--in-process] [--control]
        [--tune-budget N] [--rig-path] [--reuse | --refit] [--segment S] [--out DIR]
+       [--draws K]
 
 Each rig: the full-fidelity plant on the Feedback 33-949 set with every parameter multiplied
 by a seeded factor in [0.8, 1.2], the plan's noise and 4096-count encoders, a dead zone up to
@@ -19,7 +20,9 @@ ISMC with the shipped gains (and the same with the nominal Feedback set beside i
 ``--tune-budget N``, TSMC with its integral term and the gains ``trms tune`` finds on the
 identified model. ``--rig-path``: the plan recorded through the bridge and the device emulator
 (realtime, the emulator simulating the rig), and with ``--control`` case 4.3 run that way too,
-judged on the measured angles. Prints JSON: per rig and a summary.
+judged on the measured angles. Prints JSON: per rig and a summary. ``--draws K``: the
+intervals' honesty instead, each rig's plan under K noise draws of its own (in process),
+every error in standard deviations of its estimate.
 """
 import argparse
 import json
@@ -37,7 +40,7 @@ from trms_analysis import identification as idf
 from trms_analysis.idrecords import IdentificationError, make_record
 from trms_engines.engine import Engine
 from trms_studies.identify import (_GUARD as GUARD, PLAN, free_run_fit, identify,
-                                   plan_scenarios, write_plan)
+                                   identify_records, plan_scenarios, write_plan)
 from trms_studies.reproduce import bound_failures
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_bridge.calibration import AxisCalibration
@@ -115,7 +118,8 @@ def judge(rep: dict, truth: dict) -> dict:
             t, e = truth[n], p['estimate']
             err = round(e) - t if n == 'input_delay' else e - t
             out[n] = {'error': err, 'inside_ci95': p['ci95'][0] <= t <= p['ci95'][1],
-                      'identifiable': p['identifiable']}
+                      'identifiable': p['identifiable'],
+                      'sigmas': sigmas(e - t, *p['ci95'])}
             continue
         combo = {k: int(v) if float(v).is_integer() else v for k, v in p['exponents'].items()}
         t = idf.combination_value(combo, truth)
@@ -124,8 +128,34 @@ def judge(rep: dict, truth: dict) -> dict:
         # the interval of the combination: the parameter's, times the held factors
         lo, hi = sorted(c * e / p['estimate'] for c in p['ci95'])
         out[n] = {'combination': p['combination'], 'error_pct': 100.0 * (e / t - 1.0),
-                  'inside_ci95': lo <= t <= hi, 'identifiable': p['identifiable']}
+                  'inside_ci95': lo <= t <= hi, 'identifiable': p['identifiable'],
+                  'sigmas': sigmas(e - t, lo, hi)}
     return out
+
+
+def sigmas(error: float, lo: float, hi: float) -> float | None:
+    """An error in standard deviations of its estimate (the 95 % interval's half-width over
+    1.96)."""
+    return 1.96 * 2.0 * error / (hi - lo) if hi > lo else None
+
+
+def noise_draws(seed: int, draws: int, work: Path) -> dict:
+    """The intervals' honesty on one rig: its plan recorded in process under ``draws`` noise
+    draws of their own (seeds 7000 + 10 d ...), each identified and judged. Honest 95 %
+    intervals leave errors of rms 1 standard deviation and 5 % of the truths outside."""
+    plant, truth = draw_rig(seed)
+    zs = []
+    for d in range(draws):
+        scns = plan_scenarios(plant=plant, seed=7000 + 10 * d)
+        recs = {n: record_in_process(x) for n, x in scns.items() if n.startswith('id_')}
+        rep = identify_records(list(recs.values()), work / f'rig{seed}_draw{d}')
+        zs.append({n: e['sigmas'] for n, e in judge(rep, truth).items()
+                   if n != 'input_delay' and e['sigmas'] is not None})
+    flat = np.array([z for row in zs for z in row.values()])
+    return {'rig': seed, 'draws': draws, 'sigmas': zs,
+            'rms_sigmas': float(np.sqrt(np.mean(flat ** 2))),
+            'outside_ci95_pct': float(100.0 * np.mean(np.abs(flat) > 1.96)),
+            'outside_per_draw': [sum(abs(z) > 1.96 for z in row.values()) for row in zs]}
 
 
 def control(rig_plant: dict, ident_dir: Path | None, law: str, gains: str | None = None,
@@ -258,15 +288,13 @@ def one_rig(seed: int, work: Path, graph: bool, with_control: bool, tune_budget:
         rep = identify([bags[n] for n, *_ in PLAN if n.startswith('id_')], rig / 'identified',
                        validate=[bags[n] for n, *_ in PLAN if n.startswith('val')], **seg)
     else:
-        from trms_studies import identify as ident_mod
         scns = plan_scenarios(plant=plant, seed=NOISE_SEED * (seed + 1))
         recs = {n: record_in_process(d) for n, d in scns.items()}
         record_s = time.perf_counter() - t0
         t1 = time.perf_counter()
-        rep = ident_mod.identify_records([recs[n] for n in recs if n.startswith('id_')],
-                                         rig / 'identified',
-                                         validate=[recs[n] for n in recs if n.startswith('val')],
-                                         **seg)
+        rep = identify_records([recs[n] for n in recs if n.startswith('id_')],
+                               rig / 'identified',
+                               validate=[recs[n] for n in recs if n.startswith('val')], **seg)
     ident_s = 0.0 if reused else time.perf_counter() - t1
     values = {n: p['estimate'] for n, p in rep['parameters'].items()}
     judged = truth
@@ -371,8 +399,15 @@ def main():
                     help='the fit\'s shooting segments (s; default: trms identify\'s)')
     ap.add_argument('--reuse', action='store_true',
                     help='take the identification of a rig already in --out (its report.json)')
+    ap.add_argument('--draws', type=int, default=0,
+                    help='the intervals\' honesty instead: each rig under this many noise '
+                         'draws, in process')
     args = ap.parse_args()
     work = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix='trms-identify-'))
+    if args.draws:
+        print(json.dumps([noise_draws(s, args.draws, work)
+                          for s in range(args.seed, args.seed + args.rigs)], indent=1))
+        return
     rigs = []
     for s in range(args.seed, args.seed + args.rigs):
         rigs.append(one_rig(s, work, not args.in_process, args.control, args.tune_budget,

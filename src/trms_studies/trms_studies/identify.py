@@ -232,10 +232,12 @@ def whole_delay(res, shots, scale: dict, fidelity: str, progress, max_iter: int,
     """The fit ``res`` (its delay continuous) again at whole delays, the best kept: a rig's
     delay is whole periods, and a fraction would linger in the rotor lags. The continuous
     estimate only brackets it (it can sit past the midpoint, or a whole period off: one rig
-    of ten came out 1.45 for 2, another 1.13): the rest is fitted roughly at the two whole
-    numbers around it, then outwards from the better one while the cost falls, and the best
-    fitted to convergence (``rough``: roughly too, a start for a finer fit). Its interval is
-    the continuous fit's."""
+    of ten came out 1.45 for 2, another 1.13): the rest is fitted at the two whole numbers
+    around it, then outwards from the better one while the cost falls, and the best kept
+    (``rough``: fitted roughly once more from there, a start for a finer fit). Its interval
+    is the continuous fit's. Each whole delay is fitted to convergence before the costs are
+    compared: a period of delay moves the cost by a few units of chi-square, less than a
+    rough fit leaves (fitted roughly, one rig in ten chose 0 for 1)."""
     sd = res.std().get('input_delay')          # none if the fit held it
     d = res.values['input_delay']
     free = [n for n in res.unknowns.free if n != 'input_delay']
@@ -244,7 +246,7 @@ def whole_delay(res, shots, scale: dict, fidelity: str, progress, max_iter: int,
     def at(whole: int):
         again = Unknowns(dict(res.values, input_delay=float(whole)), free, scale)
         return fit(shots, again, fidelity, progress=progress, gauge=False, check_excited=False,
-                   locs=res.locals, max_iter=max_iter, rough=True)
+                   locs=res.locals, max_iter=max_iter)
     lo = max(0, math.floor(d))
     for whole in (lo, max(math.ceil(d), lo + 1)):
         tried[whole] = at(whole)
