@@ -237,7 +237,7 @@ def whole_delay(res, shots, scale: dict, fidelity: str, progress, max_iter: int,
     (``rough``: fitted roughly once more from there, a start for a finer fit). Its interval
     is the continuous fit's. Each whole delay is fitted to convergence before the costs are
     compared: a period of delay moves the cost by a few units of chi-square, less than a
-    rough fit leaves (fitted roughly, one rig in ten chose 0 for 1)."""
+    rough fit leaves (compared rough, the delay was a period off in 4 of 40 noise draws)."""
     sd = res.std().get('input_delay')          # none if the fit held it
     d = res.values['input_delay']
     free = [n for n in res.unknowns.free if n != 'input_delay']
