@@ -12,7 +12,7 @@ import yaml
 
 from trms_bringup.cli import main
 from trms_analysis.identification import IMPERFECTIONS
-from trms_analysis.idrecords import make_record
+from trms_analysis.idrecords import record_of_plant
 from trms_plant.model import TrmsPlant
 from trms_plant.params import PARAMETER_NAMES, PlantConfig
 from trms_studies.identify import PLAN, _noise_floor, free_run_fit, write_plan
@@ -66,12 +66,7 @@ def test_a_free_run_of_the_rig_s_own_model_on_yaw_is_judged_at_the_noise():
     t = np.arange(n) * 1e-3
     levels = np.random.default_rng(2).choice([-0.8, 0.8], size=40)
     u2 = np.where(t < 1, 0.0, levels[(t // 0.5).astype(int)] + 0.4 * np.sin(1.3 * t))
-    y = np.empty((n, 2))
-    for k in range(n):
-        y[k] = plant.measure()
-        plant.step(t[k], 1e-3, 0.0, u2[k])
-    rec = make_record('yaw', np.arange(n, dtype=np.int64) * 1_000_000, y,
-                      np.column_stack([np.zeros(n), u2]))
+    rec, _ = record_of_plant('yaw', plant, np.column_stack([np.zeros(n), u2]))
     truth = {p: getattr(plant.params, p) for p in PARAMETER_NAMES}
     truth.update({k: 0.0 for k in IMPERFECTIONS})
     fits, y_, _, _ = free_run_fit(rec, truth, 'full', 1.0, 1)

@@ -5,7 +5,7 @@ import pytest
 
 from trms_analysis import identification as idf
 from trms_analysis.idfit import fit
-from trms_analysis.idrecords import IdentificationError, make_record
+from trms_analysis.idrecords import IdentificationError, make_record, record_of_plant
 from trms_analysis.idsignal import cubic_residuals, first_order
 from trms_plant.model import TrmsPlant
 from trms_plant.params import PARAMETER_NAMES, PlantConfig, load_parameter_set
@@ -26,15 +26,11 @@ def pitch_record(seconds=12.0, fidelity='seed', **plant):
     t = np.arange(n) * 1e-3
     u1 = np.where(t < 1, 0.0, np.select([t < 4, t < 7, t < 9], [0.8, 1.4, -0.9], 0.4))
     u1 = u1 + np.where(t > 1, 0.3 * np.sin(2.1 * t) + 0.2 * np.sin(5.3 * t), 0.0)
-    y = np.empty((n, 2))
-    for k in range(n):
-        y[k] = plant_.measure()
-        plant_.step(t[k], 1e-3, u1[k], 0.0)
-    u = np.column_stack([u1, np.zeros(n)])
+    rec, _ = record_of_plant('pitch', plant_, np.column_stack([u1, np.zeros(n)]))
     truth = {p: getattr(plant_.params, p) for p in PARAMETER_NAMES}
     truth.update(dead_zone_main=0.12, dead_zone_tail=0.0, voltage_offset_main=0.03,
                  voltage_offset_tail=0.0, encoder_offset_pitch=0.02, input_delay=0.0)
-    return make_record('pitch', (np.arange(n) * 1_000_000).astype(np.int64), y, u), truth
+    return rec, truth
 
 
 @pytest.fixture(scope='module')
@@ -254,3 +250,4 @@ def test_the_first_order_recursion_and_the_local_cubic_are_scipy_s_filters(decay
     y = np.cumsum(x, axis=0) * 1e-3
     ref = (y - savgol_filter(y, 31, 3, axis=0))[15:-15]
     assert np.max(np.abs(cubic_residuals(y, 31) - ref)) < 1e-12
+

@@ -138,3 +138,17 @@ def make_record(name: str, stamps_ns: np.ndarray, y: np.ndarray, u: np.ndarray) 
         raise IdentificationError(f'{name}: no span of a second with angles and applied '
                                   'voltages within the stops')
     return Record(name, np.asarray(y, float), np.asarray(u, float), dt, locked, spans)
+
+
+def record_of_plant(name: str, plant, u: np.ndarray, dt: float = 1e-3) -> tuple:
+    """A record of a simulated experiment: ``plant`` (a :class:`trms_plant.model.TrmsPlant`,
+    its own noise and encoders) measured, then stepped, under the voltages ``u`` (n, 2), one
+    row per period ``dt``: (record, the plant's true state before each sample (n, 7)). For
+    studies and tests with a known truth; identification itself reads bags."""
+    y, states = np.empty((len(u), 2)), np.empty((len(u), 7))
+    for k in range(len(u)):
+        states[k] = plant.x
+        y[k] = plant.measure()
+        plant.step(k * dt, dt, float(u[k, 0]), float(u[k, 1]))
+    stamps = np.arange(len(u), dtype=np.int64) * int(round(dt * 1e9))
+    return make_record(name, stamps, y, u), states
