@@ -251,3 +251,36 @@ def test_the_first_order_recursion_and_the_local_cubic_are_scipy_s_filters(decay
     ref = (y - savgol_filter(y, 31, 3, axis=0))[15:-15]
     assert np.max(np.abs(cubic_residuals(y, 31) - ref)) < 1e-12
 
+
+def test_a_span_that_starts_at_rest_leaves_the_gauss_newton_step_sane():
+    """The yaw at rest sits inside its Coulomb friction's smoothing, where its initial rate
+    dies within milliseconds: the rate's column is tiny there and grows a hundredfold out of
+    it. Left free, the undamped Gauss-Newton step from the truth itself moved that rate by a
+    tenth of a rad/s and raised the cost a thousandfold (so the damping stayed high and the
+    fit crawled short of its optimum); held at rest, the step stays near the truth."""
+    from trms_analysis import idfit
+    from trms_analysis.idnormal import lm_step, normal_equations
+    plant = TrmsPlant(PlantConfig.from_mapping(dict(
+        parameter_set='feedback_33_949', fidelity='full', noise_std=5e-4,
+        counts_per_turn=4096)), np.random.default_rng(2))
+    n = 6000
+    t = np.arange(n) * 1e-3
+    on = t >= 2.0                   # both rotors off for two seconds: the beam at rest
+    u = np.column_stack([np.where(on, 0.6 * np.sin(2.3 * t) + 0.4 * np.sin(5.1 * t), 0.0),
+                         np.where(on, 0.5 * np.sin(3.1 * t) + 0.4 * np.sin(7.3 * t), 0.0)])
+    rec, states = record_of_plant('rest', plant, u)
+    fixed = [p for p in list(PARAMETER_NAMES) + list(idf.IMPERFECTIONS)
+             if p not in ('b2', 'B1phi', 'B2phi')]
+    unk = idf.unknowns(plant.params, [rec], 'full', fix=fixed)
+    sh = idf.Shooting.of(rec, 1.0, 1)
+    prob = idfit._Problem([sh], unk, 'full', 1e-3, True)
+    delta = np.zeros(len(unk.free))
+    locs = [states[sh.starts, :4]]                  # the truth's, the first segment at rest
+    lin = prob.linearize(delta, locs)
+    cost = idfit._cost([(blk[0], blk[3]) for blk in lin])
+    locs, cost, lin = prob.at_rest(lin, delta, locs, cost)
+    dg, dl = lm_step(normal_equations(lin, len(unk.free), prob.hold), 0.0, locs, delta,
+                     np.full(len(delta), -np.inf))
+    after = idfit._cost(prob.residuals(delta + dg, [lc + d for lc, d in zip(locs, dl)]))
+    assert abs(dl[0][0, 3]) < 1e-3, dl[0][0]
+    assert after < 1.1 * cost, (cost, after)

@@ -50,7 +50,6 @@ GAUGE = ('I1', 'I2', 'K1', 'K2', 'T11', 'T21')
 # scales of the absolute (not relative) unknowns: V, rad, rad/s, rotor state
 _SCALE = {'dead_zone': 0.1, 'voltage_offset': 0.1, 'encoder_offset': 0.01, 'tau': 0.1,
           'MR': 0.01, 'input': 1.0}
-RANK_TOL = 1e-6                 # |R_ii| / |R_00| below this: a direction the data leave flat
 FD_STEP = 1e-6
 
 

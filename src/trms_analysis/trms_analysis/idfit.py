@@ -5,7 +5,8 @@ and what it held and why. The residuals are the measured angles minus the model'
 (:func:`trms_analysis.identification.simulate_segments`) at every ``decimate``-th sample;
 their Jacobian is by forward differences, every column one more column of the model's
 batch. The segments' initial states are eliminated from the normal equations (Schur
-complement), so a step costs one solve of the size of the global unknowns.
+complement), so a step costs one solve of the size of the global unknowns. A span that starts
+at rest has its first segment's initial rate held there (:data:`AT_REST`).
 
 The covariance of the estimate is the larger, per parameter, of the classical
 ``sigma^2 (J'J)^-1`` and the cluster-robust one with the segments as clusters (the residuals
@@ -17,11 +18,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import qr
-
-from .identification import (FD_STEP, GAUGE, RANK_TOL, RotorLags, Unknowns,
-                             simulate_segments, symmetries)
-from .idnormal import covariance, inverse, lm_step, normal_equations
+from .identification import (FD_STEP, GAUGE, RotorLags, Unknowns, simulate_segments,
+                             symmetries)
+from .idnormal import covariance, flat_directions, inverse, lm_step, normal_equations
 from .idrecords import IdentificationError
 
 # The continuity defects' weights (residual rad per rad, and per rad/s, of a segment's last
@@ -39,6 +38,14 @@ POOR = 0.5                      # a 95 % half-width above this share of the scal
 LOWER = {'dead_zone_main': 0.0, 'dead_zone_tail': 0.0, 'input_delay': 0.0}
 STEP_OF_STD = 0.05              # a step below this share of every standard deviation: converged
 CHI2_STEP = 0.1                 # a step that lowers chi-square by less: converged
+# A segment that starts a span at rest, held by its Coulomb friction: inside the friction's
+# smoothing (|rate| below coulomb_velocity) a rate dies within I coulomb_velocity / B2 (2 ms
+# on the Feedback yaw), where moving it lasts the viscous time I / B1 (0.2 s). Its effect on
+# the angles (rms over the segment, rad per rad/s) is then below AT_REST s: its column says
+# nothing the fit can use, and its Gauss-Newton step is wild (a tenth of a rad/s, out of the
+# smoothing, where its effect grows a hundredfold), so the damping stays high and the globals
+# crawl. It is held there.
+AT_REST = 0.01
 EXCITED_RAD = 1e-5              # rms angle change per unit of a parameter below this: unexcited
 # Once a step lowers the cost by less than CHORD_BELOW of it (the fit crawling along a valley,
 # the linearization hardly changing from step to step), the next steps keep the Jacobian and
@@ -96,6 +103,11 @@ class _Problem:
         self.evaluations = 0
         self.skip = None        # per Jacobian column, the records it does not change
         self.rotors = RotorLags(shots, fidelity)
+        self.hold = None        # per record (S, q): the initial states held (at rest)
+        # per record (S,): the segments whose initial rate nothing but their own angles tells,
+        # those that start a span of joined segments (none unless ``joined``)
+        self.heads = [np.concatenate([[joined], (np.diff(sh.starts) != sh.length) & joined])
+                      for sh in shots]
 
     def predict(self, delta, locs, jacobian: bool):
         """The segments' simulated angles and last states at the unknowns ``delta`` (in the
@@ -161,21 +173,76 @@ class _Problem:
             out.append((r, G, L, c, Gc, Lc, w, k))
         return out
 
+    def at_rest(self, lin: list, delta, locs: list, cost: float) -> tuple:
+        """Set to 0 and hold the initial rates of the segments that start a span at rest.
+        Each such rate out of the friction's smoothing is set to 0 where that lowers its
+        segment's share of the cost (read off noisy angles, or left by a fit whose parameters
+        were far off, a rate at rest sits out there, where its effect grows as its square and
+        the fit cannot bring it in); then each inside the smoothing whose effect on the
+        angles is below :data:`AT_REST` is held (:attr:`hold`, for the rest of the fit).
+        Returns (locs, cost, lin), linearized again where a rate was set."""
+        if self.hold is None:
+            self.hold = [np.zeros(lc.shape, bool) for lc in locs]
+        rates = [(np.arange(lc.shape[1]) % 2 == 1) & head[:, None]
+                 for lc, head in zip(locs, self.heads)]
+        out = [r & ~h & (np.abs(lc) >= self.coulomb_velocity)
+               for r, h, lc in zip(rates, self.hold, locs)]
+        if any(o.any() for o in out):
+            locs, cost, lin = self._to_rest(out, lin, delta, locs, cost)
+        for i, (blk, r, lc) in enumerate(zip(lin, rates, locs)):
+            effect = np.sqrt((blk[2] * blk[2]).mean(axis=1))             # (S, q)
+            self.hold[i] = self.hold[i] | (r & (np.abs(lc) < self.coulomb_velocity)
+                                           & (effect < AT_REST))
+        return locs, cost, lin
+
+    def _to_rest(self, found: list, lin: list, delta, locs: list, cost: float) -> tuple:
+        """:meth:`at_rest`'s rates ``found`` set to 0 in the segments whose share of the cost
+        that lowers, if the cost falls: (locs, cost, lin)."""
+        before = self._shares([(blk[0], blk[3]) for blk in lin])
+        trial = [np.where(f, 0.0, lc) for f, lc in zip(found, locs)]
+        # the segment's other initial states follow the rate to 0 (a Gauss-Newton step of
+        # theirs on the residuals there): a rate read off noisy angles went with an angle
+        trial = [_follow(blk[2], r, f, t) for blk, (r, _), f, t in
+                 zip(lin, self.residuals(delta, trial), found, trial)]
+        after = self._shares(self.residuals(delta, trial))
+        rest = [f & (a < b)[:, None] for f, a, b in zip(found, after, before)]
+        if not any(r.any() for r in rest):
+            return locs, cost, lin
+        trial = [np.where(r.any(axis=1, keepdims=True), t, lc)
+                 for r, t, lc in zip(rest, trial, locs)]
+        new = _cost(self.residuals(delta, trial))
+        if new >= cost:
+            return locs, cost, lin
+        return trial, new, self.linearize(delta, trial)
+
+    def _shares(self, res) -> list:
+        """Per record, each segment's share of the squared residuals: its angles' and the
+        continuity defects at its two ends."""
+        out = []
+        for (r, c), k in zip(res, self.links):
+            share = (r * r).sum(axis=1)
+            d = (c * c).sum(axis=1)
+            np.add.at(share, k, d)
+            np.add.at(share, k + 1, d)
+            out.append(share)
+        return out
+
+
+def _follow(L: np.ndarray, r: np.ndarray, found: np.ndarray, locs: np.ndarray) -> np.ndarray:
+    """``locs`` (S, q) with, in each segment with a ``found`` rate, the other initial states
+    moved by their Gauss-Newton step on its residuals ``r`` (S, n), their columns ``L``
+    (S, n, q)."""
+    out = locs.copy()
+    for s in np.flatnonzero(found.any(axis=1)):
+        free = ~found[s]
+        step, *_ = np.linalg.lstsq(L[s][:, free], -r[s], rcond=None)
+        out[s, free] += step
+    return out
+
 
 def _cost(res) -> float:
     """Half the sum of squares of (residuals, defects) pairs."""
     return 0.5 * float(sum((r * r).sum() + (c * c).sum() for r, c in res))
-
-
-def flat_directions(A: np.ndarray, names: list, tol: float = RANK_TOL) -> list:
-    """The unknowns a pivoted QR of the scaled normal matrix puts past its numerical rank."""
-    d = np.sqrt(np.maximum(np.diag(A), 1e-300))
-    As = A / np.outer(d, d)
-    w, V = np.linalg.eigh(As)
-    R_half = (V * np.sqrt(np.maximum(w, 0.0))).T                   # As = R_half' R_half
-    _, R, piv = qr(R_half, pivoting=True, mode='economic')
-    diag = np.abs(np.diag(R))
-    return [names[piv[i]] for i in range(len(piv)) if diag[i] < tol * diag[0]]
 
 
 def _links(sh) -> np.ndarray:
@@ -271,7 +338,7 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         locs = [sh.local_start(unk.start['encoder_offset_pitch']) for sh in shots]
     lin = prob.linearize(delta, locs)
     P = len(unk.free)
-    nrm = normal_equations(lin, P)
+    nrm = normal_equations(lin, P, prob.hold)
     n_res = sum(blk[0].size for blk in lin)
     n_links = sum(blk[3].size for blk in lin)
     if check_excited:
@@ -289,12 +356,13 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
         prob.unk, prob.skip, delta = unk, None, delta[keep]
         lin = prob.linearize(delta, locs)
         P = len(unk.free)
-        nrm = normal_equations(lin, P)
+        nrm = normal_equations(lin, P, prob.hold)
     delta, locs, cost, lin, nrm, converged, steps = _descend(
         prob, lin, nrm, delta, locs, n_res, max_iter, rough, progress)
     # the continuity defects are constraints more than observations: each one takes back
     # the degree of freedom of the initial state it ties
-    dof = max(n_res + n_links - P - sum(lc.size for lc in locs), 1)
+    dof = max(n_res + n_links - P - sum(lc.size for lc in locs)
+              + sum(int(h.sum()) for h in prob.hold or ()), 1)
     cov, sigma2 = covariance(nrm, cost, dof)
     return FitResult(unk.values(delta), unk, cov, held, converged, steps,
                      prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
@@ -307,6 +375,8 @@ def _descend(prob, lin, nrm, delta, locs, n_res: int, max_iter: int, rough: bool
     lin, nrm, converged, steps), lin and nrm at the estimate's own point."""
     unk, P = prob.unk, len(prob.unk.free)
     cost = _cost([(blk[0], blk[3]) for blk in lin])
+    locs, cost, lin = prob.at_rest(lin, delta, locs, cost)
+    nrm = normal_equations(lin, P, prob.hold)
     # it: the linearizations (at most max_iter), steps: the iterations (chords too)
     lam, converged, it, steps, chords = 1e-3, False, min(max_iter, 1), 0, 0
     # the unknowns that cannot go below 0 (a dead zone, the delay): their steps stop there
@@ -347,16 +417,17 @@ def _descend(prob, lin, nrm, delta, locs, n_res: int, max_iter: int, rough: bool
         if crawl and not small and chords < CHORD_MAX:
             # a chord step: the Jacobian kept, the residuals the step's own
             lin = [(r, *blk[1:3], c, *blk[4:]) for (r, c), blk in zip(blocks, lin)]
-            nrm = normal_equations(lin, P)
+            nrm = normal_equations(lin, P, prob.hold)
             chords += 1
             continue
         if small and not chords or it == max_iter:
             lin = prob.linearize(delta, locs)       # the estimate's own, for its covariance
-            nrm = normal_equations(lin, P)
+            nrm = normal_equations(lin, P, prob.hold)
             converged = small and not chords
             break
         lin = prob.linearize(delta, locs)
-        nrm = normal_equations(lin, P)
+        locs, cost, lin = prob.at_rest(lin, delta, locs, cost)
+        nrm = normal_equations(lin, P, prob.hold)
         if chords:                  # the chords' damping is not the fresh Jacobian's
             lam = min(lam, fresh_lam)
         it, chords = it + 1, 0

@@ -2,15 +2,17 @@
 (:mod:`trms_analysis.idfit`): assembled from the linearized residuals (:func:`normal_equations`),
 the segments' initial states eliminated (Schur complement, :meth:`Normal.schur`), the damped
 step with the unknowns that cannot go below a floor held there (:func:`lm_step`), and the
-estimate's covariance, classical and cluster-robust (:func:`covariance`).
+estimate's covariance, classical and cluster-robust (:func:`covariance`), and the directions
+the data leave flat (:func:`flat_directions`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solveh_banded
+from scipy.linalg import qr, solveh_banded
 
+RANK_TOL = 1e-6                 # |R_ii| / |R_00| below this: a direction the data leave flat
 HAC_LAGS = 3                    # segments over which the robust covariance correlates errors
 
 
@@ -68,12 +70,15 @@ def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.linalg.lstsq(M, b, rcond=None)[0]
 
 
-def normal_equations(lin: list, P: int) -> Normal:
+def normal_equations(lin: list, P: int, hold=None) -> Normal:
     """Assemble :class:`Normal` of ``P`` global unknowns from the fit's linearized blocks (per
     record: residuals, their Jacobians in the globals and the initial states, the continuity
     defects and theirs, the defects' weights and the segments they end): each segment's
     angles touch the globals and its own initial state; each continuity defect the globals
-    and the initial states of the two segments it joins (its score the segment's it ends)."""
+    and the initial states of the two segments it joins (its score the segment's it ends).
+    ``hold``: per record (S, q) booleans, the initial states held where they are (their rows
+    and columns decoupled, their gradient 0: a step leaves them, the covariance takes them
+    as known)."""
     offsets, n = [], P
     for blk in lin:
         offsets.append(n)
@@ -115,6 +120,11 @@ def normal_equations(lin: list, P: int) -> Normal:
         scores[row + seg[:-1, None], idx[1:]] = nxt[:-1]
         scores[row:row + S, :P] = gs
         row += S
+    if hold is not None and any(h.any() for h in hold):
+        idx = np.concatenate([o + np.flatnonzero(h.ravel()) for o, h in zip(offsets, hold)])
+        diag = np.maximum(N[idx, idx], 1e-300)
+        N[idx, :], N[:, idx], scores[:, idx] = 0.0, 0.0, 0.0
+        N[idx, idx] = diag
     records = np.concatenate([np.full(blk[2].shape[0], i) for i, blk in enumerate(lin)])
     band = max(2 * blk[2].shape[2] - 1 for blk in lin) if lin else 0
     return Normal(N, scores.sum(axis=0), scores, P, offsets, records, band)
@@ -175,3 +185,14 @@ def inverse(M: np.ndarray) -> np.ndarray:
         return np.linalg.inv(M)
     except np.linalg.LinAlgError:
         return np.linalg.pinv(M)
+
+
+def flat_directions(A: np.ndarray, names: list, tol: float = RANK_TOL) -> list:
+    """The unknowns a pivoted QR of the scaled normal matrix puts past its numerical rank."""
+    d = np.sqrt(np.maximum(np.diag(A), 1e-300))
+    As = A / np.outer(d, d)
+    w, V = np.linalg.eigh(As)
+    R_half = (V * np.sqrt(np.maximum(w, 0.0))).T                   # As = R_half' R_half
+    _, R, piv = qr(R_half, pivoting=True, mode='economic')
+    diag = np.abs(np.diag(R))
+    return [names[piv[i]] for i in range(len(piv)) if diag[i] < tol * diag[0]]
