@@ -74,6 +74,37 @@ def test_a_free_run_of_the_rig_s_own_model_on_yaw_is_judged_at_the_noise():
     assert fits['yaw'] > at_noise - 0.05
 
 
+def test_the_newton_step_in_the_delay_points_from_a_period_off_to_the_rig_s_delay():
+    """With more than a minute of data the whole delay is walked on a third of the segments,
+    where a period moves the cost by a few units of chi-square. A fit whose whole delay is a
+    period off leaves the delay's undamped Gauss-Newton step (the delay freed at the
+    estimate) pointing at the rig's delay by more than the threshold at which trms identify
+    walks the delay again on all the data; at the rig's own delay, less."""
+    from trms_analysis import identification as idf
+    from trms_analysis.idfit import covariance_at, fit
+    from trms_studies.identify import DELAY_RECHECK
+    plant = TrmsPlant(PlantConfig.from_mapping(dict(
+        parameter_set='feedback_33_949', fidelity='seed', locked='yaw', noise_std=5e-4,
+        perturbation={'b1': -0.12, 'T10': -0.1}, input_delay=2)), np.random.default_rng(3))
+    t = np.arange(40000) * 1e-3
+    u1 = np.where(t < 1, 0.0, np.select([t % 12 < 4, t % 12 < 7, t % 12 < 9], [0.8, 1.4, -0.9],
+                                        0.4) + 0.3 * np.sin(2.1 * t) + 0.2 * np.sin(5.3 * t))
+    rec, _ = record_of_plant('pitch', plant, np.column_stack([u1, np.zeros_like(u1)]))
+    shots = [idf.Shooting.of(rec, 1.0, 2)]
+    yaw = ('I2', 'a2', 'b2', 'B1phi', 'B2phi', 'K2', 'T20', 'T21', 'Kc', 'Tp', 'T0', 'Kgy', 'H',
+           'dead_zone_tail', 'voltage_offset_tail', 'input_delay')
+    step = {}
+    for whole in (1, 2, 3):
+        unk = idf.unknowns(plant.params, [rec], 'seed', fix=yaw)
+        unk.start['input_delay'] = float(whole)
+        res = fit(shots, unk, 'seed')
+        free = idf.Unknowns(dict(res.values), list(res.unknowns.free) + ['input_delay'],
+                            unk.scale)
+        step[whole] = covariance_at(shots, free, 'seed', res.locals).newton['input_delay']
+    assert step[1] > DELAY_RECHECK and step[3] < -DELAY_RECHECK, step
+    assert abs(step[2]) < DELAY_RECHECK, step
+
+
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / 'out'
     assert main(['identify', str(tmp_path / 'nothing'), '--out', str(out)]) == 1

@@ -75,6 +75,9 @@ class FitResult:
     locals: list
     residuals: list = field(default_factory=list)
     earlier_std: dict = field(default_factory=dict)
+    # each free unknown's undamped Gauss-Newton step from the estimate, in its own units
+    # (where the linearization there puts the optimum)
+    newton: dict = field(default_factory=dict)
 
     def std(self) -> dict:
         """Each free unknown's standard deviation, in its own units (and those of the
@@ -364,9 +367,11 @@ def _fit(shots, unk, fidelity, max_iter, coulomb_velocity, gauge, check_excited,
     dof = max(n_res + n_links - P - sum(lc.size for lc in locs)
               + sum(int(h.sum()) for h in prob.hold or ()), 1)
     cov, sigma2 = covariance(nrm, cost, dof)
+    step, _ = lm_step(nrm, 0.0, locs, delta, np.full(P, -np.inf))
     return FitResult(unk.values(delta), unk, cov, held, converged, steps,
                      prob.evaluations, cost, math.sqrt(sigma2), shots, locs,
-                     [blk[0] for blk in lin])
+                     [blk[0] for blk in lin],
+                     newton={n: float(d * unk.scale[n]) for n, d in zip(unk.free, step)})
 
 
 def _descend(prob, lin, nrm, delta, locs, n_res: int, max_iter: int, rough: bool, progress):

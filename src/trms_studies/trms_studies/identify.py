@@ -40,6 +40,10 @@ from .identify_report import figures, report_markdown
 TIGHT_PCT = 1.0                 # a 95 % half-width within this (%): identified, not loosely
 RATE_TOLERANCE = 1e-3           # bags whose sampling periods differ by more: refused
 COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
+# At the estimate on all the data, the delay's undamped Gauss-Newton step (in periods) above
+# which the whole delay is walked again on all of them: 0.41 and 0.50 where the walk on a
+# third of the data had been a period off (2 of 40 noise draws), 0.014 at most elsewhere
+DELAY_RECHECK = 0.25
 
 # The plan: (name, locked axis, seconds, open_loop, what it excites). 180 s in all.
 _PITCH = {'main': [{'kind': 'steps', 't0': 2.0, 'dwell': 4.0,
@@ -328,6 +332,15 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         res.evaluations += first.evaluations
         if delay:
             res = with_delay_interval(res, unk.scale, fidelity)
+            step = res.newton.get('input_delay', 0.0)
+            if abs(step) > DELAY_RECHECK:
+                # the walk on a third of the segments was a period off (there a period
+                # moves the cost by a few units of chi-square): on all of them the delay's
+                # optimum lies towards a neighbour, so the walk again, on all of them
+                res = whole_delay(replace(res, values=dict(
+                    res.values, input_delay=res.values['input_delay'] + step)), shots,
+                    unk.scale, fidelity, progress, max_iter)
+                res = with_delay_interval(res, unk.scale, fidelity)
     elif 'input_delay' in res.unknowns.free:
         res = whole_delay(res, shots, unk.scale, fidelity, progress, max_iter)
     v = res.values
