@@ -181,17 +181,23 @@ class _Problem:
         Each such rate out of the friction's smoothing is set to 0 where that lowers its
         segment's share of the cost (read off noisy angles, or left by a fit whose parameters
         were far off, a rate at rest sits out there, where its effect grows as its square and
-        the fit cannot bring it in); then each inside the smoothing whose effect on the
-        angles is below :data:`AT_REST` is held (:attr:`hold`, for the rest of the fit).
-        Returns (locs, cost, lin), linearized again where a rate was set."""
+        the fit cannot bring it in), and held there (:attr:`hold`, for the rest of the fit);
+        then each inside the smoothing whose effect on the angles is below :data:`AT_REST`
+        is held. Full fidelity only (the seed model has no Coulomb friction). Returns (locs,
+        cost, lin), linearized again where a rate was set."""
         if self.hold is None:
             self.hold = [np.zeros(lc.shape, bool) for lc in locs]
+        if self.fidelity != 'full':             # no Coulomb friction: nothing holds an axis
+            return locs, cost, lin
         rates = [(np.arange(lc.shape[1]) % 2 == 1) & head[:, None]
                  for lc, head in zip(locs, self.heads)]
         out = [r & ~h & (np.abs(lc) >= self.coulomb_velocity)
                for r, h, lc in zip(rates, self.hold, locs)]
         if any(o.any() for o in out):
-            locs, cost, lin = self._to_rest(out, lin, delta, locs, cost)
+            locs, cost, lin, rest = self._to_rest(out, lin, delta, locs, cost)
+            # a rate set to 0 stays there (freed, the steps took it out again, and the next
+            # linearization set it back: the fit went round without converging)
+            self.hold = [h | r for h, r in zip(self.hold, rest)]
         for i, (blk, r, lc) in enumerate(zip(lin, rates, locs)):
             effect = np.sqrt((blk[2] * blk[2]).mean(axis=1))             # (S, q)
             self.hold[i] = self.hold[i] | (r & (np.abs(lc) < self.coulomb_velocity)
@@ -200,7 +206,7 @@ class _Problem:
 
     def _to_rest(self, found: list, lin: list, delta, locs: list, cost: float) -> tuple:
         """:meth:`at_rest`'s rates ``found`` set to 0 in the segments whose share of the cost
-        that lowers, if the cost falls: (locs, cost, lin)."""
+        that lowers, if the cost falls: (locs, cost, lin, the rates set)."""
         before = self._shares([(blk[0], blk[3]) for blk in lin])
         trial = [np.where(f, 0.0, lc) for f, lc in zip(found, locs)]
         # the segment's other initial states follow the rate to 0 (a Gauss-Newton step of
@@ -209,14 +215,15 @@ class _Problem:
                  zip(lin, self.residuals(delta, trial), found, trial)]
         after = self._shares(self.residuals(delta, trial))
         rest = [f & (a < b)[:, None] for f, a, b in zip(found, after, before)]
+        none = [np.zeros_like(f) for f in found]
         if not any(r.any() for r in rest):
-            return locs, cost, lin
+            return locs, cost, lin, none
         trial = [np.where(r.any(axis=1, keepdims=True), t, lc)
                  for r, t, lc in zip(rest, trial, locs)]
         new = _cost(self.residuals(delta, trial))
         if new >= cost:
-            return locs, cost, lin
-        return trial, new, self.linearize(delta, trial)
+            return locs, cost, lin, none
+        return trial, new, self.linearize(delta, trial), rest
 
     def _shares(self, res) -> list:
         """Per record, each segment's share of the squared residuals: its angles' and the
