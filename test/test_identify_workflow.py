@@ -15,7 +15,8 @@ from trms_analysis.identification import IMPERFECTIONS
 from trms_analysis.idrecords import record_of_plant
 from trms_plant.model import TrmsPlant
 from trms_plant.params import PARAMETER_NAMES, PlantConfig
-from trms_studies.identify import PLAN, _noise_floor, free_run_fit, write_plan
+from trms_studies.identify import _noise_floor, free_run_fit
+from trms_studies.identify_plan import PLAN, write_plan
 from trms_studies.identify_report import envelope
 from trms_bringup.scenario import load_scenario
 

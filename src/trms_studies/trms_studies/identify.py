@@ -1,7 +1,6 @@
 """``trms identify``: learn a rig's parameters from bags the graph recorded.
 
-- :func:`write_plan`: the experiments, as scenarios ``trms run`` runs on the simulator, the
-  emulated rig or a physical one (``PLAN``), and ``plan.md``, what each excites.
+- the experiments: :mod:`trms_studies.identify_plan`.
 - :func:`identify`: the grey-box fit (:mod:`trms_analysis.idfit`) of the model's own
   parameters to the bags' measured angles and applied voltages, then a free run of every bag
   from its first state (the fit in percent, MATLAB ``compare``'s), and the outputs:
@@ -32,7 +31,6 @@ from trms_analysis.idfit import covariance_at, fit
 from trms_analysis.idrecords import SEGMENT_S, IdentificationError, read_record
 from trms_analysis.idsignal import cubic_residuals
 from trms_common.config import config_dir, load_yaml
-from trms_engines.run_config import RunConfig
 from trms_plant.params import FIDELITIES, PARAMETER_NAMES, load_parameter_set
 
 from .identify_report import figures, report_markdown
@@ -44,94 +42,7 @@ COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of
 # which the whole delay is walked again on all of them: 0.41 and 0.50 where the walk on a
 # third of the data had been a period off (2 of 40 noise draws), 0.014 at most elsewhere
 DELAY_RECHECK = 0.25
-
-# The plan: (name, locked axis, seconds, open_loop, what it excites). 180 s in all.
-_PITCH = {'main': [{'kind': 'steps', 't0': 2.0, 'dwell': 4.0,
-                    'levels': [0.6, 1.1, 1.4, 0.9, -0.7, -1.2, 0.3]},
-                   {'kind': 'multisine', 't0': 30.0, 't1': 45.0, 'amplitude': 0.6,
-                    'f_min': 0.08, 'f_max': 1.5, 'components': 10}]}
-_GUARD = {'yaw': {'kp': 1.5, 'kd': 1.0, 'limit': 1.2}}
-_YAW = {'main': [{'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.35, 'bit': 1.5,
-                  'seed': 5}],
-        'tail': [{'kind': 'multisine', 't0': 2.0, 't1': 45.0, 'amplitude': 0.9,
-                  'f_min': 0.1, 'f_max': 2.0, 'components': 10},
-                 {'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.3, 'bit': 0.3,
-                  'seed': 3}],
-        'guard': _GUARD}
-_COUPLED = {'main': [{'kind': 'multisine', 't0': 1.0, 't1': 40.0, 'amplitude': 0.9,
-                      'f_min': 0.08, 'f_max': 1.0, 'components': 8}],
-            'tail': [{'kind': 'multisine', 't0': 1.0, 't1': 40.0, 'amplitude': 0.8,
-                      'f_min': 0.1, 'f_max': 1.5, 'components': 8}],
-            'guard': _GUARD}
-_VAL_PITCH = {'main': [{'kind': 'chirp', 't0': 1.0, 't1': 15.0, 'amplitude': 0.5,
-                        'f0': 0.05, 'f1': 1.0},
-                       {'kind': 'hold', 'value': 0.8, 't0': 1.0, 't1': 15.0}]}
-_VAL_YAW = {'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 15.0, 'amplitude': 0.8, 'bit': 0.6,
-                      'seed': 11}], 'guard': _GUARD}
-_VAL_COUPLED = {'main': [{'kind': 'multisine', 't0': 1.0, 't1': 20.0, 'amplitude': 0.8,
-                          'f_min': 0.12, 'f_max': 1.2, 'components': 6}],
-                'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 20.0, 'amplitude': 0.5, 'bit': 1.0,
-                          'seed': 13}], 'guard': _GUARD}
-PLAN = (
-    ('id_pitch', 'yaw', 45.0, _PITCH, 'pitch with the yaw locked: a voltage staircase of both '
-     'signs (the static thrust curve against gravity, the dead zone and offset of the main '
-     'rotor, the encoder zero) then a multisine (the pendulum and the rotor lag)'),
-    ('id_yaw', 'pitch', 45.0, _YAW, 'yaw with the pitch locked: a multisine and a PRBS on the '
-     'tail rotor (its thrust, lag, dead zone and offset, the yaw friction), a small PRBS on '
-     'the main rotor (its reaction on the yaw); the measured yaw held loosely (guard)'),
-    ('id_coupled', 'none', 40.0, _COUPLED, 'both axes free: multisines on both rotors swing '
-     'the beam in pitch and yaw together (the gyroscopic and centrifugal couplings)'),
-    ('val_pitch', 'yaw', 15.0, _VAL_PITCH, 'validation, pitch: a chirp about 0.8 V (not fitted)'),
-    ('val_yaw', 'pitch', 15.0, _VAL_YAW, 'validation, yaw: another PRBS (not fitted)'),
-    ('val_coupled', 'none', 20.0, _VAL_COUPLED, 'validation, both axes: another multisine '
-     'and a PRBS (not fitted)'),
-)
-
-
-def plan_scenarios(parameter_set: str = 'feedback_33_949', fidelity: str = 'full',
-                   plant: dict | None = None, seed: int = 0) -> dict:
-    """The plan's scenarios as mappings: name -> scenario. ``plant`` adds keys to each
-    ``plant:`` block (the simulated rig: a perturbation, imperfections, noise); the
-    experiments' random seeds are ``seed``, ``seed + 1``, ... (a simulated rig's noise is
-    drawn afresh in each, as a rig's is)."""
-    out = {}
-    for i, (name, locked, seconds, profile, what) in enumerate(PLAN):
-        block = {'parameter_set': parameter_set, 'fidelity': fidelity, 'locked': locked,
-                 'counts_per_turn': 4096, 'noise_std': 0.0005}
-        block.update(plant or {})
-        out[name] = {'name': name, 'description': what, 'duration': seconds, 'rate_hz': 1000,
-                     'seed': seed + i, 'plant': block, 'safety': {'watchdog_timeout': 0.1},
-                     'open_loop': profile}
-    return out
-
-
-def write_plan(out: Path, parameter_set: str = 'feedback_33_949', fidelity: str = 'full',
-               plant: dict | None = None, seed: int = 0) -> list:
-    """Write the plan's scenarios and ``plan.md`` into ``out``; returns the scenario paths."""
-    out = Path(out)
-    scenarios = plan_scenarios(parameter_set, fidelity, plant, seed)
-    for name, data in scenarios.items():
-        RunConfig.from_mapping(data, name)            # each one loads, or nothing is written
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    lines = ['# Identification plan', '',
-             f'{sum(p[2] for p in PLAN):g} s of rig time in {len(PLAN)} experiments, each a '
-             'scenario for `trms run` (the simulator as written; for a rig add its `bridge:` '
-             'block and lock the axis named by hand). Fit with the `id_*` bags, validate with '
-             'the `val_*` ones:', '',
-             '| experiment | lock | s | what it excites |', '| --- | --- | --- | --- |']
-    for name, locked, seconds, _, what in PLAN:
-        p = out / f'{name}.yaml'
-        p.write_text(yaml.safe_dump(scenarios[name], sort_keys=False))
-        paths.append(p)
-        lines.append(f'| `{name}` | {locked} | {seconds:g} | {what} |')
-    lines += ['', 'Record each (the bag goes to `<out>/bag`):', '', '```bash']
-    lines += [f'trms run {out / n}.yaml --out runs/{n}' for n, *_ in PLAN]
-    lines += ['trms identify ' + ' '.join(f'runs/{n}/bag' for n, *_ in PLAN if n[:3] == 'id_')
-              + ' --validate ' + ' '.join(f'runs/{n}/bag' for n, *_ in PLAN if n[:3] == 'val')
-              + ' --out runs/identified', '```', '']
-    (out / 'plan.md').write_text('\n'.join(lines))
-    return paths
+MISMATCH_ABOVE = 1.5            # residuals above this many noise floors: not the rig's model
 
 
 def initial_state(record, values: dict, fidelity: str, segment_s: float, decimate: int):
@@ -208,6 +119,11 @@ def _noise_floor(record, window: int = 31) -> float:
     there), corrected for the cubic's four degrees of freedom."""
     e = cubic_residuals(record.y[:, list(record.free_axes)], window)
     return float(np.sqrt(np.mean(e * e) * window / (window - 4)))
+
+
+def noise_floor(records) -> float:
+    """The records' measurement noise (rad): the median of their :func:`_noise_floor`."""
+    return float(np.median([_noise_floor(r) for r in records]))
 
 
 def identify(bags, out: Path, *, fidelity: str = 'full', start: str = 'feedback_33_949',
@@ -333,7 +249,9 @@ def identify_records(records, out: Path, *, fidelity: str = 'full',
         if delay:
             res = with_delay_interval(res, unk.scale, fidelity)
             step = res.newton.get('input_delay', 0.0)
-            if abs(step) > DELAY_RECHECK:
+            # (not for a model that is not the rig's: there the delay stands in for what
+            # the model lacks, and a walk on all the data cost minutes)
+            if abs(step) > DELAY_RECHECK and res.sigma <= MISMATCH_ABOVE * noise_floor(records):
                 # the walk on a third of the segments was a period off (there a period
                 # moves the cost by a few units of chi-square): on all of them the delay's
                 # optimum lies towards a neighbour, so the walk again, on all of them
@@ -447,9 +365,9 @@ def _report(res, params0, records, vrecords, fidelity, segment_s, decimate, fix)
             every = max(1, len(y) // 2000)
             curves[r.name] = {'t': (r.t[a:][::every]).tolist(), 'y': y[::every].tolist(),
                               'yhat': yhat[::every].tolist(), 'free': list(r.free_axes)}
-    noise = float(np.median([_noise_floor(r) for r in records]))
+    noise = noise_floor(records)
     whiteness = {r.name: _whiteness(rr, r) for r, rr in zip(records, res.residuals)}
-    mismatch = res.sigma > 1.5 * noise
+    mismatch = res.sigma > MISMATCH_ABOVE * noise
     return {'fidelity': fidelity, 'start': params0.name, 'converged': bool(res.converged),
             'iterations': res.iterations, 'model_evaluations': res.evaluations,
             'parameters': params, 'fit_pct': fits, 'validation_fit_pct': vfits,

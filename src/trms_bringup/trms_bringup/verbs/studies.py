@@ -121,7 +121,8 @@ def cmd_identify(args) -> int:
     the experiments to record first.
     """
     from trms_analysis.idrecords import IdentificationError
-    from trms_studies.identify import identify, write_plan
+    from trms_studies.identify import identify
+    from trms_studies.identify_plan import write_plan
     if args.plan:
         if args.bags:
             print('trms identify: error: --plan writes the experiments; give no bags with it',
