@@ -40,7 +40,7 @@ RATE_TOLERANCE = 1e-3           # bags whose sampling periods differ by more: re
 COARSE_ABOVE_S = 60.0           # more data than this: a first fit on a third of it
 # At the estimate on all the data, the delay's undamped Gauss-Newton step (in periods) above
 # which the whole delay is walked again on all of them: 0.41 and 0.50 where the walk on a
-# third of the data had been a period off (2 of 40 noise draws), 0.014 at most elsewhere
+# third of the data had been a period off (2 of 40 noise draws), 0.014 at most in 3 others
 DELAY_RECHECK = 0.25
 MISMATCH_ABOVE = 1.5            # residuals above this many noise floors: not the rig's model
 
