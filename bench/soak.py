@@ -112,24 +112,41 @@ def floor_share(floor: dict, start: float, end: float, key: str = 'on_time_per_b
 
 BURSTS = '''
 import os, random, sys, time
-burst, every = float(sys.argv[1]) * 1e-3, float(sys.argv[2])
+burst, every, where = float(sys.argv[1]) * 1e-3, float(sys.argv[2]), sys.argv[3]
+cores, start = sorted(os.sched_getaffinity(0)), time.monotonic() + 1.0
+if where == 'all':          # one child per core, on one schedule: every core taken at once
+    for c in cores[1:]:
+        if os.fork() == 0:
+            import ctypes, signal
+            ctypes.CDLL(None).prctl(1, signal.SIGKILL)     # PR_SET_PDEATHSIG: with the parent
+            cores = [c]
+            break
+    else:
+        cores = cores[:1]
+    os.sched_setaffinity(0, set(cores))
 os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
-rng, cores = random.Random(0), sorted(os.sched_getaffinity(0))
+rng = random.Random(0)
 while True:
-    time.sleep(rng.uniform(0.0, 2.0 * every))
-    os.sched_setaffinity(0, {rng.choice(cores)})
-    end = time.monotonic() + burst
+    start += rng.uniform(0.0, 2.0 * every)
+    core = rng.choice(cores)
+    while time.monotonic() < start:
+        time.sleep(min(0.05, max(0.0, start - time.monotonic())))
+    if where != 'all':
+        os.sched_setaffinity(0, {core})
+    end = start + burst
     while time.monotonic() < end:
         pass
 '''
 
 
 def bursts(spec: str, parent: int):
-    """``MS:EVERY``: a process at SCHED_FIFO 50 (above the loop's and the floor's 10) that takes
-    one core, chosen at random, for MS milliseconds about every EVERY seconds: the noise of a
-    shared machine, on demand, for the graph and the floor alike."""
-    ms, every = spec.split(':')
-    return subprocess.Popen([sys.executable, '-c', BURSTS, ms, every],
+    """``MS:EVERY[:all]``: a process at SCHED_FIFO 50 (above the loop's and the floor's 10)
+    that takes one core, chosen at random, for MS milliseconds about every EVERY seconds: the
+    noise of a shared machine, on demand, for the graph and the floor alike. With ``all``, every
+    core at once (a process per core on one schedule): a stall of the whole machine, as when
+    the hypervisor takes the virtual CPUs, which no thread can move away from."""
+    ms, every, *where = spec.split(':')
+    return subprocess.Popen([sys.executable, '-c', BURSTS, ms, every, *(where or ['one'])],
                             preexec_fn=lambda: die_with_parent(parent))
 
 

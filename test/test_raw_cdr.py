@@ -107,6 +107,15 @@ def test_raw_readers_read_like_the_layout_readers_also_for_another_skeleton():
     x = tuple(rng.uniform(-1, 1) for _ in range(7))
     state = ros_messages.state_reader()(ros_messages.StateWriter().fill(s, x))
     assert ros_messages.state_from_msg(state) == x
+    # a state from another publisher, its joints in another order, reads by name
+    names = ['cross_reaction', 'tail_rotor', 'yaw', 'main_rotor', 'pitch']
+    pos = {'pitch': x[0], 'yaw': x[2], 'main_rotor': math.nan, 'tail_rotor': math.nan,
+           'cross_reaction': x[6]}
+    vel = {'pitch': x[1], 'yaw': x[3], 'main_rotor': x[4], 'tail_rotor': x[5],
+           'cross_reaction': math.nan}
+    other = JointState(name=names, position=[pos[n] for n in names],
+                       velocity=[vel[n] for n in names])
+    assert ros_messages.state_from_msg(other) == x
     u = ros_messages.command_reader()(ros_messages.command_writer().fill(s, (1.5, -2.0)))
     assert ros_messages.efforts(u) == (1.5, -2.0)
     clock = ros_messages.clock_reader()(ros_messages.ClockWriter().fill(s))

@@ -106,3 +106,27 @@ def test_a_topic_without_readers_in_the_process_goes_through_the_middleware_unti
     # the next look at the count, RECOUNT messages after the first, finds the reader
     assert log[1:RECOUNT] == [('dds', k) for k in range(1, RECOUNT)]
     assert log[RECOUNT:] == [('a', RECOUNT), ('a', RECOUNT + 1)]
+
+
+def test_an_answer_published_at_once_reaches_its_readers_ahead_of_the_queue():
+    """The controller's command (``at_once``): handed to the readers inside ``publish``, while
+    what was queued before waits its turn; once a reader outside is matched, through the
+    middleware behind the queue like any topic."""
+    log, node, pub, bus = setup()
+    node.pub.matched = 2
+    pub.publish('queued')
+    answer = LocalPublisher(node, None, '/t', None, at_once=True)
+    middleware = node.pub                           # the answer's own
+    middleware.matched = 2
+    answer.bus = bus
+    answer.publish('now')
+    assert log == [('a', 'now'), ('b', 'now')]
+    bus.drain()
+    assert log[2:] == [('a', 'queued'), ('b', 'queued')]
+    middleware.matched = 3                          # a reader in another process
+    answer.countdown = 0                            # its next look at the count
+    pub.publish('behind')
+    answer.publish('later')
+    assert log[4:] == [] and answer.via_dds
+    bus.drain()
+    assert log[4:] == [('a', 'behind'), ('b', 'behind'), ('dds', 'later')]

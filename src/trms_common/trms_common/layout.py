@@ -35,8 +35,10 @@ def stamp_to_ns(stamp) -> int:
 
 def state_from_msg(msg) -> tuple:
     """Inverse of :class:`StateWriter` (by name, so a reordered message still reads right)."""
-    idx = {n: i for i, n in enumerate(msg.name)}
     p, v = msg.position, msg.velocity
+    if isinstance(msg.name, list) and msg.name == STATE_JOINTS and len(p) == len(v) == 5:
+        return (p[0], v[0], p[1], v[1], v[2], v[3], p[4])     # the writer's own order
+    idx = {n: i for i, n in enumerate(msg.name)}
 
     def get(arr, name):
         i = idx.get(name)

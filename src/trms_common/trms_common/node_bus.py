@@ -136,11 +136,16 @@ class LocalBus:
 class LocalPublisher:
     """A publisher of CDR bytes that goes through the process's :class:`LocalBus` while every
     reader its topic has is in the process (see the module docstring), and through rclpy's
-    publisher otherwise. ``get_subscription_count()``, ``topic_name`` and ``publisher`` (the
-    rclpy publisher) are there for what looks at the graph."""
+    publisher otherwise. ``at_once``: the readers of the process get the message inside
+    :meth:`publish`, ahead of what the bus still holds (the controller's command: the answer a
+    sample waits for, which would otherwise wait for the rest of the bus's round); through
+    the middleware it goes in turn like any other. ``get_subscription_count()``,
+    ``topic_name`` and ``publisher`` (the rclpy publisher) are there for what looks at the
+    graph."""
 
-    def __init__(self, node, msg_type, topic: str, qos):
+    def __init__(self, node, msg_type, topic: str, qos, at_once: bool = False):
         self.publisher = node.create_publisher(msg_type, topic, qos)
+        self.at_once = at_once
         self.topic_name = self.publisher.topic_name
         self.bus: LocalBus | None = None      # set by the spinner of the process
         self.via_dds = False                  # for good, once a reader outside was matched
@@ -166,6 +171,11 @@ class LocalPublisher:
                 bus.queue.append((_DEFERRED, data, self.publisher))
             else:
                 self.publisher.publish(data)
+            return
+        if self.at_once:
+            sent = time.time_ns()
+            for fn in self.readers:
+                fn(data, sent)
             return
         bus.queue.append((self.readers, data, time.time_ns()))
 

@@ -85,7 +85,9 @@ class ControllerNode(Node):
         self.pending_switch = None
 
         topic = state_topic(check_source(p['source'], 'source'))
-        self.pub_cmd = LocalPublisher(self, JointState, 'command', SENSOR_QOS)
+        # The answer: handed to the plant (or the bridge) of the process inside publish(),
+        # ahead of what the bus still holds (node_bus.LocalPublisher's at_once).
+        self.pub_cmd = LocalPublisher(self, JointState, 'command', SENSOR_QOS, at_once=True)
         self.pub_state = LocalPublisher(self, Float64MultiArray, 'controller/state',
                                         SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

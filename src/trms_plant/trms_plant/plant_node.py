@@ -98,6 +98,7 @@ class PlantNode(SourceNode):
         self.late_commands = 0
         self.stale_commands = 0
         self.pending = None                 # realtime: (stamp_ns, u1, u2) from the callback
+        self.held = None                    # realtime: the one put by for the open period
         self.answered_ns = -1               # realtime: stamp of the newest command received
 
         self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS)
@@ -117,7 +118,6 @@ class PlantNode(SourceNode):
 
         self.next_sample_ns = None          # realtime: monotonic ns of the next sample
         self.step_due = False               # realtime: the period opened by sample() to step
-        self.u = (0.0, 0.0)                 # realtime: the voltage over that period
         self.truth_first = False
         self.rt_priority = p['rt_priority']
         self.rt_process_priority = p['rt_process_priority']
@@ -233,33 +233,24 @@ class PlantNode(SourceNode):
         no drift). A wake-up later than a period counts a deadline miss; the samples missed
         meanwhile are taken at once, one per call, so the grid is kept.
 
-        Only what the control chain waits for happens here: the latest command goes to the
-        supervisor, sample k goes out, and the voltage for [t_k, t_k+1) is fixed. The step
-        to t_k+1 (and the applied-command message) waits until the command answering sample k
-        has come (:meth:`on_command`), or the next deadline: in one process the controller's
-        callback would otherwise wait for the integration."""
+        Only what the control chain waits for happens here: the topic the controller (or the
+        estimator) reads goes out, and the newest command is put by for the period. The
+        supervisor's work for the period, the sample's other topics, the step to t_k+1 and
+        the applied-command message wait until the command answering sample k has come
+        (:meth:`on_command`), or the next deadline: in one process the callbacks that answer
+        the sample would otherwise wait for all of it, and a stall of the machine that comes
+        in the middle of the answer makes it late (docs/performance.md)."""
         if self.step_due:
             self.step_period()
             if self.done:
                 return
         deadline = self.next_sample_ns
-        period = self.period_ns
-        if time.monotonic_ns() - deadline > period:
+        if time.monotonic_ns() - deadline > self.period_ns:
             self.deadline_misses += 1
-        pending, self.pending = self.pending, None
-        t = self.k * period * 1e-9
-        expected = self.t0_ns + (self.k - 1) * period
-        if pending is not None:
-            self.safety.command(t, pending[1], pending[2])
-            self.answered_ns = pending[0]
-        if (self.k > 0 and self.answered_ns < expected
-                and self.safety.last_valid_time is not None):
-            self.late_commands += 1
+        self.held, self.pending = self.pending, None
         self.publish_sample()
-        self.safety.sample(t, self.y[0], self.y[1])
-        self.u = self.safety.output(t, self.y[0], self.y[1])
         self.step_due = True
-        self.next_sample_ns = deadline + period
+        self.next_sample_ns = deadline + self.period_ns
 
     @property
     def awaiting_reply(self) -> bool:
@@ -267,12 +258,23 @@ class PlantNode(SourceNode):
         return self.step_due
 
     def step_period(self) -> None:
-        """Realtime: the period that :meth:`sample` opened, x_k -> x_k+1 under its voltage,
-        and its applied-command message (stamp k)."""
+        """Realtime: the period that :meth:`sample` opened: the sample's other topics, the
+        command put by then to the supervisor (a late one counted), x_k -> x_k+1 under the
+        voltage it allows, and the applied-command message (stamp k)."""
         self.step_due = False
-        self.pub_applied.publish(self.w_applied.fill(self.t0_ns + self.k * self.period_ns,
-                                                     self.u))
-        self.step(self.u)
+        period = self.period_ns
+        t = self.k * period * 1e-9
+        held, self.held = self.held, None
+        if held is not None:
+            self.safety.command(t, held[1], held[2])
+            self.answered_ns = held[0]
+        if (self.k > 0 and self.answered_ns < self.t0_ns + (self.k - 1) * period
+                and self.safety.last_valid_time is not None):
+            self.late_commands += 1
+        self.safety.sample(t, self.y[0], self.y[1])
+        u = self.safety.output(t, self.y[0], self.y[1])
+        self.pub_applied.publish(self.w_applied.fill(self.t0_ns + self.k * period, u))
+        self.step(u)
         if self.max_steps and self.k >= self.max_steps:
             self.next_sample_ns = None
             self.finish()
