@@ -233,10 +233,10 @@ class PlantNode(SourceNode):
         no drift). A wake-up later than a period counts a deadline miss; the samples missed
         meanwhile are taken at once, one per call, so the grid is kept.
 
-        Only what the control chain waits for happens here: the topic the controller (or the
-        estimator) reads goes out, and the newest command is put by for the period. The
-        supervisor's work for the period, the sample's other topics, the step to t_k+1 and
-        the applied-command message wait until the command answering sample k has come
+        Only what the control chain waits for happens here: sample k goes out (the topic the
+        controller or the estimator reads first) and the newest command is put by for the
+        period. The supervisor's work for the period, the step to t_k+1 and the
+        applied-command message wait until the command answering sample k has come
         (:meth:`on_command`), or the next deadline: in one process the callbacks that answer
         the sample would otherwise wait for all of it, and a stall of the machine that comes
         in the middle of the answer makes it late (docs/performance.md)."""
@@ -258,9 +258,9 @@ class PlantNode(SourceNode):
         return self.step_due
 
     def step_period(self) -> None:
-        """Realtime: the period that :meth:`sample` opened: the sample's other topics, the
-        command put by then to the supervisor (a late one counted), x_k -> x_k+1 under the
-        voltage it allows, and the applied-command message (stamp k)."""
+        """Realtime: the period that :meth:`sample` opened: the command put by then goes to the
+        supervisor (a late one counted), x_k -> x_k+1 under the voltage it allows, and the
+        applied-command message (stamp k)."""
         self.step_due = False
         period = self.period_ns
         t = self.k * period * 1e-9
