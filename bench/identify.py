@@ -40,7 +40,7 @@ from trms_analysis import identification as idf
 from trms_analysis.idrecords import IdentificationError, make_record
 from trms_engines.engine import Engine
 from trms_studies.identify import free_run_fit, identify, identify_records
-from trms_studies.identify_plan import _GUARD as GUARD, PLAN, plan_scenarios, write_plan
+from trms_studies.identify_plan import GUARD, PLAN, plan_scenarios, write_plan
 from trms_studies.reproduce import bound_failures
 from trms_bringup.scenario import load_scenario, scenario_from_mapping, scenario_mapping
 from trms_bridge.calibration import AxisCalibration

@@ -14,28 +14,29 @@ _PITCH = {'main': [{'kind': 'steps', 't0': 2.0, 'dwell': 4.0,
                     'levels': [0.6, 1.1, 1.4, 0.9, -0.7, -1.2, 0.3]},
                    {'kind': 'multisine', 't0': 30.0, 't1': 45.0, 'amplitude': 0.6,
                     'f_min': 0.08, 'f_max': 1.5, 'components': 10}]}
-_GUARD = {'yaw': {'kp': 1.5, 'kd': 1.0, 'limit': 1.2}}
+# an axis left free is held loosely about its start (a PD on the measured angle, limited)
+GUARD = {'yaw': {'kp': 1.5, 'kd': 1.0, 'limit': 1.2}}
 _YAW = {'main': [{'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.35, 'bit': 1.5,
                   'seed': 5}],
         'tail': [{'kind': 'multisine', 't0': 2.0, 't1': 45.0, 'amplitude': 0.9,
                   'f_min': 0.1, 'f_max': 2.0, 'components': 10},
                  {'kind': 'prbs', 't0': 2.0, 't1': 45.0, 'amplitude': 0.3, 'bit': 0.3,
                   'seed': 3}],
-        'guard': _GUARD}
+        'guard': GUARD}
 _COUPLED = {'main': [{'kind': 'multisine', 't0': 1.0, 't1': 40.0, 'amplitude': 0.9,
                       'f_min': 0.08, 'f_max': 1.0, 'components': 8}],
             'tail': [{'kind': 'multisine', 't0': 1.0, 't1': 40.0, 'amplitude': 0.8,
                       'f_min': 0.1, 'f_max': 1.5, 'components': 8}],
-            'guard': _GUARD}
+            'guard': GUARD}
 _VAL_PITCH = {'main': [{'kind': 'chirp', 't0': 1.0, 't1': 15.0, 'amplitude': 0.5,
                         'f0': 0.05, 'f1': 1.0},
                        {'kind': 'hold', 'value': 0.8, 't0': 1.0, 't1': 15.0}]}
 _VAL_YAW = {'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 15.0, 'amplitude': 0.8, 'bit': 0.6,
-                      'seed': 11}], 'guard': _GUARD}
+                      'seed': 11}], 'guard': GUARD}
 _VAL_COUPLED = {'main': [{'kind': 'multisine', 't0': 1.0, 't1': 20.0, 'amplitude': 0.8,
                           'f_min': 0.12, 'f_max': 1.2, 'components': 6}],
                 'tail': [{'kind': 'prbs', 't0': 1.0, 't1': 20.0, 'amplitude': 0.5, 'bit': 1.0,
-                          'seed': 13}], 'guard': _GUARD}
+                          'seed': 13}], 'guard': GUARD}
 PLAN = (
     ('id_pitch', 'yaw', 45.0, _PITCH, 'pitch with the yaw locked: a voltage staircase of both '
      'signs (the static thrust curve against gravity, the dead zone and offset of the main '
