@@ -13,6 +13,8 @@ another, joined by a veth pair, DDS over UDP (``trms run --part rig|control``; n
 CPU is then both hosts' together.
 Latency = arrival of the command at the plant (or bridge) minus the stamp of the sample it
 answers, measured by the plant itself (its diagnostics); on time = before the next sample.
+``answer_us`` (the simulated plant): from the plant's wake-up for a sample to the command's
+arrival, what the graph adds to the wake-up's own delay (1-us bins).
 ``recorder_view`` gives the same from the recorder's reception times (what ``trms analyze``
 can see in a bag; the recorder runs at normal priority, so it sees later). Deadline misses:
 plant wake-ups more than a period late. CPU per node from /proc (user + system time over the
@@ -159,6 +161,9 @@ def run(scn, layout: str) -> dict:
             'latency_max_us': num(diag.get('loop_latency_max_us')),
             'on_time_fraction': num(diag.get('loop_on_time_fraction'), 4),
             'commands_answered': int(float(diag.get('loop_answered', 0))),
+            # the simulated plant's answer: from its wake-up for a sample to the command
+            'answer_us': {q: num(diag.get(f'loop_answer_{q}_us'))
+                          for q in ('p50', 'p90', 'p99')},
             # the same from the recorder's reception times (what trms analyze reports)
             'recorder_view': {'latency_p50_us': round(t['latency_p50_us'], 1),
                               'latency_p99_us': round(t['latency_p99_us'], 1),

@@ -14,7 +14,7 @@ from rosgraph_msgs.msg import Clock
 
 from trms_common import ros_messages
 from trms_common.lifetime import StopRequest
-from trms_common.node_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher, destroy_subscription
 from trms_common.ros_executor import make_executor, teardown_nodes
 from trms_common.ros_qos import SENSOR_QOS
 from trms_common.ros_spinner import Spinner
@@ -99,6 +99,47 @@ def test_readers_in_the_process_get_each_message_once_and_the_middleware_carries
         assert a.got == list(range(1, 201)) and b.got == list(range(1, 201))
         assert talker.dds_calls == 0 and not talker.pub.via_dds
         assert talker.pub.bus is None           # after the spinner: the middleware again
+    finally:
+        teardown_nodes(ex, nodes, ctx)
+
+
+class FirstOnly(Node):
+    """Reads the first message, then destroys its subscription (the reference's first
+    measurement) through the bus's helper; talks on a topic of its own, so the bus knows it."""
+
+    def __init__(self, ctx):
+        super().__init__('first_only', context=ctx)
+        self.got = []
+        self.own = LocalPublisher(self, Clock, '/first_only', SENSOR_QOS)
+        self.sub = self.create_subscription(Clock, '/clock', self.on_first, SENSOR_QOS,
+                                            raw=True)
+
+    def on_first(self, data):
+        self.got.append(data)
+        if self.sub is not None:
+            destroy_subscription(self, self.sub)
+            self.sub = None
+
+
+def test_a_reader_of_the_process_that_goes_leaves_the_topic_on_the_bus(domain_id):
+    """A subscription destroyed inside its own callback gets nothing more from the bus (it got
+    a round of RECOUNT messages before the helper), and the topic stays on the bus although
+    the middleware may match it a moment longer (the plant's measurement went through the
+    middleware for whole runs)."""
+    ctx = context(domain_id)
+    ex, nodes = make_executor(context=ctx), []
+    try:
+        talker = Talker(ctx, 300)
+        first, stays = FirstOnly(ctx), Listener(ctx, 'stays', raw=True)
+        talker.readers = [stays]
+        for n in (talker, first, stays):
+            nodes.append(n)
+            ex.add_node(n)
+        wait_matched(talker.pub, 2, lambda: ex.spin_once(timeout_sec=0.01))
+        talker.go = True
+        Spinner(ex, [talker, first, stays], StopRequest(), context=ctx).run()
+        assert len(first.got) == 1 and stays.got == list(range(1, 301))
+        assert talker.dds_calls == 0 and not talker.pub.via_dds
     finally:
         teardown_nodes(ex, nodes, ctx)
 

@@ -1,7 +1,7 @@
 """The bus's rule for one publisher, on stand-ins for rclpy's objects: through the bus while
 the middleware matches no reader the bus does not know; through the middleware for good once
 it does, the first message behind what the bus still holds."""
-from trms_common.node_bus import RECOUNT, LocalBus, LocalPublisher
+from trms_common.node_bus import RECOUNT, LocalBus, LocalPublisher, destroy_subscription
 
 
 class FakePublisher:
@@ -130,3 +130,38 @@ def test_an_answer_published_at_once_reaches_its_readers_ahead_of_the_queue():
     assert log[4:] == [] and answer.via_dds
     bus.drain()
     assert log[4:] == [('a', 'behind'), ('b', 'behind'), ('dds', 'later')]
+
+
+def test_a_reader_of_the_process_that_goes_is_not_taken_for_one_outside(monkeypatch):
+    """A subscription its node destroys (the reference's first measurement) leaves the bus at
+    once, while the middleware may match it a moment longer: the topic stays on the bus. A
+    reader the bus does not know, once that moment is over, still switches it."""
+    log, node, pub, bus = setup()
+    node.pub.matched = 2
+    pub.publish(0)
+    bus.drain()
+    node.subscriptions = node.subscriptions[1:]     # 'a' destroyed ...
+    bus.rescan()                                    # ... and the bus told (or another look)
+    for k in range(1, 2 * RECOUNT):                 # the middleware still matches it
+        pub.publish(k)
+    bus.drain()
+    assert not pub.via_dds
+    assert log == [('a', 0), ('b', 0)] + [('b', k) for k in range(1, 2 * RECOUNT)]
+    bus.left = {}                                   # the grace over, the count still 2
+    pub.countdown = 0
+    pub.publish('outside')
+    bus.drain()
+    assert pub.via_dds and log[-1] == ('dds', 'outside')
+
+
+def test_a_node_that_destroys_a_subscription_tells_the_bus():
+    log, node, pub, bus = setup()
+    node.pub.matched = 2
+    node.destroy_subscription = lambda sub: node.subscriptions.remove(sub)
+    gone = node.subscriptions[0]
+    generation = bus.generation
+    destroy_subscription(node, gone)
+    assert bus.generation == generation + 1 and bus.leaving('/t', 0) == 1
+    pub.publish(1)
+    bus.drain()
+    assert log == [('b', 1)] and not pub.via_dds

@@ -21,7 +21,10 @@ publishes through the middleware from then on, as without the bus, and the reade
 process get it from there: a reader outside is never left out, and there is one way at a
 time, so no reader gets a message twice. That switch is for good (switching back could let a
 message through the bus overtake one still in the middleware's queues) and keeps the order:
-the first message through the middleware waits behind what the bus still holds.
+the first message through the middleware waits behind what the bus still holds. A
+subscription of the process that goes (destroyed by its node) is still matched by the
+middleware for a moment: the bus counts it as the reader of the process it was for
+``LEFT_GRACE_NS``, so its going does not look like a reader outside.
 
 The bus runs only under a :class:`~trms_common.ros_spinner.Spinner` (``trms_container``,
 ``run_node``): a node spun any other way publishes through the middleware, as any rclpy node.
@@ -43,8 +46,15 @@ from .ros_messages import clock_reader
 # How often a publisher on the bus asks the middleware for its matched readers (a call of
 # 2 us): every this many messages. A reader in another process that joins a running graph
 # starts up to this many messages later than it would without the bus; a reader there
-# before the first message (every reader a start gate waits for) misses nothing.
+# before the first message (every reader a start gate waits for) misses nothing. One that
+# joins just as a subscription of the process goes may start up to LEFT_GRACE_NS later.
 RECOUNT = 16
+# How long the middleware may go on matching a subscription of the process after the bus saw
+# it go (rclpy destroys a subscription only once the executor lets go of its handle: the
+# reference's first-measurement reader, destroyed in its own callback, was still matched
+# milliseconds later, and the plant's measurement went through the middleware for the whole
+# run). Meanwhile the publisher counts it as the reader it was, not as one outside.
+LEFT_GRACE_NS = 2_000_000_000
 _DEFERRED = object()        # a queue entry: a publication through the middleware, in turn
 
 
@@ -85,6 +95,8 @@ class LocalBus:
         self.nodes = list(nodes)
         self.queue = deque()
         self.readers: dict = {}
+        self.subscriptions: dict = {}   # topic -> the subscriptions the bus serves on it
+        self.left: dict = {}            # topic -> (subscriptions gone, until when, monotonic ns)
         self.generation = 0
         self.rescan()
 
@@ -92,17 +104,30 @@ class LocalBus:
         """Every reader the bus can serve: the nodes' subscriptions (created since, too:
         a node may subscribe once its outputs are matched) and their ``local_readers()``."""
         readers: dict = {}
+        served: dict = {}
         for n in self.nodes:
             subs = getattr(n, 'subscriptions', None)
             for sub in (subs if subs is not None else ()):
                 fn = _callback_reader(sub)
                 if fn is not None:
                     readers.setdefault(sub.topic_name, []).append(fn)
+                    served.setdefault(sub.topic_name, set()).add(sub)
             extra = getattr(n, 'local_readers', None)
             for topic, fn in (extra() if extra is not None else ()):
                 readers.setdefault(topic, []).append(fn)
-        self.readers = readers
+        now = time.monotonic_ns()
+        for topic, subs in self.subscriptions.items():
+            gone = len(subs - served.get(topic, set()))
+            if gone:
+                self.left[topic] = (self.leaving(topic, now) + gone, now + LEFT_GRACE_NS)
+        self.readers, self.subscriptions = readers, served
         self.generation += 1        # publishers take their topic's new list
+
+    def leaving(self, topic: str, now_ns: int) -> int:
+        """Subscriptions of the process that left ``topic`` less than ``LEFT_GRACE_NS`` ago,
+        which the middleware may still match."""
+        n, until = self.left.get(topic, (0, 0))
+        return n if now_ns < until else 0
 
     def drain(self) -> int:
         """Deliver what was queued before this call (what the callbacks publish meanwhile
@@ -131,6 +156,18 @@ class LocalBus:
         for _ in range(limit):
             if not self.drain():
                 return
+
+
+def destroy_subscription(node, sub) -> None:
+    """``node.destroy_subscription(sub)``, and the bus of the node's process told at once:
+    it stops delivering to ``sub`` and counts it as gone while the middleware still matches
+    it (``LEFT_GRACE_NS``). A node on the bus that drops a subscription while it runs (the
+    reference's first measurement) drops it this way."""
+    node.destroy_subscription(sub)
+    for pub in node.__dict__.get('local_publishers', ()):
+        if pub.bus is not None:
+            pub.bus.rescan()
+            return
 
 
 class LocalPublisher:
@@ -182,7 +219,8 @@ class LocalPublisher:
     def check(self, bus: LocalBus) -> None:
         """The matched readers looked at again: through the middleware for good once it
         matches a reader the bus does not know (and while the process has no reader of the
-        topic, which the middleware serves as before)."""
+        topic, which the middleware serves as before). A subscription of the process that has
+        just gone is one the bus knew (``LEFT_GRACE_NS``)."""
         self.countdown = RECOUNT
         matched = self.publisher.get_subscription_count()
         if matched != self.seen:            # a reader came or went: which, the bus looks
@@ -190,4 +228,5 @@ class LocalPublisher:
             bus.rescan()
         self.generation = bus.generation
         self.readers = bus.readers.get(self.topic_name)
-        self.via_dds = matched > len(self.readers or ())
+        self.via_dds = matched > (len(self.readers or ())
+                                  + bus.leaving(self.topic_name, time.monotonic_ns()))

@@ -19,9 +19,12 @@ BINS = 5_000                   # 50 ms; later arrivals land in the last bin
 
 class LatencyStats:
     """A loop's latency (command reception minus the sample instant) in 10-us bins: percentiles,
-    maximum and the on-time share (under one period), in constant memory for any run length."""
-    def __init__(self, period_ns: int):
+    maximum and the on-time share (under one period), in constant memory for any run length.
+    ``bin_ns``: the bins' width (10 us; a finer one for a shorter span, such as the plant's
+    answer time, its bins still ``BINS``)."""
+    def __init__(self, period_ns: int, bin_ns: int = BIN_NS):
         self.period_ns = int(period_ns)
+        self.bin_ns = int(bin_ns)
         self.reset()
 
     def reset(self) -> None:
@@ -35,7 +38,7 @@ class LatencyStats:
         """One latency (ns; a negative one counts as 0)."""
         if latency_ns < 0:
             latency_ns = 0
-        self.counts[min(latency_ns // BIN_NS, BINS)] += 1
+        self.counts[min(latency_ns // self.bin_ns, BINS)] += 1
         self.n += 1
         if latency_ns < self.period_ns:
             self.on_time += 1
@@ -43,12 +46,13 @@ class LatencyStats:
             self.max_ns = latency_ns
 
     def percentile_us(self, q: float) -> float:
-        """Upper edge of the bin holding the q-th percentile (us); NaN before any sample."""
+        """Upper edge of the bin holding the q-th percentile (us), the maximum if lower; NaN
+        before any sample."""
         if not self.n:
             return math.nan
         rank = math.ceil(q / 100.0 * self.n)
         i = int(np.searchsorted(np.cumsum(self.counts), max(rank, 1)))   # once, when read
-        return min((i + 1) * BIN_NS, max(self.max_ns, BIN_NS)) * 1e-3
+        return min((i + 1) * self.bin_ns, max(self.max_ns, self.bin_ns)) * 1e-3
 
     def summary(self) -> dict:
         """p50, p99 and max latency (us), the on-time share and the count, for diagnostics and

@@ -32,7 +32,7 @@ from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import fixed_parameters
 from trms_common.slack import slack_task
 from trms_common.parameters import RT_PROCESS_PRIORITY, Param
-from trms_common.node_bus import LocalPublisher
+from trms_common.node_bus import LocalPublisher, destroy_subscription
 
 from .ros_control_messages import ReferenceWriter
 from .reference import Reference
@@ -141,7 +141,7 @@ class ReferenceNode(Node):
         """Realtime: the first measurement starts the reference's time and its own timer."""
         if self.first is None:
             return
-        self.destroy_subscription(self.first)
+        destroy_subscription(self, self.first)
         self.first = None
         self.origin_ns = stamp_to_ns(msg.header.stamp)
         self.publish_at(self.origin_ns)

@@ -122,6 +122,11 @@ class PlantNode(SourceNode):
         self.rt_priority = p['rt_priority']
         self.rt_process_priority = p['rt_process_priority']
         self.latency = LatencyStats(self.period_ns)     # realtime: sample -> command arrival
+        # realtime: the answer, from the wake-up for a sample to its command (1-us bins)
+        self.answer = LatencyStats(self.period_ns, bin_ns=1_000)
+        self.woke_ns = 0
+        self.in_sample = False
+        self.prepared = None                # realtime: sample_bytes() of the next sample
         self.scheduling = 'normal'          # the stepping thread's, once it runs
         self.create_timer(0.005, self.tick)
         self.get_logger().info(
@@ -139,7 +144,9 @@ class PlantNode(SourceNode):
             self.pending = (stamp, u1, u2)
             self.latency.add(self.get_clock().now().nanoseconds - stamp)
             if self.step_due:
-                self.step_period()
+                self.answer.add(time.monotonic_ns() - self.woke_ns)
+                if not self.in_sample:
+                    self.step_period()
             return
         if not self.waiting or stamp != self.t0_ns + self.k * self.period_ns:
             self.stale_commands += 1
@@ -188,12 +195,16 @@ class PlantNode(SourceNode):
                            self.start_clock_peers))
         return checks
 
-    def start(self) -> None:
-        # The topic the controller (or the estimator) reads is published first: the one with
-        # more subscribers (the recorder takes both).
-        """The gate opened: sample 0 out, lockstep or realtime."""
+    def choose_lead(self) -> None:
+        """The topic the controller (or the estimator) reads goes first: the one with more
+        subscribers (the recorder takes both). Looked at again with each diagnostics: a
+        reader that only starts the run (the reference's first measurement) leaves."""
         self.truth_first = (self.pub_truth.get_subscription_count()
                             > self.pub_meas.get_subscription_count())
+
+    def start(self) -> None:
+        """The gate opened: sample 0 out, lockstep or realtime."""
+        self.choose_lead()
         self.get_logger().info(
             'sample 0 out: ' + ('waiting for each command (lockstep)' if self.mode == 'lockstep'
                                 else 'stepping on the wall clock (realtime)')
@@ -209,6 +220,7 @@ class PlantNode(SourceNode):
         self.scheduling = raise_priority(self.rt_priority)
         if self.scheduling.startswith('normal ('):
             self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
+        self.pub_truth.at_once = self.pub_meas.at_once = True
         self.start_mono_ns = time.monotonic_ns()
         self.t0_ns = self.get_clock().now().nanoseconds
         self.next_sample_ns = self.start_mono_ns
@@ -233,24 +245,34 @@ class PlantNode(SourceNode):
         no drift). A wake-up later than a period counts a deadline miss; the samples missed
         meanwhile are taken at once, one per call, so the grid is kept.
 
-        Only what the control chain waits for happens here: sample k goes out (the topic the
-        controller or the estimator reads first) and the newest command is put by for the
-        period. The supervisor's work for the period, the step to t_k+1 and the
+        Only what the control chain waits for happens before the answer: sample k goes out
+        (its bytes made after the step that reached it; the topic the controller or the
+        estimator reads first) and the newest command is put by for the period. In one
+        process the sample is handed to its readers inside ``publish`` (the bus's
+        ``at_once``), so the chain runs and the controller's command (``at_once`` too) comes
+        back within this call; the period is then stepped here. Otherwise (readers in other
+        processes) the supervisor's work for the period, the step to t_k+1 and the
         applied-command message wait until the command answering sample k has come
-        (:meth:`on_command`), or the next deadline: in one process the callbacks that answer
-        the sample would otherwise wait for all of it, and a stall of the machine that comes
-        in the middle of the answer makes it late (docs/performance.md)."""
+        (:meth:`on_command`), or the next deadline. The answer waits for as little as it can:
+        a stall of the machine that comes in the middle of it makes it late
+        (docs/performance.md)."""
         if self.step_due:
             self.step_period()
             if self.done:
                 return
         deadline = self.next_sample_ns
-        if time.monotonic_ns() - deadline > self.period_ns:
+        self.woke_ns = time.monotonic_ns()
+        if self.woke_ns - deadline > self.period_ns:
             self.deadline_misses += 1
         self.held, self.pending = self.pending, None
-        self.publish_sample()
-        self.step_due = True
+        self.step_due = self.in_sample = True
+        try:
+            self.publish_sample()
+        finally:
+            self.in_sample = False
         self.next_sample_ns = deadline + self.period_ns
+        if self.pending is not None:        # answered inside publish_sample (at_once)
+            self.step_period()
 
     @property
     def awaiting_reply(self) -> bool:
@@ -259,8 +281,8 @@ class PlantNode(SourceNode):
 
     def step_period(self) -> None:
         """Realtime: the period that :meth:`sample` opened: the command put by then goes to the
-        supervisor (a late one counted), x_k -> x_k+1 under the voltage it allows, and the
-        applied-command message (stamp k)."""
+        supervisor (a late one counted), x_k -> x_k+1 under the voltage it allows, the
+        applied-command message (stamp k), and sample k+1's bytes made."""
         self.step_due = False
         period = self.period_ns
         t = self.k * period * 1e-9
@@ -278,6 +300,8 @@ class PlantNode(SourceNode):
         if self.max_steps and self.k >= self.max_steps:
             self.next_sample_ns = None
             self.finish()
+            return
+        self.prepared = self.sample_bytes()     # sample k+1's, ready for its deadline
 
     # -- shared ---------------------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -285,15 +309,25 @@ class PlantNode(SourceNode):
 
         What the controller (or the estimator) waits for goes first; /clock last, since the
         reference node publishes a period ahead of it in lockstep (its ``lead``)."""
-        stamp = self.t0_ns + self.k * self.period_ns
+        prepared, self.prepared = self.prepared, None
+        if prepared is None or prepared[0] != self.k:
+            prepared = self.sample_bytes()
+        _, stamp, meas, truth = prepared
         if self.truth_first:
-            self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
-            self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
+            self.pub_truth.publish(truth)
+            self.pub_meas.publish(meas)
         else:
-            self.pub_meas.publish(self.w_meas.fill(stamp, self.y))
-            self.pub_truth.publish(self.w_truth.fill(stamp, self.plant.x))
+            self.pub_meas.publish(meas)
+            self.pub_truth.publish(truth)
         if self.pub_clock is not None:
             self.pub_clock.publish(self.w_clock.fill(stamp))
+
+    def sample_bytes(self) -> tuple:
+        """Sample k's (k, stamp, measurement bytes, truth bytes): realtime, made right after
+        the step that reaches x_k, so the deadline only has to send them."""
+        stamp = self.t0_ns + self.k * self.period_ns
+        return (self.k, stamp, self.w_meas.fill(stamp, self.y),
+                self.w_truth.fill(stamp, self.plant.x))
 
     def advance(self, publish: bool = True):
         """Supervisor output for sample k, applied over one period; then k -> k+1. Returns
@@ -325,6 +359,7 @@ class PlantNode(SourceNode):
     def publish_diagnostics(self, stamp_ns: int) -> None:
         """/diagnostics at ``stamp_ns``: faults, timing, counters, the safety's and the loop's
         figures."""
+        self.choose_lead()
         s = self.safety
         level = ERROR if s.faulted else (WARN if self.deadline_misses or self.late_commands
                                          else OK)
@@ -350,10 +385,14 @@ class PlantNode(SourceNode):
         return values
 
     def latency_values(self) -> dict:
-        """Realtime: the loop's latency figures for the diagnostics (none in lockstep)."""
+        """Realtime: the loop's latency figures for the diagnostics (none in lockstep): from
+        the sample's instant to its command, and the answer (from the wake-up for the sample to
+        its command: what the graph adds to the wake-up's delay)."""
         if self.mode != 'realtime':
             return {}
-        return {f'loop_{k}': v for k, v in self.latency.summary().items()}
+        a = self.answer
+        return {**{f'loop_{k}': v for k, v in self.latency.summary().items()},
+                **{f'loop_answer_p{q}_us': a.percentile_us(q) for q in (50, 90, 99)}}
 
     def close(self) -> None:
         """No further realtime sample (the spinner stops asking)."""
