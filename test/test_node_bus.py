@@ -82,6 +82,17 @@ def wait_matched(pub, n, spin, timeout=5.0):
     assert pub.get_subscription_count() == n
 
 
+def run_on_the_bus(ex, nodes, talker, others, ctx) -> None:
+    """Add the talker and ``others`` to the executor, wait until the talker's publisher
+    matches them all, then let it talk until done under the process's spinner."""
+    for n in (talker, *others):
+        nodes.append(n)
+        ex.add_node(n)
+    wait_matched(talker.pub, len(others), lambda: ex.spin_once(timeout_sec=0.01))
+    talker.go = True
+    Spinner(ex, [talker, *others], StopRequest(), context=ctx).run()
+
+
 def test_readers_in_the_process_get_each_message_once_and_the_middleware_carries_none(
         domain_id):
     ctx = context(domain_id)
@@ -90,12 +101,7 @@ def test_readers_in_the_process_get_each_message_once_and_the_middleware_carries
         talker = Talker(ctx, 200)
         a, b = Listener(ctx, 'raw_reader', raw=True), Listener(ctx, 'msg_reader', raw=False)
         talker.readers = [a, b]
-        for n in (talker, a, b):
-            nodes.append(n)
-            ex.add_node(n)
-        wait_matched(talker.pub, 2, lambda: ex.spin_once(timeout_sec=0.01))
-        talker.go = True
-        Spinner(ex, [talker, a, b], StopRequest(), context=ctx).run()
+        run_on_the_bus(ex, nodes, talker, [a, b], ctx)
         assert a.got == list(range(1, 201)) and b.got == list(range(1, 201))
         assert talker.dds_calls == 0 and not talker.pub.via_dds
         assert talker.pub.bus is None           # after the spinner: the middleware again
@@ -132,12 +138,7 @@ def test_a_reader_of_the_process_that_goes_leaves_the_topic_on_the_bus(domain_id
         talker = Talker(ctx, 300)
         first, stays = FirstOnly(ctx), Listener(ctx, 'stays', raw=True)
         talker.readers = [stays]
-        for n in (talker, first, stays):
-            nodes.append(n)
-            ex.add_node(n)
-        wait_matched(talker.pub, 2, lambda: ex.spin_once(timeout_sec=0.01))
-        talker.go = True
-        Spinner(ex, [talker, first, stays], StopRequest(), context=ctx).run()
+        run_on_the_bus(ex, nodes, talker, [first, stays], ctx)
         assert len(first.got) == 1 and stays.got == list(range(1, 301))
         assert talker.dds_calls == 0 and not talker.pub.via_dds
     finally:

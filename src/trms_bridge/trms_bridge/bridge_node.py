@@ -34,7 +34,7 @@ from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters
 from trms_common.config import ConfigError
 from trms_common.timing import LatencyStats, raise_priority
-from trms_common.node_bus import LocalPublisher
+from trms_common.node_bus import IN_ORDER, LocalPublisher
 from trms_interface.source_node_base import SourceNode, safety_config_from_params, safety_values
 
 from . import protocol as pr
@@ -113,7 +113,11 @@ class BridgeNode(SourceNode):
         self.rest = []                      # counts collected for zeroing
         self.zeroed = not self.zero
 
-        self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS)
+        # The measurement is what the chain answers: handed to the readers of the process
+        # inside publish(), after what the bus held (the bus's IN_ORDER), so the command
+        # comes back within on_frame.
+        self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS,
+                                       at_once=IN_ORDER)
         self.pub_applied = LocalPublisher(self, JointState, 'applied_command', SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sub_cmd = ros_messages.command_reader().subscribe(
@@ -320,8 +324,10 @@ class BridgeNode(SourceNode):
             port.write(s.actuator)
         if not active:
             return True
-        self.pub_meas.publish(self.w_meas.fill(s.stamp_ns, s.angles))
+        # Awaiting first: in one process the chain's command may come back inside the
+        # measurement's publish().
         self.out_stamp_ns, self.awaiting_reply = s.stamp_ns, True
+        self.pub_meas.publish(self.w_meas.fill(s.stamp_ns, s.angles))
         if s.applied is not None and self.k > 0:
             self.pub_applied.publish(self.w_applied.fill(s.applied[0], s.applied[1:]))
         self.k += 1

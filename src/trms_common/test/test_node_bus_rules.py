@@ -1,7 +1,8 @@
 """The bus's rule for one publisher, on stand-ins for rclpy's objects: through the bus while
 the middleware matches no reader the bus does not know; through the middleware for good once
 it does, the first message behind what the bus still holds."""
-from trms_common.node_bus import RECOUNT, LocalBus, LocalPublisher, destroy_subscription
+from trms_common.node_bus import (AHEAD, IN_ORDER, RECOUNT, LocalBus, LocalPublisher,
+                                  destroy_subscription)
 
 
 class FakePublisher:
@@ -115,7 +116,7 @@ def test_an_answer_published_at_once_reaches_its_readers_ahead_of_the_queue():
     log, node, pub, bus = setup()
     node.pub.matched = 2
     pub.publish('queued')
-    answer = LocalPublisher(node, None, '/t', None, at_once=True)
+    answer = LocalPublisher(node, None, '/t', None, at_once=AHEAD)
     middleware = node.pub                           # the answer's own
     middleware.matched = 2
     answer.bus = bus
@@ -165,3 +166,29 @@ def test_a_node_that_destroys_a_subscription_tells_the_bus():
     pub.publish(1)
     bus.drain()
     assert log == [('b', 1)] and not pub.via_dds
+
+
+def test_a_sample_published_in_order_follows_what_the_bus_held_and_queues_inside_a_delivery():
+    """A sample (``IN_ORDER``): what was queued before it is delivered first (the reference
+    its reader needs), then the sample inside ``publish``; published from inside a delivery,
+    it goes in turn."""
+    log, node, pub, bus = setup()
+    node.pub.matched = 2
+    pub.publish('reference')
+    sample = LocalPublisher(node, None, '/t', None, at_once=IN_ORDER)
+    sample.bus = bus
+    node.pub.matched = 2
+    sample.publish('sample 0')
+    assert log == [('a', 'reference'), ('b', 'reference'), ('a', 'sample 0'), ('b', 'sample 0')]
+    assert not bus.queue
+    # 'a' answers 'first' with a sample: inside the delivery, behind 'second'
+    node.subscriptions[0].callback = lambda data: (log.append(('a', data)),
+                                                   data == 'first' and sample.publish('nested'))
+    bus.rescan()
+    del log[:]
+    pub.publish('first')
+    pub.publish('second')
+    bus.drain()
+    assert log == [('a', 'first'), ('b', 'first'), ('a', 'second'), ('b', 'second')]
+    bus.drain()
+    assert log[4:] == [('a', 'nested'), ('b', 'nested')]

@@ -56,6 +56,12 @@ RECOUNT = 16
 # run). Meanwhile the publisher counts it as the reader it was, not as one outside.
 LEFT_GRACE_NS = 2_000_000_000
 _DEFERRED = object()        # a queue entry: a publication through the middleware, in turn
+# A LocalPublisher's ``at_once``: its message reaches the readers of the process inside
+# publish(), ahead of what the bus holds (AHEAD: the controller's command, whose readers need
+# nothing else first), or after the bus has delivered what it held (IN_ORDER: a sample or
+# an estimate, whose readers need the reference and the applied voltage published before;
+# published inside a delivery while the bus holds something, it goes in turn).
+AHEAD, IN_ORDER = 'ahead', 'in order'
 
 
 def _clock_reader(callback):
@@ -98,6 +104,7 @@ class LocalBus:
         self.subscriptions: dict = {}   # topic -> the subscriptions the bus serves on it
         self.left: dict = {}            # topic -> (subscriptions gone, until when, monotonic ns)
         self.generation = 0
+        self.draining = 0               # deliveries under way (drain() or at once; they nest)
         self.rescan()
 
     def rescan(self) -> None:
@@ -135,13 +142,17 @@ class LocalBus:
         turns); return how many entries."""
         queue = self.queue
         n = len(queue)
-        for _ in range(n):
-            fns, data, sent = queue.popleft()
-            if fns is _DEFERRED:
-                sent.publish(data)
-                continue
-            for fn in fns:
-                fn(data, sent)
+        self.draining += 1
+        try:
+            for _ in range(n):
+                fns, data, sent = queue.popleft()
+                if fns is _DEFERRED:
+                    sent.publish(data)
+                    continue
+                for fn in fns:
+                    fn(data, sent)
+        finally:
+            self.draining -= 1
         return n
 
     def drain_until(self, end_ns: int) -> None:
@@ -173,14 +184,15 @@ def destroy_subscription(node, sub) -> None:
 class LocalPublisher:
     """A publisher of CDR bytes that goes through the process's :class:`LocalBus` while every
     reader its topic has is in the process (see the module docstring), and through rclpy's
-    publisher otherwise. ``at_once``: the readers of the process get the message inside
-    :meth:`publish`, ahead of what the bus still holds (the controller's command: the answer a
-    sample waits for, which would otherwise wait for the rest of the bus's round); through
-    the middleware it goes in turn like any other. ``get_subscription_count()``,
+    publisher otherwise. ``at_once`` (:data:`AHEAD` or :data:`IN_ORDER`): the readers of the
+    process get the message inside :meth:`publish`, ahead of what the bus still holds (the
+    controller's command: the answer a sample waits for, which would otherwise wait for the
+    rest of the bus's round) or right after it (a sample); through the middleware it goes in
+    turn like any other. ``get_subscription_count()``,
     ``topic_name`` and ``publisher`` (the rclpy publisher) are there for what looks at the
     graph."""
 
-    def __init__(self, node, msg_type, topic: str, qos, at_once: bool = False):
+    def __init__(self, node, msg_type, topic: str, qos, at_once: str | None = None):
         self.publisher = node.create_publisher(msg_type, topic, qos)
         self.at_once = at_once
         self.topic_name = self.publisher.topic_name
@@ -209,10 +221,17 @@ class LocalPublisher:
             else:
                 self.publisher.publish(data)
             return
-        if self.at_once:
+        at_once = self.at_once
+        if at_once is not None and (at_once == AHEAD or not bus.queue or not bus.draining):
+            if at_once == IN_ORDER and bus.queue:
+                bus.drain()                 # what was published before goes first
             sent = time.time_ns()
-            for fn in self.readers:
-                fn(data, sent)
+            bus.draining += 1               # a delivery under way, as in drain()
+            try:
+                for fn in self.readers:
+                    fn(data, sent)
+            finally:
+                bus.draining -= 1
             return
         bus.queue.append((self.readers, data, time.time_ns()))
 

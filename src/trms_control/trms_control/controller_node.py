@@ -29,7 +29,7 @@ from trms_common.pairing import StampPairing
 from trms_common.config import ConfigError
 from trms_common.parameters import Param, config_values
 from trms_common.sources import check_source, state_topic
-from trms_common.node_bus import LocalPublisher
+from trms_common.node_bus import AHEAD, LocalPublisher
 
 from .ros_control_messages import StateArrayWriter, reference_from_msg, reference_reader
 from .laws import AXES, GAINS, Controller, make_axis
@@ -87,7 +87,7 @@ class ControllerNode(Node):
         topic = state_topic(check_source(p['source'], 'source'))
         # The answer: handed to the plant (or the bridge) of the process inside publish(),
         # ahead of what the bus still holds (node_bus.LocalPublisher's at_once).
-        self.pub_cmd = LocalPublisher(self, JointState, 'command', SENSOR_QOS, at_once=True)
+        self.pub_cmd = LocalPublisher(self, JointState, 'command', SENSOR_QOS, at_once=AHEAD)
         self.pub_state = LocalPublisher(self, Float64MultiArray, 'controller/state',
                                         SENSOR_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

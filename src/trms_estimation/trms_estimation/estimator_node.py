@@ -22,7 +22,7 @@ from trms_common.ros_parameters import declare_parameters, watch_parameters
 from trms_common.slack import in_slack
 from trms_common.parameters import config_values
 from trms_common.pairing import StampPairing
-from trms_common.node_bus import LocalPublisher
+from trms_common.node_bus import IN_ORDER, LocalPublisher
 
 from .estimator import Estimator, estimator_config
 from .node_parameters import ESTIMATOR_PARAMETERS, parameter_table
@@ -60,7 +60,10 @@ class EstimatorNode(Node):
         self.latest_u = (0.0, 0.0)
         self.first_ns = None
         self.count = 0
-        self.pub = LocalPublisher(self, JointState, 'state/estimate', SENSOR_QOS)
+        # The estimate is what the controller answers: handed to it inside publish() once
+        # the bus holds nothing published before it (the bus's IN_ORDER).
+        self.pub = LocalPublisher(self, JointState, 'state/estimate', SENSOR_QOS,
+                                  at_once=IN_ORDER)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.writer = ros_messages.StateWriter()
 

@@ -38,7 +38,7 @@ from trms_common.ros_qos import READER_QOS, SENSOR_QOS
 from trms_common.ros_parameters import declare_parameters
 from trms_common.parameters import config_values, parse_yaml
 from trms_common.timing import LatencyStats, raise_priority
-from trms_common.node_bus import LocalPublisher
+from trms_common.node_bus import IN_ORDER, LocalPublisher
 
 from .model import TrmsPlant
 from .params import PlantConfig
@@ -220,7 +220,7 @@ class PlantNode(SourceNode):
         self.scheduling = raise_priority(self.rt_priority)
         if self.scheduling.startswith('normal ('):
             self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
-        self.pub_truth.at_once = self.pub_meas.at_once = True
+        self.pub_truth.at_once = self.pub_meas.at_once = IN_ORDER
         self.start_mono_ns = time.monotonic_ns()
         self.t0_ns = self.get_clock().now().nanoseconds
         self.next_sample_ns = self.start_mono_ns
@@ -248,9 +248,10 @@ class PlantNode(SourceNode):
         Only what the control chain waits for happens before the answer: sample k goes out
         (its bytes made after the step that reached it; the topic the controller or the
         estimator reads first) and the newest command is put by for the period. In one
-        process the sample is handed to its readers inside ``publish`` (the bus's
-        ``at_once``), so the chain runs and the controller's command (``at_once`` too) comes
-        back within this call; the period is then stepped here. Otherwise (readers in other
+        process the sample is handed to its readers inside ``publish``, after what the bus
+        still held (``IN_ORDER``: the reference, the applied voltage), so the chain runs and
+        the controller's command (``AHEAD``) comes back within this call; the period is then
+        stepped here. Otherwise (readers in other
         processes) the supervisor's work for the period, the step to t_k+1 and the
         applied-command message wait until the command answering sample k has come
         (:meth:`on_command`), or the next deadline. The answer waits for as little as it can:
