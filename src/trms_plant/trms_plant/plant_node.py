@@ -101,9 +101,14 @@ class PlantNode(SourceNode):
         self.held = None                    # realtime: the one put by for the open period
         self.answered_ns = -1               # realtime: stamp of the newest command received
 
-        self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS)
+        # Realtime: the sample is handed to the readers of the process inside publish(), after
+        # what the bus held (IN_ORDER); lockstep keeps its chain queued.
+        sample_at_once = IN_ORDER if self.mode == 'realtime' else None
+        self.pub_meas = LocalPublisher(self, JointState, 'measurement', SENSOR_QOS,
+                                       at_once=sample_at_once)
         self.pub_applied = LocalPublisher(self, JointState, 'applied_command', SENSOR_QOS)
-        self.pub_truth = LocalPublisher(self, JointState, 'state/truth', SENSOR_QOS)
+        self.pub_truth = LocalPublisher(self, JointState, 'state/truth', SENSOR_QOS,
+                                        at_once=sample_at_once)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = (LocalPublisher(self, Clock, '/clock', SENSOR_QOS)
                           if self.mode == 'lockstep' else None)
@@ -220,7 +225,6 @@ class PlantNode(SourceNode):
         self.scheduling = raise_priority(self.rt_priority)
         if self.scheduling.startswith('normal ('):
             self.get_logger().warn(f'rt_priority {self.rt_priority}: {self.scheduling}')
-        self.pub_truth.at_once = self.pub_meas.at_once = IN_ORDER
         self.start_mono_ns = time.monotonic_ns()
         self.t0_ns = self.get_clock().now().nanoseconds
         self.next_sample_ns = self.start_mono_ns
@@ -251,12 +255,11 @@ class PlantNode(SourceNode):
         process the sample is handed to its readers inside ``publish``, after what the bus
         still held (``IN_ORDER``: the reference, the applied voltage), so the chain runs and
         the controller's command (``AHEAD``) comes back within this call; the period is then
-        stepped here. Otherwise (readers in other
-        processes) the supervisor's work for the period, the step to t_k+1 and the
-        applied-command message wait until the command answering sample k has come
-        (:meth:`on_command`), or the next deadline. The answer waits for as little as it can:
-        a stall of the machine that comes in the middle of it makes it late
-        (docs/performance.md)."""
+        stepped here. Otherwise (readers in other processes) the supervisor's work for the
+        period, the step to t_k+1 and the applied-command message wait until the command
+        answering sample k has come (:meth:`on_command`), or the next deadline. The answer
+        waits for as little as it can: a stall of the machine that comes in the middle of it
+        makes it late (docs/performance.md)."""
         if self.step_due:
             self.step_period()
             if self.done:
